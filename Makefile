@@ -1,0 +1,44 @@
+# flatquat: the two commands a new user needs are `make codegen` and `make test`.
+# Every target creates the local virtual environment .venv and installs the project into it when missing.
+
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+# The bindings compile generated_c/ (and the controller core): rebuild them whenever those sources change.
+C_SOURCES := $(wildcard generated_c/*.c generated_c/*.h firmware_shim/core/*.c firmware_shim/core/*.h) codegen/build_bindings.py
+BINDINGS  := $(VENV)/.bindings
+
+.PHONY: all codegen test bench fuzz figures firmware clean venv
+
+all: codegen
+
+$(STAMP): pyproject.toml setup.py
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q "setuptools==80.9.0" "cffi==2.1.1" wheel
+	$(PY) -m pip install -q --no-build-isolation -e ".[dev,sim]"
+	touch $@
+
+$(BINDINGS): $(STAMP) $(C_SOURCES)
+	$(PY) -m pip install -q --no-build-isolation --no-deps -e .
+	touch $@
+
+venv: $(STAMP)
+
+## codegen: derive with SymPy, convert to CasADi, write generated_c/ (deterministic)
+codegen: $(STAMP)
+	$(PY) -m codegen.cli codegen --out generated_c
+	$(MAKE) --no-print-directory $(BINDINGS)
+
+## test: symbolic proofs, generated C vs SymPy and vs the independent NumPy reference, hygiene, drift
+test: $(BINDINGS)
+	$(PY) -m pytest -q
+
+## bench: measured cost figures (printed; see bench/README.md)
+bench: $(BINDINGS)
+	$(PY) -m bench.run
+
+clean:
+	rm -rf build *.egg-info .pytest_cache codegen/_fq_*.c codegen/_fq_*.so codegen/_fq_*.o
+	find . -name __pycache__ -prune -exec rm -rf {} +

@@ -1,0 +1,1 @@
+"""flatquat.codegen: the registry of exported functions, SymPy -> CasADi, CasADi -> C, and the cffi bindings."""

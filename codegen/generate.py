@@ -1,0 +1,208 @@
+"""`flatquat codegen`: SymPy (symbolic/) -> CasADi SX (sympy2casadi) -> C (emit_c) for every registry entry.
+
+Writes generated_c/: flatquat.h (types, flags, prototypes), one fq_<name>.c per function, README.md.
+Deterministic: no timestamps, no paths, fixed iteration order; a rerun is byte-identical.
+"""
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from importlib.metadata import version
+from pathlib import Path
+
+import casadi as ca
+import sympy as sp
+
+from . import emit_c
+from .registry import CONSTANTS, FLAGS, REGISTRY, Spec
+from .sympy2casadi import to_casadi
+
+
+def versions() -> str:
+    return f"sympy {version('sympy')}, casadi {version('casadi')}, cffi {version('cffi')}"
+
+
+def banner(what: str) -> str:
+    return (
+        "/* GENERATED FILE - DO NOT EDIT. Regenerate with `make codegen`.\n"
+        f" * Generator: flatquat codegen (codegen/generate.py), {versions()}.\n"
+        f" * {what}\n"
+        " */\n"
+    )
+
+
+@dataclass
+class Generated:
+    spec: Spec
+    function: ca.Function
+    ops: int
+    source: str
+
+
+def casadi_function(spec: Spec) -> ca.Function:
+    ex = spec.expressions()
+    syms = spec.symbols()
+    outs = [(o.name, list(ex[o.name])) for o in spec.outputs]
+    if spec.has_flag:
+        outs.append(("flag", [ex["flag"]]))
+    return to_casadi(spec.name, [(a.name, syms[a.name]) for a in spec.inputs], outs)
+
+
+def c_signature(spec: Spec) -> str:
+    params = []
+    for a in spec.inputs:
+        params.append(f"fq_real {a.name}" if a.scalar else f"const fq_real {a.name}[{a.size}]")
+    for a in spec.outputs:
+        params.append(f"fq_real *{a.name}" if a.scalar else f"fq_real {a.name}[{a.size}]")
+    ret = "int" if spec.has_flag else "void"
+    return f"{ret} {spec.name}({', '.join(params)})"
+
+
+def _store(a, i: int, value: str) -> str:
+    return f"*{a.name} = {value};" if a.scalar else f"{a.name}[{i}] = {value};"
+
+
+def c_source(spec: Spec, f: ca.Function) -> tuple[str, int]:
+    ops = emit_c.operation_count(f)
+    lines, outputs = emit_c.body(f, [a.name for a in spec.inputs], [a.scalar for a in spec.inputs])
+    out = [banner(f"Implements {spec.equations} from {spec.source}. Operations: {ops}."),
+           '#include "flatquat.h"', "", f"/* {spec.doc} */", c_signature(spec), "{"]
+    out += lines
+    vals = {o.name: [outputs.get(k, {}).get(i, "FQ_C(0.0)") for i in range(o.size)]
+            for k, o in enumerate(spec.outputs)}
+    stores = [_store(o, i, v) for o in spec.outputs for i, v in enumerate(vals[o.name])]
+    if not spec.has_flag:
+        out += ["  " + s for s in stores]
+    else:
+        flag = outputs[len(spec.outputs)][0]
+        every = " + ".join(v for o in spec.outputs for v in vals[o.name])
+        fallback = [_store(o, i, emit_c.literal(v)) for o in spec.outputs for i, v in enumerate(spec.fallback[o.name])]
+        out += [
+            f"  int flag = (int){flag};",
+            "  /* NaN or Inf anywhere makes this sum times zero NaN (no -ffast-math: the compiler keeps it). */",
+            f"  const fq_real finite_probe = ({every}) * FQ_C(0.0);",
+            "  if (finite_probe != finite_probe) {",
+            "    flag |= FQ_FLAG_NONFINITE;",
+            "  }",
+            "  if (flag != 0) {",
+        ]
+        out += ["    " + s for s in fallback]
+        out += ["  } else {"]
+        out += ["    " + s for s in stores]
+        out += ["  }", "  return flag;"]
+    out += ["}", ""]
+    return "\n".join(out), ops
+
+
+def _literal_c(v) -> str:
+    return emit_c.literal(float(sp.Rational(v)))
+
+
+def header(generated: list[Generated]) -> str:
+    out = [banner("The flatquat C API: the paper's equations for any fq_real precision."),
+           "#ifndef FLATQUAT_H", "#define FLATQUAT_H", "",
+           "/* Conventions: quaternions [q0, q1, q2, q3], scalar first, q0 >= 0; qv = [q1, q2, q3];",
+           " * 3x3 matrices row-major; SI units (m, s, kg, N, N m, rad). Compile with -DFQ_DOUBLE for double;",
+           " * the float build uses only single-precision arithmetic and float libm functions.",
+           " * Outputs may alias inputs: every input is read before any output is written.",
+           " * No heap, no static state, no stdio. */", "",
+           "#include <math.h>", "",
+           "#ifdef FQ_DOUBLE",
+           "typedef double fq_real;",
+           "#define FQ_C(x) x",
+           "#define FQ_SQRT sqrt", "#define FQ_FABS fabs", "#define FQ_ATAN2 atan2", "#define FQ_ASIN asin",
+           "#else",
+           "typedef float fq_real;",
+           "#define FQ_C(x) x##f",
+           "#define FQ_SQRT sqrtf", "#define FQ_FABS fabsf", "#define FQ_ATAN2 atan2f", "#define FQ_ASIN asinf",
+           "#endif", "",
+           "/* Flag bits returned by the int functions (a bitwise OR; 0 inside the domain). When nonzero, the",
+           " * outputs hold the documented finite fallback, never NaN or Inf. */"]
+    for name, val, doc in FLAGS:
+        out.append(f"#define {name} {val}  /* {doc} */")
+    out.append("")
+    for name, val, doc in CONSTANTS:
+        out.append(f"#define {name} {_literal_c(val)}  /* {doc} */")
+    out.append("")
+    out += ["#ifdef __cplusplus", 'extern "C" {', "#endif", ""]
+    for g in generated:
+        s = g.spec
+        out.append(f"/* {s.name}: {s.doc}")
+        out.append(f" *   Paper: {s.equations}. Source: {s.source}. Operations: {g.ops}.")
+        for a in s.inputs:
+            out.append(f" *   in  {a.name}: {a.doc or 'dimensionless'}")
+        for a in s.outputs:
+            out.append(f" *   out {a.name}: {a.doc or 'dimensionless'}")
+        if s.has_flag:
+            fb = "; ".join(f"{k} = {v}" for k, v in s.fallback.items())
+            out.append(f" *   Returns 0 or {s.flag_doc}; then outputs: {fb}.")
+        out.append(" */")
+        out.append(c_signature(s) + ";")
+        out.append("")
+    out += ["#ifdef __cplusplus", "}", "#endif", "", "#endif /* FLATQUAT_H */", ""]
+    return "\n".join(out)
+
+
+def readme(generated: list[Generated]) -> str:
+    rows = "\n".join(f"| `{g.spec.name}` | {g.spec.equations} | {g.ops} | `fq_{g.spec.name[3:]}.c` |"
+                     for g in generated)
+    return f"""# generated_c/ — GENERATED, do not edit
+
+Every file in this folder is written by `make codegen` (`flatquat codegen`, codegen/generate.py) from the SymPy
+derivation in symbolic/ ({versions()}). Edit symbolic/ or codegen/ and regenerate; the drift test
+(tests/test_codegen.py) fails when these files and the generator disagree.
+
+Use: add `flatquat.h` and the `fq_*.c` files to your build. Single precision by default; `-DFQ_DOUBLE` for double.
+Needs only `<math.h>` (sqrtf, fabsf; atan2f and asinf for fq_euler). No heap, no static data, no stdio.
+
+| function | paper | operations | file |
+|---|---|---|---|
+{rows}
+"""
+
+
+def cdef(precision: str) -> str:
+    """Declarations for cffi (fq_real spelled out), from the same registry."""
+    real = {"float": "float", "double": "double"}[precision]
+    out = [f"typedef {real} fq_real;"]
+    out += [f"#define {name} {val}" for name, val, _ in FLAGS]
+    out += [c_signature(s) + ";" for s in REGISTRY]
+    return "\n".join(out) + "\n"
+
+
+def generate_all() -> list[Generated]:
+    gens = []
+    for s in REGISTRY:
+        f = casadi_function(s)
+        src, ops = c_source(s, f)
+        gens.append(Generated(s, f, ops, src))
+    return gens
+
+
+def render() -> dict[str, str]:
+    """All files of generated_c/ as {file name: text}."""
+    gens = generate_all()
+    files = {f"fq_{g.spec.name[3:]}.c": g.source for g in gens}
+    files["flatquat.h"] = header(gens)
+    files["README.md"] = readme(gens)
+    return dict(sorted(files.items()))
+
+
+def write(out_dir: Path) -> dict[str, str]:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files = render()
+    for stale in out_dir.glob("fq_*.c"):
+        if stale.name not in files:
+            stale.unlink()
+    for name, text in files.items():
+        p = out_dir / name
+        if not p.exists() or p.read_text() != text:
+            p.write_text(text)
+    return files
+
+
+def digest(files: dict[str, str]) -> str:
+    h = hashlib.sha256()
+    for k, v in files.items():
+        h.update(k.encode() + b"\0" + v.encode() + b"\0")
+    return h.hexdigest()

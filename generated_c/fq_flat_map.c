@@ -1,0 +1,83 @@
+/* GENERATED FILE - DO NOT EDIT. Regenerate with `make codegen`.
+ * Generator: flatquat codegen (codegen/generate.py), sympy 1.14.0, casadi 3.8.2, cffi 2.1.1.
+ * Implements (16)-(17), (A.3), (A.5), (A.7), (A.8a) from symbolic.flat.flat_map, symbolic.flat.domain_flags. Operations: 49.
+ */
+
+#include "flatquat.h"
+
+/* Reference quaternion and thrust from the commanded acceleration (gravity not included) and q3. */
+int fq_flat_map(const fq_real acc[3], fq_real q3, fq_real mass, fq_real g, fq_real q[4], fq_real *thrust)
+{
+  const fq_real t0 = (q3 * q3);
+  const fq_real t1 = ((-FQ_C(2.0)) * t0);
+  const fq_real t2 = (FQ_C(1.0) + t1);
+  const fq_real t3 = acc[2];
+  const fq_real t4 = (t3 + g);
+  const fq_real t5 = (t4 * t4);
+  const fq_real t6 = acc[0];
+  const fq_real t7 = (t6 * t6);
+  const fq_real t8 = (t5 + t7);
+  const fq_real t9 = acc[1];
+  const fq_real t10 = (t9 * t9);
+  const fq_real t11 = (t8 + t10);
+  const fq_real t12 = FQ_SQRT(t11);
+  const fq_real t13 = (t4 / t12);
+  const fq_real t14 = (t2 + t13);
+  const fq_real t15 = FQ_SQRT(t14);
+  const fq_real t16 = (FQ_C(0.7071067811865476) * t15);
+  const fq_real t17 = (t6 * q3);
+  const fq_real t18 = (t16 * t9);
+  const fq_real t19 = (t17 - t18);
+  const fq_real t20 = (t4 + t12);
+  const fq_real t21 = (t19 / t20);
+  const fq_real t22 = (t16 * t6);
+  const fq_real t23 = (t9 * q3);
+  const fq_real t24 = (t22 + t23);
+  const fq_real t25 = (t24 / t20);
+  const fq_real t26 = (t12 * mass);
+  const fq_real t27 = ((t11 < FQ_C(1e-06)) ? FQ_C(1.0) : FQ_C(0.0));
+  const fq_real t28 = ((t27 != FQ_C(0.0)) ? FQ_C(1.0) : FQ_C(0.0));
+  const fq_real t29 = ((FQ_C(1e-06) <= t11) ? FQ_C(1.0) : FQ_C(0.0));
+  const fq_real t30 = (FQ_C(1000000.0) * t12);
+  const fq_real t31 = (FQ_C(1000000.0) * t3);
+  const fq_real t32 = (t30 + t31);
+  const fq_real t33 = (FQ_C(1000000.0) * g);
+  const fq_real t34 = (t32 + t33);
+  const fq_real t35 = ((t34 < t12) ? FQ_C(1.0) : FQ_C(0.0));
+  const fq_real t36 = (((t29 != FQ_C(0.0)) && (t35 != FQ_C(0.0))) ? FQ_C(1.0) : FQ_C(0.0));
+  const fq_real t37 = ((t36 != FQ_C(0.0)) ? FQ_C(2.0) : FQ_C(0.0));
+  const fq_real t38 = (t28 + t37);
+  const fq_real t39 = ((t36 == FQ_C(0.0)) ? FQ_C(1.0) : FQ_C(0.0));
+  const fq_real t40 = (((t29 != FQ_C(0.0)) && (t39 != FQ_C(0.0))) ? FQ_C(1.0) : FQ_C(0.0));
+  const fq_real t41 = (FQ_C(500000.0) * t12);
+  const fq_real t42 = (FQ_C(500000.0) * t3);
+  const fq_real t43 = (t41 + t42);
+  const fq_real t44 = (FQ_C(500000.0) * g);
+  const fq_real t45 = (t43 + t44);
+  const fq_real t46 = (t0 * t30);
+  const fq_real t47 = (t45 - t46);
+  const fq_real t48 = ((t47 < t12) ? FQ_C(1.0) : FQ_C(0.0));
+  const fq_real t49 = (((t40 != FQ_C(0.0)) && (t48 != FQ_C(0.0))) ? FQ_C(1.0) : FQ_C(0.0));
+  const fq_real t50 = ((t49 != FQ_C(0.0)) ? FQ_C(4.0) : FQ_C(0.0));
+  const fq_real t51 = (t38 + t50);
+  int flag = (int)t51;
+  /* NaN or Inf anywhere makes this sum times zero NaN (no -ffast-math: the compiler keeps it). */
+  const fq_real finite_probe = (t16 + t21 + t25 + q3 + t26) * FQ_C(0.0);
+  if (finite_probe != finite_probe) {
+    flag |= FQ_FLAG_NONFINITE;
+  }
+  if (flag != 0) {
+    q[0] = FQ_C(1.0);
+    q[1] = FQ_C(0.0);
+    q[2] = FQ_C(0.0);
+    q[3] = FQ_C(0.0);
+    *thrust = FQ_C(0.0);
+  } else {
+    q[0] = t16;
+    q[1] = t21;
+    q[2] = t25;
+    q[3] = q3;
+    *thrust = t26;
+  }
+  return flag;
+}

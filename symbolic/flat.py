@@ -1,0 +1,157 @@
+"""The flat maps (16)-(17) of Section 2.3, derived in Appendix A (A.1)-(A.8), their exact domain, and the exact
+time derivatives of the reference attitude they produce.
+
+Inputs: the commanded acceleration acc = [xdd, ydd, zdd] in m/s^2 (gravity not included), the flat output q3
+(dimensionless), g in m/s^2 (> 0), mass in kg. With a = [xdd, ydd, zdd + g] (the specific thrust), |a| = T / m.
+
+Domain (not the paper's footnote zdd >= -g, which is neither necessary nor sufficient): the maps are real and
+finite exactly when
+  |a| > 0                               (else free fall: no thrust direction),
+  a does not point straight down        (else (A.8a)'s denominator zdd + g + |a| vanishes), and
+  q3^2 <= (1 + (zdd + g)/|a|) / 2       (else the radicand of (A.5) is negative).
+At equality in the last condition q0 = 0, where the reduced coordinates of (6) are singular; the generated C
+therefore asks q0^2 >= Q0_MIN_SQ (see `domain_flags`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+# Flag bits returned by the generated functions (rendered into generated_c/flatquat.h from here).
+FLAG_FREEFALL = 1      # |a|^2 < A_MIN_SQ
+FLAG_DOWNWARD = 2      # a within DOWN_EPS of straight down: 1 + (zdd+g)/|a| < DOWN_EPS
+FLAG_Q3 = 4            # q3 infeasible for this thrust direction: q0_r^2 < Q0_MIN_SQ
+FLAG_QV_NORM = 8       # |qv| too close to (or beyond) 1: q0^2 = 1 - |qv|^2 < Q0_MIN_SQ
+FLAG_NONFINITE = 16    # an output was not finite (a non-finite input); set by the C wrapper
+
+A_MIN_SQ = sp.Rational(1, 10**6)    # (m/s^2)^2: |a| < 1e-3 m/s^2 counts as free fall
+DOWN_EPS = sp.Rational(1, 10**6)    # 1 + cos(angle between a and +z) < 1e-6: within 0.08 deg of straight down
+Q0_MIN_SQ = sp.Rational(1, 10**6)   # q0 >= 1e-3, i.e. a rotation angle <= 179.89 deg
+
+
+@dataclass(frozen=True)
+class FlatMap:
+    q0: sp.Expr
+    q1: sp.Expr
+    q2: sp.Expr
+    q3: sp.Expr
+    thrust: sp.Expr
+    norm_a: sp.Expr   # |a| in m/s^2, (A.3) divided by m
+
+    @property
+    def q(self) -> sp.Matrix:
+        return sp.Matrix([self.q0, self.q1, self.q2, self.q3])
+
+
+def _flat_core(ax, ay, az, q3, g, sqrt):
+    """(A.3), (A.5), (A.7) over any algebra with +, -, *, / and `sqrt` (SymPy expressions or `Jet`s)."""
+    w = az + g                                   # zdd + g
+    n = sqrt(ax * ax + ay * ay + w * w)          # |a| = T/m, (A.3)
+    q0 = sqrt(w / n - 2 * q3 * q3 + 1) * (1 / sp.sqrt(2))   # (A.5)
+    # (A.7): [q1, q2] = m/(2T) / (q0^2 + q3^2) [[q3, -q0], [q0, q3]] [xdd, ydd]; by (A.4)
+    # 2 T/m (q0^2 + q3^2) = |a| + zdd + g, the denominator of (A.8a).
+    inv_den = 1 / (w + n)
+    q1 = (q3 * ax - q0 * ay) * inv_den           # (A.8a)
+    q2 = (q0 * ax + q3 * ay) * inv_den           # from (A.7); the paper does not write it out
+    return q0, q1, q2, n
+
+
+def flat_map(acc, q3, g, mass) -> FlatMap:
+    """(16)-(17): q0, q1, q2 from (A.5), (A.8a), (A.7), q3 passed through, T = m |a| from (A.3)."""
+    q0, q1, q2, n = _flat_core(acc[0], acc[1], acc[2], q3, g, sp.sqrt)
+    return FlatMap(q0=q0, q1=q1, q2=q2, q3=q3, thrust=mass * n, norm_a=n)
+
+
+def bit(value: int, cond) -> sp.Expr:
+    """value if cond else 0, as an expression (flags are sums of such bits)."""
+    return sp.Piecewise((value, cond), (0, True))
+
+
+def domain_flags(acc, q3, g) -> sp.Expr:
+    """The flag word of the flat maps: 0 inside the domain (see the module docstring)."""
+    ax, ay, az = acc
+    w = az + g
+    n2 = ax**2 + ay**2 + w**2
+    n = sp.sqrt(n2)
+    freefall = n2 < A_MIN_SQ
+    downward = sp.And(sp.Not(freefall), w + n < DOWN_EPS * n)
+    # 2 q0^2 = 1 + w/n - 2 q3^2 (A.5); multiplied by n > 0 to avoid a division
+    q3_bad = sp.And(sp.Not(freefall), sp.Not(downward), n + w - 2 * q3**2 * n < 2 * Q0_MIN_SQ * n)
+    return bit(FLAG_FREEFALL, freefall) + bit(FLAG_DOWNWARD, downward) + bit(FLAG_Q3, q3_bad)
+
+
+class Jet:
+    """A second-order Taylor jet (value, first and second time derivative) of SymPy expressions.
+
+    Pushing jets through `_flat_core` gives the exact chain rule through the flat maps at a fraction of the
+    operations of `sympy.diff` on the expanded maps. tests/test_symbolic_proofs.py proves each primitive.
+    """
+
+    __slots__ = ("v", "d", "dd")
+
+    def __init__(self, v, d=0, dd=0):
+        self.v, self.d, self.dd = v, d, dd
+
+    @staticmethod
+    def lift(x) -> "Jet":
+        return x if isinstance(x, Jet) else Jet(x, 0, 0)
+
+    def __add__(self, o):
+        o = Jet.lift(o)
+        return Jet(self.v + o.v, self.d + o.d, self.dd + o.dd)
+
+    __radd__ = __add__
+
+    def __neg__(self):
+        return Jet(-self.v, -self.d, -self.dd)
+
+    def __sub__(self, o):
+        return self + (-Jet.lift(o))
+
+    def __rsub__(self, o):
+        return Jet.lift(o) - self
+
+    def __mul__(self, o):
+        if not isinstance(o, Jet):
+            return Jet(self.v * o, self.d * o, self.dd * o)
+        return Jet(self.v * o.v,
+                   self.d * o.v + self.v * o.d,
+                   self.dd * o.v + 2 * self.d * o.d + self.v * o.dd)
+
+    __rmul__ = __mul__
+
+    def reciprocal(self) -> "Jet":
+        r = 1 / self.v
+        r1 = -self.d * r * r
+        # (1/b)'' = -b'' r^2 + 2 b'^2 r^3 = (-b'' r - 2 b' r1) r
+        return Jet(r, r1, (-self.dd * r - 2 * self.d * r1) * r)
+
+    def __truediv__(self, o):
+        if not isinstance(o, Jet):
+            return self * (1 / sp.sympify(o))
+        return self * o.reciprocal()
+
+    def __rtruediv__(self, o):
+        return Jet.lift(o) * self.reciprocal()
+
+    def sqrt(self) -> "Jet":
+        s = sp.sqrt(self.v)
+        inv2s = 1 / (2 * s)
+        s1 = self.d * inv2s
+        return Jet(s, s1, (self.dd - 2 * s1 * s1) * inv2s)   # from x = s^2: x'' = 2 s'^2 + 2 s s''
+
+
+def jet_sqrt(x):
+    return x.sqrt() if isinstance(x, Jet) else sp.sqrt(x)
+
+
+def flat_map_rates(acc, acc_dot, acc_ddot, q3, q3_dot, q3_ddot, g):
+    """d/dt and d^2/dt^2 of the reference vector part qv_r = [q1, q2, q3] of (16), exactly, as functions of the
+    commanded acceleration (m/s^2) and its first two derivatives (m/s^3, m/s^4), and of q3, q3_dot (1/s),
+    q3_ddot (1/s^2). The mass cancels. Returns (qv_dot, qv_ddot) as 3x1 matrices.
+    """
+    jets = [Jet(acc[i], acc_dot[i], acc_ddot[i]) for i in range(3)]
+    jq3 = Jet(q3, q3_dot, q3_ddot)
+    _, q1, q2, _ = _flat_core(jets[0], jets[1], jets[2], jq3, g, jet_sqrt)
+    return sp.Matrix([q1.d, q2.d, q3_dot]), sp.Matrix([q1.dd, q2.dd, q3_ddot])
