@@ -161,10 +161,10 @@ Needs only `<math.h>` (sqrtf, fabsf; atan2f and asinf for fq_euler). No heap, no
 """
 
 
-def cdef(precision: str) -> str:
-    """Declarations for cffi (fq_real spelled out), from the same registry."""
-    real = {"float": "float", "double": "double"}[precision]
-    out = [f"typedef {real} fq_real;"]
+def cdef() -> str:
+    """Declarations for cffi, from the same registry (build_bindings substitutes fq_real_t)."""
+    out = ["/* GENERATED FILE - DO NOT EDIT. cffi declarations of flatquat.h (codegen/build_bindings.py). */",
+           "typedef fq_real_t fq_real;"]
     out += [f"#define {name} {val}" for name, val, _ in FLAGS]
     out += [c_signature(s) + ";" for s in REGISTRY]
     return "\n".join(out) + "\n"
@@ -185,6 +185,7 @@ def render() -> dict[str, str]:
     files = {f"fq_{g.spec.name[3:]}.c": g.source for g in gens}
     files["flatquat.h"] = header(gens)
     files["README.md"] = readme(gens)
+    files["flatquat.cdef"] = cdef()
     return dict(sorted(files.items()))
 
 

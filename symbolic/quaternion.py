@@ -95,8 +95,9 @@ def dq_term(qv: sp.Matrix, qv_dot: sp.Matrix, q0: sp.Expr | None = None) -> sp.M
     """
     if q0 is not None:
         raise ValueError("dq_term differentiates through q0(qv); pass q0=None")
-    w = Q(qv) * qv_dot
-    return w.jacobian(qv) * qv_dot
+    v = sp.Matrix(sp.symbols("_v1:4"))          # qv_dot held fixed while differentiating w.r.t. qv
+    w = Q(qv) * v
+    return (w.jacobian(qv) * v).xreplace(dict(zip(v, qv_dot)))
 
 
 def dq_term_from_rate(qv: sp.Matrix, omega: sp.Matrix, q0: sp.Expr | None = None) -> sp.Matrix:
