@@ -79,10 +79,13 @@ def c_source(spec: Spec, f: ca.Function) -> tuple[str, int]:
         fallback = [_store(o, i, emit_c.literal(v)) for o in spec.outputs for i, v in enumerate(spec.fallback[o.name])]
         out += [
             f"  int flag = (int){flag};",
-            "  /* NaN or Inf anywhere makes this sum times zero NaN (no -ffast-math: the compiler keeps it). */",
-            f"  const fq_real finite_probe = ({every}) * FQ_C(0.0);",
-            "  if (finite_probe != finite_probe) {",
-            "    flag |= FQ_FLAG_NONFINITE;",
+            "  if (flag == 0) {",
+            "    /* NaN or Inf in any output makes this sum times zero NaN (no -ffast-math: the compiler keeps it);",
+            "       inside the domain that can only come from a non-finite input. */",
+            f"    const fq_real finite_probe = ({every}) * FQ_C(0.0);",
+            "    if (finite_probe != finite_probe) {",
+            "      flag = FQ_FLAG_NONFINITE;",
+            "    }",
             "  }",
             "  if (flag != 0) {",
         ]

@@ -156,10 +156,13 @@ int fq_ctc_torque(const fq_real qv[3], const fq_real omega[3], const fq_real qv_
   const fq_real t145 = ((FQ_C(0.999999) < t20) ? FQ_C(1.0) : FQ_C(0.0));
   const fq_real t146 = ((t145 != FQ_C(0.0)) ? FQ_C(8.0) : FQ_C(0.0));
   int flag = (int)t146;
-  /* NaN or Inf anywhere makes this sum times zero NaN (no -ffast-math: the compiler keeps it). */
-  const fq_real finite_probe = (t112 + t128 + t144) * FQ_C(0.0);
-  if (finite_probe != finite_probe) {
-    flag |= FQ_FLAG_NONFINITE;
+  if (flag == 0) {
+    /* NaN or Inf in any output makes this sum times zero NaN (no -ffast-math: the compiler keeps it);
+       inside the domain that can only come from a non-finite input. */
+    const fq_real finite_probe = (t112 + t128 + t144) * FQ_C(0.0);
+    if (finite_probe != finite_probe) {
+      flag = FQ_FLAG_NONFINITE;
+    }
   }
   if (flag != 0) {
     tau[0] = FQ_C(0.0);

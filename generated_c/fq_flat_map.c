@@ -61,10 +61,13 @@ int fq_flat_map(const fq_real acc[3], fq_real q3, fq_real mass, fq_real g, fq_re
   const fq_real t50 = ((t49 != FQ_C(0.0)) ? FQ_C(4.0) : FQ_C(0.0));
   const fq_real t51 = (t38 + t50);
   int flag = (int)t51;
-  /* NaN or Inf anywhere makes this sum times zero NaN (no -ffast-math: the compiler keeps it). */
-  const fq_real finite_probe = (t16 + t21 + t25 + q3 + t26) * FQ_C(0.0);
-  if (finite_probe != finite_probe) {
-    flag |= FQ_FLAG_NONFINITE;
+  if (flag == 0) {
+    /* NaN or Inf in any output makes this sum times zero NaN (no -ffast-math: the compiler keeps it);
+       inside the domain that can only come from a non-finite input. */
+    const fq_real finite_probe = (t16 + t21 + t25 + q3 + t26) * FQ_C(0.0);
+    if (finite_probe != finite_probe) {
+      flag = FQ_FLAG_NONFINITE;
+    }
   }
   if (flag != 0) {
     q[0] = FQ_C(1.0);

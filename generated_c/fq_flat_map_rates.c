@@ -202,10 +202,13 @@ int fq_flat_map_rates(const fq_real acc[3], const fq_real acc_dot[3], const fq_r
   const fq_real t191 = ((t190 != FQ_C(0.0)) ? FQ_C(4.0) : FQ_C(0.0));
   const fq_real t192 = (t179 + t191);
   int flag = (int)t192;
-  /* NaN or Inf anywhere makes this sum times zero NaN (no -ffast-math: the compiler keeps it). */
-  const fq_real finite_probe = (t61 + t75 + q3_dot + t144 + t167 + q3_ddot) * FQ_C(0.0);
-  if (finite_probe != finite_probe) {
-    flag |= FQ_FLAG_NONFINITE;
+  if (flag == 0) {
+    /* NaN or Inf in any output makes this sum times zero NaN (no -ffast-math: the compiler keeps it);
+       inside the domain that can only come from a non-finite input. */
+    const fq_real finite_probe = (t61 + t75 + q3_dot + t144 + t167 + q3_ddot) * FQ_C(0.0);
+    if (finite_probe != finite_probe) {
+      flag = FQ_FLAG_NONFINITE;
+    }
   }
   if (flag != 0) {
     qv_dot[0] = FQ_C(0.0);
