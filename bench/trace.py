@@ -1,0 +1,200 @@
+"""Exec-log analysis: split the instruction trace into measured windows, attribute each instruction to the
+function it belongs to, find software-double code, and estimate Cortex-M4 cycles from the executed sequence.
+
+A window runs from the instruction after the SysTick read in bench_mark_begin up to and including the read in
+bench_mark_end; that is exactly what the SysTick delta measures under -icount. Inside a window, instructions below
+__harness_end (main, the marks, the call thunk) are the harness; the rest is the call tree under test.
+"""
+from __future__ import annotations
+
+import re
+import subprocess
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from bench import arm
+
+# Software floating point in double precision: libgcc's soft-fp / ARM EABI helpers and double libm functions.
+SOFT_DOUBLE_RE = re.compile(
+    r"^(__aeabi_(d\w*|[ilfu]+2d\w*|l2d|ul2d|cdcmp\w*|cdrcmp\w*)|__\w*df[23]?(_\w+)?|__\w*df\w*|__ieee754_(?!\w*f$)\w+|"
+    r"__kernel_(?!\w*f$)\w+|(sqrt|sin|cos|tan|asin|acos|atan|atan2|exp|log|pow|fabs|fmax|fmin|floor|ceil|fmod|hypot)"
+    r")$")
+
+
+def is_soft_double(name: str) -> bool:
+    return bool(SOFT_DOUBLE_RE.match(name))
+
+
+@dataclass
+class FunctionTable:
+    starts: np.ndarray
+    ends: np.ndarray
+    names: list[str]
+
+    @classmethod
+    def from_elf(cls, elf: Path) -> "FunctionTable":
+        out = subprocess.run([arm.tool("nm"), "-S", "-n", "--defined-only", str(elf)], capture_output=True,
+                             text=True, check=True).stdout
+        rows = []
+        for line in out.splitlines():
+            parts = line.split()
+            if len(parts) == 4 and parts[2] in "tTwW":
+                rows.append((int(parts[0], 16) & ~1, int(parts[1], 16), parts[3]))
+            elif len(parts) == 3 and parts[1] in "tTwW" and not parts[2].startswith("$"):
+                rows.append((int(parts[0], 16) & ~1, 0, parts[2]))
+        rows.sort()
+        # Unsized symbols extend to the next symbol.
+        starts = [r[0] for r in rows]
+        ends = []
+        for k, (s, n, _) in enumerate(rows):
+            nxt = starts[k + 1] if k + 1 < len(rows) else s + max(n, 2)
+            ends.append(s + n if n else nxt)
+        return cls(np.array(starts, dtype=np.int64), np.array(ends, dtype=np.int64), [r[2] for r in rows])
+
+    def index(self, pcs: np.ndarray) -> np.ndarray:
+        return np.searchsorted(self.starts, pcs, side="right") - 1
+
+    def name_of(self, pc: int) -> str:
+        k = int(self.index(np.array([pc]))[0])
+        return self.names[k] if k >= 0 else "?"
+
+    def range_of(self, name: str) -> tuple[int, int]:
+        k = self.names.index(name)
+        return int(self.starts[k]), int(self.ends[k])
+
+
+@dataclass
+class Insn:
+    size: int
+    mnemonic: str
+    operands: str
+
+
+_DIS_RE = re.compile(r"^\s*([0-9a-f]+):\s+([0-9a-f]{4}(?: [0-9a-f]{4})?)\s+(\S+)\s*(.*)$")
+
+
+def disassemble(elf: Path) -> dict[int, Insn]:
+    out = subprocess.run([arm.tool("objdump"), "-d", str(elf)], capture_output=True, text=True, check=True).stdout
+    insns = {}
+    for line in out.splitlines():
+        m = _DIS_RE.match(line)
+        if not m or m.group(3).startswith("."):
+            continue
+        raw = m.group(2).replace(" ", "")
+        insns[int(m.group(1), 16)] = Insn(len(raw) // 2, m.group(3), m.group(4).split(";")[0].split("@")[0].strip())
+    return insns
+
+
+# ---------------------------------------------------------------------------------------------- cycle model
+
+CYCLE_ASSUMPTIONS = (
+    "Cortex-M4 timings (ARM Cortex-M4 TRM, table 3-1, and FPv4-SP timings): zero-wait-state fetches (the STM32F405's "
+    "ART accelerator hits), 1 cycle per ALU/FPU add/mul/compare/convert/move, 14 for VDIV.F32 and VSQRT.F32, 3 for "
+    "VMLA/VMLS/VFMA/VFMS-family, 2 for a load/store single (1 when pipelined right after another load/store "
+    "single), 1+N for LDM/STM/PUSH/POP/VLDM/VSTM/VPUSH/VPOP of N registers, 2 for MLA/MLS, 7 for SDIV/UDIV "
+    "(2..12), 1 for IT, a taken branch or a write to PC costs 1+2 (pipeline refill P=2, range 1..3), a "
+    "not-taken conditional branch 1. An estimate: bus contention and FPU register dependencies are ignored.")
+
+_COND = r"(eq|ne|cs|hs|cc|lo|mi|pl|vs|vc|hi|ls|ge|lt|gt|le|al)?"
+REFILL = 2
+
+
+def _nregs(ops: str) -> int:
+    m = re.search(r"\{([^}]*)\}", ops)
+    if not m:
+        return 1
+    n = 0
+    for part in m.group(1).split(","):
+        part = part.strip()
+        r = re.match(r"([rsd])(\d+)-[rsd]?(\d+)", part)
+        k = (int(r.group(3)) - int(r.group(2)) + 1) if r else 1
+        if part.startswith("d"):
+            k *= 2
+        n += k
+    return n
+
+
+def insn_cycles(ins: Insn, taken: bool, prev_ldst: bool) -> tuple[int, bool]:
+    """Estimated cycles of one executed instruction, and whether it is a load/store single (for pipelining)."""
+    mn = ins.mnemonic.lower().split(".")[0] if not ins.mnemonic.lower().startswith("v") else ins.mnemonic.lower()
+    ops = ins.operands.lower()
+    writes_pc = "pc" in ops.split(",")[0] or ("{" in ops and "pc" in ops and not mn.startswith("push"))
+    if mn.startswith("v"):
+        base = mn.split(".")[0]
+        if base in ("vdiv", "vsqrt"):
+            return 14, False
+        if base in ("vmla", "vmls", "vnmla", "vnmls", "vfma", "vfms", "vfnma", "vfnms"):
+            return 3, False
+        if base in ("vldr", "vstr"):
+            return (1 if prev_ldst else 2), True
+        if base in ("vpush", "vpop") or base.startswith(("vldm", "vstm")):
+            return 1 + _nregs(ops), False
+        return 1, False
+    if re.fullmatch(r"(ldr|str)(b|h|sb|sh)?" + _COND, mn) or re.fullmatch(r"(ldr|str)" + _COND + r"(b|h|sb|sh)?", mn):
+        c = 1 if prev_ldst else 2
+        return c + (REFILL + 1 if mn.startswith("ldr") and ops.startswith("pc") else 0), True
+    if re.fullmatch(r"(ldrd|strd)" + _COND, mn):
+        return 3, False
+    if mn.startswith(("push", "pop", "ldm", "stm")):
+        return 1 + _nregs(ops) + (REFILL + 1 if writes_pc and mn.startswith(("pop", "ldm")) else 0), False
+    if re.fullmatch(r"(b|bl|blx|bx|cbz|cbnz)" + _COND, mn):
+        if mn.startswith("bl"):
+            return 1 + REFILL, False
+        return (1 + REFILL if taken else 1), False
+    if re.fullmatch(r"(tbb|tbh)" + _COND, mn):
+        return 2 + 1 + REFILL, False
+    if re.fullmatch(r"(mla|mls)" + _COND, mn):
+        return 2, False
+    if re.fullmatch(r"(sdiv|udiv)" + _COND, mn):
+        return 7, False
+    if writes_pc and mn.startswith(("mov", "add")):
+        return 1 + REFILL, False
+    return 1, False
+
+
+@dataclass
+class Window:
+    total: int                         # every instruction in the window (harness included): the SysTick figure
+    counted: int                       # the call tree under test
+    by_function: Counter = field(default_factory=Counter)
+    soft_double: int = 0
+    cycles: int = 0
+
+
+def analyse(pcs: list[int], elf: Path) -> list[Window]:
+    """The measured windows of an exec log, in program order."""
+    syms = arm.symbols(elf)
+    table = FunctionTable.from_elf(elf)
+    insns = disassemble(elf)
+    pcs_a = np.asarray(pcs, dtype=np.int64)
+    begins = np.nonzero(pcs_a == syms["bench_read_begin"])[0]
+    ends = np.nonzero(pcs_a == syms["bench_read_end"])[0]
+    if len(begins) != len(ends) or np.any(ends <= begins):
+        raise RuntimeError(f"unbalanced marks in the exec log: {len(begins)} begins, {len(ends)} ends")
+    harness_end = syms["__harness_end"]
+    windows = []
+    for b, e in zip(begins, ends):
+        seg = pcs_a[b + 1:e + 1]
+        nxt = pcs_a[b + 2:e + 2]
+        mask = seg >= harness_end
+        counted = seg[mask]
+        idx = table.index(counted)
+        by_func = Counter()
+        for k, n in zip(*np.unique(idx, return_counts=True)):
+            by_func[table.names[k] if k >= 0 else "?"] += int(n)
+        soft = sum(n for f, n in by_func.items() if is_soft_double(f))
+        cyc, prev = 0, False
+        for pc, npc in zip(seg[mask].tolist(), nxt[mask].tolist()):
+            ins = insns.get(pc)
+            if ins is None:
+                cyc += 1
+                prev = False
+                continue
+            c, prev = insn_cycles(ins, taken=(npc != pc + ins.size), prev_ldst=prev)
+            cyc += c
+        windows.append(Window(total=int(e - b), counted=int(mask.sum()), by_function=by_func, soft_double=soft,
+                              cycles=cyc))
+    return windows
