@@ -1,0 +1,173 @@
+"""The closed loops.
+
+continuous  the paper's Simulink set-up (ode4, 0.01 s): the controller is evaluated inside every RK4 stage, its
+            integrators int(eps_xi), int(eps_q) are ODE states integrated with the plant.
+firmware    the Crazyflie's schedule: 1 kHz plant step and tick, attitude step at 500 Hz, position step at 100 Hz,
+            zero-order hold of the command between steps, optional sensor noise; the gating is the controller's
+            own (`ctrl.schedule(tick)`), i.e. the core's rate logic when the C core flies.
+
+A controller provides `evaluate(ref, meas, int_pos, int_att)` (continuous) and `schedule`, `position_step`,
+`attitude_step`, `command` (firmware); see sim.reference and sim.core.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .params import Noise
+from .plant import Plant, quat_exp, quat_mul, rkmk4, saturate_wrench
+from .trajectory import RefSample, Trajectory
+
+
+@dataclass
+class Run:
+    """Logged closed-loop run; arrays over the log times t (s)."""
+    t: np.ndarray
+    pos: np.ndarray            # (N, 3) m
+    vel: np.ndarray            # (N, 3) m/s
+    q: np.ndarray              # (N, 4) body-to-world quaternion, hemisphere q0 >= 0
+    omega: np.ndarray          # (N, 3) rad/s
+    ref: RefSample             # reference at t
+    q_ref: np.ndarray          # (N, 4)
+    wrench_cmd: np.ndarray     # (N, 4) commanded thrust N, torque N m
+    wrench: np.ndarray         # (N, 4) applied (after motor limits and lag)
+    saturated: np.ndarray      # (N,) bool: a motor was outside [0, THRUST_MAX] before clipping
+    flags: np.ndarray          # (N,) int: controller status flags
+    info: dict = field(default_factory=dict)
+
+    @property
+    def pos_err(self) -> np.ndarray:
+        return self.ref.pos - self.pos
+
+
+def ref_rows(ref: RefSample) -> list[dict]:
+    """Per-time dicts of plain tuples (fast to index in the Python loops)."""
+    P, V, A, Jk, S, Y = (a.tolist() for a in (ref.pos, ref.vel, ref.acc, ref.jerk, ref.snap, ref.yaw))
+    return [{"pos": P[i], "vel": V[i], "acc": A[i], "jerk": Jk[i], "snap": S[i], "yaw": Y[i]}
+            for i in range(len(P))]
+
+
+def _hemi(q):
+    return q if q[0] >= 0.0 else (-q[0], -q[1], -q[2], -q[3])
+
+
+def simulate_continuous(plant: Plant, ctrl, traj: Trajectory, h: float = 0.01, t_end: float | None = None,
+                        z0=None, q0=None) -> Run:
+    t_end = traj.duration if t_end is None else t_end
+    n = int(round(t_end / h))
+    ref = traj.sample(np.arange(2 * n + 1) * (0.5 * h))           # the RK4 stage times t, t + h/2, t + h
+    rows = ref_rows(ref)
+    if z0 is None:
+        z0, q0 = plant.initial_state(rows[0]["pos"])
+    Z = list(z0) + [0.0] * 6
+    q = tuple(q0)
+    cap = {"on": False}
+
+    def f(t, Z, q):
+        i = int(round(t / (0.5 * h)))
+        meas = {"pos": Z[0:3], "vel": Z[3:6], "q": q, "omega": Z[6:9]}
+        w, e, eq, po = ctrl.evaluate(rows[i], meas, Z[13:16], Z[16:19])
+        zd, om = plant.deriv(t, Z[:13], q, w)
+        if cap["on"]:                       # the first stage is the command at the step start: log it
+            cap.update(on=False, w=w, po=po, sat=plant.saturated)
+        return zd + list(e) + list(eq), om
+
+    logs = _Logger(n + 1)
+    for k in range(n + 1):
+        t = k * h
+        cap["on"] = True
+        if k < n:
+            Zn, qn = rkmk4(f, t, Z, q, h)
+        else:
+            f(t, Z, q)
+        logs.add(t, Z, q, cap["po"].q_ref, cap["w"], plant.applied_wrench(Z, cap["w"]), cap["sat"],
+                 cap["po"].flags)
+        if k < n:
+            Z, q = Zn, qn
+    return logs.run(traj, info={"mode": "continuous", "h": h})
+
+
+def default_schedule(tick: int):
+    """(run_position, run_attitude) on a 1 kHz tick: attitude at 500 Hz on even ticks, position at 100 Hz on the
+    odd tick 1 mod 10 (staggered so that no tick does both). The C core supplies its own `schedule`."""
+    return tick % 10 == 1, tick % 2 == 0
+
+
+def simulate_firmware(plant: Plant, ctrl, traj: Trajectory, dt: float = 0.001, t_end: float | None = None,
+                      noise: Noise | None = None, rng: np.random.Generator | None = None, z0=None, q0=None,
+                      log_every: int = 1) -> Run:
+    t_end = traj.duration if t_end is None else t_end
+    n = int(round(t_end / dt))
+    ref = traj.sample(np.arange(n + 1) * dt)
+    rows = ref_rows(ref)
+    if z0 is None:
+        z0, q0 = plant.initial_state(rows[0]["pos"])
+    z, q = list(z0), tuple(q0)
+    noisy = noise is not None and noise.any()
+    if noisy:
+        rng = rng or np.random.default_rng(0)
+        nz = rng.standard_normal((n + 1, 12)) * np.repeat([noise.pos, noise.vel, noise.att, noise.gyro], 3)
+        nz = nz.tolist()
+    schedule = getattr(ctrl, "schedule", default_schedule)
+    logs = _Logger(n // log_every + 1)
+    w_cmd = ctrl.command()
+    for k in range(n + 1):
+        t = k * dt
+        if noisy:
+            e = nz[k]
+            meas = {"pos": [z[i] + e[i] for i in range(3)], "vel": [z[3 + i] + e[3 + i] for i in range(3)],
+                    "q": quat_mul(q, quat_exp(e[6:9])), "omega": [z[6 + i] + e[9 + i] for i in range(3)]}
+        else:
+            meas = {"pos": z[0:3], "vel": z[3:6], "q": q, "omega": z[6:9]}
+        run_pos, run_att = schedule(k)
+        if run_pos:
+            ctrl.position_step(rows[k], meas)
+        if run_att:
+            ctrl.attitude_step(meas)
+        if run_pos or run_att:
+            w_cmd = ctrl.command()
+        if k % log_every == 0:
+            sat = _sat(plant, w_cmd)
+            logs.add(t, z, q, ctrl.q_ref(), w_cmd, plant.applied_wrench(z, w_cmd), sat, ctrl.flags())
+        if k == n:
+            break
+        z, q = plant.step(t, z, q, w_cmd, dt)
+    return logs.run(traj, info={"mode": "firmware", "dt": dt})
+
+
+def _sat(plant, w):
+    return saturate_wrench(w, plant.p)[1]
+
+
+class _Logger:
+    def __init__(self, n):
+        self.n = 0
+        self.t = np.zeros(n)
+        self.x = np.zeros((n, 13))
+        self.q = np.zeros((n, 4))
+        self.qr = np.zeros((n, 4))
+        self.wc = np.zeros((n, 4))
+        self.w = np.zeros((n, 4))
+        self.sat = np.zeros(n, dtype=bool)
+        self.flags = np.zeros(n, dtype=int)
+
+    def add(self, t, z, q, q_ref, w_cmd, w, sat, flags):
+        i = self.n
+        self.t[i] = t
+        self.x[i] = z[:13]
+        self.q[i] = _hemi(q)
+        self.qr[i] = q_ref
+        self.wc[i] = w_cmd
+        self.w[i] = w
+        self.sat[i] = sat
+        self.flags[i] = flags
+        self.n += 1
+
+    def run(self, traj, info=None) -> Run:
+        n = self.n
+        t = self.t[:n]
+        return Run(t=t, pos=self.x[:n, 0:3], vel=self.x[:n, 3:6], q=self.q[:n], omega=self.x[:n, 6:9],
+                   ref=traj.sample(t), q_ref=self.qr[:n], wrench_cmd=self.wc[:n], wrench=self.w[:n],
+                   saturated=self.sat[:n], flags=self.flags[:n], info=dict(info or {}))
+

@@ -1,0 +1,111 @@
+"""Plant profiles: the physical vehicle the simulation flies (the controller has its own copy of the model, which
+the robustness studies perturb). Every value has its unit and source.
+
+paper      Section 4.1 of the paper: m = 0.025 kg, J = diag(4.856, 4.856, 8.801)e-3 kg m^2, C_D = 0.8,
+           rho = 1.225 kg/m^3, A = 0.01425 m^2 (drag (30)). The paper gives no motor data: no motor limits.
+crazyflie  Crazyflie 2.1 platform defaults of crazyflie-firmware (src/platform, power_distribution_quadrotor.c):
+           CF_MASS 0.029 kg, ARM_LENGTH 0.046 m, THRUST_MAX 0.12 N per motor, THRUST2TORQUE 0.0069929 m; inertia
+           J = diag(16.571710, 16.655602, 29.261652)e-6 kg m^2 (Foerster, ETH Zurich system identification, as used
+           by the firmware's Lee controller). Drag: the paper's C_D, rho, A (issue 4).
+g = 9.81 m/s^2 for both (the paper gives no value).
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+G = 9.81   # m/s^2
+
+
+@dataclass
+class PlantParams:
+    mass: float                                  # kg
+    J: tuple                                     # (Jx, Jy, Jz) kg m^2, principal axes = body axes
+    g: float = G                                 # m/s^2
+    CD: float = 0.8                              # drag coefficient (30), dimensionless
+    rho: float = 1.225                           # air density (30), kg/m^3
+    A: float = 0.01425                           # cross-section (30), m^2
+    drag: bool = True                            # (29)-(30) on/off
+    motors: bool = False                         # per-motor limits through the Crazyflie force-torque allocation
+    arm_length: float = 0.046                    # m, motor to centre (the allocation uses 0.707106781 * this)
+    thrust_max: float = 0.12                     # N per motor
+    thrust2torque: float = 0.0069929             # m, yaw torque per unit motor thrust
+    motor_lag: float = 0.0                       # s, first-order time constant of the motors (0: none)
+    name: str = "custom"
+
+    @property
+    def drag_k(self) -> float:
+        """1/2 rho C_D A in kg/m: F_D = -drag_k |v| v (30)."""
+        return 0.5 * self.rho * self.CD * self.A if self.drag else 0.0
+
+    def replace(self, **kw) -> "PlantParams":
+        return dataclasses.replace(self, **kw)
+
+
+def paper_plant(**kw) -> PlantParams:
+    p = PlantParams(mass=0.025, J=(4.856e-3, 4.856e-3, 8.801e-3), motors=False, name="paper")
+    return p.replace(**kw)
+
+
+def crazyflie_plant(**kw) -> PlantParams:
+    p = PlantParams(mass=0.029, J=(16.571710e-6, 16.655602e-6, 29.261652e-6), motors=True, name="crazyflie")
+    return p.replace(**kw)
+
+
+def plant_profile(name: str, **kw) -> PlantParams:
+    if name == "paper":
+        return paper_plant(**kw)
+    if name == "crazyflie":
+        return crazyflie_plant(**kw)
+    raise ValueError(f"unknown profile {name!r}")
+
+
+# Table 1 of the paper (diagonals), used by the Python reference controller when no C core is present.
+PAPER_GAINS = {
+    "kp_pos": (60.0, 60.0, 60.0),        # K_p_xi, s^-2 (20)
+    "kd_pos": (6.0, 6.0, 6.0),           # K_d_xi, s^-1 (20)
+    "ki_pos": (0.1, 0.1, 0.1),           # K_i_xi, s^-3 (20)
+    "kp_att": (2000.0, 2000.0, 2000.0),  # K_p_q, s^-2 (27)
+    "kd_att": (10.0, 10.0, 10.0),        # K_d_q, s^-1 (27)
+    "ki_att": (10.0, 10.0, 5.0),         # K_i_q, s^-3 (27)
+}
+
+
+@dataclass
+class Push:
+    """A rectangular external force (world frame, N) on [t0, t0 + duration) s."""
+    t0: float
+    force: tuple
+    duration: float = 0.1
+
+    def active(self, t: float) -> bool:
+        # a 1e-9 s guard so a push starting on a grid point is seen by the stage evaluated at that point
+        return self.t0 - 1e-9 <= t < self.t0 + self.duration - 1e-9
+
+
+def paper_pushes(mass: float) -> list[Push]:
+    """The three pushes of Section 4.3 at t = 8.11, 8.57, 14.19 s, 0.1 s long. The paper gives no forces: we choose
+    impulses that change the velocity by 0.1, 0.3 and 0.3 m/s (the first 'no significant effect', the other two
+    'heavier'), horizontal, in three different directions. Forces scale with the mass (0.025 kg: 25, 75, 75 mN)."""
+    dv = [(0.1, 0.0, 0.0), (0.0, -0.3, 0.0), (-0.3 / np.sqrt(2), 0.3 / np.sqrt(2), 0.0)]   # m/s
+    dur = 0.1   # s
+    return [Push(t, tuple(mass * np.asarray(d) / dur), dur) for t, d in zip((8.11, 8.57, 14.19), dv)]
+
+
+@dataclass
+class Noise:
+    """White measurement noise, standard deviations: position m, velocity m/s, attitude rad (small rotation of the
+    measured quaternion), gyro rad/s. Sampled once per 1 kHz tick (firmware mode only)."""
+    pos: float = 0.0
+    vel: float = 0.0
+    att: float = 0.0
+    gyro: float = 0.0
+
+    def any(self) -> bool:
+        return any(v > 0 for v in (self.pos, self.vel, self.att, self.gyro))
+
+
+# Noise levels for the Monte Carlo: a Crazyflie with a motion-capture/lighthouse position estimate and its IMU.
+TYPICAL_NOISE = Noise(pos=1e-3, vel=5e-3, att=2e-3, gyro=5e-3)
