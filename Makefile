@@ -33,7 +33,8 @@ codegen: $(STAMP)
 
 ## test: symbolic proofs, generated C vs SymPy and vs the independent NumPy reference, hygiene, drift
 test: $(BINDINGS)
-	$(PY) -m pytest -q
+	@$(PY) -m pytest -q; rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; exit $$rc
 
 ## bench: measured cost figures (printed; see bench/README.md)
 bench: $(BINDINGS)
