@@ -1,0 +1,146 @@
+"""`flatquat simulate` and `flatquat montecarlo` (dispatched here by codegen/cli.py).
+
+  flatquat simulate --scenario paper --plot docs/figures
+  flatquat simulate --scenario figure8 --period 4 --profile crazyflie --motor-lag 0.02 --json out.json
+  flatquat montecarlo -n 1000 --seed 1 --plot docs/figures
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+from .params import TYPICAL_NOISE, Noise
+
+
+def _simulate_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="flatquat simulate",
+                                 description="Closed-loop flight of the controller (the generated C core by default).")
+    ap.add_argument("--scenario", choices=["paper", "figure8"], default="paper")
+    ap.add_argument("--period", type=float, default=6.0, help="figure-eight period T in s (default 6)")
+    ap.add_argument("--trajectory", metavar="FILE.csv",
+                    help="Crazyflie high-level-commander polynomials (33 columns); overrides --scenario")
+    ap.add_argument("--profile", choices=["paper", "crazyflie"], default="paper")
+    ap.add_argument("--mode", choices=["continuous", "firmware"],
+                    help="default: continuous for the paper profile, firmware for crazyflie")
+    ap.add_argument("--precision", choices=["float", "double"], default="float", help="C core build")
+    ap.add_argument("--controller", choices=["c", "python"], default="c",
+                    help="the C core through cffi, or the Python reference controller from symbolic/")
+    ap.add_argument("--engine", choices=["python", "c"], default="python",
+                    help="firmware mode: run the whole loop in C (fast) instead of Python")
+    ap.add_argument("--motor-lag", type=float, default=None, metavar="S", help="first-order motor lag in s")
+    ap.add_argument("--no-motors", action="store_true", help="no per-motor limits (crazyflie profile)")
+    ap.add_argument("--no-drag", action="store_true", help="drop the drag (29)-(30) from the plant")
+    ap.add_argument("--drag-feedforward", action="store_true", help="controller adds the reference's drag")
+    ap.add_argument("--no-pushes", action="store_true", help="no pushes at 8.11, 8.57, 14.19 s")
+    ap.add_argument("--pushes", action="store_true", help="pushes also on other scenarios")
+    ap.add_argument("--rate-source", choices=["analytic", "jerksnap", "numeric"], default="analytic")
+    ap.add_argument("--att-rate", type=float, default=500.0, metavar="HZ", help="attitude rate (firmware mode)")
+    ap.add_argument("--noise", action="store_true", help="typical sensor noise (firmware mode)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--mass-scale", type=float, default=1.0, help="plant mass / controller's model mass")
+    ap.add_argument("--inertia-scale", type=float, default=1.0, help="plant inertia / controller's model")
+    ap.add_argument("--plot", metavar="DIR", help="write the figures (PNG) into DIR")
+    ap.add_argument("--json", metavar="FILE", help="write the metrics as JSON")
+    ap.add_argument("--write-trajectory", metavar="FILE.csv",
+                    help="write the reference as Crazyflie degree-7 pieces (0.5 s) for upload with cflib")
+    ap.add_argument("--feasibility", action="store_true", help="print the feasibility report of the trajectory")
+    return ap
+
+
+def options_from_args(a):
+    from .run import SimOptions
+    return SimOptions(scenario=a.scenario, period=a.period, trajectory=a.trajectory, profile=a.profile,
+                      mode=a.mode, precision=a.precision, controller=a.controller, engine=a.engine,
+                      motor_lag=a.motor_lag, motors=False if a.no_motors else None, drag=not a.no_drag,
+                      drag_feedforward=a.drag_feedforward,
+                      pushes=False if a.no_pushes else (True if a.pushes else None), rate_source=a.rate_source,
+                      att_rate_hz=a.att_rate, noise=TYPICAL_NOISE if a.noise else None, seed=a.seed,
+                      mass_scale=a.mass_scale, inertia_scale=a.inertia_scale)
+
+
+def simulate_main(argv: list[str]) -> int:
+    a = _simulate_parser().parse_args(argv)
+    from .metrics import feasibility, format_table
+    from .run import build_plant, build_trajectory, simulate
+    o = options_from_args(a)
+    traj = build_trajectory(o)
+    if a.write_trajectory:
+        from .trajectory import CF_MAX_PIECES, Poly7Trajectory
+        p7 = Poly7Trajectory.from_trajectory(traj, 0.5)
+        p7.write_csv(a.write_trajectory)
+        note = "" if len(p7.durations) <= CF_MAX_PIECES else f" (more than the Crazyflie's {CF_MAX_PIECES})"
+        print(f"wrote {a.write_trajectory}: {len(p7.durations)} pieces{note}")
+    if a.feasibility:
+        print(json.dumps(feasibility(traj, build_plant(o)), indent=1))
+    t0 = time.perf_counter()
+    try:
+        run, m = simulate(o)
+    except ImportError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    m["wall_s"] = time.perf_counter() - t0
+    label = f"{m['scenario']}, {o.profile}, {m['mode']}, {o.controller}"
+    print(format_table({label: m}))
+    if a.json:
+        with open(a.json, "w") as fh:
+            json.dump(_jsonable(m), fh, indent=1)
+    if a.plot:
+        from .plots import all_figures
+        prefix = f"{m['scenario']}_{o.profile}"
+        paths = all_figures(run, a.plot, prefix, pushes=run.info["pushes"], label=f"{o.profile} profile")
+        print("wrote " + ", ".join(paths))
+    return 0 if m["finite"] else 1
+
+
+def _jsonable(m: dict) -> dict:
+    out = {}
+    for k, v in m.items():
+        if isinstance(v, (str, int, float, bool, list, type(None))):
+            out[k] = v
+        elif isinstance(v, tuple):
+            out[k] = list(v)
+        else:
+            out[k] = str(v)
+    return out
+
+
+def montecarlo_main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(prog="flatquat montecarlo",
+                                 description="Seeded Monte Carlo over mass, inertia, initial error and noise.")
+    ap.add_argument("-n", type=int, default=100, help="number of flights")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--scenario", choices=["paper", "figure8"], default="paper")
+    ap.add_argument("--period", type=float, default=6.0)
+    ap.add_argument("--profile", choices=["paper", "crazyflie"], default="crazyflie")
+    ap.add_argument("--motor-lag", type=float, default=None, metavar="S")
+    ap.add_argument("--precision", choices=["float", "double"], default="float")
+    ap.add_argument("--mass-spread", type=float, default=0.2, help="uniform +-fraction of the mass (0.2)")
+    ap.add_argument("--inertia-spread", type=float, default=0.2, help="uniform +-fraction of the inertia")
+    ap.add_argument("--pos-err", type=float, default=0.05, help="initial position error std, m")
+    ap.add_argument("--att-err", type=float, default=0.05, help="initial attitude error std, rad")
+    ap.add_argument("--no-noise", action="store_true")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--plot", metavar="DIR", help="write the histogram PNG into DIR")
+    ap.add_argument("--json", metavar="FILE")
+    a = ap.parse_args(argv)
+    from .montecarlo import MCConfig, run_montecarlo, summary_text
+    cfg = MCConfig(n=a.n, seed=a.seed, scenario=a.scenario, period=a.period, profile=a.profile,
+                   motor_lag=a.motor_lag, precision=a.precision, mass_spread=a.mass_spread,
+                   inertia_spread=a.inertia_spread, pos_err=a.pos_err, att_err=a.att_err,
+                   noise=Noise() if a.no_noise else TYPICAL_NOISE, workers=a.workers)
+    res = run_montecarlo(cfg)
+    print(summary_text(res))
+    if a.json:
+        with open(a.json, "w") as fh:
+            json.dump(res["summary"], fh, indent=1)
+    if a.plot:
+        from .montecarlo import plot_histogram
+        print("wrote " + plot_histogram(res, a.plot))
+    return 0 if res["summary"]["all_finite"] else 1
+
+
+if __name__ == "__main__":   # python -m sim.cli simulate ...
+    cmd, rest = (sys.argv[1], sys.argv[2:]) if len(sys.argv) > 1 else ("simulate", [])
+    sys.exit({"simulate": simulate_main, "montecarlo": montecarlo_main}[cmd](rest))

@@ -1,0 +1,52 @@
+/* flatquat simulation plant in C (host only, double precision): the same model and integrator as sim/plant.py,
+ * for the fast firmware-mode loop (benchmarks, Monte Carlo). tests/test_sim_cloop.py checks it against the
+ * Python plant step by step.
+ *
+ *   m xi_dd   = m g + R(q) e_z T + F_D + F_ext      (29), R from (2), g = [0, 0, -g]
+ *   F_D       = -1/2 rho C_D A |xi_d| xi_d           (30)   (drag_k = 1/2 rho C_D A in kg/m)
+ *   q_dot     = 1/2 q (x) [0, omega]                 (3)
+ *   omega_dot = J^-1 (tau - omega x J omega)         (10)
+ * Optional: per-motor limits through the Crazyflie force-torque allocation, first-order motor lag, pushes.
+ * RK4 in Runge-Kutta-Munthe-Kaas form: the quaternion moves only by q (x) exp(u), so |q| = 1 to rounding.
+ */
+#ifndef FQS_PLANT_H
+#define FQS_PLANT_H
+
+#define FQS_MAX_PUSHES 8
+
+typedef struct {
+    double mass;            /* kg */
+    double J[3];            /* kg m^2, diagonal */
+    double g;               /* m/s^2 */
+    double drag_k;          /* kg/m: F_D = -drag_k |v| v (30); 0 = no drag */
+    int motors;             /* 1: per-motor limits through the allocation */
+    double arm_length;      /* m */
+    double thrust_max;      /* N per motor */
+    double thrust2torque;   /* m */
+    double motor_lag;       /* s, first-order time constant; 0 = none */
+    int n_push;
+    double push_t0[FQS_MAX_PUSHES];      /* s */
+    double push_dur[FQS_MAX_PUSHES];     /* s */
+    double push_f[FQS_MAX_PUSHES][3];    /* N, world frame */
+} fqs_plant_t;
+
+/* z = [p (m), v (m/s), omega (rad/s), applied wrench (N, N m): the lag state]; q unit, scalar first */
+typedef struct {
+    double z[13];
+    double q[4];
+} fqs_state_t;
+
+/* The wrench the motors produce for the command w (identity without motors); returns 1 when a motor left
+ * [0, thrust_max] before clipping. */
+int fqs_saturate(const fqs_plant_t *p, const double w[4], double out[4]);
+
+/* One RK4 step of h seconds with the command w_cmd (N, N m) held. */
+void fqs_plant_step(const fqs_plant_t *p, double t, fqs_state_t *s, const double w_cmd[4], double h);
+
+/* The wrench acting on the body now (lag state, or the saturated command without lag). */
+void fqs_applied_wrench(const fqs_plant_t *p, const fqs_state_t *s, const double w_cmd[4], double out[4]);
+
+void fqs_quat_mul(const double a[4], const double b[4], double out[4]);
+void fqs_quat_exp(const double u[3], double out[4]);
+
+#endif

@@ -1,0 +1,129 @@
+"""Seeded Monte Carlo: plant mass and inertia drawn around the controller's model, initial position and attitude
+error, sensor noise. Flight i draws from numpy's Generator seeded with (seed, i), so any flight can be replayed
+alone and the result does not depend on the number of workers.
+
+Firmware mode; the whole loop runs in C (sim.cloop) when it is available, else in Python (slow)."""
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .params import TYPICAL_NOISE, Noise
+
+
+@dataclass
+class MCConfig:
+    n: int = 100
+    seed: int = 1
+    scenario: str = "paper"
+    period: float = 6.0
+    profile: str = "crazyflie"
+    motor_lag: float | None = None
+    precision: str = "float"
+    mass_spread: float = 0.2        # uniform +-20 % of the mass
+    inertia_spread: float = 0.2     # uniform +-20 % of each principal inertia (one factor)
+    pos_err: float = 0.05           # m, std of the initial position error per axis
+    att_err: float = 0.05           # rad, std of the initial rotation vector per axis
+    noise: Noise = field(default_factory=lambda: TYPICAL_NOISE)
+    workers: int = 2
+    engine: str = "auto"            # auto | c | python
+
+
+def draw(cfg: MCConfig, i: int) -> dict:
+    rng = np.random.default_rng([cfg.seed, i])
+    return {
+        "mass_scale": float(1.0 + cfg.mass_spread * rng.uniform(-1, 1)),
+        "inertia_scale": float(1.0 + cfg.inertia_spread * rng.uniform(-1, 1)),
+        "init_pos_err": tuple(float(x) for x in cfg.pos_err * rng.standard_normal(3)),
+        "init_att_err": tuple(float(x) for x in cfg.att_err * rng.standard_normal(3)),
+        "noise_seed": int(rng.integers(0, 2**31 - 1)),
+    }
+
+
+def _engine(cfg: MCConfig) -> str:
+    if cfg.engine != "auto":
+        return cfg.engine
+    try:
+        from .cloop import available
+        return "c" if available() else "python"
+    except ImportError:
+        return "python"
+
+
+def flight(cfg: MCConfig, i: int, engine: str | None = None) -> dict:
+    from .run import SimOptions, simulate
+    d = draw(cfg, i)
+    o = SimOptions(scenario=cfg.scenario, period=cfg.period, profile=cfg.profile, mode="firmware",
+                   precision=cfg.precision, engine=engine or _engine(cfg), motor_lag=cfg.motor_lag, pushes=False,
+                   noise=cfg.noise, seed=d["noise_seed"], mass_scale=d["mass_scale"],
+                   inertia_scale=d["inertia_scale"], init_pos_err=d["init_pos_err"],
+                   init_att_err=d["init_att_err"])
+    run, m = simulate(o)
+    # score after the initial transient: from 2 s on
+    from .metrics import metrics
+    m2 = metrics(run, window=(min(2.0, run.t[-1]), run.t[-1]))
+    return {"i": i, **d, "rms_pos_err_norm_m": m2["rms_pos_err_norm_m"], "max_pos_err_m": max(m2["max_pos_err_m"]),
+            "max_err_all_m": float(np.max(np.linalg.norm(run.pos_err, axis=1))),
+            "time_saturated_s": m["time_saturated_s"], "finite": m["finite"]}
+
+
+def _worker(args):
+    cfg, lo, hi, engine = args
+    return [flight(cfg, i, engine) for i in range(lo, hi)]
+
+
+def run_montecarlo(cfg: MCConfig) -> dict:
+    engine = _engine(cfg)
+    t0 = time.perf_counter()
+    workers = max(1, min(cfg.workers, cfg.n, os.cpu_count() or 1))
+    edges = np.linspace(0, cfg.n, workers * 4 + 1).astype(int) if cfg.n >= workers * 4 else \
+        np.linspace(0, cfg.n, workers + 1).astype(int)
+    chunks = [(cfg, int(a), int(b), engine) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+    if workers == 1:
+        parts = [_worker(c) for c in chunks]
+    else:
+        with mp.get_context("fork").Pool(workers) as pool:
+            parts = pool.map(_worker, chunks)
+    flights = [f for p in parts for f in p]
+    wall = time.perf_counter() - t0
+    rms = np.array([f["rms_pos_err_norm_m"] for f in flights])
+    mx = np.array([f["max_pos_err_m"] for f in flights])
+    summ = {
+        "n": cfg.n, "seed": cfg.seed, "scenario": cfg.scenario, "profile": cfg.profile, "engine": engine,
+        "workers": workers, "wall_s": wall,
+        "rms_pos_err_norm_m": {"mean": float(rms.mean()), "median": float(np.median(rms)),
+                               "p95": float(np.percentile(rms, 95)), "max": float(rms.max())},
+        "max_pos_err_m": {"mean": float(mx.mean()), "p95": float(np.percentile(mx, 95)), "max": float(mx.max())},
+        "time_saturated_s_mean": float(np.mean([f["time_saturated_s"] for f in flights])),
+        "all_finite": bool(all(f["finite"] for f in flights)),
+        "worst_flight": int(flights[int(np.argmax(rms))]["i"]),
+    }
+    return {"summary": summ, "flights": flights, "cfg": cfg}
+
+
+def summary_text(res: dict) -> str:
+    s = res["summary"]
+    r, m = s["rms_pos_err_norm_m"], s["max_pos_err_m"]
+    return (f"Monte Carlo: {s['n']} flights ({s['scenario']}, {s['profile']} profile, seed {s['seed']}, "
+            f"{s['engine']} engine, {s['workers']} workers) in {s['wall_s']:.2f} s\n"
+            f"  RMS position error (from 2 s): mean {1e3 * r['mean']:.2f} mm, median {1e3 * r['median']:.2f} mm, "
+            f"95th pct {1e3 * r['p95']:.2f} mm, max {1e3 * r['max']:.2f} mm (flight {s['worst_flight']})\n"
+            f"  max position error per flight: mean {1e3 * m['mean']:.2f} mm, 95th pct {1e3 * m['p95']:.2f} mm, "
+            f"max {1e3 * m['max']:.2f} mm\n"
+            f"  time saturated: mean {s['time_saturated_s_mean']:.3f} s; all finite: {s['all_finite']}")
+
+
+def plot_histogram(res: dict, outdir) -> str:
+    from .plots import histogram
+    Path(outdir).mkdir(parents=True, exist_ok=True)
+    s = res["summary"]
+    path = str(Path(outdir) / f"montecarlo_{s['scenario']}_{s['profile']}.png")
+    rms = 1e3 * np.array([f["rms_pos_err_norm_m"] for f in res["flights"]])
+    histogram(rms, path, "RMS position error from 2 s (mm)",
+              f"Monte Carlo, {s['n']} flights, seed {s['seed']} ({s['profile']})")
+    return path

@@ -1,0 +1,125 @@
+"""One simulation from options: builds the trajectory, the plant, the controller and runs the chosen loop.
+
+Used by the CLI (`flatquat simulate`), the studies, the Monte Carlo and the tests."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .loop import Run, simulate_continuous, simulate_firmware
+from .metrics import metrics
+from .params import Noise, PlantParams, Push, paper_pushes, plant_profile
+from .plant import Plant
+from .trajectory import Trajectory, make_trajectory
+
+
+@dataclass
+class SimOptions:
+    scenario: str = "paper"              # paper | figure8
+    period: float = 6.0                  # s, figure-eight period
+    trajectory: str | None = None        # Crazyflie 33-column CSV (overrides scenario)
+    profile: str = "paper"               # paper | crazyflie
+    mode: str | None = None              # continuous | firmware (default: continuous for paper, firmware else)
+    precision: str = "float"             # float | double (C core build)
+    controller: str = "c"                # c | python
+    engine: str = "python"               # python | c (firmware mode only: the whole loop in C)
+    motor_lag: float | None = None       # s (default: 0 for paper, 0 for crazyflie unless given)
+    motors: bool | None = None           # per-motor limits (default: profile's)
+    drag: bool = True
+    drag_feedforward: bool = False
+    pushes: bool | None = None           # default: on for the paper scenario
+    rate_source: str = "analytic"
+    att_rate_hz: float = 500.0           # firmware mode
+    pos_rate_hz: float = 100.0           # firmware mode
+    h: float = 0.01                      # s, continuous-mode step
+    dt: float = 0.001                    # s, firmware-mode plant step
+    noise: Noise | None = None
+    seed: int = 0
+    mass_scale: float = 1.0              # plant / controller model
+    inertia_scale: float = 1.0           # plant / controller model
+    init_pos_err: tuple = (0.0, 0.0, 0.0)     # m, initial position minus reference
+    init_att_err: tuple = (0.0, 0.0, 0.0)     # rad, initial rotation vector
+    init_rate: tuple = (0.0, 0.0, 0.0)        # rad/s
+    t_end: float | None = None
+    extra: dict = field(default_factory=dict)
+
+    def resolved_mode(self) -> str:
+        return self.mode or ("continuous" if self.profile == "paper" else "firmware")
+
+
+def build_trajectory(o: SimOptions) -> Trajectory:
+    return make_trajectory(o.scenario, o.period, o.trajectory)
+
+
+def build_plant(o: SimOptions) -> PlantParams:
+    kw = {"drag": o.drag}
+    if o.motors is not None:
+        kw["motors"] = o.motors
+    if o.motor_lag is not None:
+        kw["motor_lag"] = o.motor_lag
+    p = plant_profile(o.profile, **kw)
+    return p.replace(mass=p.mass * o.mass_scale, J=tuple(np.asarray(p.J) * o.inertia_scale))
+
+
+def build_pushes(o: SimOptions, p: PlantParams) -> list[Push]:
+    on = (o.scenario == "paper" and not o.trajectory) if o.pushes is None else o.pushes
+    return paper_pushes(plant_profile(o.profile).mass) if on else []
+
+
+def build_controller(o: SimOptions):
+    """The controller with the *nominal* model of the profile (the plant may be scaled)."""
+    nominal = plant_profile(o.profile)
+    if o.controller == "python":
+        from .reference import ControllerConfig, ReferenceController
+        cfg = ControllerConfig.from_plant(nominal, rate_source=o.rate_source,
+                                          dt_pos=1.0 / o.pos_rate_hz, dt_att=1.0 / o.att_rate_hz)
+        if o.profile != "paper":
+            from .core import crazyflie_gains
+            for k, v in crazyflie_gains().items():
+                setattr(cfg, k, v)
+        if o.drag_feedforward:
+            cfg.k_drag_ff = nominal.drag_k / nominal.mass
+        return ReferenceController(cfg)
+    from .core import CoreController
+    return CoreController(profile=o.profile, precision=o.precision, rate_source=o.rate_source,
+                          drag_feedforward=o.drag_feedforward, att_rate_hz=o.att_rate_hz,
+                          pos_rate_hz=o.pos_rate_hz, model=nominal)
+
+
+def initial_state(o: SimOptions, plant: Plant, traj: Trajectory):
+    from .plant import quat_exp
+    r = traj.sample(0.0)
+    pos = r.pos[0] + np.asarray(o.init_pos_err)
+    z, q = plant.initial_state(pos, vel=r.vel[0], q=quat_exp(tuple(o.init_att_err)), omega=o.init_rate)
+    return z, q
+
+
+def simulate(o: SimOptions) -> tuple[Run, dict]:
+    traj = build_trajectory(o)
+    pp = build_plant(o)
+    pushes = build_pushes(o, pp)
+    plant = Plant(pp, pushes)
+    z0, q0 = initial_state(o, plant, traj)
+    mode = o.resolved_mode()
+    if mode == "continuous":
+        ctrl = build_controller(o)
+        run = simulate_continuous(plant, ctrl, traj, h=o.h, t_end=o.t_end, z0=z0, q0=q0)
+    elif mode == "firmware":
+        if o.engine == "c":
+            from .cloop import simulate_firmware_c
+            run = simulate_firmware_c(o, traj, pp, pushes, z0, q0)
+        else:
+            ctrl = build_controller(o)
+            rng = np.random.default_rng(o.seed)
+            run = simulate_firmware(plant, ctrl, traj, dt=o.dt, t_end=o.t_end, noise=o.noise, rng=rng,
+                                    z0=z0, q0=q0)
+    else:
+        raise ValueError(f"unknown mode {mode!r}")
+    m = metrics(run, window=traj.score_window if o.t_end is None else None, pushes=pushes)
+    m.update(scenario=traj.name, profile=o.profile, mode=mode, controller=o.controller,
+             precision=o.precision if o.controller == "c" else "double(python)", drag=o.drag,
+             drag_feedforward=o.drag_feedforward, motor_lag_s=pp.motor_lag, motors=pp.motors,
+             rate_source=o.rate_source)
+    run.info.update(pushes=pushes, traj=traj, plant=pp)
+    return run, m
