@@ -174,3 +174,51 @@ def parse_results(stdout: str) -> tuple[list[Result], int]:
 
 def env_requires_tools() -> bool:
     return os.environ.get("FLATQUAT_REQUIRE_TOOLS", "") == "1"
+
+
+@dataclass
+class Sizes:
+    text: int      # code and read-only data (flash)
+    data: int      # initialised data (flash and RAM)
+    bss: int       # zeroed data (RAM)
+
+    @property
+    def flash(self) -> int:
+        return self.text + self.data
+
+    @property
+    def ram(self) -> int:
+        return self.data + self.bss
+
+
+def object_sizes(objs: list[Path]) -> dict[str, Sizes]:
+    """arm-none-eabi-size (Berkeley format) of each object."""
+    out = _run([tool("size"), *map(str, objs)])
+    res = {}
+    for line in out.splitlines()[1:]:
+        parts = line.split()
+        if len(parts) >= 6:
+            res[Path(parts[5]).name] = Sizes(int(parts[0]), int(parts[1]), int(parts[2]))
+    return res
+
+
+def linked_sizes(objs: list[Path], entry_points: list[str], build_dir: Path, name: str = "size_probe") -> Sizes:
+    """Flash and RAM of the objects linked alone with everything they pull in from libm/libc/libgcc: only the
+    entry points are kept as roots (--gc-sections), no harness, no startup."""
+    elf = Path(build_dir) / f"{name}.elf"
+    cmd = [tool("gcc"), *ARM_CFLAGS, f"-T{TARGET / 'stm32f405.ld'}", *ARM_LDFLAGS, f"-Wl,-e,{entry_points[0]}",
+           *[f"-Wl,-u,{e}" for e in entry_points], *map(str, objs), "-lm", "-o", str(elf)]
+    _run(cmd, cwd=build_dir)
+    out = _run([tool("size"), "-A", str(elf)])
+    sec = {}
+    for line in out.splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[0].startswith("."):
+            sec[parts[0]] = int(parts[1])
+    return Sizes(text=sec.get(".text", 0) + sec.get(".ARM.exidx", 0) + sec.get(".isr_vector", 0),
+                 data=sec.get(".data", 0), bss=sec.get(".bss", 0))
+
+
+def undefined_symbols(objs: list[Path]) -> set[str]:
+    out = _run([tool("nm"), "-u", *map(str, objs)])
+    return {line.split()[-1] for line in out.splitlines() if line.strip() and not line.endswith(":")}

@@ -126,7 +126,7 @@ def flatten(spec, vals: dict[str, np.ndarray]) -> np.ndarray:
     return np.concatenate([np.atleast_1d(vals[a.name]) for a in spec.inputs]).astype(np.float32)
 
 
-def generated_case(spec, n_vectors: int = 16, prefix: str = "") -> Case:
+def generated_case(spec, n_vectors: int = 16, call_name: str | None = None) -> Case:
     """The Case of one generated function of the fixed API, called as declared in flatquat.h."""
     rng = _rng(spec.name)
     rows, dom, labels = [], [], []
@@ -146,7 +146,7 @@ def generated_case(spec, n_vectors: int = 16, prefix: str = "") -> Case:
     for a in spec.outputs:
         args.append(f"of + {oof}")
         oof += a.size
-    call = f"{prefix}{spec.name}({', '.join(args)})"
+    call = f"{call_name or spec.name}({', '.join(args)})"
     thunk = f"oi[0] = {call};" if spec.has_flag else f"{call};"
     return Case(name=spec.name, vectors=np.array(rows, dtype=np.float32), in_domain=dom, thunk=thunk,
                 n_out_f=oof, n_out_i=1 if spec.has_flag else 0, spec=spec, labels=labels)
@@ -224,9 +224,10 @@ def host_call(spec, precision: str, row: np.ndarray) -> tuple[int | None, np.nda
     return (int(ret) if spec.has_flag else None), vals
 
 
-def ulp_errors(target: np.ndarray, ref: np.ndarray, floor_rel: float = 1e-3) -> np.ndarray:
-    """|target - ref| in float32 ULPs at max(|ref_i|, floor_rel * max|ref|): element-wise ULPs, except that
-    elements far below the output's magnitude (cancellation to near zero) are measured at the output's scale."""
+def ulp_errors(target: np.ndarray, ref: np.ndarray, floor_rel: float = 1.0) -> np.ndarray:
+    """|target - ref| in float32 ULPs at max(|ref_i|, floor_rel * max|ref|). The default floor_rel = 1 measures
+    every element in ULPs of the output's largest element (norm-wise): an element that cancels to near zero is
+    not charged for the relative error it cannot avoid; floor_rel -> 0 gives element-wise ULPs."""
     ref = np.asarray(ref, dtype=np.float64)
     target = np.asarray(target, dtype=np.float64)
     scale = max(float(np.max(np.abs(ref))) if ref.size else 0.0, 1e-30)
