@@ -63,11 +63,34 @@ def body(f: ca.Function, in_names: list[str], in_scalar: list[bool]) -> tuple[li
     """C statements computing every output of `f` into temporaries.
 
     Returns (lines, outputs) with outputs[i][nz] = the C expression (a temporary or a literal) of that element.
+    Shared reciprocals: CasADi folds x * (1/y) into x / y, so a jet-heavy graph divides by the same y many
+    times; on a Cortex-M4 VDIV.F32 takes 14 cycles against 1 for VMUL.F32. Where a denominator is used twice or
+    more, its reciprocal is computed once and the divisions become multiplications (one more instruction,
+    13 cycles less per further division).
     """
+    divisions: dict[str, int] = {}
+    _walk(f, in_names, in_scalar, divisions, None)
+    return _walk(f, in_names, in_scalar, None, {d for d, n in divisions.items() if n >= 2})
+
+
+def _walk(f, in_names, in_scalar, count, shared):
     lines: list[str] = []
     work: dict[int, str] = {}
     outputs: dict[int, dict[int, str]] = {}
+    recip: dict[str, str] = {}
     tmp = 0
+
+    def over(den: str) -> str | None:
+        if count is not None:
+            count[den] = count.get(den, 0) + 1
+            return None
+        if den not in shared:
+            return None
+        if den not in recip:
+            recip[den] = f"r_{den}"
+            lines.append(f"  const fq_real r_{den} = FQ_C(1.0) / {den};")
+        return recip[den]
+
     for k in range(f.n_instructions()):
         op = f.instruction_id(k)
         ins = f.instruction_input(k)
@@ -77,15 +100,20 @@ def body(f: ca.Function, in_names: list[str], in_scalar: list[bool]) -> tuple[li
             continue
         if op == ca.OP_INPUT:
             i, nz = ins
-            expr = in_names[i] if in_scalar[i] else f"{in_names[i]}[{nz}]"
-            work[outs[0]] = expr if in_scalar[i] else _new(lines, expr, tmp)
-            if not in_scalar[i]:
+            if in_scalar[i]:
+                work[outs[0]] = in_names[i]
+            else:
+                work[outs[0]] = _new(lines, f"{in_names[i]}[{nz}]", tmp)
                 tmp += 1
             continue
         if op == ca.OP_CONST:
             work[outs[0]] = literal(f.instruction_constant(k))
             continue
-        if op in _BIN:
+        if op == ca.OP_DIV and (r := over(work[ins[1]])):
+            expr = f"({work[ins[0]]} * {r})"
+        elif op == ca.OP_INV and (r := over(work[ins[0]])):
+            expr = r
+        elif op in _BIN:
             expr = _BIN[op].format(a=work[ins[0]], b=work[ins[1]])
         elif op in _UN:
             expr = _UN[op].format(a=work[ins[0]])

@@ -18,6 +18,9 @@ from .registry import CONSTANTS, FLAGS, REGISTRY, Spec
 from .sympy2casadi import to_casadi
 
 
+FLAG_NAMES = tuple((val, name) for name, val, _ in FLAGS)
+
+
 def versions() -> str:
     return f"sympy {version('sympy')}, casadi {version('casadi')}, cffi {version('cffi')}"
 
@@ -40,12 +43,13 @@ class Generated:
 
 
 def casadi_function(spec: Spec) -> ca.Function:
-    ex = spec.expressions()
+    """The SX function of the spec's runtime program: its outputs, then (lhs, rhs) of each flag condition."""
+    ex, prog = spec.program()
     syms = spec.symbols()
     outs = [(o.name, list(ex[o.name])) for o in spec.outputs]
-    if spec.has_flag:
-        outs.append(("flag", [ex["flag"]]))
-    return to_casadi(spec.name, [(a.name, syms[a.name]) for a in spec.inputs], outs)
+    for k, (_, lhs, rhs) in enumerate(ex.get("flag", [])):
+        outs.append((f"flag{k}", [lhs, rhs]))
+    return to_casadi(spec.name, [(a.name, syms[a.name]) for a in spec.inputs], outs, prog.steps)
 
 
 def c_signature(spec: Spec) -> str:
@@ -74,11 +78,16 @@ def c_source(spec: Spec, f: ca.Function) -> tuple[str, int]:
     if not spec.has_flag:
         out += ["  " + s for s in stores]
     else:
-        flag = outputs[len(spec.outputs)][0]
+        ex, _ = spec.program()
+        bits = dict(FLAG_NAMES)
         every = " + ".join(v for o in spec.outputs for v in vals[o.name])
         fallback = [_store(o, i, emit_c.literal(v)) for o in spec.outputs for i, v in enumerate(spec.fallback[o.name])]
+        out.append("  int flag = 0;")
+        for k, (b, _, _) in enumerate(ex["flag"]):
+            cond = outputs[len(spec.outputs) + k]
+            lhs, rhs = cond.get(0, "FQ_C(0.0)"), cond.get(1, "FQ_C(0.0)")
+            out += [f"  if ({lhs} < {rhs}) {{", f"    flag |= {bits[b]};", "  }"]
         out += [
-            f"  int flag = (int){flag};",
             "  if (flag == 0) {",
             "    /* NaN or Inf in any output makes this sum times zero NaN (no -ffast-math: the compiler keeps it);",
             "       inside the domain that can only come from a non-finite input. */",

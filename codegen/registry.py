@@ -12,6 +12,7 @@ from typing import Callable
 import sympy as sp
 
 from symbolic import control, dynamics, flat, quaternion
+from symbolic.program import Program, recording
 
 
 @dataclass(frozen=True)
@@ -35,7 +36,7 @@ class Spec:
     source: str                 # symbolic module function(s) it is derived from
     inputs: tuple[Arg, ...]
     outputs: tuple[Arg, ...]
-    build: Callable[..., dict]  # build(**{arg name: [symbols]}) -> {output name: [exprs], "flag": expr?}
+    build: Callable[..., dict]  # build(**{arg name: symbols}) -> {output name: [exprs], "flag": [(bit, lhs, rhs)]}
     fallback: dict = field(default_factory=dict)   # output name -> values written when flag != 0
     flag_doc: str = ""
 
@@ -46,9 +47,24 @@ class Spec:
     def symbols(self) -> dict[str, list[sp.Symbol]]:
         return {a.name: a.symbols() for a in self.inputs}
 
-    def expressions(self) -> dict:
+    def program(self) -> tuple[dict, Program]:
+        """The runtime form: outputs in terms of the recorded intermediates of the returned Program."""
         syms = self.symbols()
-        return self.build(**{k: (v[0] if a.scalar else sp.Matrix(v)) for (k, v), a in zip(syms.items(), self.inputs)})
+        prog = Program(f"_{self.name[3:]}_")
+        with recording(prog):
+            ex = self.build(**{k: (v[0] if a.scalar else sp.Matrix(v)) for (k, v), a in zip(syms.items(), self.inputs)})
+        return ex, prog
+
+    def expressions(self) -> dict:
+        """Plain SymPy expressions of every output (and flag condition) in the input symbols."""
+        ex, prog = self.program()
+        out = {}
+        for k, v in ex.items():
+            if k == "flag":
+                out[k] = [(b, prog.expand(lhs), prog.expand(rhs)) for b, lhs, rhs in v]
+            else:
+                out[k] = [prog.expand(e) for e in v]
+        return out
 
 
 def _mat_entries(M) -> list:
@@ -88,12 +104,19 @@ def _quat_mul(p, q):
 
 def _flat_map(acc, q3, mass, g):
     fm = flat.flat_map(acc, q3, g, mass)
-    return {"q": list(fm.q), "thrust": [fm.thrust], "flag": flat.domain_flags(acc, q3, g)}
+    return {"q": list(fm.q), "thrust": [fm.thrust], "flag": flat.domain_conditions(acc, q3, g)}
 
 
 def _flat_map_rates(acc, acc_dot, acc_ddot, q3, q3_dot, q3_ddot, g):
     d1, d2 = flat.flat_map_rates(acc, acc_dot, acc_ddot, q3, q3_dot, q3_ddot, g)
-    return {"qv_dot": list(d1), "qv_ddot": list(d2), "flag": flat.domain_flags(acc, q3, g)}
+    return {"qv_dot": list(d1), "qv_ddot": list(d2), "flag": flat.domain_conditions(acc, q3, g)}
+
+
+def _flat_map_full(acc, acc_dot, acc_ddot, q3, q3_dot, q3_ddot, mass, g):
+    fm = flat.flat_map(acc, q3, g, mass)
+    d1, d2 = flat.flat_map_rates(acc, acc_dot, acc_ddot, q3, q3_dot, q3_ddot, g)
+    return {"q": list(fm.q), "thrust": [fm.thrust], "qv_dot": list(d1), "qv_ddot": list(d2),
+            "flag": flat.domain_conditions(acc, q3, g)}
 
 
 def _position_law(pos_err, vel_err, int_err, acc_ref, kp, kd, ki):
@@ -106,8 +129,8 @@ def _drag_accel(vel, k_drag):
 
 def _ctc_torque(qv, omega, qv_ref, qv_ref_dot, qv_ref_ddot, int_err, kp, kd, ki, J):
     tau = control.ctc_torque(qv, omega, qv_ref, qv_ref_dot, qv_ref_ddot, int_err, kp, kd, ki, J)
-    r = 1 - (qv[0] ** 2 + qv[1] ** 2 + qv[2] ** 2)
-    return {"tau": list(tau), "flag": flat.bit(flat.FLAG_QV_NORM, r < flat.Q0_MIN_SQ)}
+    r = 1 - (qv[0] * qv[0] + qv[1] * qv[1] + qv[2] * qv[2])
+    return {"tau": list(tau), "flag": [(flat.FLAG_QV_NORM, r, flat.Q0_MIN_SQ)]}
 
 
 V3 = "3-vector"
@@ -145,6 +168,16 @@ REGISTRY: tuple[Spec, ...] = (
           Arg("g", 1, "m/s^2", True)),
          (Arg("qv_dot", 3, "1/s"), Arg("qv_ddot", 3, "1/s^2")),
          _flat_map_rates, fallback={"qv_dot": [0, 0, 0], "qv_ddot": [0, 0, 0]}, flag_doc=FLAT_FLAGS),
+    Spec("fq_flat_map_full",
+         "fq_flat_map and fq_flat_map_rates in one call, sharing every intermediate (what the core runs).",
+         "(16)-(17), (A.3)-(A.8) and their time derivatives", "symbolic.flat.flat_map, symbolic.flat.flat_map_rates",
+         (Arg("acc", 3, "m/s^2"), Arg("acc_dot", 3, "m/s^3"), Arg("acc_ddot", 3, "m/s^4"),
+          Arg("q3", 1, "", True), Arg("q3_dot", 1, "1/s", True), Arg("q3_ddot", 1, "1/s^2", True),
+          Arg("mass", 1, "kg", True), Arg("g", 1, "m/s^2", True)),
+         (Arg("q", 4, "reference quaternion, q0 >= 0"), Arg("thrust", 1, "N", True),
+          Arg("qv_dot", 3, "1/s"), Arg("qv_ddot", 3, "1/s^2")),
+         _flat_map_full, fallback={"q": [1, 0, 0, 0], "thrust": [0], "qv_dot": [0, 0, 0], "qv_ddot": [0, 0, 0]},
+         flag_doc=FLAT_FLAGS),
     Spec("fq_position_law", "Commanded acceleration of the PID position law; err = ref - actual.", "(20)",
          "symbolic.control.position_law",
          (Arg("pos_err", 3, "m"), Arg("vel_err", 3, "m/s"), Arg("int_err", 3, "m s"),

@@ -129,10 +129,12 @@ class _Converter:
         raise NotImplementedError(f"no CasADi conversion for {type(e).__name__}: {e}")
 
 
-def to_casadi(name: str, inputs: list[tuple[str, list]], outputs: list[tuple[str, list]]) -> ca.Function:
+def to_casadi(name: str, inputs: list[tuple[str, list]], outputs: list[tuple[str, list]],
+              steps: list | tuple = ()) -> ca.Function:
     """Build `ca.Function(name, ...)` from SymPy.
 
-    inputs: [(arg name, [sympy Symbol, ...])]; outputs: [(result name, [sympy expr, ...])].
+    inputs: [(arg name, [sympy Symbol, ...])]; outputs: [(result name, [sympy expr, ...])]; steps: the
+    assignments [(Symbol, expr)] of a symbolic.program.Program the outputs refer to, converted in order.
     """
     sx_in = []
     symmap = {}
@@ -144,6 +146,8 @@ def to_casadi(name: str, inputs: list[tuple[str, list]], outputs: list[tuple[str
     flat = [sp.sympify(e) for _, exprs in outputs for e in exprs]
     repl, reduced = sp.cse(flat, symbols=sp.numbered_symbols("_cse"), order="canonical")
     conv = _Converter(symmap)
+    for s, e in steps:
+        conv.memo[s] = conv(e)
     for s, e in repl:
         conv.memo[s] = conv(e)
     sx_flat = [conv(e) for e in reduced]

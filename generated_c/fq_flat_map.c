@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT. Regenerate with `make codegen`.
  * Generator: flatquat codegen (codegen/generate.py), sympy 1.14.0, casadi 3.8.2, cffi 2.1.1.
- * Implements (16)-(17), (A.3), (A.5), (A.7), (A.8a) from symbolic.flat.flat_map, symbolic.flat.domain_flags. Operations: 49.
+ * Implements (16)-(17), (A.3), (A.5), (A.7), (A.8a) from symbolic.flat.flat_map, symbolic.flat.domain_flags. Operations: 29.
  */
 
 #include "flatquat.h"
@@ -29,38 +29,28 @@ int fq_flat_map(const fq_real acc[3], fq_real q3, fq_real mass, fq_real g, fq_re
   const fq_real t18 = (t16 * t9);
   const fq_real t19 = (t17 - t18);
   const fq_real t20 = (t4 + t12);
-  const fq_real t21 = (t19 / t20);
+  const fq_real r_t20 = FQ_C(1.0) / t20;
+  const fq_real t21 = (t19 * r_t20);
   const fq_real t22 = (t16 * t6);
   const fq_real t23 = (t9 * q3);
   const fq_real t24 = (t22 + t23);
-  const fq_real t25 = (t24 / t20);
-  const fq_real t26 = (t12 * mass);
-  const fq_real t27 = ((t11 < FQ_C(1e-06)) ? FQ_C(1.0) : FQ_C(0.0));
-  const fq_real t28 = ((t27 != FQ_C(0.0)) ? FQ_C(1.0) : FQ_C(0.0));
-  const fq_real t29 = ((FQ_C(1e-06) <= t11) ? FQ_C(1.0) : FQ_C(0.0));
-  const fq_real t30 = (FQ_C(1000000.0) * t12);
-  const fq_real t31 = (FQ_C(1000000.0) * t3);
-  const fq_real t32 = (t30 + t31);
-  const fq_real t33 = (FQ_C(1000000.0) * g);
-  const fq_real t34 = (t32 + t33);
-  const fq_real t35 = ((t34 < t12) ? FQ_C(1.0) : FQ_C(0.0));
-  const fq_real t36 = (((t29 != FQ_C(0.0)) && (t35 != FQ_C(0.0))) ? FQ_C(1.0) : FQ_C(0.0));
-  const fq_real t37 = ((t36 != FQ_C(0.0)) ? FQ_C(2.0) : FQ_C(0.0));
-  const fq_real t38 = (t28 + t37);
-  const fq_real t39 = ((t36 == FQ_C(0.0)) ? FQ_C(1.0) : FQ_C(0.0));
-  const fq_real t40 = (((t29 != FQ_C(0.0)) && (t39 != FQ_C(0.0))) ? FQ_C(1.0) : FQ_C(0.0));
-  const fq_real t41 = (FQ_C(500000.0) * t12);
-  const fq_real t42 = (FQ_C(500000.0) * t3);
-  const fq_real t43 = (t41 + t42);
-  const fq_real t44 = (FQ_C(500000.0) * g);
-  const fq_real t45 = (t43 + t44);
-  const fq_real t46 = (t0 * t30);
-  const fq_real t47 = (t45 - t46);
-  const fq_real t48 = ((t47 < t12) ? FQ_C(1.0) : FQ_C(0.0));
-  const fq_real t49 = (((t40 != FQ_C(0.0)) && (t48 != FQ_C(0.0))) ? FQ_C(1.0) : FQ_C(0.0));
-  const fq_real t50 = ((t49 != FQ_C(0.0)) ? FQ_C(4.0) : FQ_C(0.0));
-  const fq_real t51 = (t38 + t50);
-  int flag = (int)t51;
+  const fq_real t25 = (t24 * r_t20);
+  const fq_real t26 = (mass * t12);
+  const fq_real t27 = (t12 + t4);
+  const fq_real t28 = (FQ_C(1e-06) * t12);
+  const fq_real t29 = (FQ_C(1e-06) + t0);
+  const fq_real t30 = (t12 * t29);
+  const fq_real t31 = (t30 + t30);
+  int flag = 0;
+  if (t11 < FQ_C(1e-06)) {
+    flag |= FQ_FLAG_FREEFALL;
+  }
+  if (t27 < t28) {
+    flag |= FQ_FLAG_DOWNWARD;
+  }
+  if (t27 < t31) {
+    flag |= FQ_FLAG_Q3;
+  }
   if (flag == 0) {
     /* NaN or Inf in any output makes this sum times zero NaN (no -ffast-math: the compiler keeps it);
        inside the domain that can only come from a non-finite input. */

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from .program import let
 from .quaternion import Q, Q_inv, dq_term, dq_term_from_rate, q0_of
 
 
@@ -45,15 +46,22 @@ def ctc_torque_literal(qv, omega, qv_ref, qv_ref_dot, qv_ref_ddot, int_err, kp, 
 def ctc_torque(qv, omega, qv_ref, qv_ref_dot, qv_ref_ddot, int_err, kp, kd, ki, J, q0=None) -> sp.Matrix:
     """(26)-(27) in the form the target runs, equal to `ctc_torque_literal` (proven in the tests):
     with qv_dot = Q^-1 omega = 1/2 (q0 omega + qv x omega), Q qv_dot = omega and
-    D_q[Q qv_dot] qv_dot = qv |omega|^2 / (2 q0), so
-    tau = J (Q tau' + qv |omega|^2 / (2 q0)) + omega x (J omega),
-    with Q tau' = 2 (q0 tau' + qv (qv . tau') / q0 - qv x tau') (the closed form of (4)-(6)).
+    D_q[Q qv_dot] qv_dot = qv |omega|^2 / (2 q0), and Q tau' = 2 (q0 tau' + qv (qv . tau') / q0 - qv x tau')
+    (the closed form of (4)-(6)), so
+        tau = 2 J (q0 tau' - qv x tau' + qv ((qv . tau') + |omega|^2 / 4) / q0) + omega x (J omega),
+    with omega x (J omega) = [(Jz - Jy) wy wz, (Jx - Jz) wz wx, (Jy - Jx) wx wy]. One square root, one
+    division. Intermediates go through `let` (see symbolic.program), fixing the evaluation order.
     """
     if q0 is None:
-        q0 = q0_of(qv)
-    qv_dot = Q_inv(qv, q0) * omega
-    tp = ctc_corrective(qv, qv_dot, qv_ref, qv_ref_dot, qv_ref_ddot, int_err, kp, kd, ki)
-    inv_q0 = 1 / q0
-    Qtp = 2 * (q0 * tp + qv * (qv.dot(tp) * inv_q0) - qv.cross(tp))
-    acc = Qtp + dq_term_from_rate(qv, omega, q0)
-    return _diag(J, acc) + omega.cross(_diag(J, omega))
+        q0 = let(sp.sqrt(let(1 - let(qv.dot(qv)))))                             # (6)
+    hq0 = let(q0 / 2)
+    cw = qv.cross(omega)
+    qv_dot = sp.Matrix([let(hq0 * omega[i] + cw[i] / 2) for i in range(3)])     # Q^-1 omega
+    tp = sp.Matrix([let(t) for t in ctc_corrective(qv, qv_dot, qv_ref, qv_ref_dot, qv_ref_ddot, int_err,
+                                                     kp, kd, ki)])              # (27)
+    k = let((let(qv.dot(tp)) + let(omega.dot(omega)) / 4) / q0)
+    ct = qv.cross(tp)
+    half_acc = [let(q0 * tp[i] - ct[i] + qv[i] * k) for i in range(3)]          # (Q tau' + D_q term) / 2
+    wx, wy, wz = omega
+    gyro = [(J[2] - J[1]) * wy * wz, (J[0] - J[2]) * wz * wx, (J[1] - J[0]) * wx * wy]   # omega x J omega
+    return sp.Matrix([let(2 * J[i] * half_acc[i] + gyro[i]) for i in range(3)])       # (26)

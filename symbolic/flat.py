@@ -18,9 +18,11 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from .program import let
+
 # Flag bits returned by the generated functions (rendered into generated_c/flatquat.h from here).
 FLAG_FREEFALL = 1      # |a|^2 < A_MIN_SQ
-FLAG_DOWNWARD = 2      # a within DOWN_EPS of straight down: 1 + (zdd+g)/|a| < DOWN_EPS
+FLAG_DOWNWARD = 2      # a (within DOWN_EPS of) straight down: 1 + (zdd+g)/|a| < DOWN_EPS
 FLAG_Q3 = 4            # q3 infeasible for this thrust direction: q0_r^2 < Q0_MIN_SQ
 FLAG_QV_NORM = 8       # |qv| too close to (or beyond) 1: q0^2 = 1 - |qv|^2 < Q0_MIN_SQ
 FLAG_NONFINITE = 16    # an output was not finite (a non-finite input); set by the C wrapper
@@ -45,15 +47,19 @@ class FlatMap:
 
 
 def _flat_core(ax, ay, az, q3, g, sqrt):
-    """(A.3), (A.5), (A.7) over any algebra with +, -, *, / and `sqrt` (SymPy expressions or `Jet`s)."""
-    w = az + g                                   # zdd + g
-    n = sqrt(ax * ax + ay * ay + w * w)          # |a| = T/m, (A.3)
-    q0 = sqrt(w / n - 2 * q3 * q3 + 1) * (1 / sp.sqrt(2))   # (A.5)
+    """(A.3), (A.5), (A.7) over any algebra with +, -, *, / and `sqrt` (SymPy expressions or `Jet`s).
+
+    Every intermediate goes through `let` (a no-op unless a `Program` is recording): the evaluation order here
+    is the one the generated C follows.
+    """
+    w = let(az + g)                                        # zdd + g
+    n = sqrt(let(ax * ax + ay * ay + w * w))               # |a| = T/m, (A.3)
+    q0 = let(sqrt(let(w / n - 2 * (q3 * q3) + 1)) * (1 / sp.sqrt(2)))   # (A.5)
     # (A.7): [q1, q2] = m/(2T) / (q0^2 + q3^2) [[q3, -q0], [q0, q3]] [xdd, ydd]; by (A.4)
     # 2 T/m (q0^2 + q3^2) = |a| + zdd + g, the denominator of (A.8a).
-    inv_den = 1 / (w + n)
-    q1 = (q3 * ax - q0 * ay) * inv_den           # (A.8a)
-    q2 = (q0 * ax + q3 * ay) * inv_den           # from (A.7); the paper does not write it out
+    inv_den = let(1 / let(w + n))
+    q1 = let((q3 * ax - q0 * ay) * inv_den)                # (A.8a)
+    q2 = let((q0 * ax + q3 * ay) * inv_den)                # from (A.7); the paper does not write it out
     return q0, q1, q2, n
 
 
@@ -68,17 +74,33 @@ def bit(value: int, cond) -> sp.Expr:
     return sp.Piecewise((value, cond), (0, True))
 
 
-def domain_flags(acc, q3, g) -> sp.Expr:
-    """The flag word of the flat maps: 0 inside the domain (see the module docstring)."""
+def domain_conditions(acc, q3, g) -> list[tuple[int, sp.Expr, sp.Expr]]:
+    """The domain of the flat maps as flag bits: [(bit, lhs, rhs)], the bit is set when lhs < rhs.
+
+    Several bits may be set at once (straight down leaves no feasible q3 either). Each test is one comparison
+    of quantities the maps compute anyway, without a division:
+      FLAG_FREEFALL  |a|^2 < A_MIN_SQ
+      FLAG_DOWNWARD  zdd + g + |a| < DOWN_EPS |a|               (1 + cos(a, e_z) < DOWN_EPS)
+      FLAG_Q3        zdd + g + |a| < 2 |a| (q3^2 + Q0_MIN_SQ)    (2 q0_r^2 = 1 + (zdd+g)/|a| - 2 q3^2, (A.5))
+    """
     ax, ay, az = acc
-    w = az + g
-    n2 = ax**2 + ay**2 + w**2
-    n = sp.sqrt(n2)
-    freefall = n2 < A_MIN_SQ
-    downward = sp.And(sp.Not(freefall), w + n < DOWN_EPS * n)
-    # 2 q0^2 = 1 + w/n - 2 q3^2 (A.5); multiplied by n > 0 to avoid a division
-    q3_bad = sp.And(sp.Not(freefall), sp.Not(downward), n + w - 2 * q3**2 * n < 2 * Q0_MIN_SQ * n)
-    return bit(FLAG_FREEFALL, freefall) + bit(FLAG_DOWNWARD, downward) + bit(FLAG_Q3, q3_bad)
+    w = let(az + g)
+    n2 = let(ax * ax + ay * ay + w * w)
+    n = let(sp.sqrt(n2))
+    wn = let(w + n)
+    return [(FLAG_FREEFALL, n2, A_MIN_SQ),
+            (FLAG_DOWNWARD, wn, DOWN_EPS * n),
+            (FLAG_Q3, wn, 2 * n * (q3 * q3 + Q0_MIN_SQ))]
+
+
+def flag_value(conditions) -> sp.Expr:
+    """The flag word of a list of (bit, lhs, rhs) conditions, as an expression."""
+    return sum((bit(b, lhs < rhs) for b, lhs, rhs in conditions), sp.Integer(0))
+
+
+def domain_flags(acc, q3, g) -> sp.Expr:
+    """The flag word of the flat maps: 0 inside the domain (see `domain_conditions`)."""
+    return flag_value(domain_conditions(acc, q3, g))
 
 
 class Jet:
@@ -91,7 +113,7 @@ class Jet:
     __slots__ = ("v", "d", "dd")
 
     def __init__(self, v, d=0, dd=0):
-        self.v, self.d, self.dd = v, d, dd
+        self.v, self.d, self.dd = let(v), let(d), let(dd)
 
     @staticmethod
     def lift(x) -> "Jet":
@@ -115,6 +137,8 @@ class Jet:
     def __mul__(self, o):
         if not isinstance(o, Jet):
             return Jet(self.v * o, self.d * o, self.dd * o)
+        if o is self:
+            return Jet(self.v * self.v, 2 * (self.v * self.d), 2 * (self.d * self.d + self.v * self.dd))
         return Jet(self.v * o.v,
                    self.d * o.v + self.v * o.d,
                    self.dd * o.v + 2 * self.d * o.d + self.v * o.dd)
@@ -122,8 +146,8 @@ class Jet:
     __rmul__ = __mul__
 
     def reciprocal(self) -> "Jet":
-        r = 1 / self.v
-        r1 = -self.d * r * r
+        r = let(1 / self.v)
+        r1 = let(-self.d * r * r)
         # (1/b)'' = -b'' r^2 + 2 b'^2 r^3 = (-b'' r - 2 b' r1) r
         return Jet(r, r1, (-self.dd * r - 2 * self.d * r1) * r)
 
@@ -136,14 +160,14 @@ class Jet:
         return Jet.lift(o) * self.reciprocal()
 
     def sqrt(self) -> "Jet":
-        s = sp.sqrt(self.v)
-        inv2s = 1 / (2 * s)
-        s1 = self.d * inv2s
+        s = let(sp.sqrt(self.v))
+        inv2s = let(1 / (2 * s))
+        s1 = let(self.d * inv2s)
         return Jet(s, s1, (self.dd - 2 * s1 * s1) * inv2s)   # from x = s^2: x'' = 2 s'^2 + 2 s s''
 
 
 def jet_sqrt(x):
-    return x.sqrt() if isinstance(x, Jet) else sp.sqrt(x)
+    return x.sqrt() if isinstance(x, Jet) else let(sp.sqrt(x))
 
 
 def flat_map_rates(acc, acc_dot, acc_ddot, q3, q3_dot, q3_ddot, g):

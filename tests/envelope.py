@@ -76,9 +76,10 @@ def sample(spec_name: str, n: int, seed: int) -> dict[str, np.ndarray]:
     if spec_name == "fq_flat_map":
         acc = accelerations(rng, n)
         return {"acc": acc, "q3": feasible_q3(rng, acc)[:, None], "mass": u(0.02, 2.0, 1), "g": np.full((n, 1), G)}
-    if spec_name == "fq_flat_map_rates":
+    if spec_name in ("fq_flat_map_rates", "fq_flat_map_full"):
         acc = accelerations(rng, n)
-        return {"acc": acc, "acc_dot": rng.normal(0, 20, (n, 3)), "acc_ddot": rng.normal(0, 200, (n, 3)),
+        extra = {"mass": u(0.02, 2.0, 1)} if spec_name == "fq_flat_map_full" else {}
+        return extra | {"acc": acc, "acc_dot": rng.normal(0, 20, (n, 3)), "acc_ddot": rng.normal(0, 200, (n, 3)),
                 "q3": feasible_q3(rng, acc)[:, None], "q3_dot": u(-1, 1, 1), "q3_ddot": u(-10, 10, 1),
                 "g": np.full((n, 1), G)}
     if spec_name == "fq_position_law":

@@ -65,6 +65,8 @@ def _numpy_reference(name, a):
         d1, d2 = pr.flat_map_rates(a["acc"], a["acc_dot"], a["acc_ddot"], a["q3"][0], a["q3_dot"][0],
                                    a["q3_ddot"][0], a["g"][0])
         return {"qv_dot": d1, "qv_ddot": d2}
+    if name == "fq_flat_map_full":
+        return _numpy_reference("fq_flat_map", a) | _numpy_reference("fq_flat_map_rates", a)
     if name == "fq_position_law":
         return {"acc_cmd": pr.position_law(a["pos_err"], a["vel_err"], a["int_err"], a["acc_ref"], a["kp"],
                                            a["kd"], a["ki"])}
@@ -152,18 +154,23 @@ def test_q3_just_inside_and_just_outside_its_bound_at_60_deg(prec):
 
 
 @pytest.mark.parametrize("prec", PRECISIONS)
-@pytest.mark.parametrize("acc,expected", [([0, 0, -G], 1), ([0, 0, -2 * G], 2), ([1e-9, 0, -3 * G], 2),
-                                          ([0, 0, -G + 1e-4], 1)])
+@pytest.mark.parametrize("acc,expected", [([0, 0, -G], 1), ([0, 0, -2 * G], 2 | 4), ([1e-9, 0, -3 * G], 2 | 4),
+                                          ([0, 0, -G + 1e-4], 1), ([0.0, 1e-3, -G - 5], 2 | 4)])
 def test_free_fall_and_straight_down_are_flagged(prec, acc, expected):
+    """Free fall sets FQ_FLAG_FREEFALL; straight down sets FQ_FLAG_DOWNWARD and, since no q3 is feasible
+    there, FQ_FLAG_Q3."""
     b = Buffers(prec)
     q, T, flag = flat(b, acc, 0.0)
     assert flag == expected
     assert np.all(np.isfinite(q)) and np.isfinite(T)
-    rates, flag2 = call_c(b, by_name("fq_flat_map_rates"),
-                          {"acc": np.array(acc, float), "acc_dot": np.ones(3), "acc_ddot": np.ones(3), "q3": [0.0],
-                           "q3_dot": [0.0], "q3_ddot": [0.0], "g": [G]})
-    assert flag2 == expected
-    assert all(np.all(np.isfinite(v)) and np.all(v == 0) for v in rates.values())
+    rate_args = {"acc": np.array(acc, float), "acc_dot": np.ones(3), "acc_ddot": np.ones(3), "q3": [0.0],
+                 "q3_dot": [0.0], "q3_ddot": [0.0], "g": [G], "mass": [0.03]}
+    for name in ("fq_flat_map_rates", "fq_flat_map_full"):
+        spec = by_name(name)
+        out, flag2 = call_c(b, spec, rate_args)
+        assert flag2 == expected
+        for o in spec.outputs:
+            np.testing.assert_array_equal(out[o.name], np.ravel(spec.fallback[o.name]))
 
 
 def _ctc_args(qv):
@@ -185,7 +192,7 @@ def test_qv_norm_at_or_beyond_one_is_flagged_with_zero_torque(prec, norm):
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
 def test_non_finite_inputs_are_flagged_with_finite_fallbacks(prec, bad):
     b = Buffers(prec)
-    for name in ("fq_flat_map", "fq_flat_map_rates", "fq_ctc_torque"):
+    for name in ("fq_flat_map", "fq_flat_map_rates", "fq_flat_map_full", "fq_ctc_torque"):
         spec = by_name(name)
         for a in spec.inputs:
             args = sample(name, 1, 7)
