@@ -1,0 +1,198 @@
+/* fq_controller.h - the flatquat trajectory-tracking controller core (hand-written, platform independent).
+ *
+ * Paper: "Trajectory Tracking for a Multicopter under a Quaternion Representation" (shared/paper/), Section 3:
+ * the flatness-based feedback-linearising position law (19)-(20) at the high level and the computed-torque (CTC)
+ * attitude law (26)-(27) at the low level, both evaluated by the generated functions of generated_c/flatquat.h.
+ *
+ * Pattern (the Crazyflie's controller_lee.c): one fqc_state_t per controller instance holds parameters,
+ * integrators and the reference; the step functions read and write only that struct (no globals, no heap), so
+ * several instances can run side by side in a host simulation and parameters change without recompiling.
+ *
+ *   fqc_position_step()  100 Hz: errors -> fq_position_law (20) -> domain guard -> chart rotation
+ *                        -> yaw to q3 -> fq_flat_map (16)-(17) -> q_ref, thrust, and q_ref_dot, q_ref_ddot
+ *                        from one of three rate sources (FQC_RATES_*).
+ *   fqc_attitude_step()  500 Hz: hemisphere (q0 >= 0), chart rotation, fq_ctc_torque (26)-(27), torque limit.
+ *   fqc_set_attitude_reference()  manual attitude mode: q_ref given directly (no position law).
+ *
+ * Beyond the paper (each is listed with its reason in fq_controller.c):
+ *   1. the chart yaw: the laws run in a world frame rotated about z by a piecewise-constant yaw (any heading);
+ *   2. yaw -> q3 by the swing-twist decomposition (q3 is not yaw);
+ *   3. the domain guard (tilt, thrust and vertical-thrust limits; keeps the flat maps' domain);
+ *   4. analytic reference rates through fq_flat_map_rates (the paper differentiates numerically);
+ *   5. drag feed-forward (29)-(30) of the reference velocity (off in the paper profile);
+ *   6. anti-windup, integrator resets, input/parameter validation, torque saturation;
+ *   7. second-order extrapolation of q_ref between the 100 Hz position steps (crazyflie profile).
+ *
+ * Frames and units: world frame z up (gravity -g e_z, (7)); quaternions scalar first [q0, q1, q2, q3], body to
+ * world (2); body rates omega in rad/s; SI units everywhere (m, m/s, m/s^2, N, N m, rad, s, kg).
+ */
+#ifndef FQ_CONTROLLER_H
+#define FQ_CONTROLLER_H
+
+#include <stdint.h>
+
+#include "flatquat.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Sources of q_ref_dot and q_ref_ddot (the feed-forward terms of (27)). */
+#define FQC_RATES_ANALYTIC 0  /* default: fq_flat_map_rates, acc derivatives include the feedback terms of (20) */
+#define FQC_RATES_REFERENCE 1 /* fq_flat_map_rates with the reference's jerk and snap only */
+#define FQC_RATES_NUMERICAL 2 /* backward differences of q_ref at the position rate (the paper's Section 4.2) */
+
+/* Source of the flat output q3 (15). */
+#define FQC_Q3_FROM_YAW 0 /* default: q3 from the reference yaw (swing-twist), laws run in the chart frame */
+#define FQC_Q3_DIRECT 1   /* q3_ref given directly (the paper's flat output); chart fixed at yaw 0 */
+
+/* Status bits (an OR) returned by the step functions and reported in fqc_output_t.status. */
+#define FQC_ST_BAD_INPUT 1       /* a non-finite input or a non-unit quaternion: step skipped, state intact */
+#define FQC_ST_ACC_LIMITED 2     /* the domain guard changed the commanded acceleration (tilt/thrust limits) */
+#define FQC_ST_DOMAIN 4          /* a generated function returned a flag; its finite fallback was used */
+#define FQC_ST_TORQUE_SAT 8      /* at least one torque component hit torque_max */
+#define FQC_ST_CLAMPED_INPUT 16  /* an error, reference or rate was clamped to its configured bound */
+#define FQC_ST_RECENTRED 32      /* the chart yaw was re-centred in this step */
+#define FQC_ST_INT_RESET 64      /* the integrators were reset in this step (mode change, ground, request) */
+#define FQC_ST_NO_REFERENCE 128  /* attitude step before any valid reference: level attitude, hover thrust */
+#define FQC_ST_BAD_PARAMS 256    /* the parameter set is invalid (fqc_params_valid): zero thrust and torque */
+
+/* Parameters. Gains are the diagonals of the paper's gain matrices, named after its symbols. */
+typedef struct fqc_params_s {
+  fq_real mass;           /* m [kg], (7) */
+  fq_real g;              /* g [m/s^2], > 0, (7) */
+  fq_real J[3];           /* diag(Jx, Jy, Jz) [kg m^2], (8) */
+  fq_real kp_xi[3];       /* K_p,xi [1/s^2], (20) */
+  fq_real kd_xi[3];       /* K_d,xi [1/s], (20) */
+  fq_real ki_xi[3];       /* K_i,xi [1/s^3], (20) */
+  fq_real kp_q[3];        /* K_p,q [1/s^2], (27) */
+  fq_real kd_q[3];        /* K_d,q [1/s], (27) */
+  fq_real ki_q[3];        /* K_i,q [1/s^3], (27) */
+  fq_real k_drag;         /* rho C_D A / (2 m) [1/m]: drag feed-forward of (29)-(30); 0 = off */
+  fq_real thrust_max;     /* [N] largest total thrust the position loop may command */
+  fq_real acc_z_min;      /* [m/s^2] smallest vertical specific thrust zdd + g the guard allows, > 0 */
+  fq_real tilt_max;       /* [rad] largest tilt of the thrust axis from +z, in (0, 1.5] */
+  fq_real torque_max[3];  /* [N m] per-axis torque limit */
+  fq_real int_xi_max[3];  /* [m s] clamp of the position integrator */
+  fq_real int_q_max[3];   /* [s] clamp of the attitude integrator */
+  fq_real pos_err_max;    /* [m] clamp of each position error component */
+  fq_real vel_err_max;    /* [m/s] clamp of each velocity error component */
+  fq_real vel_ref_max;    /* [m/s] clamp of the reference velocity used by the drag feed-forward */
+  fq_real acc_ref_max;    /* [m/s^2] clamp of each reference acceleration component */
+  fq_real jerk_ref_max;   /* [m/s^3] clamp of each reference jerk component */
+  fq_real snap_ref_max;   /* [m/s^4] clamp of each reference snap component */
+  fq_real omega_max;      /* [rad/s] clamp of each measured body rate and of the reference yaw rate */
+  fq_real yaw_acc_max;    /* [rad/s^2] clamp of the reference yaw acceleration */
+  fq_real thrust_ground;  /* [N] a commanded thrust below this means "on the ground": integrators reset */
+  fq_real chart_band;     /* [rad] the chart yaw is re-centred when the target leaves +-chart_band */
+  fq_real dt_pos;         /* [s] position step period (0.01) */
+  fq_real dt_att;         /* [s] attitude step period (0.002) */
+  fq_real att_phase;      /* [s] time from a position step to the next attitude step (extrapolation) */
+  uint8_t rate_source;    /* FQC_RATES_* */
+  uint8_t q3_source;      /* FQC_Q3_* */
+  uint8_t extrapolate;    /* 1: extrapolate q_ref between position steps (second order), 0: hold */
+} fqc_params_t;
+
+/* The reference (setpoint) of the position step, world frame. */
+typedef struct fqc_reference_s {
+  fq_real pos[3];   /* xi_r [m] */
+  fq_real vel[3];   /* xi_r_dot [m/s] */
+  fq_real acc[3];   /* xi_r_ddot [m/s^2], gravity not included */
+  fq_real jerk[3];  /* [m/s^3] */
+  fq_real snap[3];  /* [m/s^4] */
+  fq_real yaw;      /* [rad] heading: twist angle about world z (FQC_Q3_FROM_YAW) */
+  fq_real yaw_rate; /* [rad/s] */
+  fq_real yaw_acc;  /* [rad/s^2] */
+  fq_real q3;       /* flat output q3_r (15) for FQC_Q3_DIRECT [1] */
+  fq_real q3_dot;   /* [1/s] */
+  fq_real q3_ddot;  /* [1/s^2] */
+  uint8_t mode;     /* caller's setpoint-mode tag; a change resets the integrators */
+} fqc_reference_t;
+
+/* The measurement (state estimate and gyro). */
+typedef struct fqc_measurement_s {
+  fq_real pos[3];   /* xi [m], world */
+  fq_real vel[3];   /* xi_dot [m/s], world */
+  fq_real q[4];     /* attitude, body to world, scalar first, any hemisphere, unit norm */
+  fq_real omega[3]; /* body rate [rad/s] */
+} fqc_measurement_t;
+
+/* The command, held between steps. */
+typedef struct fqc_output_s {
+  fq_real thrust;     /* T [N], in [0, thrust_max] */
+  fq_real torque[3];  /* tau [N m], body frame, |tau_i| <= torque_max[i] */
+  uint32_t status;    /* FQC_ST_* of this attitude step OR the last position step */
+} fqc_output_t;
+
+/* Scratch vectors of the position step: kept in the state, not on the stack (the firmware's stabilizer task
+ * stack is small); they carry no information from one step to the next. */
+typedef struct fqc_work_s {
+  /* position step */
+  fq_real e[3], e_dot[3], a_r[3], j_r[3], s_r[3], v_r[3], drag[3];
+  fq_real acc_dot[3], acc_ddot[3];
+  fq_real ac[3], ac_dot[3], ac_ddot[3];
+  fq_real q[4], qm[4];
+  fq_real q3, q3_dot, q3_ddot, thrust;
+  /* attitude step */
+  fq_real qa[4], qc[4], omega[3], qv_r[3], qv_r_dot[3], tau[3];
+} fqc_work_t;
+
+typedef struct fqc_state_s {
+  fqc_params_t p;
+  /* integrators */
+  fq_real int_xi[3];       /* int (xi_r - xi) dt [m s], world frame, (20) */
+  fq_real int_q[3];        /* int (qv_r - qv) dt [s], chart frame, (27) */
+  /* chart: the laws run in the world frame rotated about z by chart_yaw */
+  fq_real chart_yaw;       /* [rad] in (-pi, pi] */
+  fq_real chart_q[4];      /* [cos(chart_yaw/2), 0, 0, -sin(chart_yaw/2)]: q_chart = chart_q (x) q_world */
+  /* reference attitude (chart frame) and its rates, from the last position step */
+  fq_real q_ref[4];        /* q_r, q0 >= 0 */
+  fq_real qv_ref_dot[3];   /* [1/s] */
+  fq_real qv_ref_ddot[3];  /* [1/s^2] */
+  fq_real q_hist[2][4];    /* the two previous q_ref (chart frame), FQC_RATES_NUMERICAL */
+  fq_real thrust;          /* [N] thrust of the last valid reference */
+  fq_real t_since_pos;     /* [s] time since the last position step, at the next attitude step */
+  /* for logging (last step) */
+  fq_real pos_err[3];      /* [m] */
+  fq_real vel_err[3];      /* [m/s] */
+  fq_real acc_cmd[3];      /* [m/s^2] guarded commanded acceleration, world */
+  fq_real qv_err[3];       /* qv_r - qv, chart frame */
+  fq_real torque[3];       /* [N m] last torque command */
+  uint32_t status_pos;     /* FQC_ST_* of the last position step */
+  uint32_t status_att;     /* FQC_ST_* of the last attitude step */
+  int16_t flags_flat;      /* FQ_FLAG_* of the last fq_flat_map */
+  int16_t flags_rates;     /* FQ_FLAG_* of the last fq_flat_map_rates */
+  int16_t flags_ctc;       /* FQ_FLAG_* of the last fq_ctc_torque */
+  uint8_t n_hist;          /* valid entries of q_hist */
+  uint8_t have_ref;        /* a valid reference exists */
+  uint8_t mode;            /* last reference mode tag */
+  uint8_t limited;         /* the guard was active in the last position step */
+  fqc_work_t w;
+} fqc_state_t;
+
+/* Parameter profiles. */
+void fqc_params_paper(fqc_params_t *p);      /* Section 4.1 parameters, Table 1 gains */
+void fqc_params_crazyflie(fqc_params_t *p);  /* Crazyflie 2.1, gains of firmware_shim/core/gain_design.py */
+int fqc_params_valid(const fqc_params_t *p); /* 1 when every parameter is finite and in range */
+
+/* Lifecycle. */
+void fqc_init(fqc_state_t *s, const fqc_params_t *p); /* copies p, then fqc_reset */
+void fqc_reset(fqc_state_t *s);                       /* integrators, rate history, reference, chart */
+void fqc_reset_integrators(fqc_state_t *s);           /* integrators only (on request) */
+
+/* Steps. Both return the FQC_ST_* status of the step. */
+uint32_t fqc_position_step(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m);
+uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_output_t *out);
+uint32_t fqc_set_attitude_reference(fqc_state_t *s, const fq_real q_world[4], fq_real thrust,
+                                    const fqc_measurement_t *m);
+
+/* Helpers (also used by the tests). */
+fq_real fqc_twist_yaw(const fq_real q[4]);            /* [rad] 2 atan2(q3, q0): the twist about z */
+fq_real fqc_yaw_to_q3(fq_real yaw, const fq_real acc[3], fq_real g); /* q3 = sqrt((1+a_z/|a|)/2) sin(yaw/2) */
+void fqc_reference_world(const fqc_state_t *s, fq_real q_world[4]);  /* q_ref rotated back to the world */
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* FQ_CONTROLLER_H */
