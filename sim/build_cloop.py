@@ -41,6 +41,27 @@ def header_files() -> list[Path]:
     return sorted(CSRC.glob("*.h")) + sorted(GEN.glob("*.h")) + sorted(CORE.glob("*.h"))
 
 
+def core_cdef() -> str:
+    """Declarations of the controller core for cffi: firmware_shim/core/fq_core_cdef.h when it exists, else the
+    plain declarations of fq_controller.h (integer #defines, typedefs, prototypes; no other preprocessor lines)."""
+    cdef = CORE / "fq_core_cdef.h"
+    if cdef.exists():
+        return cdef.read_text()
+    out = []
+    for line in (CORE / "fq_controller.h").read_text().splitlines():
+        st = line.strip()
+        if st.startswith("#"):
+            parts = st.split()
+            if len(parts) >= 3 and parts[0] == "#define" and parts[2].lstrip("-").isdigit():
+                out.append(" ".join(parts[:3]))
+            continue
+        if st.startswith('extern "C"') or st == "}" and out and out[-1].strip() == "":
+            continue
+        out.append(line)
+    text = "\n".join(out)
+    return text.replace('extern "C" {', "")
+
+
 def _cdef_text(name: str) -> str:
     """Plain declarations of a csrc header (between the CDEF markers)."""
     text = (CSRC / name).read_text()
@@ -72,7 +93,7 @@ def make_ffi(precision: str, module: str | None = None, absolute: bool = False) 
     cdef = (GEN / "flatquat.cdef").read_text().replace("fq_real_t", real) + PLANT_CDEF
     headers = ['#include "flatquat.h"', '#include "fqs_plant.h"']
     if has_core():
-        cdef += (CORE / "fq_core_cdef.h").read_text() + _cdef_text("fqs_loop.h")
+        cdef += core_cdef() + _cdef_text("fqs_loop.h")
         headers += ['#include "fq_controller.h"', '#include "fqs_loop.h"']
     ffi.cdef(cdef)
     ffi.set_source(module or f"sim._cloop_{precision}", "\n".join(headers),

@@ -70,3 +70,76 @@ def plant_struct(ffi, p, pushes=()):
         s.push_t0[i], s.push_dur[i] = ps.t0, ps.duration
         s.push_f[i] = list(ps.force)
     return s
+
+
+LOG_COLS = 28
+REF_COLS = 18
+NOISE_COLS = 12
+
+
+def ref_table(traj, n_ticks: int, dt: float):
+    """(n_ticks + 1, 18) reference at the ticks: pos, vel, acc, jerk, snap, yaw (rad, rad/s, rad/s^2)."""
+    import numpy as np
+    r = traj.sample(np.arange(n_ticks + 1) * dt)
+    return np.ascontiguousarray(np.hstack([r.pos, r.vel, r.acc, r.jerk, r.snap, r.yaw]), dtype=np.float64)
+
+
+def noise_table(noise, n_ticks: int, rng):
+    import numpy as np
+    if noise is None or not noise.any():
+        return None
+    sd = np.repeat([noise.pos, noise.vel, noise.att, noise.gyro], 3)
+    return np.ascontiguousarray(rng.standard_normal((n_ticks + 1, NOISE_COLS)) * sd)
+
+
+def run_c(ffi, lib, plant_s, ctrl_s, z0, q0, ref, noise=None, dt=1e-3, pos_div=10, att_div=2, log_every=1,
+          score_from=0, log=True):
+    """Run the C loop over len(ref) - 1 ticks; returns (log array or None, fqs_run_t, final state)."""
+    import numpy as np
+    n_ticks = ref.shape[0] - 1
+    st = ffi.new("fqs_state_t *")
+    st.z, st.q = list(z0), list(q0)
+    R = ffi.new("fqs_run_t *")
+    R.n_ticks, R.dt, R.pos_div, R.pos_offset, R.att_div, R.att_offset = n_ticks, dt, pos_div, 0, att_div, \
+        1 % att_div
+    keep = [ref]
+    R.ref = ffi.cast("const double *", ffi.from_buffer(ref))
+    if noise is not None:
+        keep.append(noise)
+        R.noise = ffi.cast("const double *", ffi.from_buffer(noise))
+    R.log_every = log_every
+    R.score_from = score_from
+    L = None
+    if log:
+        L = np.zeros((n_ticks // log_every + 1, LOG_COLS))
+        keep.append(L)
+        R.log = ffi.cast("double *", ffi.from_buffer(L))
+    lib.fqs_run_firmware(plant_s, ctrl_s, st, R)
+    return (L[:R.n_log] if L is not None else None), R, st
+
+
+def simulate_firmware_c(o, traj, pp, pushes, z0, q0):
+    """The firmware-mode loop of sim.run.simulate in C: same plant, same core, same schedule as
+    sim.loop.simulate_firmware with sim.core.CoreController."""
+    import numpy as np
+    from . import core
+    from .loop import Run
+    from .params import plant_profile
+    ffi, lib = load(o.precision)
+    nominal = plant_profile(o.profile)
+    k_drag = nominal.drag_k / nominal.mass if o.drag_feedforward else 0.0
+    p = core.make_params(ffi, lib, o.profile, o.rate_source, k_drag, o.att_rate_hz, o.pos_rate_hz, 1e-3)
+    cs = ffi.new("fqc_state_t *")
+    lib.fqc_init(cs, p)
+    cs.mode = 1
+    t_end = traj.duration if o.t_end is None else o.t_end
+    n = int(round(t_end / o.dt))
+    ref = ref_table(traj, n, o.dt)
+    nz = noise_table(o.noise, n, np.random.default_rng(o.seed))
+    L, R, _ = run_c(ffi, lib, plant_struct(ffi, pp, pushes), cs, z0, q0, ref, nz, o.dt,
+                    max(1, int(round(1000.0 / o.pos_rate_hz))), max(1, int(round(1000.0 / o.att_rate_hz))))
+    t = L[:, 0]
+    return Run(t=t, pos=L[:, 1:4], vel=L[:, 4:7], q=L[:, 7:11], omega=L[:, 11:14], ref=traj.sample(t),
+               q_ref=L[:, 14:18], wrench_cmd=L[:, 18:22], wrench=L[:, 22:26], saturated=L[:, 26] > 0,
+               flags=L[:, 27].astype(int), info={"mode": "firmware", "dt": o.dt, "engine": "c",
+                                                  "finite": bool(R.finite)})

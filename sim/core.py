@@ -1,15 +1,160 @@
-"""The C controller core (firmware_shim/core) in the simulation loops, through the cffi bindings.
+"""The C controller core (firmware_shim/core/fq_controller.h) in the Python loops, through cffi.
 
-Placeholder until the core exists: `crazyflie_gains` gives interim gains for the Python reference controller.
+The (ffi, lib) pair is the lead's bindings (`codegen.bindings.load(precision)`) when they carry the core, else the
+simulation's own module (sim.cloop), which compiles the same sources. Float build by default, double on request.
+
+Firmware mode: `schedule(tick)` is the adapter's gating (attitude on odd ticks at 500 Hz, position on ticks
+0 mod 10 at 100 Hz: staggered, no tick does both), and the core's `att_phase` is set to the 1 ms between a position
+step and the next attitude step, as the core's extrapolation expects.
+
+Continuous mode (`evaluate`): the paper's Simulink loop, controller inside every RK4 stage, integrators as ODE
+states. The core's steps are pure functions of its struct apart from the integrators (used, then advanced by
+forward Euler) and the numerical-rate history; so each stage copies the struct, writes the stage's integrator
+values, runs the position and attitude steps, reads the command, and restores the copy. The first stage of a step
+(t_k) is kept instead (the history advances once per 0.01 s step, as a Simulink derivative block does at major
+steps). The integrators' time derivatives are the errors the core would integrate (zero where its anti-windup
+holds them).
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
+RATE_SOURCE = {"analytic": 0, "jerksnap": 1, "numeric": 2}
+ST_ACC_LIMITED = 2
+ST_TORQUE_SAT = 8
+ST_INT_RESET = 64
+
+
+@lru_cache(maxsize=None)
+def load(precision: str = "float"):
+    """(ffi, lib) with the controller core, float or double."""
+    try:
+        from codegen import bindings
+        ffi, lib = bindings.load(precision)
+        if hasattr(lib, "fqc_init"):
+            return ffi, lib
+    except ImportError:
+        pass
+    from .cloop import load as load_cloop
+    return load_cloop(precision)
+
+
+def make_params(ffi, lib, profile: str, rate_source: str = "analytic", k_drag: float = 0.0,
+                att_rate_hz: float = 500.0, pos_rate_hz: float = 100.0, att_phase: float | None = None):
+    """fqc_params_t of a profile with the simulation's choices applied."""
+    p = ffi.new("fqc_params_t *")
+    {"paper": lib.fqc_params_paper, "crazyflie": lib.fqc_params_crazyflie}[profile](p)
+    p.rate_source = RATE_SOURCE[rate_source]
+    p.k_drag = k_drag
+    p.dt_att = 1.0 / att_rate_hz
+    p.dt_pos = 1.0 / pos_rate_hz
+    p.att_phase = 1e-3 if att_phase is None else att_phase
+    if not lib.fqc_params_valid(p):
+        raise ValueError("invalid controller parameters")
+    return p
+
+
+def params_dict(p) -> dict:
+    """The gains and model of a fqc_params_t as Python tuples (for the reference controller)."""
+    t = lambda a: tuple(float(a[i]) for i in range(3))   # noqa: E731
+    return {"mass": float(p.mass), "g": float(p.g), "J": t(p.J), "kp_pos": t(p.kp_xi), "kd_pos": t(p.kd_xi),
+            "ki_pos": t(p.ki_xi), "kp_att": t(p.kp_q), "kd_att": t(p.kd_q), "ki_att": t(p.ki_q)}
+
 
 def crazyflie_gains() -> dict:
-    return {"kp_pos": (100.0,) * 3, "kd_pos": (16.0,) * 3, "ki_pos": (20.0,) * 3,
-            "kp_att": (900.0,) * 3, "kd_att": (45.0,) * 3, "ki_att": (1.0,) * 3}
+    """The core's crazyflie-profile gains (firmware_shim/core; one source)."""
+    ffi, lib = load("double")
+    p = ffi.new("fqc_params_t *")
+    lib.fqc_params_crazyflie(p)
+    d = params_dict(p)
+    return {k: d[k] for k in ("kp_pos", "kd_pos", "ki_pos", "kp_att", "kd_att", "ki_att")}
 
 
 class CoreController:
-    def __init__(self, **kw):
-        raise ImportError("the C controller core (firmware_shim/core) is not available yet; use --controller python")
+    """The C core behind the interface of sim.loop (see sim.reference.ReferenceController)."""
+
+    def __init__(self, profile: str = "paper", precision: str = "float", rate_source: str = "analytic",
+                 drag_feedforward: bool = False, att_rate_hz: float = 500.0, pos_rate_hz: float = 100.0,
+                 model=None, params=None):
+        self.ffi, self.lib = ffi, lib = load(precision)
+        self.precision = precision
+        k_drag = (model.drag_k / model.mass) if (drag_feedforward and model is not None) else 0.0
+        self.att_div = max(1, int(round(1000.0 / att_rate_hz)))
+        self.pos_div = max(1, int(round(1000.0 / pos_rate_hz)))
+        self.params = params if params is not None else make_params(ffi, lib, profile, rate_source, k_drag,
+                                                                    att_rate_hz, pos_rate_hz)
+        self.s = ffi.new("fqc_state_t *")
+        lib.fqc_init(self.s, self.params)
+        self.s.mode = 1          # the loops' reference mode tag: no spurious reset on the first step
+        self.ref = ffi.new("fqc_reference_t *")
+        self.meas = ffi.new("fqc_measurement_t *")
+        self.out = ffi.new("fqc_output_t *")
+        self.qw = ffi.new("fq_real[4]")
+        self._saved = ffi.new("fqc_state_t *")
+        self._size = ffi.sizeof("fqc_state_t")
+        self.out.thrust = float(self.params.mass * self.params.g)
+        self.ref.mode = 1
+
+    # -- plumbing --------------------------------------------------------------------------------------------
+    def _set_ref(self, r):
+        R = self.ref
+        R.pos, R.vel, R.acc, R.jerk, R.snap = r["pos"], r["vel"], r["acc"], r["jerk"], r["snap"]
+        R.yaw, R.yaw_rate, R.yaw_acc = r["yaw"]
+
+    def _set_meas(self, m):
+        M = self.meas
+        M.pos, M.vel, M.q, M.omega = list(m["pos"]), list(m["vel"]), list(m["q"]), list(m["omega"])
+
+    # -- firmware mode ---------------------------------------------------------------------------------------
+    def schedule(self, tick: int):
+        return tick % self.pos_div == 0, tick % self.att_div == 1 % self.att_div
+
+    def position_step(self, ref, meas):
+        self._set_ref(ref)
+        self._set_meas(meas)
+        return self.lib.fqc_position_step(self.s, self.ref, self.meas)
+
+    def attitude_step(self, meas):
+        self._set_meas(meas)
+        return self.lib.fqc_attitude_step(self.s, self.meas, self.out)
+
+    def command(self):
+        o = self.out
+        return (o.thrust, o.torque[0], o.torque[1], o.torque[2])
+
+    def q_ref(self):
+        self.lib.fqc_reference_world(self.s, self.qw)
+        return tuple(self.qw)
+
+    def flags(self):
+        return int(self.out.status)
+
+    # -- continuous mode -------------------------------------------------------------------------------------
+    def evaluate(self, ref, meas, int_pos, int_att, commit: bool = False):
+        ffi, s = self.ffi, self.s
+        if not commit:
+            ffi.memmove(self._saved, s, self._size)
+        s.int_xi = list(int_pos)
+        s.int_q = list(int_att)
+        self._set_ref(ref)
+        self._set_meas(meas)
+        st_p = self.lib.fqc_position_step(s, self.ref, self.meas)
+        self.lib.fqc_attitude_step(s, self.meas, self.out)
+        w = self.command()
+        pos_free = not (st_p & (ST_ACC_LIMITED | ST_INT_RESET))
+        e = tuple(float(s.pos_err[i]) if pos_free else 0.0 for i in range(3))
+        ground = self.out.thrust < self.params.thrust_ground
+        tau_free = [abs(self.out.torque[i]) < self.params.torque_max[i] and not ground for i in range(3)]
+        eq = tuple(float(s.qv_err[i]) if (tau_free[i] and s.flags_ctc == 0) else 0.0 for i in range(3))
+        info = _Info(self.q_ref(), int(self.out.status))
+        if not commit:
+            ffi.memmove(s, self._saved, self._size)
+        return w, e, eq, info
+
+
+class _Info:
+    __slots__ = ("q_ref", "flags")
+
+    def __init__(self, q_ref, flags):
+        self.q_ref, self.flags = q_ref, flags
+

@@ -67,7 +67,7 @@ def simulate_continuous(plant: Plant, ctrl, traj: Trajectory, h: float = 0.01, t
     def f(t, Z, q):
         i = int(round(t / (0.5 * h)))
         meas = {"pos": Z[0:3], "vel": Z[3:6], "q": q, "omega": Z[6:9]}
-        w, e, eq, po = ctrl.evaluate(rows[i], meas, Z[13:16], Z[16:19])
+        w, e, eq, po = ctrl.evaluate(rows[i], meas, Z[13:16], Z[16:19], commit=cap["on"])
         zd, om = plant.deriv(t, Z[:13], q, w)
         if cap["on"]:                       # the first stage is the command at the step start: log it
             cap.update(on=False, w=w, po=po, sat=plant.saturated)
@@ -88,10 +88,11 @@ def simulate_continuous(plant: Plant, ctrl, traj: Trajectory, h: float = 0.01, t
     return logs.run(traj, info={"mode": "continuous", "h": h})
 
 
-def default_schedule(tick: int):
-    """(run_position, run_attitude) on a 1 kHz tick: attitude at 500 Hz on even ticks, position at 100 Hz on the
-    odd tick 1 mod 10 (staggered so that no tick does both). The C core supplies its own `schedule`."""
-    return tick % 10 == 1, tick % 2 == 0
+def default_schedule(tick: int, pos_div: int = 10, att_div: int = 2):
+    """(run_position, run_attitude) on a 1 kHz tick: position at 100 Hz on ticks 0 mod 10, attitude at 500 Hz on
+    the odd ticks (staggered: no tick does both; the first position step comes before the first attitude step,
+    1 ms ahead of it)."""
+    return tick % pos_div == 0, tick % att_div == 1 % att_div
 
 
 def simulate_firmware(plant: Plant, ctrl, traj: Trajectory, dt: float = 0.001, t_end: float | None = None,
@@ -111,7 +112,7 @@ def simulate_firmware(plant: Plant, ctrl, traj: Trajectory, dt: float = 0.001, t
         nz = nz.tolist()
     schedule = getattr(ctrl, "schedule", default_schedule)
     logs = _Logger(n // log_every + 1)
-    w_cmd = ctrl.command()
+    w_cmd = tuple(z[9:13])          # the actuators' state until the first attitude step
     for k in range(n + 1):
         t = k * dt
         if noisy:
@@ -125,7 +126,7 @@ def simulate_firmware(plant: Plant, ctrl, traj: Trajectory, dt: float = 0.001, t
             ctrl.position_step(rows[k], meas)
         if run_att:
             ctrl.attitude_step(meas)
-        if run_pos or run_att:
+        if run_att:                        # the attitude step writes the command; other ticks leave it
             w_cmd = ctrl.command()
         if k % log_every == 0:
             sat = _sat(plant, w_cmd)

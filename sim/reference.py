@@ -1,34 +1,33 @@
 """The Python reference controller: the paper's two layers evaluated from the lead's SymPy expressions (symbolic/),
-lambdified once, in double precision. It exists to check the C controller core in the same closed loop.
+lambdified once, in double precision; around them the same guards, limits and rate logic as the C core
+(firmware_shim/core/fq_controller.c, whose parameter profiles it reads, so the numbers have one source). It exists
+to check the C core in the same closed loop (tests/test_sim_loop.py: equal to 1e-9 m in double).
 
-Position layer (100 Hz in firmware mode):
-  eps = xi_r - xi, eps_dot = xi_r_dot - xi_dot                               (20)
-  xi_dd* = xi_dd_r + K_p eps + K_d eps_dot + K_i int eps                     (20)
-  [drag feed-forward, beyond the paper: the flat maps get xi_dd* - F_D(xi_dot_r)/m, (29)-(30)]
-  q_r, T = Gamma(xi_dd*, q3_r)                                               (19), (16)-(17)
-  q_r_dot, q_r_ddot from one of three sources:
-    "analytic"  exact chain rule through the flat maps (symbolic.flat.flat_map_rates) with
-                d/dt xi_dd*  = jerk_r + K_p eps_dot + K_d eps_dd + K_i eps,
-                d2/dt2 xi_dd* = snap_r + K_p eps_dd + K_d eps_ddd + K_i eps_dot,
-                where eps_dd = xi_dd_r - a_model and eps_ddd = jerk_r - j_model use the model (9) at the measured
-                attitude with the thrust just commanded: a_model = R e_z T/m - g e_z,
-                j_model = R (omega x e_z) T/m + R e_z T_dot/m, T_dot = m (a . a_dot)/|a|.
-    "jerksnap"  the same chain rule fed with the reference's jerk and snap only
-    "numeric"   backward differences of q_r over the position period (the paper's method)
-Attitude layer (500 Hz): hemisphere q0 >= 0, then the computed-torque law (26)-(27) (symbolic.control.ctc_torque),
-qv_dot = Q^-1 omega from the measured rate.
+Position layer (100 Hz in firmware mode), eps = xi_r - xi:
+  xi_dd* = xi_dd_r + K_p eps + K_d eps_dot + K_i int eps                   (20)  symbolic.control.position_law
+  [+ k |xi_dot_r| xi_dot_r, the drag feed-forward, -(30)/m; beyond the paper]
+  domain guard (vertical thrust, tilt, total thrust)                       (core addition 3)
+  q_r, T = Gamma(xi_dd*, q3_r)                                             (19), (16)-(17) symbolic.flat.flat_map
+  q_r_dot, q_r_ddot: "analytic": d/dt of (20) with eps_dd = -(K_p eps + K_d eps_dot + K_i int eps) from the
+  linearised model (23) and eps_ddd = -(K_p eps_dot + K_d eps_dd + K_i eps), through symbolic.flat.flat_map_rates;
+  "jerksnap": the reference's jerk and snap only; "numeric": backward differences at the position period.
+  q3_r from the yaw by the swing-twist relation q3 = sqrt((1 + a_z/|a|)/2) sin(yaw/2) (crazyflie profile) or
+  given directly (paper profile, q3_r = 0).
+Attitude layer (500 Hz): hemisphere q0 >= 0, optional second-order extrapolation of q_r since the position step,
+  the computed-torque law (26)-(27) (symbolic.control.ctc_torque), torque limit, anti-windup.
 
-The C core (firmware_shim/core) adds guards and limits; `sim.core` documents where it departs from this file.
+Not mirrored: the core's chart yaw (the reference runs in the world frame, so it matches the core while the
+reference yaw stays within the core's chart band, +-30 deg: true of every scenario here) and its bad-input paths.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from functools import lru_cache
 
 import sympy as sp
 
-from .params import PAPER_GAINS, PlantParams
+from .params import PAPER_GAINS
 
 RATE_SOURCES = ("analytic", "jerksnap", "numeric")
 
@@ -58,49 +57,122 @@ def lambdified():
 
 @dataclass
 class ControllerConfig:
-    """The controller's model and gains (what the controller believes; the plant may differ)."""
+    """The controller's model, gains and limits (what the controller believes; the plant may differ).
+    Field names follow fqc_params_t; `from_core` fills them from the C core's profile."""
     mass: float = 0.025                             # kg
     J: tuple = (4.856e-3, 4.856e-3, 8.801e-3)       # kg m^2
     g: float = 9.81                                 # m/s^2
-    kp_pos: tuple = PAPER_GAINS["kp_pos"]           # 1/s^2
-    kd_pos: tuple = PAPER_GAINS["kd_pos"]           # 1/s
-    ki_pos: tuple = PAPER_GAINS["ki_pos"]           # 1/s^3
-    kp_att: tuple = PAPER_GAINS["kp_att"]           # 1/s^2
-    kd_att: tuple = PAPER_GAINS["kd_att"]           # 1/s
-    ki_att: tuple = PAPER_GAINS["ki_att"]           # 1/s^3
+    kp_pos: tuple = PAPER_GAINS["kp_pos"]           # K_p,xi 1/s^2
+    kd_pos: tuple = PAPER_GAINS["kd_pos"]           # K_d,xi 1/s
+    ki_pos: tuple = PAPER_GAINS["ki_pos"]           # K_i,xi 1/s^3
+    kp_att: tuple = PAPER_GAINS["kp_att"]           # K_p,q 1/s^2
+    kd_att: tuple = PAPER_GAINS["kd_att"]           # K_d,q 1/s
+    ki_att: tuple = PAPER_GAINS["ki_att"]           # K_i,q 1/s^3
     rate_source: str = "analytic"
-    k_drag_ff: float = 0.0                          # 1/m: rho C_D A / (2 m) of the feed-forward; 0 = off
+    k_drag: float = 0.0                             # 1/m, drag feed-forward rho C_D A / (2 m); 0 = off
+    thrust_max: float = 10.0                        # N
+    acc_z_min: float = 0.1                          # m/s^2
+    tilt_max: float = 1.5                           # rad
+    torque_max: tuple = (10.0, 10.0, 10.0)          # N m
+    int_xi_max: tuple = (1e3, 1e3, 1e3)             # m s
+    int_q_max: tuple = (1e3, 1e3, 1e3)              # s
+    pos_err_max: float = 1e3                        # m
+    vel_err_max: float = 1e3                        # m/s
+    vel_ref_max: float = 1e3                        # m/s
+    acc_ref_max: float = 1e3                        # m/s^2
+    jerk_ref_max: float = 1e4                       # m/s^3
+    snap_ref_max: float = 1e5                       # m/s^4
+    omega_max: float = 100.0                        # rad/s
+    yaw_acc_max: float = 1e3                        # rad/s^2
+    thrust_ground: float = 0.0                      # N
+    q3_from_yaw: bool = False                       # False: q3_r given (0)
+    extrapolate: bool = False
+    att_phase: float = 1e-3                         # s from a position step to the next attitude step
     dt_pos: float = 0.01                            # s (100 Hz)
     dt_att: float = 0.002                           # s (500 Hz)
 
     @classmethod
-    def paper(cls, **kw) -> "ControllerConfig":
-        return cls(**kw)
-
-    @classmethod
-    def from_plant(cls, p: PlantParams, **kw) -> "ControllerConfig":
-        c = cls(mass=p.mass, J=tuple(p.J), g=p.g)
-        for k, v in kw.items():
-            setattr(c, k, v)
+    def from_core(cls, p) -> "ControllerConfig":
+        """From a fqc_params_t (cffi)."""
+        t = lambda a: tuple(float(a[i]) for i in range(3))   # noqa: E731
+        names = {f.name for f in fields(cls)}
+        c = cls(mass=float(p.mass), g=float(p.g), J=t(p.J), kp_pos=t(p.kp_xi), kd_pos=t(p.kd_xi),
+                ki_pos=t(p.ki_xi), kp_att=t(p.kp_q), kd_att=t(p.kd_q), ki_att=t(p.ki_q),
+                rate_source={0: "analytic", 1: "jerksnap", 2: "numeric"}[int(p.rate_source)],
+                torque_max=t(p.torque_max), int_xi_max=t(p.int_xi_max), int_q_max=t(p.int_q_max),
+                q3_from_yaw=int(p.q3_source) == 0, extrapolate=bool(p.extrapolate))
+        for n in ("k_drag", "thrust_max", "acc_z_min", "tilt_max", "pos_err_max", "vel_err_max", "vel_ref_max",
+                  "acc_ref_max", "jerk_ref_max", "snap_ref_max", "omega_max", "yaw_acc_max", "thrust_ground",
+                  "att_phase", "dt_pos", "dt_att"):
+            assert n in names
+            setattr(c, n, float(getattr(p, n)))
         return c
 
 
 @dataclass
 class PosOut:
-    """Output of the position layer."""
+    """Output of the position layer (world frame = chart frame here)."""
     q_ref: tuple = (1.0, 0.0, 0.0, 0.0)
-    thrust: float = 0.0                 # N
+    thrust: float = 0.0                     # N
     qv_ref_dot: tuple = (0.0, 0.0, 0.0)     # 1/s
     qv_ref_ddot: tuple = (0.0, 0.0, 0.0)    # 1/s^2
-    acc_cmd: tuple = (0.0, 0.0, 0.0)    # m/s^2
-    pos_err: tuple = (0.0, 0.0, 0.0)    # m
+    acc_cmd: tuple = (0.0, 0.0, 0.0)        # m/s^2, guarded
+    int_rate: tuple = (0.0, 0.0, 0.0)       # m: d/dt of int eps (0 while anti-windup holds it)
+    limited: bool = False
+    ground: bool = False
     flags: int = 0
 
 
-def yaw_to_q3(yaw, yaw_dot, yaw_ddot):
-    """q3_r = sin(yaw/2) (exact for a level vehicle, q = [cos(yaw/2), 0, 0, sin(yaw/2)]) and its derivatives."""
-    s, c = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
-    return s, 0.5 * c * yaw_dot, -0.25 * s * yaw_dot**2 + 0.5 * c * yaw_ddot
+def _clamp(x, lim):
+    return -lim if x < -lim else (lim if x > lim else x)
+
+
+def _wrap_pi(a):
+    return a - 2 * math.pi * math.floor((a + math.pi) / (2 * math.pi))
+
+
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def guard(c: ControllerConfig, acc):
+    """The core's domain guard: a_z = zdd + g in [acc_z_min, thrust_max/m], tilt <= tilt_max, |a| <= thrust_max/m
+    by shrinking the horizontal part. Returns (acc, limited)."""
+    a_max = c.thrust_max / c.mass
+    az = acc[2] + c.g
+    lim = False
+    if az < c.acc_z_min:
+        az, lim = c.acc_z_min, True
+    if az > a_max:
+        az, lim = a_max, True
+    h2 = acc[0] ** 2 + acc[1] ** 2
+    h_lim = az * math.tan(c.tilt_max)
+    rest2 = a_max * a_max - az * az
+    h_lim = min(h_lim, math.sqrt(max(rest2, 0.0)))
+    ax, ay = acc[0], acc[1]
+    if h2 > h_lim * h_lim:
+        k = h_lim / math.sqrt(h2)
+        ax, ay, lim = ax * k, ay * k, True
+    return (ax, ay, az - c.g), lim
+
+
+def q3_rates(a, ad, add, g, psi, psid, psidd):
+    """q3 = c(a) sin(psi/2), c = sqrt((1 + a_z/|a|)/2) (swing-twist), and its first two time derivatives."""
+    w = a[2] + g
+    av = (a[0], a[1], w)
+    n = math.sqrt(_dot(av, av))
+    nd = _dot(av, ad) / n
+    ndd = (_dot(ad, ad) + _dot(av, add) - nd * nd) / n
+    u = w / n
+    ud = (ad[2] - u * nd) / n
+    udd = (add[2] - 2 * ud * nd - u * ndd) / n
+    cc = math.sqrt(0.5 * (1 + u))
+    cd = ud / (4 * cc)
+    cdd = udd / (4 * cc) - cd * cd / cc
+    sh, ch = math.sin(0.5 * psi), math.cos(0.5 * psi)
+    sd = 0.5 * ch * psid
+    sdd = 0.5 * ch * psidd - 0.25 * sh * psid * psid
+    return cc * sh, cd * sh + cc * sd, cdd * sh + 2 * cd * sd + cc * sdd
 
 
 @dataclass
@@ -109,103 +181,149 @@ class ReferenceController:
 
     def __post_init__(self):
         self.f = lambdified()
+        self.pos_div = max(1, int(round(self.cfg.dt_pos / 1e-3)))
+        self.att_div = max(1, int(round(self.cfg.dt_att / 1e-3)))
         self.reset()
 
-    # -- state ---------------------------------------------------------------------------------------------
     def reset(self):
         self.int_pos = [0.0, 0.0, 0.0]    # m s
         self.int_att = [0.0, 0.0, 0.0]    # s
-        self.out = PosOut(thrust=self.cfg.mass * self.cfg.g)
-        self._prev_qv = None
-        self._prev_qv_dot = (0.0, 0.0, 0.0)
+        self.out = PosOut()
+        self.have_ref = False
+        self.hist = []                    # previous qv_r (numeric rates), newest first
+        self.t_since_pos = 0.0
         self.tau = (0.0, 0.0, 0.0)
+        self.thrust_out = self.cfg.mass * self.cfg.g
 
     # -- pure laws -----------------------------------------------------------------------------------------
-    def position_law(self, ref, meas, int_pos, prev=None) -> PosOut:
-        """ref: dict pos, vel, acc, jerk, snap (3-seq), yaw (3: rad, rad/s, rad/s^2); meas: dict pos, vel, q, omega."""
+    def position_law(self, ref, meas, int_pos, hist=()) -> PosOut:
+        """ref: dict pos, vel, acc, jerk, snap (3-seq), yaw (rad, rad/s, rad/s^2); meas: dict pos, vel, q, omega.
+        `hist`: previous qv_r, newest first (numeric rates)."""
         c, f = self.cfg, self.f
-        pr, vr, ar, jr, sr = ref["pos"], ref["vel"], ref["acc"], ref["jerk"], ref["snap"]
-        p, v = meas["pos"], meas["vel"]
-        e = [pr[i] - p[i] for i in range(3)]
-        ed = [vr[i] - v[i] for i in range(3)]
-        acc = f["pos"](*e, *ed, *int_pos, *ar, *c.kp_pos, *c.kd_pos, *c.ki_pos)      # (20)
-        acc_fm = list(acc)
-        if c.k_drag_ff > 0.0:
-            sp_ = math.sqrt(vr[0] ** 2 + vr[1] ** 2 + vr[2] ** 2)
-            acc_fm = [acc[i] + c.k_drag_ff * sp_ * vr[i] for i in range(3)]          # -(30)/m at xi_dot_r
-        q3, q3d, q3dd = yaw_to_q3(*ref["yaw"])
-        flags = int(f["flags"](*acc_fm, q3, c.g))
-        if flags:
-            return PosOut(thrust=c.mass * c.g, acc_cmd=tuple(acc), pos_err=tuple(e), flags=flags)
-        q0, q1, q2, T = f["flat"](*acc_fm, q3, c.mass, c.g)                         # (16)-(17)
-        if c.rate_source == "numeric":
-            return PosOut((q0, q1, q2, q3), T, acc_cmd=tuple(acc), pos_err=tuple(e))   # rates set by the caller
-        if c.rate_source == "jerksnap":
-            acc_d, acc_dd = jr, sr
+        e = [_clamp(ref["pos"][i] - meas["pos"][i], c.pos_err_max) for i in range(3)]
+        ed = [_clamp(ref["vel"][i] - meas["vel"][i], c.vel_err_max) for i in range(3)]
+        ar = [_clamp(x, c.acc_ref_max) for x in ref["acc"]]
+        jr = [_clamp(x, c.jerk_ref_max) for x in ref["jerk"]]
+        sr = [_clamp(x, c.snap_ref_max) for x in ref["snap"]]
+        vr = [_clamp(x, c.vel_ref_max) for x in ref["vel"]]
+        acc = list(f["pos"](*e, *ed, *int_pos, *ar, *c.kp_pos, *c.kd_pos, *c.ki_pos))      # (20)
+        if c.k_drag > 0.0:
+            spd = math.sqrt(_dot(vr, vr))
+            acc = [acc[i] + c.k_drag * spd * vr[i] for i in range(3)]                   # -(30)/m at xi_dot_r
+        az = acc[2] + c.g
+        ground = c.mass * math.sqrt(acc[0] ** 2 + acc[1] ** 2 + az * az) < c.thrust_ground
+        acc, lim = guard(c, acc)
+        if c.rate_source == "analytic":
+            ad, add = [0.0] * 3, [0.0] * 3
+            for i in range(3):
+                kp, kd, ki = c.kp_pos[i], c.kd_pos[i], c.ki_pos[i]
+                edd = -(kp * e[i] + kd * ed[i] + ki * int_pos[i])                          # model (23)
+                ad_fb = kp * ed[i] + kd * edd + ki * e[i]
+                ad[i] = jr[i] + ad_fb
+                add[i] = sr[i] + kp * edd + kd * (-ad_fb) + ki * ed[i]
         else:
-            qm = meas["q"]
-            wm = meas["omega"]
-            r13, r23, r33 = _rez(qm)
-            Tm = T / c.mass
-            a_model = (r13 * Tm, r23 * Tm, r33 * Tm - c.g)                           # (9)
-            edd = [ar[i] - a_model[i] for i in range(3)]
-            acc_d = [jr[i] + c.kp_pos[i] * ed[i] + c.kd_pos[i] * edd[i] + c.ki_pos[i] * e[i] for i in range(3)]
-            a_full = (acc[0], acc[1], acc[2] + c.g)
-            na = math.sqrt(a_full[0] ** 2 + a_full[1] ** 2 + a_full[2] ** 2)
-            Tdot_m = (a_full[0] * acc_d[0] + a_full[1] * acc_d[1] + a_full[2] * acc_d[2]) / na   # T_dot / m
-            R = _rot(qm)
-            wxez = (wm[1], -wm[0], 0.0)                                             # omega x e_z
-            j_model = [Tm * (R[i][0] * wxez[0] + R[i][1] * wxez[1]) + R[i][2] * Tdot_m for i in range(3)]
-            eddd = [jr[i] - j_model[i] for i in range(3)]
-            acc_dd = [sr[i] + c.kp_pos[i] * edd[i] + c.kd_pos[i] * eddd[i] + c.ki_pos[i] * ed[i] for i in range(3)]
-            if c.k_drag_ff > 0.0:
-                acc_d, acc_dd = _add_drag_rates(acc_d, acc_dd, vr, ar, jr, c.k_drag_ff)
-        r = f["rates"](*acc_fm, *acc_d, *acc_dd, q3, q3d, q3dd, c.g)
-        return PosOut((q0, q1, q2, q3), T, tuple(r[0:3]), tuple(r[3:6]), tuple(acc), tuple(e))
+            ad, add = list(jr), list(sr)
+        if c.k_drag > 0.0:
+            ad, add = _add_drag_rates(ad, add, vr, ar, jr, c.k_drag)
+        ad = [_clamp(x, c.jerk_ref_max) for x in ad]
+        add = [_clamp(x, c.snap_ref_max) for x in add]
+        int_rate = (0.0, 0.0, 0.0) if (ground or lim) else tuple(e)
+        if c.q3_from_yaw:
+            y, yd, ydd = ref["yaw"]
+            q3, q3d, q3dd = q3_rates(acc, ad, add, c.g, _wrap_pi(y), _clamp(yd, c.omega_max),
+                                     _clamp(ydd, c.yaw_acc_max))
+        else:
+            q3 = q3d = q3dd = 0.0           # the paper's q3_r = 0 (feasible for every tilt)
+        flags = int(f["flags"](*acc, q3, c.g))
+        if flags:
+            return PosOut(thrust=self.out.thrust, acc_cmd=tuple(acc), int_rate=int_rate, limited=lim, flags=flags)
+        q0, q1, q2, T = f["flat"](*acc, q3, c.mass, c.g)                                   # (16)-(17)
+        T = min(max(T, 0.0), c.thrust_max)
+        qv = (q1, q2, q3)
+        if c.rate_source == "numeric":
+            inv = 1.0 / c.dt_pos
+            qd = tuple((qv[i] - hist[0][i]) * inv for i in range(3)) if len(hist) >= 1 else (0.0,) * 3
+            qdd = tuple((qv[i] - 2 * hist[0][i] + hist[1][i]) * inv * inv for i in range(3)) \
+                if len(hist) >= 2 else (0.0,) * 3
+        elif lim:
+            qd = qdd = (0.0, 0.0, 0.0)
+        else:
+            r = f["rates"](*acc, *ad, *add, q3, q3d, q3dd, c.g)
+            qd, qdd = tuple(r[0:3]), tuple(r[3:6])
+        return PosOut((q0, q1, q2, q3), T, qd, qdd, tuple(acc), int_rate, lim, ground)
 
-    def attitude_law(self, po: PosOut, meas, int_att):
-        """(26)-(27): body torque (N m) and the attitude error qv_r - qv."""
+    def attitude_law(self, po: PosOut, meas, int_att, t_since_pos: float = 0.0):
+        """(26)-(27): body torque (N m) and d/dt of int eps_q (0 where the anti-windup holds it)."""
         c = self.cfg
         q = meas["q"]
-        if q[0] < 0.0:                       # hemisphere q0 >= 0
-            q = (-q[0], -q[1], -q[2], -q[3])
+        n = math.sqrt(sum(x * x for x in q))
+        q = tuple(x / n for x in q)
+        if q[0] < 0.0:                                      # hemisphere q0 >= 0
+            q = tuple(-x for x in q)
         qv = q[1:4]
-        qr = po.q_ref[1:4]
-        eq = [qr[i] - qv[i] for i in range(3)]
-        tau = self.f["ctc"](*qv, *meas["omega"], *qr, *po.qv_ref_dot, *po.qv_ref_ddot, *int_att,
-                            *c.kp_att, *c.kd_att, *c.ki_att, *c.J)
-        return tuple(tau), eq
+        w = [_clamp(x, c.omega_max) for x in meas["omega"]]
+        t = min(max(t_since_pos, 0.0), 2 * c.dt_pos) if c.extrapolate else 0.0
+        qr = [po.q_ref[i + 1] + t * po.qv_ref_dot[i] + 0.5 * t * t * po.qv_ref_ddot[i] for i in range(3)]
+        qrd = [po.qv_ref_dot[i] + t * po.qv_ref_ddot[i] for i in range(3)]
+        if not _dot(qr, qr) < 0.9999:
+            qr, qrd = list(po.q_ref[1:4]), list(po.qv_ref_dot)
+        tau = list(self.f["ctc"](*qv, *w, *qr, *qrd, *po.qv_ref_ddot, *int_att,
+                                 *c.kp_att, *c.kd_att, *c.ki_att, *c.J))
+        thrust = min(max(po.thrust, 0.0), c.thrust_max)
+        ground = thrust < c.thrust_ground
+        rate = [0.0, 0.0, 0.0]
+        for i in range(3):
+            sat = abs(tau[i]) > c.torque_max[i]
+            tau[i] = _clamp(tau[i], c.torque_max[i])
+            if not sat and not ground:
+                rate[i] = qr[i] - qv[i]
+        return (thrust, *tau), tuple(rate)
 
     # -- continuous mode: pure evaluation with the integrators as ODE states ---------------------------------
-    def evaluate(self, ref, meas, int_pos, int_att):
-        po = self.position_law(ref, meas, int_pos)
-        tau, eq = self.attitude_law(po, meas, int_att)
-        return (po.thrust, *tau), po.pos_err, eq, po
+    def evaluate(self, ref, meas, int_pos, int_att, commit: bool = False):
+        po = self.position_law(ref, meas, int_pos, self.hist)
+        w, eq = self.attitude_law(po, meas, int_att, 0.0)
+        if commit and not po.flags:
+            self.hist = [po.q_ref[1:4]] + self.hist[:1]
+            self.out = po
+        return w, po.int_rate, eq, po
 
-    # -- firmware mode: stepped ----------------------------------------------------------------------------
-    def position_step(self, ref, meas):
-        c = self.cfg
-        po = self.position_law(ref, meas, self.int_pos)
-        if c.rate_source == "numeric" and not po.flags:
-            qv = po.q_ref[1:4]
-            if self._prev_qv is None:
-                qd = (0.0, 0.0, 0.0)
-            else:
-                qd = tuple((qv[i] - self._prev_qv[i]) / c.dt_pos for i in range(3))
-            qdd = tuple((qd[i] - self._prev_qv_dot[i]) / c.dt_pos for i in range(3)) if self._prev_qv else (0.0,) * 3
-            self._prev_qv, self._prev_qv_dot = qv, qd
-            po.qv_ref_dot, po.qv_ref_ddot = qd, qdd
-        if not po.flags:
-            self.int_pos = [self.int_pos[i] + po.pos_err[i] * c.dt_pos for i in range(3)]
-        self.out = po
-        return po
-
+    # -- firmware mode: stepped ------------------------------------------------------------------------------
     def schedule(self, tick: int):
         from .loop import default_schedule
-        return default_schedule(tick)
+        return default_schedule(tick, self.pos_div, self.att_div)
+
+    def position_step(self, ref, meas):
+        c = self.cfg
+        po = self.position_law(ref, meas, self.int_pos, self.hist)
+        if po.ground:
+            self.int_pos = [0.0, 0.0, 0.0]
+            self.int_att = [0.0, 0.0, 0.0]
+        else:
+            self.int_pos = [_clamp(self.int_pos[i] + po.int_rate[i] * c.dt_pos, c.int_xi_max[i])
+                            for i in range(3)]
+        if not po.flags:
+            self.hist = [po.q_ref[1:4]] + self.hist[:1]
+            self.out = po
+            self.have_ref = True
+        self.t_since_pos = c.att_phase
+        return po
+
+    def attitude_step(self, meas):
+        c = self.cfg
+        if not self.have_ref:
+            self.tau, self.thrust_out = (0.0, 0.0, 0.0), 0.0
+            return self.command()
+        w, rate = self.attitude_law(self.out, meas, self.int_att, self.t_since_pos)
+        self.t_since_pos += c.dt_att
+        if w[0] < c.thrust_ground:
+            self.int_att = [0.0, 0.0, 0.0]
+        self.int_att = [_clamp(self.int_att[i] + rate[i] * c.dt_att, c.int_q_max[i]) for i in range(3)]
+        self.thrust_out, self.tau = w[0], tuple(w[1:4])
+        return w
 
     def command(self):
-        return (self.out.thrust, *self.tau)
+        return (self.thrust_out, *self.tau)
 
     def q_ref(self):
         return self.out.q_ref
@@ -213,35 +331,20 @@ class ReferenceController:
     def flags(self):
         return self.out.flags
 
-    def attitude_step(self, meas):
-        tau, eq = self.attitude_law(self.out, meas, self.int_att)
-        self.int_att = [self.int_att[i] + eq[i] * self.cfg.dt_att for i in range(3)]
-        self.tau = tau
-        return (self.out.thrust, *tau)
+
+def _add_drag_rates(ad, add, vr, ar, jr, k):
+    """The core's drag_rates: d/dt and d2/dt2 of k |v_r| v_r added to the acceleration derivatives."""
+    spd = math.sqrt(_dot(vr, vr))
+    if not (k > 0.0 and spd > 1e-6):
+        return ad, add
+    va = _dot(vr, ar) / spd
+    cv = (_dot(ar, ar) + _dot(vr, jr)) / spd - va * va / spd
+    return ([ad[i] + k * (spd * ar[i] + va * vr[i]) for i in range(3)],
+            [add[i] + k * (spd * jr[i] + 2 * va * ar[i] + cv * vr[i]) for i in range(3)])
 
 
-def _rez(q):
-    """Third column of R(q) (2): the thrust direction R e_z."""
-    q0, q1, q2, q3 = q
-    return 2 * (q0 * q2 + q1 * q3), 2 * (q2 * q3 - q0 * q1), q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3
-
-
-def _rot(q):
-    """R(q) of (2), nested lists."""
-    q0, q1, q2, q3 = q
-    return [[1 - 2 * (q2 * q2 + q3 * q3), 2 * (q1 * q2 - q0 * q3), 2 * (q0 * q2 + q1 * q3)],
-            [2 * (q1 * q2 + q0 * q3), 1 - 2 * (q1 * q1 + q3 * q3), 2 * (q2 * q3 - q0 * q1)],
-            [2 * (q1 * q3 - q0 * q2), 2 * (q0 * q1 + q2 * q3), 1 - 2 * (q1 * q1 + q2 * q2)]]
-
-
-def _add_drag_rates(acc_d, acc_dd, vr, ar, jr, k):
-    """Derivatives of the drag feed-forward k |v_r| v_r: k (|v| a + (v.a)/|v| v) and the next one."""
-    sp_ = math.sqrt(sum(x * x for x in vr))
-    if sp_ < 1e-9:
-        return acc_d, acc_dd
-    va = sum(vr[i] * ar[i] for i in range(3))
-    sd = va / sp_                                         # d|v|/dt
-    sdd = (sum(ar[i] ** 2 for i in range(3)) + sum(vr[i] * jr[i] for i in range(3)) - sd * sd) / sp_
-    d1 = [k * (sd * vr[i] + sp_ * ar[i]) for i in range(3)]
-    d2 = [k * (sdd * vr[i] + 2 * sd * ar[i] + sp_ * jr[i]) for i in range(3)]
-    return [acc_d[i] + d1[i] for i in range(3)], [acc_dd[i] + d2[i] for i in range(3)]
+def yaw_to_q3(yaw, yaw_dot, yaw_ddot):
+    """q3_r = sin(yaw/2) and its derivatives: the swing-twist q3 of a level vehicle (used by the feasibility
+    report, which evaluates the reference itself, not a controller)."""
+    s, c = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
+    return s, 0.5 * c * yaw_dot, -0.25 * s * yaw_dot**2 + 0.5 * c * yaw_ddot

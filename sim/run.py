@@ -68,23 +68,21 @@ def build_pushes(o: SimOptions, p: PlantParams) -> list[Push]:
 
 
 def build_controller(o: SimOptions):
-    """The controller with the *nominal* model of the profile (the plant may be scaled)."""
+    """The controller with the *nominal* model of the profile (the plant may be scaled): the C core, or the
+    Python reference configured from the core's own profile (one source of numbers)."""
+    from . import core
     nominal = plant_profile(o.profile)
+    k_drag = nominal.drag_k / nominal.mass if o.drag_feedforward else 0.0      # 1/m
+    att_phase = 0.0 if o.resolved_mode() == "continuous" else 1e-3             # s
     if o.controller == "python":
         from .reference import ControllerConfig, ReferenceController
-        cfg = ControllerConfig.from_plant(nominal, rate_source=o.rate_source,
-                                          dt_pos=1.0 / o.pos_rate_hz, dt_att=1.0 / o.att_rate_hz)
-        if o.profile != "paper":
-            from .core import crazyflie_gains
-            for k, v in crazyflie_gains().items():
-                setattr(cfg, k, v)
-        if o.drag_feedforward:
-            cfg.k_drag_ff = nominal.drag_k / nominal.mass
-        return ReferenceController(cfg)
-    from .core import CoreController
-    return CoreController(profile=o.profile, precision=o.precision, rate_source=o.rate_source,
-                          drag_feedforward=o.drag_feedforward, att_rate_hz=o.att_rate_hz,
-                          pos_rate_hz=o.pos_rate_hz, model=nominal)
+        ffi, lib = core.load("double")
+        p = core.make_params(ffi, lib, o.profile, o.rate_source, k_drag, o.att_rate_hz, o.pos_rate_hz, att_phase)
+        return ReferenceController(ControllerConfig.from_core(p))
+    ffi, lib = core.load(o.precision)
+    p = core.make_params(ffi, lib, o.profile, o.rate_source, k_drag, o.att_rate_hz, o.pos_rate_hz, att_phase)
+    return core.CoreController(precision=o.precision, att_rate_hz=o.att_rate_hz, pos_rate_hz=o.pos_rate_hz,
+                               params=p)
 
 
 def initial_state(o: SimOptions, plant: Plant, traj: Trajectory):
