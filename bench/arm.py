@@ -222,3 +222,20 @@ def linked_sizes(objs: list[Path], entry_points: list[str], build_dir: Path, nam
 def undefined_symbols(objs: list[Path]) -> set[str]:
     out = _run([tool("nm"), "-u", *map(str, objs)])
     return {line.split()[-1] for line in out.splitlines() if line.strip() and not line.endswith(":")}
+
+
+def defined_functions(objs: list[Path]) -> set[str]:
+    """Global functions defined by the objects (nm type T)."""
+    out = _run([tool("nm"), "--defined-only", *map(str, objs)])
+    return {p[2] for p in (line.split() for line in out.splitlines()) if len(p) == 3 and p[1] == "T"}
+
+
+def largest_symbols(elf: Path, k: int = 8) -> list[tuple[str, int]]:
+    """The k largest sized symbols (code and data) of an ELF."""
+    out = _run([tool("nm"), "-S", "--size-sort", "--defined-only", str(elf)])
+    rows = []
+    for line in out.splitlines():
+        p = line.split()
+        if len(p) == 4:
+            rows.append((p[3], int(p[1], 16)))
+    return sorted(rows, key=lambda r: -r[1])[:k]

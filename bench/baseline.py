@@ -52,7 +52,13 @@ def emit_function(spec) -> str:
             lines.append(f"    const float {v} = {_ccode(e)};")
             values.append((a, i, v))
     if spec.has_flag:
-        lines.append(f"    int flag = (int)({_ccode(exprs['flag'])});")
+        flag = exprs["flag"]
+        if isinstance(flag, (list, tuple)):    # [(bit, lhs, rhs)]: bit set when lhs < rhs
+            lines.append("    int flag = 0;")
+            for b, lhs, rhs in flag:
+                lines.append(f"    if (({_ccode(lhs)}) < ({_ccode(rhs)})) {{\n        flag |= {int(b)};\n    }}")
+        else:                                  # one expression of the flag word
+            lines.append(f"    int flag = (int)({_ccode(flag)});")
         probe = " + ".join(v for _, _, v in values)
         lines.append(f"    const float probe = ({probe}) * 0.0f;")
         lines.append("    if (probe != probe) {\n        flag |= 16;\n    }")

@@ -79,6 +79,7 @@ class CaseResult:
 @dataclass
 class Measurement:
     program: arm.Program
+    cases_source: Path
     results: list[CaseResult]
     high_water: int
     crosscheck_ok: bool
@@ -92,11 +93,11 @@ class Measurement:
 
 def measure(case_list: list[cases_mod.Case], module_sources: list[Path], include_dirs: list[Path],
             build_dir: Path, includes: list[str], name: str = "bench", extra_cflags: list[str] = (),
-            icount_run: bool = True) -> Measurement:
+            icount_run: bool = True, prelude: str = "") -> Measurement:
     build_dir = Path(build_dir)
     build_dir.mkdir(parents=True, exist_ok=True)
     src = build_dir / f"{name}_cases.c"
-    src.write_text(cases_mod.emit_cases_c(case_list, includes))
+    src.write_text(cases_mod.emit_cases_c(case_list, includes, prelude))
     prog = arm.build_program(build_dir, module_sources, src, include_dirs, list(extra_cflags), name=name)
     syms = arm.symbols(prog.elf)
     log = build_dir / f"{name}.exec.log"
@@ -120,4 +121,4 @@ def measure(case_list: list[cases_mod.Case], module_sources: list[Path], include
         results[rx.case].calls.append(Call(instr=w.counted, window=w.total, window_systick=sys_w, cycles=w.cycles,
                                            stack_bytes=rx.stack_bytes, soft_double=w.soft_double,
                                            by_function=w.by_function, ints=ints, floats=floats))
-    return Measurement(program=prog, results=results, high_water=high_water, crosscheck_ok=bool(ok))
+    return Measurement(program=prog, cases_source=src, results=results, high_water=high_water, crosscheck_ok=bool(ok))

@@ -16,7 +16,9 @@ import sys
 import time
 from pathlib import Path
 
-from bench import accuracy, arm, baseline, cases, host, measure, stack, trace
+import numpy as np
+
+from bench import accuracy, arm, baseline, cases, controller, host, measure, stack, trace
 
 ROOT = Path(__file__).resolve().parent.parent
 BENCH = Path(__file__).resolve().parent
@@ -28,7 +30,7 @@ TARGETS = (
     ("worst_tick_instr", 559, "worst single 1 kHz tick (default rate source)"),
     ("attitude_math_instr", 130, "generated math alone: attitude step (fq_ctc_torque)"),
     ("position_math_instr", 260, "generated math alone: position step with jerk/snap rates "
-                                 "(fq_position_law + fq_flat_map + fq_flat_map_rates)"),
+                                 "(fq_position_law + the flat map with its rates)"),
     ("soft_double_instr", 0, "software-double instructions executed"),
     ("heap_symbols", 0, "heap functions referenced (malloc, free, ...)"),
     ("stack_bytes", 256, "worst-path stack in bytes (static analysis)"),
@@ -37,6 +39,7 @@ TARGETS = (
 FIRMWARE_CONTROLLERS = {"Lee": (2660, 1336), "PID": (3391, 847), "Mellinger": (559, 284), "Brescianini": (1739, 231)}
 HEAP_FUNCS = {"malloc", "free", "calloc", "realloc", "_sbrk", "_sbrk_r", "_malloc_r", "_free_r"}
 POSITION_MATH = ("fq_position_law", "fq_flat_map", "fq_flat_map_rates")
+POSITION_MATH_FULL = ("fq_position_law", "fq_flat_map_full")
 
 
 def _git_rev() -> str:
@@ -68,6 +71,59 @@ def measure_baseline(build_dir: Path, n_vectors: int) -> measure.Measurement:
     case_list = [cases.generated_case(s, n_vectors, call_name=baseline.PREFIX + s.name[len("fq_"):]) for s in specs]
     return measure.measure(case_list, srcs, [build_dir / "baseline" / "src"], build_dir / "baseline",
                            ["fq_base.h"], name="baseline")
+
+
+# Categories of the per-function breakdown of the controller steps ("where the instructions go").
+VALIDATION_FUNCS = {"fin", "fin_n", "vec_ok", "fqc_params_valid", "positive", "nonneg", "pos3", "clamp_vec",
+                    "clampf_", "quat_normalise", "reference_finite"}
+LIBM_FUNCS = {"sinf", "cosf", "tanf", "floorf", "atan2f", "asinf", "atanf", "fabsf", "sqrtf", "memcpy", "memset",
+              "__kernel_sinf", "__kernel_cosf", "__kernel_tanf", "__ieee754_atan2f", "__ieee754_asinf",
+              "__ieee754_rem_pio2f", "__ieee754_sqrtf", "__kernel_rem_pio2f", "scalbnf", "floorf"}
+
+
+def categorise(by_function) -> dict[str, int]:
+    cat = {"generated math (fq_*)": 0, "input/parameter validation and clamping": 0, "libm/libc": 0,
+           "controller core logic": 0}
+    for f, n in by_function.items():
+        base = f.split(".")[0]
+        if base.startswith("fq_"):
+            cat["generated math (fq_*)"] += n
+        elif base in VALIDATION_FUNCS or base.startswith(("clamp", "fin")):
+            cat["input/parameter validation and clamping"] += n
+        elif base in LIBM_FUNCS or base.startswith(("__kernel", "__ieee754", "__aeabi")):
+            cat["libm/libc"] += n
+        else:
+            cat["controller core logic"] += n
+    return cat
+
+
+def measure_core(build_dir: Path) -> tuple[measure.Measurement, list]:
+    case_list = controller.all_cases()
+    srcs = generated_sources() + controller.core_sources()
+    m = measure.measure(case_list, srcs, [GEN, controller.CORE], build_dir / "core", [], name="core",
+                        prelude=controller.PRELUDE)
+    host_f = host.host_outputs(m.cases_source, case_list, srcs, [GEN, controller.CORE], build_dir / "core" / "host")
+    host_d = host.host_outputs(m.cases_source, case_list, srcs, [GEN, controller.CORE], build_dir / "core" / "host",
+                               double=True)
+    return m, [host_f, host_d]
+
+
+def core_accuracy(m: measure.Measurement, host_f: list, host_d: list) -> list[dict]:
+    """Per case: status words equal to the host's, and the largest output difference to the host double build
+    relative to the largest output magnitude of the case (norm-wise)."""
+    rows, k = [], 0
+    for r in m.results:
+        status_ok, rel = True, 0.0
+        scale = max(float(np.max(np.abs(c.floats))) if c.floats.size else 0.0 for c in r.calls) or 1.0
+        for c in r.calls:
+            fi, _ = host_f[k]
+            di, dv = host_d[k]
+            status_ok &= list(c.ints) == list(fi) == list(di)
+            if c.floats.size:
+                rel = max(rel, float(np.max(np.abs(c.floats.astype(np.float64) - np.asarray(dv)))) / scale)
+            k += 1
+        rows.append({"name": r.case.name, "status_match": bool(status_ok), "max_rel_diff_double": rel})
+    return rows
 
 
 def loop_validation(m: measure.Measurement) -> dict:
@@ -155,8 +211,9 @@ def render(res: dict) -> str:
                  f"{'-' if hostir is None else f'{hostir:.0f}'} |")
     L.append("")
     s = res["summary"]
-    L.append(f"Generated math per position step (fq_position_law + fq_flat_map + fq_flat_map_rates): "
-             f"{s['position_math_instr']} instructions; per attitude step (fq_ctc_torque): "
+    L.append(f"Generated math per position step ({s['position_math_functions']}): "
+             f"{s['position_math_instr']} instructions (with fq_flat_map and fq_flat_map_rates as separate calls: "
+             f"{s['position_math_separate_calls_instr']}); per attitude step (fq_ctc_torque): "
              f"{s['attitude_math_instr']}. Baseline: {s.get('position_math_baseline')} and "
              f"{s.get('attitude_math_baseline')}.")
     L.append("")
@@ -218,6 +275,76 @@ def render(res: dict) -> str:
             L.append(f"- {line}")
         L.append("")
     return "\n".join(L) + "\n"
+
+
+# ---------------------------------------------------------------------------------------------- core
+
+def run_core(build: Path, res: dict) -> dict:
+    """Measure the controller core; fill res["controller"], add its rows to res["sizes"]; return the summary
+    figures and notes."""
+    m, (host_f, host_d) = measure_core(build)
+    acc = {a["name"]: a for a in core_accuracy(m, host_f, host_d)}
+    steps = []
+    for r in m.results:
+        calls = r.domain_calls() or r.calls
+        worst = max(calls, key=lambda c: c.instr)
+        steps.append({"name": r.case.name, "instr_max": max(c.instr for c in calls),
+                      "instr_min": min(c.instr for c in calls), "cycles_max": max(c.cycles for c in calls),
+                      "stack_bytes": r.stack_max, "soft_double": r.soft_double,
+                      "top": top_functions([worst], 5), "categories": categorise(worst.by_function),
+                      "status_match": acc[r.case.name]["status_match"],
+                      "max_rel_diff_double": acc[r.case.name]["max_rel_diff_double"],
+                      "instr": [c.instr for c in r.calls]})
+    by = {s["name"]: s for s in steps}
+    sched = controller.schedule_figures(m.by_name("core schedule (1 kHz tick)").calls)
+    core_stems = {p.stem for p in controller.core_sources()}
+    core_objs = [o for o in m.program.module_objects if o.stem in core_stems]
+    roots = sorted(arm.defined_functions(core_objs))
+    linked = arm.linked_sizes(m.program.module_objects, roots, build / "core")
+    osz = arm.object_sizes(core_objs)
+    st = stack.analyse(m.program.elf, ["fqc_position_step", "fqc_attitude_step"], [build / "core" / "module"])
+    worst_stack = max(st.values(), key=lambda r: r.bytes)
+    res["sizes"]["rows"] += [
+        {"name": "controller core objects (arm-none-eabi-size)", "flash": sum(v.flash for v in osz.values()),
+         "ram": sum(v.ram for v in osz.values())},
+        {"name": "module: core + generated_c linked with the library code they pull in", "flash": linked.flash,
+         "ram": linked.ram}]
+    res["sizes"]["stack_static"].update({k: {"bytes": v.bytes, "path": v.path} for k, v in st.items()})
+    if worst_stack.bytes > res["sizes"]["stack_worst"]["bytes"]:
+        res["sizes"]["stack_worst"] = {"bytes": worst_stack.bytes, "path": worst_stack.path}
+    undefined = sorted(arm.undefined_symbols(m.program.module_objects) - arm.defined_functions(
+        m.program.module_objects))
+    res["sizes"]["undefined"] = undefined
+    res["sizes"]["heap"] = sorted(set(undefined) & HEAP_FUNCS)
+    notes = [f"Schedule: attitude step on even ticks (500 Hz), position step on ticks with tick % 10 == "
+             f"{controller.POS_PHASE} (100 Hz, a tick without attitude); per-tick counts "
+             f"{sched['ticks']}.",
+             "Outputs vs the host double build of the same call sequence (status words equal: " +
+             ", ".join(f"{s['name']}: {'yes' if s['status_match'] else 'NO'}" for s in steps) +
+             "); largest difference relative to the case's largest output: " +
+             ", ".join(f"{s['name']} {s['max_rel_diff_double']:.1e}" for s in steps) +
+             " (numerical rates: backward differences amplify rounding by 1/dt^2).",
+             "Set-up (filling the reference and measurement structs) is not counted: the app's adapter does "
+             "that and is measured with the app."]
+    res["controller"] = {"steps": steps, "schedule": sched, "notes": notes,
+                         "stack_static": {k: v.bytes for k, v in st.items()}}
+    pos, att = by["fqc_position_step"], by["fqc_attitude_step"]
+    where = []
+    for s_ in (pos, att):
+        cats = ", ".join(f"{k} {v}" for k, v in sorted(s_["categories"].items(), key=lambda kv: -kv[1]))
+        where.append(f"`{s_['name']}` {s_['instr_max']}: {cats}; biggest functions {s_['top']}.")
+    tops = arm.largest_symbols(build / "core" / "size_probe.elf", 8)
+    where.append("Largest flash items of the linked module: " + ", ".join(f"{n} {b} B" for n, b in tops) + ".")
+    where.append(f"Stack: measured {max(s_['stack_bytes'] for s_ in steps)} B at most; the static worst path "
+                 f"({worst_stack.bytes} B) is {' -> '.join(worst_stack.path)}.")
+    summary = {"position_step_instr": pos["instr_max"],
+               "stack_measured_bytes": max(s_["stack_bytes"] for s_ in steps), "attitude_step_instr": att["instr_max"],
+               "worst_tick_instr": sched["worst_tick_instr"], "instr_per_ms": sched["instr_per_ms"],
+               "schedule_source": "core schedule (the app is not measured yet)",
+               "stack_bytes": max(worst_stack.bytes, res["sizes"]["stack_worst"]["bytes"]),
+               "flash_bytes": linked.flash, "static_ram_bytes": linked.ram,
+               "soft_double_instr_core": sum(s_["soft_double"] for s_ in steps)}
+    return {"summary": summary, "where": where}
 
 
 # ---------------------------------------------------------------------------------------------- main
@@ -287,18 +414,30 @@ def run(args) -> dict:
                      "crosscheck_ok": gm.crosscheck_ok, "loop": loop, "flags_match": flags_match,
                      "outputs_finite": finite, "cycle_assumptions": trace.CYCLE_ASSUMPTIONS}
 
-    pos_math = sum(by[n]["instr"] for n in POSITION_MATH)
+    core = None
+    if controller.core_available() and not args.no_core:
+        core = run_core(build, res)
+        print(f"bench: controller core measured ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
+
+    # The position step's generated math: the law, then the flat map with its rates in one call when the
+    # generator offers it (fq_flat_map_full, what the core runs), else the two separate calls.
+    pos_set = POSITION_MATH_FULL if all(n in by for n in POSITION_MATH_FULL) else POSITION_MATH
+    pos_math = sum(by[n]["instr"] for n in pos_set)
     att_math = by["fq_ctc_torque"]["instr"]
     summary = {
-        "position_math_instr": pos_math, "attitude_math_instr": att_math,
+        "position_math_instr": pos_math, "position_math_functions": " + ".join(pos_set),
+        "position_math_separate_calls_instr": sum(by[n]["instr"] for n in POSITION_MATH),
+        "attitude_math_instr": att_math,
         "soft_double_instr": sum(f["soft_double"] for f in funcs),
         "heap_symbols": len(res["sizes"]["heap"]),
         "stack_bytes": worst_stack.bytes, "flash_bytes": linked.flash,
         "instr_per_ms": None, "worst_tick_instr": None,
         "position_step_instr": None, "attitude_step_instr": None,
     }
+    if core is not None:
+        summary.update(core["summary"])
     if bm is not None:
-        summary["position_math_baseline"] = sum(by[n]["baseline_instr"] for n in POSITION_MATH)
+        summary["position_math_baseline"] = sum(by[n]["baseline_instr"] for n in pos_set)
         summary["attitude_math_baseline"] = by["fq_ctc_torque"]["baseline_instr"]
     res["summary"] = summary
 
@@ -306,6 +445,8 @@ def run(args) -> dict:
     biggest = sorted(funcs, key=lambda f: -f["instr"])[:4]
     where.append("Biggest generated functions: " + "; ".join(f"`{f['name']}` {f['instr']} ({f['top']})"
                                                             for f in biggest) + ".")
+    if core is not None:
+        where += core["where"]
     res["where"] = where
 
     if not args.no_host:
@@ -321,6 +462,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--build-dir", default=str(BENCH / "build"), help="build folder (default bench/build)")
     p.add_argument("--no-host", action="store_true", help="skip the host figures")
     p.add_argument("--no-baseline", action="store_true", help="skip the SymPy ccode baseline")
+    p.add_argument("--no-core", action="store_true", help="skip the controller core")
     p.add_argument("--out", default=str(BENCH), help="where RESULTS.md and results.json go (default bench/)")
     args = p.parse_args(argv)
     missing = arm.missing_tools()

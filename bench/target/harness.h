@@ -23,6 +23,12 @@ void bench_mark_begin(void);
 void bench_mark_end(void);
 extern volatile uint32_t tick_begin, tick_end;
 
+#ifdef BENCH_HOST
+/* The same cases file also builds on the host (bench/target/host_main.c) to print the host's outputs. */
+#define BENCH_THUNK __attribute__((noinline))
+#define BENCH_IO __attribute__((noinline))
+#define BENCH_RECORD_SP() ((void)0)
+#else
 /* Thunks go in the traced, uncounted harness section; set-up and printing in the untraced one. */
 #define BENCH_THUNK __attribute__((section(".text.harness.call.thunks"), noinline))
 #define BENCH_IO __attribute__((section(".text.harness.io.cases"), noinline))
@@ -35,5 +41,6 @@ extern volatile uint32_t bench_sp_at_call;
         __asm__ volatile("mov %0, sp" : "=r"(sp_));                                                             \
         bench_sp_at_call = sp_;                                                                                 \
     } while (0)
+#endif
 
 #endif
