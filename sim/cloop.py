@@ -128,7 +128,7 @@ def simulate_firmware_c(o, traj, pp, pushes, z0, q0):
     ffi, lib = load(o.precision)
     nominal = plant_profile(o.profile)
     k_drag = nominal.drag_k / nominal.mass if o.drag_feedforward else 0.0
-    p = core.make_params(ffi, lib, o.profile, o.rate_source, k_drag, o.att_rate_hz, o.pos_rate_hz, 1e-3)
+    p = core.make_params(ffi, lib, o.profile, o.rate_source, k_drag, o.att_rate_hz, o.pos_rate_hz, 1e-3, o.params)
     cs = ffi.new("fqc_state_t *")
     lib.fqc_init(cs, p)
     cs.mode = 1

@@ -40,8 +40,9 @@ def load(precision: str = "float"):
 
 
 def make_params(ffi, lib, profile: str, rate_source: str = "analytic", k_drag: float = 0.0,
-                att_rate_hz: float = 500.0, pos_rate_hz: float = 100.0, att_phase: float | None = None):
-    """fqc_params_t of a profile with the simulation's choices applied."""
+                att_rate_hz: float = 500.0, pos_rate_hz: float = 100.0, att_phase: float | None = None,
+                overrides: dict | None = None):
+    """fqc_params_t of a profile with the simulation's choices applied (and `overrides`: field -> value)."""
     p = ffi.new("fqc_params_t *")
     {"paper": lib.fqc_params_paper, "crazyflie": lib.fqc_params_crazyflie}[profile](p)
     p.rate_source = RATE_SOURCE[rate_source]
@@ -49,6 +50,8 @@ def make_params(ffi, lib, profile: str, rate_source: str = "analytic", k_drag: f
     p.dt_att = 1.0 / att_rate_hz
     p.dt_pos = 1.0 / pos_rate_hz
     p.att_phase = 1e-3 if att_phase is None else att_phase
+    for k, v in (overrides or {}).items():
+        setattr(p, k, list(v) if isinstance(v, (tuple, list)) else v)
     if not lib.fqc_params_valid(p):
         raise ValueError("invalid controller parameters")
     return p

@@ -42,7 +42,7 @@ class SimOptions:
     init_att_err: tuple = (0.0, 0.0, 0.0)     # rad, initial rotation vector
     init_rate: tuple = (0.0, 0.0, 0.0)        # rad/s
     t_end: float | None = None
-    extra: dict = field(default_factory=dict)
+    params: dict = field(default_factory=dict)    # overrides of fqc_params_t fields (studies), e.g. {"kp_xi": (..)}
 
     def resolved_mode(self) -> str:
         return self.mode or ("continuous" if self.profile == "paper" else "firmware")
@@ -77,10 +77,12 @@ def build_controller(o: SimOptions):
     if o.controller == "python":
         from .reference import ControllerConfig, ReferenceController
         ffi, lib = core.load("double")
-        p = core.make_params(ffi, lib, o.profile, o.rate_source, k_drag, o.att_rate_hz, o.pos_rate_hz, att_phase)
+        p = core.make_params(ffi, lib, o.profile, o.rate_source, k_drag, o.att_rate_hz, o.pos_rate_hz, att_phase,
+                             o.params)
         return ReferenceController(ControllerConfig.from_core(p))
     ffi, lib = core.load(o.precision)
-    p = core.make_params(ffi, lib, o.profile, o.rate_source, k_drag, o.att_rate_hz, o.pos_rate_hz, att_phase)
+    p = core.make_params(ffi, lib, o.profile, o.rate_source, k_drag, o.att_rate_hz, o.pos_rate_hz, att_phase,
+                         o.params)
     return core.CoreController(precision=o.precision, att_rate_hz=o.att_rate_hz, pos_rate_hz=o.pos_rate_hz,
                                params=p)
 

@@ -1,0 +1,189 @@
+"""Closed-loop flights (sim/): the C controller core against the Python reference controller built from symbolic/,
+tracking to numerical precision without drag, the drag's cost, pushes, model mismatch, the Monte Carlo, the CLI.
+
+Tolerances (and why):
+  C double vs Python reference      1e-9 m   both double; the loop is stable, so rounding differences (~1e-16
+                                              relative per step) stay far below it (measured ~7e-16 m).
+  C float vs Python reference       2e-6 m   float resolves a 3 m position to 2.4e-7 m (1 ulp); the loop adds a
+                                              few ulp (measured 1.6e-7 m continuous, 2.0e-7 m firmware mode).
+  drag-free, continuous             1e-6 m   the issue's bound (measured 1.1e-9 m double, 1.1e-7 m float).
+  with drag (paper scenario)        RMS <= 1 mm per axis, max <= 2 mm  (measured RMS 0.39/0.36/0.24 mm,
+                                              max 1.33 mm: the drag is not in the paper's controller).
+  pushes                            back within 5 mm of the reference <= 1.0 s after each push (measured
+                                              0.35, 0.76, 0.75 s), peak error <= 30 mm (measured 24 mm).
+  +-20 % mass and inertia           finite, max error <= 60 mm (measured 40-43 mm, in z); in hover the altitude
+                                              offset is the linear prediction g (m_plant/m_model - 1) / K_p within 5 %.
+"""
+import json
+
+import numpy as np
+import pytest
+
+from sim.params import Noise, paper_pushes
+from sim.run import SimOptions, simulate
+
+
+def _core_or_skip(precision="double"):
+    from sim import core
+    try:
+        core.load(precision)
+    except Exception as e:   # noqa: BLE001
+        pytest.skip(f"controller core not built: {e}")
+
+
+@pytest.fixture(scope="module")
+def python_runs():
+    """The Python reference controller on the paper scenario (drag and pushes on), both loop modes."""
+    return {mode: simulate(SimOptions(controller="python", mode=mode))[0] for mode in ("continuous", "firmware")}
+
+
+def _worst(a, b):
+    d = np.abs(a.pos - b.pos)
+    i, j = np.unravel_index(np.argmax(d), d.shape)
+    return d[i, j], f"t = {a.t[i]:.3f} s, axis {'xyz'[j]}"
+
+
+@pytest.mark.parametrize("mode", ["continuous", "firmware"])
+def test_c_core_double_equals_python_reference(python_runs, mode):
+    _core_or_skip("double")
+    run, _ = simulate(SimOptions(controller="c", precision="double", mode=mode))
+    ref = python_runs[mode]
+    assert run.t.shape == ref.t.shape
+    err, where = _worst(run, ref)
+    assert err <= 1e-9, f"C double differs from the Python reference by {err:.3g} m at {where}"
+    np.testing.assert_allclose(run.wrench_cmd, ref.wrench_cmd, atol=1e-9, rtol=0)
+
+
+@pytest.mark.parametrize("mode", ["continuous", "firmware"])
+def test_c_core_float_close_to_python_reference(python_runs, mode):
+    _core_or_skip("float")
+    run, _ = simulate(SimOptions(controller="c", precision="float", mode=mode))
+    err, where = _worst(run, python_runs[mode])
+    assert err <= 2e-6, f"C float differs from the Python reference by {err:.3g} m at {where}"
+    assert err > 0.0       # it is the float build (a zero difference would mean double ran)
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_drag_free_tracks_to_numerical_precision(precision):
+    _core_or_skip(precision)
+    run, m = simulate(SimOptions(precision=precision, drag=False, pushes=False))
+    assert m["mode"] == "continuous" and run.t[-1] == pytest.approx(20.0)
+    assert max(m["max_pos_err_m"]) <= 1e-6, m["max_pos_err_m"]
+    # the vehicle really flew the scenario (not a trivially zero trajectory)
+    assert np.ptp(run.pos[:, 0]) > 1.7 and np.ptp(run.pos[:, 2]) > 0.5
+
+
+def test_drag_error_bounded():
+    _core_or_skip("float")
+    _, m = simulate(SimOptions(pushes=False))
+    assert max(m["rms_pos_err_m"]) <= 1e-3, m["rms_pos_err_m"]
+    assert max(m["max_pos_err_m"]) <= 2e-3, m["max_pos_err_m"]
+    assert max(m["max_pos_err_m"]) > 1e-5          # the drag is felt: the controller does not model it
+    _, mff = simulate(SimOptions(pushes=False, drag_feedforward=True))
+    assert max(mff["rms_pos_err_m"]) < 0.2 * max(m["rms_pos_err_m"])    # the feed-forward removes most of it
+
+
+@pytest.mark.parametrize("mode", ["continuous", "firmware"])
+def test_pushes_are_recovered(mode):
+    _core_or_skip("float")
+    run, m = simulate(SimOptions(mode=mode))
+    pushes = paper_pushes(0.025)
+    assert m["push_times_s"] == [p.t0 for p in pushes]
+    rec = m["recovery_s"]
+    assert all(r is not None and r <= 1.0 for r in rec), rec
+    assert max(m["max_pos_err_m"]) <= 0.03
+    # each push is visible: the error leaves the 5 mm band after the two heavier pushes
+    err = np.linalg.norm(run.pos_err, axis=1)
+    for t0 in (8.57, 14.19):
+        win = (run.t >= t0) & (run.t < t0 + 0.4)
+        assert err[win].max() > 5e-3
+
+
+@pytest.mark.parametrize("mass_scale,inertia_scale", [(0.8, 0.8), (0.8, 1.2), (1.2, 0.8), (1.2, 1.2)])
+def test_model_mismatch_stays_bounded(mass_scale, inertia_scale):
+    _core_or_skip("float")
+    run, m = simulate(SimOptions(mass_scale=mass_scale, inertia_scale=inertia_scale, pushes=False))
+    assert m["finite"]
+    assert max(m["max_pos_err_m"]) <= 0.06, m["max_pos_err_m"]
+    # Hover: the thrust is m_model |a*|, so a*_z = g (m_plant / m_model - 1) = K_p e_z. Table 1's K_i = 0.1 s^-3
+    # integrates with a 600 s time constant, so this offset stays through the 8 s hover (within 5 %).
+    hover_end = (run.t > 13.5) & (run.t < 14.0)
+    expected = 9.81 * (mass_scale - 1.0) / 60.0
+    np.testing.assert_allclose(run.pos_err[hover_end, 2], expected, rtol=0.05)
+
+
+def test_c_loop_equals_python_loop_crazyflie_with_lag_and_noise():
+    """The whole firmware-mode loop in C is the Python loop, bit for bit (double)."""
+    _core_or_skip("double")
+    from sim.cloop import available
+    if not available():
+        pytest.skip("the C loop cannot be built here")
+    kw = dict(profile="crazyflie", precision="double", mode="firmware", motor_lag=0.02, t_end=3.0,
+              noise=Noise(pos=1e-3, vel=5e-3, att=2e-3, gyro=5e-3), seed=7, init_pos_err=(0.05, -0.03, 0.02))
+    a, _ = simulate(SimOptions(engine="python", **kw))
+    b, _ = simulate(SimOptions(engine="c", **kw))
+    assert np.abs(a.pos - b.pos).max() <= 1e-12
+    assert np.abs(a.wrench_cmd - b.wrench_cmd).max() <= 1e-12
+
+
+def test_crazyflie_figure_eight_with_drag_feedforward():
+    """The Crazyflie benchmark flight (motor limits, 20 ms lag, drag) with the drag feed-forward: <= 10 mm RMS."""
+    _core_or_skip("float")
+    run, m = simulate(SimOptions(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02,
+                                 drag_feedforward=True, engine="c"))
+    assert m["window_s"] == [4.0, 16.0]
+    assert m["rms_pos_err_norm_m"] <= 0.010, m["rms_pos_err_m"]
+    assert m["time_saturated_s"] == 0.0
+
+
+def test_csv_trajectory_flies_like_the_original(tmp_path):
+    _core_or_skip("float")
+    from sim.cli import simulate_main
+    csv = tmp_path / "paper.csv"
+    out = tmp_path / "m.json"
+    assert simulate_main(["--write-trajectory", str(csv), "--no-pushes", "--json", str(tmp_path / "a.json")]) == 0
+    assert simulate_main(["--trajectory", str(csv), "--json", str(out)]) == 0
+    a = json.loads((tmp_path / "a.json").read_text())
+    b = json.loads(out.read_text())
+    for key in ("rms_pos_err_m", "max_pos_err_m"):
+        assert isinstance(b[key], list) and len(b[key]) == 3
+        np.testing.assert_allclose(b[key], a[key], rtol=0.2, atol=1e-4)
+    assert b["max_thrust_N"] == pytest.approx(a["max_thrust_N"], rel=1e-3)
+
+
+def test_cli_json_keys(tmp_path):
+    _core_or_skip("float")
+    from sim.cli import simulate_main
+    out = tmp_path / "m.json"
+    assert simulate_main(["--scenario", "paper", "--no-drag", "--no-pushes", "--json", str(out)]) == 0
+    m = json.loads(out.read_text())
+    assert len(m["rms_pos_err_m"]) == 3 and len(m["max_pos_err_m"]) == 3
+    assert max(m["max_pos_err_m"]) <= 1e-6
+    assert m["max_thrust_N"] == pytest.approx(0.025 * 9.81, rel=0.05)
+
+
+def test_montecarlo_is_deterministic_per_seed():
+    _core_or_skip("float")
+    from sim.montecarlo import MCConfig, run_montecarlo
+    cfg = dict(n=4, scenario="paper", profile="crazyflie")
+    a = run_montecarlo(MCConfig(seed=5, workers=1, **cfg))
+    b = run_montecarlo(MCConfig(seed=5, workers=2, **cfg))
+    c = run_montecarlo(MCConfig(seed=6, workers=1, **cfg))
+    key = lambda r: [(f["i"], f["rms_pos_err_norm_m"], f["mass_scale"]) for f in r["flights"]]   # noqa: E731
+    assert key(a) == key(b)
+    assert key(a) != key(c)
+    assert a["summary"]["all_finite"]
+
+
+@pytest.mark.parametrize("profile", ["paper", "crazyflie"])
+def test_plant_profile_matches_the_core_profile(profile):
+    """The simulated vehicle and the controller's nominal model agree (mismatch only where a study asks)."""
+    _core_or_skip("double")
+    from sim import core
+    from sim.params import plant_profile
+    ffi, lib = core.load("double")
+    d = core.params_dict(core.make_params(ffi, lib, profile))
+    p = plant_profile(profile)
+    assert d["mass"] == pytest.approx(p.mass, rel=1e-12)
+    assert d["g"] == pytest.approx(p.g, rel=1e-12)
+    np.testing.assert_allclose(d["J"], p.J, rtol=1e-12)
