@@ -28,7 +28,8 @@ def codegen_seconds() -> float:
 
 
 def host_outputs(cases_source: Path, case_list: list[cases_mod.Case], sources: list[Path],
-                 include_dirs: list[Path], work: Path, double: bool = False) -> list[tuple[list[int], list]]:
+                 include_dirs: list[Path], work: Path, double: bool = False,
+                 run: bool = True) -> list[tuple[list[int], list]]:
     """Build a benchmark cases file for the host (bench/target/host_main.c, -DBENCH_HOST, and -DFQ_DOUBLE for
     the double build) and return, per R line, (int results, float outputs): the host's results of the same
     call sequence as the target's."""
@@ -39,9 +40,60 @@ def host_outputs(cases_source: Path, case_list: list[cases_mod.Case], sources: l
            f"-I{arm.TARGET}", *[f"-I{d}" for d in include_dirs], str(arm.TARGET / "host_main.c"),
            str(cases_source), *map(str, sources), "-lm", "-o", str(exe)]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
+    if not run:
+        return []
     out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
     results, _ = arm.parse_results(out)
     return [cases_mod.decode(case_list[r.case], r.words) for r in results]
+
+
+def callgrind_calls(out_file: Path) -> dict[str, int]:
+    """Number of calls to each function in a callgrind output file (sum of calls= lines per cfn)."""
+    names: dict[str, str] = {}
+    calls: dict[str, int] = {}
+    cfn = None
+    for line in Path(out_file).read_text().splitlines():
+        if line.startswith("cfn="):
+            m = re.match(r"cfn=\((\d+)\)(?: (.*))?", line)
+            if m:
+                if m.group(2):
+                    names[m.group(1)] = m.group(2)
+                cfn = names.get(m.group(1))
+            else:
+                cfn = line[4:]
+        elif line.startswith("fn="):
+            m = re.match(r"fn=\((\d+)\)(?: (.*))?", line)
+            if m and m.group(2):
+                names[m.group(1)] = m.group(2)
+        elif line.startswith("calls=") and cfn is not None:
+            calls[cfn] = calls.get(cfn, 0) + int(line[6:].split()[0])
+    return calls
+
+
+def callgrind_inclusive(exe: Path, work: Path) -> tuple[dict[str, int], dict[str, int]]:
+    """Run exe under callgrind; (inclusive Ir per function, calls per function)."""
+    out = work / (exe.name + ".callgrind.out")
+    subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe)], check=True,
+                   capture_output=True)
+    ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100", str(out)], check=True,
+                         capture_output=True, text=True).stdout
+    incl = {}
+    for line in ann.splitlines():
+        m = re.match(r"\s*([\d,]+)\s+(?:\([^)]*\)\s+)?\S*?:?(\w+)\s", line + " ")
+        if m:
+            incl.setdefault(m.group(2), int(m.group(1).replace(",", "")))
+    return incl, callgrind_calls(out)
+
+
+def callgrind_host_program(cases_source: Path, sources: list[Path], include_dirs: list[Path], work: Path,
+                           functions: list[str]) -> dict[str, float] | None:
+    """Callgrind x86-64 instructions per call (inclusive, averaged over every call the cases file makes,
+    set-up calls included) of the named functions in the host float build of a benchmark cases file."""
+    if not (shutil.which("valgrind") and shutil.which("callgrind_annotate") and shutil.which("gcc")):
+        return None
+    host_outputs(cases_source, [], sources, include_dirs, work, double=False, run=False)
+    incl, calls = callgrind_inclusive(work / "host_float", work)
+    return {f: incl[f] / calls[f] for f in functions if f in incl and calls.get(f)}
 
 
 def emit_driver(cases: list[cases_mod.Case], includes: list[str], reps: int = REPS) -> str:

@@ -81,6 +81,42 @@ LIBM_FUNCS = {"sinf", "cosf", "tanf", "floorf", "atan2f", "asinf", "atanf", "fab
               "__ieee754_rem_pio2f", "__ieee754_sqrtf", "__kernel_rem_pio2f", "scalbnf", "floorf"}
 
 
+# Groups of the controller steps' functions, with what would cut each ("where the instructions go").
+GROUPS = (
+    ("parameter validation on every step", {"fqc_params_valid", "positive", "nonneg", "pos3"},
+     "validate the parameters once (fqc_init / on a parameter change) and keep a flag"),
+    ("finite checks of inputs", {"fin", "fin_n", "vec_ok", "reference_finite", "quat_normalise"},
+     "one finiteness test per struct (e.g. sum * 0 == 0 over all inputs) instead of per-element calls"),
+    ("clamping", {"clamp_vec", "clampf_", "clamp3"},
+     "clamp only what can be out of range, inline instead of a call per vector"),
+    ("libm trigonometry and floor", {"sinf", "cosf", "tanf", "floorf", "atan2f", "atanf", "wrap_pi", "fabsf",
+                                     "__kernel_sinf", "__kernel_cosf", "__kernel_tanf", "__ieee754_atan2f",
+                                     "__ieee754_rem_pio2f", "__kernel_rem_pio2f", "scalbnf"},
+     "precompute tan(tilt_max) at init; half-angle algebra (the chart quaternion) instead of sinf/cosf/atan2f "
+     "per step; wrap angles without floorf; this also drops __kernel_rem_pio2f (1.7 KB flash, the static "
+     "stack peak)"),
+    ("generated math", None, "simplified attitude law, reuse q0 and shared terms across functions, "
+                             "shared reciprocals, CSE settings; wrappers without pointer checks"),
+)
+
+
+def group_costs(by_function) -> list[tuple[str, int, str]]:
+    rows = []
+    seen = set()
+    for name, members, advice in GROUPS:
+        n = 0
+        for f, k in by_function.items():
+            base = f.split(".")[0]
+            if (members is None and base.startswith("fq_")) or (members is not None and base in members):
+                n += k
+                seen.add(f)
+        rows.append((name, n, advice))
+    rest = sum(k for f, k in by_function.items() if f not in seen)
+    rows.append(("the core's own logic (errors, guard, chart, rates, integrators, copies)", rest,
+                 "fewer copies (memcpy of work vectors), fewer helper calls"))
+    return rows
+
+
 def categorise(by_function) -> dict[str, int]:
     cat = {"generated math (fq_*)": 0, "input/parameter validation and clamping": 0, "libm/libc": 0,
            "controller core logic": 0}
@@ -183,11 +219,13 @@ def render(res: dict) -> str:
         c = res["controller"]
         L.append("## Controller core and schedule (Cortex-M4F)")
         L.append("")
-        L.append("| step | instructions (max) | min | cycles (est.) | stack B (measured) | biggest contributors |")
-        L.append("|---|---:|---:|---:|---:|---|")
+        L.append("| step | instructions (max) | min | cycles (est.) | stack B (measured) | host x86-64 Ir "
+                 "| biggest contributors |")
+        L.append("|---|---:|---:|---:|---:|---:|---|")
         for row in c["steps"]:
+            hir = row.get("host_ir")
             L.append(f"| {row['name']} | {row['instr_max']} | {row['instr_min']} | {row['cycles_max']} | "
-                     f"{row['stack_bytes']} | {row['top']} |")
+                     f"{row['stack_bytes']} | {'-' if hir is None else f'{hir:.0f}'} | {row['top']} |")
         L.append("")
         for note in c.get("notes", []):
             L.append(f"- {note}")
@@ -279,7 +317,7 @@ def render(res: dict) -> str:
 
 # ---------------------------------------------------------------------------------------------- core
 
-def run_core(build: Path, res: dict) -> dict:
+def run_core(build: Path, res: dict, no_host: bool = False) -> dict:
     """Measure the controller core; fill res["controller"], add its rows to res["sizes"]; return the summary
     figures and notes."""
     m, (host_f, host_d) = measure_core(build)
@@ -296,7 +334,19 @@ def run_core(build: Path, res: dict) -> dict:
                       "max_rel_diff_double": acc[r.case.name]["max_rel_diff_double"],
                       "instr": [c.instr for c in r.calls]})
     by = {s["name"]: s for s in steps}
-    sched = controller.schedule_figures(m.by_name("core schedule (1 kHz tick)").calls)
+    sched_calls = m.by_name("core schedule (1 kHz tick)").calls
+    sched = controller.schedule_figures(sched_calls)
+    sched["worst_tick_cycles"] = max(c.cycles for c in sched_calls)
+    sched["cycles_per_ms"] = sum(c.cycles for c in sched_calls[-10:]) / 10.0
+    sched["cpu_load_percent"] = 100.0 * sched["cycles_per_ms"] / (arm.SYSCLK_HZ / 1000.0)
+    if not no_host:
+        srcs = generated_sources() + controller.core_sources()
+        ir = host.callgrind_host_program(m.cases_source, srcs, [GEN, controller.CORE], build / "core" / "callgrind",
+                                         ["fqc_position_step", "fqc_attitude_step"])
+        for s_ in steps:
+            for f in ("fqc_position_step", "fqc_attitude_step"):
+                if ir and s_["name"] == f:
+                    s_["host_ir"] = ir.get(f)
     core_stems = {p.stem for p in controller.core_sources()}
     core_objs = [o for o in m.program.module_objects if o.stem in core_stems]
     roots = sorted(arm.defined_functions(core_objs))
@@ -318,7 +368,9 @@ def run_core(build: Path, res: dict) -> dict:
     res["sizes"]["heap"] = sorted(set(undefined) & HEAP_FUNCS)
     notes = [f"Schedule: attitude step on even ticks (500 Hz), position step on ticks with tick % 10 == "
              f"{controller.POS_PHASE} (100 Hz, a tick without attitude); per-tick counts "
-             f"{sched['ticks']}.",
+             f"{sched['ticks']}. Estimated cycles: worst tick {sched['worst_tick_cycles']}, "
+             f"{sched['cycles_per_ms']:.0f} per ms on average = {sched['cpu_load_percent']:.2f}% of the "
+             f"168 MHz core.",
              "Outputs vs the host double build of the same call sequence (status words equal: " +
              ", ".join(f"{s['name']}: {'yes' if s['status_match'] else 'NO'}" for s in steps) +
              "); largest difference relative to the case's largest output: " +
@@ -330,9 +382,10 @@ def run_core(build: Path, res: dict) -> dict:
                          "stack_static": {k: v.bytes for k, v in st.items()}}
     pos, att = by["fqc_position_step"], by["fqc_attitude_step"]
     where = []
-    for s_ in (pos, att):
-        cats = ", ".join(f"{k} {v}" for k, v in sorted(s_["categories"].items(), key=lambda kv: -kv[1]))
-        where.append(f"`{s_['name']}` {s_['instr_max']}: {cats}; biggest functions {s_['top']}.")
+    for s_, r in ((pos, m.by_name("fqc_position_step")), (att, m.by_name("fqc_attitude_step"))):
+        worst = max(r.calls, key=lambda c: c.instr)
+        parts = [f"{name} {n} ({advice})" for name, n, advice in group_costs(worst.by_function) if n]
+        where.append(f"`{s_['name']}` {s_['instr_max']} instructions: " + "; ".join(parts) + ".")
     tops = arm.largest_symbols(build / "core" / "size_probe.elf", 8)
     where.append("Largest flash items of the linked module: " + ", ".join(f"{n} {b} B" for n, b in tops) + ".")
     where.append(f"Stack: measured {max(s_['stack_bytes'] for s_ in steps)} B at most; the static worst path "
@@ -416,7 +469,7 @@ def run(args) -> dict:
 
     core = None
     if controller.core_available() and not args.no_core:
-        core = run_core(build, res)
+        core = run_core(build, res, no_host=args.no_host)
         print(f"bench: controller core measured ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
 
     # The position step's generated math: the law, then the flat map with its rates in one call when the
