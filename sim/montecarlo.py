@@ -9,6 +9,7 @@ import multiprocessing as mp
 import os
 import time
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -55,21 +56,63 @@ def _engine(cfg: MCConfig) -> str:
         return "python"
 
 
+def _options(cfg: MCConfig, d: dict, engine: str):
+    from .run import SimOptions
+    return SimOptions(scenario=cfg.scenario, period=cfg.period, profile=cfg.profile, mode="firmware",
+                      precision=cfg.precision, engine=engine, motor_lag=cfg.motor_lag, pushes=False,
+                      noise=cfg.noise, seed=d["noise_seed"], mass_scale=d["mass_scale"],
+                      inertia_scale=d["inertia_scale"], init_pos_err=d["init_pos_err"],
+                      init_att_err=d["init_att_err"])
+
+
+SCORE_FROM_S = 2.0    # s: flights are scored after the initial transient
+
+
+@lru_cache(maxsize=4)
+def _ref_table(scenario: str, period: float, dt: float):
+    from .cloop import ref_table
+    from .run import SimOptions, build_trajectory
+    traj = build_trajectory(SimOptions(scenario=scenario, period=period))
+    n = int(round(traj.duration / dt))
+    return ref_table(traj, n, dt), traj
+
+
 def flight(cfg: MCConfig, i: int, engine: str | None = None) -> dict:
-    from .run import SimOptions, simulate
+    """One Monte Carlo flight: RMS and max position error norm (m) from SCORE_FROM_S on."""
     d = draw(cfg, i)
-    o = SimOptions(scenario=cfg.scenario, period=cfg.period, profile=cfg.profile, mode="firmware",
-                   precision=cfg.precision, engine=engine or _engine(cfg), motor_lag=cfg.motor_lag, pushes=False,
-                   noise=cfg.noise, seed=d["noise_seed"], mass_scale=d["mass_scale"],
-                   inertia_scale=d["inertia_scale"], init_pos_err=d["init_pos_err"],
-                   init_att_err=d["init_att_err"])
-    run, m = simulate(o)
-    # score after the initial transient: from 2 s on
+    engine = engine or _engine(cfg)
+    o = _options(cfg, d, engine)
+    if engine == "c":
+        return {"i": i, **d, **_flight_c(o)}
     from .metrics import metrics
-    m2 = metrics(run, window=(min(2.0, run.t[-1]), run.t[-1]))
+    from .run import simulate
+    run, m = simulate(o)
+    m2 = metrics(run, window=(SCORE_FROM_S, run.t[-1]))
     return {"i": i, **d, "rms_pos_err_norm_m": m2["rms_pos_err_norm_m"], "max_pos_err_m": max(m2["max_pos_err_m"]),
-            "max_err_all_m": float(np.max(np.linalg.norm(run.pos_err, axis=1))),
             "time_saturated_s": m["time_saturated_s"], "finite": m["finite"]}
+
+
+def _flight_c(o) -> dict:
+    """The lean C path: reference table cached per process, noise from numpy, errors summed inside the C loop."""
+    from . import cloop, core
+    from .run import build_plant, initial_state
+    from .plant import Plant
+    ffi, lib = cloop.load(o.precision)
+    ref, traj = _ref_table(o.scenario, o.period, o.dt)
+    pp = build_plant(o)
+    p = core.make_params(ffi, lib, o.profile, o.rate_source, 0.0, o.att_rate_hz, o.pos_rate_hz, 1e-3, o.params)
+    cs = ffi.new("fqc_state_t *")
+    lib.fqc_init(cs, p)
+    cs.mode = 1
+    z0, q0 = initial_state(o, Plant(pp), traj)
+    n = ref.shape[0] - 1
+    nz = cloop.noise_table(o.noise, n, np.random.default_rng(o.seed))
+    _, R, _ = cloop.run_c(ffi, lib, cloop.plant_struct(ffi, pp), cs, z0, q0, ref, nz, o.dt,
+                          score_from=int(round(SCORE_FROM_S / o.dt)), log=False)
+    ns = max(R.n_scored, 1)
+    return {"rms_pos_err_norm_m": float(np.sqrt(sum(R.sq_err[k] for k in range(3)) / ns)),
+            "max_pos_err_m": float(max(R.max_err[k] for k in range(3))),
+            "time_saturated_s": float(R.n_sat * o.dt), "finite": bool(R.finite)}
 
 
 def _worker(args):
@@ -111,7 +154,7 @@ def summary_text(res: dict) -> str:
     r, m = s["rms_pos_err_norm_m"], s["max_pos_err_m"]
     return (f"Monte Carlo: {s['n']} flights ({s['scenario']}, {s['profile']} profile, seed {s['seed']}, "
             f"{s['engine']} engine, {s['workers']} workers) in {s['wall_s']:.2f} s\n"
-            f"  RMS position error (from 2 s): mean {1e3 * r['mean']:.2f} mm, median {1e3 * r['median']:.2f} mm, "
+            f"  RMS position error norm (from 2 s): mean {1e3 * r['mean']:.2f} mm, median {1e3 * r['median']:.2f} mm, "
             f"95th pct {1e3 * r['p95']:.2f} mm, max {1e3 * r['max']:.2f} mm (flight {s['worst_flight']})\n"
             f"  max position error per flight: mean {1e3 * m['mean']:.2f} mm, 95th pct {1e3 * m['p95']:.2f} mm, "
             f"max {1e3 * m['max']:.2f} mm\n"
