@@ -198,6 +198,7 @@ void fqc_params_paper(fqc_params_t *p)
   p->tilt_max = FQ_C(1.5);             /* rad */
   fill3(p->torque_max, FQ_C(10.0), FQ_C(10.0), FQ_C(10.0)); /* N m */
   fill3(p->int_xi_max, FQ_C(1e3), FQ_C(1e3), FQ_C(1e3));    /* m s */
+  p->int_xi_band = FQ_C(1e3);                                /* m */
   fill3(p->int_q_max, FQ_C(1e3), FQ_C(1e3), FQ_C(1e3));     /* s */
   p->pos_err_max = FQ_C(1e3);          /* m */
   p->vel_err_max = FQ_C(1e3);          /* m/s */
@@ -209,9 +210,11 @@ void fqc_params_paper(fqc_params_t *p)
   p->yaw_acc_max = FQ_C(1e3);          /* rad/s^2 */
   p->thrust_ground = FQ_C(0.0);        /* N: never */
   p->chart_band = FQ_C(0.5235987755982988); /* rad (30 deg), unused with FQC_Q3_DIRECT */
-  /* Section 4.2: one sampling time of 0.01 s for the whole loop, q3_r = 0, numerical differentiation */
-  p->dt_pos = FQ_C(0.01);
-  p->dt_att = FQ_C(0.01);
+  /* Section 4.2: q3_r = 0, numerical differentiation of q_r, one loop for both laws. The paper's Simulink model
+   * (ode4, 0.01 s) evaluates its continuous controller at every solver stage; a zero-order hold of 10 ms would
+   * destabilise Table 1's attitude loop (damping 0.11), so both laws run at 1 kHz here. */
+  p->dt_pos = FQ_C(0.001);
+  p->dt_att = FQ_C(0.001);
   p->att_phase = FQ_C(0.0);
   p->rate_source = FQC_RATES_NUMERICAL;
   p->q3_source = FQC_Q3_DIRECT;
@@ -225,16 +228,16 @@ void fqc_params_crazyflie(fqc_params_t *p)
   p->mass = FQ_C(0.029);                                          /* kg */
   p->g = FQ_C(9.81);                                              /* m/s^2 */
   fill3(p->J, FQ_C(16.571710e-6), FQ_C(16.655602e-6), FQ_C(29.261652e-6)); /* kg m^2 */
-  /* Gains: firmware_shim/core/gain_design.py. Position: poles of s^3 + Kd s^2 + Kp s + Ki at a double pole
-   * -2.5 rad/s (damping 1) and -0.3 rad/s (integrator). Attitude (roll, pitch): s^2 + Kd s + Kp with
-   * wn = 9 rad/s, damping 0.9, small Ki; yaw wn = 5 rad/s, damping 0.9. The cascade, linearised with a
-   * first-order motor lag, keeps a damping ratio >= 0.95 up to 20 ms lag and >= 0.45 at 50 ms. */
-  fill3(p->kp_xi, FQ_C(7.75), FQ_C(7.75), FQ_C(7.75));     /* 1/s^2 */
-  fill3(p->kd_xi, FQ_C(5.3), FQ_C(5.3), FQ_C(5.3));        /* 1/s */
+  /* Gains: firmware_shim/core/gain_design.py (pole placement on the linearised cascade). Position:
+   * s^3 + Kd s^2 + Kp s + Ki = (s^2 + 2 0.9 2.5 s + 2.5^2)(s + 0.3). Attitude: s^2 + Kd s + Kp with wn = 9 rad/s
+   * (roll, pitch) and 5 rad/s (yaw), damping 0.9; slow integrators. With a first-order motor lag the cascade's
+   * smallest damping ratio is 0.90 at 0 ms, 0.88 at 20 ms, 0.46 at 50 ms. */
+  fill3(p->kp_xi, FQ_C(7.6), FQ_C(7.6), FQ_C(7.6));        /* 1/s^2 */
+  fill3(p->kd_xi, FQ_C(4.8), FQ_C(4.8), FQ_C(4.8));        /* 1/s */
   fill3(p->ki_xi, FQ_C(1.875), FQ_C(1.875), FQ_C(1.875));  /* 1/s^3 */
   fill3(p->kp_q, FQ_C(81.0), FQ_C(81.0), FQ_C(25.0));      /* 1/s^2 */
   fill3(p->kd_q, FQ_C(16.2), FQ_C(16.2), FQ_C(9.0));       /* 1/s */
-  fill3(p->ki_q, FQ_C(5.0), FQ_C(5.0), FQ_C(2.0));         /* 1/s^3 */
+  fill3(p->ki_q, FQ_C(1.0), FQ_C(1.0), FQ_C(0.5));         /* 1/s^3 */
   p->k_drag = FQ_C(0.0); /* not identified for the Crazyflie; set it (1/m) to feed the drag forward */
   /* Limits from the motors: 4 x 0.12 N; keep ~17 % for the attitude loop. Per-axis torque: 0.03 N of a motor's
    * 0.049 N headroom at hover, roll/pitch arm 0.046 / sqrt(2) m, yaw 0.0069929 m thrust-to-torque. */
@@ -242,8 +245,9 @@ void fqc_params_crazyflie(fqc_params_t *p)
   p->acc_z_min = FQ_C(2.0);            /* m/s^2 (0.058 N, above the motors' minimum) */
   p->tilt_max = FQ_C(0.7);             /* rad (40 deg) */
   fill3(p->torque_max, FQ_C(0.0039), FQ_C(0.0039), FQ_C(0.00084)); /* N m */
-  fill3(p->int_xi_max, FQ_C(0.5), FQ_C(0.5), FQ_C(0.5));  /* m s */
-  fill3(p->int_q_max, FQ_C(1.0), FQ_C(1.0), FQ_C(1.0));   /* s */
+  fill3(p->int_xi_max, FQ_C(2.0), FQ_C(2.0), FQ_C(2.0));  /* m s */
+  p->int_xi_band = FQ_C(0.05);                            /* m */
+  fill3(p->int_q_max, FQ_C(5.0), FQ_C(5.0), FQ_C(5.0));   /* s */
   p->pos_err_max = FQ_C(1.0);          /* m */
   p->vel_err_max = FQ_C(2.0);          /* m/s */
   p->vel_ref_max = FQ_C(5.0);          /* m/s */
@@ -284,6 +288,7 @@ int fqc_params_valid(const fqc_params_t *p)
   if (!nonneg(p->k_drag) || !positive(p->thrust_max) || !positive(p->acc_z_min)) return 0;
   if (!positive(p->tilt_max) || !(p->tilt_max <= FQ_C(1.5))) return 0;
   if (!vec_ok(p->torque_max, 1) || !vec_ok(p->int_xi_max, 0) || !vec_ok(p->int_q_max, 0)) return 0;
+  if (!nonneg(p->int_xi_band)) return 0;
   if (!positive(p->pos_err_max) || !positive(p->vel_err_max) || !nonneg(p->vel_ref_max)) return 0;
   if (!nonneg(p->acc_ref_max) || !nonneg(p->jerk_ref_max) || !nonneg(p->snap_ref_max)) return 0;
   if (!positive(p->omega_max) || !nonneg(p->yaw_acc_max) || !nonneg(p->thrust_ground)) return 0;
@@ -715,7 +720,7 @@ uint32_t fqc_position_step(fqc_state_t *s, const fqc_reference_t *ref, const fqc
     st |= FQC_ST_INT_RESET;
   } else if (!lim) {
     for (int i = 0; i < 3; i++) {
-      const fq_real v = s->int_xi[i] + s->w.e[i] * p->dt_pos;
+      const fq_real v = s->int_xi[i] + clampf_(s->w.e[i], -p->int_xi_band, p->int_xi_band) * p->dt_pos;
       s->int_xi[i] = clampf_(v, -p->int_xi_max[i], p->int_xi_max[i]);
     }
   }

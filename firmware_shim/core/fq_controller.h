@@ -74,6 +74,7 @@ typedef struct fqc_params_s {
   fq_real tilt_max;       /* [rad] largest tilt of the thrust axis from +z, in (0, 1.5] */
   fq_real torque_max[3];  /* [N m] per-axis torque limit */
   fq_real int_xi_max[3];  /* [m s] clamp of the position integrator */
+  fq_real int_xi_band;    /* [m] the position integrator integrates eps clamped to +-int_xi_band */
   fq_real int_q_max[3];   /* [s] clamp of the attitude integrator */
   fq_real pos_err_max;    /* [m] clamp of each position error component */
   fq_real vel_err_max;    /* [m/s] clamp of each velocity error component */

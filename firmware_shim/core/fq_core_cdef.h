@@ -31,6 +31,7 @@ typedef struct fqc_params_s {
   fq_real tilt_max;
   fq_real torque_max[3];
   fq_real int_xi_max[3];
+  fq_real int_xi_band;
   fq_real int_q_max[3];
   fq_real pos_err_max;
   fq_real vel_err_max;
