@@ -40,6 +40,12 @@ test: $(BINDINGS)
 bench: $(BINDINGS)
 	$(PY) -m bench.run
 
+## figures: the paper's Fig. 2/3/5 redrawn from the closed loop with the C core, and docs/figures/results.md
+figures: $(BINDINGS)
+	$(PY) -m codegen.cli simulate --scenario paper --plot docs/figures
+	$(PY) -m codegen.cli simulate --scenario paper --profile crazyflie --plot docs/figures
+	$(PY) -m sim.studies --out docs/figures
+
 clean:
 	rm -rf build *.egg-info .pytest_cache codegen/_fq_*.c codegen/_fq_*.so codegen/_fq_*.o
 	find . -name __pycache__ -prune -exec rm -rf {} +

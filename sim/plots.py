@@ -18,6 +18,17 @@ def _plt():
     return plt
 
 
+def _save(fig, path):
+    """PNG quantised to a 64-colour palette (small files for the README)."""
+    import io
+
+    from PIL import Image
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=DPI, format="png")
+    buf.seek(0)
+    Image.open(buf).convert("RGB").quantize(colors=64, method=Image.Quantize.MEDIANCUT).save(path, optimize=True)
+
+
 def _pushlines(ax, pushes):
     for p in pushes or []:
         ax.axvline(p.t0, color="0.6", lw=0.8, ls=":")
@@ -36,7 +47,7 @@ def fig_quaternion(run: Run, path, title=""):
     axs[-1].set_xlabel("t (s)")
     fig.suptitle(title or "Quaternion tracking (cf. Fig. 2)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
+    _save(fig, path)
     plt.close(fig)
 
 
@@ -54,7 +65,7 @@ def fig_position(run: Run, path, pushes=None, title=""):
     axs[-1].set_xlabel("t (s)")
     fig.suptitle(title or "Position with disturbances (cf. Fig. 3)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
+    _save(fig, path)
     plt.close(fig)
 
 
@@ -70,7 +81,7 @@ def fig_error(run: Run, path, pushes=None, title=""):
     ax.legend(fontsize=7, ncol=3)
     ax.set_title(title or "Position error xi_r - xi", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
+    _save(fig, path)
     plt.close(fig)
 
 
@@ -87,7 +98,7 @@ def fig_3d(run: Run, path, title=""):
     ax.legend(fontsize=7)
     ax.set_title(title or "3D trajectory (cf. Fig. 5)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
+    _save(fig, path)
     plt.close(fig)
 
 
@@ -116,5 +127,5 @@ def histogram(values: np.ndarray, path, xlabel: str, title: str):
     ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
+    _save(fig, path)
     plt.close(fig)
