@@ -44,8 +44,9 @@
  *     the reference velocity, fq_drag_accel), k = rho C_D A / (2 m); its derivatives enter the analytic rates.
  *  6. Integrators: forward Euler; no integration on a step where the output is limited (guard active for the
  *     position integrator, torque saturated on that axis for the attitude integrator) and clamped to
- *     +-int_*_max; reset on a mode change (reference mode tag, manual/position switch), when the commanded thrust
- *     is below thrust_ground ("on the ground"), and on request (fqc_reset_integrators).
+ *     +-int_*_max; reset on a mode change (reference mode tag, manual/position switch), when the commanded
+ *     vertical thrust m (zdd* + g) (position step) or the manual thrust is below thrust_ground ("on the
+ *     ground", motors idle), and on request (fqc_reset_integrators).
  *  7. Bad input: any non-finite input or a quaternion whose squared norm is off by more than 0.1 sets
  *     FQC_ST_BAD_INPUT and changes no integrator or history. Position step: the last valid q_r and thrust are
  *     kept and the rate feed-forward is zeroed. Attitude step: zero torque and the last valid thrust (zero if
@@ -702,11 +703,8 @@ uint32_t fqc_position_step(fqc_state_t *s, const fqc_reference_t *ref, const fqc
   if (st & FQC_ST_BAD_INPUT) {
     return hold_reference(s, st);
   }
-  /* "on the ground": the law asks for (almost) no thrust */
-  const fq_real *acc = s->acc_cmd;
-  const fq_real az_pre = acc[2] + p->g;
-  const int ground =
-      (p->mass * FQ_SQRT(acc[0] * acc[0] + acc[1] * acc[1] + az_pre * az_pre) < p->thrust_ground) ? 1 : 0;
+  /* "on the ground": the law asks for (almost) no upward thrust, m (zdd* + g) < thrust_ground */
+  const int ground = (p->mass * (s->acc_cmd[2] + p->g) < p->thrust_ground) ? 1 : 0;
   /* domain guard */
   const int lim = guard(p, s->acc_cmd);
   s->limited = (uint8_t)lim;

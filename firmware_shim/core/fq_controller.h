@@ -84,7 +84,7 @@ typedef struct fqc_params_s {
   fq_real snap_ref_max;   /* [m/s^4] clamp of each reference snap component */
   fq_real omega_max;      /* [rad/s] clamp of each measured body rate and of the reference yaw rate */
   fq_real yaw_acc_max;    /* [rad/s^2] clamp of the reference yaw acceleration */
-  fq_real thrust_ground;  /* [N] a commanded thrust below this means "on the ground": integrators reset */
+  fq_real thrust_ground;  /* [N] commanded vertical thrust below this means "on the ground": integrators reset */
   fq_real chart_band;     /* [rad] the chart yaw is re-centred when the target leaves +-chart_band */
   fq_real dt_pos;         /* [s] position step period (0.01) */
   fq_real dt_att;         /* [s] attitude step period (0.002) */

@@ -1,0 +1,663 @@
+"""Unit tests of the controller core (firmware_shim/core/fq_controller.c) through the cffi bindings, in the float
+and the double build: the laws it must evaluate, the three rate sources, yaw -> q3 and the chart, the guard,
+saturation and anti-windup, the integrator reset rules, the hemisphere, and every kind of bad input.
+"""
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+
+from codegen import bindings
+from tooling import ROOT
+
+from test_core_closed_loop import G, attitude_of, axis_angle_quat, quat_mul
+
+PRECISIONS = ("float", "double")
+CORE = ROOT / "firmware_shim" / "core"
+
+
+def tol(precision):
+    return 2e-5 if precision == "float" else 1e-10
+
+
+class Core:
+    """One controller instance plus reference/measurement/output structs."""
+
+    def __init__(self, precision, profile="crazyflie", **overrides):
+        self.precision = precision
+        self.ffi, self.lib = bindings.load(precision)
+        self.p = self.ffi.new("fqc_params_t *")
+        getattr(self.lib, f"fqc_params_{profile}")(self.p)
+        for k, v in overrides.items():
+            self.set_param(k, v)
+        self.s = self.ffi.new("fqc_state_t *")
+        self.lib.fqc_init(self.s, self.p)
+        self.ref = self.ffi.new("fqc_reference_t *")
+        self.m = self.ffi.new("fqc_measurement_t *")
+        self.out = self.ffi.new("fqc_output_t *")
+        self.m.q[0] = 1.0
+
+    def set_param(self, k, v, target=None):
+        target = self.p if target is None else target
+        if isinstance(v, (list, tuple)):
+            for i, x in enumerate(v):
+                getattr(target, k)[i] = x
+        else:
+            setattr(target, k, v)
+
+    def set_ref(self, pos=(0, 0, 1), vel=(0, 0, 0), acc=(0, 0, 0), jerk=(0, 0, 0), snap=(0, 0, 0), yaw=0.0,
+                yaw_rate=0.0, yaw_acc=0.0, mode=None):
+        for i in range(3):
+            self.ref.pos[i], self.ref.vel[i], self.ref.acc[i] = pos[i], vel[i], acc[i]
+            self.ref.jerk[i], self.ref.snap[i] = jerk[i], snap[i]
+        self.ref.yaw, self.ref.yaw_rate, self.ref.yaw_acc = yaw, yaw_rate, yaw_acc
+        if mode is not None:
+            self.ref.mode = mode
+
+    def set_meas(self, pos=(0, 0, 1), vel=(0, 0, 0), q=(1, 0, 0, 0), omega=(0, 0, 0)):
+        for i in range(3):
+            self.m.pos[i], self.m.vel[i], self.m.omega[i] = pos[i], vel[i], omega[i]
+        for i in range(4):
+            self.m.q[i] = q[i]
+
+    def pos_step(self):
+        return self.lib.fqc_position_step(self.s, self.ref, self.m)
+
+    def att_step(self):
+        return self.lib.fqc_attitude_step(self.s, self.m, self.out)
+
+    def vec(self, name, n=3):
+        v = getattr(self.s, name)
+        return np.array([v[i] for i in range(n)])
+
+    def q_world(self):
+        q = self.ffi.new("fq_real[4]")
+        self.lib.fqc_reference_world(self.s, q)
+        return np.array(list(q))
+
+    def torque(self):
+        return np.array([self.out.torque[i] for i in range(3)])
+
+    def snapshot(self):
+        """What a bad input must leave unchanged."""
+        s = self.s
+        return (tuple(s.int_xi), tuple(s.int_q), tuple(s.q_ref), s.thrust, s.chart_yaw, tuple(s.chart_q),
+                s.have_ref, s.mode)
+
+
+def twist(yaw):
+    return axis_angle_quat([0, 0, 1], yaw)
+
+
+def hemi(q):
+    q = np.asarray(q, float)
+    return -q if q[0] < 0 else q
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# declarations and profiles
+
+def test_cdef_matches_the_header():
+    """Every function and FQC_ constant of fq_controller.h is declared for cffi, with the same value."""
+    h = (CORE / "fq_controller.h").read_text()
+    cdef = (CORE / "fq_core_cdef.h").read_text()
+    for name in re.findall(r"^\w[\w ]*?\b(fqc_\w+)\(", h, re.M):
+        assert re.search(rf"\b{name}\(", cdef), f"{name} missing from fq_core_cdef.h"
+    defines = dict(re.findall(r"^#define (FQC_\w+) (\d+)", h, re.M))
+    assert defines, "no constants found"
+    assert dict(re.findall(r"^#define (FQC_\w+) (\d+)", cdef, re.M)) == defines
+    ffi, lib = bindings.load("float")
+    for k, v in defines.items():
+        assert getattr(lib, k) == int(v)
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+@pytest.mark.parametrize("profile", ["paper", "crazyflie"])
+def test_profiles_are_valid(precision, profile):
+    c = Core(precision, profile)
+    assert c.lib.fqc_params_valid(c.p) == 1
+
+
+def test_paper_profile_is_section_4_and_table_1():
+    c = Core("double", "paper")
+    p = c.p
+    assert (p.mass, tuple(p.J)) == (0.025, (4.856e-3, 4.856e-3, 8.801e-3))
+    assert tuple(p.kp_xi) == (60, 60, 60) and tuple(p.kd_xi) == (6, 6, 6) and tuple(p.ki_xi) == (0.1, 0.1, 0.1)
+    assert tuple(p.kp_q) == (2000, 2000, 2000) and tuple(p.kd_q) == (10, 10, 10) and tuple(p.ki_q) == (10, 10, 5)
+    assert p.k_drag == 0.0 and p.q3_source == c.lib.FQC_Q3_DIRECT and p.rate_source == c.lib.FQC_RATES_NUMERICAL
+
+
+def test_crazyflie_profile_is_the_crazyflie_2_1():
+    c = Core("double", "crazyflie")
+    p = c.p
+    assert p.mass == 0.029
+    assert tuple(p.J) == (16.571710e-6, 16.655602e-6, 29.261652e-6)
+    assert p.thrust_max <= 4 * 0.12
+    assert p.rate_source == c.lib.FQC_RATES_ANALYTIC and p.q3_source == c.lib.FQC_Q3_FROM_YAW
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the laws
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_hover_equilibrium(precision):
+    c = Core(precision)
+    c.set_ref(pos=(1, 2, 1))
+    c.set_meas(pos=(1, 2, 1))
+    assert c.pos_step() == 0
+    assert c.att_step() == 0
+    assert np.allclose(c.vec("q_ref", 4), [1, 0, 0, 0], atol=tol(precision))
+    assert math.isclose(c.out.thrust, 0.029 * G, rel_tol=tol(precision))
+    assert np.allclose(c.torque(), 0, atol=1e-12)
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_position_step_evaluates_law_20_and_the_flat_map(precision):
+    """acc_cmd = a_r + Kp eps + Kd eps_dot (integrator 0 at the first step), then (16)-(17) at yaw 0."""
+    c = Core(precision)
+    ffi, lib = c.ffi, c.lib
+    c.set_ref(pos=(0.1, -0.05, 1.02), vel=(0.2, 0.1, -0.1), acc=(0.3, -0.2, 0.1))
+    c.set_meas(pos=(0, 0, 1))
+    assert c.pos_step() == 0
+    kp, kd = np.array(list(c.p.kp_xi)), np.array(list(c.p.kd_xi))
+    acc = np.array([0.3, -0.2, 0.1]) + kp * np.array([0.1, -0.05, 0.02]) + kd * np.array([0.2, 0.1, -0.1])
+    assert np.allclose(c.vec("acc_cmd"), acc, rtol=tol(precision), atol=tol(precision))
+    q = ffi.new("fq_real[4]")
+    T = ffi.new("fq_real *")
+    assert lib.fq_flat_map(list(acc), 0.0, 0.029, G, q, T) == 0
+    assert np.allclose(c.vec("q_ref", 4), list(q), atol=tol(precision))
+    assert math.isclose(c.s.thrust, T[0], rel_tol=tol(precision))
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_attitude_step_evaluates_ctc_26_27(precision):
+    """At a tilted, rotating attitude the torque is fq_ctc_torque of the chart-frame quantities (chart yaw 0)."""
+    c = Core(precision, extrapolate=0)
+    ffi, lib = c.ffi, c.lib
+    c.set_ref(pos=(0.05, 0, 1))
+    c.set_meas(pos=(0, 0, 1))
+    c.pos_step()
+    q = axis_angle_quat([0.3, -1, 0.2], 0.2)
+    w = (0.3, -0.2, 0.1)
+    c.set_meas(q=q, omega=w)
+    c.att_step()
+    tau = ffi.new("fq_real[3]")
+    qv_r = list(c.s.q_ref)[1:]
+    lib.fq_ctc_torque(list(q[1:]), list(w), qv_r, list(c.s.qv_ref_dot), list(c.s.qv_ref_ddot), [0, 0, 0],
+                      list(c.p.kp_q), list(c.p.kd_q), list(c.p.ki_q), list(c.p.J), tau)
+    assert np.allclose(c.torque(), list(tau), rtol=1e-4, atol=1e-12)
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_position_step_response_on_the_model(precision):
+    """On the model (23) (acceleration = command) a 0.2 m step settles like the designed poles: overshoot
+    below 15 %, within 2 cm after 2.5 s and 1 cm after 4 s (the integrator pole is at -0.3 rad/s)."""
+    c = Core(precision)
+    c.set_ref(pos=(0.2, 0, 1))
+    p, v = np.array([0.0, 0, 1]), np.zeros(3)
+    xs = []
+    for _ in range(600):
+        c.set_meas(pos=p, vel=v)
+        c.pos_step()
+        a = c.vec("acc_cmd")
+        p, v = p + v * 0.01 + 0.5 * a * 0.01**2, v + a * 0.01
+        xs.append(p[0])
+    xs = np.array(xs)
+    assert xs.max() < 0.2 * 1.15
+    assert np.all(np.abs(xs[250:] - 0.2) < 0.02)
+    assert np.all(np.abs(xs[400:] - 0.2) < 0.01)
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_attitude_step_response(precision):
+    """Attitude only (rigid body (10), ideal actuators): a 10 deg roll reference is reached without overshoot
+    beyond 5 % (damping 0.9) and within 1 % after 0.8 s."""
+    c = Core(precision, extrapolate=0)
+    c.set_meas()
+    q_r = axis_angle_quat([1, 0, 0], math.radians(10))
+    assert c.lib.fqc_set_attitude_reference(c.s, list(q_r), 0.28, c.m) & c.lib.FQC_ST_BAD_INPUT == 0
+    J = np.array(list(c.p.J))
+    q, w = (1.0, 0.0, 0.0, 0.0), np.zeros(3)
+    roll = []
+    for _ in range(600):
+        c.set_meas(q=q, omega=w)
+        c.att_step()
+        tau = c.torque()
+        for _ in range(2):  # 2 x 1 ms Euler steps of (10) and (3)
+            w = w + 0.001 * (tau - np.cross(w, J * w)) / J
+            dq = quat_mul(q, (0.0, *w))
+            q = tuple(qi + 0.0005 * d for qi, d in zip(q, dq))
+            n = math.sqrt(sum(x * x for x in q))
+            q = tuple(x / n for x in q)
+        roll.append(2 * math.atan2(q[1], q[0]))
+    roll = np.degrees(roll)
+    assert roll.max() < 10.5
+    assert np.all(np.abs(roll[400:] - 10) < 0.1)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# rate sources
+
+def point_mass_run(c, steps=120, start=(0.15, -0.1, 1.05), ref_fn=None):
+    """Closed loop of the position step with the model (23); returns q_ref, qv_ref_dot, qv_ref_ddot per step."""
+    p, v = np.array(start, float), np.zeros(3)
+    qs, qd, qdd = [], [], []
+    for k in range(steps):
+        if ref_fn:
+            ref_fn(c, k * 0.01)
+        c.set_meas(pos=p, vel=v)
+        c.pos_step()
+        a = c.vec("acc_cmd")
+        qs.append(c.vec("q_ref", 4))
+        qd.append(c.vec("qv_ref_dot"))
+        qdd.append(c.vec("qv_ref_ddot"))
+        p, v = p + v * 0.01 + 0.5 * a * 0.01**2, v + a * 0.01
+    return np.array(qs), np.array(qd), np.array(qdd)
+
+
+def yawing_ref(c, t):
+    c.set_ref(pos=(0, 0, 1), yaw=0.3 * math.sin(2 * t), yaw_rate=0.6 * math.cos(2 * t),
+              yaw_acc=-1.2 * math.sin(2 * t))
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_analytic_rates_with_feedback_match_the_closed_loop_derivatives(precision):
+    """FQC_RATES_ANALYTIC predicts the rates of q_ref that the closed loop on the model (23) produces."""
+    c = Core(precision)
+    qs, qd, qdd = point_mass_run(c, ref_fn=yawing_ref)
+    fd = (qs[2:, 1:] - qs[:-2, 1:]) / 0.02
+    fdd = (qs[2:, 1:] - 2 * qs[1:-1, 1:] + qs[:-2, 1:]) / 0.01**2
+    k = slice(5, 100)
+    scale = np.abs(qd[1:-1][k]).max()
+    assert scale > 0.05
+    # agreement up to the 100 Hz discretisation of the loop (the rates assume the continuous model)
+    assert np.abs(qd[1:-1][k] - fd[k]).max() < 0.1 * scale
+    assert np.abs(qdd[1:-1][k] - fdd[k]).max() < 0.15 * np.abs(qdd[1:-1][k]).max()
+    # without the feedback terms the prediction is far off: the test can tell them apart
+    r = Core(precision, rate_source=1)
+    _, qd_ref, _ = point_mass_run(r, ref_fn=yawing_ref)
+    assert np.abs(qd_ref[1:-1][k] - fd[k]).max() > 0.5 * scale
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_reference_rates_ignore_the_feedback(precision):
+    """FQC_RATES_REFERENCE differs from the analytic source only by the feedback terms: equal on the
+    reference, different off it."""
+    a = Core(precision, rate_source=0)
+    b = Core(precision, rate_source=1)
+    for c in (a, b):
+        c.set_ref(pos=(0, 0, 1), vel=(0.5, 0, 0), acc=(1, 0.5, 0), jerk=(0.4, -2, 1), snap=(3, 1, -2), yaw=0.4,
+                  yaw_rate=0.5, yaw_acc=0.2)
+        c.set_meas(pos=(0, 0, 1), vel=(0.5, 0, 0))
+        c.pos_step()
+    assert np.allclose(a.vec("qv_ref_dot"), b.vec("qv_ref_dot"), atol=tol(precision))
+    assert np.allclose(a.vec("qv_ref_ddot"), b.vec("qv_ref_ddot"), atol=10 * tol(precision))
+    assert np.abs(a.vec("qv_ref_dot")).max() > 0.05
+    for c in (a, b):
+        c.set_meas(pos=(0.1, 0, 1), vel=(0.5, 0.2, 0))
+        c.pos_step()
+    assert np.abs(a.vec("qv_ref_dot") - b.vec("qv_ref_dot")).max() > 0.01
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_numerical_rates_are_backward_differences(precision):
+    c = Core(precision, rate_source=2)
+    qs, qd, qdd = point_mass_run(c, steps=30, ref_fn=yawing_ref)
+    assert np.allclose(qd[0], 0) and np.allclose(qdd[:2], 0)
+    bd = (qs[1:, 1:] - qs[:-1, 1:]) / 0.01
+    bdd = (qs[2:, 1:] - 2 * qs[1:-1, 1:] + qs[:-2, 1:]) / 0.01**2
+    assert np.allclose(qd[1:], bd, atol=100 * tol(precision))
+    assert np.allclose(qdd[2:], bdd, atol=1e4 * tol(precision))
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_the_three_rate_sources_agree_along_a_smooth_reference(precision):
+    """On the reference (zero error) the numerical differences converge to the analytic rates."""
+    def circle(c, t):
+        w = 1.5
+        c.set_ref(pos=(0.5 * math.cos(w * t), 0.5 * math.sin(w * t), 1),
+                  vel=(-0.75 * math.sin(w * t), 0.75 * math.cos(w * t), 0),
+                  acc=(-1.125 * math.cos(w * t), -1.125 * math.sin(w * t), 0),
+                  jerk=(1.6875 * math.sin(w * t), -1.6875 * math.cos(w * t), 0),
+                  snap=(2.53125 * math.cos(w * t), 2.53125 * math.sin(w * t), 0), yaw=0.5 * t, yaw_rate=0.5)
+        c.set_meas(pos=list(c.ref.pos), vel=list(c.ref.vel))
+    out = {}
+    for src in (0, 1, 2):
+        c = Core(precision, rate_source=src)
+        qd = []
+        for k in range(60):
+            circle(c, k * 0.01)
+            c.pos_step()
+            qd.append(c.vec("qv_ref_dot"))
+        out[src] = np.array(qd)
+    assert np.allclose(out[0], out[1], atol=1e3 * tol(precision))
+    # backward difference ~ derivative half a step earlier: O(dt) agreement
+    assert np.abs(out[2][10:] - out[0][10:]).max() < 0.02 * np.abs(out[0]).max() + 1e3 * tol(precision)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# yaw -> q3, the chart, any yaw
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_yaw_to_q3_is_the_twist_of_the_swing_twist_decomposition(precision):
+    ffi, lib = bindings.load(precision)
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        acc = rng.normal(0, 4, 3)
+        acc[2] = max(acc[2], -0.8 * G)
+        yaw = rng.uniform(-3.1, 3.1)
+        q = attitude_of(acc, yaw)
+        assert math.isclose(lib.fqc_yaw_to_q3(yaw, list(acc), G), q[3], abs_tol=tol(precision))
+        assert math.isclose(lib.fqc_twist_yaw(list(q)), yaw, abs_tol=10 * tol(precision))
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+@pytest.mark.parametrize("yaw", [0.0, 1.0, -2.0, math.pi, -math.pi + 1e-3, 3.0])
+def test_reference_attitude_has_the_reference_yaw_and_thrust_direction(precision, yaw):
+    """q_ref (world) = swing(acc) (x) twist(yaw), for every yaw including 180 deg (where the paper's qv
+    coordinates of a fixed world frame are singular)."""
+    c = Core(precision)
+    acc = (1.5, -0.8, 0.5)
+    c.set_ref(pos=(0, 0, 1), acc=acc, yaw=yaw)
+    c.set_meas(pos=(0, 0, 1), q=twist(yaw))
+    st = c.pos_step()
+    assert st & (c.lib.FQC_ST_BAD_INPUT | c.lib.FQC_ST_DOMAIN) == 0
+    qw, qe = hemi(c.q_world()), hemi(attitude_of(acc, yaw))
+    assert min(np.abs(qw - qe).max(), np.abs(qw + qe).max()) < 10 * tol(precision)  # q0 ~ 0 at 180 deg
+    q_chart = c.vec("q_ref", 4)
+    assert q_chart[0] > 0.9, "in the chart the reference is far from q0 = 0"
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_chart_recentres_without_moving_the_world_reference(precision):
+    c = Core(precision)
+    prev = None
+    recentred = 0
+    for k in range(800):
+        yaw = 0.01 * k   # 8 rad: through 180 deg and beyond
+        c.set_ref(pos=(0, 0, 1), acc=(0.5, 0.2, 0), yaw=yaw, yaw_rate=1.0)
+        c.set_meas(pos=(0, 0, 1), q=twist(yaw))
+        st = c.pos_step()
+        recentred += bool(st & c.lib.FQC_ST_RECENTRED)
+        qw = hemi(c.q_world())
+        assert abs(math.remainder(c.s.chart_yaw - yaw, 2 * math.pi)) <= c.p.chart_band + 0.011
+        if prev is not None:
+            jump = min(np.abs(qw - prev).max(), np.abs(qw + prev).max())   # q and -q are one attitude
+            assert jump < 0.006, "the world reference must move smoothly"
+        prev = qw
+        assert c.s.q_ref[0] > 0.95
+    assert recentred >= 12
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_chart_goes_halfway_when_the_vehicle_faces_away(precision):
+    """Vehicle at yaw 180 deg, reference at 0: the chart sits halfway, so neither attitude has q0 near 0."""
+    c = Core(precision)
+    c.set_ref(pos=(0, 0, 1), yaw=0.0)
+    c.set_meas(pos=(0, 0, 1), q=twist(math.pi - 0.01))
+    st = c.pos_step()
+    assert st & c.lib.FQC_ST_RECENTRED
+    assert abs(abs(c.s.chart_yaw) - math.pi / 2) < 0.02
+    assert c.s.q_ref[0] > 0.69
+    c.att_step()
+    qc = quat_mul(tuple(c.s.chart_q), twist(math.pi - 0.01))
+    assert abs(qc[0]) > 0.69
+    assert np.all(np.isfinite(c.torque()))
+    # the yaw torque turns the vehicle back towards the reference (the shorter way)
+    assert c.torque()[2] < 0
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_hemisphere(precision):
+    """q and -q are the same attitude: same torque (the core takes q0 >= 0, (1))."""
+    q = axis_angle_quat([0.2, 1, -0.5], 0.4)
+    res = []
+    for sign in (1, -1):
+        c = Core(precision)
+        c.set_ref(pos=(0.1, 0, 1), yaw=0.2)
+        c.set_meas(q=[sign * x for x in q], omega=(0.1, 0.2, -0.3))
+        c.pos_step()
+        c.att_step()
+        res.append(c.torque())
+    assert np.allclose(res[0], res[1], rtol=1e-6, atol=1e-12)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# guard, saturation, anti-windup, resets
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+@pytest.mark.parametrize("pos_err", [(1, 0, 0), (-1, 1, 0), (0, 0, -1), (0, 0, 1), (1, 1, 1)])
+def test_guard_keeps_the_command_in_the_limits_and_the_domain(precision, pos_err):
+    c = Core(precision, pos_err_max=100.0, vel_err_max=100.0)
+    e = 50 * np.array(pos_err, float)
+    c.set_ref(pos=e + [0, 0, 1], vel=e)
+    c.set_meas(pos=(0, 0, 1))
+    st = c.pos_step()
+    assert st & c.lib.FQC_ST_ACC_LIMITED
+    a = c.vec("acc_cmd") + [0, 0, G]
+    assert a[2] >= c.p.acc_z_min * (1 - 1e-6)
+    assert math.atan2(math.hypot(a[0], a[1]), a[2]) <= c.p.tilt_max + 1e-5
+    assert c.s.thrust <= c.p.thrust_max * (1 + 1e-6)
+    assert c.s.flags_flat == 0
+    assert np.allclose(c.vec("qv_ref_dot"), 0) and np.allclose(c.vec("qv_ref_ddot"), 0)
+    assert np.allclose(c.vec("int_xi"), 0), "no integration while the guard acts"
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_torque_saturation_and_attitude_anti_windup(precision):
+    c = Core(precision)
+    c.set_meas(omega=(20.0, 0.0, 10.0))
+    c.lib.fqc_set_attitude_reference(c.s, [1, 0, 0, 0], 0.28, c.m)
+    st = c.att_step()
+    assert st & c.lib.FQC_ST_TORQUE_SAT
+    tau = c.torque()
+    assert np.all(np.abs(tau) <= np.array(list(c.p.torque_max)) * (1 + 1e-6))
+    sat = np.isclose(np.abs(tau), list(c.p.torque_max))
+    ints = c.vec("int_q")
+    assert np.all(ints[sat] == 0), "no integration on a saturated axis"
+    assert list(sat) == [True, False, True]
+    c.set_meas(q=axis_angle_quat([0, 1, 0], 0.01), omega=(20.0, 0.0, 10.0))
+    c.att_step()
+    ints = c.vec("int_q")
+    assert ints[0] == 0 and ints[2] == 0 and ints[1] != 0
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_position_integrator_is_clamped_and_banded(precision):
+    c = Core(precision)
+    c.set_ref(pos=(0.3, 0, 1))
+    c.set_meas(pos=(0, 0, 1))
+    c.pos_step()
+    assert math.isclose(c.s.int_xi[0], c.p.int_xi_band * c.p.dt_pos, rel_tol=1e-5)
+    for _ in range(5000):
+        c.pos_step()
+    assert math.isclose(c.s.int_xi[0], c.p.int_xi_max[0], rel_tol=1e-5)
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_integrators_reset_on_mode_change_ground_and_request(precision):
+    lib = bindings.load(precision)[1]
+
+    def wound():
+        c = Core(precision)
+        c.set_ref(pos=(0.02, 0.01, 1), mode=1)
+        c.set_meas(pos=(0, 0, 1))
+        for _ in range(50):
+            c.pos_step()
+            c.att_step()
+        assert np.abs(c.vec("int_xi")).max() > 0 and np.abs(c.vec("int_q")).max() > 0
+        return c
+
+    c = wound()                                    # mode change
+    c.ref.mode = 2
+    assert c.pos_step() & lib.FQC_ST_INT_RESET
+    assert np.abs(c.vec("int_q")).max() == 0
+    assert np.abs(c.vec("int_xi")).max() <= c.p.int_xi_band * c.p.dt_pos * (1 + 1e-6)
+
+    c = wound()                                    # ground: the law asks for no upward thrust
+    c.set_ref(pos=(0, 0, -5), vel=(0, 0, -2), mode=1)
+    assert c.pos_step() & lib.FQC_ST_INT_RESET
+    assert np.abs(c.vec("int_xi")).max() == 0
+
+    c = wound()                                    # on request
+    lib.fqc_reset_integrators(c.s)
+    assert np.abs(c.vec("int_xi")).max() == 0 and np.abs(c.vec("int_q")).max() == 0
+
+    c = wound()                                    # manual mode with zero thrust (motors off)
+    st = lib.fqc_set_attitude_reference(c.s, [1, 0, 0, 0], 0.0, c.m)
+    assert st & lib.FQC_ST_INT_RESET
+    assert np.abs(c.vec("int_q")).max() == 0
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_extrapolation_between_position_steps(precision):
+    c = Core(precision, extrapolate=1)
+    c.set_ref(pos=(0, 0, 1), acc=(1.0, 0, 0), jerk=(2.0, 0, 0))
+    c.set_meas(pos=(0, 0, 1))
+    c.pos_step()
+    q2 = c.s.q_ref[2]
+    d = c.s.qv_ref_dot[1]
+    dd = c.s.qv_ref_ddot[1]
+    assert abs(d) > 0.01
+    for k in range(5):
+        c.att_step()
+        t = k * c.p.dt_att
+        assert math.isclose(c.s.w.qv_r[1], q2 + t * d + 0.5 * t * t * dd, rel_tol=1e-5, abs_tol=1e-7)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# bad input
+
+REF_FIELDS = [("pos", 3), ("vel", 3), ("acc", 3), ("jerk", 3), ("snap", 3), ("yaw", 0), ("yaw_rate", 0),
+              ("yaw_acc", 0), ("q3", 0), ("q3_dot", 0), ("q3_ddot", 0)]
+BAD = [math.nan, math.inf, -math.inf]
+
+
+def flying(precision):
+    c = Core(precision)
+    c.set_ref(pos=(0.05, -0.02, 1.01), vel=(0.1, 0, 0), mode=3)
+    c.set_meas(pos=(0, 0, 1), q=axis_angle_quat([1, 1, 0], 0.05), omega=(0.1, 0, 0))
+    for _ in range(30):
+        c.pos_step()
+        c.att_step()
+    return c
+
+
+def assert_finite_bounded(c):
+    c.att_step()
+    assert math.isfinite(c.out.thrust) and 0 <= c.out.thrust <= c.p.thrust_max
+    tau = c.torque()
+    assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= np.array(list(c.p.torque_max)) * (1 + 1e-6))
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+@pytest.mark.parametrize("field,n", REF_FIELDS)
+@pytest.mark.parametrize("bad", BAD)
+def test_nonfinite_reference(precision, field, n, bad):
+    c = flying(precision)
+    before = c.snapshot()
+    thrust = c.s.thrust
+    if n:
+        getattr(c.ref, field)[n - 1] = bad
+    else:
+        setattr(c.ref, field, bad)
+    assert c.pos_step() == c.lib.FQC_ST_BAD_INPUT
+    assert c.snapshot() == before, "state changed by a bad input"
+    assert np.allclose(c.vec("qv_ref_dot"), 0)
+    assert_finite_bounded(c)
+    assert c.out.thrust == thrust, "the last valid thrust is kept"
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+@pytest.mark.parametrize("field,idx", [("pos", 0), ("vel", 2), ("q", 0), ("q", 3), ("omega", 1)])
+@pytest.mark.parametrize("bad", BAD)
+def test_nonfinite_measurement(precision, field, idx, bad):
+    c = flying(precision)
+    before = c.snapshot()
+    getattr(c.m, field)[idx] = bad
+    if field in ("pos", "vel"):
+        assert c.pos_step() == c.lib.FQC_ST_BAD_INPUT
+        assert c.snapshot() == before
+    else:
+        c.pos_step()   # the position step uses q only for the chart and ignores an invalid one
+        before = c.snapshot()
+    st = c.att_step()
+    if field in ("q", "omega"):
+        assert st == c.lib.FQC_ST_BAD_INPUT
+        assert np.all(c.torque() == 0)
+        assert c.out.thrust == c.s.thrust
+    if field in ("q", "omega"):
+        assert c.snapshot() == before, "state changed by a bad input"
+    assert np.all(np.isfinite(c.torque())) and math.isfinite(c.out.thrust)
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+@pytest.mark.parametrize("q", [(2, 0, 0, 0), (0, 0, 0, 0), (0.5, 0.5, 0, 0), (1e30, 0, 0, 0), (1e-30, 0, 0, 0)])
+def test_non_unit_quaternion(precision, q):
+    c = flying(precision)
+    before = c.snapshot()
+    c.set_meas(q=q)
+    assert c.att_step() == c.lib.FQC_ST_BAD_INPUT
+    assert c.snapshot() == before
+    assert np.all(c.torque() == 0)
+    st = c.lib.fqc_set_attitude_reference(c.s, list(q), 0.2, c.m)
+    assert st == c.lib.FQC_ST_BAD_INPUT
+    assert c.snapshot() == before
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+@pytest.mark.parametrize("huge", [1e30, -1e30, 3e38, 1e-40])
+def test_huge_and_denormal_inputs_give_bounded_commands(precision, huge):
+    c = flying(precision)
+    c.set_ref(pos=(huge, -huge, huge), vel=(huge, huge, -huge), acc=(huge, 0, -huge), jerk=(huge,) * 3,
+              snap=(-huge,) * 3, yaw=huge, yaw_rate=huge, yaw_acc=-huge, mode=3)
+    c.set_meas(pos=(-huge, huge, 0), vel=(huge, 0, 0), q=(1, huge, 0, 0) if abs(huge) < 1 else (1, 0, 0, 0),
+               omega=(huge, -huge, huge))
+    st = c.pos_step()
+    assert st & c.lib.FQC_ST_BAD_INPUT == 0
+    assert_finite_bounded(c)
+    assert np.all(np.isfinite(c.vec("q_ref", 4)))
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_out_of_domain_demand(precision):
+    """A reference falling faster than gravity (the flat maps' downward/free-fall singularities) and a q3 with
+    no feasible attitude: flagged, finite, inside the limits."""
+    c = flying(precision)
+    c.set_ref(pos=(0, 0, 1), acc=(0, 0, -3 * G), mode=3)
+    st = c.pos_step()
+    assert st & c.lib.FQC_ST_ACC_LIMITED
+    assert c.s.flags_flat == 0
+    assert_finite_bounded(c)
+    d = Core(precision, "paper")
+    d.ref.q3 = 0.99
+    d.set_ref(pos=(0, 0, 1), acc=(20, 0, 0))
+    d.set_meas(pos=(0, 0, 1))
+    st = d.pos_step()
+    assert st & d.lib.FQC_ST_CLAMPED_INPUT
+    assert d.s.flags_flat == 0 and d.s.q_ref[0] > 0
+    assert_finite_bounded(d)
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+@pytest.mark.parametrize("field,value", [("mass", -1.0), ("mass", math.nan), ("g", 0.0), ("tilt_max", 2.0),
+                                         ("dt_att", 0.0), ("rate_source", 7), ("thrust_max", math.inf)])
+def test_invalid_parameters(precision, field, value):
+    c = flying(precision)
+    before = c.snapshot()
+    setattr(c.s.p, field, value)
+    assert c.lib.fqc_params_valid(c.ffi.addressof(c.s.p)) == 0
+    assert c.pos_step() == c.lib.FQC_ST_BAD_PARAMS
+    assert c.att_step() == c.lib.FQC_ST_BAD_PARAMS
+    assert c.out.thrust == 0 and np.all(c.torque() == 0)
+    assert c.snapshot() == before
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_no_reference_yet(precision):
+    c = Core(precision)
+    assert c.att_step() == c.lib.FQC_ST_NO_REFERENCE
+    assert c.out.thrust == 0 and np.all(c.torque() == 0)
