@@ -31,12 +31,25 @@ def load(precision: str = "float"):
     try:
         from codegen import bindings
         ffi, lib = bindings.load(precision)
-        if hasattr(lib, "fqc_init"):
+        if hasattr(lib, "fqc_init") and not _stale(f"codegen._fq_{precision}"):
             return ffi, lib
     except ImportError:
         pass
     from .cloop import load as load_cloop
     return load_cloop(precision)
+
+
+def _stale(module: str) -> bool:
+    """True when the built module is older than a C source it compiles (a `make` would rebuild it)."""
+    import importlib
+    from pathlib import Path
+    root = Path(__file__).resolve().parent.parent
+    try:
+        built = Path(importlib.import_module(module).__file__).stat().st_mtime
+    except (ImportError, OSError, TypeError):
+        return True
+    srcs = list((root / "generated_c").glob("*.[ch]")) + list((root / "firmware_shim" / "core").glob("*.[ch]"))
+    return any(f.stat().st_mtime > built for f in srcs)
 
 
 def make_params(ffi, lib, profile: str, rate_source: str = "analytic", k_drag: float = 0.0,
@@ -145,7 +158,8 @@ class CoreController:
         self.lib.fqc_attitude_step(s, self.meas, self.out)
         w = self.command()
         pos_free = not (st_p & (ST_ACC_LIMITED | ST_INT_RESET))
-        e = tuple(float(s.pos_err[i]) if pos_free else 0.0 for i in range(3))
+        band = float(getattr(self.params, "int_xi_band", float("inf")))
+        e = tuple(min(max(float(s.pos_err[i]), -band), band) if pos_free else 0.0 for i in range(3))
         ground = self.out.thrust < self.params.thrust_ground
         tau_free = [abs(self.out.torque[i]) < self.params.torque_max[i] and not ground for i in range(3)]
         eq = tuple(float(s.qv_err[i]) if (tau_free[i] and s.flags_ctc == 0) else 0.0 for i in range(3))

@@ -75,6 +75,7 @@ class ControllerConfig:
     tilt_max: float = 1.5                           # rad
     torque_max: tuple = (10.0, 10.0, 10.0)          # N m
     int_xi_max: tuple = (1e3, 1e3, 1e3)             # m s
+    int_xi_band: float = 1e3                        # m: the integrator integrates eps clamped to +-band
     int_q_max: tuple = (1e3, 1e3, 1e3)              # s
     pos_err_max: float = 1e3                        # m
     vel_err_max: float = 1e3                        # m/s
@@ -101,6 +102,8 @@ class ControllerConfig:
                 rate_source={0: "analytic", 1: "jerksnap", 2: "numeric"}[int(p.rate_source)],
                 torque_max=t(p.torque_max), int_xi_max=t(p.int_xi_max), int_q_max=t(p.int_q_max),
                 q3_from_yaw=int(p.q3_source) == 0, extrapolate=bool(p.extrapolate))
+        if hasattr(p, "int_xi_band"):
+            c.int_xi_band = float(p.int_xi_band)
         for n in ("k_drag", "thrust_max", "acc_z_min", "tilt_max", "pos_err_max", "vel_err_max", "vel_ref_max",
                   "acc_ref_max", "jerk_ref_max", "snap_ref_max", "omega_max", "yaw_acc_max", "thrust_ground",
                   "att_phase", "dt_pos", "dt_att"):
@@ -227,7 +230,7 @@ class ReferenceController:
             ad, add = _add_drag_rates(ad, add, vr, ar, jr, c.k_drag)
         ad = [_clamp(x, c.jerk_ref_max) for x in ad]
         add = [_clamp(x, c.snap_ref_max) for x in add]
-        int_rate = (0.0, 0.0, 0.0) if (ground or lim) else tuple(e)
+        int_rate = (0.0, 0.0, 0.0) if (ground or lim) else tuple(_clamp(x, c.int_xi_band) for x in e)
         if c.q3_from_yaw:
             y, yd, ydd = ref["yaw"]
             q3, q3d, q3dd = q3_rates(acc, ad, add, c.g, _wrap_pi(y), _clamp(yd, c.omega_max),

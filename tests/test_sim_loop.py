@@ -187,3 +187,18 @@ def test_plant_profile_matches_the_core_profile(profile):
     assert d["mass"] == pytest.approx(p.mass, rel=1e-12)
     assert d["g"] == pytest.approx(p.g, rel=1e-12)
     np.testing.assert_allclose(d["J"], p.J, rtol=1e-12)
+
+
+def test_c_core_double_equals_python_reference_with_limits_active():
+    """Crazyflie profile from a hard start (0.8 m off, 0.6 rad tilted, spinning, 20 ms lag): the guard, the torque
+    limits, the input clamps and the motor limits all act, and the C core still equals the reference."""
+    _core_or_skip("double")
+    kw = dict(profile="crazyflie", mode="firmware", init_pos_err=(0.8, -0.6, -0.5), init_att_err=(0.6, -0.4, 0.3),
+              init_rate=(3.0, -2.0, 4.0), t_end=4.0, motor_lag=0.02)
+    a, _ = simulate(SimOptions(controller="python", **kw))
+    b, _ = simulate(SimOptions(controller="c", precision="double", **kw))
+    assert np.count_nonzero(b.flags & 2) > 0 and np.count_nonzero(b.flags & 8) > 0   # guard, torque limit
+    assert np.count_nonzero(b.saturated) > 0                                         # a motor saturated
+    err, where = _worst(a, b)
+    assert err <= 1e-9, f"{err:.3g} m at {where}"
+    assert np.abs(b.pos_err[b.t > 3.5]).max() < 0.05          # and it recovered
