@@ -19,6 +19,8 @@ from __future__ import annotations
 
 from functools import lru_cache
 
+from .reference import yaw_to_q3
+
 RATE_SOURCE = {"analytic": 0, "jerksnap": 1, "numeric": 2}
 ST_ACC_LIMITED = 2
 ST_TORQUE_SAT = 8
@@ -116,6 +118,7 @@ class CoreController:
         R = self.ref
         R.pos, R.vel, R.acc, R.jerk, R.snap = r["pos"], r["vel"], r["acc"], r["jerk"], r["snap"]
         R.yaw, R.yaw_rate, R.yaw_acc = r["yaw"]
+        R.q3, R.q3_dot, R.q3_ddot = yaw_to_q3(*r["yaw"])     # used by the paper profile (q3 given directly)
 
     def _set_meas(self, m):
         M = self.meas

@@ -235,8 +235,12 @@ class ReferenceController:
             y, yd, ydd = ref["yaw"]
             q3, q3d, q3dd = q3_rates(acc, ad, add, c.g, _wrap_pi(y), _clamp(yd, c.omega_max),
                                      _clamp(ydd, c.yaw_acc_max))
-        else:
-            q3 = q3d = q3dd = 0.0           # the paper's q3_r = 0 (feasible for every tilt)
+        else:                               # q3_r given (from the yaw, level-vehicle relation), kept feasible
+            q3, q3d, q3dd = yaw_to_q3(*ref["yaw"])
+            n = math.sqrt(acc[0] ** 2 + acc[1] ** 2 + (acc[2] + c.g) ** 2)
+            c2 = 0.5 * (1.0 + (acc[2] + c.g) / n) - 1e-4                                # (A.5), margin
+            q3 = _clamp(q3, math.sqrt(max(c2, 0.0)))
+            q3d, q3dd = _clamp(q3d, c.omega_max), _clamp(q3dd, c.yaw_acc_max)
         flags = int(f["flags"](*acc, q3, c.g))
         if flags:
             return PosOut(thrust=self.out.thrust, acc_cmd=tuple(acc), int_rate=int_rate, limited=lim, flags=flags)
@@ -347,7 +351,7 @@ def _add_drag_rates(ad, add, vr, ar, jr, k):
 
 
 def yaw_to_q3(yaw, yaw_dot, yaw_ddot):
-    """q3_r = sin(yaw/2) and its derivatives: the swing-twist q3 of a level vehicle (used by the feasibility
-    report, which evaluates the reference itself, not a controller)."""
+    """q3_r = sin(yaw/2) and its derivatives: the q3 of a level vehicle at that yaw (the reference q3 for the
+    profiles that take q3 directly, and the feasibility report)."""
     s, c = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
     return s, 0.5 * c * yaw_dot, -0.25 * s * yaw_dot**2 + 0.5 * c * yaw_ddot

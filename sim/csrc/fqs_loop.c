@@ -32,9 +32,11 @@ static void reference(const double *r, fqc_reference_t *ref)
     ref->yaw = (fq_real)r[15];
     ref->yaw_rate = (fq_real)r[16];
     ref->yaw_acc = (fq_real)r[17];
-    ref->q3 = 0;
-    ref->q3_dot = 0;
-    ref->q3_ddot = 0;
+    /* q3_r for the profiles that take it directly: sin(yaw/2), exact for a level vehicle (sim/reference.py) */
+    double sh = sin(0.5 * r[15]), ch = cos(0.5 * r[15]);
+    ref->q3 = (fq_real)sh;
+    ref->q3_dot = (fq_real)(0.5 * ch * r[16]);
+    ref->q3_ddot = (fq_real)(-0.25 * sh * r[16] * r[16] + 0.5 * ch * r[17]);
     ref->mode = 1;
 }
 
