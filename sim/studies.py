@@ -120,6 +120,33 @@ def crazyflie_benchmark():
     return rows
 
 
+def _pole_gains(wp: float, wa: float, zeta: float = 0.9) -> dict:
+    """Gains in the style of firmware_shim/core/gain_design.py: position (s^2 + 2 zeta wp s + wp^2)(s + a),
+    a = 0.12 wp; attitude s^2 + 2 zeta wa s + wa^2 (yaw at 5/9 of wa)."""
+    a = 0.12 * wp
+    kd, kp, ki = 2 * zeta * wp + a, wp**2 + 2 * zeta * wp * a, wp**2 * a
+    wy = wa * 5.0 / 9.0
+    return {"kp_xi": (kp,) * 3, "kd_xi": (kd,) * 3, "ki_xi": (ki,) * 3,
+            "kp_q": (wa**2, wa**2, wy**2), "kd_q": (2 * zeta * wa, 2 * zeta * wa, 2 * zeta * wy)}
+
+
+def gain_sweep():
+    """How low the figure-8 T=4 s benchmark can go by gains alone (no drag feed-forward), and whether the gains
+    survive a 50 ms lag from a disturbed start (0.2 m, 10 deg, 2 rad/s per axis)."""
+    rows = []
+    for wp, wa in ((2.5, 9), (4, 15), (5, 20), (6, 25), (7, 30), (8, 35), (10, 40)):
+        prm = _pole_gains(wp, wa)
+        r = {"wp_rad_s": wp, "wa_rad_s": wa}
+        for key, lag, ff in (("rms_20ms_m", 0.02, False), ("rms_20ms_ff_m", 0.02, True), ("rms_50ms_m", 0.05, False)):
+            r[key] = _m(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=lag, engine="c",
+                        drag_feedforward=ff, params=prm)[1]["rms_pos_err_norm_m"]
+        run, m = _m(profile="crazyflie", motor_lag=0.05, engine="c", init_pos_err=(0.2, 0, 0),
+                    init_att_err=(0.17, 0, 0), init_rate=(2, 2, 2), params=prm, pushes=False, t_end=5.0)
+        r["disturbed_50ms_final_err_m"] = float(np.abs(run.pos_err[-500:]).max())
+        rows.append(r)
+    return rows
+
+
 def mismatch():
     rows = {}
     for ms in (0.8, 1.2):
@@ -194,6 +221,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as td:
         res["attitude_rate_stability"] = attitude_rate_stability(Path(td))
     res["crazyflie"] = crazyflie_benchmark()
+    res["gain_sweep"] = gain_sweep()
     res["mismatch"] = mismatch()
     res["feasibility"] = feasibility_reports()
     mc = None
@@ -253,6 +281,17 @@ def report(res: dict) -> str:
           "(the q_r it sends moves at 100 Hz) raises the limit further.", "",
           "## The Crazyflie benchmark (crazyflie profile, motor limits, lag, drag; scored over the full-speed laps)",
           "", format_table(res["crazyflie"]), "",
+          "How far gains alone go without the drag feed-forward (one column with it, for comparison); pole placement as in gain_design.py: position double pole at w_p "
+          "(damping 0.9) plus an integrator pole, attitude w_a (damping 0.9); RMS of the error norm over the "
+          "three full-speed laps of the T = 4 s figure-8; last column: largest error over the last 0.5 s of a "
+          "5 s hover from a disturbed start (0.2 m, 10 deg, 2 rad/s per axis) with a 50 ms lag.", "",
+          "| w_p (rad/s) | w_a (rad/s) | RMS, 20 ms lag (mm) | RMS, 20 ms lag, drag ff (mm) | RMS, 50 ms lag (mm) "
+          "| disturbed start, 50 ms: final error (mm) |", "|---|---|---|---|---|---|"]
+    for r in res.get("gain_sweep", []):
+        s.append(f"| {r['wp_rad_s']:g} | {r['wa_rad_s']:g} | {1e3 * r['rms_20ms_m']:.3g} | "
+                 f"{1e3 * r['rms_20ms_ff_m']:.3g} | {1e3 * r['rms_50ms_m']:.3g} | "
+                 f"{1e3 * r['disturbed_50ms_final_err_m']:.3g} |")
+    s += ["",
           "## Robustness: plant/controller mismatch", "", format_table(res["mismatch"]), ""]
     if "montecarlo_text" in res:
         s += ["## Monte Carlo", "", "```", res["montecarlo_text"], "```", ""]

@@ -155,7 +155,11 @@ def test_cli_json_keys(tmp_path):
     _core_or_skip("float")
     from sim.cli import simulate_main
     out = tmp_path / "m.json"
-    assert simulate_main(["--scenario", "paper", "--no-drag", "--no-pushes", "--json", str(out)]) == 0
+    assert simulate_main(["--scenario", "paper", "--no-drag", "--no-pushes", "--json", str(out),
+                          "--plot", str(tmp_path / "figs")]) == 0
+    pngs = sorted(p.name for p in (tmp_path / "figs").glob("*.png"))
+    assert pngs == [f"paper_paper_{n}.png" for n in ("3d", "error", "position", "quaternion")]
+    assert all((tmp_path / "figs" / n).stat().st_size < 60_000 for n in pngs)     # small, for the README
     m = json.loads(out.read_text())
     assert len(m["rms_pos_err_m"]) == 3 and len(m["max_pos_err_m"]) == 3
     assert max(m["max_pos_err_m"]) <= 1e-6
@@ -202,3 +206,14 @@ def test_c_core_double_equals_python_reference_with_limits_active():
     err, where = _worst(a, b)
     assert err <= 1e-9, f"{err:.3g} m at {where}"
     assert np.abs(b.pos_err[b.t > 3.5]).max() < 0.05          # and it recovered
+
+
+def test_montecarlo_cli(tmp_path, capsys):
+    _core_or_skip("float")
+    from sim.cli import montecarlo_main
+    out = tmp_path / "mc.json"
+    assert montecarlo_main(["-n", "6", "--seed", "2", "--plot", str(tmp_path), "--json", str(out)]) == 0
+    s = json.loads(out.read_text())
+    assert s["n"] == 6 and s["all_finite"] and s["rms_pos_err_norm_m"]["max"] >= s["rms_pos_err_norm_m"]["mean"]
+    assert (tmp_path / "montecarlo_paper_crazyflie.png").exists()
+    assert "Monte Carlo: 6 flights" in capsys.readouterr().out
