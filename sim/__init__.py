@@ -7,10 +7,12 @@ Modules
   reference   the Python reference controller lambdified from symbolic/ (for comparison with the C core)
   core        the C controller core (firmware_shim/core) through the cffi bindings
   loop        the closed loops: `continuous` (controller in every RK4 stage) and `firmware` (1 kHz tick)
+  run         one simulation from options (SimOptions -> Run, metrics)
   metrics     tracking figures of a run; feasibility report of a trajectory
   plots       the paper's Fig. 2/3/5 redrawn
-  cloop       the firmware-mode loop in C (fast path for benchmarks and Monte Carlo)
+  cloop       the firmware-mode loop in C (csrc/; built by build_cloop.py): benchmarks and Monte Carlo
   montecarlo  seeded Monte Carlo over mass, inertia, initial error and noise
+  studies     the paper reproduced and the studies, written to docs/figures/results.md (`make figures`)
   cli         `flatquat simulate` and `flatquat montecarlo`
   bench       wall-time benchmarks for `make bench`
 

@@ -60,5 +60,17 @@ def table(r: dict) -> str:
     return "\n".join(lines)
 
 
+def summary_lines(r: dict) -> list[str]:
+    """One Markdown bullet text per figure (for bench/run.py's host section, `host["sim"]`)."""
+    out = [f"20 s paper flight, firmware mode (1 kHz plant, 500/100 Hz C core, float), loop in C: "
+           f"{r['paper_flight_fw_c_s']:.3f} s (target <= {TARGETS['paper_flight_fw_c_s']:g} s); loop in Python: "
+           f"{r['paper_flight_fw_py_s']:.3f} s; continuous mode (RK4 0.01 s): {r['paper_flight_continuous_s']:.3f} s."]
+    key = "montecarlo_1000_s"
+    if key in r:
+        out.append(f"1000-flight Monte Carlo (crazyflie profile, noise, +-20 % mass and inertia) on "
+                   f"{r['montecarlo_workers']} workers: {r[key]:.2f} s (target <= {TARGETS[key]:g} s).")
+    return out
+
+
 if __name__ == "__main__":
     print(table(run()))

@@ -31,12 +31,15 @@ def load(precision: str = "double"):
     except ImportError:
         pass
     BUILD.mkdir(parents=True, exist_ok=True)
-    so = sorted(BUILD.glob(f"sim/_cloop_{precision}*.so"))
-    if not so or so[0].stat().st_mtime < _newest_source_mtime():
-        from . import build_cloop
-        ffi = build_cloop.make_ffi(precision, absolute=True)
-        ffi.compile(tmpdir=str(BUILD), verbose=False)
+    import fcntl
+    with open(BUILD / ".lock", "w") as lock:          # one compiler at a time (parallel test or MC processes)
+        fcntl.flock(lock, fcntl.LOCK_EX)
         so = sorted(BUILD.glob(f"sim/_cloop_{precision}*.so"))
+        if not so or so[0].stat().st_mtime < _newest_source_mtime():
+            from . import build_cloop
+            ffi = build_cloop.make_ffi(precision, absolute=True)
+            ffi.compile(tmpdir=str(BUILD), verbose=False)
+            so = sorted(BUILD.glob(f"sim/_cloop_{precision}*.so"))
     spec = importlib.util.spec_from_file_location(name, so[0])
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)

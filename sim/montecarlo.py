@@ -122,6 +122,9 @@ def _worker(args):
 
 def run_montecarlo(cfg: MCConfig) -> dict:
     engine = _engine(cfg)
+    if engine == "c":
+        from .cloop import load
+        load(cfg.precision)              # build (if needed) once, before the workers fork
     t0 = time.perf_counter()
     workers = max(1, min(cfg.workers, cfg.n, os.cpu_count() or 1))
     edges = np.linspace(0, cfg.n, workers * 4 + 1).astype(int) if cfg.n >= workers * 4 else \
