@@ -82,26 +82,28 @@ def c_source(spec: Spec, f: ca.Function) -> tuple[str, int]:
         bits = dict(FLAG_NAMES)
         every = " + ".join(v for o in spec.outputs for v in vals[o.name])
         fallback = [_store(o, i, emit_c.literal(v)) for o in spec.outputs for i, v in enumerate(spec.fallback[o.name])]
-        out.append("  int flag = 0;")
+        conds = []
         for k, (b, _, _) in enumerate(ex["flag"]):
             cond = outputs[len(spec.outputs) + k]
-            lhs, rhs = cond.get(0, "FQ_C(0.0)"), cond.get(1, "FQ_C(0.0)")
-            out += [f"  if ({lhs} < {rhs}) {{", f"    flag |= {bits[b]};", "  }"]
+            conds.append((bits[b], cond.get(0, "FQ_C(0.0)"), cond.get(1, "FQ_C(0.0)")))
+        # One test on the fast path: every domain condition negated (so NaN fails it too), the first one with the
+        # finite probe added. The slow path then says which condition failed.
+        fast = " || ".join(f"!(({l} + finite_probe) >= {r})" if k == 0 else f"!({l} >= {r})"
+                           for k, (_, l, r) in enumerate(conds))
         out += [
-            "  if (flag == 0) {",
-            "    /* NaN or Inf in any output makes this sum times zero NaN (no -ffast-math: the compiler keeps it);",
-            "       inside the domain that can only come from a non-finite input. */",
-            f"    const fq_real finite_probe = ({every}) * FQ_C(0.0);",
-            "    if (finite_probe != finite_probe) {",
-            "      flag = FQ_FLAG_NONFINITE;",
-            "    }",
-            "  }",
-            "  if (flag != 0) {",
+            "  /* NaN or Inf in any output makes this sum times zero NaN (no -ffast-math: the compiler keeps it);",
+            "     inside the domain that can only come from a non-finite input. */",
+            f"  const fq_real finite_probe = ({every}) * FQ_C(0.0);",
+            f"  if ({fast}) {{",
+            "    int flag = 0;",
         ]
+        for bname, l, r in conds:
+            out += [f"    if ({l} < {r}) {{", f"      flag |= {bname};", "    }"]
+        out += ["    if (flag == 0) {", "      flag = FQ_FLAG_NONFINITE;", "    }"]
         out += ["    " + s for s in fallback]
-        out += ["  } else {"]
-        out += ["    " + s for s in stores]
-        out += ["  }", "  return flag;"]
+        out += ["    return flag;", "  }"]
+        out += ["  " + s for s in stores]
+        out += ["  return FQ_OK;"]
     out += ["}", ""]
     return "\n".join(out), ops
 

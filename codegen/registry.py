@@ -104,19 +104,18 @@ def _quat_mul(p, q):
 
 def _flat_map(acc, q3, mass, g):
     fm = flat.flat_map(acc, q3, g, mass)
-    return {"q": list(fm.q), "thrust": [fm.thrust], "flag": flat.domain_conditions(acc, q3, g)}
+    return {"q": list(fm.q), "thrust": [fm.thrust], "flag": list(fm.conditions)}
 
 
 def _flat_map_rates(acc, acc_dot, acc_ddot, q3, q3_dot, q3_ddot, g):
-    d1, d2 = flat.flat_map_rates(acc, acc_dot, acc_ddot, q3, q3_dot, q3_ddot, g)
-    return {"qv_dot": list(d1), "qv_ddot": list(d2), "flag": flat.domain_conditions(acc, q3, g)}
+    fm, d1, d2 = flat.flat_map_with_rates(acc, acc_dot, acc_ddot, q3, q3_dot, q3_ddot, g)
+    return {"qv_dot": list(d1), "qv_ddot": list(d2), "flag": list(fm.conditions)}
 
 
 def _flat_map_full(acc, acc_dot, acc_ddot, q3, q3_dot, q3_ddot, mass, g):
-    fm = flat.flat_map(acc, q3, g, mass)
-    d1, d2 = flat.flat_map_rates(acc, acc_dot, acc_ddot, q3, q3_dot, q3_ddot, g)
+    fm, d1, d2 = flat.flat_map_with_rates(acc, acc_dot, acc_ddot, q3, q3_dot, q3_ddot, g, mass)
     return {"q": list(fm.q), "thrust": [fm.thrust], "qv_dot": list(d1), "qv_ddot": list(d2),
-            "flag": flat.domain_conditions(acc, q3, g)}
+            "flag": list(fm.conditions)}
 
 
 def _position_law(pos_err, vel_err, int_err, acc_ref, kp, kd, ki):

@@ -92,7 +92,7 @@ void fq_euler(const fq_real q[4], fq_real rpy[3]);
 void fq_quat_mul(const fq_real p[4], const fq_real q[4], fq_real pq[4]);
 
 /* fq_flat_map: Reference quaternion and thrust from the commanded acceleration (gravity not included) and q3.
- *   Paper: (16)-(17), (A.3), (A.5), (A.7), (A.8a). Source: symbolic.flat.flat_map, symbolic.flat.domain_flags. Operations: 29.
+ *   Paper: (16)-(17), (A.3), (A.5), (A.7), (A.8a). Source: symbolic.flat.flat_map, symbolic.flat.domain_flags. Operations: 28.
  *   in  acc: commanded acceleration [xdd, ydd, zdd] in m/s^2
  *   in  q3: flat output q3
  *   in  mass: kg
@@ -104,7 +104,7 @@ void fq_quat_mul(const fq_real p[4], const fq_real q[4], fq_real pq[4]);
 int fq_flat_map(const fq_real acc[3], fq_real q3, fq_real mass, fq_real g, fq_real q[4], fq_real *thrust);
 
 /* fq_flat_map_rates: Exact first and second time derivatives of the reference vector part qv_r = [q1, q2, q3] of (16).
- *   Paper: d/dt of (A.5)-(A.8). Source: symbolic.flat.flat_map_rates (second-order jets through the flat maps). Operations: 166.
+ *   Paper: d/dt of (A.5)-(A.8). Source: symbolic.flat.flat_map_rates (second-order jets through the flat maps). Operations: 162.
  *   in  acc: m/s^2
  *   in  acc_dot: m/s^3
  *   in  acc_ddot: m/s^4
@@ -119,7 +119,7 @@ int fq_flat_map(const fq_real acc[3], fq_real q3, fq_real mass, fq_real g, fq_re
 int fq_flat_map_rates(const fq_real acc[3], const fq_real acc_dot[3], const fq_real acc_ddot[3], fq_real q3, fq_real q3_dot, fq_real q3_ddot, fq_real g, fq_real qv_dot[3], fq_real qv_ddot[3]);
 
 /* fq_flat_map_full: fq_flat_map and fq_flat_map_rates in one call, sharing every intermediate (what the core runs).
- *   Paper: (16)-(17), (A.3)-(A.8) and their time derivatives. Source: symbolic.flat.flat_map, symbolic.flat.flat_map_rates. Operations: 179.
+ *   Paper: (16)-(17), (A.3)-(A.8) and their time derivatives. Source: symbolic.flat.flat_map, symbolic.flat.flat_map_rates. Operations: 165.
  *   in  acc: m/s^2
  *   in  acc_dot: m/s^3
  *   in  acc_ddot: m/s^4
@@ -158,7 +158,7 @@ void fq_position_law(const fq_real pos_err[3], const fq_real vel_err[3], const f
 void fq_drag_accel(const fq_real vel[3], fq_real k_drag, fq_real acc[3]);
 
 /* fq_ctc_torque: Computed-torque attitude law; qv_dot = Q^-1 omega from the measured body rate.
- *   Paper: (26)-(27). Source: symbolic.control.ctc_torque (= ctc_torque_literal, proven). Operations: 108.
+ *   Paper: (26)-(27). Source: symbolic.control.ctc_torque (= ctc_torque_literal, proven). Operations: 104.
  *   in  qv: measured vector part, hemisphere q0 >= 0
  *   in  omega: body rate in rad/s
  *   in  qv_ref: dimensionless

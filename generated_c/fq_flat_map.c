@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT. Regenerate with `make codegen`.
  * Generator: flatquat codegen (codegen/generate.py), sympy 1.14.0, casadi 3.8.2, cffi 2.1.1.
- * Implements (16)-(17), (A.3), (A.5), (A.7), (A.8a) from symbolic.flat.flat_map, symbolic.flat.domain_flags. Operations: 29.
+ * Implements (16)-(17), (A.3), (A.5), (A.7), (A.8a) from symbolic.flat.flat_map, symbolic.flat.domain_flags. Operations: 28.
  */
 
 #include "flatquat.h"
@@ -35,42 +35,39 @@ int fq_flat_map(const fq_real acc[3], fq_real q3, fq_real mass, fq_real g, fq_re
   const fq_real t23 = (t9 * q3);
   const fq_real t24 = (t22 + t23);
   const fq_real t25 = (t24 * r_t20);
-  const fq_real t26 = (mass * t12);
-  const fq_real t27 = (t12 + t4);
-  const fq_real t28 = (FQ_C(1e-06) * t12);
-  const fq_real t29 = (FQ_C(1e-06) + t0);
-  const fq_real t30 = (t12 * t29);
-  const fq_real t31 = (t30 + t30);
-  int flag = 0;
-  if (t11 < FQ_C(1e-06)) {
-    flag |= FQ_FLAG_FREEFALL;
-  }
-  if (t27 < t28) {
-    flag |= FQ_FLAG_DOWNWARD;
-  }
-  if (t27 < t31) {
-    flag |= FQ_FLAG_Q3;
-  }
-  if (flag == 0) {
-    /* NaN or Inf in any output makes this sum times zero NaN (no -ffast-math: the compiler keeps it);
-       inside the domain that can only come from a non-finite input. */
-    const fq_real finite_probe = (t16 + t21 + t25 + q3 + t26) * FQ_C(0.0);
-    if (finite_probe != finite_probe) {
+  const fq_real t26 = (t12 * mass);
+  const fq_real t27 = (FQ_C(1e-06) * t12);
+  const fq_real t28 = (FQ_C(1e-06) + t0);
+  const fq_real t29 = (t12 * t28);
+  const fq_real t30 = (t29 + t29);
+  /* NaN or Inf in any output makes this sum times zero NaN (no -ffast-math: the compiler keeps it);
+     inside the domain that can only come from a non-finite input. */
+  const fq_real finite_probe = (t16 + t21 + t25 + q3 + t26) * FQ_C(0.0);
+  if (!((t11 + finite_probe) >= FQ_C(1e-06)) || !(t20 >= t27) || !(t20 >= t30)) {
+    int flag = 0;
+    if (t11 < FQ_C(1e-06)) {
+      flag |= FQ_FLAG_FREEFALL;
+    }
+    if (t20 < t27) {
+      flag |= FQ_FLAG_DOWNWARD;
+    }
+    if (t20 < t30) {
+      flag |= FQ_FLAG_Q3;
+    }
+    if (flag == 0) {
       flag = FQ_FLAG_NONFINITE;
     }
-  }
-  if (flag != 0) {
     q[0] = FQ_C(1.0);
     q[1] = FQ_C(0.0);
     q[2] = FQ_C(0.0);
     q[3] = FQ_C(0.0);
     *thrust = FQ_C(0.0);
-  } else {
-    q[0] = t16;
-    q[1] = t21;
-    q[2] = t25;
-    q[3] = q3;
-    *thrust = t26;
+    return flag;
   }
-  return flag;
+  q[0] = t16;
+  q[1] = t21;
+  q[2] = t25;
+  q[3] = q3;
+  *thrust = t26;
+  return FQ_OK;
 }

@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT. Regenerate with `make codegen`.
  * Generator: flatquat codegen (codegen/generate.py), sympy 1.14.0, casadi 3.8.2, cffi 2.1.1.
- * Implements d/dt of (A.5)-(A.8) from symbolic.flat.flat_map_rates (second-order jets through the flat maps). Operations: 166.
+ * Implements d/dt of (A.5)-(A.8) from symbolic.flat.flat_map_rates (second-order jets through the flat maps). Operations: 162.
  */
 
 #include "flatquat.h"
@@ -177,46 +177,40 @@ int fq_flat_map_rates(const fq_real acc[3], const fq_real acc_dot[3], const fq_r
   const fq_real t164 = (-t163);
   const fq_real t165 = (t164 + t164);
   const fq_real t166 = (t162 + t165);
-  const fq_real t167 = (t7 + t8);
-  const fq_real t168 = (t167 + t10);
-  const fq_real t169 = FQ_SQRT(t168);
-  const fq_real t170 = (t6 + t169);
-  const fq_real t171 = (FQ_C(1e-06) * t169);
-  const fq_real t172 = (FQ_C(1e-06) + t15);
-  const fq_real t173 = (t169 * t172);
-  const fq_real t174 = (t173 + t173);
-  int flag = 0;
-  if (t168 < FQ_C(1e-06)) {
-    flag |= FQ_FLAG_FREEFALL;
-  }
-  if (t170 < t171) {
-    flag |= FQ_FLAG_DOWNWARD;
-  }
-  if (t170 < t174) {
-    flag |= FQ_FLAG_Q3;
-  }
-  if (flag == 0) {
-    /* NaN or Inf in any output makes this sum times zero NaN (no -ffast-math: the compiler keeps it);
-       inside the domain that can only come from a non-finite input. */
-    const fq_real finite_probe = (t59 + t72 + q3_dot + t146 + t166 + q3_ddot) * FQ_C(0.0);
-    if (finite_probe != finite_probe) {
+  const fq_real t167 = (FQ_C(1e-06) * t13);
+  const fq_real t168 = (FQ_C(1e-06) + t15);
+  const fq_real t169 = (t13 * t168);
+  const fq_real t170 = (t169 + t169);
+  /* NaN or Inf in any output makes this sum times zero NaN (no -ffast-math: the compiler keeps it);
+     inside the domain that can only come from a non-finite input. */
+  const fq_real finite_probe = (t59 + t72 + q3_dot + t146 + t166 + q3_ddot) * FQ_C(0.0);
+  if (!((t12 + finite_probe) >= FQ_C(1e-06)) || !(t49 >= t167) || !(t49 >= t170)) {
+    int flag = 0;
+    if (t12 < FQ_C(1e-06)) {
+      flag |= FQ_FLAG_FREEFALL;
+    }
+    if (t49 < t167) {
+      flag |= FQ_FLAG_DOWNWARD;
+    }
+    if (t49 < t170) {
+      flag |= FQ_FLAG_Q3;
+    }
+    if (flag == 0) {
       flag = FQ_FLAG_NONFINITE;
     }
-  }
-  if (flag != 0) {
     qv_dot[0] = FQ_C(0.0);
     qv_dot[1] = FQ_C(0.0);
     qv_dot[2] = FQ_C(0.0);
     qv_ddot[0] = FQ_C(0.0);
     qv_ddot[1] = FQ_C(0.0);
     qv_ddot[2] = FQ_C(0.0);
-  } else {
-    qv_dot[0] = t59;
-    qv_dot[1] = t72;
-    qv_dot[2] = q3_dot;
-    qv_ddot[0] = t146;
-    qv_ddot[1] = t166;
-    qv_ddot[2] = q3_ddot;
+    return flag;
   }
-  return flag;
+  qv_dot[0] = t59;
+  qv_dot[1] = t72;
+  qv_dot[2] = q3_dot;
+  qv_ddot[0] = t146;
+  qv_ddot[1] = t166;
+  qv_ddot[2] = q3_ddot;
+  return FQ_OK;
 }

@@ -54,9 +54,9 @@ def ctc_torque(qv, omega, qv_ref, qv_ref_dot, qv_ref_ddot, int_err, kp, kd, ki, 
     """
     if q0 is None:
         q0 = let(sp.sqrt(let(1 - let(qv.dot(qv)))))                             # (6)
-    hq0 = let(q0 / 2)
     cw = qv.cross(omega)
-    qv_dot = sp.Matrix([let(hq0 * omega[i] + cw[i] / 2) for i in range(3)])     # Q^-1 omega
+    two_qv_dot = [let(q0 * omega[i] + cw[i]) for i in range(3)]
+    qv_dot = sp.Matrix([c / 2 for c in two_qv_dot])                              # Q^-1 omega
     tp = sp.Matrix([let(t) for t in ctc_corrective(qv, qv_dot, qv_ref, qv_ref_dot, qv_ref_ddot, int_err,
                                                      kp, kd, ki)])              # (27)
     k = let((let(qv.dot(tp)) + let(omega.dot(omega)) / 4) / q0)

@@ -40,6 +40,7 @@ class FlatMap:
     q3: sp.Expr
     thrust: sp.Expr
     norm_a: sp.Expr   # |a| in m/s^2, (A.3) divided by m
+    conditions: tuple = ()   # the domain as (bit, lhs, rhs), see domain_conditions
 
     @property
     def q(self) -> sp.Matrix:
@@ -53,20 +54,36 @@ def _flat_core(ax, ay, az, q3, g, sqrt):
     is the one the generated C follows.
     """
     w = let(az + g)                                        # zdd + g
-    n = sqrt(let(ax * ax + ay * ay + w * w))               # |a| = T/m, (A.3)
-    q0 = let(sqrt(let(w / n - 2 * (q3 * q3) + 1)) * (1 / sp.sqrt(2)))   # (A.5)
+    n2 = let(ax * ax + ay * ay + w * w)
+    n = sqrt(n2)                                           # |a| = T/m, (A.3)
+    q3sq = let(q3 * q3)
+    q0 = let(sqrt(let(w / n - 2 * q3sq + 1)) * (1 / sp.sqrt(2)))   # (A.5)
     # (A.7): [q1, q2] = m/(2T) / (q0^2 + q3^2) [[q3, -q0], [q0, q3]] [xdd, ydd]; by (A.4)
     # 2 T/m (q0^2 + q3^2) = |a| + zdd + g, the denominator of (A.8a).
-    inv_den = let(1 / let(w + n))
+    den = let(w + n)
+    inv_den = let(1 / den)
     q1 = let((q3 * ax - q0 * ay) * inv_den)                # (A.8a)
     q2 = let((q0 * ax + q3 * ay) * inv_den)                # from (A.7); the paper does not write it out
-    return q0, q1, q2, n
+    return {"w": w, "n2": n2, "n": n, "q3sq": q3sq, "den": den, "q0": q0, "q1": q1, "q2": q2}
+
+
+def _value(x):
+    return x.v if isinstance(x, Jet) else x
+
+
+def _conditions(core) -> tuple:
+    """The domain tests of `domain_conditions` on the intermediates of `_flat_core` (their values)."""
+    n2, n, q3sq, den = (_value(core[k]) for k in ("n2", "n", "q3sq", "den"))
+    return ((FLAG_FREEFALL, n2, A_MIN_SQ),
+            (FLAG_DOWNWARD, den, DOWN_EPS * n),
+            (FLAG_Q3, den, 2 * n * (q3sq + Q0_MIN_SQ)))
 
 
 def flat_map(acc, q3, g, mass) -> FlatMap:
     """(16)-(17): q0, q1, q2 from (A.5), (A.8a), (A.7), q3 passed through, T = m |a| from (A.3)."""
-    q0, q1, q2, n = _flat_core(acc[0], acc[1], acc[2], q3, g, sp.sqrt)
-    return FlatMap(q0=q0, q1=q1, q2=q2, q3=q3, thrust=mass * n, norm_a=n)
+    c = _flat_core(acc[0], acc[1], acc[2], q3, g, jet_sqrt)
+    return FlatMap(q0=c["q0"], q1=c["q1"], q2=c["q2"], q3=q3, thrust=let(mass * c["n"]), norm_a=c["n"],
+                   conditions=_conditions(c))
 
 
 def bit(value: int, cond) -> sp.Expr:
@@ -83,14 +100,7 @@ def domain_conditions(acc, q3, g) -> list[tuple[int, sp.Expr, sp.Expr]]:
       FLAG_DOWNWARD  zdd + g + |a| < DOWN_EPS |a|               (1 + cos(a, e_z) < DOWN_EPS)
       FLAG_Q3        zdd + g + |a| < 2 |a| (q3^2 + Q0_MIN_SQ)    (2 q0_r^2 = 1 + (zdd+g)/|a| - 2 q3^2, (A.5))
     """
-    ax, ay, az = acc
-    w = let(az + g)
-    n2 = let(ax * ax + ay * ay + w * w)
-    n = let(sp.sqrt(n2))
-    wn = let(w + n)
-    return [(FLAG_FREEFALL, n2, A_MIN_SQ),
-            (FLAG_DOWNWARD, wn, DOWN_EPS * n),
-            (FLAG_Q3, wn, 2 * n * (q3 * q3 + Q0_MIN_SQ))]
+    return list(_conditions(_flat_core(acc[0], acc[1], acc[2], q3, g, jet_sqrt)))
 
 
 def flag_value(conditions) -> sp.Expr:
@@ -170,12 +180,21 @@ def jet_sqrt(x):
     return x.sqrt() if isinstance(x, Jet) else let(sp.sqrt(x))
 
 
+def flat_map_with_rates(acc, acc_dot, acc_ddot, q3, q3_dot, q3_ddot, g, mass=1):
+    """The flat map (values, thrust and domain) and the exact first and second time derivatives of
+    qv_r = [q1, q2, q3], from one pass of second-order jets: (FlatMap, qv_dot, qv_ddot)."""
+    jets = [Jet(acc[i], acc_dot[i], acc_ddot[i]) for i in range(3)]
+    jq3 = Jet(q3, q3_dot, q3_ddot)
+    c = _flat_core(jets[0], jets[1], jets[2], jq3, g, jet_sqrt)
+    q0, q1, q2, n = c["q0"], c["q1"], c["q2"], c["n"]
+    fm = FlatMap(q0=q0.v, q1=q1.v, q2=q2.v, q3=q3, thrust=let(mass * n.v), norm_a=n.v, conditions=_conditions(c))
+    return fm, sp.Matrix([q1.d, q2.d, q3_dot]), sp.Matrix([q1.dd, q2.dd, q3_ddot])
+
+
 def flat_map_rates(acc, acc_dot, acc_ddot, q3, q3_dot, q3_ddot, g):
     """d/dt and d^2/dt^2 of the reference vector part qv_r = [q1, q2, q3] of (16), exactly, as functions of the
     commanded acceleration (m/s^2) and its first two derivatives (m/s^3, m/s^4), and of q3, q3_dot (1/s),
     q3_ddot (1/s^2). The mass cancels. Returns (qv_dot, qv_ddot) as 3x1 matrices.
     """
-    jets = [Jet(acc[i], acc_dot[i], acc_ddot[i]) for i in range(3)]
-    jq3 = Jet(q3, q3_dot, q3_ddot)
-    _, q1, q2, _ = _flat_core(jets[0], jets[1], jets[2], jq3, g, jet_sqrt)
-    return sp.Matrix([q1.d, q2.d, q3_dot]), sp.Matrix([q1.dd, q2.dd, q3_ddot])
+    _, d1, d2 = flat_map_with_rates(acc, acc_dot, acc_ddot, q3, q3_dot, q3_ddot, g)
+    return d1, d2
