@@ -213,8 +213,7 @@ class ReferenceController:
         if c.k_drag > 0.0:
             spd = math.sqrt(_dot(vr, vr))
             acc = [acc[i] + c.k_drag * spd * vr[i] for i in range(3)]                   # -(30)/m at xi_dot_r
-        az = acc[2] + c.g
-        ground = c.mass * math.sqrt(acc[0] ** 2 + acc[1] ** 2 + az * az) < c.thrust_ground
+        ground = c.mass * (acc[2] + c.g) < c.thrust_ground       # no upward thrust asked: "on the ground"
         acc, lim = guard(c, acc)
         if c.rate_source == "analytic":
             ad, add = [0.0] * 3, [0.0] * 3
