@@ -124,9 +124,8 @@ def simulate_firmware(plant: Plant, ctrl, traj: Trajectory, dt: float = 0.001, t
         run_pos, run_att = schedule(k)
         if run_pos:
             ctrl.position_step(rows[k], meas)
-        if run_att:
-            ctrl.attitude_step(meas)
         if run_att:                        # the attitude step writes the command; other ticks leave it
+            ctrl.attitude_step(meas)
             w_cmd = ctrl.command()
         if k % log_every == 0:
             sat = _sat(plant, w_cmd)

@@ -96,7 +96,7 @@ def feasibility(traj: Trajectory, plant: PlantParams, dt: float = 0.002, drag: b
     k = plant.drag_k / plant.mass if use_drag else 0.0
     m, g = plant.mass, plant.g
     J = np.asarray(plant.J)
-    Tmax_total = 4 * plant.thrust_max if plant.motors else math.inf
+    Tmax_total = 4 * plant.thrust_max if plant.motors else None     # N
     out_T, tilt, rate, mot_max, mot_min, sat = [], [], [], [], [], 0
     for i in range(t.size):
         v, a, j, s = r.vel[i], r.acc[i], r.jerk[i], r.snap[i]

@@ -128,3 +128,21 @@ def test_hermite_export_is_exact_at_knots_and_close_between():
         np.testing.assert_allclose(a.derivs()[k], b.derivs()[k], atol=1e-9)
     t = np.linspace(0, f.duration, 4001)
     assert np.abs(f.sample(t).pos - p.sample(t).pos).max() < 2e-5     # m, with 0.5 s pieces
+
+
+def test_feasibility_report():
+    from sim.metrics import feasibility
+    from sim.params import crazyflie_plant, paper_plant
+    from sim.run import SimOptions, simulate
+    ok = feasibility(paper_scenario(), crazyflie_plant())
+    assert ok["feasible"] and ok["time_saturated_s"] == 0.0
+    assert ok["max_motor_thrust_N"] < ok["motor_limit_N"] and ok["max_tilt_deg"] < 5.0
+    hard = feasibility(FigureEight(2.0), crazyflie_plant())
+    assert not hard["feasible"] and hard["max_motor_thrust_N"] > 0.12 and hard["time_saturated_s"] > 1.0
+    # what the reference demands is what the closed loop commands when it tracks exactly (no drag)
+    rep = feasibility(paper_scenario(), paper_plant(drag=False))
+    try:
+        _, m = simulate(SimOptions(drag=False, pushes=False))
+    except ImportError as e:
+        pytest.skip(str(e))
+    assert m["max_thrust_N"] == pytest.approx(rep["max_thrust_N"], rel=1e-4)
