@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench import accuracy, arm, baseline, cases, controller, host, measure, stack, trace
+from bench import accuracy, app, arm, baseline, cases, controller, host, measure, stack, trace
 
 ROOT = Path(__file__).resolve().parent.parent
 BENCH = Path(__file__).resolve().parent
@@ -183,14 +183,18 @@ def top_functions(calls: list[measure.Call], k: int = 4) -> str:
 
 # ---------------------------------------------------------------------------------------------- the report
 
+def _num(x) -> str:
+    return f"{x:.1f}" if isinstance(x, float) else str(x)
+
+
 def _status(value, limit) -> tuple[str, str]:
     if value is None:
         return "n/a", "not measured"
     if value <= limit:
-        return "pass", f"{limit - value} under" if limit else "-"
+        return "pass", f"{_num(limit - value)} under" if limit else "-"
     over = value - limit
     rel = f" ({100 * over / limit:.0f}% over)" if limit else ""
-    return "MISS", f"{over} over{rel}"
+    return "MISS", f"{_num(over)} over{rel}"
 
 
 def render(res: dict) -> str:
@@ -210,7 +214,7 @@ def render(res: dict) -> str:
     for key, limit, desc in TARGETS:
         v = res["summary"].get(key)
         st, margin = _status(v, limit)
-        L.append(f"| {desc} (`{key}`) | {'-' if v is None else v} | <= {limit} | {st} | {margin} |")
+        L.append(f"| {desc} (`{key}`) | {'-' if v is None else _num(v)} | <= {limit} | {st} | {margin} |")
     L.append("")
     L.append("Firmware controllers, measured the same way (issue 5; tick with position and attitude / average per "
              "ms): " + ", ".join(f"{k} {a} / {b}" for k, (a, b) in FIRMWARE_CONTROLLERS.items()) + ".")
@@ -400,6 +404,90 @@ def run_core(build: Path, res: dict, no_host: bool = False) -> dict:
     return {"summary": summary, "where": where}
 
 
+# ---------------------------------------------------------------------------------------------- app
+
+def run_app(build: Path, res: dict, no_host: bool = False) -> dict:
+    """Measure the out-of-tree app's 1 kHz call (its real schedule, all glue); return summary figures."""
+    case_list = [app.schedule_case()]
+    srcs, incs = app.sources(), app.include_dirs()
+    m = measure.measure(case_list, srcs, incs, build / "app", [], name="app", prelude=app.PRELUDE,
+                        extra_cflags=app.APP_CFLAGS)
+    hf = host.host_outputs(m.cases_source, case_list, srcs, incs, build / "app" / "host")
+    hd = host.host_outputs(m.cases_source, case_list, srcs, incs, build / "app" / "host", double=True)
+    acc = core_accuracy(m, hf, hd)[0]
+    calls = m.results[0].calls
+    # A flying app commands about the hover thrust on this trajectory; zero thrust means it took a fallback path
+    # (bad parameters or input), and its instruction counts would not be those of the flying controller.
+    hover = cases.MASS * cases.G
+    thrusts = [float(c.floats[0]) for c in calls]
+    plausible = all(0.5 * hover <= t <= 2.0 * hover for t in thrusts)
+    sched = controller.schedule_figures(calls)
+    kinds = app.tick_kinds(len(calls))
+    sched["kinds"] = kinds
+    sched["worst_tick_cycles"] = max(c.cycles for c in calls)
+    sched["cycles_per_ms"] = sum(c.cycles for c in calls[-10:]) / 10.0
+    sched["cpu_load_percent"] = 100.0 * sched["cycles_per_ms"] / (arm.SYSCLK_HZ / 1000.0)
+    by_kind = {}
+    for kind, c in zip(kinds, calls):
+        by_kind.setdefault(kind, []).append(c)
+    linked = arm.linked_sizes(m.program.module_objects, app.ENTRY_POINTS, build / "app")
+    st = stack.analyse(m.program.elf, ["controllerOutOfTree"], [build / "app" / "module"])["controllerOutOfTree"]
+    res["sizes"]["rows"].append({"name": "module as flown: the app (core + generated_c included) linked with the "
+                                         "library code it pulls in", "flash": linked.flash, "ram": linked.ram})
+    res["sizes"]["stack_static"]["controllerOutOfTree"] = {"bytes": st.bytes, "path": st.path}
+    res["sizes"]["stack_worst"] = {"bytes": st.bytes, "path": st.path}
+    rows = []
+    for kind in ("position", "attitude", "none"):
+        cs = by_kind.get(kind, [])
+        if cs:
+            worst = max(cs, key=lambda c: c.instr)
+            rows.append({"name": f"app tick with {kind} step" if kind != "none" else "app tick without a step",
+                         "instr_max": worst.instr, "instr_min": min(c.instr for c in cs),
+                         "cycles_max": worst.cycles, "stack_bytes": max(c.stack_bytes for c in cs),
+                         "soft_double": sum(c.soft_double for c in cs), "top": top_functions([worst], 5),
+                         "categories": categorise(worst.by_function)})
+    if not no_host:
+        ir = host.callgrind_host_program(m.cases_source, srcs, incs, build / "app" / "callgrind",
+                                         ["controllerOutOfTree"])
+        if ir and "controllerOutOfTree" in ir:
+            rows.append({"name": "app: controllerOutOfTree, host x86-64 (average over all ticks)",
+                         "instr_max": "-", "instr_min": "-", "cycles_max": "-", "stack_bytes": "-",
+                         "host_ir": ir["controllerOutOfTree"], "top": ""})
+    res["controller"]["steps"] = rows + res["controller"]["steps"]
+    res["controller"]["notes"].insert(0, (
+        f"App (firmware_shim/app, built against bench/target/fwstub/ stand-in headers): controllerOutOfTree() on "
+        f"every 1 kHz tick after {app.WARMUP_TICKS} unmeasured ticks; per-tick counts {sched['ticks']}; worst "
+        f"tick {sched['worst_tick_instr']} (tick {app.WARMUP_TICKS + sched['worst_tick']}), "
+        f"{sched['instr_per_ms']:.1f} per ms over the last 10 ms; estimated {sched['cycles_per_ms']:.0f} cycles "
+        f"per ms = {sched['cpu_load_percent']:.2f}% of the 168 MHz core. Outputs vs the host double build of "
+        f"the same ticks: status {'equal' if acc['status_match'] else 'DIFFERENT'}, largest difference "
+        f"{acc['max_rel_diff_double']:.1e} of the largest output."))
+    res["controller"]["app"] = {"schedule": sched, "accuracy": acc, "thrust_N": thrusts, "plausible": plausible}
+    if not plausible:
+        res["controller"]["notes"].insert(0, (
+            f"WARNING: the app's commanded thrust on this flight is {min(thrusts):.3g}..{max(thrusts):.3g} N, not "
+            f"about the hover thrust {hover:.3f} N: it runs a fallback path (e.g. FQC_ST_BAD_PARAMS), so its counts "
+            f"are not those of the flying controller; the schedule targets use the core schedule instead."))
+    where = []
+    for r in rows:
+        if r.get("categories") and r["name"] != "app tick without a step":
+            worst_calls = [c for k, c in zip(kinds, calls) if r["name"].endswith(f"{k} step")]
+            w = max(worst_calls, key=lambda c: c.instr)
+            parts = [f"{name} {n} ({advice})" for name, n, advice in group_costs(w.by_function) if n]
+            where.append(f"{r['name']} ({r['instr_max']} instructions): " + "; ".join(parts) + ".")
+    summ = {"app_worst_tick_instr": sched["worst_tick_instr"], "app_instr_per_ms": sched["instr_per_ms"],
+            "app_outputs_plausible": plausible}
+    if plausible:
+        summ.update({"worst_tick_instr": sched["worst_tick_instr"], "instr_per_ms": sched["instr_per_ms"],
+                     "schedule_source": "app (firmware_shim/app, controllerOutOfTree every tick)"})
+    return {"summary": {**summ,
+                        "flash_bytes": linked.flash, "static_ram_bytes": linked.ram, "stack_bytes": st.bytes,
+                        "stack_measured_bytes": max(c.stack_bytes for c in calls),
+                        "soft_double_instr_app": sum(c.soft_double for c in calls),
+                        "app_accuracy_ok": acc["status_match"]},
+            "where": where}
+
+
 # ---------------------------------------------------------------------------------------------- main
 
 def run(args) -> dict:
@@ -489,6 +577,13 @@ def run(args) -> dict:
     }
     if core is not None:
         summary.update(core["summary"])
+    app_res = None
+    if core is not None and app.available() and not args.no_app:
+        app_res = run_app(build, res, no_host=args.no_host)
+        summary.update(app_res["summary"])
+        print(f"bench: app measured ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
+    summary["soft_double_instr"] = (summary["soft_double_instr"] + summary.get("soft_double_instr_core", 0)
+                                    + summary.get("soft_double_instr_app", 0))
     if bm is not None:
         summary["position_math_baseline"] = sum(by[n]["baseline_instr"] for n in pos_set)
         summary["attitude_math_baseline"] = by["fq_ctc_torque"]["baseline_instr"]
@@ -498,6 +593,8 @@ def run(args) -> dict:
     biggest = sorted(funcs, key=lambda f: -f["instr"])[:4]
     where.append("Biggest generated functions: " + "; ".join(f"`{f['name']}` {f['instr']} ({f['top']})"
                                                             for f in biggest) + ".")
+    if app_res is not None:
+        where += app_res["where"]
     if core is not None:
         where += core["where"]
     res["where"] = where
@@ -515,7 +612,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--build-dir", default=str(BENCH / "build"), help="build folder (default bench/build)")
     p.add_argument("--no-host", action="store_true", help="skip the host figures")
     p.add_argument("--no-baseline", action="store_true", help="skip the SymPy ccode baseline")
-    p.add_argument("--no-core", action="store_true", help="skip the controller core")
+    p.add_argument("--no-core", action="store_true", help="skip the controller core (and the app)")
+    p.add_argument("--no-app", action="store_true", help="skip the out-of-tree app")
     p.add_argument("--out", default=str(BENCH), help="where RESULTS.md and results.json go (default bench/)")
     args = p.parse_args(argv)
     missing = arm.missing_tools()

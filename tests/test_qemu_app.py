@@ -1,0 +1,75 @@
+"""Emulator checks of the out-of-tree app (firmware_shim/app/src) on an emulated STM32F405: controllerOutOfTree()
+called on every 1 kHz tick, built bare-metal against the bench's stand-in firmware headers
+(bench/target/fwstub/). It must give the host's results for the same ticks, command about the hover thrust on a
+gentle flight (not a fallback), keep its schedule (never both steps on one tick) and count repeatably.
+
+Skipped when the tools are missing (or the app is not there yet), unless FLATQUAT_REQUIRE_TOOLS=1 (CI).
+"""
+from __future__ import annotations
+
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+from bench import app, arm, cases, host, measure
+
+REQUIRE = os.environ.get("FLATQUAT_REQUIRE_TOOLS", "") == "1"
+MISSING = arm.missing_tools() + ([] if shutil.which("gcc") else ["gcc"])
+pytestmark = [
+    pytest.mark.skipif(bool(MISSING) and not REQUIRE,
+                       reason=f"emulator bench needs {', '.join(MISSING)} (Debian: gcc-arm-none-eabi, "
+                              "libnewlib-arm-none-eabi, qemu-system-arm, gcc)"),
+    pytest.mark.skipif(not app.available(), reason="firmware_shim/app has no sources yet"),
+]
+REL_BOUND = 1e-5
+
+
+@pytest.fixture(scope="module")
+def app_run(tmp_path_factory):
+    if MISSING:
+        pytest.fail(f"FLATQUAT_REQUIRE_TOOLS=1 but {', '.join(MISSING)} not found")
+    work = tmp_path_factory.mktemp("app")
+    case_list = [app.schedule_case()]
+    m = measure.measure(case_list, app.sources(), app.include_dirs(), work, [], name="app", prelude=app.PRELUDE,
+                        extra_cflags=app.APP_CFLAGS)
+    hf = host.host_outputs(m.cases_source, case_list, app.sources(), app.include_dirs(), work / "host")
+    hd = host.host_outputs(m.cases_source, case_list, app.sources(), app.include_dirs(), work / "host",
+                           double=True)
+    return m, hf, hd
+
+
+def test_app_outputs_match_host(app_run):
+    m, hf, hd = app_run
+    calls = m.results[0].calls
+    scale = max(float(np.max(np.abs(c.floats))) for c in calls) or 1.0
+    for k, c in enumerate(calls):
+        assert np.all(np.isfinite(c.floats)), f"tick {k}: non-finite output"
+        assert list(c.ints) == list(hf[k][0]) == list(hd[k][0]), f"tick {k}: control mode differs from the host"
+        rel = float(np.max(np.abs(c.floats.astype(np.float64) - np.asarray(hd[k][1])))) / scale
+        assert rel <= REL_BOUND, f"tick {k}: {rel:.2e} relative to the host double build"
+
+
+def test_app_commands_hover_thrust(app_run):
+    """On the gentle bench flight the app must fly (thrust near m g), not sit in a fallback path."""
+    m, _, _ = app_run
+    hover = cases.MASS * cases.G
+    thrust = [float(c.floats[0]) for c in m.results[0].calls]
+    bad = [(k, t) for k, t in enumerate(thrust) if not 0.5 * hover <= t <= 2.0 * hover]
+    assert not bad, f"thrust far from the hover thrust {hover:.3f} N on ticks (tick, N): {bad[:5]}"
+
+
+def test_app_schedule_and_repeatability(app_run, tmp_path):
+    m, _, _ = app_run
+    calls = m.results[0].calls
+    for kind, c in zip(app.tick_kinds(len(calls)), calls):
+        ran_pos = "fqc_position_step" in c.by_function
+        ran_att = "fqc_attitude_step" in c.by_function
+        assert not (ran_pos and ran_att), "a tick ran both steps"
+        assert ran_pos == (kind == "position") and ran_att == (kind == "attitude"), (kind, dict(c.by_function))
+        assert c.soft_double == 0
+    again = measure.measure([m.results[0].case], app.sources(), app.include_dirs(), tmp_path, [], name="again",
+                            prelude=app.PRELUDE, extra_cflags=app.APP_CFLAGS, icount_run=False)
+    assert [c.instr for c in again.results[0].calls] == [c.instr for c in calls]
+    assert m.crosscheck_ok
