@@ -61,17 +61,6 @@
 #include <stddef.h>
 #include <string.h>
 
-#ifdef FQ_DOUBLE
-#define FQC_SIN sin
-#define FQC_COS cos
-#define FQC_TAN tan
-#define FQC_FLOOR floor
-#else
-#define FQC_SIN sinf
-#define FQC_COS cosf
-#define FQC_TAN tanf
-#define FQC_FLOOR floorf
-#endif
 
 #if defined(__GNUC__)
 #define FQC_NOINLINE __attribute__((noinline))
@@ -118,12 +107,72 @@ static int clamp_vec(const fq_real *in, fq_real *out, fq_real lim, int n)
   return c;
 }
 
-/* Angle wrapped into [-pi, pi]; finite in, finite out. */
+/* Angle wrapped into [-pi, pi]; finite in, finite out (a leaf: no libm call). */
 static fq_real wrap_pi(fq_real a)
 {
   a = clampf_(a, -FQC_YAW_MAX, FQC_YAW_MAX);
-  a = a - FQC_TWO_PI * FQC_FLOOR((a + FQC_PI) / FQC_TWO_PI);
+  const fq_real t = (a + FQC_PI) / FQC_TWO_PI;
+  int k = (int)t; /* |t| < 2e5: fits */
+  if ((fq_real)k > t) {
+    k -= 1;       /* floor for negative t */
+  }
+  a = a - FQC_TWO_PI * (fq_real)k;
   return clampf_(a, -FQC_PI, FQC_PI);
+}
+
+/* sin and cos of an angle wrapped into [-pi, pi] (quadrant reduction, then Taylor polynomials on [-pi/4, pi/4]
+ * to degree 15/16: below 1e-15 in double, rounding-limited in float). Used instead of libm's sinf/cosf, whose
+ * large-argument reduction (__kernel_rem_pio2f) alone needs ~420 bytes of stack and is never needed here. */
+void fqc_sincos(fq_real x, fq_real *s_out, fq_real *c_out)
+{
+  x = wrap_pi(x);
+  const fq_real t = x * FQ_C(0.63661977236758134308); /* 2/pi */
+  const int k = (int)(t < FQ_C(0.0) ? t - FQ_C(0.5) : t + FQ_C(0.5));
+  const fq_real kf = (fq_real)k;
+  /* r = x - k pi/2, with pi/2 split in two for the subtraction */
+  const fq_real r = (x - kf * FQ_C(1.5707963267341256)) - kf * FQ_C(6.0771005065061922e-11);
+  const fq_real r2 = r * r;
+  const fq_real sp =
+      r * (FQ_C(1.0) +
+           r2 * (FQ_C(-1.6666666666666666e-1) +
+                 r2 * (FQ_C(8.3333333333333333e-3) +
+                       r2 * (FQ_C(-1.9841269841269841e-4) +
+                             r2 * (FQ_C(2.7557319223985891e-6) +
+                                   r2 * (FQ_C(-2.5052108385441719e-8) +
+                                         r2 * (FQ_C(1.6059043836821615e-10) + r2 * FQ_C(-7.6471637318198165e-13))))))));
+  const fq_real cp =
+      FQ_C(1.0) +
+      r2 * (FQ_C(-0.5) +
+            r2 * (FQ_C(4.1666666666666667e-2) +
+                  r2 * (FQ_C(-1.3888888888888889e-3) +
+                        r2 * (FQ_C(2.4801587301587302e-5) +
+                              r2 * (FQ_C(-2.7557319223985891e-7) +
+                                    r2 * (FQ_C(2.0876756987868099e-9) +
+                                          r2 * (FQ_C(-1.1470745597729725e-11) + r2 * FQ_C(4.7794773323873853e-14))))))));
+  const int q = k & 3;
+  *s_out = (q == 0) ? sp : (q == 1) ? cp : (q == 2) ? -sp : -cp;
+  *c_out = (q == 0) ? cp : (q == 1) ? -sp : (q == 2) ? -cp : sp;
+}
+
+void fqc_quat_from_rpy(fq_real roll, fq_real pitch, fq_real yaw, fq_real q[4])
+{
+  /* ZYX: q = qz(yaw) (x) qy(pitch) (x) qx(roll), consistent with (11) */
+  fq_real sr, cr, sp, cp, sy, cy;
+  fqc_sincos(FQ_C(0.5) * roll, &sr, &cr);
+  fqc_sincos(FQ_C(0.5) * pitch, &sp, &cp);
+  fqc_sincos(FQ_C(0.5) * yaw, &sy, &cy);
+  q[0] = cy * cp * cr + sy * sp * sr;
+  q[1] = cy * cp * sr - sy * sp * cr;
+  q[2] = cy * sp * cr + sy * cp * sr;
+  q[3] = sy * cp * cr - cy * sp * sr;
+}
+
+static fq_real sin_(fq_real x)
+{
+  fq_real s;
+  fq_real c;
+  fqc_sincos(x, &s, &c);
+  return s;
 }
 
 static fq_real dot3(const fq_real *a, const fq_real *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
@@ -313,11 +362,14 @@ void fqc_reset_integrators(fqc_state_t *s)
 
 static void set_chart(fqc_state_t *s, fq_real yaw)
 {
+  fq_real sh;
+  fq_real ch;
+  fqc_sincos(FQ_C(0.5) * yaw, &sh, &ch);
   s->chart_yaw = yaw;
-  s->chart_q[0] = FQC_COS(FQ_C(0.5) * yaw);
+  s->chart_q[0] = ch;
   s->chart_q[1] = FQ_C(0.0);
   s->chart_q[2] = FQ_C(0.0);
-  s->chart_q[3] = -FQC_SIN(FQ_C(0.5) * yaw);
+  s->chart_q[3] = -sh;
 }
 
 void fqc_reset(fqc_state_t *s)
@@ -349,9 +401,13 @@ fq_real fqc_twist_yaw(const fq_real q[4])
 static void recentre(fqc_state_t *s, fq_real yaw_new)
 {
   const fq_real d = wrap_pi(yaw_new - s->chart_yaw);
-  const fq_real c = FQC_COS(FQ_C(0.5) * d);
-  const fq_real sn = FQC_SIN(FQ_C(0.5) * d);
-  const fq_real p[4] = {c, FQ_C(0.0), FQ_C(0.0), -sn}; /* qz(-d): old chart -> new chart */
+  fq_real *p = s->w.qr;                       /* qz(-d): old chart -> new chart */
+  fqc_sincos(FQ_C(0.5) * d, &p[3], &p[0]);
+  p[1] = FQ_C(0.0);
+  p[2] = FQ_C(0.0);
+  p[3] = -p[3];
+  const fq_real c = p[0];
+  const fq_real sn = -p[3];
   fq_quat_mul(p, s->q_ref, s->q_ref);
   hemisphere(s->q_ref);
   for (int k = 0; k < 2; k++) {
@@ -407,12 +463,12 @@ fq_real fqc_yaw_to_q3(fq_real yaw, const fq_real acc[3], fq_real g)
     return FQ_C(0.0);
   }
   const fq_real c2 = FQ_C(0.5) * (FQ_C(1.0) + w / n);   /* q0_r^2 + q3_r^2, (A.4) */
-  return FQ_SQRT(c2 > FQ_C(0.0) ? c2 : FQ_C(0.0)) * FQC_SIN(FQ_C(0.5) * yaw);
+  return FQ_SQRT(c2 > FQ_C(0.0) ? c2 : FQ_C(0.0)) * sin_(FQ_C(0.5) * wrap_pi(yaw));
 }
 
 /* q3 = c(a) sin(psi/2), c = sqrt((1 + w/n)/2), w = a_z + g, n = |a|; derivatives by the chain rule.
  * Needs w > 0 (guaranteed by the guard), then c >= 1/sqrt(2). */
-static void q3_rates(const fq_real *a, const fq_real *ad, const fq_real *add, fq_real g, fq_real psi,
+FQC_NOINLINE static void q3_rates(const fq_real *a, const fq_real *ad, const fq_real *add, fq_real g, fq_real psi,
                      fq_real psid, fq_real psidd, fq_real *q3, fq_real *q3d, fq_real *q3dd)
 {
   const fq_real w = a[2] + g;
@@ -427,8 +483,9 @@ static void q3_rates(const fq_real *a, const fq_real *ad, const fq_real *add, fq
   const fq_real c = FQ_SQRT(FQ_C(0.5) * (FQ_C(1.0) + u));
   const fq_real cd = ud / (FQ_C(4.0) * c);
   const fq_real cdd = udd / (FQ_C(4.0) * c) - cd * cd / c;
-  const fq_real sh = FQC_SIN(FQ_C(0.5) * psi);
-  const fq_real ch = FQC_COS(FQ_C(0.5) * psi);
+  fq_real sh;
+  fq_real ch;
+  fqc_sincos(FQ_C(0.5) * psi, &sh, &ch);
   const fq_real sd = FQ_C(0.5) * ch * psid;
   const fq_real sdd = FQ_C(0.5) * ch * psidd - FQ_C(0.25) * sh * psid * psid;
   *q3 = c * sh;
@@ -454,7 +511,10 @@ static int guard(const fqc_params_t *p, fq_real *acc)
     lim = 1;
   }
   const fq_real h2 = acc[0] * acc[0] + acc[1] * acc[1];
-  fq_real h_lim = az * FQC_TAN(p->tilt_max);                /* tilt */
+  fq_real st;
+  fq_real ct;
+  fqc_sincos(p->tilt_max, &st, &ct);                          /* tilt_max in (0, 1.5]: ct > 0 */
+  fq_real h_lim = az * st / ct;                            /* tilt */
   const fq_real rest2 = a_max * a_max - az * az;           /* thrust magnitude, altitude first */
   const fq_real h_thr = FQ_SQRT(rest2 > FQ_C(0.0) ? rest2 : FQ_C(0.0));
   if (h_thr < h_lim) {
@@ -682,6 +742,33 @@ FQC_NOINLINE static uint32_t stage_q_rates(fqc_state_t *s, int lim)
   return st;
 }
 
+/* Ground rule, domain guard, derivatives of the command, and the integrator of (20). Returns 1 when the guard
+ * acted. */
+FQC_NOINLINE static int stage_guard_integrate(fqc_state_t *s, uint32_t *st)
+{
+  const fqc_params_t *p = &s->p;
+  /* "on the ground": the law asks for (almost) no upward thrust, m (zdd* + g) < thrust_ground */
+  const int ground = (p->mass * (s->acc_cmd[2] + p->g) < p->thrust_ground) ? 1 : 0;
+  /* domain guard */
+  const int lim = guard(p, s->acc_cmd);
+  s->limited = (uint8_t)lim;
+  if (lim) {
+    *st |= FQC_ST_ACC_LIMITED;
+  }
+  *st |= stage_acc_rates(s);
+  /* integrator of (20): anti-windup (not while the guard acts), band, clamp, ground reset */
+  if (ground) {
+    fqc_reset_integrators(s);
+    *st |= FQC_ST_INT_RESET;
+  } else if (!lim) {
+    for (int i = 0; i < 3; i++) {
+      const fq_real v = s->int_xi[i] + clampf_(s->w.e[i], -p->int_xi_band, p->int_xi_band) * p->dt_pos;
+      s->int_xi[i] = clampf_(v, -p->int_xi_max[i], p->int_xi_max[i]);
+    }
+  }
+  return lim;
+}
+
 uint32_t fqc_position_step(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
 {
   const fqc_params_t *p = &s->p;
@@ -703,25 +790,7 @@ uint32_t fqc_position_step(fqc_state_t *s, const fqc_reference_t *ref, const fqc
   if (st & FQC_ST_BAD_INPUT) {
     return hold_reference(s, st);
   }
-  /* "on the ground": the law asks for (almost) no upward thrust, m (zdd* + g) < thrust_ground */
-  const int ground = (p->mass * (s->acc_cmd[2] + p->g) < p->thrust_ground) ? 1 : 0;
-  /* domain guard */
-  const int lim = guard(p, s->acc_cmd);
-  s->limited = (uint8_t)lim;
-  if (lim) {
-    st |= FQC_ST_ACC_LIMITED;
-  }
-  st |= stage_acc_rates(s);
-  /* integrator of (20): anti-windup (not while the guard acts), clamp, ground reset */
-  if (ground) {
-    fqc_reset_integrators(s);
-    st |= FQC_ST_INT_RESET;
-  } else if (!lim) {
-    for (int i = 0; i < 3; i++) {
-      const fq_real v = s->int_xi[i] + clampf_(s->w.e[i], -p->int_xi_band, p->int_xi_band) * p->dt_pos;
-      s->int_xi[i] = clampf_(v, -p->int_xi_max[i], p->int_xi_max[i]);
-    }
-  }
+  const int lim = stage_guard_integrate(s, &st);
   st |= stage_chart_q3(s, ref, m);
   if (!stage_flat_map(s)) {
     return hold_reference(s, st | FQC_ST_DOMAIN); /* unreachable after the guard */
@@ -762,16 +831,20 @@ uint32_t fqc_set_attitude_reference(fqc_state_t *s, const fq_real q_world[4], fq
   hemisphere(q);
   /* tilt limit: q = swing (x) twist; shrink the swing angle to tilt_max */
   const fq_real psi = fqc_twist_yaw(q);
-  const fq_real tw[4] = {FQC_COS(FQ_C(0.5) * psi), FQ_C(0.0), FQ_C(0.0), FQC_SIN(FQ_C(0.5) * psi)};
+  fq_real tw[4] = {FQ_C(1.0), FQ_C(0.0), FQ_C(0.0), FQ_C(0.0)};
+  fqc_sincos(FQ_C(0.5) * psi, &tw[3], &tw[0]);
   const fq_real tw_inv[4] = {tw[0], FQ_C(0.0), FQ_C(0.0), -tw[3]};
   fq_real *sw = w->qc;
   fq_quat_mul(q, tw_inv, sw);
   hemisphere(sw);
   const fq_real sin_half = FQ_SQRT(sw[1] * sw[1] + sw[2] * sw[2] + sw[3] * sw[3]);
   const fq_real half_max = FQ_C(0.5) * p->tilt_max;
-  if (sin_half > FQC_SIN(half_max)) {
-    const fq_real k = FQC_SIN(half_max) / sin_half;
-    sw[0] = FQC_COS(half_max);
+  fq_real s_hm;
+  fq_real c_hm;
+  fqc_sincos(half_max, &s_hm, &c_hm);
+  if (sin_half > s_hm) {
+    const fq_real k = s_hm / sin_half;
+    sw[0] = c_hm;
     sw[1] *= k;
     sw[2] *= k;
     sw[3] *= k;

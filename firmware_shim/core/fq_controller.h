@@ -132,7 +132,7 @@ typedef struct fqc_work_s {
   fq_real e[3], e_dot[3], a_r[3], j_r[3], s_r[3], v_r[3], drag[3];
   fq_real acc_dot[3], acc_ddot[3];
   fq_real ac[3], ac_dot[3], ac_ddot[3];
-  fq_real q[4], qm[4];
+  fq_real q[4], qm[4], qr[4];
   fq_real q3, q3_dot, q3_ddot, thrust;
   /* attitude step */
   fq_real qa[4], qc[4], omega[3], qv_r[3], qv_r_dot[3], tau[3];
@@ -191,6 +191,8 @@ uint32_t fqc_set_attitude_reference(fqc_state_t *s, const fq_real q_world[4], fq
 fq_real fqc_twist_yaw(const fq_real q[4]);            /* [rad] 2 atan2(q3, q0): the twist about z */
 fq_real fqc_yaw_to_q3(fq_real yaw, const fq_real acc[3], fq_real g); /* q3 = sqrt((1+a_z/|a|)/2) sin(yaw/2) */
 void fqc_reference_world(const fqc_state_t *s, fq_real q_world[4]);  /* q_ref rotated back to the world */
+void fqc_sincos(fq_real x, fq_real *s, fq_real *c);   /* sin, cos of x wrapped into [-pi, pi] (no libm) */
+void fqc_quat_from_rpy(fq_real roll, fq_real pitch, fq_real yaw, fq_real q[4]); /* ZYX Euler [rad] -> q */
 
 #ifdef __cplusplus
 }

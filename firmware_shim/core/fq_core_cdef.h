@@ -83,7 +83,7 @@ typedef struct fqc_work_s {
   fq_real e[3], e_dot[3], a_r[3], j_r[3], s_r[3], v_r[3], drag[3];
   fq_real acc_dot[3], acc_ddot[3];
   fq_real ac[3], ac_dot[3], ac_ddot[3];
-  fq_real q[4], qm[4];
+  fq_real q[4], qm[4], qr[4];
   fq_real q3, q3_dot, q3_ddot, thrust;
   fq_real qa[4], qc[4], omega[3], qv_r[3], qv_r_dot[3], tau[3];
 } fqc_work_t;
@@ -133,3 +133,5 @@ uint32_t fqc_set_attitude_reference(fqc_state_t *s, const fq_real q_world[4], fq
 fq_real fqc_twist_yaw(const fq_real q[4]);
 fq_real fqc_yaw_to_q3(fq_real yaw, const fq_real acc[3], fq_real g);
 void fqc_reference_world(const fqc_state_t *s, fq_real q_world[4]);
+void fqc_sincos(fq_real x, fq_real *s, fq_real *c);
+void fqc_quat_from_rpy(fq_real roll, fq_real pitch, fq_real yaw, fq_real q[4]);

@@ -1,0 +1,18 @@
+# flatquat: the paper's controller as a Crazyflie out-of-tree controller (see the repository's README).
+#
+#   make CRAZYFLIE_BASE=<crazyflie-firmware checkout>     build build/cf2.bin with this controller
+#   make cload CRAZYFLIE_BASE=...                         flash over the radio
+# then set the parameter stabilizer.controller to 6 (out of tree; it is also the boot default with this app).
+#
+# The firmware's build (tools/make/oot.mk) runs in CRAZYFLIE_BASE and compiles the Kbuild objects of this folder;
+# EXTRA_CFLAGS lets it find the controller core and the generated C of this repository.
+
+# Default: a crazyflie-firmware checkout next to this repository.
+CRAZYFLIE_BASE ?= $(abspath $(CURDIR)/../../../crazyflie-firmware)
+
+FLATQUAT_ROOT := $(abspath $(CURDIR)/../..)
+EXTRA_CFLAGS += -I$(FLATQUAT_ROOT)/firmware_shim/core -I$(FLATQUAT_ROOT)/generated_c
+
+OOT_CONFIG := $(CURDIR)/app-config
+
+include $(CRAZYFLIE_BASE)/tools/make/oot.mk

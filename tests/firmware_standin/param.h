@@ -1,0 +1,28 @@
+/* Stand-in for the firmware's src/modules/interface/param.h: same macro names; each group becomes a table
+ * the host tests read through fq_standin_param_group_<group>(). */
+#ifndef FQ_STANDIN_PARAM_H
+#define FQ_STANDIN_PARAM_H
+
+#include <stdint.h>
+
+#define PARAM_UINT8 1
+#define PARAM_UINT16 2
+#define PARAM_UINT32 3
+#define PARAM_FLOAT 4
+#define PARAM_PERSISTENT (1 << 8)
+
+typedef struct fq_standin_var_s {
+  const char *group;   /* set on the terminating entry only */
+  const char *name;
+  int type;
+  void *address;
+} fq_standin_var_t;
+
+#define PARAM_GROUP_START(NAME) static const fq_standin_var_t fq_standin_params_##NAME[] = {
+#define PARAM_ADD(TYPE, NAME, ADDRESS) {0, #NAME, (TYPE), (void *)(ADDRESS)},
+#define PARAM_GROUP_STOP(NAME)                                                                             \
+  {#NAME, 0, 0, 0}};                                                                                       \
+  const fq_standin_var_t *fq_standin_param_group_##NAME(void);                                             \
+  const fq_standin_var_t *fq_standin_param_group_##NAME(void) { return fq_standin_params_##NAME; }
+
+#endif
