@@ -307,9 +307,12 @@ def render(res: dict) -> str:
         if h.get("callgrind"):
             L.append("- Callgrind, x86-64 instructions per call of the host float build (gcc -O2 "
                      "-fno-math-errno): in the function table above.")
-        for line in h.get("sim", []):
-            L.append(f"- {line}")
         L.append("")
+        if h.get("sim_table"):
+            L.append("Simulation benchmarks (sim/bench.py, wall time on this machine):")
+            L.append("")
+            L.append(h["sim_table"])
+            L.append("")
     if res.get("where"):
         L.append("## Where the instructions go")
         L.append("")
@@ -602,6 +605,17 @@ def run(args) -> dict:
     if not args.no_host:
         hres = {"codegen_s": host.codegen_seconds(), "python": platform.python_version(),
                 "callgrind": host_ir is not None}
+        if not args.no_sim:
+            try:
+                from sim import bench as sim_bench
+            except ImportError:
+                sim_bench = None
+            if sim_bench is not None:
+                t1 = time.perf_counter()
+                r = sim_bench.run()
+                hres["sim_results"] = r
+                hres["sim_table"] = sim_bench.table(r)
+                print(f"bench: simulation benchmarks ({time.perf_counter() - t1:.1f} s)", file=sys.stderr)
         res["host"] = hres
     return res
 
@@ -614,6 +628,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-baseline", action="store_true", help="skip the SymPy ccode baseline")
     p.add_argument("--no-core", action="store_true", help="skip the controller core (and the app)")
     p.add_argument("--no-app", action="store_true", help="skip the out-of-tree app")
+    p.add_argument("--no-sim", action="store_true", help="skip the simulation benchmarks (sim/bench.py)")
     p.add_argument("--out", default=str(BENCH), help="where RESULTS.md and results.json go (default bench/)")
     args = p.parse_args(argv)
     missing = arm.missing_tools()
