@@ -3,9 +3,10 @@
 The (ffi, lib) pair is the lead's bindings (`codegen.bindings.load(precision)`) when they carry the core, else the
 simulation's own module (sim.cloop), which compiles the same sources. Float build by default, double on request.
 
-Firmware mode: `schedule(tick)` is the adapter's gating (attitude on odd ticks at 500 Hz, position on ticks
-0 mod 10 at 100 Hz: staggered, no tick does both), and the core's `att_phase` is set to the 1 ms between a position
-step and the next attitude step, as the core's extrapolation expects.
+Firmware mode: `schedule(tick)` is the app's gating (fq_oot_controller.c: attitude on even stabilizer ticks at
+500 Hz, position on stabilizer ticks 1 mod 10 at 100 Hz, no tick does both) counted from stabilizer tick 1 at t = 0
+(see sim.loop.default_schedule), and the core's `att_phase` is the 1 ms from a position step to the next attitude
+step, as the app sets it.
 
 Continuous mode (`evaluate`): the paper's Simulink loop, controller inside every RK4 stage, integrators as ODE
 states. The core's steps are pure functions of its struct apart from the integrators (used, then advanced by

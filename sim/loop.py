@@ -89,9 +89,10 @@ def simulate_continuous(plant: Plant, ctrl, traj: Trajectory, h: float = 0.01, t
 
 
 def default_schedule(tick: int, pos_div: int = 10, att_div: int = 2):
-    """(run_position, run_attitude) on a 1 kHz tick: position at 100 Hz on ticks 0 mod 10, attitude at 500 Hz on
-    the odd ticks (staggered: no tick does both; the first position step comes before the first attitude step,
-    1 ms ahead of it)."""
+    """(run_position, run_attitude) on simulation tick k (1 kHz): the gating of the Crazyflie app
+    (firmware_shim/app/src/fq_oot_controller.c: attitude on even stabilizer ticks, 500 Hz; position on stabilizer
+    ticks 1 mod 10, 100 Hz; no tick does both) with k = stabilizer tick - 1, so that the first position step is at
+    t = 0 and each attitude step follows a position step by 1 ms (the core's att_phase)."""
     return tick % pos_div == 0, tick % att_div == 1 % att_div
 
 

@@ -2,8 +2,9 @@
  * (firmware_shim/core/fq_controller.h) and the plant (fqs_plant.h), no Python per tick.
  *
  * Per 1 kHz tick k (t = k dt): measurement = plant state (+ noise row k); the position step when
- * k % pos_div == pos_offset, the attitude step when k % att_div == att_offset (the core's rates: the
- * adapter's RATE_DO_EXECUTE gating); the command is held (zero-order hold) through one RK4 plant step.
+ * k % pos_div == pos_offset, the attitude step when k % att_div == att_offset; the command is held (zero-order
+ * hold) through one RK4 plant step. With pos_offset 0, att_offset 1 this is the app's RATE_DO_EXECUTE gating
+ * (firmware_shim/app/src/fq_oot_controller.c) with k = stabilizer tick - 1.
  * sim/loop.py simulate_firmware is the same loop in Python; tests/test_sim_cloop.py compares them.
  */
 #ifndef FQS_LOOP_H
