@@ -216,6 +216,9 @@ def render(res: dict) -> str:
         st, margin = _status(v, limit)
         L.append(f"| {desc} (`{key}`) | {'-' if v is None else _num(v)} | <= {limit} | {st} | {margin} |")
     L.append("")
+    if res["summary"].get("schedule_source"):
+        L.append(f"Schedule figures (`instr_per_ms`, `worst_tick_instr`) from: {res['summary']['schedule_source']}.")
+        L.append("")
     L.append("Firmware controllers, measured the same way (issue 5; tick with position and attitude / average per "
              "ms): " + ", ".join(f"{k} {a} / {b}" for k, (a, b) in FIRMWARE_CONTROLLERS.items()) + ".")
     L.append("")
@@ -444,7 +447,8 @@ def run_app(build: Path, res: dict, no_host: bool = False) -> dict:
         cs = by_kind.get(kind, [])
         if cs:
             worst = max(cs, key=lambda c: c.instr)
-            rows.append({"name": f"app tick with {kind} step" if kind != "none" else "app tick without a step",
+            rows.append({"kind": kind,
+                         "name": f"app tick with {kind} step" if kind != "none" else "app tick without a step",
                          "instr_max": worst.instr, "instr_min": min(c.instr for c in cs),
                          "cycles_max": worst.cycles, "stack_bytes": max(c.stack_bytes for c in cs),
                          "soft_double": sum(c.soft_double for c in cs), "top": top_functions([worst], 5),
@@ -456,6 +460,9 @@ def run_app(build: Path, res: dict, no_host: bool = False) -> dict:
             rows.append({"name": "app: controllerOutOfTree, host x86-64 (average over all ticks)",
                          "instr_max": "-", "instr_min": "-", "cycles_max": "-", "stack_bytes": "-",
                          "host_ir": ir["controllerOutOfTree"], "top": ""})
+    if not plausible:
+        for r in rows:
+            r["name"] += " [fallback path: zero thrust]"
     res["controller"]["steps"] = rows + res["controller"]["steps"]
     res["controller"]["notes"].insert(0, (
         f"App (firmware_shim/app, built against bench/target/fwstub/ stand-in headers): controllerOutOfTree() on "
@@ -473,8 +480,8 @@ def run_app(build: Path, res: dict, no_host: bool = False) -> dict:
             f"are not those of the flying controller; the schedule targets use the core schedule instead."))
     where = []
     for r in rows:
-        if r.get("categories") and r["name"] != "app tick without a step":
-            worst_calls = [c for k, c in zip(kinds, calls) if r["name"].endswith(f"{k} step")]
+        if plausible and r.get("kind") in ("position", "attitude"):
+            worst_calls = [c for k, c in zip(kinds, calls) if k == r["kind"]]
             w = max(worst_calls, key=lambda c: c.instr)
             parts = [f"{name} {n} ({advice})" for name, n, advice in group_costs(w.by_function) if n]
             where.append(f"{r['name']} ({r['instr_max']} instructions): " + "; ".join(parts) + ".")
