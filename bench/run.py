@@ -591,6 +591,9 @@ def run(args) -> dict:
     if core is not None and app.available() and not args.no_app:
         app_res = run_app(build, res, no_host=args.no_host)
         summary.update(app_res["summary"])
+        if not app_res["summary"]["app_outputs_plausible"]:
+            summary["schedule_source"] = ("the core schedule: the app was measured but commands zero thrust "
+                                          "(a fallback path, see the warning below)")
         print(f"bench: app measured ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
     summary["soft_double_instr"] = (summary["soft_double_instr"] + summary.get("soft_double_instr_core", 0)
                                     + summary.get("soft_double_instr_app", 0))
