@@ -13,6 +13,8 @@ CRAZYFLIE_BASE ?= $(abspath $(CURDIR)/../../../crazyflie-firmware)
 FLATQUAT_ROOT := $(abspath $(CURDIR)/../..)
 EXTRA_CFLAGS += -I$(FLATQUAT_ROOT)/firmware_shim/core -I$(FLATQUAT_ROOT)/generated_c
 
+# oot.mk defaults OOT to $(PWD), which is the caller's directory under `make -C`: use this folder.
+OOT := $(CURDIR)
 OOT_CONFIG := $(CURDIR)/app-config
 
 include $(CRAZYFLIE_BASE)/tools/make/oot.mk

@@ -383,8 +383,9 @@ void fqc_reset(fqc_state_t *s)
 
 void fqc_init(fqc_state_t *s, const fqc_params_t *p)
 {
-  memset(s, 0, sizeof(*s));
-  s->p = *p;
+  if (p != &s->p) { /* p may be the state's own parameters (the firmware adapter fills them in place) */
+    s->p = *p;
+  }
   fqc_reset(s);
 }
 

@@ -177,7 +177,7 @@ void fqc_params_crazyflie(fqc_params_t *p);  /* Crazyflie 2.1, gains of firmware
 int fqc_params_valid(const fqc_params_t *p); /* 1 when every parameter is finite and in range */
 
 /* Lifecycle. */
-void fqc_init(fqc_state_t *s, const fqc_params_t *p); /* copies p, then fqc_reset */
+void fqc_init(fqc_state_t *s, const fqc_params_t *p); /* copies p (may be &s->p), then fqc_reset */
 void fqc_reset(fqc_state_t *s);                       /* integrators, rate history, reference, chart */
 void fqc_reset_integrators(fqc_state_t *s);           /* integrators only (on request) */
 

@@ -1,0 +1,454 @@
+"""The Crazyflie adapter (firmware_shim/app/src/fq_oot_controller.c) compiled on the host against the firmware
+stand-in (tests/firmware_standin) and driven from Python through cffi: unit and convention conversions, every
+setpoint mode, the tick gating, the output mode, the PARAM/LOG groups.
+
+The module is built once per session into a temporary folder (host gcc, -Werror).
+"""
+from __future__ import annotations
+
+import importlib.util
+import math
+import sys
+
+import numpy as np
+import pytest
+from cffi import FFI
+
+from tooling import ROOT, need
+
+from test_core_closed_loop import attitude_of, axis_angle_quat, quat_mul
+
+APP = ROOT / "firmware_shim" / "app" / "src"
+CORE = ROOT / "firmware_shim" / "core"
+GEN = ROOT / "generated_c"
+STANDIN = ROOT / "tests" / "firmware_standin"
+G = 9.81
+DEG = math.pi / 180
+
+CDEF = """
+typedef uint32_t stabilizerStep_t;
+typedef struct attitude_s { uint32_t timestamp; float roll; float pitch; float yaw; } attitude_t;
+struct vec3_s { uint32_t timestamp; float x; float y; float z; };
+typedef struct vec3_s point_t;
+typedef struct vec3_s velocity_t;
+typedef struct vec3_s acc_t;
+typedef struct vec3_s jerk_t;
+typedef struct quaternion_s { union { struct { float q0; float q1; float q2; float q3; };
+                                      struct { float x; float y; float z; float w; }; }; } quaternion_t;
+typedef union { struct { float x; float y; float z; }; float axis[3]; } Axis3f;
+typedef struct baro_s { float pressure; float temperature; float asl; } baro_t;
+typedef struct sensorData_s { Axis3f acc; Axis3f gyro; Axis3f mag; baro_t baro; uint64_t interruptTimestamp; }
+    sensorData_t;
+typedef struct state_s { attitude_t attitude; quaternion_t attitudeQuaternion; point_t position;
+                         velocity_t velocity; acc_t acc; } state_t;
+typedef enum control_mode_e { controlModeLegacy = 0, controlModeForceTorque = 1, controlModeForce = 2 }
+    control_mode_t;
+typedef struct control_s {
+  union {
+    struct { int16_t roll; int16_t pitch; int16_t yaw; float thrust; };
+    struct { float thrustSi; union { float torque[3]; struct { float torqueX; float torqueY; float torqueZ; }; }; };
+    float normalizedForces[4];
+  };
+  control_mode_t controlMode;
+} control_t;
+typedef enum mode_e { modeDisable = 0, modeAbs, modeVelocity } stab_mode_t;
+typedef struct { stab_mode_t x; stab_mode_t y; stab_mode_t z; stab_mode_t roll; stab_mode_t pitch;
+                 stab_mode_t yaw; stab_mode_t quat; } setpoint_mode_t;
+typedef struct setpoint_s { uint32_t timestamp; attitude_t attitude; attitude_t attitudeRate;
+  quaternion_t attitudeQuaternion; float thrust; point_t position; velocity_t velocity; acc_t acceleration;
+  jerk_t jerk; bool velocity_body; setpoint_mode_t mode; } setpoint_t;
+typedef struct fq_standin_var_s { const char *group; const char *name; int type; void *address; }
+    fq_standin_var_t;
+void controllerOutOfTreeInit(void);
+bool controllerOutOfTreeTest(void);
+void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const sensorData_t *sensors,
+                         const state_t *state, const stabilizerStep_t stabilizerStep);
+const fq_standin_var_t *fq_standin_param_group_ctrlFq(void);
+const fq_standin_var_t *fq_standin_log_group_ctrlFq(void);
+#define PARAM_UINT8 1
+#define PARAM_FLOAT 4
+#define LOG_UINT8 1
+#define LOG_UINT32 3
+#define LOG_FLOAT 7
+"""
+
+CFLAGS = ["-std=gnu11", "-O1", "-fno-math-errno", "-Wall", "-Wextra", "-Wdouble-promotion", "-Wmissing-braces",
+          "-Werror", "-Wno-unused-parameter"]
+
+
+@pytest.fixture(scope="module")
+def app(tmp_path_factory):
+    need("gcc")
+    d = tmp_path_factory.mktemp("adapter")
+    ffi = FFI()
+    ffi.cdef(CDEF)
+    ffi.set_source("_fq_adapter", '#include "autoconf.h"\n#include "controller.h"\n#include "param.h"\n#include "log.h"\n'
+                   'const fq_standin_var_t *fq_standin_param_group_ctrlFq(void);\n'
+                   'const fq_standin_var_t *fq_standin_log_group_ctrlFq(void);\n',
+                   sources=[str(APP / "fq_oot_controller.c"), str(APP / "fq_core_unity.c")],
+                   include_dirs=[str(STANDIN), str(CORE), str(GEN)],
+                   extra_compile_args=["-std=gnu11", "-O1", "-fno-math-errno"])
+    so = ffi.compile(tmpdir=str(d))
+    spec = importlib.util.spec_from_file_location("_fq_adapter", so)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    sys.modules.setdefault("_fq_adapter", mod)
+    return App(mod.ffi, mod.lib)
+
+
+class App:
+    def __init__(self, ffi, lib):
+        self.ffi, self.lib = ffi, lib
+        self.params = self._table(lib.fq_standin_param_group_ctrlFq())
+        self.logs = self._table(lib.fq_standin_log_group_ctrlFq())
+
+    def _table(self, t):
+        out = {}
+        i = 0
+        while t[i].name != self.ffi.NULL:
+            out[self.ffi.string(t[i].name).decode()] = (t[i].type, t[i].address)
+            i += 1
+        self_group = self.ffi.string(t[i].group).decode()
+        out["__group__"] = (0, self_group)
+        return out
+
+    def _ptr(self, table, name):
+        typ, addr = table[name]
+        ctype = {1: "uint8_t *", 3: "uint32_t *", 4: "float *", 7: "float *"}[typ]
+        if table is self.logs and typ == 1:
+            ctype = "uint8_t *"
+        return self.ffi.cast(ctype, addr)
+
+    def log(self, name):
+        return self._ptr(self.logs, name)[0]
+
+    def param(self, name):
+        return self._ptr(self.params, name)[0]
+
+    def set_param(self, name, value):
+        self._ptr(self.params, name)[0] = value
+
+
+class Sim:
+    """Firmware structs of one stabilizer loop, plus the tick counter (starts at 1, as stabilizer.c)."""
+
+    def __init__(self, app):
+        self.app = app
+        ffi = app.ffi
+        self.control = ffi.new("control_t *")
+        self.sp = ffi.new("setpoint_t *")
+        self.sensors = ffi.new("sensorData_t *")
+        self.state = ffi.new("state_t *")
+        self.tick = 1
+        app.lib.controllerOutOfTreeInit()
+        self.set_state()
+
+    def set_state(self, pos=(0, 0, 1), vel=(0, 0, 0), q=(1, 0, 0, 0), gyro_dps=(0, 0, 0)):
+        st = self.state
+        st.position.x, st.position.y, st.position.z = pos
+        st.velocity.x, st.velocity.y, st.velocity.z = vel
+        # firmware order x, y, z, w; q is scalar first
+        st.attitudeQuaternion.w, st.attitudeQuaternion.x, st.attitudeQuaternion.y, st.attitudeQuaternion.z = q
+        self.sensors.gyro.x, self.sensors.gyro.y, self.sensors.gyro.z = gyro_dps
+
+    def position_mode(self, pos=(0, 0, 1), vel=(0, 0, 0), acc=(0, 0, 0), jerk=(0, 0, 0), yaw_deg=0.0):
+        sp = self.sp
+        lib = self.app.lib
+        sp.mode.x = sp.mode.y = sp.mode.z = lib.modeAbs
+        sp.mode.roll = sp.mode.pitch = lib.modeDisable
+        sp.mode.yaw = lib.modeAbs
+        sp.mode.quat = lib.modeDisable
+        sp.position.x, sp.position.y, sp.position.z = pos
+        sp.velocity.x, sp.velocity.y, sp.velocity.z = vel
+        sp.acceleration.x, sp.acceleration.y, sp.acceleration.z = acc
+        sp.jerk.x, sp.jerk.y, sp.jerk.z = jerk
+        sp.attitude.yaw = yaw_deg
+
+    def step(self, n=1):
+        for _ in range(n):
+            self.app.lib.controllerOutOfTree(self.control, self.sp, self.sensors, self.state, self.tick)
+            self.tick += 1
+
+    def run_to(self, tick_mod, period=10):
+        while self.tick % period != tick_mod:
+            self.step()
+
+    def torque(self):
+        return np.array([self.control.torque[i] for i in range(3)])
+
+    def q_ref(self):
+        return np.array([self.app.log(f"qr{i}") for i in range(4)])
+
+
+def qdist(a, b):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return min(np.abs(a - b).max(), np.abs(a + b).max())
+
+
+# ---------------------------------------------------------------------------------------------------------------
+
+def test_adapter_compiles_warning_free_on_the_host(tmp_path):
+    import subprocess
+    cc = need("gcc")
+    for src in (APP / "fq_oot_controller.c", APP / "fq_core_unity.c"):
+        r = subprocess.run([cc, *CFLAGS, "-Wconversion", f"-I{STANDIN}", f"-I{CORE}", f"-I{GEN}", "-c", str(src),
+                            "-o", str(tmp_path / "x.o")], capture_output=True, text=True)
+        assert r.returncode == 0 and r.stderr == "", r.stderr
+
+
+def test_param_and_log_groups(app):
+    """Group + name fit the firmware's 24 characters, names are unique, every entry points somewhere."""
+    for table, kind in ((app.params, "param"), (app.logs, "log")):
+        group = table["__group__"][1]
+        assert group == "ctrlFq"
+        names = [k for k in table if k != "__group__"]
+        assert len(names) == len(set(names))
+        for n in names:
+            assert len(group) + len(n) + 2 <= 26, f"{kind} {group}.{n} too long"
+            assert table[n][1] != app.ffi.NULL
+    for n in ("KpXi_x", "KdXi_z", "KiQ_z", "mass", "thrustMax", "rateSrc", "reset", "dragK", "tiltMax"):
+        assert n in app.params
+    for n in ("errX", "qr0", "qr3", "thrust", "tauX", "tauZ", "status", "chartYaw", "intX"):
+        assert n in app.logs
+
+
+def test_init_uses_the_platform_values(app):
+    Sim(app)
+    assert app.lib.controllerOutOfTreeTest()
+    assert math.isclose(app.param("mass"), 0.029, rel_tol=1e-6)
+    assert math.isclose(app.param("thrustMax"), 0.8333 * 4 * 0.12, rel_tol=1e-4)
+    assert math.isclose(app.param("tauMax_x"), 4 * 0.707106781 * 0.046 * 0.25 * 0.12, rel_tol=1e-5)
+    assert math.isclose(app.param("tauMax_z"), 4 * 0.0069928948992470565 * 0.25 * 0.12, rel_tol=1e-5)
+    app.set_param("mass", -1.0)
+    assert not app.lib.controllerOutOfTreeTest()
+    Sim(app)   # init restores
+
+
+def test_tick_gating_and_output_mode(app):
+    """Position step on ticks 1 mod 10, attitude step on even ticks, no tick does both, control untouched on
+    every other tick; the output is controlModeForceTorque with every field set."""
+    sim = Sim(app)
+    sim.position_mode(pos=(0.1, 0, 1))
+    c = sim.control
+    for t in range(1, 61):
+        c.controlMode = app.lib.controlModeLegacy
+        c.thrustSi = c.torque[0] = c.torque[1] = c.torque[2] = -123.0
+        sim.tick = t
+        sim.step()
+        changed = c.controlMode != app.lib.controlModeLegacy
+        if t % 2 == 0:
+            if t > 2:
+                assert changed and c.controlMode == app.lib.controlModeForceTorque
+                assert all(math.isfinite(v) and v != -123.0 for v in (c.thrustSi, *sim.torque()))
+        else:
+            assert not changed and c.thrustSi == -123.0 and all(sim.torque() == -123.0), f"tick {t}"
+        if t % 10 == 1:
+            assert math.isclose(app.log("errX"), 0.1, rel_tol=1e-6)
+    # hover: thrust m g, torque ~0
+    sim = Sim(app)
+    sim.position_mode(pos=(0, 0, 1))
+    sim.step(40)
+    sim.run_to(0, 2)
+    sim.step()
+    assert math.isclose(sim.control.thrustSi, 0.029 * G, rel_tol=1e-5)
+    assert np.abs(sim.torque()).max() < 1e-9
+
+
+def test_quaternion_order_and_gyro_units(app):
+    """state quaternion {x, y, z, w} (w is the scalar) and gyro in deg/s: a vehicle at yaw 90 deg spinning at
+    57.3 deg/s about z, with a reference at yaw 90 deg, gets exactly the core's damping torque -J (2 Kd) qv_dot."""
+    sim = Sim(app)
+    q = axis_angle_quat([0, 0, 1], math.pi / 2)
+    sim.set_state(q=q, gyro_dps=(0, 0, 180 / math.pi))
+    sim.position_mode(pos=(0, 0, 1), yaw_deg=90.0)
+    sim.step(30)
+    sim.run_to(0, 2)
+    sim.step()
+    tau = sim.torque()
+    assert abs(tau[0]) < 1e-9 and abs(tau[1]) < 1e-9
+    # CTC (26)-(27) about z with qv_err = 0: tau_z = J_z Q (Kd (0 - qv_dot)) + ..., qv_dot_z = q0/2 omega_z,
+    # Q_zz qv_dot_z = omega_z (in the chart the vehicle is level at yaw 0: Q = 2 I)
+    Jz, Kd = app.param("J_z"), app.param("KdQ_z")
+    assert math.isclose(tau[2], -Jz * Kd * 1.0, rel_tol=1e-3) or tau[2] == -app.param("tauMax_z")
+    # the wrong order (x taken as the scalar) would put a 180 deg error on the yaw axis
+    assert abs(app.log("qerrZ")) < 1e-6
+
+
+def test_legacy_attitude_is_not_used(app):
+    """state->attitude (legacy Euler, pitch inverted) is ignored: only the quaternion counts."""
+    outs = []
+    for pitch in (0.0, 30.0):
+        sim = Sim(app)
+        sim.state.attitude.pitch = pitch
+        sim.position_mode(pos=(0.05, 0, 1))
+        sim.step(25)
+        outs.append((sim.control.thrustSi, *sim.torque()))
+    assert outs[0] == outs[1]
+
+
+def test_high_level_commander_position_mode(app):
+    sim = Sim(app)
+    sim.set_state(pos=(1, 2, 0.5), vel=(0.1, 0, 0))
+    sim.position_mode(pos=(1.2, 1.9, 0.6), vel=(0.3, 0, 0), acc=(0.5, 0, 0), jerk=(1.0, 0, 0), yaw_deg=45.0)
+    sim.sp.attitudeRate.yaw = 10.0
+    sim.step(12)
+    assert np.allclose([app.log("errX"), app.log("errY"), app.log("errZ")], [0.2, -0.1, 0.1], atol=1e-6)
+    assert np.allclose([app.log("verrX"), app.log("verrY")], [0.2, 0.0], atol=1e-6)
+    # heading 45 deg: the twist yaw of the world reference
+    q = sim.q_ref()
+    assert math.isclose(2 * math.atan2(q[3], q[0]), 45 * DEG, abs_tol=1e-5)
+
+
+def test_full_state_setpoint_takes_yaw_from_the_quaternion(app):
+    sim = Sim(app)
+    sim.position_mode(pos=(0, 0, 1))
+    sp = sim.sp
+    sp.mode.yaw = app.lib.modeDisable
+    sp.mode.quat = app.lib.modeAbs
+    qs = axis_angle_quat([0, 0, 1], -2.5)
+    sp.attitudeQuaternion.w, sp.attitudeQuaternion.x, sp.attitudeQuaternion.y, sp.attitudeQuaternion.z = qs
+    sp.attitude.yaw = 77.0   # ignored
+    sim.step(12)
+    q = sim.q_ref()
+    assert math.isclose(2 * math.atan2(q[3], q[0]), -2.5, abs_tol=1e-5)
+
+
+def test_velocity_mode_integrates_the_position_reference(app):
+    sim = Sim(app)
+    sp = sim.sp
+    sim.set_state(pos=(1, 1, 1))
+    sp.mode.x = sp.mode.y = sp.mode.z = app.lib.modeVelocity
+    sp.mode.yaw = app.lib.modeVelocity
+    sp.velocity.x, sp.velocity.y, sp.velocity.z = 0.5, 0.0, -0.2
+    sp.attitudeRate.yaw = 90.0   # deg/s
+    sim.step(1 + 10 * 20)        # 21 position steps
+    # the reference moved 20 position steps * 0.01 s * v from where the mode began (the vehicle stays put)
+    assert math.isclose(app.log("errX"), 0.5 * 0.21, rel_tol=1e-3)
+    assert math.isclose(app.log("errZ"), -0.2 * 0.21, rel_tol=1e-3)
+    assert math.isclose(app.log("verrX"), 0.5, rel_tol=1e-6)
+    q = sim.q_ref()
+    assert math.isclose(2 * math.atan2(q[3], q[0]), 90 * DEG * 0.21, abs_tol=1e-3)
+
+
+def test_hover_setpoint_body_velocity(app):
+    """Hover packets: z absolute, x/y velocity in the body (yaw) frame."""
+    sim = Sim(app)
+    sp = sim.sp
+    sim.set_state(q=axis_angle_quat([0, 0, 1], math.pi / 2))
+    sp.mode.z = app.lib.modeAbs
+    sp.position.z = 1.0
+    sp.mode.x = sp.mode.y = app.lib.modeVelocity
+    sp.mode.yaw = app.lib.modeVelocity
+    sp.velocity_body = True
+    sp.velocity.x = 0.4           # forward, the vehicle faces +y
+    sim.step(12)
+    assert math.isclose(app.log("verrY"), 0.4, rel_tol=1e-5)
+    assert abs(app.log("verrX")) < 1e-6
+
+
+def test_manual_attitude_mode(app):
+    """roll/pitch (legacy pitch sign) + yaw rate + thrust: q_ref = qz qy qx with pitch = -setpoint pitch."""
+    sim = Sim(app)
+    sp = sim.sp
+    sp.mode.roll = sp.mode.pitch = app.lib.modeAbs
+    sp.mode.yaw = app.lib.modeVelocity
+    sp.attitude.roll, sp.attitude.pitch = 10.0, 5.0
+    sp.attitudeRate.yaw = 0.0
+    sp.thrust = 40000.0
+    sim.step(12)
+    q_exp = quat_mul(axis_angle_quat([0, 1, 0], -5 * DEG), axis_angle_quat([1, 0, 0], 10 * DEG))
+    assert qdist(sim.q_ref(), q_exp) < 1e-5
+    assert math.isclose(sim.control.thrustSi, 40000 / 65535 * 4 * 0.12, rel_tol=1e-5)
+    assert sim.control.controlMode == app.lib.controlModeForceTorque
+
+
+@pytest.mark.parametrize("kind", ["all_disabled", "manual_zero_thrust"])
+def test_everything_disabled_stops_the_motors_and_resets(app, kind):
+    sim = Sim(app)
+    sim.position_mode(pos=(0.03, 0, 1.0))
+    sim.step(300)
+    assert app.log("intX") != 0
+    sp = sim.sp
+    if kind == "all_disabled":
+        sp.mode.x = sp.mode.y = sp.mode.z = sp.mode.yaw = app.lib.modeDisable
+    else:
+        sp.mode.x = sp.mode.y = sp.mode.z = app.lib.modeDisable
+        sp.mode.roll = sp.mode.pitch = app.lib.modeAbs
+        sp.thrust = 0.0
+    sim.step(12)
+    assert sim.control.controlMode == app.lib.controlModeForceTorque
+    assert sim.control.thrustSi == 0.0 and np.all(sim.torque() == 0.0)
+    assert app.log("intX") == 0.0
+
+
+def test_mode_change_and_reset_parameter_reset_the_integrators(app):
+    sim = Sim(app)
+    sim.position_mode(pos=(0.03, 0, 1.0))
+    sim.step(300)
+    assert app.log("intX") != 0
+    sim.sp.mode.yaw = app.lib.modeVelocity     # any change of setpoint->mode
+    sim.step(10)
+    assert abs(app.log("intX")) <= 0.05 * 0.01 * 1.0001
+    sim.step(300)
+    assert app.log("intX") != 0
+    app.set_param("reset", 1)
+    sim.step(10)
+    assert app.param("reset") == 0
+    assert abs(app.log("intX")) <= 0.05 * 0.01 * 1.0001
+
+
+def test_parameters_reach_the_core(app):
+    sim = Sim(app)
+    sim.position_mode(pos=(0.1, 0, 1))
+    sim.step(2)
+    app.set_param("KpXi_x", 0.0)
+    app.set_param("KdXi_x", 0.0)
+    app.set_param("KiXi_x", 0.0)
+    sim.step(10)
+    assert abs(app.log("accX")) < 1e-9
+
+
+def test_bad_state_gives_a_finite_command(app):
+    sim = Sim(app)
+    sim.position_mode(pos=(0, 0, 1))
+    sim.step(30)
+    thrust = sim.control.thrustSi
+    sim.set_state(pos=(math.nan, 0, 1), q=(math.nan, 0, 0, 0), gyro_dps=(math.inf, 0, 0))
+    sim.step(30)
+    assert math.isfinite(sim.control.thrustSi) and np.all(np.isfinite(sim.torque()))
+    assert np.all(sim.torque() == 0) and sim.control.thrustSi == thrust
+    assert app.log("status") & 1
+
+
+def test_altitude_hold_packets_hold_x_y(app):
+    """z enabled, x/y disabled (zDistance, altHold): x and y hold where the mode began."""
+    sim = Sim(app)
+    sim.set_state(pos=(0.5, -0.5, 0.8))
+    sp = sim.sp
+    sp.mode.z = app.lib.modeAbs
+    sp.position.z = 1.0
+    sp.mode.roll = sp.mode.pitch = app.lib.modeAbs
+    sp.attitude.roll = 20.0
+    sim.step(1)
+    sim.set_state(pos=(0.6, -0.5, 0.8))
+    sim.step(10)
+    assert math.isclose(app.log("errX"), -0.1, rel_tol=1e-5)
+    assert math.isclose(app.log("errZ"), 0.2, rel_tol=1e-5)
+
+
+def test_closed_loop_through_the_adapter(app):
+    """The adapter flies: the firmware-convention structs around the plant of test_core_closed_loop, a 0.3 m
+    step and a yaw of 120 deg, motors with 20 ms lag: within 2 cm and 2 deg after 6 s."""
+    from test_core_closed_loop import cf_plant
+    sim = Sim(app)
+    plant = cf_plant(0.02)
+    plant.p = [0.0, 0.0, 1.0]
+    sim.position_mode(pos=(0.3, 0, 1.0), yaw_deg=120.0)
+    for k in range(6000):
+        sim.set_state(pos=plant.p, vel=plant.v, q=plant.q, gyro_dps=[w / DEG for w in plant.w])
+        sim.step()
+        plant.command(sim.control.thrustSi, sim.torque())
+        plant.step(0.001)
+    assert np.linalg.norm(np.array(plant.p) - [0.3, 0, 1.0]) < 0.02
+    q = plant.q
+    assert abs(math.remainder(2 * math.atan2(q[3], q[0]) - 120 * DEG, 2 * math.pi)) < 2 * DEG
