@@ -93,8 +93,8 @@ GROUPS = (
                                      "__kernel_sinf", "__kernel_cosf", "__kernel_tanf", "__ieee754_atan2f",
                                      "__ieee754_rem_pio2f", "__kernel_rem_pio2f", "scalbnf"},
      "precompute tan(tilt_max) at init; half-angle algebra (the chart quaternion) instead of sinf/cosf/atan2f "
-     "per step; wrap angles without floorf; this also drops __kernel_rem_pio2f (1.7 KB flash, the static "
-     "stack peak)"),
+     "per step; wrap angles without floorf (newlib's sinf/cosf also pull in the 1.7 KB __kernel_rem_pio2f "
+     "with the largest stack frame)"),
     ("generated math", None, "simplified attitude law, reuse q0 and shared terms across functions, "
                              "shared reciprocals, CSE settings; wrappers without pointer checks"),
 )
