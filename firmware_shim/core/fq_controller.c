@@ -107,9 +107,12 @@ static int clamp_vec(const fq_real *in, fq_real *out, fq_real lim, int n)
   return c;
 }
 
-/* Angle wrapped into [-pi, pi]; finite in, finite out (a leaf: no libm call). */
+/* Angle wrapped into [-pi, pi]; 0 for a non-finite angle (a leaf: no libm call). */
 static fq_real wrap_pi(fq_real a)
 {
+  if (!fin(a)) {
+    return FQ_C(0.0);
+  }
   a = clampf_(a, -FQC_YAW_MAX, FQC_YAW_MAX);
   const fq_real t = (a + FQC_PI) / FQC_TWO_PI;
   int k = (int)t; /* |t| < 2e5: fits */

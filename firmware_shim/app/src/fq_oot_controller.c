@@ -34,6 +34,7 @@
  *   commanded thrust direction a/|a| (swing-twist; fq_controller.c, item 2), in its chart frame.
  *   Any change of setpoint->mode resets the integrators (through the core's mode tag).
  */
+#include <math.h>
 #include <stdbool.h>
 #include <stdint.h>
 #include <string.h>
@@ -173,6 +174,9 @@ static void yaw_reference(const setpoint_t *sp, fq_real dt, fq_real *yaw, fq_rea
     g_app.yaw_des = fqc_twist_yaw(q);
     *rate = FQA_DEG2RAD * sp->attitudeRate.yaw;
   }
+  if (!isfinite(g_app.yaw_des)) {
+    g_app.yaw_des = fqc_twist_yaw(g_app.meas.q); /* a non-finite setpoint must not stick (0 if q is bad too) */
+  }
   *yaw = g_app.yaw_des;
 }
 
@@ -205,13 +209,18 @@ FQA_NOINLINE static void position_tick(const setpoint_t *sp)
       r->pos[i] = axis_of(&sp->position, i);
       r->acc[i] = axis_of(&sp->acceleration, i);
       r->jerk[i] = axis_of(&sp->jerk, i);
-      g_app.carrot[i] = r->pos[i];
+      if (isfinite(r->pos[i])) {
+        g_app.carrot[i] = r->pos[i];
+      }
     } else {
       if (md != modeVelocity) {
         r->vel[i] = 0.0f; /* disabled axis: hold */
       }
-      const float c = g_app.carrot[i] + r->vel[i] * dt;
-      g_app.carrot[i] = clampf_app(c, g_app.meas.pos[i] - FQA_CARROT_MAX, g_app.meas.pos[i] + FQA_CARROT_MAX);
+      const float c = clampf_app(g_app.carrot[i] + r->vel[i] * dt, g_app.meas.pos[i] - FQA_CARROT_MAX,
+                                 g_app.meas.pos[i] + FQA_CARROT_MAX);
+      if (isfinite(c)) {
+        g_app.carrot[i] = c; /* a non-finite velocity or position must not stick */
+      }
       r->pos[i] = g_app.carrot[i];
       r->acc[i] = 0.0f;
       r->jerk[i] = 0.0f;
