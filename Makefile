@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 C_SOURCES := $(wildcard generated_c/*.c generated_c/*.h firmware_shim/core/*.c firmware_shim/core/*.h) codegen/build_bindings.py
 BINDINGS  := $(VENV)/.bindings
 
-.PHONY: all codegen test bench fuzz figures firmware clean venv
+.PHONY: all codegen test bench fuzz figures firmware export clean venv
 
 all: codegen
 
@@ -45,6 +45,21 @@ figures: $(BINDINGS)
 	$(PY) -m codegen.cli simulate --scenario paper --plot docs/figures
 	$(PY) -m codegen.cli simulate --scenario paper --profile crazyflie --plot docs/figures
 	$(PY) -m sim.studies --out docs/figures
+
+## firmware: Crazyflie firmware (cf2) with this controller: make firmware CRAZYFLIE_BASE=<crazyflie-firmware checkout>
+firmware:
+	$(MAKE) -C firmware_shim/app $(if $(CRAZYFLIE_BASE),CRAZYFLIE_BASE=$(abspath $(CRAZYFLIE_BASE)))
+
+## export: the generated C and the controller core into DEST, for an in-tree firmware build
+export:
+	@test -n "$(DEST)" || { echo "usage: make export DEST=<folder>" >&2; exit 1; }
+	mkdir -p "$(DEST)"
+	cp generated_c/flatquat.h generated_c/fq_*.c firmware_shim/core/fq_controller.h firmware_shim/core/fq_controller.c "$(DEST)/"
+
+## fuzz: the long ASan/UBSan campaign of the controller core and adapter (FUZZ_ITERATIONS, FUZZ_SEED)
+fuzz: $(BINDINGS)
+	FLATQUAT_FUZZ_ITERATIONS=$(or $(FUZZ_ITERATIONS),20000000) FLATQUAT_FUZZ_SEED=$(or $(FUZZ_SEED),$$(date +%s)) \
+	$(PY) -m pytest -q tests/test_fuzz_core.py -k campaign
 
 clean:
 	rm -rf build *.egg-info .pytest_cache codegen/_fq_*.c codegen/_fq_*.so codegen/_fq_*.o
