@@ -238,6 +238,38 @@ def test_attitude_step_response(precision):
     assert np.all(np.abs(roll[400:] - 10) < 0.1)
 
 
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_drag_feed_forward(precision):
+    """With k_drag > 0 the position law adds k |v_r| v_r (minus the drag acceleration (30)/m at the reference
+    velocity), and the analytic rates carry its derivatives; off (0) in both profiles."""
+    k = 0.25
+    a, b = Core(precision), Core(precision, k_drag=k)
+    v = np.array([1.0, -0.5, 0.2])
+    for c in (a, b):
+        c.set_ref(pos=(0, 0, 1), vel=v, acc=(0.5, 0.3, 0), jerk=(0.2, 0, 0.1))
+        c.set_meas(pos=(0, 0, 1), vel=v)
+        c.pos_step()
+    diff = b.vec("acc_cmd") - a.vec("acc_cmd")
+    assert np.allclose(diff, k * np.linalg.norm(v) * v, rtol=1e-5)
+    # the rates: finite differences of q_ref along the reference (zero error), ff on
+    def ref_fn(c, t):
+        vel = np.array([1.0 + 0.5 * t, -0.5, 0.2 * t])
+        pos = np.array([t + 0.25 * t * t, -0.5 * t, 1 + 0.1 * t * t])
+        c.set_ref(pos=pos, vel=vel, acc=(0.5, 0, 0.2))
+        c.set_meas(pos=pos, vel=vel)
+    c = Core(precision, k_drag=k)
+    qs, qd, _ = [], [], None
+    for i in range(40):
+        ref_fn(c, i * 0.01)
+        c.pos_step()
+        qs.append(c.vec("q_ref", 4))
+        qd.append(c.vec("qv_ref_dot"))
+    qs, qd = np.array(qs), np.array(qd)
+    fd = (qs[2:, 1:] - qs[:-2, 1:]) / 0.02
+    assert np.abs(fd[5:30] - qd[1:-1][5:30]).max() < 1e-3 + 1e-3 * np.abs(qd).max()
+    assert np.abs(qd).max() > 0.005
+
+
 # ---------------------------------------------------------------------------------------------------------------
 # rate sources
 
