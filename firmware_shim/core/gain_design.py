@@ -22,7 +22,7 @@ Choice.
   (Remark 2 of the paper asks the attitude error to converge faster than the position error). A motor lag
   tau_m adds the pole -1/tau_m; the loop tau_m s^3 + s^2 + K_d s + K_p is stable for K_p < K_d / tau_m, and the
   bandwidth 9 rad/s is the largest that keeps the cascade's smallest damping ratio near 0.45 at tau_m = 50 ms
-  while staying >= 0.9 up to 20 ms. Table 1's K_p,q = 2000, K_d,q = 10 (damping 0.11) violate K_p < K_d/tau_m
+  while staying >= 0.88 up to 20 ms. Table 1's K_p,q = 2000, K_d,q = 10 (damping 0.11) violate K_p < K_d/tau_m
   for any lag above 5 ms.
   Yaw: w = 5 rad/s, zeta = 0.9 (the yaw torque authority is 5 times smaller than roll/pitch).
   Attitude integrators: K_i,q = 1 (roll, pitch), 0.5 (yaw) 1/s^3: slow, for a torque bias (unequal motors);
