@@ -19,7 +19,9 @@
  *     heading is more than 90 deg from the reference (a spinning start), the chart is centred halfway between the
  *     two, so neither the measured nor the reference attitude comes near q0 = 0 in the chart. On a re-centring
  *     the stored reference history is rotated exactly and the attitude integrator by the linearisation of the
- *     change (int' = cos(d/2) int - sin(d/2) e_z x int, d = change of chart yaw).
+ *     change (int' = cos(d/2) int - sin(d/2) e_z x int, d = change of chart yaw). The CTC law in qv coordinates
+ *     is not invariant under a change of chart: at a re-centring the torque changes by a term of the order of
+ *     the attitude error times d (small, as the chart moves only while the errors are small).
  *  2. Yaw -> q3. q3 is not the yaw. With the swing-twist decomposition q_r = swing(n) (x) twist(psi), where n is
  *     the unit thrust direction a/|a| (a = xi_ddot* + g e_z, chart frame), swing the shortest rotation from e_z to
  *     n and twist(psi) = [cos(psi/2), 0, 0, sin(psi/2)], the z component of the vector part is exactly
