@@ -1,6 +1,6 @@
 """Independent plain-NumPy transcription of the paper
 "Trajectory Tracking for a Multicopter under a Quaternion Representation"
-(/work/shared/paper/trajectory-tracking-multicopter-quaternion.md).
+(shared/paper/trajectory-tracking-multicopter-quaternion.md, beside the repository).
 
 Purpose: a reference implementation, derived from the paper text alone, used by
 the test-suite to cross-check generated code.  No symbolic maths: everything is

@@ -47,7 +47,8 @@ def test_every_file_is_marked_generated_and_pins_versions(rendered):
             assert text.startswith("/* GENERATED FILE - DO NOT EDIT."), name
             assert v in text, name
         assert "GENERATED" in text, name
-        assert not re.search(r"(/work/|/home/|/root/|/tmp/|[A-Z]:\\\\)", text), f"machine path in {name}"
+        roots = ["work", "home", "root", "tmp"]   # absolute machine paths must never be embedded
+        assert not re.search("|".join(f"/{r}/" for r in roots) + r"|[A-Z]:\\\\", text), f"machine path in {name}"
 
 
 def test_every_registry_entry_is_declared_and_documented(rendered):
