@@ -57,8 +57,8 @@ typedef struct { stab_mode_t x; stab_mode_t y; stab_mode_t z; stab_mode_t roll; 
 typedef struct setpoint_s { uint32_t timestamp; attitude_t attitude; attitude_t attitudeRate;
   quaternion_t attitudeQuaternion; float thrust; point_t position; velocity_t velocity; acc_t acceleration;
   jerk_t jerk; bool velocity_body; setpoint_mode_t mode; } setpoint_t;
-typedef struct fq_standin_var_s { const char *group; const char *name; int type; void *address; }
-    fq_standin_var_t;
+typedef struct fq_standin_var_s { const char *group; const char *name; int type; void *address;
+                                  void (*callback)(void); } fq_standin_var_t;
 void controllerOutOfTreeInit(void);
 bool controllerOutOfTreeTest(void);
 void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const sensorData_t *sensors,
@@ -104,9 +104,13 @@ class App:
 
     def _table(self, t):
         out = {}
+        self.callbacks = getattr(self, "callbacks", {})
         i = 0
         while t[i].name != self.ffi.NULL:
-            out[self.ffi.string(t[i].name).decode()] = (t[i].type, t[i].address)
+            name = self.ffi.string(t[i].name).decode()
+            out[name] = (t[i].type, t[i].address)
+            if t[i].callback != self.ffi.NULL:
+                self.callbacks[name] = t[i].callback
             i += 1
         self_group = self.ffi.string(t[i].group).decode()
         out["__group__"] = (0, self_group)
@@ -126,7 +130,10 @@ class App:
         return self._ptr(self.params, name)[0]
 
     def set_param(self, name, value):
+        """A write as the firmware's param task does it: the variable, then its callback (if it has one)."""
         self._ptr(self.params, name)[0] = value
+        if name in self.callbacks:
+            self.callbacks[name]()
 
 
 class Sim:
@@ -406,6 +413,28 @@ def test_parameters_reach_the_core(app):
     app.set_param("KiXi_x", 0.0)
     sim.step(10)
     assert abs(app.log("accX")) < 1e-9
+
+
+def test_parameter_writes_are_validated_before_the_core_uses_them(app):
+    """Every core parameter has a callback; an invalid write stops the motors (FQC_ST_BAD_PARAMS) on the next
+    tick, a valid one flies again: the core never runs on an unvalidated value."""
+    sim = Sim(app)
+    names = [k for k in app.params if k != "__group__"]
+    assert set(names) - set(app.callbacks) == {"reset"}
+    sim.position_mode(pos=(0, 0, 1))
+    sim.step(30)
+    tau_max = app.param("tauMax_x")
+    app.set_param("tauMax_x", -1.0)
+    sim.run_to(0, 2)
+    sim.step()
+    assert app.log("status") & 256
+    assert sim.control.thrustSi == 0.0 and np.all(sim.torque() == 0.0)
+    app.set_param("tauMax_x", tau_max)
+    sim.step(21)
+    sim.run_to(0, 2)
+    sim.step()
+    assert app.log("status") & 256 == 0
+    assert math.isclose(sim.control.thrustSi, 0.029 * G, rel_tol=1e-3)
 
 
 def test_bad_state_gives_a_finite_command(app):

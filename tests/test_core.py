@@ -682,6 +682,7 @@ def test_invalid_parameters(precision, field, value):
     before = c.snapshot()
     setattr(c.s.p, field, value)
     assert c.lib.fqc_params_valid(c.ffi.addressof(c.s.p)) == 0
+    assert c.lib.fqc_set_params(c.s, c.ffi.addressof(c.s.p)) == c.lib.FQC_ST_BAD_PARAMS
     assert c.pos_step() == c.lib.FQC_ST_BAD_PARAMS
     assert c.att_step() == c.lib.FQC_ST_BAD_PARAMS
     assert c.out.thrust == 0 and np.all(c.torque() == 0)

@@ -275,6 +275,7 @@ def run(precision, traj, duration, plant, profile="crazyflie", start=None, stagg
         plant.w = list(start.get("w", plant.w))
     if stagger:
         s.p.att_phase = 0.001
+        assert lib.fqc_set_params(s, ffi.addressof(s.p)) == 0
     res = Result()
     dt = 0.001
     n = int(round(duration / dt))

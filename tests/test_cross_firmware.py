@@ -195,7 +195,7 @@ def test_worst_stack_path_of_controllerOutOfTree(arm, record_property):
     for f in path:
         if f in su:
             assert funcs[f] == su[f], f"{f}: objdump {funcs[f]} B, -fstack-usage {su[f]} B"
-    for f in ("fqc_position_step", "fqc_attitude_step", "fq_flat_map_rates", "fq_ctc_torque"):
+    for f in ("fqc_position_step", "fqc_attitude_step", "fq_flat_map_full", "fq_ctc_torque"):
         assert f in funcs
     assert total <= STACK_LIMIT, detail
 

@@ -38,8 +38,9 @@
  *  4. Rates of q_r (the qv_r_dot, qv_r_ddot of (27)), three sources (FQC_RATES_*):
  *     ANALYTIC  acc_dot, acc_ddot of xi_ddot* differentiated through (20), the error's derivatives taken from the
  *               linearised model (23) xi_ddot = xi_ddot*, i.e. eps_ddot = -(K_p eps + K_d eps_dot + K_i int eps),
- *               eps_dddot = -(K_p eps_dot + K_d eps_ddot + K_i eps); then fq_flat_map_rates. Default.
- *     REFERENCE acc_dot = jerk_r, acc_ddot = snap_r, then fq_flat_map_rates.
+ *               eps_dddot = -(K_p eps_dot + K_d eps_ddot + K_i eps); then the rate outputs of fq_flat_map_full.
+ *               Default.
+ *     REFERENCE acc_dot = jerk_r, acc_ddot = snap_r, then the rate outputs of fq_flat_map_full.
  *     NUMERICAL backward differences of qv_r at the position period (Section 4.2; chatters, as the paper notes).
  *     The q3 rates follow from 2. by the chain rule (with the same acc derivatives).
  *  5. Drag feed-forward, beyond the paper: the position law adds k |v_r| v_r (the negative of (30)/m evaluated at
@@ -54,8 +55,18 @@
  *     kept and the rate feed-forward is zeroed. Attitude step: zero torque and the last valid thrust (zero if
  *     there never was a valid reference). Finite but huge inputs are clamped (errors, reference derivatives,
  *     body rates; FQC_ST_CLAMPED_INPUT). Every output is finite and within its limits.
+ *     Invalid parameters (fqc_params_valid, checked once by fqc_init / fqc_set_params): FQC_ST_BAD_PARAMS from
+ *     every step, zero thrust and torque, state untouched.
  *  8. Between position steps the attitude step extrapolates q_r to second order with its rates (crazyflie
  *     profile; the paper profile holds it, as the paper runs both laws at one rate).
+ *  9. Cost (the steps run at 100 and 500 Hz on a Cortex-M4F): the parameters are validated once and the
+ *     constants the steps need are derived then (fqc_derived_t: tan(tilt_max), thrust_max / m, 1/limit^2 of the
+ *     clamps, ...). Each step first runs one test that proves all its inputs finite and inside their clamps
+ *     (a weighted sum of squares: NaN and Inf fail every comparison); only when that test fails does the exact
+ *     per-element check and clamp run, with the same result as always running it. Likewise the guard, the
+ *     chart and the torque limit test first whether they act. q_r and its rates come from one call,
+ *     fq_flat_map_full. No libm call on the flying path: sin/cos are fqc_sincos, the heading test uses the
+ *     twist quaternion (no atan2), atan2 (rare paths: re-centring, manual mode) is fqc_atan2.
  */
 #include "fq_controller.h"
 
@@ -63,11 +74,14 @@
 #include <stddef.h>
 #include <string.h>
 
-
 #if defined(__GNUC__)
 #define FQC_NOINLINE __attribute__((noinline))
+#define FQC_INLINE __attribute__((always_inline)) inline
+#define FQC_NO_MEMCPY __attribute__((optimize("no-tree-loop-distribute-patterns"))) /* no libc memcpy call */
 #else
 #define FQC_NOINLINE
+#define FQC_INLINE inline
+#define FQC_NO_MEMCPY
 #endif
 
 #define FQC_PI FQ_C(3.14159265358979323846)
@@ -77,6 +91,12 @@
 #define FQC_QV_EXTRAP_MAX FQ_C(0.9999) /* |qv_r|^2 above which the extrapolation is not used */
 #define FQC_Q3_MARGIN FQ_C(1e-4)       /* FQC_Q3_DIRECT: q0_r^2 kept >= this */
 #define FQC_YAW_MAX FQ_C(1e6)          /* [rad] reference yaw clamp before wrapping */
+#define FQC_FAST_MAX FQ_C(0.99)        /* bound of the one-test input check (sum of (value / limit)^2) */
+#ifdef FQ_DOUBLE
+#define FQC_REAL_MAX 1.7976931348623157e308
+#else
+#define FQC_REAL_MAX 3.40282347e38f
+#endif
 
 /* ------------------------------------------------------------------------------------------------------------ */
 /* small helpers                                                                                                 */
@@ -88,6 +108,19 @@ static int fin_n(const fq_real *x, int n)
   int ok = 1;
   for (int i = 0; i < n; i++) {
     ok &= fin(x[i]);
+  }
+  return ok;
+}
+
+/* n consecutive fq_real members of a struct, from base (read through memcpy: no pointer past a member array). */
+static int fin_block(const void *base, int n)
+{
+  const unsigned char *b = (const unsigned char *)base;
+  int ok = 1;
+  for (int i = 0; i < n; i++) {
+    fq_real x;
+    memcpy(&x, b + (size_t)i * sizeof(fq_real), sizeof(x));
+    ok &= fin(x);
   }
   return ok;
 }
@@ -109,8 +142,12 @@ static int clamp_vec(const fq_real *in, fq_real *out, fq_real lim, int n)
   return c;
 }
 
-/* Angle wrapped into [-pi, pi]; 0 for a non-finite angle (a leaf: no libm call). */
-static fq_real wrap_pi(fq_real a)
+static FQC_INLINE fq_real sq3(const fq_real *v) { return v[0] * v[0] + v[1] * v[1] + v[2] * v[2]; }
+
+static fq_real dot3(const fq_real *a, const fq_real *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+/* Angle wrapped into [-pi, pi] when it is not already there; 0 for a non-finite angle (no libm call). */
+FQC_NOINLINE static fq_real wrap_pi_slow(fq_real a)
 {
   if (!fin(a)) {
     return FQ_C(0.0);
@@ -125,16 +162,23 @@ static fq_real wrap_pi(fq_real a)
   return clampf_(a, -FQC_PI, FQC_PI);
 }
 
-/* sin and cos of an angle wrapped into [-pi, pi] (quadrant reduction, then Taylor polynomials on [-pi/4, pi/4]
- * to degree 15/16: below 1e-15 in double, rounding-limited in float). Used instead of libm's sinf/cosf, whose
- * large-argument reduction (__kernel_rem_pio2f) alone needs ~420 bytes of stack and is never needed here. */
+static FQC_INLINE fq_real wrap_pi(fq_real a)
+{
+  return (FQ_FABS(a) <= FQC_PI) ? a : wrap_pi_slow(a); /* false for NaN */
+}
+
+/* sin and cos of an angle wrapped into [-pi, pi]: quadrant reduction, then polynomials on [-pi/4, pi/4]. Float:
+ * the minimax coefficients of Cephes' sinf/cosf (S. L. Moshier), ~1 ulp; double: Taylor to degree 15/16, below
+ * 1e-15. Used instead of libm's sinf/cosf, whose large-argument reduction (__kernel_rem_pio2f) alone needs ~420
+ * bytes of stack and 1.7 KB of flash and is never needed here. */
 void fqc_sincos(fq_real x, fq_real *s_out, fq_real *c_out)
 {
   x = wrap_pi(x);
   const fq_real t = x * FQ_C(0.63661977236758134308); /* 2/pi */
   const int k = (int)(t < FQ_C(0.0) ? t - FQ_C(0.5) : t + FQ_C(0.5));
   const fq_real kf = (fq_real)k;
-  /* r = x - k pi/2, with pi/2 split in two for the subtraction */
+  /* r = x - k pi/2, pi/2 split in parts that k (|k| <= 2) multiplies exactly */
+#ifdef FQ_DOUBLE
   const fq_real r = (x - kf * FQ_C(1.5707963267341256)) - kf * FQ_C(6.0771005065061922e-11);
   const fq_real r2 = r * r;
   const fq_real sp =
@@ -154,9 +198,65 @@ void fqc_sincos(fq_real x, fq_real *s_out, fq_real *c_out)
                               r2 * (FQ_C(-2.7557319223985891e-7) +
                                     r2 * (FQ_C(2.0876756987868099e-9) +
                                           r2 * (FQ_C(-1.1470745597729725e-11) + r2 * FQ_C(4.7794773323873853e-14))))))));
+#else
+  const fq_real r = ((x - kf * 1.5703125f) - kf * 4.837512969970703125e-4f) - kf * 7.54978995489188216e-8f;
+  const fq_real r2 = r * r;
+  const fq_real sp = r + r * r2 * (-1.6666654611e-1f + r2 * (8.3321608736e-3f + r2 * -1.9515295891e-4f));
+  const fq_real cp = 1.0f - 0.5f * r2 +
+                     r2 * r2 * (4.166664568298827e-2f + r2 * (-1.388731625493765e-3f + r2 * 2.443315711809948e-5f));
+#endif
   const int q = k & 3;
   *s_out = (q == 0) ? sp : (q == 1) ? cp : (q == 2) ? -sp : -cp;
   *c_out = (q == 0) ? cp : (q == 1) ? -sp : (q == 2) ? -cp : sp;
+}
+
+/* sin and cos of x in [-pi/2, pi/2] (a half angle), without reduction. Float: near-minimax polynomials of
+ * degree 9 and 10 on that interval (fitted for this file), |error| < 2e-7; double: fqc_sincos. */
+static FQC_INLINE void sincos_half(fq_real x, fq_real *s_out, fq_real *c_out)
+{
+#ifdef FQ_DOUBLE
+  fqc_sincos(x, s_out, c_out);
+#else
+  const fq_real z = x * x;
+  *s_out = x * (0.99999997659f + z * (-0.16666647634f + z * (8.3328998199e-3f + z * (-1.9800897553e-4f +
+                                                                                       z * 2.5904880787e-6f))));
+  *c_out = 0.99999999978f +
+           z * (-0.49999999358f + z * (4.1666636258e-2f + z * (-1.3888361396e-3f + z * (2.4760161157e-5f +
+                                                                                       z * -2.6051491731e-7f))));
+#endif
+}
+
+/* atan2(y, x) in [-pi, pi], 0 for (0, 0) or a NaN. Float: octant reduction, then the minimax polynomial of
+ * Cephes' atanf (S. L. Moshier) on |t| <= tan(pi/8), ~2e-7 rad; double (host builds only): libm. */
+static fq_real fqc_atan2(fq_real y, fq_real x)
+{
+#ifdef FQ_DOUBLE
+  return (x == 0.0 && y == 0.0) || !(x == x && y == y) ? 0.0 : FQ_ATAN2(y, x);
+#else
+  const fq_real ax = FQ_FABS(x);
+  const fq_real ay = FQ_FABS(y);
+  const fq_real mx = ax > ay ? ax : ay;
+  const fq_real mn = ax > ay ? ay : ax;
+  if (!(mx > 0.0f) || !(mx <= FQC_REAL_MAX)) {
+    return 0.0f; /* (0, 0), NaN or Inf */
+  }
+  fq_real a = mn / mx; /* [0, 1] */
+  fq_real base = 0.0f;
+  if (a > 0.41421356237309505f) { /* tan(pi/8) */
+    a = (a - 1.0f) / (a + 1.0f);
+    base = 0.78539816339744831f;
+  }
+  const fq_real z = a * a;
+  fq_real r = base + a + a * z * (-3.33329491539e-1f + z * (1.99777106478e-1f + z * (-1.38776856032e-1f +
+                                                                                      z * 8.05374449538e-2f)));
+  if (ay > ax) {
+    r = FQC_HALF_PI - r;
+  }
+  if (x < 0.0f) {
+    r = FQC_PI - r;
+  }
+  return (y < 0.0f) ? -r : r;
+#endif
 }
 
 void fqc_quat_from_rpy(fq_real roll, fq_real pitch, fq_real yaw, fq_real q[4])
@@ -172,22 +272,10 @@ void fqc_quat_from_rpy(fq_real roll, fq_real pitch, fq_real yaw, fq_real q[4])
   q[3] = sy * cp * cr - cy * sp * sr;
 }
 
-static fq_real sin_(fq_real x)
-{
-  fq_real s;
-  fq_real c;
-  fqc_sincos(x, &s, &c);
-  return s;
-}
-
-static fq_real dot3(const fq_real *a, const fq_real *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-
-/* A finite quaternion with | |q|^2 - 1 | <= tol, normalised into out; 0 otherwise (out untouched). */
+/* A quaternion with | |q|^2 - 1 | <= tol (which a NaN or Inf fails), normalised into out; 0 otherwise (out
+ * untouched). */
 static int quat_normalise(const fq_real *q, fq_real *out)
 {
-  if (!fin_n(q, 4)) {
-    return 0;
-  }
   const fq_real n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
   if (!(FQ_FABS(n2 - FQ_C(1.0)) <= FQC_QUAT_NORM_TOL)) {
     return 0;
@@ -199,6 +287,12 @@ static int quat_normalise(const fq_real *q, fq_real *out)
   return 1;
 }
 
+static int quat_ok(const fq_real *q)
+{
+  const fq_real n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+  return (FQ_FABS(n2 - FQ_C(1.0)) <= FQC_QUAT_NORM_TOL) ? 1 : 0;
+}
+
 static void hemisphere(fq_real *q)
 {
   if (q[0] < FQ_C(0.0)) {
@@ -208,17 +302,29 @@ static void hemisphere(fq_real *q)
   }
 }
 
-/* v_chart = Rz(-chart_yaw) v_world, with cos/sin of chart_yaw from chart_q (half angles). */
-static void to_chart(const fqc_state_t *s, const fq_real *v, fq_real *out)
+/* out = qz (x) q for qz = [c, 0, 0, s] (a rotation about z), (3) with two zero components; then q0 >= 0. */
+static void zrot_mul(fq_real c, fq_real s, const fq_real *q, fq_real *out)
 {
-  const fq_real c = s->chart_q[0];
-  const fq_real sn = -s->chart_q[3];
-  const fq_real cy = c * c - sn * sn;
-  const fq_real sy = FQ_C(2.0) * c * sn;
+  const fq_real q0 = q[0];
+  const fq_real q1 = q[1];
+  const fq_real q2 = q[2];
+  const fq_real q3 = q[3];
+  out[0] = c * q0 - s * q3;
+  out[1] = c * q1 - s * q2;
+  out[2] = c * q2 + s * q1;
+  out[3] = c * q3 + s * q0;
+  hemisphere(out);
+}
+
+/* v_chart = Rz(-chart_yaw) v_world. */
+static FQC_INLINE void to_chart(const fqc_state_t *s, const fq_real *v, fq_real *out)
+{
+  const fq_real cy = s->chart_cos;
+  const fq_real sy = s->chart_sin;
   const fq_real x = v[0];
   const fq_real y = v[1];
   out[0] = cy * x + sy * y;
-  out[1] = -sy * x + cy * y;
+  out[1] = cy * y - sy * x;
   out[2] = v[2];
 }
 
@@ -321,37 +427,104 @@ void fqc_params_crazyflie(fqc_params_t *p)
   p->extrapolate = 1;
 }
 
-static int vec_ok(const fq_real *v, int strict)
-{
-  for (int i = 0; i < 3; i++) {
-    if (!fin(v[i]) || v[i] < FQ_C(0.0) || (strict && !(v[i] > FQ_C(0.0)))) {
-      return 0;
-    }
-  }
-  return 1;
-}
-
-static int positive(fq_real x) { return (fin(x) && x > FQ_C(0.0)) ? 1 : 0; }
-static int nonneg(fq_real x) { return (fin(x) && x >= FQ_C(0.0)) ? 1 : 0; }
+/* The fq_real fields of fqc_params_t, mass .. att_phase, are checked in one loop: each must be finite and >= 0,
+ * and those of FQC_POSITIVE > 0. */
+#define FQC_N_REAL ((int)(offsetof(fqc_params_t, att_phase) / sizeof(fq_real)) + 1)
+#define FQC_BITS(f, n) (((UINT64_C(1) << (n)) - 1u) << (offsetof(fqc_params_t, f) / sizeof(fq_real)))
+#define FQC_POSITIVE                                                                                            \
+  (FQC_BITS(mass, 1) | FQC_BITS(g, 1) | FQC_BITS(J, 3) | FQC_BITS(thrust_max, 1) | FQC_BITS(acc_z_min, 1) |    \
+   FQC_BITS(tilt_max, 1) | FQC_BITS(torque_max, 3) | FQC_BITS(pos_err_max, 1) | FQC_BITS(vel_err_max, 1) |     \
+   FQC_BITS(omega_max, 1) | FQC_BITS(chart_band, 1) | FQC_BITS(dt_pos, 1) | FQC_BITS(dt_att, 1))
+_Static_assert(FQC_N_REAL == 50 && offsetof(fqc_params_t, rate_source) == 50 * sizeof(fq_real),
+               "fqc_params_t: 50 fq_real fields, then the uint8_t options");
 
 int fqc_params_valid(const fqc_params_t *p)
 {
-  /* one check at a time (small stack frame) */
-  if (!positive(p->mass) || !positive(p->g) || !vec_ok(p->J, 1)) return 0;
-  if (!vec_ok(p->kp_xi, 0) || !vec_ok(p->kd_xi, 0) || !vec_ok(p->ki_xi, 0)) return 0;
-  if (!vec_ok(p->kp_q, 0) || !vec_ok(p->kd_q, 0) || !vec_ok(p->ki_q, 0)) return 0;
-  if (!nonneg(p->k_drag) || !positive(p->thrust_max) || !positive(p->acc_z_min)) return 0;
-  if (!positive(p->tilt_max) || !(p->tilt_max <= FQ_C(1.5))) return 0;
-  if (!vec_ok(p->torque_max, 1) || !vec_ok(p->int_xi_max, 0) || !vec_ok(p->int_q_max, 0)) return 0;
-  if (!nonneg(p->int_xi_band)) return 0;
-  if (!positive(p->pos_err_max) || !positive(p->vel_err_max) || !nonneg(p->vel_ref_max)) return 0;
-  if (!nonneg(p->acc_ref_max) || !nonneg(p->jerk_ref_max) || !nonneg(p->snap_ref_max)) return 0;
-  if (!positive(p->omega_max) || !nonneg(p->yaw_acc_max) || !nonneg(p->thrust_ground)) return 0;
-  if (!positive(p->chart_band) || !(p->chart_band <= FQC_HALF_PI)) return 0;
-  if (!positive(p->dt_pos) || !positive(p->dt_att) || !nonneg(p->att_phase)) return 0;
+  const unsigned char *base = (const unsigned char *)p;
+  uint64_t positive = FQC_POSITIVE;
+  for (int i = 0; i < FQC_N_REAL; i++) {
+    fq_real x;
+    memcpy(&x, base + (size_t)i * sizeof(fq_real), sizeof(x));
+    if (!fin(x) || !(x >= FQ_C(0.0)) || ((positive & 1u) && !(x > FQ_C(0.0)))) {
+      return 0;
+    }
+    positive >>= 1;
+  }
+  if (!(p->tilt_max <= FQ_C(1.5)) || !(p->chart_band <= FQC_HALF_PI)) return 0;
   if (p->rate_source > FQC_RATES_NUMERICAL || p->q3_source > FQC_Q3_DIRECT) return 0;
   /* the guard needs room between its vertical bounds */
   return (p->acc_z_min * p->mass < p->thrust_max) ? 1 : 0;
+}
+
+/* 1 / lim^2 for the one-test input check; a limit whose 1 / lim^2 is not finite (0 or tiny) turns the test off. */
+static fq_real inv_sq(fq_real lim, fq_real *fast_max)
+{
+  const fq_real q = lim * lim;
+  const fq_real k = FQ_C(1.0) / q;
+  if (!(q > FQ_C(0.0)) || !fin(k)) {
+    *fast_max = FQ_C(-1.0);
+    return FQ_C(0.0);
+  }
+  return k;
+}
+
+_Static_assert(sizeof(fqc_params_t) % 4u == 0u, "fqc_params_t: whole words");
+_Static_assert(offsetof(fqc_params_t, yaw_acc_max) - offsetof(fqc_params_t, pos_err_max) == 7 * sizeof(fq_real) &&
+                   offsetof(fqc_derived_t, k_ya) - offsetof(fqc_derived_t, k_e) == 7 * sizeof(fq_real),
+               "the eight clamp limits and their 1/limit^2 are consecutive, in the same order");
+
+FQC_NO_MEMCPY static void copy_params(fqc_params_t *dst, const fqc_params_t *src)
+{
+  const unsigned char *a = (const unsigned char *)src;
+  unsigned char *b = (unsigned char *)dst;
+  for (size_t i = 0; i < sizeof(fqc_params_t); i += 4u) {
+    uint32_t word;
+    memcpy(&word, a + i, 4u);
+    memcpy(b + i, &word, 4u);
+  }
+}
+
+uint32_t fqc_set_params(fqc_state_t *s, const fqc_params_t *p)
+{
+  if (p != &s->p) { /* p may be the state's own parameters, changed in place */
+    copy_params(&s->p, p);
+  }
+  p = &s->p;
+  fqc_derived_t *d = &s->d;
+  if (p->rate_source != d->rate_source) {
+    s->n_hist = 0; /* the differences restart with a new rate source */
+  }
+  d->rate_source = p->rate_source;
+  d->params_ok = (uint8_t)fqc_params_valid(p);
+  if (!d->params_ok) {
+    return FQC_ST_BAD_PARAMS;
+  }
+  d->a_max = p->thrust_max / p->mass;
+  d->a_max_sq = d->a_max * d->a_max;
+  fq_real st;
+  fq_real ct;
+  fqc_sincos(p->tilt_max, &st, &ct); /* tilt_max in (0, 1.5]: ct > 0 */
+  d->tan_tilt = st / ct;
+  d->tan_tilt_sq = d->tan_tilt * d->tan_tilt;
+  fqc_sincos(FQ_C(0.5) * p->tilt_max, &d->sin_half_tilt, &d->cos_half_tilt);
+  d->fast_max = FQC_FAST_MAX;
+  {
+    const unsigned char *lim = (const unsigned char *)p + offsetof(fqc_params_t, pos_err_max);
+    unsigned char *k = (unsigned char *)d + offsetof(fqc_derived_t, k_e);
+    for (int i = 0; i < 8; i++) { /* k_e = 1/pos_err_max^2, ..., k_ya = 1/yaw_acc_max^2 */
+      fq_real x;
+      memcpy(&x, lim + (size_t)i * sizeof(fq_real), sizeof(x));
+      x = inv_sq(x, &d->fast_max);
+      memcpy(k + (size_t)i * sizeof(fq_real), &x, sizeof(x));
+    }
+  }
+  const fq_real om2 = p->omega_max * p->omega_max;
+  d->omega_max_sq = fin(om2) ? om2 : FQC_REAL_MAX; /* Inf must fail the test w^2 <= omega_max^2 */
+  d->t_max = p->extrapolate ? FQ_C(2.0) * p->dt_pos : FQ_C(0.0);
+  if (s->thrust > p->thrust_max) {
+    s->thrust = p->thrust_max; /* the held thrust stays inside the (new) limit */
+  }
+  return 0;
 }
 
 /* ------------------------------------------------------------------------------------------------------------ */
@@ -375,11 +548,13 @@ static void set_chart(fqc_state_t *s, fq_real yaw)
   s->chart_q[1] = FQ_C(0.0);
   s->chart_q[2] = FQ_C(0.0);
   s->chart_q[3] = -sh;
+  s->chart_cos = ch * ch - sh * sh; /* double-angle formulas */
+  s->chart_sin = FQ_C(2.0) * sh * ch;
 }
 
 void fqc_reset(fqc_state_t *s)
 {
-  /* everything after the parameters (no copy of them on the stack) */
+  /* everything after the parameters and their derived constants (no copy of them on the stack) */
   memset((char *)s + offsetof(fqc_state_t, int_xi), 0, sizeof(*s) - offsetof(fqc_state_t, int_xi));
   set_chart(s, FQ_C(0.0));
   s->q_ref[0] = FQ_C(1.0);
@@ -388,9 +563,7 @@ void fqc_reset(fqc_state_t *s)
 
 void fqc_init(fqc_state_t *s, const fqc_params_t *p)
 {
-  if (p != &s->p) { /* p may be the state's own parameters (the firmware adapter fills them in place) */
-    s->p = *p;
-  }
+  (void)fqc_set_params(s, p);
   fqc_reset(s);
 }
 
@@ -400,25 +573,27 @@ void fqc_init(fqc_state_t *s, const fqc_params_t *p)
 fq_real fqc_twist_yaw(const fq_real q[4])
 {
   /* q = swing (x) twist with twist = [cos(psi/2), 0, 0, sin(psi/2)]: psi = 2 atan2(q3, q0) */
-  return wrap_pi(FQ_C(2.0) * FQ_ATAN2(q[3], q[0]));
+  return wrap_pi(FQ_C(2.0) * fqc_atan2(q[3], q[0]));
+}
+
+static void zero_rates(fqc_state_t *s)
+{
+  for (int i = 0; i < 3; i++) {
+    s->qv_ref_dot[i] = FQ_C(0.0);
+    s->qv_ref_ddot[i] = FQ_C(0.0);
+  }
 }
 
 /* Move the chart to yaw_new; re-express what is stored in chart coordinates. */
 static void recentre(fqc_state_t *s, fq_real yaw_new)
 {
   const fq_real d = wrap_pi(yaw_new - s->chart_yaw);
-  fq_real *p = s->w.qr;                       /* qz(-d): old chart -> new chart */
-  fqc_sincos(FQ_C(0.5) * d, &p[3], &p[0]);
-  p[1] = FQ_C(0.0);
-  p[2] = FQ_C(0.0);
-  p[3] = -p[3];
-  const fq_real c = p[0];
-  const fq_real sn = -p[3];
-  fq_quat_mul(p, s->q_ref, s->q_ref);
-  hemisphere(s->q_ref);
+  fq_real sn;
+  fq_real c;
+  fqc_sincos(FQ_C(0.5) * d, &sn, &c); /* qz(-d) = [c, 0, 0, -sn]: old chart -> new chart */
+  zrot_mul(c, -sn, s->q_ref, s->q_ref);
   for (int k = 0; k < 2; k++) {
-    fq_quat_mul(p, s->q_hist[k], s->q_hist[k]);
-    hemisphere(s->q_hist[k]);
+    zrot_mul(c, -sn, s->q_hist[k], s->q_hist[k]);
   }
   /* linearisation of the change of eps_q: c eps - s e_z x eps (the q0 part is second order) */
   const fq_real ix = s->int_q[0];
@@ -426,15 +601,12 @@ static void recentre(fqc_state_t *s, fq_real yaw_new)
   s->int_q[0] = c * ix + sn * iy;
   s->int_q[1] = c * iy - sn * ix;
   s->int_q[2] = c * s->int_q[2];
-  /* the rates are recomputed by the caller for the new chart */
-  for (int i = 0; i < 3; i++) {
-    s->qv_ref_dot[i] = FQ_C(0.0);
-    s->qv_ref_ddot[i] = FQ_C(0.0);
-  }
+  zero_rates(s); /* the rates are recomputed by the caller for the new chart */
   set_chart(s, wrap_pi(s->chart_yaw + d));
 }
 
-/* Chart target: the reference heading, or halfway to the measured heading when they are > 90 deg apart. */
+/* Chart target: the reference heading, or halfway to the measured heading when they are > 90 deg apart (q_meas:
+ * a quaternion that passed quat_ok, its twist does not depend on its norm). */
 static uint32_t chart_update(fqc_state_t *s, fq_real yaw_ref, const fq_real *q_meas_or_null)
 {
   fq_real target = yaw_ref;
@@ -453,9 +625,7 @@ static uint32_t chart_update(fqc_state_t *s, fq_real yaw_ref, const fq_real *q_m
 
 void fqc_reference_world(const fqc_state_t *s, fq_real q_world[4])
 {
-  const fq_real inv[4] = {s->chart_q[0], FQ_C(0.0), FQ_C(0.0), -s->chart_q[3]};
-  fq_quat_mul(inv, s->q_ref, q_world);
-  hemisphere(q_world);
+  zrot_mul(s->chart_q[0], -s->chart_q[3], s->q_ref, q_world); /* chart_q^-1 (x) q_ref */
 }
 
 /* ------------------------------------------------------------------------------------------------------------ */
@@ -469,44 +639,50 @@ fq_real fqc_yaw_to_q3(fq_real yaw, const fq_real acc[3], fq_real g)
     return FQ_C(0.0);
   }
   const fq_real c2 = FQ_C(0.5) * (FQ_C(1.0) + w / n);   /* q0_r^2 + q3_r^2, (A.4) */
-  return FQ_SQRT(c2 > FQ_C(0.0) ? c2 : FQ_C(0.0)) * sin_(FQ_C(0.5) * wrap_pi(yaw));
-}
-
-/* q3 = c(a) sin(psi/2), c = sqrt((1 + w/n)/2), w = a_z + g, n = |a|; derivatives by the chain rule.
- * Needs w > 0 (guaranteed by the guard), then c >= 1/sqrt(2). */
-FQC_NOINLINE static void q3_rates(const fq_real *a, const fq_real *ad, const fq_real *add, fq_real g, fq_real psi,
-                     fq_real psid, fq_real psidd, fq_real *q3, fq_real *q3d, fq_real *q3dd)
-{
-  const fq_real w = a[2] + g;
-  const fq_real n2 = a[0] * a[0] + a[1] * a[1] + w * w;
-  const fq_real n = FQ_SQRT(n2);
-  const fq_real av[3] = {a[0], a[1], w};
-  const fq_real nd = dot3(av, ad) / n;                                 /* d|a|/dt */
-  const fq_real ndd = (dot3(ad, ad) + dot3(av, add) - nd * nd) / n;    /* d2|a|/dt2 */
-  const fq_real u = w / n;
-  const fq_real ud = (ad[2] - u * nd) / n;
-  const fq_real udd = (add[2] - FQ_C(2.0) * ud * nd - u * ndd) / n;
-  const fq_real c = FQ_SQRT(FQ_C(0.5) * (FQ_C(1.0) + u));
-  const fq_real cd = ud / (FQ_C(4.0) * c);
-  const fq_real cdd = udd / (FQ_C(4.0) * c) - cd * cd / c;
   fq_real sh;
   fq_real ch;
-  fqc_sincos(FQ_C(0.5) * psi, &sh, &ch);
+  fqc_sincos(FQ_C(0.5) * wrap_pi(yaw), &sh, &ch);
+  return FQ_SQRT(c2 > FQ_C(0.0) ? c2 : FQ_C(0.0)) * sh;
+}
+
+/* q3 = c(a) sin(psi/2), c = sqrt((1 + w/n)/2), w = a_z + g, n = |a|; derivatives by the chain rule; sh, ch are
+ * sin(psi/2), cos(psi/2). Needs w > 0 (guaranteed by the guard), then c >= 1/sqrt(2). */
+static void q3_rates(fqc_work_t *wk, fq_real g, fq_real sh, fq_real ch, fq_real psid, fq_real psidd)
+{
+  const fq_real *a = wk->ac;
+  const fq_real *ad = wk->ac_dot;
+  const fq_real *add = wk->ac_ddot;
+  const fq_real w = a[2] + g;
+  const fq_real n2 = a[0] * a[0] + a[1] * a[1] + w * w;
+  const fq_real in = FQ_C(1.0) / FQ_SQRT(n2);
+  const fq_real av_ad = a[0] * ad[0] + a[1] * ad[1] + w * ad[2];
+  const fq_real av_add = a[0] * add[0] + a[1] * add[1] + w * add[2];
+  const fq_real nd = av_ad * in;                                 /* d|a|/dt */
+  const fq_real ndd = (dot3(ad, ad) + av_add - nd * nd) * in;    /* d2|a|/dt2 */
+  const fq_real u = w * in;
+  const fq_real ud = (ad[2] - u * nd) * in;
+  const fq_real udd = (add[2] - FQ_C(2.0) * ud * nd - u * ndd) * in;
+  const fq_real c = FQ_SQRT(FQ_C(0.5) * (FQ_C(1.0) + u));
+  const fq_real ic = FQ_C(1.0) / c;
+  const fq_real cd = FQ_C(0.25) * ud * ic;
+  const fq_real cdd = (FQ_C(0.25) * udd - cd * cd) * ic;
   const fq_real sd = FQ_C(0.5) * ch * psid;
   const fq_real sdd = FQ_C(0.5) * ch * psidd - FQ_C(0.25) * sh * psid * psid;
-  *q3 = c * sh;
-  *q3d = cd * sh + c * sd;
-  *q3dd = cdd * sh + FQ_C(2.0) * cd * sd + c * sdd;
+  wk->q3 = c * sh;
+  wk->q3_dot = cd * sh + c * sd;
+  wk->q3_ddot = cdd * sh + FQ_C(2.0) * cd * sd + c * sdd;
 }
 
 /* ------------------------------------------------------------------------------------------------------------ */
 /* position step                                                                                                 */
 
-/* Domain guard on the world-frame commanded acceleration (gravity not included). Returns 1 when it acted. */
-static int guard(const fqc_params_t *p, fq_real *acc)
+/* Domain guard on the world-frame commanded acceleration (gravity not included), when the quick test in
+ * stage_law found it acting (or on a boundary). Returns 1 when it acted. */
+FQC_NOINLINE static int guard(const fqc_state_t *s, fq_real *acc)
 {
+  const fqc_params_t *p = &s->p;
+  const fq_real a_max = s->d.a_max;
   int lim = 0;
-  const fq_real a_max = p->thrust_max / p->mass;
   fq_real az = acc[2] + p->g;
   if (az < p->acc_z_min) {
     az = p->acc_z_min;
@@ -517,11 +693,8 @@ static int guard(const fqc_params_t *p, fq_real *acc)
     lim = 1;
   }
   const fq_real h2 = acc[0] * acc[0] + acc[1] * acc[1];
-  fq_real st;
-  fq_real ct;
-  fqc_sincos(p->tilt_max, &st, &ct);                          /* tilt_max in (0, 1.5]: ct > 0 */
-  fq_real h_lim = az * st / ct;                            /* tilt */
-  const fq_real rest2 = a_max * a_max - az * az;           /* thrust magnitude, altitude first */
+  fq_real h_lim = az * s->d.tan_tilt;                       /* tilt */
+  const fq_real rest2 = s->d.a_max_sq - az * az;            /* thrust magnitude, altitude first */
   const fq_real h_thr = FQ_SQRT(rest2 > FQ_C(0.0) ? rest2 : FQ_C(0.0));
   if (h_thr < h_lim) {
     h_lim = h_thr;
@@ -552,128 +725,214 @@ static void drag_rates(fq_real k, const fq_real *v, const fq_real *a, const fq_r
   }
 }
 
-static void zero_rates(fqc_state_t *s)
-{
-  for (int i = 0; i < 3; i++) {
-    s->qv_ref_dot[i] = FQ_C(0.0);
-    s->qv_ref_ddot[i] = FQ_C(0.0);
-  }
-}
+_Static_assert(offsetof(fqc_reference_t, q3_ddot) == 20 * sizeof(fq_real) &&
+                   offsetof(fqc_measurement_t, vel) == 3 * sizeof(fq_real),
+               "fqc_reference_t: 21 fq_real from pos; fqc_measurement_t: pos, vel consecutive");
 
-static int reference_finite(const fqc_reference_t *r)
-{
-  return fin_n(r->pos, 3) & fin_n(r->vel, 3) & fin_n(r->acc, 3) & fin_n(r->jerk, 3) & fin_n(r->snap, 3) &
-         fin(r->yaw) & fin(r->yaw_rate) & fin(r->yaw_acc) & fin(r->q3) & fin(r->q3_dot) & fin(r->q3_ddot);
-}
-
-static void push_history(fqc_state_t *s)
-{
-  memcpy(s->q_hist[1], s->q_hist[0], sizeof(s->q_hist[0]));
-  memcpy(s->q_hist[0], s->q_ref, sizeof(s->q_ref));
-  if (s->n_hist < 2) {
-    s->n_hist++;
-  }
-}
-
-/* The position step runs in stages that are not inlined, so that the deepest call chain (stage -> generated
- * function) carries one small frame, not the sum of every stage's locals; vectors live in s->w. */
-
-/* Bad input or an unusable command: keep q_ref and thrust, no feed-forward, restart the differences. */
-static uint32_t hold_reference(fqc_state_t *s, uint32_t st)
-{
-  zero_rates(s);
-  s->n_hist = 0;
-  s->t_since_pos = s->p.att_phase;
-  s->status_pos = st;
-  return st;
-}
-
-/* Errors, clamps, (20) and the drag feed-forward into s->acc_cmd. Returns CLAMPED_INPUT or 0, or BAD_INPUT
- * when the command is not finite (only with extreme finite gains). */
-FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
+/* The exact input check and clamps, when the one-test check of stage_law failed (a value not finite, or near or
+ * beyond its limit): BAD_INPUT, or CLAMPED_INPUT / 0 with the clamped errors in s->pos_err, s->vel_err, the
+ * clamped reference in s->w and (FQC_Q3_FROM_YAW) the clamped yaw rate and acceleration in w->q3_dot, q3_ddot. */
+FQC_NOINLINE static uint32_t inputs_slow(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
 {
   const fqc_params_t *p = &s->p;
   fqc_work_t *w = &s->w;
-  int clamped = 0;
-  for (int i = 0; i < 3; i++) {
-    w->e[i] = ref->pos[i] - m->pos[i];      /* eps = xi_r - xi */
-    w->e_dot[i] = ref->vel[i] - m->vel[i];
+  if (!fin_block(ref, 21) || !fin_block(m, 6)) { /* every reference field, measured pos and vel */
+    return FQC_ST_BAD_INPUT;
   }
-  clamped |= clamp_vec(w->e, w->e, p->pos_err_max, 3);
-  clamped |= clamp_vec(w->e_dot, w->e_dot, p->vel_err_max, 3);
+  for (int i = 0; i < 3; i++) {
+    s->pos_err[i] = ref->pos[i] - m->pos[i]; /* eps = xi_r - xi */
+    s->vel_err[i] = ref->vel[i] - m->vel[i];
+  }
+  int clamped = clamp_vec(s->pos_err, s->pos_err, p->pos_err_max, 3);
+  clamped |= clamp_vec(s->vel_err, s->vel_err, p->vel_err_max, 3);
   clamped |= clamp_vec(ref->acc, w->a_r, p->acc_ref_max, 3);
   clamped |= clamp_vec(ref->jerk, w->j_r, p->jerk_ref_max, 3);
   clamped |= clamp_vec(ref->snap, w->s_r, p->snap_ref_max, 3);
   clamped |= clamp_vec(ref->vel, w->v_r, p->vel_ref_max, 3);
-  memcpy(s->pos_err, w->e, sizeof(s->pos_err));
-  memcpy(s->vel_err, w->e_dot, sizeof(s->vel_err));
-
-  /* (20): xi_ddot* = xi_r_ddot + Kp eps + Kd eps_dot + Ki int eps */
-  fq_real *acc = s->acc_cmd;
-  fq_position_law(w->e, w->e_dot, s->int_xi, w->a_r, p->kp_xi, p->kd_xi, p->ki_xi, acc);
-  /* drag feed-forward: minus the drag acceleration (30)/m at the reference velocity */
-  if (p->k_drag > FQ_C(0.0)) {
-    fq_drag_accel(w->v_r, p->k_drag, w->drag); /* -k |v_r| v_r */
-    for (int i = 0; i < 3; i++) {
-      acc[i] -= w->drag[i];
-    }
-  }
-  if (!fin_n(acc, 3)) {
-    for (int i = 0; i < 3; i++) {
-      acc[i] = FQ_C(0.0);
-    }
-    return FQC_ST_BAD_INPUT | FQC_ST_DOMAIN;
+  if (p->q3_source == FQC_Q3_FROM_YAW) {
+    clamped |= clamp_vec(&ref->yaw_rate, &w->q3_dot, p->omega_max, 1);
+    clamped |= clamp_vec(&ref->yaw_acc, &w->q3_ddot, p->yaw_acc_max, 1);
   }
   return clamped ? FQC_ST_CLAMPED_INPUT : 0;
 }
 
-/* Time derivatives of the commanded acceleration (world frame) for the analytic rate sources, computed with
- * the integrator value the law used. */
-FQC_NOINLINE static uint32_t stage_acc_rates(fqc_state_t *s)
+/* Input check, errors, (20) with the drag feed-forward, the ground rule, the domain guard, the derivatives of
+ * the command and the integrator of (20). Returns the status bits (BAD_INPUT: nothing changed but the mode). */
+FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
 {
   const fqc_params_t *p = &s->p;
+  const fqc_derived_t *d = &s->d;
   fqc_work_t *w = &s->w;
+  uint32_t st = 0;
+  const fq_real *a_r = ref->acc;
+  const fq_real *j_r = ref->jerk;
+  const fq_real *s_r = ref->snap;
+  const fq_real *v_r = ref->vel;
+  {
+    /* One test for every input: finite and inside its clamp. NaN and Inf fail it; so does a value within 1 % of
+     * its limit (then the exact check decides). */
+    const fq_real e0 = ref->pos[0] - m->pos[0]; /* eps = xi_r - xi */
+    const fq_real e1 = ref->pos[1] - m->pos[1];
+    const fq_real e2 = ref->pos[2] - m->pos[2];
+    const fq_real ed0 = ref->vel[0] - m->vel[0];
+    const fq_real ed1 = ref->vel[1] - m->vel[1];
+    const fq_real ed2 = ref->vel[2] - m->vel[2];
+    const fq_real yr = ref->yaw_rate;
+    const fq_real ya = ref->yaw_acc;
+    const fq_real q3d = ref->q3_dot;
+    const fq_real q3dd = ref->q3_ddot;
+    const fq_real chk = d->k_e * (e0 * e0 + e1 * e1 + e2 * e2) + d->k_ed * (ed0 * ed0 + ed1 * ed1 + ed2 * ed2) +
+                        d->k_a * sq3(a_r) + d->k_j * sq3(j_r) + d->k_s * sq3(s_r) + d->k_v * sq3(v_r) +
+                        d->k_om * (yr * yr + q3d * q3d) + d->k_ya * (ya * ya + q3dd * q3dd) +
+                        (ref->yaw + ref->q3) * FQ_C(0.0);
+    if (chk <= d->fast_max) {
+      s->pos_err[0] = e0;
+      s->pos_err[1] = e1;
+      s->pos_err[2] = e2;
+      s->vel_err[0] = ed0;
+      s->vel_err[1] = ed1;
+      s->vel_err[2] = ed2;
+      w->q3_dot = yr;  /* psi_dot, psi_ddot for stage_chart_q3 */
+      w->q3_ddot = ya;
+    } else {
+      st = inputs_slow(s, ref, m);
+      if (st & FQC_ST_BAD_INPUT) {
+        return st;
+      }
+      a_r = w->a_r;
+      j_r = w->j_r;
+      s_r = w->s_r;
+      v_r = w->v_r;
+    }
+  }
+  if (ref->mode != s->mode) {
+    fqc_reset_integrators(s);
+    s->mode = ref->mode;
+    st |= FQC_ST_INT_RESET;
+  }
+  const fq_real *e = s->pos_err;
+  const fq_real *ed = s->vel_err;
+
+  /* (20): xi_ddot* = xi_r_ddot + Kp eps + Kd eps_dot + Ki int eps */
+  fq_real *acc = s->acc_cmd;
+  fq_position_law(e, ed, s->int_xi, a_r, p->kp_xi, p->kd_xi, p->ki_xi, acc);
+  /* drag feed-forward: minus the drag acceleration (30)/m at the reference velocity */
+  if (p->k_drag > FQ_C(0.0)) {
+    fq_real drag[3];
+    fq_drag_accel(v_r, p->k_drag, drag); /* -k |v_r| v_r */
+    for (int i = 0; i < 3; i++) {
+      acc[i] -= drag[i];
+    }
+  }
+  const fq_real sa = acc[0] + acc[1] + acc[2];
+  if (!(sa - sa == FQ_C(0.0)) && !fin_n(acc, 3)) { /* only with extreme finite gains */
+    for (int i = 0; i < 3; i++) {
+      acc[i] = FQ_C(0.0);
+    }
+    return st | FQC_ST_BAD_INPUT | FQC_ST_DOMAIN;
+  }
+
+  /* "on the ground": the law asks for (almost) no upward thrust, m (zdd* + g) < thrust_ground */
+  const fq_real az = acc[2] + p->g;
+  const int ground = (p->mass * az < p->thrust_ground) ? 1 : 0;
+  /* domain guard: quick test (vertical bounds, tilt, thrust magnitude), the exact one when it may act */
+  const fq_real h2 = acc[0] * acc[0] + acc[1] * acc[1];
+  const fq_real az2 = az * az;
+  int lim = 0;
+  if (!(az >= p->acc_z_min && az <= d->a_max && h2 <= az2 * d->tan_tilt_sq && h2 + az2 <= d->a_max_sq)) {
+    lim = guard(s, acc);
+  }
+  s->limited = (uint8_t)lim;
+  if (lim) {
+    st |= FQC_ST_ACC_LIMITED;
+  }
+
+  /* Time derivatives of the command for the analytic rate sources, with the integrator value the law used. */
+  fq_real *ad = w->acc_dot;
+  fq_real *add = w->acc_ddot;
   if (p->rate_source == FQC_RATES_ANALYTIC) {
     for (int i = 0; i < 3; i++) {
       const fq_real kp = p->kp_xi[i];
       const fq_real kd = p->kd_xi[i];
       const fq_real ki = p->ki_xi[i];
-      const fq_real e = w->e[i];
-      const fq_real ed = w->e_dot[i];
-      const fq_real edd = -(kp * e + kd * ed + ki * s->int_xi[i]); /* model (23): xi_ddot = xi_ddot* */
-      const fq_real ad_fb = kp * ed + kd * edd + ki * e;          /* d/dt of the feedback part of (20) */
-      const fq_real eddd = -ad_fb;
-      w->acc_dot[i] = w->j_r[i] + ad_fb;
-      w->acc_ddot[i] = w->s_r[i] + kp * edd + kd * eddd + ki * ed;
+      const fq_real edd = -(kp * e[i] + kd * ed[i] + ki * s->int_xi[i]); /* model (23): xi_ddot = xi_ddot* */
+      const fq_real ad_fb = kp * ed[i] + kd * edd + ki * e[i];           /* d/dt of the feedback part of (20) */
+      ad[i] = j_r[i] + ad_fb;
+      add[i] = s_r[i] + kp * edd - kd * ad_fb + ki * ed[i];             /* eps_dddot = -ad_fb */
     }
   } else {
-    memcpy(w->acc_dot, w->j_r, sizeof(w->acc_dot));
-    memcpy(w->acc_ddot, w->s_r, sizeof(w->acc_ddot));
+    for (int i = 0; i < 3; i++) {
+      ad[i] = j_r[i];
+      add[i] = s_r[i];
+    }
   }
-  drag_rates(p->k_drag, w->v_r, w->a_r, w->j_r, w->acc_dot, w->acc_ddot);
-  int clamped = clamp_vec(w->acc_dot, w->acc_dot, p->jerk_ref_max, 3);
-  clamped |= clamp_vec(w->acc_ddot, w->acc_ddot, p->snap_ref_max, 3);
-  return clamped ? FQC_ST_CLAMPED_INPUT : 0;
+  drag_rates(p->k_drag, v_r, a_r, j_r, ad, add);
+  if (!(d->k_j * sq3(ad) + d->k_s * sq3(add) <= d->fast_max)) {
+    const int c = clamp_vec(ad, ad, p->jerk_ref_max, 3) | clamp_vec(add, add, p->snap_ref_max, 3);
+    if (c) {
+      st |= FQC_ST_CLAMPED_INPUT;
+    }
+  }
+
+  /* integrator of (20): anti-windup (not while the guard acts), band, clamp, ground reset */
+  if (ground) {
+    fqc_reset_integrators(s);
+    st |= FQC_ST_INT_RESET;
+  } else if (!lim) {
+    const fq_real band = p->int_xi_band;
+    const fq_real dt = p->dt_pos;
+    for (int i = 0; i < 3; i++) {
+      fq_real ei = e[i];
+      if (!(FQ_FABS(ei) <= band)) {
+        ei = ei > FQ_C(0.0) ? band : -band;
+      }
+      fq_real v = s->int_xi[i] + ei * dt;
+      const fq_real vmax = p->int_xi_max[i];
+      if (!(FQ_FABS(v) <= vmax)) {
+        v = v > FQ_C(0.0) ? vmax : -vmax;
+      }
+      s->int_xi[i] = v;
+    }
+  }
+  return st;
 }
 
-/* Chart update, rotation into the chart, q3_r and its derivatives. */
+/* Chart update, rotation into the chart, q3_r and its derivatives (into s->w). */
 FQC_NOINLINE static uint32_t stage_chart_q3(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
 {
   const fqc_params_t *p = &s->p;
   fqc_work_t *w = &s->w;
   uint32_t st = 0;
-  fq_real psi = FQ_C(0.0);
-  fq_real psid = FQ_C(0.0);
-  fq_real psidd = FQ_C(0.0);
+  fq_real sh = FQ_C(0.0);
+  fq_real ch = FQ_C(1.0);
   if (p->q3_source == FQC_Q3_FROM_YAW) {
     const fq_real yaw_ref = wrap_pi(ref->yaw);
-    const int qm_ok = quat_normalise(m->q, w->qm);
-    st |= chart_update(s, yaw_ref, qm_ok ? w->qm : 0);
-    psi = wrap_pi(yaw_ref - s->chart_yaw);                       /* chart-relative heading */
-    psid = clampf_(ref->yaw_rate, -p->omega_max, p->omega_max);
-    psidd = clampf_(ref->yaw_acc, -p->yaw_acc_max, p->yaw_acc_max);
-    if (psid != ref->yaw_rate || psidd != ref->yaw_acc) {
-      st |= FQC_ST_CLAMPED_INPUT;
+    fq_real psi = wrap_pi(yaw_ref - s->chart_yaw); /* chart-relative heading */
+    sincos_half(FQ_C(0.5) * psi, &sh, &ch);
+    /* Does the chart move? When |psi| > chart_band, or when the measured heading is more than 90 deg from the
+     * reference: |cos(half their difference)| < cos(45 deg), from the twists [q0, q3] (chart frame) of the
+     * measured attitude and [ch, sh] of the reference, without an angle. An invalid quaternion (norm test of
+     * quat_ok) is ignored. */
+    const fq_real *q = m->q;
+    fq_real q0 = q[0];
+    const fq_real q3 = q[3];
+    const fq_real tw2 = q0 * q0 + q3 * q3;
+    const fq_real n2 = tw2 + q[1] * q[1] + q[2] * q[2];
+    const int qm_ok = (FQ_FABS(n2 - FQ_C(1.0)) <= FQC_QUAT_NORM_TOL) ? 1 : 0;
+    if (!(tw2 > FQ_C(0.0))) {
+      q0 = FQ_C(1.0); /* no twist (atan2(0, 0) = 0) */
+    }
+    const fq_real c0 = s->chart_q[0] * q0 - s->chart_q[3] * q3;
+    const fq_real c3 = s->chart_q[0] * q3 + s->chart_q[3] * q0;
+    const fq_real x = c0 * ch + c3 * sh;
+    const int away = (qm_ok && x * x < FQ_C(0.5) * (c0 * c0 + c3 * c3)) ? 1 : 0;
+    if (away || FQ_FABS(psi) > p->chart_band) {
+      const uint32_t rc = chart_update(s, yaw_ref, qm_ok ? q : 0);
+      if (rc) {
+        st |= rc;
+        psi = wrap_pi(yaw_ref - s->chart_yaw);
+        sincos_half(FQ_C(0.5) * psi, &sh, &ch);
+      }
     }
   } else if (s->chart_yaw != FQ_C(0.0)) {
     recentre(s, FQ_C(0.0));
@@ -683,7 +942,7 @@ FQC_NOINLINE static uint32_t stage_chart_q3(fqc_state_t *s, const fqc_reference_
   to_chart(s, w->acc_dot, w->ac_dot);
   to_chart(s, w->acc_ddot, w->ac_ddot);
   if (p->q3_source == FQC_Q3_FROM_YAW) {
-    q3_rates(w->ac, w->ac_dot, w->ac_ddot, p->g, psi, psid, psidd, &w->q3, &w->q3_dot, &w->q3_ddot);
+    q3_rates(w, p->g, sh, ch, w->q3_dot, w->q3_ddot); /* psi_dot, psi_ddot from stage_law */
   } else {
     /* the paper's flat output, kept feasible: q3^2 <= (1 + a_z/|a|)/2 - margin, (A.4)-(A.5) */
     const fq_real az = w->ac[2] + p->g;
@@ -700,109 +959,88 @@ FQC_NOINLINE static uint32_t stage_chart_q3(fqc_state_t *s, const fqc_reference_
   return st;
 }
 
-/* (16)-(17): q_r and T. Returns 1 on success. */
-FQC_NOINLINE static int stage_flat_map(fqc_state_t *s)
+/* Bad input or an unusable command: keep q_ref and thrust, no feed-forward, restart the differences. */
+static uint32_t hold_reference(fqc_state_t *s, uint32_t st)
 {
-  fqc_work_t *w = &s->w;
-  const int ff = fq_flat_map(w->ac, w->q3, s->p.mass, s->p.g, w->q, &w->thrust);
-  s->flags_flat = (int16_t)ff;
-  if (ff != 0 || !fin(w->thrust) || !fin_n(w->q, 4)) {
-    return 0;
-  }
-  memcpy(s->q_ref, w->q, sizeof(s->q_ref));
-  s->thrust = clampf_(w->thrust, FQ_C(0.0), s->p.thrust_max);
-  s->have_ref = 1;
-  return 1;
-}
-
-/* qv_r_dot, qv_r_ddot from the selected source. */
-FQC_NOINLINE static uint32_t stage_q_rates(fqc_state_t *s, int lim)
-{
-  const fqc_params_t *p = &s->p;
-  fqc_work_t *w = &s->w;
-  uint32_t st = 0;
-  if (p->rate_source == FQC_RATES_NUMERICAL) {
-    /* backward differences over dt_pos (the paper's method) */
-    const fq_real inv = FQ_C(1.0) / p->dt_pos;
-    for (int i = 0; i < 3; i++) {
-      const fq_real q = s->q_ref[i + 1];
-      const fq_real h0 = s->q_hist[0][i + 1];
-      const fq_real h1 = s->q_hist[1][i + 1];
-      s->qv_ref_dot[i] = (s->n_hist >= 1) ? (q - h0) * inv : FQ_C(0.0);
-      s->qv_ref_ddot[i] = (s->n_hist >= 2) ? (q - FQ_C(2.0) * h0 + h1) * inv * inv : FQ_C(0.0);
-    }
-  } else if (lim) {
-    zero_rates(s); /* the guard acts: the command is not the reference's, no feed-forward */
-  } else {
-    const int fr = fq_flat_map_rates(w->ac, w->ac_dot, w->ac_ddot, w->q3, w->q3_dot, w->q3_ddot, p->g,
-                                     s->qv_ref_dot, s->qv_ref_ddot);
-    s->flags_rates = (int16_t)fr;
-    if (fr != 0) {
-      st |= FQC_ST_DOMAIN;
-    }
-  }
-  if (!fin_n(s->qv_ref_dot, 3) || !fin_n(s->qv_ref_ddot, 3)) {
-    zero_rates(s);
-    st |= FQC_ST_DOMAIN;
-  }
+  zero_rates(s);
+  s->n_hist = 0;
+  s->t_since_pos = s->p.att_phase;
+  s->status_pos = st;
   return st;
 }
 
-/* Ground rule, domain guard, derivatives of the command, and the integrator of (20). Returns 1 when the guard
- * acted. */
-FQC_NOINLINE static int stage_guard_integrate(fqc_state_t *s, uint32_t *st)
+/* qv_r_dot, qv_r_ddot by backward differences over dt_pos (the paper's method, Section 4.2). */
+FQC_NOINLINE static uint32_t numerical_rates(fqc_state_t *s)
 {
-  const fqc_params_t *p = &s->p;
-  /* "on the ground": the law asks for (almost) no upward thrust, m (zdd* + g) < thrust_ground */
-  const int ground = (p->mass * (s->acc_cmd[2] + p->g) < p->thrust_ground) ? 1 : 0;
-  /* domain guard */
-  const int lim = guard(p, s->acc_cmd);
-  s->limited = (uint8_t)lim;
-  if (lim) {
-    *st |= FQC_ST_ACC_LIMITED;
+  const fq_real inv = FQ_C(1.0) / s->p.dt_pos;
+  for (int i = 0; i < 3; i++) {
+    const fq_real q = s->q_ref[i + 1];
+    const fq_real h0 = s->q_hist[0][i + 1];
+    const fq_real h1 = s->q_hist[1][i + 1];
+    s->qv_ref_dot[i] = (s->n_hist >= 1) ? (q - h0) * inv : FQ_C(0.0);
+    s->qv_ref_ddot[i] = (s->n_hist >= 2) ? (q - FQ_C(2.0) * h0 + h1) * inv * inv : FQ_C(0.0);
   }
-  *st |= stage_acc_rates(s);
-  /* integrator of (20): anti-windup (not while the guard acts), band, clamp, ground reset */
-  if (ground) {
-    fqc_reset_integrators(s);
-    *st |= FQC_ST_INT_RESET;
-  } else if (!lim) {
-    for (int i = 0; i < 3; i++) {
-      const fq_real v = s->int_xi[i] + clampf_(s->w.e[i], -p->int_xi_band, p->int_xi_band) * p->dt_pos;
-      s->int_xi[i] = clampf_(v, -p->int_xi_max[i], p->int_xi_max[i]);
-    }
+  for (int i = 0; i < 4; i++) {
+    s->q_hist[1][i] = s->q_hist[0][i];
+    s->q_hist[0][i] = s->q_ref[i];
   }
-  return lim;
+  if (s->n_hist < 2) {
+    s->n_hist++;
+  }
+  if (!fin_n(s->qv_ref_dot, 3) || !fin_n(s->qv_ref_ddot, 3)) {
+    zero_rates(s);
+    return FQC_ST_DOMAIN;
+  }
+  return 0;
 }
 
 uint32_t fqc_position_step(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
 {
-  const fqc_params_t *p = &s->p;
-  uint32_t st = 0;
-
-  if (!fqc_params_valid(p)) {
+  if (!s->d.params_ok) {
     s->status_pos = FQC_ST_BAD_PARAMS;
     return s->status_pos;
   }
-  if (!reference_finite(ref) || !fin_n(m->pos, 3) || !fin_n(m->vel, 3)) {
-    return hold_reference(s, FQC_ST_BAD_INPUT);
-  }
-  if (ref->mode != s->mode) {
-    fqc_reset_integrators(s);
-    s->mode = ref->mode;
-    st |= FQC_ST_INT_RESET;
-  }
-  st |= stage_law(s, ref, m);
+  uint32_t st = stage_law(s, ref, m);
   if (st & FQC_ST_BAD_INPUT) {
     return hold_reference(s, st);
   }
-  const int lim = stage_guard_integrate(s, &st);
   st |= stage_chart_q3(s, ref, m);
-  if (!stage_flat_map(s)) {
-    return hold_reference(s, st | FQC_ST_DOMAIN); /* unreachable after the guard */
+
+  /* (16)-(17) and their time derivatives: q_r, T, qv_r_dot, qv_r_ddot in one call */
+  const fqc_params_t *p = &s->p;
+  fqc_work_t *w = &s->w;
+  int ff = fq_flat_map_full(w->ac, w->ac_dot, w->ac_ddot, w->q3, w->q3_dot, w->q3_ddot, p->mass, p->g, w->q,
+                            &w->thrust, s->qv_ref_dot, s->qv_ref_ddot);
+  s->flags_rates = (int16_t)ff;
+  s->flags_flat = (int16_t)ff;
+  if (ff != 0) {
+    /* its fallback: q_r, T and the rates zeroed. Are q_r and T themselves usable? The same call without rates
+     * gives the flags of the flat map alone. */
+    for (int i = 0; i < 3; i++) {
+      w->ac_dot[i] = FQ_C(0.0);
+      w->ac_ddot[i] = FQ_C(0.0);
+    }
+    ff = fq_flat_map_full(w->ac, w->ac_dot, w->ac_ddot, w->q3, FQ_C(0.0), FQ_C(0.0), p->mass, p->g, w->q,
+                          &w->thrust, s->qv_ref_dot, s->qv_ref_ddot);
+    s->flags_flat = (int16_t)ff;
+    if (ff != 0) {
+      return hold_reference(s, st | FQC_ST_DOMAIN); /* unreachable after the guard */
+    }
+    zero_rates(s);
+    if (p->rate_source != FQC_RATES_NUMERICAL && !s->limited) {
+      st |= FQC_ST_DOMAIN; /* the rates were flagged: no feed-forward */
+    }
   }
-  st |= stage_q_rates(s, lim);
-  push_history(s);
+  for (int i = 0; i < 4; i++) {
+    s->q_ref[i] = w->q[i];
+  }
+  s->thrust = clampf_(w->thrust, FQ_C(0.0), p->thrust_max);
+  s->have_ref = 1;
+  if (p->rate_source == FQC_RATES_NUMERICAL) {
+    st |= numerical_rates(s);
+  } else if (s->limited) {
+    zero_rates(s); /* the guard acts: the command is not the reference's, no feed-forward */
+  }
   s->t_since_pos = p->att_phase;
   s->status_pos = st;
   return st;
@@ -820,7 +1058,7 @@ uint32_t fqc_set_attitude_reference(fqc_state_t *s, const fq_real q_world[4], fq
   fqc_work_t *w = &s->w;
   fq_real *q = w->q;
   uint32_t st = 0;
-  if (!fqc_params_valid(p)) {
+  if (!s->d.params_ok) {
     s->status_pos = FQC_ST_BAD_PARAMS;
     return s->status_pos;
   }
@@ -840,25 +1078,21 @@ uint32_t fqc_set_attitude_reference(fqc_state_t *s, const fq_real q_world[4], fq
   fq_real tw[4] = {FQ_C(1.0), FQ_C(0.0), FQ_C(0.0), FQ_C(0.0)};
   fqc_sincos(FQ_C(0.5) * psi, &tw[3], &tw[0]);
   const fq_real tw_inv[4] = {tw[0], FQ_C(0.0), FQ_C(0.0), -tw[3]};
-  fq_real *sw = w->qc;
+  fq_real sw[4];
   fq_quat_mul(q, tw_inv, sw);
   hemisphere(sw);
   const fq_real sin_half = FQ_SQRT(sw[1] * sw[1] + sw[2] * sw[2] + sw[3] * sw[3]);
-  const fq_real half_max = FQ_C(0.5) * p->tilt_max;
-  fq_real s_hm;
-  fq_real c_hm;
-  fqc_sincos(half_max, &s_hm, &c_hm);
+  const fq_real s_hm = s->d.sin_half_tilt;
   if (sin_half > s_hm) {
     const fq_real k = s_hm / sin_half;
-    sw[0] = c_hm;
+    sw[0] = s->d.cos_half_tilt;
     sw[1] *= k;
     sw[2] *= k;
     sw[3] *= k;
     fq_quat_mul(sw, tw, q);
     st |= FQC_ST_ACC_LIMITED;
   }
-  const int qm_ok = quat_normalise(m->q, w->qm);
-  st |= chart_update(s, psi, qm_ok ? w->qm : 0);
+  st |= chart_update(s, psi, quat_ok(m->q) ? m->q : 0);
 
   const fq_real t = clampf_(thrust, FQ_C(0.0), p->thrust_max);
   if (t != thrust) {
@@ -868,8 +1102,7 @@ uint32_t fqc_set_attitude_reference(fqc_state_t *s, const fq_real q_world[4], fq
     fqc_reset_integrators(s);
     st |= FQC_ST_INT_RESET;
   }
-  fq_quat_mul(s->chart_q, q, s->q_ref);
-  hemisphere(s->q_ref);
+  zrot_mul(s->chart_q[0], s->chart_q[3], q, s->q_ref); /* chart_q (x) q */
   s->thrust = t;
   s->have_ref = 1;
   zero_rates(s);
@@ -892,81 +1125,130 @@ static void zero_out(fqc_output_t *out, fq_real thrust, uint32_t st)
   out->status = st;
 }
 
+/* The exact check of the measurement when the quick one failed: BAD_INPUT, or CLAMPED_INPUT / 0 with the body
+ * rate clamped into s->w.omega. */
+FQC_NOINLINE static uint32_t attitude_inputs_slow(fqc_state_t *s, const fqc_measurement_t *m)
+{
+  fq_real qn[4];
+  if (!quat_normalise(m->q, qn) || !fin_n(m->omega, 3)) {
+    return FQC_ST_BAD_INPUT;
+  }
+  return clamp_vec(m->omega, s->w.omega, s->p.omega_max, 3) ? FQC_ST_CLAMPED_INPUT : 0;
+}
+
 uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_output_t *out)
 {
   const fqc_params_t *p = &s->p;
   fqc_work_t *w = &s->w;
-  uint32_t st = 0;
-  if (!fqc_params_valid(p)) {
+  if (!s->d.params_ok) {
     s->status_att = FQC_ST_BAD_PARAMS;
     zero_out(out, FQ_C(0.0), s->status_att);
     return s->status_att;
   }
-  const fq_real thrust = s->have_ref ? clampf_(s->thrust, FQ_C(0.0), p->thrust_max) : FQ_C(0.0);
-  if (!quat_normalise(m->q, w->qa) || !fin_n(m->omega, 3)) {
-    s->status_att = FQC_ST_BAD_INPUT;
-    zero_out(out, thrust, s->status_att | s->status_pos);
-    return s->status_att;
+  const fq_real thrust = s->thrust; /* in [0, thrust_max], 0 before the first reference */
+  const fq_real q0 = m->q[0];
+  const fq_real q1 = m->q[1];
+  const fq_real q2 = m->q[2];
+  const fq_real q3 = m->q[3];
+  const fq_real n2 = q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3;
+  const fq_real *omega = m->omega;
+  uint32_t st = 0;
+  /* quick test: a unit quaternion and |omega| <= omega_max (NaN and Inf fail both) */
+  if (!(FQ_FABS(n2 - FQ_C(1.0)) <= FQC_QUAT_NORM_TOL) || !(sq3(omega) <= s->d.omega_max_sq)) {
+    st = attitude_inputs_slow(s, m);
+    if (st & FQC_ST_BAD_INPUT) {
+      s->status_att = FQC_ST_BAD_INPUT;
+      zero_out(out, thrust, s->status_att | s->status_pos);
+      return s->status_att;
+    }
+    omega = w->omega;
   }
   if (!s->have_ref) {
     s->status_att = FQC_ST_NO_REFERENCE;
     zero_out(out, FQ_C(0.0), s->status_att | s->status_pos);
     return s->status_att;
   }
-  if (clamp_vec(m->omega, w->omega, p->omega_max, 3)) {
-    st |= FQC_ST_CLAMPED_INPUT;
+  /* chart frame of the normalised measurement, chart_q (x) q / |q|, and the hemisphere q0 >= 0 of (1), (6) */
+  {
+    const fq_real k = FQ_C(1.0) / FQ_SQRT(n2);
+    const fq_real c = s->chart_q[0] * k;
+    const fq_real sz = s->chart_q[3] * k;
+    fq_real r0 = c * q0 - sz * q3;
+    fq_real r1 = c * q1 - sz * q2;
+    fq_real r2 = c * q2 + sz * q1;
+    fq_real r3 = c * q3 + sz * q0;
+    if (r0 < FQ_C(0.0)) {
+      r0 = -r0;
+      r1 = -r1;
+      r2 = -r2;
+      r3 = -r3;
+    }
+    w->qc[0] = r0;
+    w->qc[1] = r1;
+    w->qc[2] = r2;
+    w->qc[3] = r3;
   }
-  /* chart frame, and the hemisphere q0 >= 0 of (1), (6) */
-  fq_quat_mul(s->chart_q, w->qa, w->qc);
-  hemisphere(w->qc);
   const fq_real *qv = &w->qc[1];
 
   /* the reference at this instant: extrapolated from the last position step (second order), or held */
-  const fq_real t = p->extrapolate ? clampf_(s->t_since_pos, FQ_C(0.0), FQ_C(2.0) * p->dt_pos) : FQ_C(0.0);
+  const fq_real t = (s->t_since_pos < s->d.t_max) ? s->t_since_pos : s->d.t_max;
+  s->t_since_pos += p->dt_att;
+  const fq_real h = FQ_C(0.5) * t * t;
+#pragma GCC unroll 3
   for (int i = 0; i < 3; i++) {
-    w->qv_r[i] = s->q_ref[i + 1] + t * s->qv_ref_dot[i] + FQ_C(0.5) * t * t * s->qv_ref_ddot[i];
-    w->qv_r_dot[i] = s->qv_ref_dot[i] + t * s->qv_ref_ddot[i];
+    const fq_real dq = s->qv_ref_dot[i];
+    const fq_real ddq = s->qv_ref_ddot[i];
+    w->qv_r[i] = s->q_ref[i + 1] + t * dq + h * ddq;
+    w->qv_r_dot[i] = dq + t * ddq;
   }
-  if (!(dot3(w->qv_r, w->qv_r) < FQC_QV_EXTRAP_MAX) || !fin_n(w->qv_r_dot, 3)) {
+  if (!(sq3(w->qv_r) + (w->qv_r_dot[0] + w->qv_r_dot[1] + w->qv_r_dot[2]) * FQ_C(0.0) < FQC_QV_EXTRAP_MAX)) {
     for (int i = 0; i < 3; i++) {
       w->qv_r[i] = s->q_ref[i + 1];
       w->qv_r_dot[i] = s->qv_ref_dot[i];
     }
   }
-  s->t_since_pos += p->dt_att;
 
   /* (26)-(27) */
-  const int fc = fq_ctc_torque(qv, w->omega, w->qv_r, w->qv_r_dot, s->qv_ref_ddot, s->int_q, p->kp_q, p->kd_q,
+  const int fc = fq_ctc_torque(qv, omega, w->qv_r, w->qv_r_dot, s->qv_ref_ddot, s->int_q, p->kp_q, p->kd_q,
                                p->ki_q, p->J, w->tau);
   s->flags_ctc = (int16_t)fc;
+  /* torque limit; the attitude integrator of (27) with anti-windup and the ground reset */
+  int integrate = 1;
   if (fc != 0) {
     st |= FQC_ST_DOMAIN;
+    integrate = 0;
   }
-  /* torque limit; the attitude integrator of (27) with anti-windup and the ground reset */
-  const int ground = (thrust < p->thrust_ground) ? 1 : 0;
-  if (ground) {
+  if (thrust < p->thrust_ground) {
     for (int i = 0; i < 3; i++) {
       s->int_q[i] = FQ_C(0.0);
     }
     st |= FQC_ST_INT_RESET;
+    integrate = 0;
   }
+  const fq_real dt = p->dt_att;
+#pragma GCC unroll 3
   for (int i = 0; i < 3; i++) {
     const fq_real lim = p->torque_max[i];
-    fq_real v = fin(w->tau[i]) ? w->tau[i] : FQ_C(0.0);
-    int sat = 0;
-    if (v > lim || v < -lim) {
-      v = clampf_(v, -lim, lim);
-      sat = 1;
-      st |= FQC_ST_TORQUE_SAT;
+    fq_real v = w->tau[i]; /* finite: fq_ctc_torque's fallback is 0 */
+    int free_axis = integrate;
+    if (!(FQ_FABS(v) <= lim)) {
+      v = (v > lim) ? lim : ((v < -lim) ? -lim : FQ_C(0.0));
+      if (v != FQ_C(0.0)) {
+        st |= FQC_ST_TORQUE_SAT;
+        free_axis = 0; /* no integration on a saturated axis */
+      }
     }
     const fq_real err = w->qv_r[i] - qv[i];
     s->qv_err[i] = err;
-    if (!sat && !ground && fc == 0) {
-      const fq_real nv = s->int_q[i] + err * p->dt_att;
-      s->int_q[i] = clampf_(nv, -p->int_q_max[i], p->int_q_max[i]);
+    if (free_axis) {
+      fq_real nv = s->int_q[i] + err * dt;
+      const fq_real imax = p->int_q_max[i];
+      if (!(FQ_FABS(nv) <= imax)) {
+        nv = nv > FQ_C(0.0) ? imax : -imax;
+      }
+      s->int_q[i] = nv;
     }
     out->torque[i] = v;
-    s->torque[i] = v;
   }
   out->thrust = thrust;
   s->status_att = st;

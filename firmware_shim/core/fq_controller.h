@@ -9,10 +9,15 @@
  * several instances can run side by side in a host simulation and parameters change without recompiling.
  *
  *   fqc_position_step()  100 Hz: errors -> fq_position_law (20) -> domain guard -> chart rotation
- *                        -> yaw to q3 -> fq_flat_map (16)-(17) -> q_ref, thrust, and q_ref_dot, q_ref_ddot
- *                        from one of three rate sources (FQC_RATES_*).
+ *                        -> yaw to q3 -> fq_flat_map_full (16)-(17) and their time derivatives: q_ref, thrust
+ *                        and q_ref_dot, q_ref_ddot from one of three rate sources (FQC_RATES_*).
  *   fqc_attitude_step()  500 Hz: hemisphere (q0 >= 0), chart rotation, fq_ctc_torque (26)-(27), torque limit.
  *   fqc_set_attitude_reference()  manual attitude mode: q_ref given directly (no position law).
+ *
+ * Parameters are validated once, by fqc_init() and fqc_set_params(), which also precompute the constants the
+ * steps use (limits squared, tan(tilt_max), ...). A caller that changes s->p in place must call
+ * fqc_set_params(s, &s->p) before the next step (the Crazyflie adapter does so from its PARAM callback). An
+ * invalid set makes every step return FQC_ST_BAD_PARAMS with zero thrust and torque until a valid one is set.
  *
  * Beyond the paper (each is listed with its reason in fq_controller.c):
  *   1. the chart yaw: the laws run in a world frame rotated about z by a piecewise-constant yaw (any heading);
@@ -125,44 +130,79 @@ typedef struct fqc_output_s {
   uint32_t status;    /* FQC_ST_* of this attitude step OR the last position step */
 } fqc_output_t;
 
-/* Scratch vectors of the position step: kept in the state, not on the stack (the firmware's stabilizer task
- * stack is small); they carry no information from one step to the next. */
+/* Scratch of the steps: kept in the state, not on the stack (the firmware's stabilizer task stack is small);
+ * it carries no information from one step to the next, so the position-rate and the attitude parts share
+ * their memory. */
 typedef struct fqc_work_s {
-  /* position step */
-  fq_real e[3], e_dot[3], a_r[3], j_r[3], s_r[3], v_r[3], drag[3];
-  fq_real acc_dot[3], acc_ddot[3];
-  fq_real ac[3], ac_dot[3], ac_ddot[3];
-  fq_real q[4], qm[4], qr[4];
-  fq_real q3, q3_dot, q3_ddot, thrust;
-  /* attitude step */
-  fq_real qa[4], qc[4], omega[3], qv_r[3], qv_r_dot[3], tau[3];
+  union {
+    struct { /* fqc_position_step, fqc_set_attitude_reference */
+      union {
+        struct { /* clamped copies of the reference (only when one is out of range), until the chart stage */
+          fq_real a_r[3], j_r[3], s_r[3]; /* [m/s^2], [m/s^3], [m/s^4] */
+        };
+        struct { /* the command and its derivatives, chart frame, from the chart stage on */
+          fq_real ac[3], ac_dot[3], ac_ddot[3];
+        };
+      };
+      fq_real v_r[3];                         /* [m/s] clamped reference velocity (drag feed-forward) */
+      fq_real acc_dot[3], acc_ddot[3];        /* [m/s^3], [m/s^4] d/dt of the command, world frame */
+      fq_real q[4];                           /* q_r of the flat map (chart frame) */
+      fq_real q3, q3_dot, q3_ddot, thrust;    /* flat output q3 and its rates [1, 1/s, 1/s^2]; T [N] */
+    };
+    struct { /* fqc_attitude_step */
+      fq_real qc[4];                          /* measured attitude, chart frame, q0 >= 0 */
+      fq_real omega[3];                       /* [rad/s] clamped body rate (only when one is out of range) */
+      fq_real qv_r[3], qv_r_dot[3];           /* reference at this instant (extrapolated) [1, 1/s] */
+      fq_real tau[3];                         /* [N m] torque of (26) before the limit */
+    };
+  };
 } fqc_work_t;
+
+/* Constants derived from the parameters by fqc_init / fqc_set_params (never set them directly). */
+typedef struct fqc_derived_s {
+  fq_real a_max;          /* [m/s^2] thrust_max / mass */
+  fq_real a_max_sq;       /* [m^2/s^4] */
+  fq_real tan_tilt;       /* tan(tilt_max) */
+  fq_real tan_tilt_sq;
+  fq_real sin_half_tilt;  /* sin(tilt_max / 2), cos(tilt_max / 2) (manual mode) */
+  fq_real cos_half_tilt;
+  /* 1 / limit^2 of the input clamps (one fast test), in the order of the limits in fqc_params_t:
+   * pos_err_max, vel_err_max, vel_ref_max, acc_ref_max, jerk_ref_max, snap_ref_max, omega_max, yaw_acc_max */
+  fq_real k_e, k_ed, k_v, k_a, k_j, k_s, k_om, k_ya;
+  fq_real fast_max;       /* bound of that test (0.99), or -1 when some limit is 0 (the test is not used) */
+  fq_real omega_max_sq;   /* [rad^2/s^2] */
+  fq_real t_max;          /* [s] extrapolation horizon: 2 dt_pos, 0 without extrapolation */
+  uint8_t rate_source;    /* the rate source the history of q_ref was kept for */
+  uint8_t params_ok;      /* p passed fqc_params_valid: the steps run (else FQC_ST_BAD_PARAMS) */
+} fqc_derived_t;
 
 typedef struct fqc_state_s {
   fqc_params_t p;
+  fqc_derived_t d;
   /* integrators */
   fq_real int_xi[3];       /* int (xi_r - xi) dt [m s], world frame, (20) */
   fq_real int_q[3];        /* int (qv_r - qv) dt [s], chart frame, (27) */
   /* chart: the laws run in the world frame rotated about z by chart_yaw */
   fq_real chart_yaw;       /* [rad] in (-pi, pi] */
   fq_real chart_q[4];      /* [cos(chart_yaw/2), 0, 0, -sin(chart_yaw/2)]: q_chart = chart_q (x) q_world */
+  fq_real chart_cos;       /* cos(chart_yaw), sin(chart_yaw): v_chart = Rz(-chart_yaw) v_world */
+  fq_real chart_sin;
   /* reference attitude (chart frame) and its rates, from the last position step */
   fq_real q_ref[4];        /* q_r, q0 >= 0 */
   fq_real qv_ref_dot[3];   /* [1/s] */
   fq_real qv_ref_ddot[3];  /* [1/s^2] */
   fq_real q_hist[2][4];    /* the two previous q_ref (chart frame), FQC_RATES_NUMERICAL */
-  fq_real thrust;          /* [N] thrust of the last valid reference */
+  fq_real thrust;          /* [N] thrust of the last valid reference, in [0, thrust_max] */
   fq_real t_since_pos;     /* [s] time since the last position step, at the next attitude step */
   /* for logging (last step) */
   fq_real pos_err[3];      /* [m] */
   fq_real vel_err[3];      /* [m/s] */
   fq_real acc_cmd[3];      /* [m/s^2] guarded commanded acceleration, world */
   fq_real qv_err[3];       /* qv_r - qv, chart frame */
-  fq_real torque[3];       /* [N m] last torque command */
   uint32_t status_pos;     /* FQC_ST_* of the last position step */
   uint32_t status_att;     /* FQC_ST_* of the last attitude step */
-  int16_t flags_flat;      /* FQ_FLAG_* of the last fq_flat_map */
-  int16_t flags_rates;     /* FQ_FLAG_* of the last fq_flat_map_rates */
+  int16_t flags_flat;      /* FQ_FLAG_* of the flat map (16)-(17) in the last position step */
+  int16_t flags_rates;     /* FQ_FLAG_* of fq_flat_map_full (the flat map with its rates) in that step */
   int16_t flags_ctc;       /* FQ_FLAG_* of the last fq_ctc_torque */
   uint8_t n_hist;          /* valid entries of q_hist */
   uint8_t have_ref;        /* a valid reference exists */
@@ -177,7 +217,10 @@ void fqc_params_crazyflie(fqc_params_t *p);  /* Crazyflie 2.1, gains of firmware
 int fqc_params_valid(const fqc_params_t *p); /* 1 when every parameter is finite and in range */
 
 /* Lifecycle. */
-void fqc_init(fqc_state_t *s, const fqc_params_t *p); /* copies p (may be &s->p), then fqc_reset */
+void fqc_init(fqc_state_t *s, const fqc_params_t *p); /* fqc_set_params, then fqc_reset */
+/* Copies p (may be &s->p), validates it and derives the step constants; keeps integrators and reference.
+ * Returns 0, or FQC_ST_BAD_PARAMS for an invalid set (then every step returns FQC_ST_BAD_PARAMS). */
+uint32_t fqc_set_params(fqc_state_t *s, const fqc_params_t *p);
 void fqc_reset(fqc_state_t *s);                       /* integrators, rate history, reference, chart */
 void fqc_reset_integrators(fqc_state_t *s);           /* integrators only (on request) */
 

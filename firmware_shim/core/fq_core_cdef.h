@@ -80,20 +80,54 @@ typedef struct fqc_output_s {
 } fqc_output_t;
 
 typedef struct fqc_work_s {
-  fq_real e[3], e_dot[3], a_r[3], j_r[3], s_r[3], v_r[3], drag[3];
-  fq_real acc_dot[3], acc_ddot[3];
-  fq_real ac[3], ac_dot[3], ac_ddot[3];
-  fq_real q[4], qm[4], qr[4];
-  fq_real q3, q3_dot, q3_ddot, thrust;
-  fq_real qa[4], qc[4], omega[3], qv_r[3], qv_r_dot[3], tau[3];
+  union {
+    struct {
+      union {
+        struct {
+          fq_real a_r[3], j_r[3], s_r[3];
+        };
+        struct {
+          fq_real ac[3], ac_dot[3], ac_ddot[3];
+        };
+      };
+      fq_real v_r[3];
+      fq_real acc_dot[3], acc_ddot[3];
+      fq_real q[4];
+      fq_real q3, q3_dot, q3_ddot, thrust;
+    };
+    struct {
+      fq_real qc[4];
+      fq_real omega[3];
+      fq_real qv_r[3], qv_r_dot[3];
+      fq_real tau[3];
+    };
+  };
 } fqc_work_t;
+
+typedef struct fqc_derived_s {
+  fq_real a_max;
+  fq_real a_max_sq;
+  fq_real tan_tilt;
+  fq_real tan_tilt_sq;
+  fq_real sin_half_tilt;
+  fq_real cos_half_tilt;
+  fq_real k_e, k_ed, k_v, k_a, k_j, k_s, k_om, k_ya;
+  fq_real fast_max;
+  fq_real omega_max_sq;
+  fq_real t_max;
+  uint8_t rate_source;
+  uint8_t params_ok;
+} fqc_derived_t;
 
 typedef struct fqc_state_s {
   fqc_params_t p;
+  fqc_derived_t d;
   fq_real int_xi[3];
   fq_real int_q[3];
   fq_real chart_yaw;
   fq_real chart_q[4];
+  fq_real chart_cos;
+  fq_real chart_sin;
   fq_real q_ref[4];
   fq_real qv_ref_dot[3];
   fq_real qv_ref_ddot[3];
@@ -104,7 +138,6 @@ typedef struct fqc_state_s {
   fq_real vel_err[3];
   fq_real acc_cmd[3];
   fq_real qv_err[3];
-  fq_real torque[3];
   uint32_t status_pos;
   uint32_t status_att;
   int16_t flags_flat;
@@ -122,6 +155,7 @@ void fqc_params_crazyflie(fqc_params_t *p);
 int fqc_params_valid(const fqc_params_t *p);
 
 void fqc_init(fqc_state_t *s, const fqc_params_t *p);
+uint32_t fqc_set_params(fqc_state_t *s, const fqc_params_t *p);
 void fqc_reset(fqc_state_t *s);
 void fqc_reset_integrators(fqc_state_t *s);
 

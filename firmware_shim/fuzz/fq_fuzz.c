@@ -183,6 +183,7 @@ static int fuzz_core(unsigned long iterations, int profile)
     if (uniform() < 0.01) ref.mode = (uint8_t)next_u64();
     quaternion(m.q, ps);
     perturb(&s.p, &base);
+    fqc_set_params(&s, &s.p); /* the contract for a change in place (it validates and derives once) */
     const double r = uniform();
     if (r < 0.001) {
       fqc_reset(&s);

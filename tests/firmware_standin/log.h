@@ -12,9 +12,9 @@
 #define LOG_FLOAT 7
 
 #define LOG_GROUP_START(NAME) static const fq_standin_var_t fq_standin_logs_##NAME[] = {
-#define LOG_ADD(TYPE, NAME, ADDRESS) {0, #NAME, (TYPE), (void *)(ADDRESS)},
+#define LOG_ADD(TYPE, NAME, ADDRESS) {0, #NAME, (TYPE), (void *)(ADDRESS), 0},
 #define LOG_GROUP_STOP(NAME)                                                                               \
-  {#NAME, 0, 0, 0}};                                                                                       \
+  {#NAME, 0, 0, 0, 0}};                                                                                    \
   const fq_standin_var_t *fq_standin_log_group_##NAME(void);                                               \
   const fq_standin_var_t *fq_standin_log_group_##NAME(void) { return fq_standin_logs_##NAME; }
 

@@ -16,12 +16,14 @@ typedef struct fq_standin_var_s {
   const char *name;
   int type;
   void *address;
+  void (*callback)(void); /* PARAM_ADD_WITH_CALLBACK: called after a write, as the firmware's param task does */
 } fq_standin_var_t;
 
 #define PARAM_GROUP_START(NAME) static const fq_standin_var_t fq_standin_params_##NAME[] = {
-#define PARAM_ADD(TYPE, NAME, ADDRESS) {0, #NAME, (TYPE), (void *)(ADDRESS)},
+#define PARAM_ADD(TYPE, NAME, ADDRESS) {0, #NAME, (TYPE), (void *)(ADDRESS), 0},
+#define PARAM_ADD_WITH_CALLBACK(TYPE, NAME, ADDRESS, CALLBACK) {0, #NAME, (TYPE), (void *)(ADDRESS), (CALLBACK)},
 #define PARAM_GROUP_STOP(NAME)                                                                             \
-  {#NAME, 0, 0, 0}};                                                                                       \
+  {#NAME, 0, 0, 0, 0}};                                                                                    \
   const fq_standin_var_t *fq_standin_param_group_##NAME(void);                                             \
   const fq_standin_var_t *fq_standin_param_group_##NAME(void) { return fq_standin_params_##NAME; }
 

@@ -6,7 +6,6 @@
 #include "../../core/fq_controller.c"
 #include "../../../generated_c/fq_ctc_torque.c"
 #include "../../../generated_c/fq_drag_accel.c"
-#include "../../../generated_c/fq_flat_map.c"
-#include "../../../generated_c/fq_flat_map_rates.c"
+#include "../../../generated_c/fq_flat_map_full.c"
 #include "../../../generated_c/fq_position_law.c"
 #include "../../../generated_c/fq_quat_mul.c"

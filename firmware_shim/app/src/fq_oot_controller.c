@@ -33,9 +33,20 @@
  *   yaw -> q3: the core turns the heading psi into the flat output q3 = sqrt((1 + a_z/|a|)/2) sin(psi/2) of the
  *   commanded thrust direction a/|a| (swing-twist; fq_controller.c, item 2), in its chart frame.
  *   Any change of setpoint->mode resets the integrators (through the core's mode tag).
+ *
+ * Parameters: the PARAM variables are a copy of the core's (g_app.user); every one has a callback (run by the
+ * firmware's param task after a write) that bumps a counter, and the next tick that runs a step hands the copy
+ * to fqc_set_params(), which validates it once and derives the step constants. So the core never runs on a
+ * value that has not been validated, and no step validates anything. An invalid set: FQC_ST_BAD_PARAMS, zero
+ * thrust and torque, until a valid one is written.
+ *
+ * Cost: each tick copies only what its step reads (position tick: position, velocity, quaternion; attitude
+ * tick: quaternion, gyro), the reference fields the setpoint never sets (snap, yaw acceleration, q3) are zeroed
+ * once, and the all-axes-modeAbs setpoint of the high-level commander is copied without per-axis branches.
  */
 #include <math.h>
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <string.h>
 
@@ -47,10 +58,16 @@
 
 #include "fq_controller.h"
 
+#ifndef PARAM_ADD_WITH_CALLBACK /* a firmware stand-in without parameter callbacks (the bench's) */
+#define PARAM_ADD_WITH_CALLBACK(TYPE, NAME, ADDRESS, CALLBACK) PARAM_ADD(TYPE, NAME, ADDRESS)
+#endif
+
 #if defined(__GNUC__)
 #define FQA_NOINLINE __attribute__((noinline))
+#define FQA_MAYBE_UNUSED __attribute__((unused))
 #else
 #define FQA_NOINLINE
+#define FQA_MAYBE_UNUSED
 #endif
 
 #define FQA_DEG2RAD 0.017453292519943295f
@@ -63,6 +80,7 @@ enum { FQA_OFF = 0, FQA_POSITION = 1, FQA_MANUAL = 2 };
 
 typedef struct fq_app_s {
   fqc_state_t core;
+  fqc_params_t user;          /* the PARAM variables; validated into core.p by fqc_set_params after a change */
   fqc_reference_t ref;
   fqc_measurement_t meas;
   fqc_output_t out;
@@ -73,7 +91,8 @@ typedef struct fq_app_s {
   uint8_t mode_tag;           /* incremented on every setpoint mode change (the core resets its integrators) */
   uint8_t reset_request;      /* PARAM: write 1 to reset the integrators */
   uint8_t fresh;              /* 1 until the first position tick after init or a mode change */
-  fq_real q_manual[4];        /* manual mode reference attitude, world */
+  volatile uint8_t param_gen; /* bumped by the PARAM callback (param task) */
+  uint8_t param_seen;         /* param_gen when user was last handed to the core (stabilizer task) */
   /* logging */
   float q_ref_world[4];
   uint32_t status;
@@ -82,6 +101,28 @@ typedef struct fq_app_s {
 static fq_app_t g_app;
 
 static float clampf_app(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+/* Three consecutive floats of a firmware struct (x, y, z) into the core's vector. */
+static inline __attribute__((always_inline)) void copy3(fq_real *dst, const float *src)
+{
+#ifdef FQ_DOUBLE
+  for (int i = 0; i < 3; i++) {
+    dst[i] = src[i];
+  }
+#else
+  memcpy(dst, src, 3 * sizeof(float));
+#endif
+}
+
+_Static_assert(offsetof(struct vec3_s, y) == offsetof(struct vec3_s, x) + sizeof(float) &&
+                   offsetof(struct vec3_s, z) == offsetof(struct vec3_s, x) + 2 * sizeof(float),
+               "vec3_s: x, y, z consecutive");
+_Static_assert(offsetof(quaternion_t, y) == offsetof(quaternion_t, x) + sizeof(float) &&
+                   offsetof(quaternion_t, z) == offsetof(quaternion_t, x) + 2 * sizeof(float),
+               "quaternion_t: x, y, z consecutive");
+_Static_assert(offsetof(Axis3f, y) == offsetof(Axis3f, x) + sizeof(float) &&
+                   offsetof(Axis3f, z) == offsetof(Axis3f, x) + 2 * sizeof(float),
+               "Axis3f: x, y, z consecutive");
 
 static void params_for_platform(fqc_params_t *p)
 {
@@ -97,36 +138,21 @@ static void params_for_platform(fqc_params_t *p)
   p->att_phase = 1.0f / (float)RATE_MAIN_LOOP;                          /* s: attitude tick follows one later */
 }
 
+/* PARAM callback (the param task, after a write): the stabilizer hands the copy to the core on its next step.
+ * (Unused only with a stand-in that has no callbacks.) */
+FQA_MAYBE_UNUSED static void params_changed(void) { g_app.param_gen++; }
+
 void controllerOutOfTreeInit(void)
 {
-  memset(&g_app, 0, sizeof(g_app));
-  fqc_params_t *p = &g_app.core.p;
-  params_for_platform(p);
-  fqc_init(&g_app.core, p);
+  memset(&g_app, 0, sizeof(g_app)); /* also the reference fields no setpoint sets: snap, yaw_acc, q3 */
+  params_for_platform(&g_app.user);
+  fqc_init(&g_app.core, &g_app.user);
+  g_app.param_seen = g_app.param_gen; /* the core has g_app.user */
   g_app.fresh = 1;
   g_app.q_ref_world[0] = 1.0f;
 }
 
-bool controllerOutOfTreeTest(void) { return fqc_params_valid(&g_app.core.p) == 1; }
-
-/* state and sensors -> core measurement (the conversions) */
-static void read_measurement(const sensorData_t *sensors, const state_t *state)
-{
-  fqc_measurement_t *m = &g_app.meas;
-  m->pos[0] = state->position.x;
-  m->pos[1] = state->position.y;
-  m->pos[2] = state->position.z;
-  m->vel[0] = state->velocity.x;
-  m->vel[1] = state->velocity.y;
-  m->vel[2] = state->velocity.z;
-  m->q[0] = state->attitudeQuaternion.w; /* scalar last in the firmware, first in the core */
-  m->q[1] = state->attitudeQuaternion.x;
-  m->q[2] = state->attitudeQuaternion.y;
-  m->q[3] = state->attitudeQuaternion.z;
-  m->omega[0] = FQA_DEG2RAD * sensors->gyro.x; /* deg/s -> rad/s */
-  m->omega[1] = FQA_DEG2RAD * sensors->gyro.y;
-  m->omega[2] = FQA_DEG2RAD * sensors->gyro.z;
-}
+bool controllerOutOfTreeTest(void) { return fqc_params_valid(&g_app.user) == 1; }
 
 static uint8_t classify(const setpoint_t *sp)
 {
@@ -141,6 +167,20 @@ static uint8_t classify(const setpoint_t *sp)
   return FQA_OFF;
 }
 
+/* setpoint->mode changed? (7 one-byte enums on the target: two overlapping word loads per side) */
+static int mode_differs(const setpoint_mode_t *a, const setpoint_mode_t *b)
+{
+  if (sizeof(setpoint_mode_t) == 7u) {
+    uint32_t a0, a1, b0, b1;
+    memcpy(&a0, a, 4);
+    memcpy(&a1, (const char *)a + 3, 4);
+    memcpy(&b0, b, 4);
+    memcpy(&b1, (const char *)b + 3, 4);
+    return ((a0 ^ b0) | (a1 ^ b1)) != 0u;
+  }
+  return memcmp(a, b, sizeof(setpoint_mode_t)) != 0;
+}
+
 /* On a mode change: re-start the integrated references from where the vehicle is. */
 static void begin_mode(void)
 {
@@ -149,6 +189,7 @@ static void begin_mode(void)
   }
   g_app.yaw_des = fqc_twist_yaw(g_app.meas.q);
   g_app.mode_tag++;
+  g_app.ref.mode = g_app.mode_tag;
   fqc_reset_integrators(&g_app.core);
 }
 
@@ -189,48 +230,48 @@ FQA_NOINLINE static void position_tick(const setpoint_t *sp)
 {
   fqc_reference_t *r = &g_app.ref;
   const float dt = g_app.core.p.dt_pos;
+  const setpoint_mode_t *md = &sp->mode;
   yaw_reference(sp, dt, &r->yaw, &r->yaw_rate);
-  for (int i = 0; i < 3; i++) {
-    r->vel[i] = axis_of(&sp->velocity, i);
-  }
-  if (sp->velocity_body) {
-    /* body (yaw) frame -> world, by the measured heading */
-    fq_real s;
-    fq_real c;
-    fqc_sincos(fqc_twist_yaw(g_app.meas.q), &s, &c);
-    const float vx = r->vel[0];
-    r->vel[0] = c * vx - s * r->vel[1];
-    r->vel[1] = s * vx + c * r->vel[1];
-  }
-  for (int i = 0; i < 3; i++) {
-    const stab_mode_t md = axis_mode(&sp->mode, i);
-    r->snap[i] = 0.0f; /* the firmware's setpoint has no snap */
-    if (md == modeAbs) {
-      r->pos[i] = axis_of(&sp->position, i);
-      r->acc[i] = axis_of(&sp->acceleration, i);
-      r->jerk[i] = axis_of(&sp->jerk, i);
-      if (isfinite(r->pos[i])) {
-        g_app.carrot[i] = r->pos[i];
+  if (md->x == modeAbs && md->y == modeAbs && md->z == modeAbs && !sp->velocity_body) {
+    /* the high-level commander's full reference */
+    copy3(r->pos, &sp->position.x);
+    copy3(r->vel, &sp->velocity.x);
+    copy3(r->acc, &sp->acceleration.x);
+    copy3(r->jerk, &sp->jerk.x);
+  } else {
+    copy3(r->vel, &sp->velocity.x);
+    if (sp->velocity_body) {
+      /* body (yaw) frame -> world, by the measured heading */
+      fq_real s;
+      fq_real c;
+      fqc_sincos(fqc_twist_yaw(g_app.meas.q), &s, &c);
+      const float vx = r->vel[0];
+      r->vel[0] = c * vx - s * r->vel[1];
+      r->vel[1] = s * vx + c * r->vel[1];
+    }
+    for (int i = 0; i < 3; i++) {
+      const stab_mode_t mi = axis_mode(md, i);
+      if (mi == modeAbs) {
+        r->pos[i] = axis_of(&sp->position, i);
+        r->acc[i] = axis_of(&sp->acceleration, i);
+        r->jerk[i] = axis_of(&sp->jerk, i);
+      } else {
+        /* velocity mode integrates the reference; a disabled axis holds it (the carrot is set where the mode
+         * began, begin_mode, and is only read by such axes) */
+        if (mi != modeVelocity) {
+          r->vel[i] = 0.0f;
+        }
+        const float c = clampf_app(g_app.carrot[i] + r->vel[i] * dt, g_app.meas.pos[i] - FQA_CARROT_MAX,
+                                   g_app.meas.pos[i] + FQA_CARROT_MAX);
+        if (isfinite(c)) {
+          g_app.carrot[i] = c; /* a non-finite velocity or position must not stick */
+        }
+        r->pos[i] = g_app.carrot[i];
+        r->acc[i] = 0.0f;
+        r->jerk[i] = 0.0f;
       }
-    } else {
-      if (md != modeVelocity) {
-        r->vel[i] = 0.0f; /* disabled axis: hold */
-      }
-      const float c = clampf_app(g_app.carrot[i] + r->vel[i] * dt, g_app.meas.pos[i] - FQA_CARROT_MAX,
-                                 g_app.meas.pos[i] + FQA_CARROT_MAX);
-      if (isfinite(c)) {
-        g_app.carrot[i] = c; /* a non-finite velocity or position must not stick */
-      }
-      r->pos[i] = g_app.carrot[i];
-      r->acc[i] = 0.0f;
-      r->jerk[i] = 0.0f;
     }
   }
-  r->yaw_acc = 0.0f;
-  r->q3 = 0.0f;
-  r->q3_dot = 0.0f;
-  r->q3_ddot = 0.0f;
-  r->mode = g_app.mode_tag;
   g_app.status = fqc_position_step(&g_app.core, r, &g_app.meas);
 }
 
@@ -241,7 +282,7 @@ FQA_NOINLINE static void manual_tick(const setpoint_t *sp)
   yaw_reference(sp, g_app.core.p.dt_pos, &yaw, &yaw_rate);
   const float roll = (sp->mode.roll == modeAbs) ? FQA_DEG2RAD * sp->attitude.roll : 0.0f;
   const float pitch = (sp->mode.pitch == modeAbs) ? -FQA_DEG2RAD * sp->attitude.pitch : 0.0f; /* legacy sign */
-  fq_real *q = g_app.q_manual;
+  fq_real q[4];
   fqc_quat_from_rpy(roll, pitch, yaw, q); /* ZYX, as the firmware's rpy2quat */
   const float thrust = sp->thrust / 65535.0f * (4.0f * THRUST_MAX); /* legacy units -> N */
   g_app.status = fqc_set_attitude_reference(&g_app.core, q, thrust, &g_app.meas);
@@ -265,15 +306,24 @@ void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const s
   if (!do_position && !do_attitude) {
     return; /* control untouched */
   }
-  read_measurement(sensors, state);
+  if (g_app.param_gen != g_app.param_seen) {
+    g_app.param_seen = g_app.param_gen;
+    (void)fqc_set_params(&g_app.core, &g_app.user); /* invalid: the steps return FQC_ST_BAD_PARAMS */
+  }
+  fqc_measurement_t *m = &g_app.meas;
+  /* state and sensors -> core measurement (the conversions): the firmware's quaternion is scalar last */
+  m->q[0] = state->attitudeQuaternion.w;
+  copy3(&m->q[1], &state->attitudeQuaternion.x);
 
   if (do_position) {
+    copy3(m->pos, &state->position.x); /* m, world */
+    copy3(m->vel, &state->velocity.x); /* m/s, world */
     if (g_app.reset_request) {
       fqc_reset_integrators(&g_app.core);
       g_app.reset_request = 0;
     }
     const uint8_t kind = classify(setpoint);
-    if (g_app.fresh || kind != g_app.kind || memcmp(&setpoint->mode, &g_app.last_mode, sizeof(setpoint_mode_t))) {
+    if (g_app.fresh || kind != g_app.kind || mode_differs(&setpoint->mode, &g_app.last_mode)) {
       if (kind == FQA_OFF) {
         fqc_reset(&g_app.core);
       }
@@ -297,59 +347,62 @@ void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const s
     motors_off(control);
     return;
   }
-  fqc_attitude_step(&g_app.core, &g_app.meas, &g_app.out);
+  m->omega[0] = FQA_DEG2RAD * sensors->gyro.x; /* deg/s -> rad/s */
+  m->omega[1] = FQA_DEG2RAD * sensors->gyro.y;
+  m->omega[2] = FQA_DEG2RAD * sensors->gyro.z;
+  fqc_attitude_step(&g_app.core, m, &g_app.out);
   control->controlMode = controlModeForceTorque;
-  control->thrustSi = g_app.out.thrust;     /* N */
-  control->torque[0] = g_app.out.torque[0]; /* N m */
-  control->torque[1] = g_app.out.torque[1];
-  control->torque[2] = g_app.out.torque[2];
+  control->thrustSi = (float)g_app.out.thrust;     /* N */
+  control->torque[0] = (float)g_app.out.torque[0]; /* N m */
+  control->torque[1] = (float)g_app.out.torque[1];
+  control->torque[2] = (float)g_app.out.torque[2];
   g_app.status = g_app.out.status;
 }
 
 /* Parameters: the core's, named after the paper's symbols (x, y, z; roll, pitch, yaw for the attitude). */
 PARAM_GROUP_START(ctrlFq)
-PARAM_ADD(PARAM_FLOAT, KpXi_x, &g_app.core.p.kp_xi[0])
-PARAM_ADD(PARAM_FLOAT, KpXi_y, &g_app.core.p.kp_xi[1])
-PARAM_ADD(PARAM_FLOAT, KpXi_z, &g_app.core.p.kp_xi[2])
-PARAM_ADD(PARAM_FLOAT, KdXi_x, &g_app.core.p.kd_xi[0])
-PARAM_ADD(PARAM_FLOAT, KdXi_y, &g_app.core.p.kd_xi[1])
-PARAM_ADD(PARAM_FLOAT, KdXi_z, &g_app.core.p.kd_xi[2])
-PARAM_ADD(PARAM_FLOAT, KiXi_x, &g_app.core.p.ki_xi[0])
-PARAM_ADD(PARAM_FLOAT, KiXi_y, &g_app.core.p.ki_xi[1])
-PARAM_ADD(PARAM_FLOAT, KiXi_z, &g_app.core.p.ki_xi[2])
-PARAM_ADD(PARAM_FLOAT, KpQ_x, &g_app.core.p.kp_q[0])
-PARAM_ADD(PARAM_FLOAT, KpQ_y, &g_app.core.p.kp_q[1])
-PARAM_ADD(PARAM_FLOAT, KpQ_z, &g_app.core.p.kp_q[2])
-PARAM_ADD(PARAM_FLOAT, KdQ_x, &g_app.core.p.kd_q[0])
-PARAM_ADD(PARAM_FLOAT, KdQ_y, &g_app.core.p.kd_q[1])
-PARAM_ADD(PARAM_FLOAT, KdQ_z, &g_app.core.p.kd_q[2])
-PARAM_ADD(PARAM_FLOAT, KiQ_x, &g_app.core.p.ki_q[0])
-PARAM_ADD(PARAM_FLOAT, KiQ_y, &g_app.core.p.ki_q[1])
-PARAM_ADD(PARAM_FLOAT, KiQ_z, &g_app.core.p.ki_q[2])
-PARAM_ADD(PARAM_FLOAT, mass, &g_app.core.p.mass)
-PARAM_ADD(PARAM_FLOAT, J_x, &g_app.core.p.J[0])
-PARAM_ADD(PARAM_FLOAT, J_y, &g_app.core.p.J[1])
-PARAM_ADD(PARAM_FLOAT, J_z, &g_app.core.p.J[2])
-PARAM_ADD(PARAM_FLOAT, dragK, &g_app.core.p.k_drag)
-PARAM_ADD(PARAM_FLOAT, thrustMax, &g_app.core.p.thrust_max)
-PARAM_ADD(PARAM_FLOAT, accZMin, &g_app.core.p.acc_z_min)
-PARAM_ADD(PARAM_FLOAT, tiltMax, &g_app.core.p.tilt_max)
-PARAM_ADD(PARAM_FLOAT, tauMax_x, &g_app.core.p.torque_max[0])
-PARAM_ADD(PARAM_FLOAT, tauMax_y, &g_app.core.p.torque_max[1])
-PARAM_ADD(PARAM_FLOAT, tauMax_z, &g_app.core.p.torque_max[2])
-PARAM_ADD(PARAM_FLOAT, iXiMax_x, &g_app.core.p.int_xi_max[0])
-PARAM_ADD(PARAM_FLOAT, iXiMax_y, &g_app.core.p.int_xi_max[1])
-PARAM_ADD(PARAM_FLOAT, iXiMax_z, &g_app.core.p.int_xi_max[2])
-PARAM_ADD(PARAM_FLOAT, iXiBand, &g_app.core.p.int_xi_band)
-PARAM_ADD(PARAM_FLOAT, iQMax_x, &g_app.core.p.int_q_max[0])
-PARAM_ADD(PARAM_FLOAT, iQMax_y, &g_app.core.p.int_q_max[1])
-PARAM_ADD(PARAM_FLOAT, iQMax_z, &g_app.core.p.int_q_max[2])
-PARAM_ADD(PARAM_FLOAT, posErrMax, &g_app.core.p.pos_err_max)
-PARAM_ADD(PARAM_FLOAT, velErrMax, &g_app.core.p.vel_err_max)
-PARAM_ADD(PARAM_FLOAT, chartBand, &g_app.core.p.chart_band)
-PARAM_ADD(PARAM_UINT8, rateSrc, &g_app.core.p.rate_source)
-PARAM_ADD(PARAM_UINT8, q3Src, &g_app.core.p.q3_source)
-PARAM_ADD(PARAM_UINT8, extrap, &g_app.core.p.extrapolate)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KpXi_x, &g_app.user.kp_xi[0], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KpXi_y, &g_app.user.kp_xi[1], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KpXi_z, &g_app.user.kp_xi[2], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KdXi_x, &g_app.user.kd_xi[0], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KdXi_y, &g_app.user.kd_xi[1], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KdXi_z, &g_app.user.kd_xi[2], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KiXi_x, &g_app.user.ki_xi[0], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KiXi_y, &g_app.user.ki_xi[1], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KiXi_z, &g_app.user.ki_xi[2], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KpQ_x, &g_app.user.kp_q[0], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KpQ_y, &g_app.user.kp_q[1], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KpQ_z, &g_app.user.kp_q[2], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KdQ_x, &g_app.user.kd_q[0], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KdQ_y, &g_app.user.kd_q[1], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KdQ_z, &g_app.user.kd_q[2], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KiQ_x, &g_app.user.ki_q[0], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KiQ_y, &g_app.user.ki_q[1], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, KiQ_z, &g_app.user.ki_q[2], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, mass, &g_app.user.mass, params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, J_x, &g_app.user.J[0], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, J_y, &g_app.user.J[1], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, J_z, &g_app.user.J[2], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, dragK, &g_app.user.k_drag, params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, thrustMax, &g_app.user.thrust_max, params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, accZMin, &g_app.user.acc_z_min, params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, tiltMax, &g_app.user.tilt_max, params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, tauMax_x, &g_app.user.torque_max[0], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, tauMax_y, &g_app.user.torque_max[1], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, tauMax_z, &g_app.user.torque_max[2], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, iXiMax_x, &g_app.user.int_xi_max[0], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, iXiMax_y, &g_app.user.int_xi_max[1], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, iXiMax_z, &g_app.user.int_xi_max[2], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, iXiBand, &g_app.user.int_xi_band, params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, iQMax_x, &g_app.user.int_q_max[0], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, iQMax_y, &g_app.user.int_q_max[1], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, iQMax_z, &g_app.user.int_q_max[2], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, posErrMax, &g_app.user.pos_err_max, params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, velErrMax, &g_app.user.vel_err_max, params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, chartBand, &g_app.user.chart_band, params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_UINT8, rateSrc, &g_app.user.rate_source, params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_UINT8, q3Src, &g_app.user.q3_source, params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_UINT8, extrap, &g_app.user.extrapolate, params_changed)
 PARAM_ADD(PARAM_UINT8, reset, &g_app.reset_request)
 PARAM_GROUP_STOP(ctrlFq)
 
