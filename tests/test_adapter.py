@@ -416,8 +416,8 @@ def test_parameters_reach_the_core(app):
 
 
 def test_parameter_writes_are_validated_before_the_core_uses_them(app):
-    """Every core parameter has a callback; an invalid write stops the motors (FQC_ST_BAD_PARAMS) on the next
-    tick, a valid one flies again: the core never runs on an unvalidated value."""
+    """Every core parameter has a callback; an invalid write stops the motors (FQC_ST_BAD_PARAMS) from the next
+    position tick on, a valid one flies again: the core never runs on an unvalidated value."""
     sim = Sim(app)
     names = [k for k in app.params if k != "__group__"]
     assert set(names) - set(app.callbacks) == {"reset"}
@@ -425,6 +425,7 @@ def test_parameter_writes_are_validated_before_the_core_uses_them(app):
     sim.step(30)
     tau_max = app.param("tauMax_x")
     app.set_param("tauMax_x", -1.0)
+    sim.step(10)
     sim.run_to(0, 2)
     sim.step()
     assert app.log("status") & 256

@@ -694,3 +694,72 @@ def test_no_reference_yet(precision):
     c = Core(precision)
     assert c.att_step() == c.lib.FQC_ST_NO_REFERENCE
     assert c.out.thrust == 0 and np.all(c.torque() == 0)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the quick checks and the parameters validated once
+
+LIMITS = {"pos": "pos_err_max", "vel": "vel_err_max", "acc": "acc_ref_max", "jerk": "jerk_ref_max",
+          "snap": "snap_ref_max", "omega": "omega_max"}
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_quick_checks_change_no_result(precision):
+    """The steps' one-test input checks (finite and inside every clamp) give exactly what the element-wise checks
+    and clamps give: a second controller with the quick tests switched off (every step takes the exact path) flies
+    the same random sequence, with values near and beyond their limits and some NaN, bit for bit."""
+    rng = np.random.default_rng(7)
+    a, b = Core(precision), Core(precision)
+    b.s.d.fast_max = -1.0       # derived constants: the one-test check of the position step never passes
+    b.s.d.omega_max_sq = -1.0   # nor that of the attitude step
+    p = a.p
+    quick = 0
+    for k in range(400):
+        scale = rng.choice([0.3, 0.9, 1.5])   # of each limit
+        ref = {f: rng.uniform(-1, 1, 3) * scale * getattr(p, LIMITS[f]) / math.sqrt(3) for f in
+               ("acc", "jerk", "snap")}
+        ref["vel"] = rng.uniform(-1, 1, 3) * scale * p.vel_ref_max / math.sqrt(3)
+        e = rng.uniform(-1, 1, 3) * scale * p.pos_err_max / math.sqrt(3)
+        ed = rng.uniform(-1, 1, 3) * scale * p.vel_err_max / math.sqrt(3)
+        yaw_rate = rng.uniform(-1, 1) * scale * p.omega_max
+        omega = rng.uniform(-1, 1, 3) * scale * p.omega_max / math.sqrt(3)
+        q = axis_angle_quat(rng.normal(size=3), rng.uniform(0, 3))
+        pos = np.array([0.0, 0.0, 1.0]) + rng.uniform(-0.1, 0.1, 3)
+        nan = rng.uniform() < 0.03
+        for c in (a, b):
+            c.set_ref(pos=pos + e, vel=ref["vel"], acc=ref["acc"], jerk=ref["jerk"], snap=ref["snap"],
+                      yaw=rng.uniform(-3, 3) if c is a else a.ref.yaw, yaw_rate=yaw_rate, mode=1)
+            c.set_meas(pos=pos, vel=ref["vel"] - ed, q=q, omega=omega)
+            if nan:
+                c.ref.jerk[1] = math.nan
+        assert a.pos_step() == b.pos_step(), k
+        for f in ("q_ref", "qv_ref_dot", "qv_ref_ddot", "int_xi", "acc_cmd", "pos_err", "vel_err"):
+            n = 4 if f == "q_ref" else 3
+            assert list(a.vec(f, n)) == list(b.vec(f, n)), (k, f)
+        assert a.s.thrust == b.s.thrust and a.s.chart_yaw == b.s.chart_yaw
+        assert a.att_step() == b.att_step(), k
+        assert list(a.torque()) == list(b.torque()) and a.out.thrust == b.out.thrust, k
+        assert list(a.vec("int_q")) == list(b.vec("int_q")), k
+        quick += scale < 0.5 and not nan
+    assert 50 < quick < 350, "the mix has steps well inside every limit (the quick path) and steps near or beyond"
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_set_params_keeps_the_state_and_renews_the_derived_constants(precision):
+    """fqc_set_params: a new valid set takes effect at once (here a smaller tilt limit in the guard) and keeps the
+    integrators and the reference; an invalid set stops the steps until a valid one comes back."""
+    c = flying(precision)
+    before = c.snapshot()
+    c.s.p.tilt_max = 0.1
+    assert c.lib.fqc_set_params(c.s, c.ffi.addressof(c.s.p)) == 0
+    assert c.snapshot() == before
+    c.set_ref(pos=(1.0, 0, 1), mode=3)
+    assert c.pos_step() & c.lib.FQC_ST_ACC_LIMITED
+    a = c.vec("acc_cmd") + [0, 0, G]
+    assert math.atan2(math.hypot(a[0], a[1]), a[2]) <= 0.1 + 1e-5
+    c.s.p.mass = -1.0
+    assert c.lib.fqc_set_params(c.s, c.ffi.addressof(c.s.p)) == c.lib.FQC_ST_BAD_PARAMS
+    assert c.pos_step() == c.lib.FQC_ST_BAD_PARAMS
+    c.s.p.mass = 0.029
+    assert c.lib.fqc_set_params(c.s, c.ffi.addressof(c.s.p)) == 0
+    assert c.pos_step() & c.lib.FQC_ST_BAD_PARAMS == 0 and c.att_step() & c.lib.FQC_ST_BAD_PARAMS == 0

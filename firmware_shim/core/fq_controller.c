@@ -994,6 +994,27 @@ FQC_NOINLINE static uint32_t numerical_rates(fqc_state_t *s)
   return 0;
 }
 
+/* fq_flat_map_full flagged: its fallback zeroed q_r, T and the rates. Are q_r and T themselves usable? The same
+ * call without rates gives the flags of the flat map (16)-(17) alone. Returns BAD_INPUT when they are not (the
+ * caller keeps the last reference), else DOMAIN when the rates were what failed (no feed-forward), or 0. */
+FQC_NOINLINE static uint32_t flat_map_alone(fqc_state_t *s)
+{
+  const fqc_params_t *p = &s->p;
+  fqc_work_t *w = &s->w;
+  for (int i = 0; i < 3; i++) {
+    w->ac_dot[i] = FQ_C(0.0);
+    w->ac_ddot[i] = FQ_C(0.0);
+  }
+  const int ff = fq_flat_map_full(w->ac, w->ac_dot, w->ac_ddot, w->q3, FQ_C(0.0), FQ_C(0.0), p->mass, p->g, w->q,
+                                  &w->thrust, s->qv_ref_dot, s->qv_ref_ddot);
+  s->flags_flat = (int16_t)ff;
+  if (ff != 0) {
+    return FQC_ST_BAD_INPUT;
+  }
+  zero_rates(s);
+  return (p->rate_source != FQC_RATES_NUMERICAL && !s->limited) ? FQC_ST_DOMAIN : 0u;
+}
+
 uint32_t fqc_position_step(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
 {
   if (!s->d.params_ok) {
@@ -1009,27 +1030,16 @@ uint32_t fqc_position_step(fqc_state_t *s, const fqc_reference_t *ref, const fqc
   /* (16)-(17) and their time derivatives: q_r, T, qv_r_dot, qv_r_ddot in one call */
   const fqc_params_t *p = &s->p;
   fqc_work_t *w = &s->w;
-  int ff = fq_flat_map_full(w->ac, w->ac_dot, w->ac_ddot, w->q3, w->q3_dot, w->q3_ddot, p->mass, p->g, w->q,
-                            &w->thrust, s->qv_ref_dot, s->qv_ref_ddot);
+  const int ff = fq_flat_map_full(w->ac, w->ac_dot, w->ac_ddot, w->q3, w->q3_dot, w->q3_ddot, p->mass, p->g,
+                                  w->q, &w->thrust, s->qv_ref_dot, s->qv_ref_ddot);
   s->flags_rates = (int16_t)ff;
   s->flags_flat = (int16_t)ff;
   if (ff != 0) {
-    /* its fallback: q_r, T and the rates zeroed. Are q_r and T themselves usable? The same call without rates
-     * gives the flags of the flat map alone. */
-    for (int i = 0; i < 3; i++) {
-      w->ac_dot[i] = FQ_C(0.0);
-      w->ac_ddot[i] = FQ_C(0.0);
-    }
-    ff = fq_flat_map_full(w->ac, w->ac_dot, w->ac_ddot, w->q3, FQ_C(0.0), FQ_C(0.0), p->mass, p->g, w->q,
-                          &w->thrust, s->qv_ref_dot, s->qv_ref_ddot);
-    s->flags_flat = (int16_t)ff;
-    if (ff != 0) {
+    const uint32_t fs = flat_map_alone(s);
+    if (fs & FQC_ST_BAD_INPUT) {
       return hold_reference(s, st | FQC_ST_DOMAIN); /* unreachable after the guard */
     }
-    zero_rates(s);
-    if (p->rate_source != FQC_RATES_NUMERICAL && !s->limited) {
-      st |= FQC_ST_DOMAIN; /* the rates were flagged: no feed-forward */
-    }
+    st |= fs;
   }
   for (int i = 0; i < 4; i++) {
     s->q_ref[i] = w->q[i];

@@ -35,8 +35,8 @@
  *   Any change of setpoint->mode resets the integrators (through the core's mode tag).
  *
  * Parameters: the PARAM variables are a copy of the core's (g_app.user); every one has a callback (run by the
- * firmware's param task after a write) that bumps a counter, and the next tick that runs a step hands the copy
- * to fqc_set_params(), which validates it once and derives the step constants. So the core never runs on a
+ * firmware's param task after a write) that bumps a counter, and the next position tick hands the copy to
+ * fqc_set_params(), which validates it once and derives the step constants. So the core never runs on a
  * value that has not been validated, and no step validates anything. An invalid set: FQC_ST_BAD_PARAMS, zero
  * thrust and torque, until a valid one is written.
  *
@@ -138,7 +138,8 @@ static void params_for_platform(fqc_params_t *p)
   p->att_phase = 1.0f / (float)RATE_MAIN_LOOP;                          /* s: attitude tick follows one later */
 }
 
-/* PARAM callback (the param task, after a write): the stabilizer hands the copy to the core on its next step.
+/* PARAM callback (the param task, after a write): the stabilizer hands the copy to the core on its next position
+ * tick.
  * (Unused only with a stand-in that has no callbacks.) */
 FQA_MAYBE_UNUSED static void params_changed(void) { g_app.param_gen++; }
 
@@ -297,18 +298,18 @@ static void motors_off(control_t *control)
   control->torque[2] = 0.0f;
 }
 
+/* With the firmware's rates the attitude ticks (even) and the shifted position ticks (1 mod 10, odd) never meet:
+ * an attitude tick needs no position test. */
+#define FQA_RATES_DISJOINT (RATE_MAIN_LOOP / ATTITUDE_RATE == 2 && (RATE_MAIN_LOOP / POSITION_RATE) % 2 == 0)
+
 void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const sensorData_t *sensors,
                          const state_t *state, const stabilizerStep_t stabilizerStep)
 {
-  const stabilizerStep_t shifted = stabilizerStep - 1u; /* RATE_DO_EXECUTE does not parenthesise its TICK */
-  const bool do_position = RATE_DO_EXECUTE(POSITION_RATE, shifted);
   const bool do_attitude = RATE_DO_EXECUTE(ATTITUDE_RATE, stabilizerStep);
+  const stabilizerStep_t shifted = stabilizerStep - 1u; /* RATE_DO_EXECUTE does not parenthesise its TICK */
+  const bool do_position = (FQA_RATES_DISJOINT && do_attitude) ? false : RATE_DO_EXECUTE(POSITION_RATE, shifted);
   if (!do_position && !do_attitude) {
     return; /* control untouched */
-  }
-  if (g_app.param_gen != g_app.param_seen) {
-    g_app.param_seen = g_app.param_gen;
-    (void)fqc_set_params(&g_app.core, &g_app.user); /* invalid: the steps return FQC_ST_BAD_PARAMS */
   }
   fqc_measurement_t *m = &g_app.meas;
   /* state and sensors -> core measurement (the conversions): the firmware's quaternion is scalar last */
@@ -316,6 +317,12 @@ void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const s
   copy3(&m->q[1], &state->attitudeQuaternion.x);
 
   if (do_position) {
+    if (g_app.param_gen != g_app.param_seen) {
+      /* a PARAM write since the last position tick: validated once here (the attitude ticks in between ran on
+       * the previous, valid set) */
+      g_app.param_seen = g_app.param_gen;
+      (void)fqc_set_params(&g_app.core, &g_app.user); /* invalid: the steps return FQC_ST_BAD_PARAMS */
+    }
     copy3(m->pos, &state->position.x); /* m, world */
     copy3(m->vel, &state->velocity.x); /* m/s, world */
     if (g_app.reset_request) {
