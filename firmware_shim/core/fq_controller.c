@@ -112,34 +112,34 @@ static int fin_n(const fq_real *x, int n)
   return ok;
 }
 
-/* n consecutive fq_real members of a struct, from base (read through memcpy: no pointer past a member array). */
+/* 1 when the n consecutive fq_real members of a struct, from base, are all finite (read through memcpy: no pointer
+ * past a member array). x * 0 is +-0 for every finite x and NaN for NaN and Inf, so the sum is exact. */
 static int fin_block(const void *base, int n)
 {
   const unsigned char *b = (const unsigned char *)base;
-  int ok = 1;
+  fq_real z = FQ_C(0.0);
   for (int i = 0; i < n; i++) {
     fq_real x;
     memcpy(&x, b + (size_t)i * sizeof(fq_real), sizeof(x));
-    ok &= fin(x);
+    z += x * FQ_C(0.0);
   }
-  return ok;
+  return (z == FQ_C(0.0)) ? 1 : 0;
+}
+
+/* Clamp a finite value to +-lim (lim >= 0) in place; 1 when it changed. */
+static int clamp1(fq_real *v, fq_real lim)
+{
+  const fq_real x = *v;
+  if (FQ_FABS(x) <= lim) {
+    return 0;
+  }
+  *v = (x > FQ_C(0.0)) ? lim : -lim;
+  return 1;
 }
 
 static fq_real clampf_(fq_real x, fq_real lo, fq_real hi)
 {
   return x < lo ? lo : (x > hi ? hi : x);
-}
-
-/* Clamp each component to +-lim; returns 1 when one was changed. */
-static int clamp_vec(const fq_real *in, fq_real *out, fq_real lim, int n)
-{
-  int c = 0;
-  for (int i = 0; i < n; i++) {
-    const fq_real v = clampf_(in[i], -lim, lim);
-    c |= (v != in[i]) ? 1 : 0;
-    out[i] = v;
-  }
-  return c;
 }
 
 static FQC_INLINE fq_real sq3(const fq_real *v) { return v[0] * v[0] + v[1] * v[1] + v[2] * v[2]; }
@@ -739,19 +739,22 @@ FQC_NOINLINE static uint32_t inputs_slow(fqc_state_t *s, const fqc_reference_t *
   if (!fin_block(ref, 21) || !fin_block(m, 6)) { /* every reference field, measured pos and vel */
     return FQC_ST_BAD_INPUT;
   }
+  int clamped = 0;
   for (int i = 0; i < 3; i++) {
     s->pos_err[i] = ref->pos[i] - m->pos[i]; /* eps = xi_r - xi */
     s->vel_err[i] = ref->vel[i] - m->vel[i];
+    w->a_r[i] = ref->acc[i];
+    w->j_r[i] = ref->jerk[i];
+    w->s_r[i] = ref->snap[i];
+    w->v_r[i] = ref->vel[i];
+    clamped |= clamp1(&s->pos_err[i], p->pos_err_max) | clamp1(&s->vel_err[i], p->vel_err_max) |
+               clamp1(&w->a_r[i], p->acc_ref_max) | clamp1(&w->j_r[i], p->jerk_ref_max) |
+               clamp1(&w->s_r[i], p->snap_ref_max) | clamp1(&w->v_r[i], p->vel_ref_max);
   }
-  int clamped = clamp_vec(s->pos_err, s->pos_err, p->pos_err_max, 3);
-  clamped |= clamp_vec(s->vel_err, s->vel_err, p->vel_err_max, 3);
-  clamped |= clamp_vec(ref->acc, w->a_r, p->acc_ref_max, 3);
-  clamped |= clamp_vec(ref->jerk, w->j_r, p->jerk_ref_max, 3);
-  clamped |= clamp_vec(ref->snap, w->s_r, p->snap_ref_max, 3);
-  clamped |= clamp_vec(ref->vel, w->v_r, p->vel_ref_max, 3);
   if (p->q3_source == FQC_Q3_FROM_YAW) {
-    clamped |= clamp_vec(&ref->yaw_rate, &w->q3_dot, p->omega_max, 1);
-    clamped |= clamp_vec(&ref->yaw_acc, &w->q3_ddot, p->yaw_acc_max, 1);
+    w->q3_dot = ref->yaw_rate;
+    w->q3_ddot = ref->yaw_acc;
+    clamped |= clamp1(&w->q3_dot, p->omega_max) | clamp1(&w->q3_ddot, p->yaw_acc_max);
   }
   return clamped ? FQC_ST_CLAMPED_INPUT : 0;
 }
@@ -868,7 +871,10 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
   }
   drag_rates(p->k_drag, v_r, a_r, j_r, ad, add);
   if (!(d->k_j * sq3(ad) + d->k_s * sq3(add) <= d->fast_max)) {
-    const int c = clamp_vec(ad, ad, p->jerk_ref_max, 3) | clamp_vec(add, add, p->snap_ref_max, 3);
+    int c = 0;
+    for (int i = 0; i < 3; i++) {
+      c |= clamp1(&ad[i], p->jerk_ref_max) | clamp1(&add[i], p->snap_ref_max);
+    }
     if (c) {
       st |= FQC_ST_CLAMPED_INPUT;
     }
@@ -1139,11 +1145,15 @@ static void zero_out(fqc_output_t *out, fq_real thrust, uint32_t st)
  * rate clamped into s->w.omega. */
 FQC_NOINLINE static uint32_t attitude_inputs_slow(fqc_state_t *s, const fqc_measurement_t *m)
 {
-  fq_real qn[4];
-  if (!quat_normalise(m->q, qn) || !fin_n(m->omega, 3)) {
+  if (!quat_ok(m->q) || !fin_n(m->omega, 3)) {
     return FQC_ST_BAD_INPUT;
   }
-  return clamp_vec(m->omega, s->w.omega, s->p.omega_max, 3) ? FQC_ST_CLAMPED_INPUT : 0;
+  int c = 0;
+  for (int i = 0; i < 3; i++) {
+    s->w.omega[i] = m->omega[i];
+    c |= clamp1(&s->w.omega[i], s->p.omega_max);
+  }
+  return c ? FQC_ST_CLAMPED_INPUT : 0;
 }
 
 uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_output_t *out)

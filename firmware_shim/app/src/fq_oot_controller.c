@@ -64,9 +64,11 @@
 
 #if defined(__GNUC__)
 #define FQA_NOINLINE __attribute__((noinline))
+#define FQA_TICK __attribute__((noinline, noclone)) /* same arguments as controllerOutOfTree: called by a jump */
 #define FQA_MAYBE_UNUSED __attribute__((unused))
 #else
 #define FQA_NOINLINE
+#define FQA_TICK
 #define FQA_MAYBE_UNUSED
 #endif
 
@@ -298,62 +300,66 @@ static void motors_off(control_t *control)
   control->torque[2] = 0.0f;
 }
 
-/* With the firmware's rates the attitude ticks (even) and the shifted position ticks (1 mod 10, odd) never meet:
- * an attitude tick needs no position test. */
-#define FQA_RATES_DISJOINT (RATE_MAIN_LOOP / ATTITUDE_RATE == 2 && (RATE_MAIN_LOOP / POSITION_RATE) % 2 == 0)
-
-void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const sensorData_t *sensors,
-                         const state_t *state, const stabilizerStep_t stabilizerStep)
+/* state -> core measurement, the part both steps read: the firmware's quaternion is scalar last */
+static inline __attribute__((always_inline)) void read_attitude(const state_t *state)
 {
-  const bool do_attitude = RATE_DO_EXECUTE(ATTITUDE_RATE, stabilizerStep);
-  const stabilizerStep_t shifted = stabilizerStep - 1u; /* RATE_DO_EXECUTE does not parenthesise its TICK */
-  const bool do_position = (FQA_RATES_DISJOINT && do_attitude) ? false : RATE_DO_EXECUTE(POSITION_RATE, shifted);
-  if (!do_position && !do_attitude) {
-    return; /* control untouched */
-  }
+  g_app.meas.q[0] = state->attitudeQuaternion.w;
+  copy3(&g_app.meas.q[1], &state->attitudeQuaternion.x);
+}
+
+/* The two kinds of tick take controllerOutOfTree's arguments unchanged (its calls are then plain jumps). */
+
+/* A POSITION_RATE tick: parameters, setpoint mode, the position step (or the manual reference); no control. */
+FQA_TICK static void position_rate_tick(control_t *control, const setpoint_t *setpoint, const sensorData_t *sensors,
+                                        const state_t *state)
+{
+  (void)control;
+  (void)sensors;
   fqc_measurement_t *m = &g_app.meas;
-  /* state and sensors -> core measurement (the conversions): the firmware's quaternion is scalar last */
-  m->q[0] = state->attitudeQuaternion.w;
-  copy3(&m->q[1], &state->attitudeQuaternion.x);
-
-  if (do_position) {
-    if (g_app.param_gen != g_app.param_seen) {
-      /* a PARAM write since the last position tick: validated once here (the attitude ticks in between ran on
-       * the previous, valid set) */
-      g_app.param_seen = g_app.param_gen;
-      (void)fqc_set_params(&g_app.core, &g_app.user); /* invalid: the steps return FQC_ST_BAD_PARAMS */
-    }
-    copy3(m->pos, &state->position.x); /* m, world */
-    copy3(m->vel, &state->velocity.x); /* m/s, world */
-    if (g_app.reset_request) {
-      fqc_reset_integrators(&g_app.core);
-      g_app.reset_request = 0;
-    }
-    const uint8_t kind = classify(setpoint);
-    if (g_app.fresh || kind != g_app.kind || mode_differs(&setpoint->mode, &g_app.last_mode)) {
-      if (kind == FQA_OFF) {
-        fqc_reset(&g_app.core);
-      }
-      begin_mode();
-      g_app.last_mode = setpoint->mode;
-      g_app.kind = kind;
-      g_app.fresh = 0;
-    }
-    if (kind == FQA_POSITION) {
-      position_tick(setpoint);
-    } else if (kind == FQA_MANUAL) {
-      manual_tick(setpoint);
-    } else {
-      g_app.status = 0;
-    }
-    fqc_reference_world(&g_app.core, g_app.q_ref_world);
-    return; /* the position step does not write control */
+  if (g_app.param_gen != g_app.param_seen) {
+    /* a PARAM write since the last position tick: validated once here (the attitude ticks in between ran on the
+     * previous, valid set) */
+    g_app.param_seen = g_app.param_gen;
+    (void)fqc_set_params(&g_app.core, &g_app.user); /* invalid: the steps return FQC_ST_BAD_PARAMS */
   }
+  read_attitude(state);
+  copy3(m->pos, &state->position.x); /* m, world */
+  copy3(m->vel, &state->velocity.x); /* m/s, world */
+  if (g_app.reset_request) {
+    fqc_reset_integrators(&g_app.core);
+    g_app.reset_request = 0;
+  }
+  const uint8_t kind = classify(setpoint);
+  if (g_app.fresh || kind != g_app.kind || mode_differs(&setpoint->mode, &g_app.last_mode)) {
+    if (kind == FQA_OFF) {
+      fqc_reset(&g_app.core);
+    }
+    begin_mode();
+    g_app.last_mode = setpoint->mode;
+    g_app.kind = kind;
+    g_app.fresh = 0;
+  }
+  if (kind == FQA_POSITION) {
+    position_tick(setpoint);
+  } else if (kind == FQA_MANUAL) {
+    manual_tick(setpoint);
+  } else {
+    g_app.status = 0;
+  }
+  fqc_reference_world(&g_app.core, g_app.q_ref_world);
+}
 
+/* An ATTITUDE_RATE tick: the attitude step and the control output. */
+FQA_TICK static void attitude_rate_tick(control_t *control, const setpoint_t *setpoint, const sensorData_t *sensors,
+                                        const state_t *state)
+{
+  (void)setpoint;
   if (g_app.kind == FQA_OFF || g_app.fresh) {
     motors_off(control);
     return;
   }
+  fqc_measurement_t *m = &g_app.meas;
+  read_attitude(state);
   m->omega[0] = FQA_DEG2RAD * sensors->gyro.x; /* deg/s -> rad/s */
   m->omega[1] = FQA_DEG2RAD * sensors->gyro.y;
   m->omega[2] = FQA_DEG2RAD * sensors->gyro.z;
@@ -364,6 +370,27 @@ void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const s
   control->torque[1] = (float)g_app.out.torque[1];
   control->torque[2] = (float)g_app.out.torque[2];
   g_app.status = g_app.out.status;
+}
+
+/* With the firmware's rates the attitude ticks (even) and the shifted position ticks (1 mod 10, odd) never meet:
+ * an attitude tick needs no position test. Otherwise a tick with both runs the position step only. */
+#define FQA_RATES_DISJOINT (RATE_MAIN_LOOP / ATTITUDE_RATE == 2 && (RATE_MAIN_LOOP / POSITION_RATE) % 2 == 0)
+
+void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const sensorData_t *sensors,
+                         const state_t *state, const stabilizerStep_t stabilizerStep)
+{
+  const bool do_attitude = RATE_DO_EXECUTE(ATTITUDE_RATE, stabilizerStep);
+  if (FQA_RATES_DISJOINT && do_attitude) {
+    attitude_rate_tick(control, setpoint, sensors, state);
+    return;
+  }
+  const stabilizerStep_t shifted = stabilizerStep - 1u; /* RATE_DO_EXECUTE does not parenthesise its TICK */
+  if (RATE_DO_EXECUTE(POSITION_RATE, shifted)) {
+    position_rate_tick(control, setpoint, sensors, state); /* the position step does not write control */
+  } else if (do_attitude) {
+    attitude_rate_tick(control, setpoint, sensors, state);
+  }
+  /* else: control untouched */
 }
 
 /* Parameters: the core's, named after the paper's symbols (x, y, z; roll, pitch, yaw for the attitude). */
