@@ -61,12 +61,14 @@
  *     profile; the paper profile holds it, as the paper runs both laws at one rate).
  *  9. Cost (the steps run at 100 and 500 Hz on a Cortex-M4F): the parameters are validated once and the
  *     constants the steps need are derived then (fqc_derived_t: tan(tilt_max), thrust_max / m, 1/limit^2 of the
- *     clamps, ...). Each step first runs one test that proves all its inputs finite and inside their clamps
- *     (a weighted sum of squares: NaN and Inf fail every comparison); only when that test fails does the exact
- *     per-element check and clamp run, with the same result as always running it. Likewise the guard, the
- *     chart and the torque limit test first whether they act. q_r and its rates come from one call,
- *     fq_flat_map_full. No libm call on the flying path: sin/cos are fqc_sincos, the heading test uses the
- *     twist quaternion (no atan2), atan2 (rare paths: re-centring, manual mode) is fqc_atan2.
+ *     clamps, ...). Each step first runs one test that proves all its inputs finite and inside their clamps: the
+ *     sum of (value / limit)^2 over the clamped inputs plus 0 * each unclamped one is <= 0.99 (NaN and Inf fail
+ *     every comparison). Only when it fails (a bad value, or values close to their limits) does the exact
+ *     per-element check and clamp run, with the result it always gives (tests/test_core.py flies both paths side
+ *     by side). Likewise the guard and the torque and integrator limits first test whether they act, and the
+ *     chart test compares twist quaternions (no angle). q_r and its rates come from one call, fq_flat_map_full.
+ *     No libm call on the flying path: the half-angle sin/cos of the heading is a polynomial (sincos_half),
+ *     other angles use fqc_sincos, and atan2 (re-centring, manual mode, the adapter's heading hold) fqc_atan2.
  */
 #include "fq_controller.h"
 
