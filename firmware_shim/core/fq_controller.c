@@ -761,6 +761,16 @@ FQC_NOINLINE static uint32_t inputs_slow(fqc_state_t *s, const fqc_reference_t *
   return clamped ? FQC_ST_CLAMPED_INPUT : 0;
 }
 
+/* The exact clamp of the command's derivatives to jerk_ref_max, snap_ref_max: CLAMPED_INPUT or 0. */
+FQC_NOINLINE static uint32_t clamp_rates(fqc_state_t *s)
+{
+  int c = 0;
+  for (int i = 0; i < 3; i++) {
+    c |= clamp1(&s->w.acc_dot[i], s->p.jerk_ref_max) | clamp1(&s->w.acc_ddot[i], s->p.snap_ref_max);
+  }
+  return c ? FQC_ST_CLAMPED_INPUT : 0u;
+}
+
 /* Input check, errors, (20) with the drag feed-forward, the ground rule, the domain guard, the derivatives of
  * the command and the integrator of (20). Returns the status bits (BAD_INPUT: nothing changed but the mode). */
 FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
@@ -873,13 +883,7 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
   }
   drag_rates(p->k_drag, v_r, a_r, j_r, ad, add);
   if (!(d->k_j * sq3(ad) + d->k_s * sq3(add) <= d->fast_max)) {
-    int c = 0;
-    for (int i = 0; i < 3; i++) {
-      c |= clamp1(&ad[i], p->jerk_ref_max) | clamp1(&add[i], p->snap_ref_max);
-    }
-    if (c) {
-      st |= FQC_ST_CLAMPED_INPUT;
-    }
+    st |= clamp_rates(s);
   }
 
   /* integrator of (20): anti-windup (not while the guard acts), band, clamp, ground reset */
@@ -939,7 +943,7 @@ FQC_NOINLINE static uint32_t stage_chart_q3(fqc_state_t *s, const fqc_reference_
       if (rc) {
         st |= rc;
         psi = wrap_pi(yaw_ref - s->chart_yaw);
-        sincos_half(FQ_C(0.5) * psi, &sh, &ch);
+        fqc_sincos(FQ_C(0.5) * psi, &sh, &ch); /* (out of line: a rare path) */
       }
     }
   } else if (s->chart_yaw != FQ_C(0.0)) {
