@@ -2,7 +2,7 @@
 1 kHz tick exactly as the stabilizer calls it, so its real schedule and all its glue (conversions between the
 firmware's structs and the core, tick gating, setpoint modes, the core's steps) are counted.
 
-The app is built bare-metal against stand-in headers (bench/target/fwstub/: the names and units of the
+The app is built bare-metal against stand-in headers (tests/firmware_standin/: the names and units of the
 firmware's types, not the firmware's headers). The flight is the core bench's trajectory (bench/controller.py)
 as the high-level commander would send it: position, velocity, acceleration, jerk and yaw in modeAbs; the state
 estimate and the gyro (deg/s) from the measurement. 20 ticks run unmeasured first (init, the first position
@@ -17,7 +17,7 @@ from bench.cases import Case
 
 ROOT = Path(__file__).resolve().parent.parent
 APP = ROOT / "firmware_shim" / "app" / "src"
-FWSTUB = Path(__file__).resolve().parent / "target" / "fwstub"
+FWSTUB = ROOT / "tests" / "firmware_standin"  # the one stand-in of the firmware headers, shared with the tests
 WARMUP_TICKS = 20
 APP_CFLAGS = ["-DCRAZYFLIE_FW"]
 ENTRY_POINTS = ["controllerOutOfTreeInit", "controllerOutOfTreeTest", "controllerOutOfTree"]

@@ -465,7 +465,7 @@ def run_app(build: Path, res: dict, no_host: bool = False) -> dict:
             r["name"] += " [fallback path: zero thrust]"
     res["controller"]["steps"] = rows + res["controller"]["steps"]
     res["controller"]["notes"].insert(0, (
-        f"App (firmware_shim/app, built against bench/target/fwstub/ stand-in headers): controllerOutOfTree() on "
+        f"App (firmware_shim/app, built against the tests/firmware_standin/ stand-in headers): controllerOutOfTree() on "
         f"every 1 kHz tick after {app.WARMUP_TICKS} unmeasured ticks; per-tick counts {sched['ticks']}; worst "
         f"tick {sched['worst_tick_instr']} (tick {app.WARMUP_TICKS + sched['worst_tick']}), "
         f"{sched['instr_per_ms']:.1f} per ms over the last 10 ms; estimated {sched['cycles_per_ms']:.0f} cycles "

@@ -1,6 +1,6 @@
 """Emulator checks of the out-of-tree app (firmware_shim/app/src) on an emulated STM32F405: controllerOutOfTree()
 called on every 1 kHz tick, built bare-metal against the bench's stand-in firmware headers
-(bench/target/fwstub/). It must give the host's results for the same ticks, command about the hover thrust on a
+(tests/firmware_standin/). It must give the host's results for the same ticks, command about the hover thrust on a
 gentle flight (not a fallback), keep its schedule (never both steps on one tick) and count repeatably.
 
 Skipped when the tools are missing (or the app is not there yet), unless FLATQUAT_REQUIRE_TOOLS=1 (CI).
