@@ -17,6 +17,10 @@ from test_core_closed_loop import G, attitude_of, axis_angle_quat, quat_mul
 
 PRECISIONS = ("float", "double")
 CORE = ROOT / "firmware_shim" / "core"
+# The position gains and integrator clamp that the step-response, analytic-rate and integrator-clamp tests were
+# written for (the crazyflie profile's before its retune, see core/gain_design.py): those tests check the core's
+# mechanics, not the profile's tuning, so they pin them.
+MECHANICS_GAINS = dict(kp_xi=(7.6,) * 3, kd_xi=(4.8,) * 3, ki_xi=(1.875,) * 3, int_xi_max=(2.0,) * 3)
 
 
 def tol(precision):
@@ -195,7 +199,7 @@ def test_attitude_step_evaluates_ctc_26_27(precision):
 def test_position_step_response_on_the_model(precision):
     """On the model (23) (acceleration = command) a 0.2 m step settles like the designed poles: overshoot
     below 15 %, within 2 cm after 2.5 s and 1 cm after 4 s (the integrator pole is at -0.3 rad/s)."""
-    c = Core(precision)
+    c = Core(precision, **MECHANICS_GAINS)
     c.set_ref(pos=(0.2, 0, 1))
     p, v = np.array([0.0, 0, 1]), np.zeros(3)
     xs = []
@@ -298,7 +302,7 @@ def yawing_ref(c, t):
 @pytest.mark.parametrize("precision", PRECISIONS)
 def test_analytic_rates_with_feedback_match_the_closed_loop_derivatives(precision):
     """FQC_RATES_ANALYTIC predicts the rates of q_ref that the closed loop on the model (23) produces."""
-    c = Core(precision)
+    c = Core(precision, **MECHANICS_GAINS)
     qs, qd, qdd = point_mass_run(c, ref_fn=yawing_ref)
     fd = (qs[2:, 1:] - qs[:-2, 1:]) / 0.02
     fdd = (qs[2:, 1:] - 2 * qs[1:-1, 1:] + qs[:-2, 1:]) / 0.01**2
@@ -309,7 +313,7 @@ def test_analytic_rates_with_feedback_match_the_closed_loop_derivatives(precisio
     assert np.abs(qd[1:-1][k] - fd[k]).max() < 0.1 * scale
     assert np.abs(qdd[1:-1][k] - fdd[k]).max() < 0.15 * np.abs(qdd[1:-1][k]).max()
     # without the feedback terms the prediction is far off: the test can tell them apart
-    r = Core(precision, rate_source=1)
+    r = Core(precision, rate_source=1, **MECHANICS_GAINS)
     _, qd_ref, _ = point_mass_run(r, ref_fn=yawing_ref)
     assert np.abs(qd_ref[1:-1][k] - fd[k]).max() > 0.5 * scale
 
@@ -499,7 +503,7 @@ def test_torque_saturation_and_attitude_anti_windup(precision):
 
 @pytest.mark.parametrize("precision", PRECISIONS)
 def test_position_integrator_is_clamped_and_banded(precision):
-    c = Core(precision)
+    c = Core(precision, **MECHANICS_GAINS)
     c.set_ref(pos=(0.3, 0, 1))
     c.set_meas(pos=(0, 0, 1))
     c.pos_step()
