@@ -391,27 +391,34 @@ void fqc_params_crazyflie(fqc_params_t *p)
   p->mass = FQ_C(0.029);                                          /* kg */
   p->g = FQ_C(9.81);                                              /* m/s^2 */
   fill3(p->J, FQ_C(16.571710e-6), FQ_C(16.655602e-6), FQ_C(29.261652e-6)); /* kg m^2 */
-  /* Gains: firmware_shim/core/gain_design.py (pole placement on the linearised cascade). Position:
-   * s^3 + Kd s^2 + Kp s + Ki = (s^2 + 2 0.9 2.5 s + 2.5^2)(s + 0.3). Attitude: s^2 + Kd s + Kp with wn = 9 rad/s
-   * (roll, pitch) and 5 rad/s (yaw), damping 0.9; slow integrators. With a first-order motor lag the cascade's
-   * smallest damping ratio is 0.90 at 0 ms, 0.88 at 20 ms, 0.46 at 50 ms. */
-  fill3(p->kp_xi, FQ_C(7.6), FQ_C(7.6), FQ_C(7.6));        /* 1/s^2 */
-  fill3(p->kd_xi, FQ_C(4.8), FQ_C(4.8), FQ_C(4.8));        /* 1/s */
-  fill3(p->ki_xi, FQ_C(1.875), FQ_C(1.875), FQ_C(1.875));  /* 1/s^3 */
-  fill3(p->kp_q, FQ_C(81.0), FQ_C(81.0), FQ_C(25.0));      /* 1/s^2 */
-  fill3(p->kd_q, FQ_C(16.2), FQ_C(16.2), FQ_C(9.0));       /* 1/s */
+  /* Gains: firmware_shim/core/gain_design.py (pole placement on the linearised cascade, margins taken at the
+   * motor input with a first-order motor lag). Position (x, y, z): s^3 + Kd s^2 + Kp s + Ki =
+   * (s^2 + 2 0.5 6 s + 6^2)(s + 1). Attitude: s^2 + Kd s + Kp with wn = 15 rad/s (roll, pitch) and 5 rad/s (yaw),
+   * damping 0.9; slow attitude integrators. Modulus margin 0.67 (phase margin 44 deg, delay margin 32 ms) and
+   * smallest damping ratio 0.53 at 20 ms of lag; 0.35 (21 deg, 19 ms) and 0.26 at 50 ms; unstable above ~100 ms. */
+  fill3(p->kp_xi, FQ_C(42.0), FQ_C(42.0), FQ_C(42.0));     /* 1/s^2 */
+  fill3(p->kd_xi, FQ_C(7.0), FQ_C(7.0), FQ_C(7.0));        /* 1/s */
+  fill3(p->ki_xi, FQ_C(36.0), FQ_C(36.0), FQ_C(36.0));     /* 1/s^3 */
+  fill3(p->kp_q, FQ_C(225.0), FQ_C(225.0), FQ_C(25.0));    /* 1/s^2 */
+  fill3(p->kd_q, FQ_C(27.0), FQ_C(27.0), FQ_C(9.0));       /* 1/s */
   fill3(p->ki_q, FQ_C(1.0), FQ_C(1.0), FQ_C(0.5));         /* 1/s^3 */
-  p->k_drag = FQ_C(0.0); /* not identified for the Crazyflie; set it (1/m) to feed the drag forward */
+  /* Drag feed-forward off: no drag coefficient has been identified for the Crazyflie. The paper's model (30)
+   * with C_D = 0.8, rho = 1.225 kg/m^3, A = 0.01425 m^2 on this mass gives rho C_D A / (2 m) = 0.2407 1/m (what
+   * the simulation's plant uses; sim --drag-feedforward sets it). */
+  p->k_drag = FQ_C(0.0); /* 1/m */
   /* Limits from the motors: 4 x 0.12 N; keep ~17 % for the attitude loop. Per-axis torque: 0.03 N of a motor's
    * 0.049 N headroom at hover, roll/pitch arm 0.046 / sqrt(2) m, yaw 0.0069929 m thrust-to-torque. */
   p->thrust_max = FQ_C(0.40);          /* N */
   p->acc_z_min = FQ_C(2.0);            /* m/s^2 (0.058 N, above the motors' minimum) */
-  p->tilt_max = FQ_C(0.7);             /* rad (40 deg) */
+  p->tilt_max = FQ_C(0.6);             /* rad (34 deg; the figure-eight T = 4 s needs 29; see gain_design.py) */
   fill3(p->torque_max, FQ_C(0.0039), FQ_C(0.0039), FQ_C(0.00084)); /* N m */
-  fill3(p->int_xi_max, FQ_C(2.0), FQ_C(2.0), FQ_C(2.0));  /* m s */
+  /* Position integrator: its correction Ki int is clamped to 0.5 g (a 50 % mass or thrust error), and it
+   * integrates the error clamped to 5 cm (at most Ki 5 cm = 1.8 m/s^2 per second: no windup from a large error;
+   * a 20 % mass error is absorbed in ~2.5 s). */
+  fill3(p->int_xi_max, FQ_C(0.13625), FQ_C(0.13625), FQ_C(0.13625)); /* m s: 0.5 g / Ki */
   p->int_xi_band = FQ_C(0.05);                            /* m */
   fill3(p->int_q_max, FQ_C(5.0), FQ_C(5.0), FQ_C(5.0));   /* s */
-  p->pos_err_max = FQ_C(1.0);          /* m */
+  p->pos_err_max = FQ_C(0.25);         /* m: a far setpoint is approached at ~Kp 0.25 m / Kd = 1.5 m/s */
   p->vel_err_max = FQ_C(2.0);          /* m/s */
   p->vel_ref_max = FQ_C(5.0);          /* m/s */
   p->acc_ref_max = FQ_C(20.0);         /* m/s^2 */
