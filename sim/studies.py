@@ -110,8 +110,16 @@ def crazyflie_benchmark():
         kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02, engine="c",
                   drag_feedforward=True, rate_source=src)
         rows[f"figure-8 T=4 s, crazyflie, 20 ms lag, drag ff, rates {src}"] = _m(**kw)[1]
-    kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.05, engine="c", drag_feedforward=True)
-    rows["figure-8 T=4 s, crazyflie, 50 ms lag, drag ff"] = _m(**kw)[1]
+    for ff in (False, True):
+        kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.05, engine="c",
+                  drag_feedforward=ff)
+        rows[f"figure-8 T=4 s, crazyflie, 50 ms lag, drag{', drag ff' if ff else ''}"] = _m(**kw)[1]
+    # the feed-forward with a wrong coefficient (the plant keeps the paper's drag)
+    k = _paper_k_drag()
+    for scale in (0.5, 0.85, 1.15, 1.5, 2.0):
+        kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02, engine="c",
+                  params={"k_drag": scale * k})
+        rows[f"figure-8 T=4 s, crazyflie, 20 ms lag, drag, drag ff x{scale:g} of the plant's"] = _m(**kw)[1]
     rows["paper, crazyflie, motors, pushes"] = _m(profile="crazyflie", engine="c")[1]
     rows["paper, crazyflie, motors, 20 ms lag, pushes"] = _m(profile="crazyflie", engine="c", motor_lag=0.02)[1]
     rows["paper, crazyflie, motors, 20 ms lag, drag ff, no pushes"] = _m(profile="crazyflie", engine="c",
@@ -120,31 +128,88 @@ def crazyflie_benchmark():
     return rows
 
 
-def _pole_gains(wp: float, wa: float, zeta: float = 0.9) -> dict:
-    """Gains in the style of firmware_shim/core/gain_design.py: position (s^2 + 2 zeta wp s + wp^2)(s + a),
-    a = 0.12 wp; attitude s^2 + 2 zeta wa s + wa^2 (yaw at 5/9 of wa)."""
-    a = 0.12 * wp
-    kd, kp, ki = 2 * zeta * wp + a, wp**2 + 2 * zeta * wp * a, wp**2 * a
-    wy = wa * 5.0 / 9.0
-    return {"kp_xi": (kp,) * 3, "kd_xi": (kd,) * 3, "ki_xi": (ki,) * 3,
-            "kp_q": (wa**2, wa**2, wy**2), "kd_q": (2 * zeta * wa, 2 * zeta * wa, 2 * zeta * wy)}
+def gain_design():
+    """firmware_shim/core/gain_design.py (how the crazyflie profile's gains were chosen), as a module."""
+    import importlib.util
+    path = Path(__file__).resolve().parent.parent / "firmware_shim" / "core" / "gain_design.py"
+    spec = importlib.util.spec_from_file_location("gain_design", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _paper_k_drag() -> float:
+    """rho C_D A / (2 m) of the paper's drag (30) on the crazyflie plant's mass [1/m] (the --drag-feedforward
+    value)."""
+    from .params import plant_profile
+    p = plant_profile("crazyflie")
+    return p.drag_k / p.mass
+
+
+def _pole_gains(wp: float, wa: float, zeta: float = 0.5, p: float = 1.0, zeta_a: float = 0.9) -> dict:
+    """Gains of the family of firmware_shim/core/gain_design.py: position (s^2 + 2 zeta wp s + wp^2)(s + p),
+    attitude s^2 + 2 zeta_a wa s + wa^2 (yaw as the profile), integrator clamp 0.5 g / K_i."""
+    gd = gain_design()
+    kp, kd, ki = gd.pid_from_poles(wp, zeta, p)
+    kpq, kdq = gd.pd_from_poles(wa, zeta_a)
+    kpy, kdy = gd.pd_from_poles(*gd.YAW_POLES)
+    return {"kp_xi": (kp,) * 3, "kd_xi": (kd,) * 3, "ki_xi": (ki,) * 3, "kp_q": (kpq, kpq, kpy),
+            "kd_q": (kdq, kdq, kdy), "int_xi_max": (gd.A_INT_MAX / ki,) * 3}
+
+
+GAIN_SWEEP = ((2.5, 9.0, 0.9, 0.3), (4.0, 10.0, 0.5, 1.0), (5.0, 12.5, 0.5, 1.0), (6.0, 15.0, 0.5, 1.0),
+              (7.0, 17.5, 0.5, 1.0), (8.0, 20.0, 0.5, 1.0), (10.0, 25.0, 0.5, 1.0))
 
 
 def gain_sweep():
-    """How low the figure-8 T=4 s benchmark can go by gains alone (no drag feed-forward), and whether the gains
-    survive a 50 ms lag from a disturbed start (0.2 m, 10 deg, 2 rad/s per axis)."""
+    """How low the figure-8 T=4 s benchmark can go by gains alone (no drag feed-forward): the pole family of
+    gain_design.py at growing bandwidth (attitude at 2.5 times the position), with the linearised margins at 20
+    and 50 ms of lag, the linear prediction, the closed-loop RMS, and the disturbed start of the closed-loop
+    tests (0.2/-0.1/0.1 m, 10 deg, 3/-2/5 rad/s) with a 50 ms lag. The first row is the profile's former design
+    ((s^2 + 4.5 s + 6.25)(s + 0.3), attitude 9 rad/s)."""
+    gd = gain_design()
     rows = []
-    for wp, wa in ((2.5, 9), (4, 15), (5, 20), (6, 25), (7, 30), (8, 35), (10, 40)):
-        prm = _pole_gains(wp, wa)
-        r = {"wp_rad_s": wp, "wa_rad_s": wa}
+    for wp, wa, zeta, p in GAIN_SWEEP:
+        prm = _pole_gains(wp, wa, zeta, p)
+        if (wp, wa) == (2.5, 9.0):                    # the former profile's limits too
+            prm.update(int_xi_max=(2.0,) * 3, tilt_max=0.7, pos_err_max=1.0)
+        pos = (prm["kp_xi"][0], prm["kd_xi"][0], prm["ki_xi"][0])
+        att = (prm["kp_q"][0], prm["kd_q"][0], 1.0)
+        r = {"wp_rad_s": wp, "wa_rad_s": wa, "zeta": zeta, "p_rad_s": p}
+        for tau in (0.02, 0.05):
+            z, re = gd.min_damping(pos, att, tau)
+            r[f"modulus_margin_{int(tau * 1e3)}ms"] = gd.margins(gd.loop_gain(pos, att, tau))["modulus"] \
+                if re < 0 else 0.0
+            r[f"min_damping_{int(tau * 1e3)}ms"] = z
+        r["predicted_20ms_m"] = gd.figure8_drag_rms(pos, att, 0.02) if r["min_damping_50ms"] > 0 else float("nan")
         for key, lag, ff in (("rms_20ms_m", 0.02, False), ("rms_20ms_ff_m", 0.02, True), ("rms_50ms_m", 0.05, False)):
             r[key] = _m(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=lag, engine="c",
                         drag_feedforward=ff, params=prm)[1]["rms_pos_err_norm_m"]
-        run, m = _m(profile="crazyflie", motor_lag=0.05, engine="c", init_pos_err=(0.2, 0, 0),
-                    init_att_err=(0.17, 0, 0), init_rate=(2, 2, 2), params=prm, pushes=False, t_end=5.0)
+        run, m = _m(profile="crazyflie", motor_lag=0.05, engine="c", init_pos_err=(0.2, -0.1, 0.1),
+                    init_att_err=(0.1234, 0.1234, 0), init_rate=(3, -2, 5), params=prm, pushes=False, t_end=8.0,
+                    drag=False)
         r["disturbed_50ms_final_err_m"] = float(np.abs(run.pos_err[-500:]).max())
+        r["disturbed_50ms_saturated_s"] = m["time_saturated_s"]
         rows.append(r)
     return rows
+
+
+def mass_absorption():
+    """Paper scenario, crazyflie profile, 20 ms lag, plant mass x0.8 / x1.2 (the controller keeps 0.029 kg): the
+    largest altitude error and the time after which it stays within 5 mm; and the same with the former gains."""
+    out = {}
+    old = {"kp_xi": (7.6,) * 3, "kd_xi": (4.8,) * 3, "ki_xi": (1.875,) * 3, "kp_q": (81.0, 81.0, 25.0),
+           "kd_q": (16.2, 16.2, 9.0), "int_xi_max": (2.0,) * 3, "tilt_max": 0.7, "pos_err_max": 1.0}
+    for name, prm in (("profile", {}), ("former gains", old)):
+        for ms in (0.8, 1.2):
+            run, m = _m(profile="crazyflie", engine="c", motor_lag=0.02, mass_scale=ms, pushes=False, params=prm)
+            ez = np.abs(run.pos_err[:, 2])
+            above = np.nonzero(ez > 5e-3)[0]
+            settle = float(run.t[above[-1]]) if above.size else 0.0
+            out[f"{name}, mass x{ms:g}"] = {"max_alt_err_m": float(ez.max()), "within_5mm_after_s": settle,
+                                            "rms_pos_err_norm_m": m["rms_pos_err_norm_m"],
+                                            "end_s": float(run.t[-1])}
+    return out
 
 
 def mismatch():
@@ -223,6 +288,7 @@ def main(argv=None) -> int:
     res["crazyflie"] = crazyflie_benchmark()
     res["gain_sweep"] = gain_sweep()
     res["mismatch"] = mismatch()
+    res["mass_absorption"] = mass_absorption()
     res["feasibility"] = feasibility_reports()
     mc = None
     if a.mc:
@@ -281,18 +347,38 @@ def report(res: dict) -> str:
           "(the q_r it sends moves at 100 Hz) raises the limit further.", "",
           "## The Crazyflie benchmark (crazyflie profile, motor limits, lag, drag; scored over the full-speed laps)",
           "", format_table(res["crazyflie"]), "",
-          "How far gains alone go without the drag feed-forward (one column with it, for comparison); pole placement as in gain_design.py: position double pole at w_p "
-          "(damping 0.9) plus an integrator pole, attitude w_a (damping 0.9); RMS of the error norm over the "
-          "three full-speed laps of the T = 4 s figure-8; last column: largest error over the last 0.5 s of a "
-          "5 s hover from a disturbed start (0.2 m, 10 deg, 2 rad/s per axis) with a 50 ms lag.", "",
-          "| w_p (rad/s) | w_a (rad/s) | RMS, 20 ms lag (mm) | RMS, 20 ms lag, drag ff (mm) | RMS, 50 ms lag (mm) "
-          "| disturbed start, 50 ms: final error (mm) |", "|---|---|---|---|---|---|"]
+          "How far gains alone go without the drag feed-forward (one column with it, for comparison), in the pole "
+          "family of firmware_shim/core/gain_design.py: position (s^2 + 2 zeta w_p s + w_p^2)(s + p), attitude "
+          "w_a = 2.5 w_p (damping 0.9); the first row is the profile's former design. Margins of the linearised "
+          "cascade at the motor input (modulus margin min |1 + L|, smallest damping ratio of the poles; the design "
+          "asks >= 0.5 / 0.45 at 20 ms and >= 0.35 / 0.25 at 50 ms); the linear prediction and the closed-loop "
+          "RMS of the error norm over the three full-speed laps of the T = 4 s figure-8; last columns: largest "
+          "error over the last 0.5 s of an 8 s hover from the closed-loop tests' disturbed start (0.2 m, 10 deg, "
+          "3/-2/5 rad/s) with a 50 ms lag, and the time the motors saturated in it. The profile is the w_p = 6 row "
+          "(with its tilt and error clamps).", "",
+          "| w_p (rad/s) | zeta | p (rad/s) | w_a (rad/s) | modulus margin 20 / 50 ms | min damping 20 / 50 ms "
+          "| predicted RMS, 20 ms (mm) | RMS, 20 ms lag (mm) | RMS, 20 ms lag, drag ff (mm) | RMS, 50 ms lag (mm) "
+          "| disturbed start, 50 ms: final error (mm) | saturated (s) |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in res.get("gain_sweep", []):
-        s.append(f"| {r['wp_rad_s']:g} | {r['wa_rad_s']:g} | {1e3 * r['rms_20ms_m']:.3g} | "
-                 f"{1e3 * r['rms_20ms_ff_m']:.3g} | {1e3 * r['rms_50ms_m']:.3g} | "
-                 f"{1e3 * r['disturbed_50ms_final_err_m']:.3g} |")
-    s += ["",
-          "## Robustness: plant/controller mismatch", "", format_table(res["mismatch"]), ""]
+        s.append(f"| {r['wp_rad_s']:g} | {r['zeta']:g} | {r['p_rad_s']:g} | {r['wa_rad_s']:g} "
+                 f"| {r['modulus_margin_20ms']:.2f} / {r['modulus_margin_50ms']:.2f} "
+                 f"| {r['min_damping_20ms']:.2f} / {r['min_damping_50ms']:.2f} | {1e3 * r['predicted_20ms_m']:.3g} "
+                 f"| {1e3 * r['rms_20ms_m']:.3g} | {1e3 * r['rms_20ms_ff_m']:.3g} | {1e3 * r['rms_50ms_m']:.3g} | "
+                 f"{1e3 * r['disturbed_50ms_final_err_m']:.3g} | {r['disturbed_50ms_saturated_s']:.3g} |")
+    s += ["", "Drag feed-forward: off by default in the crazyflie profile, because no drag coefficient has been "
+          "identified for the Crazyflie; `--drag-feedforward` sets the paper's model (30) on the Crazyflie's mass, "
+          f"rho C_D A / (2 m) = {_paper_k_drag():.4f} 1/m, which is also the simulated plant's drag (so the 'drag "
+          "ff' rows are a matched model); the 'drag ff xS' rows show what a coefficient off by the factor S costs.",
+          "", "## Robustness: plant/controller mismatch", "", format_table(res["mismatch"]), ""]
+    if res.get("mass_absorption"):
+        s += ["Mass mismatch (paper scenario, crazyflie profile, 20 ms lag): largest altitude error, and the time "
+              "after which it stays within 5 mm (the run's end if it never does).", "",
+              "| run | max altitude error (mm) | within 5 mm after (s) | RMS error norm (mm) |", "|---|---|---|---|"]
+        for name, r in res["mass_absorption"].items():
+            after = (f"{r['within_5mm_after_s']:.2f}" if r["within_5mm_after_s"] < r["end_s"] - 0.05
+                     else "never (run ends at %.0f s)" % r["end_s"])
+            s.append(f"| {name} | {1e3 * r['max_alt_err_m']:.3g} | {after} | {1e3 * r['rms_pos_err_norm_m']:.3g} |")
+        s.append("")
     if "montecarlo_text" in res:
         s += ["## Monte Carlo", "", "```", res["montecarlo_text"], "```", ""]
     s += ["## Feasibility of the references", "", "| trajectory | profile | max T (N) | max motor (N) | limit (N) "

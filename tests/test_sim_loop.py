@@ -127,13 +127,65 @@ def test_c_loop_equals_python_loop_crazyflie_with_lag_and_noise():
 
 
 def test_crazyflie_figure_eight_with_drag_feedforward():
-    """The Crazyflie benchmark flight (motor limits, 20 ms lag, drag) with the drag feed-forward: <= 10 mm RMS."""
+    """The Crazyflie benchmark flight (motor limits, 20 ms lag, drag) with the drag feed-forward: <= 5 mm RMS
+    (2.2 mm measured)."""
     _core_or_skip("float")
     run, m = simulate(SimOptions(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02,
                                  drag_feedforward=True, engine="c"))
     assert m["window_s"] == [4.0, 16.0]
-    assert m["rms_pos_err_norm_m"] <= 0.010, m["rms_pos_err_m"]
+    assert m["rms_pos_err_norm_m"] <= 0.005, m["rms_pos_err_m"]
     assert m["time_saturated_s"] == 0.0
+
+
+# the crazyflie profile's gains before the retune of firmware_shim/core/gain_design.py, for comparison
+FORMER_CF_GAINS = {"kp_xi": (7.6,) * 3, "kd_xi": (4.8,) * 3, "ki_xi": (1.875,) * 3, "kp_q": (81.0, 81.0, 25.0),
+                   "kd_q": (16.2, 16.2, 9.0), "int_xi_max": (2.0,) * 3, "tilt_max": 0.7, "pos_err_max": 1.0}
+
+
+def test_crazyflie_figure_eight_gains_alone():
+    """Without the drag feed-forward the benchmark is the feedback's drag rejection: the retuned gains (64 mm
+    measured) more than halve the former profile's error (149 mm) and stay within the motor limits, with 20 and
+    50 ms of lag; the <= 10 mm of issue 4 is out of their reach (gain_design.py)."""
+    _core_or_skip("float")
+    kw = dict(scenario="figure8", period=4.0, profile="crazyflie", engine="c")
+    _, m20 = simulate(SimOptions(motor_lag=0.02, **kw))
+    _, m50 = simulate(SimOptions(motor_lag=0.05, **kw))
+    _, old = simulate(SimOptions(motor_lag=0.02, params=FORMER_CF_GAINS, **kw))
+    for m in (m20, m50):
+        assert 0.02 < m["rms_pos_err_norm_m"] <= 0.08, m["rms_pos_err_m"]
+        assert m["time_saturated_s"] == 0.0 and m["flagged_steps"] == 0
+    assert m20["rms_pos_err_norm_m"] < 0.5 * old["rms_pos_err_norm_m"]
+
+
+@pytest.mark.parametrize("mass_scale", [0.8, 1.2])
+def test_crazyflie_absorbs_a_mass_error_within_seconds(mass_scale):
+    """Paper scenario, crazyflie profile, 20 ms lag, plant mass +-20 % off the controller's: the altitude error
+    stays below 8 cm and is back within 5 mm after 4 s (2.5 s measured); the former gains took the whole flight."""
+    _core_or_skip("float")
+    kw = dict(profile="crazyflie", engine="c", motor_lag=0.02, mass_scale=mass_scale, pushes=False)
+    for params, bound in (({}, 4.0), (FORMER_CF_GAINS, None)):
+        run, m = simulate(SimOptions(params=params, **kw))
+        ez = np.abs(run.pos_err[:, 2])
+        late = ez[run.t >= 4.0].max()
+        if bound is None:
+            assert late > 0.05, "the former gains are slow: the comparison must show it"
+        else:
+            assert ez.max() < 0.08, ez.max()
+            assert late < 0.005, late
+            assert ez.max() > 0.02        # the mismatch is felt (not a trivially matched run)
+
+
+def test_crazyflie_montecarlo_summary():
+    """A short seeded Monte Carlo of the crazyflie profile (mass, inertia +-20 %, initial errors, noise): every
+    flight finite, mean RMS error from 2 s below 8 mm (3.4 mm measured over 200 flights), none above 20 mm."""
+    _core_or_skip("float")
+    from sim.montecarlo import MCConfig, run_montecarlo
+    r = run_montecarlo(MCConfig(n=24, seed=1, profile="crazyflie", workers=1))
+    s = r["summary"]
+    assert s["all_finite"]
+    assert s["rms_pos_err_norm_m"]["mean"] < 0.008, s
+    assert s["rms_pos_err_norm_m"]["max"] < 0.020, s
+    assert s["rms_pos_err_norm_m"]["mean"] > 5e-4     # noise and mismatch are there
 
 
 def test_csv_trajectory_flies_like_the_original(tmp_path):
