@@ -6,6 +6,8 @@ still structurally equal in the SX graph.
 """
 from __future__ import annotations
 
+from functools import reduce
+
 import casadi as ca
 import sympy as sp
 from sympy.logic.boolalg import BooleanFalse, BooleanTrue
@@ -23,6 +25,10 @@ class _Converter:
         r = self._convert(e)
         self.memo[e] = r
         return r
+
+    def _fold(self, op, args):
+        """op applied left to right over the converted args (a + b + c -> (a + b) + c)."""
+        return reduce(op, [self(a) for a in args])
 
     def _pow(self, b, ex):
         x = self(b)
@@ -61,17 +67,10 @@ class _Converter:
         if e.is_Symbol:
             raise KeyError(f"unbound symbol {e}")
         if e.is_Add:
-            args = [self(a) for a in e.args]
-            r = args[0]
-            for a in args[1:]:
-                r = r + a
-            return r
+            return self._fold(lambda a, b: a + b, e.args)
         if e.is_Mul:
             coeff, rest = e.as_coeff_mul()
-            factors = [self(a) for a in rest]
-            r = factors[0] if factors else ca.SX(1)
-            for a in factors[1:]:
-                r = r * a
+            r = self._fold(lambda a, b: a * b, rest) if rest else ca.SX(1)
             if coeff == -1:
                 return -r
             if coeff != 1:
@@ -86,17 +85,9 @@ class _Converter:
         if isinstance(e, sp.Abs):
             return ca.fabs(self(e.args[0]))
         if isinstance(e, sp.Max):
-            args = [self(a) for a in e.args]
-            r = args[0]
-            for a in args[1:]:
-                r = ca.fmax(r, a)
-            return r
+            return self._fold(ca.fmax, e.args)
         if isinstance(e, sp.Min):
-            args = [self(a) for a in e.args]
-            r = args[0]
-            for a in args[1:]:
-                r = ca.fmin(r, a)
-            return r
+            return self._fold(ca.fmin, e.args)
         if isinstance(e, sp.Piecewise):
             # evaluated from the last piece backwards: if c1 then e1 else (if c2 then e2 else ...)
             r = None
@@ -113,17 +104,9 @@ class _Converter:
         if isinstance(e, sp.GreaterThan):
             return self(e.lhs) >= self(e.rhs)
         if isinstance(e, sp.And):
-            args = [self(a) for a in e.args]
-            r = args[0]
-            for a in args[1:]:
-                r = ca.logic_and(r, a)
-            return r
+            return self._fold(ca.logic_and, e.args)
         if isinstance(e, sp.Or):
-            args = [self(a) for a in e.args]
-            r = args[0]
-            for a in args[1:]:
-                r = ca.logic_or(r, a)
-            return r
+            return self._fold(ca.logic_or, e.args)
         if isinstance(e, sp.Not):
             return ca.logic_not(self(e.args[0]))
         raise NotImplementedError(f"no CasADi conversion for {type(e).__name__}: {e}")

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from codegen import bindings
+from sim.plant import quat_mul  # Hamilton product of (3), scalar first
 
 PRECISIONS = ("float", "double")
 
@@ -27,15 +28,6 @@ G = 9.81                          # m/s^2, same as both profiles
 
 # Section 4.1 drag (30): F_D = -1/2 rho C_D A |v| v
 PAPER_DRAG = 0.5 * 1.225 * 0.8 * 0.01425   # kg/m
-
-
-def quat_mul(p, q):
-    p0, p1, p2, p3 = p
-    q0, q1, q2, q3 = q
-    return (p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3,
-            p0 * q1 + p1 * q0 + p2 * q3 - p3 * q2,
-            p0 * q2 - p1 * q3 + p2 * q0 + p3 * q1,
-            p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0)
 
 
 def rot_z(q):
