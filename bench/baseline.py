@@ -10,6 +10,8 @@ from pathlib import Path
 import sympy as sp
 from sympy.codegen.ast import float32, real
 
+from codegen.generate import c_signature
+
 PREFIX = "fq_base_"
 
 # ccode prints constants such as sqrt(2) as math.h's double macros (M_SQRT2): redefine them as float literals,
@@ -28,13 +30,7 @@ def _ccode(expr) -> str:
 
 
 def _signature(spec, name: str) -> str:
-    args = []
-    for a in spec.inputs:
-        args.append(f"float {a.name}" if a.scalar else f"const float {a.name}[{a.size}]")
-    for a in spec.outputs:
-        args.append(f"float *{a.name}" if a.scalar else f"float {a.name}[{a.size}]")
-    ret = "int" if spec.has_flag else "void"
-    return f"{ret} {name}({', '.join(args)})"
+    return c_signature(spec, name=name, real="float")
 
 
 def emit_function(spec) -> str:

@@ -125,16 +125,7 @@ def callgrind_per_call(cases: list[cases_mod.Case], sources: list[Path], include
     exe = work / "driver"
     subprocess.run(["gcc", *HOST_CFLAGS, "-g", *[f"-I{d}" for d in include_dirs], str(drv), *map(str, sources),
                     "-lm", "-o", str(exe)], check=True, capture_output=True)
-    out = work / "callgrind.out"
-    subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe)], check=True,
-                   capture_output=True)
-    ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100", str(out)], check=True,
-                         capture_output=True, text=True).stdout
-    incl = {}
-    for line in ann.splitlines():
-        m = re.match(r"\s*([\d,]+)\s+(?:\([^)]*\)\s+)?\S*?:?(\w+)\s", line + " ")
-        if m:
-            incl.setdefault(m.group(2), int(m.group(1).replace(",", "")))
+    incl, _ = callgrind_inclusive(exe, work)
     res = {}
     for k, c in enumerate(cases):
         n = sum(c.in_domain) * reps

@@ -52,14 +52,15 @@ def casadi_function(spec: Spec) -> ca.Function:
     return to_casadi(spec.name, [(a.name, syms[a.name]) for a in spec.inputs], outs, prog.steps)
 
 
-def c_signature(spec: Spec) -> str:
+def c_signature(spec: Spec, name: str | None = None, real: str = "fq_real") -> str:
+    """The C prototype of a registry entry (by default its own name and fq_real)."""
     params = []
     for a in spec.inputs:
-        params.append(f"fq_real {a.name}" if a.scalar else f"const fq_real {a.name}[{a.size}]")
+        params.append(f"{real} {a.name}" if a.scalar else f"const {real} {a.name}[{a.size}]")
     for a in spec.outputs:
-        params.append(f"fq_real *{a.name}" if a.scalar else f"fq_real {a.name}[{a.size}]")
+        params.append(f"{real} *{a.name}" if a.scalar else f"{real} {a.name}[{a.size}]")
     ret = "int" if spec.has_flag else "void"
-    return f"{ret} {spec.name}({', '.join(params)})"
+    return f"{ret} {name or spec.name}({', '.join(params)})"
 
 
 def _store(a, i: int, value: str) -> str:
