@@ -77,7 +77,7 @@ def plant_struct(ffi, p, pushes=()):
 
 LOG_COLS = 28
 REF_COLS = 18
-NOISE_COLS = 12
+NOISE_COLS = 15
 
 
 def ref_table(traj, n_ticks: int, dt: float):
@@ -91,7 +91,7 @@ def noise_table(noise, n_ticks: int, rng):
     import numpy as np
     if noise is None or not noise.any():
         return None
-    sd = np.repeat([noise.pos, noise.vel, noise.att, noise.gyro], 3)
+    sd = np.repeat([noise.pos, noise.vel, noise.att, noise.gyro, noise.acc], 3)
     return np.ascontiguousarray(rng.standard_normal((n_ticks + 1, NOISE_COLS)) * sd)
 
 

@@ -121,9 +121,16 @@ class CoreController:
         R.yaw, R.yaw_rate, R.yaw_acc = r["yaw"]
         R.q3, R.q3_dot, R.q3_ddot = yaw_to_q3(*r["yaw"])     # used by the paper profile (q3 given directly)
 
+    @property
+    def uses_acc(self) -> bool:
+        """The core reads the measured acceleration (its acceleration feedback is on)."""
+        return float(self.params.dob_bw) > 0.0
+
     def _set_meas(self, m):
         M = self.meas
         M.pos, M.vel, M.q, M.omega = list(m["pos"]), list(m["vel"]), list(m["q"]), list(m["omega"])
+        if "acc" in m:
+            M.acc = list(m["acc"])
 
     # -- firmware mode ---------------------------------------------------------------------------------------
     def schedule(self, tick: int):

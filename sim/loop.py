@@ -64,13 +64,19 @@ def simulate_continuous(plant: Plant, ctrl, traj: Trajectory, h: float = 0.01, t
     q = tuple(q0)
     cap = {"on": False}
 
+    with_acc = getattr(ctrl, "uses_acc", False)
+    w_last = [tuple(z0[9:13])]                # the command of the last step (the acceleration's, no algebraic loop)
+
     def f(t, Z, q):
         i = int(round(t / (0.5 * h)))
         meas = {"pos": Z[0:3], "vel": Z[3:6], "q": q, "omega": Z[6:9]}
+        if with_acc:
+            meas["acc"] = plant.acceleration(t, Z[:13], q, w_last[0])
         w, e, eq, po = ctrl.evaluate(rows[i], meas, Z[13:16], Z[16:19], commit=cap["on"])
         zd, om = plant.deriv(t, Z[:13], q, w)
         if cap["on"]:                       # the first stage is the command at the step start: log it
             cap.update(on=False, w=w, po=po, sat=plant.saturated)
+            w_last[0] = w
         return zd + list(e) + list(eq), om
 
     logs = _Logger(n + 1)
@@ -109,9 +115,10 @@ def simulate_firmware(plant: Plant, ctrl, traj: Trajectory, dt: float = 0.001, t
     noisy = noise is not None and noise.any()
     if noisy:
         rng = rng or np.random.default_rng(0)
-        nz = rng.standard_normal((n + 1, 12)) * np.repeat([noise.pos, noise.vel, noise.att, noise.gyro], 3)
+        nz = rng.standard_normal((n + 1, 15)) * np.repeat([noise.pos, noise.vel, noise.att, noise.gyro, noise.acc], 3)
         nz = nz.tolist()
     schedule = getattr(ctrl, "schedule", default_schedule)
+    with_acc = getattr(ctrl, "uses_acc", False)
     logs = _Logger(n // log_every + 1)
     w_cmd = tuple(z[9:13])          # the actuators' state until the first attitude step
     for k in range(n + 1):
@@ -124,6 +131,9 @@ def simulate_firmware(plant: Plant, ctrl, traj: Trajectory, dt: float = 0.001, t
             meas = {"pos": z[0:3], "vel": z[3:6], "q": q, "omega": z[6:9]}
         run_pos, run_att = schedule(k)
         if run_pos:
+            if with_acc:      # the acceleration feedback's measurement: xi_ddot now, under the held command
+                a = plant.acceleration(t, z, q, w_cmd)
+                meas["acc"] = [a[i] + e[12 + i] for i in range(3)] if noisy else a
             ctrl.position_step(rows[k], meas)
         if run_att:                        # the attitude step writes the command; other ticks leave it
             ctrl.attitude_step(meas)

@@ -97,15 +97,19 @@ def paper_pushes(mass: float) -> list[Push]:
 @dataclass
 class Noise:
     """White measurement noise, standard deviations: position m, velocity m/s, attitude rad (small rotation of the
-    measured quaternion), gyro rad/s. Sampled once per 1 kHz tick (firmware mode only)."""
+    measured quaternion), gyro rad/s, acceleration m/s^2 (world frame, the Crazyflie's state->acc). Sampled once
+    per 1 kHz tick (firmware mode only)."""
     pos: float = 0.0
     vel: float = 0.0
     att: float = 0.0
     gyro: float = 0.0
+    acc: float = 0.0
 
     def any(self) -> bool:
-        return any(v > 0 for v in (self.pos, self.vel, self.att, self.gyro))
+        return any(v > 0 for v in (self.pos, self.vel, self.att, self.gyro, self.acc))
 
 
 # Noise levels for the Monte Carlo: a Crazyflie with a motion-capture/lighthouse position estimate and its IMU.
-TYPICAL_NOISE = Noise(pos=1e-3, vel=5e-3, att=2e-3, gyro=5e-3)
+# acc: 0.1 m/s^2, our assumption for the firmware's low-passed accelerometer in flight (the BMI088's own noise,
+# 175 ug/sqrt(Hz) over ~230 Hz, is 0.03 m/s^2; propeller vibration left after the firmware's filter adds to it).
+TYPICAL_NOISE = Noise(pos=1e-3, vel=5e-3, att=2e-3, gyro=5e-3, acc=0.1)

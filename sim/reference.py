@@ -6,10 +6,13 @@ to check the C core in the same closed loop (tests/test_sim_loop.py: equal to 1e
 Position layer (100 Hz in firmware mode), eps = xi_r - xi:
   xi_dd* = xi_dd_r + K_p eps + K_d eps_dot + K_i int eps                   (20)  symbolic.control.position_law
   [+ k |xi_dot_r| xi_dot_r, the drag feed-forward, -(30)/m; beyond the paper]
+  [- d, the disturbance estimate from the measured acceleration (acceleration feedback, core addition 10):
+   raw = xi_dd_meas - ((T/m) R(q) e_z - g e_z), d <- d + alpha (raw - d), d_dot = dob_bw (raw - d_before)]
   domain guard (vertical thrust, tilt, total thrust)                       (core addition 3)
   q_r, T = Gamma(xi_dd*, q3_r)                                             (19), (16)-(17) symbolic.flat.flat_map
   q_r_dot, q_r_ddot: "analytic": d/dt of (20) with eps_dd = -(K_p eps + K_d eps_dot + K_i int eps) from the
-  linearised model (23) and eps_ddd = -(K_p eps_dot + K_d eps_dd + K_i eps), through symbolic.flat.flat_map_rates;
+  linearised model (23) (minus d_dot with the acceleration feedback) and eps_ddd = -(K_p eps_dot + K_d eps_dd +
+  K_i eps), through symbolic.flat.flat_map_rates;
   "jerksnap": the reference's jerk and snap only; "numeric": backward differences at the position period.
   q3_r from the yaw by the swing-twist relation q3 = sqrt((1 + a_z/|a|)/2) sin(yaw/2) (crazyflie profile) or
   given directly (paper profile, q3_r = 0).
@@ -70,6 +73,8 @@ class ControllerConfig:
     ki_att: tuple = PAPER_GAINS["ki_att"]           # K_i,q 1/s^3
     rate_source: str = "analytic"
     k_drag: float = 0.0                             # 1/m, drag feed-forward rho C_D A / (2 m); 0 = off
+    dob_bw: float = 0.0                             # rad/s, acceleration feedback's bandwidth; 0 = off
+    dob_max: float = 0.0                            # m/s^2, clamp of each component of its estimate
     thrust_max: float = 10.0                        # N
     acc_z_min: float = 0.1                          # m/s^2
     tilt_max: float = 1.5                           # rad
@@ -104,9 +109,9 @@ class ControllerConfig:
                 q3_from_yaw=int(p.q3_source) == 0, extrapolate=bool(p.extrapolate))
         if hasattr(p, "int_xi_band"):
             c.int_xi_band = float(p.int_xi_band)
-        for n in ("k_drag", "thrust_max", "acc_z_min", "tilt_max", "pos_err_max", "vel_err_max", "vel_ref_max",
-                  "acc_ref_max", "jerk_ref_max", "snap_ref_max", "omega_max", "yaw_acc_max", "thrust_ground",
-                  "att_phase", "dt_pos", "dt_att"):
+        for n in ("k_drag", "dob_bw", "dob_max", "thrust_max", "acc_z_min", "tilt_max", "pos_err_max", "vel_err_max",
+                  "vel_ref_max", "acc_ref_max", "jerk_ref_max", "snap_ref_max", "omega_max", "yaw_acc_max",
+                  "thrust_ground", "att_phase", "dt_pos", "dt_att"):
             assert n in names
             setattr(c, n, float(getattr(p, n)))
         return c
@@ -124,6 +129,7 @@ class PosOut:
     limited: bool = False
     ground: bool = False
     flags: int = 0
+    dist: tuple = (0.0, 0.0, 0.0)           # m/s^2, the disturbance estimate after this step
 
 
 def _clamp(x, lim):
@@ -197,11 +203,35 @@ class ReferenceController:
         self.t_since_pos = 0.0
         self.tau = (0.0, 0.0, 0.0)
         self.thrust_out = self.cfg.mass * self.cfg.g
+        self.dist = (0.0, 0.0, 0.0)       # m/s^2
+
+    @property
+    def uses_acc(self) -> bool:
+        return self.cfg.dob_bw > 0.0
+
+    def dist_update(self, meas, dist, drag=(0.0, 0.0, 0.0)):
+        """Core addition 10: (new estimate, its rate); `drag`: the drag acceleration the feed-forward compensates."""
+        c = self.cfg
+        T = self.out.thrust
+        if not (self.have_ref and T >= c.thrust_ground):
+            return tuple(dist), (0.0, 0.0, 0.0)
+        q0, q1, q2, q3 = meas["q"]
+        k = T / (c.mass * (q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3))
+        ez = (2 * (q0 * q2 + q1 * q3), 2 * (q2 * q3 - q0 * q1), q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3)   # R e_z (2)
+        alpha = c.dob_bw * c.dt_pos / (1.0 + c.dob_bw * c.dt_pos)
+        new, rate = [], []
+        for i in range(3):
+            raw = _clamp(meas["acc"][i] - k * ez[i] + (c.g if i == 2 else 0.0) - drag[i], c.dob_max)
+            r = raw - dist[i]
+            rate.append(c.dob_bw * r)
+            new.append(_clamp(dist[i] + alpha * r, c.dob_max))
+        return tuple(new), tuple(rate)
 
     # -- pure laws -----------------------------------------------------------------------------------------
-    def position_law(self, ref, meas, int_pos, hist=()) -> PosOut:
-        """ref: dict pos, vel, acc, jerk, snap (3-seq), yaw (rad, rad/s, rad/s^2); meas: dict pos, vel, q, omega.
-        `hist`: previous qv_r, newest first (numeric rates)."""
+    def position_law(self, ref, meas, int_pos, hist=(), dist=(0.0, 0.0, 0.0)) -> PosOut:
+        """ref: dict pos, vel, acc, jerk, snap (3-seq), yaw (rad, rad/s, rad/s^2); meas: dict pos, vel, q, omega
+        (and acc, m/s^2, with the acceleration feedback). `hist`: previous qv_r, newest first (numeric rates);
+        `dist`: the disturbance estimate before this step."""
         c, f = self.cfg, self.f
         e = [_clamp(ref["pos"][i] - meas["pos"][i], c.pos_err_max) for i in range(3)]
         ed = [_clamp(ref["vel"][i] - meas["vel"][i], c.vel_err_max) for i in range(3)]
@@ -209,10 +239,16 @@ class ReferenceController:
         jr = [_clamp(x, c.jerk_ref_max) for x in ref["jerk"]]
         sr = [_clamp(x, c.snap_ref_max) for x in ref["snap"]]
         vr = [_clamp(x, c.vel_ref_max) for x in ref["vel"]]
+        dob = c.dob_bw > 0.0
+        spd = math.sqrt(_dot(vr, vr))
+        drag = [-c.k_drag * spd * vr[i] for i in range(3)] if c.k_drag > 0.0 else [0.0] * 3   # (30)/m at xi_dot_r
+        if dob:
+            dist, dist_rate = self.dist_update(meas, dist, drag)
         acc = list(f["pos"](*e, *ed, *int_pos, *ar, *c.kp_pos, *c.kd_pos, *c.ki_pos))      # (20)
         if c.k_drag > 0.0:
-            spd = math.sqrt(_dot(vr, vr))
-            acc = [acc[i] + c.k_drag * spd * vr[i] for i in range(3)]                   # -(30)/m at xi_dot_r
+            acc = [acc[i] - drag[i] for i in range(3)]
+        if dob:
+            acc = [acc[i] - dist[i] for i in range(3)]
         ground = c.mass * (acc[2] + c.g) < c.thrust_ground       # no upward thrust asked: "on the ground"
         acc, lim = guard(c, acc)
         if c.rate_source == "analytic":
@@ -221,7 +257,7 @@ class ReferenceController:
                 kp, kd, ki = c.kp_pos[i], c.kd_pos[i], c.ki_pos[i]
                 edd = -(kp * e[i] + kd * ed[i] + ki * int_pos[i])                          # model (23)
                 ad_fb = kp * ed[i] + kd * edd + ki * e[i]
-                ad[i] = jr[i] + ad_fb
+                ad[i] = jr[i] + ad_fb - dist_rate[i] if dob else jr[i] + ad_fb
                 add[i] = sr[i] + kp * edd + kd * (-ad_fb) + ki * ed[i]
         else:
             ad, add = list(jr), list(sr)
@@ -242,7 +278,8 @@ class ReferenceController:
             q3d, q3dd = _clamp(q3d, c.omega_max), _clamp(q3dd, c.yaw_acc_max)
         flags = int(f["flags"](*acc, q3, c.g))
         if flags:
-            return PosOut(thrust=self.out.thrust, acc_cmd=tuple(acc), int_rate=int_rate, limited=lim, flags=flags)
+            return PosOut(q_ref=self.out.q_ref, thrust=self.out.thrust, acc_cmd=tuple(acc), int_rate=int_rate,
+                          limited=lim, flags=flags, dist=tuple(dist))
         q0, q1, q2, T = f["flat"](*acc, q3, c.mass, c.g)                                   # (16)-(17)
         T = min(max(T, 0.0), c.thrust_max)
         qv = (q1, q2, q3)
@@ -256,7 +293,7 @@ class ReferenceController:
         else:
             r = f["rates"](*acc, *ad, *add, q3, q3d, q3dd, c.g)
             qd, qdd = tuple(r[0:3]), tuple(r[3:6])
-        return PosOut((q0, q1, q2, q3), T, qd, qdd, tuple(acc), int_rate, lim, ground)
+        return PosOut((q0, q1, q2, q3), T, qd, qdd, tuple(acc), int_rate, lim, ground, 0, tuple(dist))
 
     def attitude_law(self, po: PosOut, meas, int_att, t_since_pos: float = 0.0):
         """(26)-(27): body torque (N m) and d/dt of int eps_q (0 where the anti-windup holds it)."""
@@ -287,11 +324,14 @@ class ReferenceController:
 
     # -- continuous mode: pure evaluation with the integrators as ODE states ---------------------------------
     def evaluate(self, ref, meas, int_pos, int_att, commit: bool = False):
-        po = self.position_law(ref, meas, int_pos, self.hist)
+        po = self.position_law(ref, meas, int_pos, self.hist, self.dist)
         w, eq = self.attitude_law(po, meas, int_att, 0.0)
+        if commit:
+            self.dist = (0.0, 0.0, 0.0) if po.ground else po.dist
         if commit and not po.flags:
             self.hist = [po.q_ref[1:4]] + self.hist[:1]
             self.out = po
+            self.have_ref = True
         return w, po.int_rate, eq, po
 
     # -- firmware mode: stepped ------------------------------------------------------------------------------
@@ -301,10 +341,12 @@ class ReferenceController:
 
     def position_step(self, ref, meas):
         c = self.cfg
-        po = self.position_law(ref, meas, self.int_pos, self.hist)
+        po = self.position_law(ref, meas, self.int_pos, self.hist, self.dist)
+        self.dist = po.dist
         if po.ground:
             self.int_pos = [0.0, 0.0, 0.0]
             self.int_att = [0.0, 0.0, 0.0]
+            self.dist = (0.0, 0.0, 0.0)
         else:
             self.int_pos = [_clamp(self.int_pos[i] + po.int_rate[i] * c.dt_pos, c.int_xi_max[i])
                             for i in range(3)]

@@ -150,10 +150,11 @@ class Sim:
         app.lib.controllerOutOfTreeInit()
         self.set_state()
 
-    def set_state(self, pos=(0, 0, 1), vel=(0, 0, 0), q=(1, 0, 0, 0), gyro_dps=(0, 0, 0)):
+    def set_state(self, pos=(0, 0, 1), vel=(0, 0, 0), q=(1, 0, 0, 0), gyro_dps=(0, 0, 0), acc_g=(0, 0, 0)):
         st = self.state
         st.position.x, st.position.y, st.position.z = pos
         st.velocity.x, st.velocity.y, st.velocity.z = vel
+        st.acc.x, st.acc.y, st.acc.z = acc_g                  # G, world frame, z without gravity
         # firmware order x, y, z, w; q is scalar first
         st.attitudeQuaternion.w, st.attitudeQuaternion.x, st.attitudeQuaternion.y, st.attitudeQuaternion.z = q
         self.sensors.gyro.x, self.sensors.gyro.y, self.sensors.gyro.z = gyro_dps
@@ -279,6 +280,25 @@ def test_quaternion_order_and_gyro_units(app):
     assert math.isclose(tau[2], -Jz * Kd * 1.0, rel_tol=1e-3) or tau[2] == -app.param("tauMax_z")
     # the wrong order (x taken as the scalar) would put a 180 deg error on the yaw axis
     assert abs(app.log("qerrZ")) < 1e-6
+
+
+def test_acceleration_in_g_feeds_the_disturbance_estimate(app):
+    """state->acc is in G, world frame, z without gravity: a level vehicle held on its setpoint with a measured
+    +0.05 G along x and -0.02 G along y (a push the thrust does not explain), the core's estimate (LOG distX, distY)
+    settles at 0.05 and -0.02 * 9.81 m/s^2 (z is not checked: the held vehicle does not climb with the thrust the
+    estimate asks for); PARAM dobBw = 0 turns the estimate off."""
+    sim = Sim(app)
+    sim.set_state(acc_g=(0.05, -0.02, 0.0))
+    sim.position_mode(pos=(0, 0, 1))
+    sim.step(1000)
+    assert math.isclose(app.log("distX"), 0.05 * 9.81, rel_tol=1e-3)
+    assert math.isclose(app.log("distY"), -0.02 * 9.81, rel_tol=1e-3)
+    sim = Sim(app)
+    app.set_param("dobBw", 0.0)                           # after the init (which restores the profile)
+    sim.set_state(acc_g=(0.05, 0.0, 0.0))
+    sim.position_mode(pos=(0, 0, 1))
+    sim.step(1000)
+    assert app.log("distX") == 0.0
 
 
 def test_legacy_attitude_is_not_used(app):
@@ -475,7 +495,9 @@ def test_closed_loop_through_the_adapter(app):
     plant.p = [0.0, 0.0, 1.0]
     sim.position_mode(pos=(0.3, 0, 1.0), yaw_deg=120.0)
     for k in range(6000):
-        sim.set_state(pos=plant.p, vel=plant.v, q=plant.q, gyro_dps=[w / DEG for w in plant.w])
+        acc = plant.deriv((plant.p, plant.v, plant.q, plant.w, plant.f))[1]            # m/s^2
+        sim.set_state(pos=plant.p, vel=plant.v, q=plant.q, gyro_dps=[w / DEG for w in plant.w],
+                      acc_g=[a / 9.81 for a in acc])
         sim.step()
         plant.command(sim.control.thrustSi, sim.torque())
         plant.step(0.001)

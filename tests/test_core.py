@@ -19,8 +19,10 @@ PRECISIONS = ("float", "double")
 CORE = ROOT / "firmware_shim" / "core"
 # The position gains and integrator clamp that the step-response, analytic-rate and integrator-clamp tests were
 # written for (the crazyflie profile's before its retune, see core/gain_design.py): those tests check the core's
-# mechanics, not the profile's tuning, so they pin them.
-MECHANICS_GAINS = dict(kp_xi=(7.6,) * 3, kd_xi=(4.8,) * 3, ki_xi=(1.875,) * 3, int_xi_max=(2.0,) * 3)
+# mechanics, not the profile's tuning, so they pin them. They also test the paper's laws alone: the acceleration
+# feedback (core addition 10, which reads a measured acceleration they do not model) is off; tests of it below.
+PAPER_LAWS = dict(dob_bw=0.0)
+MECHANICS_GAINS = dict(kp_xi=(7.6,) * 3, kd_xi=(4.8,) * 3, ki_xi=(1.875,) * 3, int_xi_max=(2.0,) * 3, **PAPER_LAWS)
 
 
 def tol(precision):
@@ -247,7 +249,7 @@ def test_drag_feed_forward(precision):
     """With k_drag > 0 the position law adds k |v_r| v_r (minus the drag acceleration (30)/m at the reference
     velocity), and the analytic rates carry its derivatives; off (0) in both profiles."""
     k = 0.25
-    a, b = Core(precision), Core(precision, k_drag=k)
+    a, b = Core(precision, **PAPER_LAWS), Core(precision, k_drag=k, **PAPER_LAWS)
     v = np.array([1.0, -0.5, 0.2])
     for c in (a, b):
         c.set_ref(pos=(0, 0, 1), vel=v, acc=(0.5, 0.3, 0), jerk=(0.2, 0, 0.1))
@@ -261,7 +263,7 @@ def test_drag_feed_forward(precision):
         pos = np.array([t + 0.25 * t * t, -0.5 * t, 1 + 0.1 * t * t])
         c.set_ref(pos=pos, vel=vel, acc=(0.5, 0, 0.2))
         c.set_meas(pos=pos, vel=vel)
-    c = Core(precision, k_drag=k)
+    c = Core(precision, k_drag=k, **PAPER_LAWS)
     qs, qd, _ = [], [], None
     for i in range(40):
         ref_fn(c, i * 0.01)
@@ -276,6 +278,103 @@ def test_drag_feed_forward(precision):
 
 # ---------------------------------------------------------------------------------------------------------------
 # rate sources
+
+def explained_acc(c, q):
+    """What the last commanded thrust explains along the thrust axis of q: (T/m) R(q) e_z - g e_z (9), m/s^2."""
+    q0, q1, q2, q3 = q
+    ez = np.array([2 * (q0 * q2 + q1 * q3), 2 * (q2 * q3 - q0 * q1), q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3])
+    return c.s.thrust / c.p.mass * ez / float(np.dot(q, q)) - np.array([0.0, 0.0, c.p.g])
+
+
+def set_acc(c, a):
+    for i in range(3):
+        c.m.acc[i] = float(a[i])
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_acceleration_feedback_estimates_a_disturbance(precision):
+    """Core addition 10: with xi_ddot_meas = (T/m) R e_z - g e_z + d0, the estimate follows the backward-Euler
+    first-order filter d_k = d_{k-1} + alpha (d0 - d_{k-1}), its rate is dob_bw (d0 - d_{k-1}), the command is
+    (20) minus d, and the analytic rates' acc_dot is the paper's minus that rate. Nothing before a reference."""
+    d0 = np.array([0.6, -0.4, 0.3])                               # m/s^2
+    c, off = Core(precision), Core(precision, **PAPER_LAWS)
+    bw, dt = c.p.dob_bw, c.p.dt_pos
+    assert bw == 20.0 and off.p.dob_bw == 0.0
+    alpha = bw * dt / (1 + bw * dt)
+    q = axis_angle_quat([1.0, -0.5, 0.0], 0.2)                    # tilted: the thrust axis matters
+    d = np.zeros(3)
+    for k in range(40):
+        t = 0.01 * k
+        for x in (c, off):
+            x.set_ref(pos=(0.05 * t, 0.0, 1.0 + 0.02 * t), vel=(0.05, 0, 0.02), acc=(0.3, -0.2, 0.1),
+                      jerk=(0.1, 0.2, 0.0))
+            x.set_meas(pos=(0.0, 0.01, 1.0), vel=(0.02, 0.0, 0.0), q=q)
+            set_acc(x, explained_acc(c, q) + d0)                  # the same measurement for both
+        first = not c.s.have_ref
+        off.s.int_xi = list(c.s.int_xi)
+        assert c.pos_step() & c.lib.FQC_ST_BAD_INPUT == 0
+        off.pos_step()
+        rate = np.zeros(3) if first else bw * (d0 - d)
+        d = d if first else d + alpha * (d0 - d)
+        assert np.allclose(c.vec("dist"), d, atol=10 * tol(precision)), k
+        assert np.allclose(c.vec("acc_cmd"), off.vec("acc_cmd") - d, atol=10 * tol(precision))
+        assert np.allclose(np.array([c.s.w.acc_dot[i] for i in range(3)]),
+                           np.array([off.s.w.acc_dot[i] for i in range(3)]) - rate, atol=100 * tol(precision))
+    assert np.allclose(d, d0, atol=1e-3)
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_acceleration_feedback_limits_resets_and_bad_input(precision):
+    lib = bindings.load(precision)[1]
+    c = Core(precision)
+    q = (1.0, 0.0, 0.0, 0.0)
+    c.set_ref(pos=(0, 0, 1), mode=1)
+    c.set_meas(pos=(0, 0, 1), q=q)
+    for _ in range(100):                                          # a huge disturbance: clamped to dob_max
+        set_acc(c, explained_acc(c, q) + np.array([1e30, -50.0, 0.0]))
+        assert c.pos_step() & lib.FQC_ST_BAD_INPUT == 0
+    assert np.allclose(c.vec("dist"), [c.p.dob_max, -c.p.dob_max, 0.0], rtol=1e-6)
+    assert np.all(np.isfinite([c.s.w.acc_dot[i] for i in range(3)] + list(c.vec("q_ref", 4)) + [c.s.thrust]))
+    # bad input: a non-finite acceleration or a non-unit quaternion changes nothing
+    for acc, qq in (((np.nan, 0, 0), q), ((0, np.inf, 0), q), ((0, 0, 0), (1.0, 0.5, 0.0, 0.0))):
+        before, dist = c.snapshot(), c.vec("dist")
+        set_acc(c, acc)
+        c.set_meas(pos=(0, 0, 1), q=qq)
+        assert c.pos_step() & lib.FQC_ST_BAD_INPUT
+        assert c.snapshot() == before and np.array_equal(c.vec("dist"), dist)
+    # reset with the integrators (here: on request)
+    lib.fqc_reset_integrators(c.s)
+    assert np.all(c.vec("dist") == 0)
+    # with the acceleration feedback off the acceleration is not read at all
+    o = Core(precision, **PAPER_LAWS)
+    o.set_ref(pos=(0, 0, 1))
+    o.set_meas(pos=(0, 0, 1))
+    set_acc(o, (np.nan, np.nan, np.nan))
+    assert o.pos_step() & lib.FQC_ST_BAD_INPUT == 0
+    # invalid: a negative or absurd bandwidth
+    for bw in (-1.0, 1e5, np.nan):
+        x = Core(precision)
+        x.p.dob_bw = bw
+        assert not lib.fqc_params_valid(x.p)
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_acceleration_feedback_with_the_drag_feed_forward_estimates_the_rest(precision):
+    """With k_drag > 0 the modelled drag is part of what the estimate explains: a plant whose drag is exactly the
+    modelled one leaves d = 0 (no double compensation); a drag 30 % stronger leaves d = 0.3 of it."""
+    k = 0.24
+    v = np.array([1.2, -0.8, 0.1])
+    drag = -k * np.linalg.norm(v) * v                             # (30)/m at the reference velocity
+    for scale in (1.0, 1.3):
+        c = Core(precision, k_drag=k)
+        q = (1.0, 0.0, 0.0, 0.0)
+        for _ in range(200):
+            c.set_ref(pos=(0, 0, 1), vel=v)
+            c.set_meas(pos=(0, 0, 1), vel=v, q=q)
+            set_acc(c, explained_acc(c, q) + scale * drag)
+            c.pos_step()
+        assert np.allclose(c.vec("dist"), (scale - 1.0) * drag, atol=1e-4)
+
 
 def point_mass_run(c, steps=120, start=(0.15, -0.1, 1.05), ref_fn=None):
     """Closed loop of the position step with the model (23); returns q_ref, qv_ref_dot, qv_ref_ddot per step."""
@@ -362,7 +461,7 @@ def test_the_three_rate_sources_agree_along_a_smooth_reference(precision):
         c.set_meas(pos=list(c.ref.pos), vel=list(c.ref.vel))
     out = {}
     for src in (0, 1, 2):
-        c = Core(precision, rate_source=src)
+        c = Core(precision, rate_source=src, **PAPER_LAWS)
         qd = []
         for k in range(60):
             circle(c, k * 0.01)

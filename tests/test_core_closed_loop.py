@@ -287,6 +287,8 @@ def run(precision, traj, duration, plant, profile="crazyflie", start=None, stagg
             for i in range(3):
                 ref.pos[i], ref.vel[i], ref.acc[i], ref.jerk[i], ref.snap[i] = pos[i], vel[i], acc[i], jerk[i], snap[i]
             ref.yaw, ref.yaw_rate, ref.yaw_acc = yaw, yr, ya
+            # the acceleration feedback's measurement: xi_ddot now (an ideal accelerometer, gravity removed)
+            meas.acc = list(plant.deriv((plant.p, plant.v, plant.q, plant.w, plant.f))[1])
             st = lib.fqc_position_step(s, ref, meas)
             if st & lib.FQC_ST_RECENTRED:
                 res.recentred += 1

@@ -143,36 +143,59 @@ FORMER_CF_GAINS = {"kp_xi": (7.6,) * 3, "kd_xi": (4.8,) * 3, "ki_xi": (1.875,) *
 
 
 def test_crazyflie_figure_eight_gains_alone():
-    """Without the drag feed-forward the benchmark is the feedback's drag rejection: the retuned gains (64 mm
-    measured) more than halve the former profile's error (149 mm) and stay within the motor limits, with 20 and
-    50 ms of lag; the <= 10 mm of issue 4 is out of their reach (gain_design.py)."""
+    """With the paper's laws alone (acceleration feedback off, no drag feed-forward) the benchmark is the PID's
+    drag rejection: the retuned gains (64 mm measured) more than halve the former profile's error (149 mm) and stay
+    within the motor limits, with 20 and 50 ms of lag; the <= 10 mm of issue 4 is out of their reach."""
     _core_or_skip("float")
     kw = dict(scenario="figure8", period=4.0, profile="crazyflie", engine="c")
-    _, m20 = simulate(SimOptions(motor_lag=0.02, **kw))
-    _, m50 = simulate(SimOptions(motor_lag=0.05, **kw))
-    _, old = simulate(SimOptions(motor_lag=0.02, params=FORMER_CF_GAINS, **kw))
+    alone = {"dob_bw": 0.0}
+    _, m20 = simulate(SimOptions(motor_lag=0.02, params=alone, **kw))
+    _, m50 = simulate(SimOptions(motor_lag=0.05, params=alone, **kw))
+    _, old = simulate(SimOptions(motor_lag=0.02, params={**FORMER_CF_GAINS, **alone}, **kw))
     for m in (m20, m50):
         assert 0.02 < m["rms_pos_err_norm_m"] <= 0.08, m["rms_pos_err_m"]
         assert m["time_saturated_s"] == 0.0 and m["flagged_steps"] == 0
     assert m20["rms_pos_err_norm_m"] < 0.5 * old["rms_pos_err_norm_m"]
 
 
+def test_crazyflie_benchmark_with_the_acceleration_feedback():
+    """Issue 4's benchmark: figure-eight T = 4 s, crazyflie profile (acceleration feedback on), motor limits, the
+    paper's drag, no drag coefficient known to the controller: RMS position error (norm over x, y, z, the
+    full-speed laps) <= 10 mm with 20 ms of motor lag (6.0 mm measured) and with 50 ms (5.5 mm), nothing
+    saturated or flagged; and the same flown by the Python reference controller gives the same numbers."""
+    _core_or_skip("float")
+    kw = dict(scenario="figure8", period=4.0, profile="crazyflie")
+    out = {}
+    for lag in (0.02, 0.05):
+        _, m = simulate(SimOptions(motor_lag=lag, engine="c", **kw))
+        assert m["rms_pos_err_norm_m"] <= 0.010, m["rms_pos_err_m"]
+        assert max(m["max_pos_err_m"]) <= 0.015, m["max_pos_err_m"]
+        assert m["time_saturated_s"] == 0.0 and m["flagged_steps"] == 0
+        out[lag] = m
+    _, alone = simulate(SimOptions(motor_lag=0.02, engine="c", params={"dob_bw": 0.0}, **kw))
+    assert out[0.02]["rms_pos_err_norm_m"] < 0.15 * alone["rms_pos_err_norm_m"]
+    _, py = simulate(SimOptions(motor_lag=0.02, controller="python", t_end=6.0, **kw))
+    _, cc = simulate(SimOptions(motor_lag=0.02, precision="double", t_end=6.0, **kw))
+    assert np.allclose(py["max_pos_err_m"], cc["max_pos_err_m"], rtol=1e-6, atol=1e-9)
+
+
 @pytest.mark.parametrize("mass_scale", [0.8, 1.2])
 def test_crazyflie_absorbs_a_mass_error_within_seconds(mass_scale):
     """Paper scenario, crazyflie profile, 20 ms lag, plant mass +-20 % off the controller's: the altitude error
-    stays below 8 cm and is back within 5 mm after 4 s (2.5 s measured); the former gains took the whole flight."""
+    stays below 2 cm and is back within 5 mm after 1 s with the acceleration feedback (10 mm and 0.4 s measured);
+    with the PID alone below 8 cm and within 5 mm after 4 s (52 mm, 2.6 s); the former gains took the whole
+    flight."""
     _core_or_skip("float")
     kw = dict(profile="crazyflie", engine="c", motor_lag=0.02, mass_scale=mass_scale, pushes=False)
-    for params, bound in (({}, 4.0), (FORMER_CF_GAINS, None)):
+    for params, bound in (({}, 1.0), ({"dob_bw": 0.0}, 4.0), ({**FORMER_CF_GAINS, "dob_bw": 0.0}, None)):
         run, m = simulate(SimOptions(params=params, **kw))
         ez = np.abs(run.pos_err[:, 2])
-        late = ez[run.t >= 4.0].max()
         if bound is None:
-            assert late > 0.05, "the former gains are slow: the comparison must show it"
+            assert ez[run.t >= 4.0].max() > 0.05, "the former gains are slow: the comparison must show it"
         else:
-            assert ez.max() < 0.08, ez.max()
-            assert late < 0.005, late
-            assert ez.max() > 0.02        # the mismatch is felt (not a trivially matched run)
+            assert ez.max() < (0.02 if params == {} else 0.08), ez.max()
+            assert ez[run.t >= bound].max() < 0.005
+            assert ez.max() > 0.005       # the mismatch is felt (not a trivially matched run)
 
 
 def test_crazyflie_montecarlo_summary():

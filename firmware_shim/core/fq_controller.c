@@ -69,6 +69,25 @@
  *     chart test compares twist quaternions (no angle). q_r and its rates come from one call, fq_flat_map_full.
  *     No libm call on the flying path: the half-angle sin/cos of the heading is a polynomial (sincos_half),
  *     other angles use fqc_sincos, and atan2 (re-centring, manual mode, the adapter's heading hold) fqc_atan2.
+ * 10. Acceleration feedback, beyond the paper (dob_bw > 0; crazyflie profile). The laws above assume the model (9):
+ *     a disturbance acceleration d (the drag (30) the paper's controller does not model, a push, a mass or thrust
+ *     error, the motors' lag) is left to the integral term of (20), which rejects it only slowly, and the
+ *     analytic rates of 4., built on the model (23) eps_ddot = -(K_p eps + K_d eps_dot + K_i int eps), are then
+ *     wrong by K_d d. The position step therefore estimates d from the measured acceleration (the Crazyflie's
+ *     state->acc, world frame, gravity removed), as the incremental (INDI-type) controllers do:
+ *         raw = xi_ddot_meas - ((T/m) R(q_meas) e_z - g e_z)         (9) with T the thrust commanded last
+ *         d  <- d + alpha (raw - d),  alpha = dob_bw dt / (1 + dob_bw dt)   (first-order filter, backward Euler)
+ *         d_dot = dob_bw (raw - d_before)                             (the filter's rate at the sample)
+ *     (with the drag feed-forward on, raw also subtracts the drag it compensates: d is the rest), each component
+ *     clamped to +-dob_max; d is reset with the integrators and not updated before the first
+ *     reference or "on the ground". The command becomes xi_ddot* = (20) - d and the analytic rates subtract
+ *     d_dot (d's second derivative is taken as zero). With d cancelling the disturbance, the model (23) of the
+ *     analytic rates holds again (eps_ddot = -(K_p eps + K_d eps_dot + K_i int eps) + d - d_true). Using the
+ *     measured eps_ddot = xi_r_ddot - xi_ddot_meas there instead was tried: 2.5 instead of 6 mm on the
+ *     benchmark, but it feeds the attitude loop's own lag back through the feed-forward and left a 3 Hz mode
+ *     with almost no damping at 50 ms of motor lag. A non-finite acceleration or a non-unit quaternion is a
+ *     bad input while dob_bw > 0. On the Crazyflie benchmark d takes the error from 64 to ~6 mm RMS without any
+ *     drag coefficient (gain_design.py models it).
  */
 #include "fq_controller.h"
 
@@ -355,6 +374,8 @@ void fqc_params_paper(fqc_params_t *p)
   fill3(p->kd_q, FQ_C(10.0), FQ_C(10.0), FQ_C(10.0));      /* 1/s */
   fill3(p->ki_q, FQ_C(10.0), FQ_C(10.0), FQ_C(5.0));       /* 1/s^3 */
   p->k_drag = FQ_C(0.0); /* the paper's controller ignores the drag (30) of its simulation model */
+  p->dob_bw = FQ_C(0.0); /* the paper's laws only: no acceleration feedback */
+  p->dob_max = FQ_C(0.0);
   /* The paper states no limits: these are wide enough never to act on its trajectory. */
   p->thrust_max = FQ_C(10.0);          /* N (40 g) */
   p->acc_z_min = FQ_C(0.1);            /* m/s^2 */
@@ -406,6 +427,10 @@ void fqc_params_crazyflie(fqc_params_t *p)
    * with C_D = 0.8, rho = 1.225 kg/m^3, A = 0.01425 m^2 on this mass gives rho C_D A / (2 m) = 0.2407 1/m (what
    * the simulation's plant uses; sim --drag-feedforward sets it). */
   p->k_drag = FQ_C(0.0); /* 1/m */
+  /* Acceleration feedback (10. above, gain_design.py): a 20 rad/s (50 ms time constant) estimate of the
+   * disturbance acceleration, at most 0.5 g per axis. */
+  p->dob_bw = FQ_C(20.0);  /* rad/s */
+  p->dob_max = FQ_C(4.905); /* m/s^2 */
   /* Limits from the motors: 4 x 0.12 N; keep ~17 % for the attitude loop. Per-axis torque: 0.03 N of a motor's
    * 0.049 N headroom at hover, roll/pitch arm 0.046 / sqrt(2) m, yaw 0.0069929 m thrust-to-torque. */
   p->thrust_max = FQ_C(0.40);          /* N */
@@ -444,8 +469,8 @@ void fqc_params_crazyflie(fqc_params_t *p)
   (FQC_BITS(mass, 1) | FQC_BITS(g, 1) | FQC_BITS(J, 3) | FQC_BITS(thrust_max, 1) | FQC_BITS(acc_z_min, 1) |    \
    FQC_BITS(tilt_max, 1) | FQC_BITS(torque_max, 3) | FQC_BITS(pos_err_max, 1) | FQC_BITS(vel_err_max, 1) |     \
    FQC_BITS(omega_max, 1) | FQC_BITS(chart_band, 1) | FQC_BITS(dt_pos, 1) | FQC_BITS(dt_att, 1))
-_Static_assert(FQC_N_REAL == 50 && offsetof(fqc_params_t, rate_source) == 50 * sizeof(fq_real),
-               "fqc_params_t: 50 fq_real fields, then the uint8_t options");
+_Static_assert(FQC_N_REAL == 52 && offsetof(fqc_params_t, rate_source) == 52 * sizeof(fq_real),
+               "fqc_params_t: 52 fq_real fields, then the uint8_t options");
 
 int fqc_params_valid(const fqc_params_t *p)
 {
@@ -461,6 +486,7 @@ int fqc_params_valid(const fqc_params_t *p)
   }
   if (!(p->tilt_max <= FQ_C(1.5)) || !(p->chart_band <= FQC_HALF_PI)) return 0;
   if (p->rate_source > FQC_RATES_NUMERICAL || p->q3_source > FQC_Q3_DIRECT) return 0;
+  if (!(p->dob_bw <= FQ_C(1e4))) return 0; /* rad/s: keeps dob_bw dt_pos and the estimate's rate finite */
   /* the guard needs room between its vertical bounds */
   return (p->acc_z_min * p->mass < p->thrust_max) ? 1 : 0;
 }
@@ -509,13 +535,10 @@ uint32_t fqc_set_params(fqc_state_t *s, const fqc_params_t *p)
     return FQC_ST_BAD_PARAMS;
   }
   d->a_max = p->thrust_max / p->mass;
-  d->a_max_sq = d->a_max * d->a_max;
   fq_real st;
   fq_real ct;
   fqc_sincos(p->tilt_max, &st, &ct); /* tilt_max in (0, 1.5]: ct > 0 */
   d->tan_tilt = st / ct;
-  d->tan_tilt_sq = d->tan_tilt * d->tan_tilt;
-  fqc_sincos(FQ_C(0.5) * p->tilt_max, &d->sin_half_tilt, &d->cos_half_tilt);
   d->fast_max = FQC_FAST_MAX;
   {
     const unsigned char *lim = (const unsigned char *)p + offsetof(fqc_params_t, pos_err_max);
@@ -529,7 +552,6 @@ uint32_t fqc_set_params(fqc_state_t *s, const fqc_params_t *p)
   }
   const fq_real om2 = p->omega_max * p->omega_max;
   d->omega_max_sq = fin(om2) ? om2 : FQC_REAL_MAX; /* Inf must fail the test w^2 <= omega_max^2 */
-  d->t_max = p->extrapolate ? FQ_C(2.0) * p->dt_pos : FQ_C(0.0);
   if (s->thrust > p->thrust_max) {
     s->thrust = p->thrust_max; /* the held thrust stays inside the (new) limit */
   }
@@ -544,6 +566,7 @@ void fqc_reset_integrators(fqc_state_t *s)
   for (int i = 0; i < 3; i++) {
     s->int_xi[i] = FQ_C(0.0);
     s->int_q[i] = FQ_C(0.0);
+    s->dist[i] = FQ_C(0.0);
   }
 }
 
@@ -703,7 +726,7 @@ FQC_NOINLINE static int guard(const fqc_state_t *s, fq_real *acc)
   }
   const fq_real h2 = acc[0] * acc[0] + acc[1] * acc[1];
   fq_real h_lim = az * s->d.tan_tilt;                       /* tilt */
-  const fq_real rest2 = s->d.a_max_sq - az * az;            /* thrust magnitude, altitude first */
+  const fq_real rest2 = s->d.a_max * s->d.a_max - az * az;            /* thrust magnitude, altitude first */
   const fq_real h_thr = FQ_SQRT(rest2 > FQ_C(0.0) ? rest2 : FQ_C(0.0));
   if (h_thr < h_lim) {
     h_lim = h_thr;
@@ -778,6 +801,37 @@ FQC_NOINLINE static uint32_t clamp_rates(fqc_state_t *s)
   return c ? FQC_ST_CLAMPED_INPUT : 0u;
 }
 
+/* 10.: the disturbance estimate d (world frame) and its rate (into w->acc_dot, where the rates take it), from the
+ * measured acceleration (validated by the caller: finite, unit quaternion). `drag`: the drag acceleration the
+ * feed-forward (5.) compensates (0 without it), so that d is what is left. */
+static void dist_update(fqc_state_t *s, const fqc_measurement_t *m, const fq_real *drag)
+{
+  const fqc_params_t *p = &s->p;
+  fqc_work_t *w = &s->w;
+  const fq_real *q = m->q;
+  for (int i = 0; i < 3; i++) {
+    w->acc_dot[i] = FQ_C(0.0);
+  }
+  if (!s->have_ref || !(s->thrust >= p->thrust_ground)) {
+    return; /* no thrust commanded yet, or motors idle: nothing to compare with (d stays as reset) */
+  }
+  /* R(q) e_z of (2), the thrust axis; for |q|^2 != 1 it scales by |q|^2, hence the division */
+  const fq_real n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+  const fq_real k = s->thrust / (p->mass * n2); /* [m/s^2] T / m of the last command */
+  const fq_real bdt = p->dob_bw * p->dt_pos;
+  const fq_real alpha = bdt / (FQ_C(1.0) + bdt); /* backward Euler of d' = dob_bw (raw - d) */
+  const fq_real ez[3] = {FQ_C(2.0) * (q[0] * q[2] + q[1] * q[3]), FQ_C(2.0) * (q[2] * q[3] - q[0] * q[1]),
+                         q[0] * q[0] - q[1] * q[1] - q[2] * q[2] + q[3] * q[3]};
+  for (int i = 0; i < 3; i++) {
+    /* raw = xi_ddot_meas - ((T/m) R e_z - g e_z + drag), clamped to the estimate's range */
+    const fq_real raw =
+        clampf_(m->acc[i] - k * ez[i] + (i == 2 ? p->g : FQ_C(0.0)) - drag[i], -p->dob_max, p->dob_max);
+    const fq_real r = raw - s->dist[i];
+    w->acc_dot[i] = p->dob_bw * r; /* d_dot [m/s^3] */
+    s->dist[i] = clampf_(s->dist[i] + alpha * r, -p->dob_max, p->dob_max);
+  }
+}
+
 /* Input check, errors, (20) with the drag feed-forward, the ground rule, the domain guard, the derivatives of
  * the command and the integrator of (20). Returns the status bits (BAD_INPUT: nothing changed but the mode). */
 FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
@@ -827,10 +881,25 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
       v_r = w->v_r;
     }
   }
+  const int dob = (p->dob_bw > FQ_C(0.0)) ? 1 : 0;
+  if (dob) { /* 10. reads the acceleration and the attitude: both must be valid */
+    const fq_real *q = m->q;
+    const fq_real n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+    if (!(FQ_FABS(n2 - FQ_C(1.0)) <= FQC_QUAT_NORM_TOL) || !fin_n(m->acc, 3)) {
+      return st | FQC_ST_BAD_INPUT;
+    }
+  }
   if (ref->mode != s->mode) {
     fqc_reset_integrators(s);
     s->mode = ref->mode;
     st |= FQC_ST_INT_RESET;
+  }
+  fq_real drag[3] = {FQ_C(0.0), FQ_C(0.0), FQ_C(0.0)};
+  if (p->k_drag > FQ_C(0.0)) {
+    fq_drag_accel(v_r, p->k_drag, drag); /* -k |v_r| v_r: the drag acceleration (30)/m at the reference velocity */
+  }
+  if (dob) {
+    dist_update(s, m, drag);
   }
   const fq_real *e = s->pos_err;
   const fq_real *ed = s->vel_err;
@@ -838,12 +907,14 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
   /* (20): xi_ddot* = xi_r_ddot + Kp eps + Kd eps_dot + Ki int eps */
   fq_real *acc = s->acc_cmd;
   fq_position_law(e, ed, s->int_xi, a_r, p->kp_xi, p->kd_xi, p->ki_xi, acc);
-  /* drag feed-forward: minus the drag acceleration (30)/m at the reference velocity */
-  if (p->k_drag > FQ_C(0.0)) {
-    fq_real drag[3];
-    fq_drag_accel(v_r, p->k_drag, drag); /* -k |v_r| v_r */
+  if (p->k_drag > FQ_C(0.0)) { /* drag feed-forward: minus the modelled drag acceleration */
     for (int i = 0; i < 3; i++) {
       acc[i] -= drag[i];
+    }
+  }
+  if (dob) { /* 10.: minus the estimated disturbance */
+    for (int i = 0; i < 3; i++) {
+      acc[i] -= s->dist[i];
     }
   }
   const fq_real sa = acc[0] + acc[1] + acc[2];
@@ -861,7 +932,9 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
   const fq_real h2 = acc[0] * acc[0] + acc[1] * acc[1];
   const fq_real az2 = az * az;
   int lim = 0;
-  if (!(az >= p->acc_z_min && az <= d->a_max && h2 <= az2 * d->tan_tilt_sq && h2 + az2 <= d->a_max_sq)) {
+  const fq_real tt = d->tan_tilt;
+  const fq_real am = d->a_max;
+  if (!(az >= p->acc_z_min && az <= am && h2 <= az2 * (tt * tt) && h2 + az2 <= am * am)) {
     lim = guard(s, acc);
   }
   s->limited = (uint8_t)lim;
@@ -879,7 +952,7 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
       const fq_real ki = p->ki_xi[i];
       const fq_real edd = -(kp * e[i] + kd * ed[i] + ki * s->int_xi[i]); /* model (23): xi_ddot = xi_ddot* */
       const fq_real ad_fb = kp * ed[i] + kd * edd + ki * e[i];           /* d/dt of the feedback part of (20) */
-      ad[i] = j_r[i] + ad_fb;
+      ad[i] = dob ? j_r[i] + ad_fb - ad[i] : j_r[i] + ad_fb; /* ad[i]: d_dot of dist_update */
       add[i] = s_r[i] + kp * edd - kd * ad_fb + ki * ed[i];             /* eps_dddot = -ad_fb */
     }
   } else {
@@ -1111,10 +1184,12 @@ uint32_t fqc_set_attitude_reference(fqc_state_t *s, const fq_real q_world[4], fq
   fq_quat_mul(q, tw_inv, sw);
   hemisphere(sw);
   const fq_real sin_half = FQ_SQRT(sw[1] * sw[1] + sw[2] * sw[2] + sw[3] * sw[3]);
-  const fq_real s_hm = s->d.sin_half_tilt;
+  fq_real s_hm;
+  fq_real c_hm;
+  fqc_sincos(FQ_C(0.5) * p->tilt_max, &s_hm, &c_hm); /* sin, cos of half the tilt limit */
   if (sin_half > s_hm) {
     const fq_real k = s_hm / sin_half;
-    sw[0] = s->d.cos_half_tilt;
+    sw[0] = c_hm;
     sw[1] *= k;
     sw[2] *= k;
     sw[3] *= k;
@@ -1224,7 +1299,8 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
   const fq_real *qv = &w->qc[1];
 
   /* the reference at this instant: extrapolated from the last position step (second order), or held */
-  const fq_real t = (s->t_since_pos < s->d.t_max) ? s->t_since_pos : s->d.t_max;
+  const fq_real t_max = p->extrapolate ? FQ_C(2.0) * p->dt_pos : FQ_C(0.0); /* [s] extrapolation horizon */
+  const fq_real t = (s->t_since_pos < t_max) ? s->t_since_pos : t_max;
   s->t_since_pos += p->dt_att;
   const fq_real h = FQ_C(0.5) * t * t;
 #pragma GCC unroll 3

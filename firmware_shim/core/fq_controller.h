@@ -26,7 +26,9 @@
  *   4. analytic reference rates through fq_flat_map_rates (the paper differentiates numerically);
  *   5. drag feed-forward (29)-(30) of the reference velocity (off in the paper profile);
  *   6. anti-windup, integrator resets, input/parameter validation, torque saturation;
- *   7. second-order extrapolation of q_ref between the 100 Hz position steps (crazyflie profile).
+ *   7. second-order extrapolation of q_ref between the 100 Hz position steps (crazyflie profile);
+ *   8. acceleration feedback: a disturbance estimate from the measured acceleration, subtracted from (20), and
+ *      the measured error acceleration in the analytic rates (crazyflie profile; off in the paper profile).
  *
  * Frames and units: world frame z up (gravity -g e_z, (7)); quaternions scalar first [q0, q1, q2, q3], body to
  * world (2); body rates omega in rad/s; SI units everywhere (m, m/s, m/s^2, N, N m, rad, s, kg).
@@ -74,6 +76,8 @@ typedef struct fqc_params_s {
   fq_real kd_q[3];        /* K_d,q [1/s], (27) */
   fq_real ki_q[3];        /* K_i,q [1/s^3], (27) */
   fq_real k_drag;         /* rho C_D A / (2 m) [1/m]: drag feed-forward of (29)-(30); 0 = off */
+  fq_real dob_bw;         /* [rad/s] bandwidth of the disturbance estimate from the measured acceleration; 0 = off */
+  fq_real dob_max;        /* [m/s^2] clamp of each component of that estimate */
   fq_real thrust_max;     /* [N] largest total thrust the position loop may command */
   fq_real acc_z_min;      /* [m/s^2] smallest vertical specific thrust zdd + g the guard allows, > 0 */
   fq_real tilt_max;       /* [rad] largest tilt of the thrust axis from +z, in (0, 1.5] */
@@ -121,6 +125,7 @@ typedef struct fqc_measurement_s {
   fq_real vel[3];   /* xi_dot [m/s], world */
   fq_real q[4];     /* attitude, body to world, scalar first, any hemisphere, unit norm */
   fq_real omega[3]; /* body rate [rad/s] */
+  fq_real acc[3];   /* xi_ddot [m/s^2], world, gravity not included (read only when dob_bw > 0) */
 } fqc_measurement_t;
 
 /* The command, held between steps. */
@@ -138,14 +143,14 @@ typedef struct fqc_work_s {
     struct { /* fqc_position_step, fqc_set_attitude_reference */
       union {
         struct { /* clamped copies of the reference (only when one is out of range), until the chart stage */
-          fq_real a_r[3], j_r[3], s_r[3]; /* [m/s^2], [m/s^3], [m/s^4] */
+          fq_real a_r[3], j_r[3], s_r[3], v_r[3]; /* [m/s^2], [m/s^3], [m/s^4], [m/s] */
         };
         struct { /* the command and its derivatives, chart frame, from the chart stage on */
           fq_real ac[3], ac_dot[3], ac_ddot[3];
         };
       };
-      fq_real v_r[3];                         /* [m/s] clamped reference velocity (drag feed-forward) */
-      fq_real acc_dot[3], acc_ddot[3];        /* [m/s^3], [m/s^4] d/dt of the command, world frame */
+      fq_real acc_dot[3], acc_ddot[3];        /* [m/s^3], [m/s^4] d/dt of the command, world frame (acc_dot
+                                               * holds the disturbance estimate's rate until the rates) */
       fq_real q[4];                           /* q_r of the flat map (chart frame) */
       fq_real q3, q3_dot, q3_ddot, thrust;    /* flat output q3 and its rates [1, 1/s, 1/s^2]; T [N] */
     };
@@ -161,17 +166,12 @@ typedef struct fqc_work_s {
 /* Constants derived from the parameters by fqc_init / fqc_set_params (never set them directly). */
 typedef struct fqc_derived_s {
   fq_real a_max;          /* [m/s^2] thrust_max / mass */
-  fq_real a_max_sq;       /* [m^2/s^4] */
   fq_real tan_tilt;       /* tan(tilt_max) */
-  fq_real tan_tilt_sq;
-  fq_real sin_half_tilt;  /* sin(tilt_max / 2), cos(tilt_max / 2) (manual mode) */
-  fq_real cos_half_tilt;
   /* 1 / limit^2 of the input clamps (one fast test), in the order of the limits in fqc_params_t:
    * pos_err_max, vel_err_max, vel_ref_max, acc_ref_max, jerk_ref_max, snap_ref_max, omega_max, yaw_acc_max */
   fq_real k_e, k_ed, k_v, k_a, k_j, k_s, k_om, k_ya;
   fq_real fast_max;       /* bound of that test (0.99), or -1 when some limit is 0 (the test is not used) */
   fq_real omega_max_sq;   /* [rad^2/s^2] */
-  fq_real t_max;          /* [s] extrapolation horizon: 2 dt_pos, 0 without extrapolation */
   uint8_t rate_source;    /* the rate source the history of q_ref was kept for */
   uint8_t params_ok;      /* p passed fqc_params_valid: the steps run (else FQC_ST_BAD_PARAMS) */
 } fqc_derived_t;
@@ -182,6 +182,7 @@ typedef struct fqc_state_s {
   /* integrators */
   fq_real int_xi[3];       /* int (xi_r - xi) dt [m s], world frame, (20) */
   fq_real int_q[3];        /* int (qv_r - qv) dt [s], chart frame, (27) */
+  fq_real dist[3];         /* [m/s^2] disturbance estimate (measured minus explained acceleration), world */
   /* chart: the laws run in the world frame rotated about z by chart_yaw */
   fq_real chart_yaw;       /* [rad] in (-pi, pi] */
   fq_real chart_q[4];      /* [cos(chart_yaw/2), 0, 0, -sin(chart_yaw/2)]: q_chart = chart_q (x) q_world */

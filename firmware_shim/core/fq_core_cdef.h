@@ -26,6 +26,8 @@ typedef struct fqc_params_s {
   fq_real kd_q[3];
   fq_real ki_q[3];
   fq_real k_drag;
+  fq_real dob_bw;
+  fq_real dob_max;
   fq_real thrust_max;
   fq_real acc_z_min;
   fq_real tilt_max;
@@ -71,6 +73,7 @@ typedef struct fqc_measurement_s {
   fq_real vel[3];
   fq_real q[4];
   fq_real omega[3];
+  fq_real acc[3];
 } fqc_measurement_t;
 
 typedef struct fqc_output_s {
@@ -84,13 +87,12 @@ typedef struct fqc_work_s {
     struct {
       union {
         struct {
-          fq_real a_r[3], j_r[3], s_r[3];
+          fq_real a_r[3], j_r[3], s_r[3], v_r[3];
         };
         struct {
           fq_real ac[3], ac_dot[3], ac_ddot[3];
         };
       };
-      fq_real v_r[3];
       fq_real acc_dot[3], acc_ddot[3];
       fq_real q[4];
       fq_real q3, q3_dot, q3_ddot, thrust;
@@ -106,15 +108,10 @@ typedef struct fqc_work_s {
 
 typedef struct fqc_derived_s {
   fq_real a_max;
-  fq_real a_max_sq;
   fq_real tan_tilt;
-  fq_real tan_tilt_sq;
-  fq_real sin_half_tilt;
-  fq_real cos_half_tilt;
   fq_real k_e, k_ed, k_v, k_a, k_j, k_s, k_om, k_ya;
   fq_real fast_max;
   fq_real omega_max_sq;
-  fq_real t_max;
   uint8_t rate_source;
   uint8_t params_ok;
 } fqc_derived_t;
@@ -124,6 +121,7 @@ typedef struct fqc_state_s {
   fqc_derived_t d;
   fq_real int_xi[3];
   fq_real int_q[3];
+  fq_real dist[3];
   fq_real chart_yaw;
   fq_real chart_q[4];
   fq_real chart_cos;

@@ -4,7 +4,8 @@
 #include <math.h>
 #include <stddef.h>
 
-static void measure(const fqs_state_t *s, const double *nz, fqc_measurement_t *m)
+static void measure(const fqs_plant_t *p, double t, const fqs_state_t *s, const double w_cmd[4], int with_acc,
+                    const double *nz, fqc_measurement_t *m)
 {
     double q[4] = {s->q[0], s->q[1], s->q[2], s->q[3]};
     if (nz) {
@@ -18,6 +19,13 @@ static void measure(const fqs_state_t *s, const double *nz, fqc_measurement_t *m
         m->omega[i] = (fq_real)(s->z[6 + i] + (nz ? nz[9 + i] : 0.0));
     }
     for (int i = 0; i < 4; i++) m->q[i] = (fq_real)q[i];
+    if (with_acc) { /* the core reads it in the position step (acceleration feedback) */
+        double a[3];
+        fqs_acceleration(p, t, s, w_cmd, a);
+        for (int i = 0; i < 3; i++) m->acc[i] = (fq_real)(a[i] + (nz ? nz[12 + i] : 0.0));
+    } else {
+        for (int i = 0; i < 3; i++) m->acc[i] = (fq_real)0.0;
+    }
 }
 
 static void reference(const double *r, fqc_reference_t *ref)
@@ -55,8 +63,9 @@ int fqs_run_firmware(const fqs_plant_t *plant, fqc_state_t *ctrl, fqs_state_t *s
     for (int k = 0; k <= run->n_ticks; k++) {
         double t = k * run->dt;
         const double *r = run->ref + (size_t)k * FQS_REF_COLS;
-        measure(s, run->noise ? run->noise + (size_t)k * FQS_NOISE_COLS : NULL, &m);
         int do_pos = (k % run->pos_div) == run->pos_offset;
+        measure(plant, t, s, w_cmd, do_pos && ctrl->p.dob_bw > 0,
+                run->noise ? run->noise + (size_t)k * FQS_NOISE_COLS : NULL, &m);
         int do_att = (k % run->att_div) == run->att_offset;
         if (do_pos) {
             reference(r, &ref);

@@ -14,7 +14,7 @@
 #include "fqs_plant.h"
 
 #define FQS_REF_COLS 18   /* pos[3] m, vel[3] m/s, acc[3] m/s^2, jerk[3] m/s^3, snap[3] m/s^4, yaw rad, rad/s, rad/s^2 */
-#define FQS_NOISE_COLS 12 /* pos[3] m, vel[3] m/s, attitude rotation vector[3] rad, gyro[3] rad/s */
+#define FQS_NOISE_COLS 15 /* pos[3] m, vel[3] m/s, attitude rotation vector[3] rad, gyro[3] rad/s, acc[3] m/s^2 */
 #define FQS_LOG_COLS 28   /* t, p[3], v[3], q[4], omega[3], q_ref (world)[4], w_cmd[4], w_applied[4], sat, status */
 
 /* CDEF-BEGIN */
@@ -26,7 +26,7 @@ typedef struct {
     int att_div;          /* ticks per attitude step (2 = 500 Hz) */
     int att_offset;       /* attitude step on ticks k % att_div == att_offset */
     const double *ref;    /* (n_ticks + 1) x 18, see FQS_REF_COLS */
-    const double *noise;  /* (n_ticks + 1) x 12 or NULL */
+    const double *noise;  /* (n_ticks + 1) x 15 or NULL */
     int log_every;        /* log every this many ticks (>= 1) */
     double *log;          /* (n_ticks / log_every + 1) x 28 or NULL */
     int n_log;            /* out: rows written */

@@ -133,6 +133,13 @@ void fqs_plant_step(const fqs_plant_t *p, double t, fqs_state_t *s, const double
     fqs_quat_mul(q, e, s->q);
 }
 
+void fqs_acceleration(const fqs_plant_t *p, double t, const fqs_state_t *s, const double w_cmd[4], double acc[3])
+{
+    double zd[13];
+    deriv(p, t, s->z, s->q, w_cmd, zd);
+    for (int i = 0; i < 3; i++) acc[i] = zd[3 + i];
+}
+
 void fqs_applied_wrench(const fqs_plant_t *p, const fqs_state_t *s, const double w_cmd[4], double out[4])
 {
     if (p->motor_lag > 0.0) {

@@ -46,6 +46,10 @@ void fqs_plant_step(const fqs_plant_t *p, double t, fqs_state_t *s, const double
 /* The wrench acting on the body now (lag state, or the saturated command without lag). */
 void fqs_applied_wrench(const fqs_plant_t *p, const fqs_state_t *s, const double w_cmd[4], double out[4]);
 
+/* xi_ddot (m/s^2, world) of (29) at this state under the command w_cmd: what an ideal accelerometer with the
+ * gravity removed (the Crazyflie's state->acc) measures. */
+void fqs_acceleration(const fqs_plant_t *p, double t, const fqs_state_t *s, const double w_cmd[4], double acc[3]);
+
 void fqs_quat_mul(const double a[4], const double b[4], double out[4]);
 void fqs_quat_exp(const double u[3], double out[4]);
 

@@ -40,9 +40,13 @@
  * value that has not been validated, and no step validates anything. An invalid set: FQC_ST_BAD_PARAMS, zero
  * thrust and torque, until a valid one is written.
  *
- * Cost: each tick copies only what its step reads (position tick: position, velocity, quaternion; attitude
- * tick: quaternion, gyro), the reference fields the setpoint never sets (snap, yaw acceleration, q3) are zeroed
- * once, and the all-axes-modeAbs setpoint of the high-level commander is copied without per-axis branches.
+ * Acceleration: state->acc (G, world frame, z without gravity; filled as a full vector by the Kalman estimator,
+ * the one position flight uses) is the measurement of the core's acceleration feedback (fq_controller.c item 10;
+ * PARAM dobBw = 0 turns it off, e.g. with the complementary estimator, which fills only z).
+ *
+ * Cost: each tick copies only what its step reads (position tick: position, velocity, acceleration, quaternion;
+ * attitude tick: quaternion, gyro), the reference fields the setpoint never sets (snap, yaw acceleration, q3) are
+ * zeroed once, and the all-axes-modeAbs setpoint of the high-level commander is copied without per-axis branches.
  */
 #include <math.h>
 #include <stdbool.h>
@@ -73,6 +77,7 @@
 #endif
 
 #define FQA_DEG2RAD 0.017453292519943295f
+#define FQA_G_MPS2 9.81f              /* m/s^2 per G of state->acc: the firmware's GRAVITY_MAGNITUDE */
 #define FQA_MANUAL_THRUST_OFF 1000.0f /* legacy units: below this the manual mode stops the motors */
 #define FQA_THRUST_SHARE 0.8333f      /* share of 4 * THRUST_MAX the position loop may command */
 #define FQA_TORQUE_SHARE 0.25f        /* share of THRUST_MAX per motor for each torque axis */
@@ -325,6 +330,9 @@ FQA_TICK static void position_rate_tick(control_t *control, const setpoint_t *se
   read_attitude(state);
   copy3(m->pos, &state->position.x); /* m, world */
   copy3(m->vel, &state->velocity.x); /* m/s, world */
+  m->acc[0] = FQA_G_MPS2 * state->acc.x; /* G -> m/s^2, world, gravity removed (the Kalman estimator's) */
+  m->acc[1] = FQA_G_MPS2 * state->acc.y;
+  m->acc[2] = FQA_G_MPS2 * state->acc.z;
   if (g_app.reset_request) {
     fqc_reset_integrators(&g_app.core);
     g_app.reset_request = 0;
@@ -418,6 +426,8 @@ PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, J_x, &g_app.user.J[0], params_changed)
 PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, J_y, &g_app.user.J[1], params_changed)
 PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, J_z, &g_app.user.J[2], params_changed)
 PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, dragK, &g_app.user.k_drag, params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, dobBw, &g_app.user.dob_bw, params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, dobMax, &g_app.user.dob_max, params_changed)
 PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, thrustMax, &g_app.user.thrust_max, params_changed)
 PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, accZMin, &g_app.user.acc_z_min, params_changed)
 PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, tiltMax, &g_app.user.tilt_max, params_changed)
@@ -461,6 +471,9 @@ LOG_ADD(LOG_FLOAT, intX, &g_app.core.int_xi[0])
 LOG_ADD(LOG_FLOAT, intY, &g_app.core.int_xi[1])
 LOG_ADD(LOG_FLOAT, intZ, &g_app.core.int_xi[2])
 LOG_ADD(LOG_FLOAT, chartYaw, &g_app.core.chart_yaw)
+LOG_ADD(LOG_FLOAT, distX, &g_app.core.dist[0])
+LOG_ADD(LOG_FLOAT, distY, &g_app.core.dist[1])
+LOG_ADD(LOG_FLOAT, distZ, &g_app.core.dist[2])
 LOG_ADD(LOG_FLOAT, thrust, &g_app.out.thrust)
 LOG_ADD(LOG_FLOAT, tauX, &g_app.out.torque[0])
 LOG_ADD(LOG_FLOAT, tauY, &g_app.out.torque[1])
