@@ -415,8 +415,10 @@ void fqc_params_crazyflie(fqc_params_t *p)
   /* Gains: firmware_shim/core/gain_design.py (pole placement on the linearised cascade, margins taken at the
    * motor input with a first-order motor lag). Position (x, y, z): s^3 + Kd s^2 + Kp s + Ki =
    * (s^2 + 2 0.5 6 s + 6^2)(s + 1). Attitude: s^2 + Kd s + Kp with wn = 15 rad/s (roll, pitch) and 5 rad/s (yaw),
-   * damping 0.9; slow attitude integrators. Modulus margin 0.67 (phase margin 44 deg, delay margin 32 ms) and
-   * smallest damping ratio 0.53 at 20 ms of lag; 0.35 (21 deg, 19 ms) and 0.26 at 50 ms; unstable above ~100 ms. */
+   * damping 0.9; slow attitude integrators. Horizontal: modulus margin 0.67 (phase margin 44 deg, delay margin
+   * 32 ms) and smallest damping ratio 0.53 at 20 ms of lag; 0.35 (21 deg, 19 ms) and 0.26 at 50 ms (the
+   * acceleration feedback closes no horizontal loop). Vertical, with it: 0.70 (48 deg, 35 ms), damping 0.52 at
+   * 20 ms; 0.42 (25 deg, 23 ms), 0.31 at 50 ms. Unstable above ~100 ms. */
   fill3(p->kp_xi, FQ_C(42.0), FQ_C(42.0), FQ_C(42.0));     /* 1/s^2 */
   fill3(p->kd_xi, FQ_C(7.0), FQ_C(7.0), FQ_C(7.0));        /* 1/s */
   fill3(p->ki_xi, FQ_C(36.0), FQ_C(36.0), FQ_C(36.0));     /* 1/s^3 */

@@ -130,7 +130,8 @@ static int check_state(const fqc_state_t *s, unsigned long it)
   return check_finite("int_xi", s->int_xi, 3, it) | check_finite("int_q", s->int_q, 3, it) |
          check_finite("q_ref", s->q_ref, 4, it) | check_finite("qv_ref_dot", s->qv_ref_dot, 3, it) |
          check_finite("qv_ref_ddot", s->qv_ref_ddot, 3, it) | check_finite("thrust", &s->thrust, 1, it) |
-         check_finite("chart_q", s->chart_q, 4, it) | check_finite("chart_yaw", &s->chart_yaw, 1, it);
+         check_finite("chart_q", s->chart_q, 4, it) | check_finite("chart_yaw", &s->chart_yaw, 1, it) |
+         check_finite("dist", s->dist, 3, it);
 }
 
 /* Occasionally change one parameter (to a random, extreme or invalid value), or restore the profile. */
@@ -173,6 +174,7 @@ static int fuzz_core(unsigned long iterations, int profile)
       m.pos[i] = (fq_real)(ref.pos[i] + mostly(0.3, ps));
       m.vel[i] = (fq_real)mostly(1.0, ps);
       m.omega[i] = (fq_real)mostly(3.0, ps);
+      m.acc[i] = (fq_real)mostly(5.0, ps); /* m/s^2: the acceleration feedback's measurement */
     }
     ref.yaw = (fq_real)mostly(4.0, ps);
     ref.yaw_rate = (fq_real)mostly(2.0, ps);
@@ -234,6 +236,9 @@ static int fuzz_adapter(unsigned long iterations)
     state.velocity.x = (float)mostly(1.0, ps);
     state.velocity.y = (float)mostly(1.0, ps);
     state.velocity.z = (float)mostly(1.0, ps);
+    state.acc.x = (float)mostly(0.5, ps); /* G */
+    state.acc.y = (float)mostly(0.5, ps);
+    state.acc.z = (float)mostly(0.5, ps);
     fq_real q[4];
     quaternion(q, ps);
     state.attitudeQuaternion.w = q[0];
