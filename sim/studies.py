@@ -99,32 +99,71 @@ def attitude_rate_stability(tmpdir: Path):
     return out
 
 
+ALONE = {"dob_bw": 0.0}   # the paper's laws alone: the core's acceleration feedback (item 10) off
+
+
 def crazyflie_benchmark():
+    """Issue 4's benchmark and its variants. 'accel fb' is the crazyflie profile as it ships (the disturbance
+    estimate from the measured acceleration, 20 rad/s); 'PID alone' switches it off (the paper's laws only)."""
     rows = {}
     for T in (4.0, 6.0):
         for ff in (False, True):
-            kw = dict(scenario="figure8", period=T, profile="crazyflie", motor_lag=0.02, engine="c",
-                      drag_feedforward=ff)
-            rows[f"figure-8 T={T:g} s, crazyflie, 20 ms lag, drag{', drag ff' if ff else ''}"] = _m(**kw)[1]
+            for name, prm in (("accel fb", {}), ("PID alone", ALONE)):
+                kw = dict(scenario="figure8", period=T, profile="crazyflie", motor_lag=0.02, engine="c",
+                          drag_feedforward=ff, params=prm)
+                rows[f"figure-8 T={T:g} s, 20 ms lag, drag, {name}{', drag ff' if ff else ''}"] = _m(**kw)[1]
     for src in ("jerksnap", "numeric"):
-        kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02, engine="c",
-                  drag_feedforward=True, rate_source=src)
-        rows[f"figure-8 T=4 s, crazyflie, 20 ms lag, drag ff, rates {src}"] = _m(**kw)[1]
+        kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02, engine="c", rate_source=src)
+        rows[f"figure-8 T=4 s, 20 ms lag, drag, accel fb, rates {src}"] = _m(**kw)[1]
     for ff in (False, True):
-        kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.05, engine="c",
-                  drag_feedforward=ff)
-        rows[f"figure-8 T=4 s, crazyflie, 50 ms lag, drag{', drag ff' if ff else ''}"] = _m(**kw)[1]
-    # the feed-forward with a wrong coefficient (the plant keeps the paper's drag)
+        for name, prm in (("accel fb", {}), ("PID alone", ALONE)):
+            kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.05, engine="c",
+                      drag_feedforward=ff, params=prm)
+            rows[f"figure-8 T=4 s, 50 ms lag, drag, {name}{', drag ff' if ff else ''}"] = _m(**kw)[1]
+    from .params import TYPICAL_NOISE
+    rows["figure-8 T=4 s, 20 ms lag, drag, accel fb, sensor noise"] = _m(
+        scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02, engine="c", noise=TYPICAL_NOISE)[1]
+    # the feed-forward with a wrong coefficient (the plant keeps the paper's drag), with and without the estimate
     k = _paper_k_drag()
-    for scale in (0.5, 0.85, 1.15, 1.5, 2.0):
-        kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02, engine="c",
-                  params={"k_drag": scale * k})
-        rows[f"figure-8 T=4 s, crazyflie, 20 ms lag, drag, drag ff x{scale:g} of the plant's"] = _m(**kw)[1]
+    for scale in (0.5, 1.5, 2.0):
+        for name, prm in (("accel fb", {}), ("PID alone", ALONE)):
+            kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02, engine="c",
+                      params={"k_drag": scale * k, **prm})
+            rows[f"figure-8 T=4 s, 20 ms lag, drag, {name}, drag ff x{scale:g} of the plant's"] = _m(**kw)[1]
     rows["paper, crazyflie, motors, pushes"] = _m(profile="crazyflie", engine="c")[1]
     rows["paper, crazyflie, motors, 20 ms lag, pushes"] = _m(profile="crazyflie", engine="c", motor_lag=0.02)[1]
+    rows["paper, crazyflie, motors, 20 ms lag, pushes, PID alone"] = _m(profile="crazyflie", engine="c",
+                                                                        motor_lag=0.02, params=ALONE)[1]
     rows["paper, crazyflie, motors, 20 ms lag, drag ff, no pushes"] = _m(profile="crazyflie", engine="c",
                                                                          motor_lag=0.02, drag_feedforward=True,
                                                                          pushes=False)[1]
+    return rows
+
+
+DOB_SWEEP = (0.0, 5.0, 10.0, 20.0, 30.0, 40.0)   # rad/s
+
+
+def dob_sweep():
+    """The acceleration feedback's bandwidth dob_bw on the benchmark (figure-8 T = 4 s, no drag feed-forward):
+    closed-loop RMS error norm at 20 and 50 ms of motor lag, with the typical sensor noise, the linear prediction
+    of gain_design.py, and the disturbed start (0.2 m, 10 deg, spinning) with 50 ms of lag."""
+    from .params import TYPICAL_NOISE
+    gd = gain_design()
+    pos, att = gd.axis_gains()
+    rows = []
+    for bw in DOB_SWEEP:
+        prm = {"dob_bw": bw}
+        r = {"dob_bw_rad_s": bw}
+        for key, lag, noise in (("rms_20ms_m", 0.02, None), ("rms_50ms_m", 0.05, None),
+                                ("rms_20ms_noise_m", 0.02, TYPICAL_NOISE)):
+            r[key] = _m(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=lag, engine="c",
+                        noise=noise, params=prm)[1]["rms_pos_err_norm_m"]
+        r["predicted_20ms_m"] = gd.figure8_drag_rms(pos, att, 0.02, dob_bw=bw)
+        run, m = _m(profile="crazyflie", motor_lag=0.05, engine="c", init_pos_err=(0.2, -0.1, 0.1),
+                    init_att_err=(0.1234, 0.1234, 0), init_rate=(3, -2, 5), params=prm, pushes=False, t_end=8.0,
+                    drag=False)
+        r["disturbed_50ms_final_err_m"] = float(np.abs(run.pos_err[-500:]).max())
+        rows.append(r)
     return rows
 
 
@@ -170,7 +209,7 @@ def gain_sweep():
     gd = gain_design()
     rows = []
     for wp, wa, zeta, p in GAIN_SWEEP:
-        prm = _pole_gains(wp, wa, zeta, p)
+        prm = {**_pole_gains(wp, wa, zeta, p), **ALONE}
         if (wp, wa) == (2.5, 9.0):                    # the former profile's limits too
             prm.update(int_xi_max=(2.0,) * 3, tilt_max=0.7, pos_err_max=1.0)
         pos = (prm["kp_xi"][0], prm["kd_xi"][0], prm["ki_xi"][0])
@@ -200,7 +239,7 @@ def mass_absorption():
     out = {}
     old = {"kp_xi": (7.6,) * 3, "kd_xi": (4.8,) * 3, "ki_xi": (1.875,) * 3, "kp_q": (81.0, 81.0, 25.0),
            "kd_q": (16.2, 16.2, 9.0), "int_xi_max": (2.0,) * 3, "tilt_max": 0.7, "pos_err_max": 1.0}
-    for name, prm in (("profile", {}), ("former gains", old)):
+    for name, prm in (("profile (accel fb)", {}), ("profile, PID alone", ALONE), ("former gains", {**old, **ALONE})):
         for ms in (0.8, 1.2):
             run, m = _m(profile="crazyflie", engine="c", motor_lag=0.02, mass_scale=ms, pushes=False, params=prm)
             ez = np.abs(run.pos_err[:, 2])
@@ -256,13 +295,12 @@ def figures(out: Path, mc_res=None) -> list[str]:
         run, _ = simulate(o)
         paths += all_figures(run, out, f"paper_{prof}", pushes=run.info["pushes"],
                              label=f"{prof} profile" + (", motor limits, firmware mode" if prof != "paper" else ""))
-    run, _ = simulate(SimOptions(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02,
-                                 drag_feedforward=True, engine="c"))
+    run, _ = simulate(SimOptions(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02, engine="c"))
     p = out / "figure8_T4_crazyflie_3d.png"
-    fig_3d(run, p, title="Figure-8 T = 4 s, crazyflie, 20 ms lag, drag ff")
+    fig_3d(run, p, title="Figure-8 T = 4 s, crazyflie, 20 ms lag, paper drag, no drag coefficient known")
     paths.append(str(p))
     p = out / "figure8_T4_crazyflie_error.png"
-    fig_error(run, p, title="Figure-8 T = 4 s: position error (drag feed-forward)")
+    fig_error(run, p, title="Figure-8 T = 4 s: position error (acceleration feedback, no drag feed-forward)")
     paths.append(str(p))
     if mc_res is not None:
         from .montecarlo import plot_histogram
@@ -286,6 +324,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as td:
         res["attitude_rate_stability"] = attitude_rate_stability(Path(td))
     res["crazyflie"] = crazyflie_benchmark()
+    res["dob_sweep"] = dob_sweep()
     res["gain_sweep"] = gain_sweep()
     res["mismatch"] = mismatch()
     res["mass_absorption"] = mass_absorption()
@@ -346,8 +385,26 @@ def report(res: dict) -> str:
           "is stable for T < 2 K_d / K_p = 10 ms, i.e. above 100 Hz; closing Table 1's position loop around it "
           "(the q_r it sends moves at 100 Hz) raises the limit further.", "",
           "## The Crazyflie benchmark (crazyflie profile, motor limits, lag, drag; scored over the full-speed laps)",
-          "", format_table(res["crazyflie"]), "",
-          "How far gains alone go without the drag feed-forward (one column with it, for comparison), in the pole "
+          "", "'accel fb': the crazyflie profile as it ships, with the core's acceleration feedback (a 20 rad/s "
+          "estimate of the disturbance acceleration from the measured acceleration, subtracted from (20); "
+          "fq_controller.c item 10); 'PID alone': the paper's laws only (dob_bw = 0); 'drag ff': the drag "
+          "feed-forward with the paper's coefficient (matched to the plant unless a factor is given). Sensor noise: "
+          "position 1 mm, velocity 5 mm/s, attitude 2 mrad, gyro 5 mrad/s, acceleration 0.1 m/s^2 (1 sigma per "
+          "1 kHz tick).", "", format_table(res["crazyflie"]), "",
+          "The estimate's bandwidth (figure-8 T = 4 s, drag, no feed-forward; RMS of the error norm over the "
+          "full-speed laps; the linear prediction of gain_design.py; the disturbed start of the closed-loop tests "
+          "with 50 ms of lag, largest error over its last 0.5 s). The profile uses 20 rad/s: the vertical loop "
+          "the estimate closes around the motor lag keeps damping >= 0.25 at 50 ms up to ~30 rad/s "
+          "(gain_design.py), and the accelerometer noise reaches the torque in proportion to the bandwidth.", "",
+          "| dob_bw (rad/s) | RMS, 20 ms lag (mm) | RMS, 50 ms lag (mm) | RMS, 20 ms, noise (mm) | predicted, 20 ms "
+          "(mm) | disturbed start, 50 ms: final error (mm) |", "|---|---|---|---|---|---|"]
+    for r in res.get("dob_sweep", []):
+        s.append(f"| {r['dob_bw_rad_s']:g} | {1e3 * r['rms_20ms_m']:.3g} | {1e3 * r['rms_50ms_m']:.3g} "
+                 f"| {1e3 * r['rms_20ms_noise_m']:.3g} | {1e3 * r['predicted_20ms_m']:.3g} "
+                 f"| {1e3 * r['disturbed_50ms_final_err_m']:.3g} |")
+    s += ["",
+          "How far gains alone go (acceleration feedback off) without the drag feed-forward (one column with it, "
+          "for comparison), in the pole "
           "family of firmware_shim/core/gain_design.py: position (s^2 + 2 zeta w_p s + w_p^2)(s + p), attitude "
           "w_a = 2.5 w_p (damping 0.9); the first row is the profile's former design. Margins of the linearised "
           "cascade at the motor input (modulus margin min |1 + L|, smallest damping ratio of the poles; the design "
