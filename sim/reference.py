@@ -224,7 +224,7 @@ class ReferenceController:
             raw = _clamp(meas["acc"][i] - k * ez[i] + (c.g if i == 2 else 0.0) - drag[i], c.dob_max)
             r = raw - dist[i]
             rate.append(c.dob_bw * r)
-            new.append(_clamp(dist[i] + alpha * r, c.dob_max))
+            new.append(dist[i] + alpha * r)          # within +-dob_max: a convex combination
         return tuple(new), tuple(rate)
 
     # -- pure laws -----------------------------------------------------------------------------------------

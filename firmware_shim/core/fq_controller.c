@@ -557,6 +557,11 @@ uint32_t fqc_set_params(fqc_state_t *s, const fqc_params_t *p)
   if (s->thrust > p->thrust_max) {
     s->thrust = p->thrust_max; /* the held thrust stays inside the (new) limit */
   }
+  for (int i = 0; i < 3; i++) { /* so does the disturbance estimate */
+    if (!(FQ_FABS(s->dist[i]) <= p->dob_max)) {
+      s->dist[i] = (s->dist[i] > FQ_C(0.0)) ? p->dob_max : -p->dob_max;
+    }
+  }
   return 0;
 }
 
@@ -806,31 +811,35 @@ FQC_NOINLINE static uint32_t clamp_rates(fqc_state_t *s)
 /* 10.: the disturbance estimate d (world frame) and its rate (into w->acc_dot, where the rates take it), from the
  * measured acceleration (validated by the caller: finite, unit quaternion). `drag`: the drag acceleration the
  * feed-forward (5.) compensates (0 without it), so that d is what is left. */
-static void dist_update(fqc_state_t *s, const fqc_measurement_t *m, const fq_real *drag)
+static void dist_update(fqc_state_t *s, const fqc_measurement_t *m, fq_real n2, const fq_real *drag)
 {
   const fqc_params_t *p = &s->p;
-  fqc_work_t *w = &s->w;
-  const fq_real *q = m->q;
-  for (int i = 0; i < 3; i++) {
-    w->acc_dot[i] = FQ_C(0.0);
-  }
+  fq_real *rate = s->w.acc_dot;
   if (!s->have_ref || !(s->thrust >= p->thrust_ground)) {
-    return; /* no thrust commanded yet, or motors idle: nothing to compare with (d stays as reset) */
+    rate[0] = FQ_C(0.0); /* no thrust commanded yet, or motors idle: nothing to compare with (d stays) */
+    rate[1] = FQ_C(0.0);
+    rate[2] = FQ_C(0.0);
+    return;
   }
-  /* R(q) e_z of (2), the thrust axis; for |q|^2 != 1 it scales by |q|^2, hence the division */
-  const fq_real n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
-  const fq_real k = s->thrust / (p->mass * n2); /* [m/s^2] T / m of the last command */
+  const fq_real *q = m->q;
+  const fq_real *a = m->acc;
+  /* R(q) e_z of (2), the thrust axis, times T/m of the last command; for |q|^2 = n2 != 1 it scales by n2 */
+  const fq_real k = s->thrust / (p->mass * n2); /* [m/s^2] */
   const fq_real bdt = p->dob_bw * p->dt_pos;
   const fq_real alpha = bdt / (FQ_C(1.0) + bdt); /* backward Euler of d' = dob_bw (raw - d) */
-  const fq_real ez[3] = {FQ_C(2.0) * (q[0] * q[2] + q[1] * q[3]), FQ_C(2.0) * (q[2] * q[3] - q[0] * q[1]),
-                         q[0] * q[0] - q[1] * q[1] - q[2] * q[2] + q[3] * q[3]};
+  const fq_real lim = p->dob_max;
+  /* raw = xi_ddot_meas - ((T/m) R e_z - g e_z + drag) */
+  const fq_real raw[3] = {a[0] - k * FQ_C(2.0) * (q[0] * q[2] + q[1] * q[3]) - drag[0],
+                          a[1] - k * FQ_C(2.0) * (q[2] * q[3] - q[0] * q[1]) - drag[1],
+                          a[2] - k * (q[0] * q[0] - q[1] * q[1] - q[2] * q[2] + q[3] * q[3]) + p->g - drag[2]};
   for (int i = 0; i < 3; i++) {
-    /* raw = xi_ddot_meas - ((T/m) R e_z - g e_z + drag), clamped to the estimate's range */
-    const fq_real raw =
-        clampf_(m->acc[i] - k * ez[i] + (i == 2 ? p->g : FQ_C(0.0)) - drag[i], -p->dob_max, p->dob_max);
-    const fq_real r = raw - s->dist[i];
-    w->acc_dot[i] = p->dob_bw * r; /* d_dot [m/s^3] */
-    s->dist[i] = clampf_(s->dist[i] + alpha * r, -p->dob_max, p->dob_max);
+    fq_real x = raw[i];
+    if (!(FQ_FABS(x) <= lim)) { /* clamped to the estimate's range */
+      x = (x > FQ_C(0.0)) ? lim : -lim;
+    }
+    const fq_real r = x - s->dist[i];
+    rate[i] = p->dob_bw * r; /* d_dot [m/s^3] */
+    s->dist[i] += alpha * r; /* a convex combination of two values in [-lim, lim] (fqc_set_params keeps d there) */
   }
 }
 
@@ -884,10 +893,13 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
     }
   }
   const int dob = (p->dob_bw > FQ_C(0.0)) ? 1 : 0;
-  if (dob) { /* 10. reads the acceleration and the attitude: both must be valid */
+  fq_real n2 = FQ_C(1.0);
+  if (dob) { /* 10. reads the acceleration and the attitude: both must be valid (x * 0 is NaN for NaN, Inf) */
     const fq_real *q = m->q;
-    const fq_real n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
-    if (!(FQ_FABS(n2 - FQ_C(1.0)) <= FQC_QUAT_NORM_TOL) || !fin_n(m->acc, 3)) {
+    const fq_real *a = m->acc;
+    n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+    if (!(FQ_FABS(n2 - FQ_C(1.0)) <= FQC_QUAT_NORM_TOL) ||
+        !((a[0] * FQ_C(0.0) + a[1] * FQ_C(0.0) + a[2] * FQ_C(0.0)) == FQ_C(0.0))) {
       return st | FQC_ST_BAD_INPUT;
     }
   }
@@ -901,7 +913,7 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
     fq_drag_accel(v_r, p->k_drag, drag); /* -k |v_r| v_r: the drag acceleration (30)/m at the reference velocity */
   }
   if (dob) {
-    dist_update(s, m, drag);
+    dist_update(s, m, n2, drag);
   }
   const fq_real *e = s->pos_err;
   const fq_real *ed = s->vel_err;
