@@ -335,6 +335,13 @@ def test_acceleration_feedback_limits_resets_and_bad_input(precision):
         assert c.pos_step() & lib.FQC_ST_BAD_INPUT == 0
     assert np.allclose(c.vec("dist"), [c.p.dob_max, -c.p.dob_max, 0.0], rtol=1e-6)
     assert np.all(np.isfinite([c.s.w.acc_dot[i] for i in range(3)] + list(c.vec("q_ref", 4)) + [c.s.thrust]))
+    c.s.p.dob_max = 1.0                                           # a smaller range: the estimate follows at once
+    assert lib.fqc_set_params(c.s, c.ffi.addressof(c.s.p)) == 0
+    assert np.allclose(c.vec("dist"), [1.0, -1.0, 0.0])
+    for _ in range(50):
+        set_acc(c, explained_acc(c, q) + np.array([1e30, -50.0, 0.0]))
+        c.pos_step()
+        assert np.all(np.abs(c.vec("dist")) <= 1.0)
     # bad input: a non-finite acceleration or a non-unit quaternion changes nothing
     for acc, qq in (((np.nan, 0, 0), q), ((0, np.inf, 0), q), ((0, 0, 0), (1.0, 0.5, 0.0, 0.0))):
         before, dist = c.snapshot(), c.vec("dist")
