@@ -162,7 +162,7 @@ def test_crazyflie_benchmark_with_the_acceleration_feedback():
     """Issue 4's benchmark: figure-eight T = 4 s, crazyflie profile (acceleration feedback on), motor limits, the
     paper's drag, no drag coefficient known to the controller: RMS position error (norm over x, y, z, the
     full-speed laps) <= 10 mm with 20 ms of motor lag (6.0 mm measured) and with 50 ms (5.5 mm), nothing
-    saturated or flagged; and the same flown by the Python reference controller gives the same numbers."""
+    saturated or flagged."""
     _core_or_skip("float")
     kw = dict(scenario="figure8", period=4.0, profile="crazyflie")
     out = {}
@@ -174,9 +174,19 @@ def test_crazyflie_benchmark_with_the_acceleration_feedback():
         out[lag] = m
     _, alone = simulate(SimOptions(motor_lag=0.02, engine="c", params={"dob_bw": 0.0}, **kw))
     assert out[0.02]["rms_pos_err_norm_m"] < 0.15 * alone["rms_pos_err_norm_m"]
-    _, py = simulate(SimOptions(motor_lag=0.02, controller="python", t_end=6.0, **kw))
-    _, cc = simulate(SimOptions(motor_lag=0.02, precision="double", t_end=6.0, **kw))
-    assert np.allclose(py["max_pos_err_m"], cc["max_pos_err_m"], rtol=1e-6, atol=1e-9)
+
+
+@pytest.mark.parametrize("mode", ["continuous", "firmware"])
+def test_c_core_double_equals_python_reference_with_the_acceleration_feedback(mode):
+    """The crazyflie profile (acceleration feedback on) on the figure-eight with drag and lag: the C core (double)
+    and the Python reference fly the same trajectory to 1e-9 m, in both loop modes."""
+    _core_or_skip("double")
+    kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02, mode=mode, t_end=8.0)
+    py, _ = simulate(SimOptions(controller="python", **kw))
+    cc, _ = simulate(SimOptions(precision="double", **kw))
+    err, where = _worst(cc, py)
+    assert err <= 1e-9, f"{err:.3g} m at {where}"
+    assert np.abs(cc.pos_err).max() > 1e-3          # a real flight with a real error, not a trivial match
 
 
 @pytest.mark.parametrize("mass_scale", [0.8, 1.2])
