@@ -77,7 +77,6 @@ def plant_struct(ffi, p, pushes=()):
 
 LOG_COLS = 28
 REF_COLS = 18
-NOISE_COLS = 15
 
 
 def ref_table(traj, n_ticks: int, dt: float):
@@ -85,14 +84,6 @@ def ref_table(traj, n_ticks: int, dt: float):
     import numpy as np
     r = traj.sample(np.arange(n_ticks + 1) * dt)
     return np.ascontiguousarray(np.hstack([r.pos, r.vel, r.acc, r.jerk, r.snap, r.yaw]), dtype=np.float64)
-
-
-def noise_table(noise, n_ticks: int, rng):
-    import numpy as np
-    if noise is None or not noise.any():
-        return None
-    sd = np.repeat([noise.pos, noise.vel, noise.att, noise.gyro, noise.acc], 3)
-    return np.ascontiguousarray(rng.standard_normal((n_ticks + 1, NOISE_COLS)) * sd)
 
 
 def run_c(ffi, lib, plant_s, ctrl_s, z0, q0, ref, noise=None, dt=1e-3, pos_div=10, att_div=2, log_every=1,
@@ -127,7 +118,7 @@ def simulate_firmware_c(o, traj, pp, pushes, z0, q0):
     import numpy as np
     from . import core
     from .loop import Run
-    from .params import plant_profile
+    from .params import noise_table, plant_profile
     ffi, lib = load(o.precision)
     nominal = plant_profile(o.profile)
     k_drag = nominal.drag_k / nominal.mass if o.drag_feedforward else 0.0

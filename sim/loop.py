@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .params import Noise
+from .params import Noise, noise_table
 from .plant import Plant, quat_exp, quat_mul, rkmk4, saturate_wrench
 from .trajectory import RefSample, Trajectory
 
@@ -114,9 +114,7 @@ def simulate_firmware(plant: Plant, ctrl, traj: Trajectory, dt: float = 0.001, t
     z, q = list(z0), tuple(q0)
     noisy = noise is not None and noise.any()
     if noisy:
-        rng = rng or np.random.default_rng(0)
-        nz = rng.standard_normal((n + 1, 15)) * np.repeat([noise.pos, noise.vel, noise.att, noise.gyro, noise.acc], 3)
-        nz = nz.tolist()
+        nz = noise_table(noise, n, rng or np.random.default_rng(0)).tolist()
     schedule = getattr(ctrl, "schedule", default_schedule)
     with_acc = getattr(ctrl, "uses_acc", False)
     logs = _Logger(n // log_every + 1)

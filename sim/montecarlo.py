@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .params import TYPICAL_NOISE, Noise
+from .params import TYPICAL_NOISE, Noise, noise_table
 
 
 @dataclass
@@ -106,7 +106,7 @@ def _flight_c(o) -> dict:
     cs.mode = 1
     z0, q0 = initial_state(o, Plant(pp), traj)
     n = ref.shape[0] - 1
-    nz = cloop.noise_table(o.noise, n, np.random.default_rng(o.seed))
+    nz = noise_table(o.noise, n, np.random.default_rng(o.seed))
     _, R, _ = cloop.run_c(ffi, lib, cloop.plant_struct(ffi, pp), cs, z0, q0, ref, nz, o.dt,
                           score_from=int(round(SCORE_FROM_S / o.dt)), log=False)
     ns = max(R.n_scored, 1)

@@ -109,6 +109,18 @@ class Noise:
         return any(v > 0 for v in (self.pos, self.vel, self.att, self.gyro, self.acc))
 
 
+NOISE_COLS = 15   # per tick: pos[3] m, vel[3] m/s, attitude rotation vector[3] rad, gyro[3] rad/s, acc[3] m/s^2
+
+
+def noise_table(noise: Noise | None, n_ticks: int, rng: np.random.Generator):
+    """(n_ticks + 1, NOISE_COLS) draws for the ticks 0..n_ticks, or None without noise: one table for the Python
+    and the C loop (sim/csrc/fqs_loop.h FQS_NOISE_COLS), so both see the same noise for a seed."""
+    if noise is None or not noise.any():
+        return None
+    sd = np.repeat([noise.pos, noise.vel, noise.att, noise.gyro, noise.acc], 3)
+    return np.ascontiguousarray(rng.standard_normal((n_ticks + 1, NOISE_COLS)) * sd)
+
+
 # Noise levels for the Monte Carlo: a Crazyflie with a motion-capture/lighthouse position estimate and its IMU.
 # acc: 0.1 m/s^2, our assumption for the firmware's low-passed accelerometer in flight (the BMI088's own noise,
 # 175 ug/sqrt(Hz) over ~230 Hz, is 0.03 m/s^2; propeller vibration left after the firmware's filter adds to it).
