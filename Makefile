@@ -1,15 +1,17 @@
 # flatquat: the two commands a new user needs are `make codegen` and `make test`.
-# Every target creates the local virtual environment .venv and installs the project into it when missing.
+# Every target creates the local virtual environment .venv and installs the project into it (editable) when missing.
 
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
+FQ     := $(VENV)/bin/flatquat
 STAMP  := $(VENV)/.installed
-# The bindings compile generated_c/ (and the controller core): rebuild them whenever those sources change.
-C_SOURCES := $(wildcard generated_c/*.c generated_c/*.h firmware_shim/core/*.c firmware_shim/core/*.h) codegen/build_bindings.py
+# The bindings compile generated_c/, the controller core and the simulation's C: rebuild them whenever those change.
+C_SOURCES := $(wildcard generated_c/*.c generated_c/*.h firmware_shim/core/*.c firmware_shim/core/*.h \
+               sim/csrc/*.c sim/csrc/*.h) codegen/build_bindings.py sim/build_cloop.py setup.py
 BINDINGS  := $(VENV)/.bindings
 
-.PHONY: all codegen test bench fuzz figures firmware export clean venv
+.PHONY: all codegen test test-fast bench fuzz figures firmware export clean venv
 
 all: codegen
 
@@ -17,34 +19,38 @@ $(STAMP): pyproject.toml setup.py
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q "setuptools==80.9.0" "cffi==2.1.1" wheel
-	$(PY) -m pip install -q --no-build-isolation -e ".[dev,sim]"
+	$(PY) -m pip install -q --no-build-isolation -e ".[dev]"
 	touch $@
 
+# Removing the built modules first makes the editable install recompile them (setuptools does not track headers).
 $(BINDINGS): $(STAMP) $(C_SOURCES)
+	rm -f codegen/_fq_*.so sim/_cloop_*.so
 	$(PY) -m pip install -q --no-build-isolation --no-deps -e .
 	touch $@
 
 venv: $(STAMP)
 
-## codegen: derive with SymPy, convert to CasADi, write generated_c/ (deterministic)
+## codegen: derive with SymPy, convert to CasADi, write generated_c/ (deterministic), rebuild the bindings
 codegen: $(STAMP)
-	$(PY) -m codegen.cli codegen --out generated_c
+	$(FQ) codegen --out generated_c
 	$(MAKE) --no-print-directory $(BINDINGS)
 
-## test: symbolic proofs, generated C vs SymPy and vs the independent NumPy reference, hygiene, drift
+## test: everything (symbolic proofs, generated C vs SymPy and NumPy, hygiene, drift, closed loop, QEMU, install)
 test: $(BINDINGS)
 	@$(PY) -m pytest -q; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; exit $$rc
 
+## test-fast: the edit loop: everything but the tests marked slow (flights, campaigns, the install)
+test-fast: $(BINDINGS)
+	$(PY) -m pytest -q -m "not slow"
+
 ## bench: measured cost figures (printed; see bench/README.md)
 bench: $(BINDINGS)
-	$(PY) -m bench.run
+	$(FQ) bench
 
 ## figures: the paper's Fig. 2/3/5 redrawn from the closed loop with the C core, and docs/figures/results.md
 figures: $(BINDINGS)
-	$(PY) -m codegen.cli simulate --scenario paper --plot docs/figures
-	$(PY) -m codegen.cli simulate --scenario paper --profile crazyflie --plot docs/figures
-	$(PY) -m sim.studies --out docs/figures
+	$(FQ) figures --out docs/figures
 
 ## firmware: Crazyflie firmware (cf2) with this controller: make firmware CRAZYFLIE_BASE=<crazyflie-firmware checkout>
 firmware:
@@ -62,5 +68,5 @@ fuzz: $(BINDINGS)
 	$(PY) -m pytest -q tests/test_fuzz_core.py -k campaign
 
 clean:
-	rm -rf build *.egg-info .pytest_cache codegen/_fq_*.c codegen/_fq_*.so codegen/_fq_*.o
+	rm -rf build *.egg-info .pytest_cache codegen/_fq_*.so sim/_cloop_*.so $(BINDINGS)
 	find . -name __pycache__ -prune -exec rm -rf {} +

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bench import cases as cases_mod
-from bench.measure import CaseResult
+from flatquat.bench import cases as cases_mod
+from flatquat.bench.measure import CaseResult
 
 
 @dataclass

@@ -2,7 +2,7 @@
 1 kHz tick exactly as the stabilizer calls it, so its real schedule and all its glue (conversions between the
 firmware's structs and the core, tick gating, setpoint modes, the core's steps) are counted.
 
-The app is built bare-metal against stand-in headers (tests/firmware_standin/: the names and units of the
+The app is built bare-metal against stand-in headers (firmware_shim/standin/: the names and units of the
 firmware's types, not the firmware's headers). The flight is the core bench's trajectory (bench/controller.py)
 as the high-level commander would send it: position, velocity, acceleration, jerk and yaw in modeAbs; the state
 estimate and the gyro (deg/s) from the measurement. 20 ticks run unmeasured first (init, the first position
@@ -12,12 +12,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from bench import controller
-from bench.cases import Case
+from flatquat.bench import controller
+from flatquat.bench.cases import Case
 
-ROOT = Path(__file__).resolve().parent.parent
-APP = ROOT / "firmware_shim" / "app" / "src"
-FWSTUB = ROOT / "tests" / "firmware_standin"  # the one stand-in of the firmware headers, shared with the tests
+from ..paths import APP, GENERATED_C, STANDIN as FWSTUB  # the one stand-in of the firmware headers, shared with the tests
 WARMUP_TICKS = 20
 APP_CFLAGS = ["-DCRAZYFLIE_FW"]
 ENTRY_POINTS = ["controllerOutOfTreeInit", "controllerOutOfTreeTest", "controllerOutOfTree"]
@@ -82,16 +80,13 @@ BENCH_IO static void app_warmup(const float *x)
 """ % {"warmup": WARMUP_TICKS}
 
 
-def available() -> bool:
-    return (APP / "fq_oot_controller.c").exists() and controller.core_available()
-
 
 def sources() -> list[Path]:
     return sorted(APP.glob("*.c"))
 
 
 def include_dirs() -> list[Path]:
-    return [FWSTUB, controller.CORE, ROOT / "generated_c"]
+    return [FWSTUB, controller.CORE, GENERATED_C]
 
 
 def schedule_case(n_ticks: int = 20, t0: float = 0.5) -> Case:

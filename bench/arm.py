@@ -17,8 +17,7 @@ import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
-TARGET = Path(__file__).resolve().parent / "target"
+from ..paths import BENCH_TARGET as TARGET
 
 # The flags the Crazyflie firmware compiles a controller with (CRAZYFLIE.md), minus the firmware's own defines.
 ARM_CFLAGS = [

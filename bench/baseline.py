@@ -10,7 +10,7 @@ from pathlib import Path
 import sympy as sp
 from sympy.codegen.ast import float32, real
 
-from codegen.generate import c_signature
+from flatquat.codegen.generate import c_signature
 
 PREFIX = "fq_base_"
 

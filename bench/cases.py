@@ -210,7 +210,7 @@ def decode(case: Case, words: list[int]) -> tuple[list[int], np.ndarray]:
 
 def host_call(spec, precision: str, row: np.ndarray) -> tuple[int | None, np.ndarray]:
     """Call the host build (cffi bindings, "float" or "double") of a generated function on one input row."""
-    from codegen import bindings
+    from flatquat.codegen import bindings
 
     buf = bindings.Buffers(precision)
     args, off = [], 0

@@ -18,10 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.cases import Case, G
+from flatquat.bench.cases import Case, G
 
-ROOT = Path(__file__).resolve().parent.parent
-CORE = ROOT / "firmware_shim" / "core"
+from ..paths import CORE
 POS_PHASE = 1            # tick % 10 of the position step (a tick without attitude)
 RATE_NAMES = {0: "analytic", 1: "reference", 2: "numerical"}
 N_IN = 31                # floats per vector: reference 18, measurement 13
@@ -187,9 +186,6 @@ def bad_input_case() -> Case:
     return Case(name="bad input (NaN): position + attitude", vectors=v, in_domain=[False, False],
                 prepare=prep, thunk=thunk, n_out_f=4, n_out_i=2)
 
-
-def core_available() -> bool:
-    return (CORE / "fq_controller.h").exists() and any(CORE.glob("*.c"))
 
 
 def core_sources() -> list[Path]:

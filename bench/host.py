@@ -11,19 +11,18 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench import cases as cases_mod
+from flatquat.bench import cases as cases_mod
 
-ROOT = Path(__file__).resolve().parent.parent
 HOST_CFLAGS = ["-std=gnu11", "-O2", "-fno-math-errno"]
 REPS = 200
 
 
 def codegen_seconds() -> float:
-    """Wall time of the generator from a clean output folder (`python -m codegen.cli codegen --out <tmp>`)."""
+    """Wall time of the generator from a clean output folder (`flatquat codegen --out <tmp>`)."""
     with tempfile.TemporaryDirectory() as tmp:
         t = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "codegen.cli", "codegen", "--out", str(Path(tmp) / "generated_c")],
-                       cwd=ROOT, check=True, capture_output=True)
+        subprocess.run([sys.executable, "-m", "flatquat.cli", "codegen", "--out", str(Path(tmp) / "generated_c")],
+                       cwd=tmp, check=True, capture_output=True)
         return time.perf_counter() - t
 
 
@@ -33,7 +32,7 @@ def host_outputs(cases_source: Path, case_list: list[cases_mod.Case], sources: l
     """Build a benchmark cases file for the host (bench/target/host_main.c, -DBENCH_HOST, and -DFQ_DOUBLE for
     the double build) and return, per R line, (int results, float outputs): the host's results of the same
     call sequence as the target's."""
-    from bench import arm
+    from flatquat.bench import arm
     work.mkdir(parents=True, exist_ok=True)
     exe = work / ("host_double" if double else "host_float")
     cmd = ["gcc", *HOST_CFLAGS, "-DBENCH_HOST", *(["-DFQ_DOUBLE"] if double else []),

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench import arm, cases as cases_mod, trace
+from flatquat.bench import arm, cases as cases_mod, trace
 
 # A hand-countable loop: bench_loop(n) executes 2 n + 1 instructions (bench/target/loop.S).
 LOOP_N = (1, 10, 1000)

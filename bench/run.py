@@ -2,7 +2,7 @@
 netduinoplus2 machine) and on the host. Prints a Markdown table and writes bench/RESULTS.md and
 bench/results.json.
 
-    python -m bench.run [--vectors N] [--build-dir DIR] [--no-host] [--no-baseline]
+    flatquat bench [--vectors N] [--build-dir DIR] [--no-host] [--no-baseline]
 
 See bench/README.md for the method.
 """
@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench import accuracy, app, arm, baseline, cases, controller, host, measure, stack, trace
+from flatquat.bench import accuracy, app, arm, baseline, cases, controller, host, measure, stack, trace
 
 ROOT = Path(__file__).resolve().parent.parent
 BENCH = Path(__file__).resolve().parent
@@ -51,7 +51,7 @@ def _git_rev() -> str:
 
 
 def registry():
-    from codegen.registry import REGISTRY
+    from flatquat.codegen.registry import REGISTRY
     return REGISTRY
 
 
@@ -465,7 +465,7 @@ def run_app(build: Path, res: dict, no_host: bool = False) -> dict:
             r["name"] += " [fallback path: zero thrust]"
     res["controller"]["steps"] = rows + res["controller"]["steps"]
     res["controller"]["notes"].insert(0, (
-        f"App (firmware_shim/app, built against the tests/firmware_standin/ stand-in headers): controllerOutOfTree() on "
+        f"App (firmware_shim/app, built against the firmware_shim/standin/ stand-in headers): controllerOutOfTree() on "
         f"every 1 kHz tick after {app.WARMUP_TICKS} unmeasured ticks; per-tick counts {sched['ticks']}; worst "
         f"tick {sched['worst_tick_instr']} (tick {app.WARMUP_TICKS + sched['worst_tick']}), "
         f"{sched['instr_per_ms']:.1f} per ms over the last 10 ms; estimated {sched['cycles_per_ms']:.0f} cycles "
@@ -566,7 +566,7 @@ def run(args) -> dict:
                      "outputs_finite": finite, "cycle_assumptions": trace.CYCLE_ASSUMPTIONS}
 
     core = None
-    if controller.core_available() and not args.no_core:
+    if not args.no_core:
         core = run_core(build, res, no_host=args.no_host)
         print(f"bench: controller core measured ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
 
@@ -588,7 +588,7 @@ def run(args) -> dict:
     if core is not None:
         summary.update(core["summary"])
     app_res = None
-    if core is not None and app.available() and not args.no_app:
+    if core is not None and not args.no_app:
         app_res = run_app(build, res, no_host=args.no_host)
         summary.update(app_res["summary"])
         if not app_res["summary"]["app_outputs_plausible"]:
@@ -617,7 +617,7 @@ def run(args) -> dict:
                 "callgrind": host_ir is not None}
         if not args.no_sim:
             try:
-                from sim import bench as sim_bench
+                from flatquat.sim import bench as sim_bench
             except ImportError:
                 sim_bench = None
             if sim_bench is not None:
@@ -631,7 +631,7 @@ def run(args) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m bench.run", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="flatquat bench", description=__doc__.splitlines()[0])
     p.add_argument("--vectors", type=int, default=16, help="random in-domain input vectors per function")
     p.add_argument("--build-dir", default=str(BENCH / "build"), help="build folder (default bench/build)")
     p.add_argument("--no-host", action="store_true", help="skip the host figures")

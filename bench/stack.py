@@ -11,7 +11,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from bench import trace
+from flatquat.bench import trace
 
 
 @dataclass

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench import arm
+from flatquat.bench import arm
 
 # Software floating point in double precision: libgcc's soft-fp / ARM EABI helpers and double libm functions.
 SOFT_DOUBLE_RE = re.compile(

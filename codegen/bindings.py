@@ -1,28 +1,49 @@
 """Python access to the generated C through cffi: `ffi, lib = load("float")` or `load("double")`.
 
-The modules are built by `pip install -e .` (the Makefile's `make codegen` / `make test` do it and rebuild them
-when generated_c/ or the controller core changes). Helpers here convert NumPy arrays to C buffers.
+The extension modules are compiled when flatquat is installed (setup.py; `make codegen` does the editable
+install and rebuilds them when a C source changes). This layer is unchecked: cffi passes raw pointers, so a
+buffer of the wrong length is not caught here. `Buffers` converts NumPy arrays to C buffers.
 """
 from __future__ import annotations
 
 import importlib
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
+
+from .. import paths
 
 PRECISIONS = ("float", "double")
 
 
-@lru_cache(maxsize=None)
-def load(precision: str = "float"):
-    """Return the (ffi, lib) pair of the float or double build."""
+def _c_sources() -> list[Path]:
+    return [p for d in (paths.GENERATED_C, paths.CORE, paths.SIM_CSRC) for p in d.glob("*.[ch]")]
+
+
+def load_extension(module: str, precision: str):
+    """(ffi, lib) of the compiled cffi module `module`. In a source checkout a module older than one of the C
+    sources it compiles is refused (it would test old code): `make codegen` rebuilds it."""
     if precision not in PRECISIONS:
         raise ValueError(f"precision must be one of {PRECISIONS}, not {precision!r}")
     try:
-        mod = importlib.import_module(f"codegen._fq_{precision}")
-    except ImportError as e:  # pragma: no cover - message for a user who skipped the build
-        raise ImportError("the cffi bindings are not built: run `make codegen` (or `pip install -e .`)") from e
+        mod = importlib.import_module(module)
+    except ImportError as e:
+        raise ImportError(f"{module} is not built: install flatquat (`pip install .`, or `make codegen` in a "
+                          f"checkout), which needs a C compiler ({e})") from e
+    if paths.source_root() is not None:
+        built = Path(mod.__file__).stat().st_mtime
+        newer = sorted(p.name for p in _c_sources() if p.stat().st_mtime > built)
+        if newer:
+            raise ImportError(f"{module} was built before {', '.join(newer[:3])} changed: run `make codegen` "
+                              "to rebuild the bindings")
     return mod.ffi, mod.lib
+
+
+@lru_cache(maxsize=None)
+def load(precision: str = "float"):
+    """Return the (ffi, lib) pair of the float or double build (generated C and the controller core)."""
+    return load_extension(f"flatquat.codegen._fq_{precision}", precision)
 
 
 def dtype(precision: str):

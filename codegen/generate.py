@@ -113,6 +113,12 @@ def _literal_c(v) -> str:
     return emit_c.literal(float(sp.Rational(v)))
 
 
+# cffi reads its declarations from the header itself, between these markers (codegen/build_bindings.py,
+# header_cdef): no second copy of the declarations exists.
+CDEF_BEGIN = "/* CDEF-BEGIN */"
+CDEF_END = "/* CDEF-END */"
+
+
 def header(generated: list[Generated]) -> str:
     out = [banner("The flatquat C API: the paper's equations for any fq_real precision."),
            "#ifndef FLATQUAT_H", "#define FLATQUAT_H", "",
@@ -133,13 +139,15 @@ def header(generated: list[Generated]) -> str:
            "#endif", "",
            "/* Flag bits returned by the int functions (a bitwise OR; 0 inside the domain). When nonzero, the",
            " * outputs hold the documented finite fallback, never NaN or Inf. */"]
+    out.append(CDEF_BEGIN)
     for name, val, doc in FLAGS:
         out.append(f"#define {name} {val}  /* {doc} */")
+    out.append(CDEF_END)
     out.append("")
     for name, val, doc in CONSTANTS:
         out.append(f"#define {name} {_literal_c(val)}  /* {doc} */")
     out.append("")
-    out += ["#ifdef __cplusplus", 'extern "C" {', "#endif", ""]
+    out += ["#ifdef __cplusplus", 'extern "C" {', "#endif", "", CDEF_BEGIN]
     for g in generated:
         s = g.spec
         out.append(f"/* {s.name}: {s.doc}")
@@ -154,7 +162,7 @@ def header(generated: list[Generated]) -> str:
         out.append(" */")
         out.append(c_signature(s) + ";")
         out.append("")
-    out += ["#ifdef __cplusplus", "}", "#endif", "", "#endif /* FLATQUAT_H */", ""]
+    out += [CDEF_END, "", "#ifdef __cplusplus", "}", "#endif", "", "#endif /* FLATQUAT_H */", ""]
     return "\n".join(out)
 
 
@@ -176,15 +184,6 @@ Needs only `<math.h>` (sqrtf, fabsf; atan2f and asinf for fq_euler). No heap, no
 """
 
 
-def cdef() -> str:
-    """Declarations for cffi, from the same registry (build_bindings substitutes fq_real_t)."""
-    out = ["/* GENERATED FILE - DO NOT EDIT. cffi declarations of flatquat.h (codegen/build_bindings.py). */",
-           "typedef fq_real_t fq_real;"]
-    out += [f"#define {name} {val}" for name, val, _ in FLAGS]
-    out += [c_signature(s) + ";" for s in REGISTRY]
-    return "\n".join(out) + "\n"
-
-
 def generate_all() -> list[Generated]:
     gens = []
     for s in REGISTRY:
@@ -200,15 +199,32 @@ def render() -> dict[str, str]:
     files = {f"fq_{g.spec.name[3:]}.c": g.source for g in gens}
     files["flatquat.h"] = header(gens)
     files["README.md"] = readme(gens)
-    files["flatquat.cdef"] = cdef()
     return dict(sorted(files.items()))
 
 
+def compare(out_dir: Path, files: dict[str, str] | None = None) -> str:
+    """Unified diff from what `out_dir` holds to what the generator writes ("" when identical). Files the
+    generator no longer writes show as deleted; nothing is written (compare-or-update: `write` updates)."""
+    import difflib
+    files = render() if files is None else files
+    on_disk = {p.name for p in out_dir.iterdir() if p.is_file()} if out_dir.is_dir() else set()
+    out = []
+    for name in sorted(on_disk | set(files)):
+        old = (out_dir / name).read_text() if name in on_disk else ""
+        new = files.get(name, "")
+        if old != new:
+            out += difflib.unified_diff(old.splitlines(True), new.splitlines(True),
+                                        f"{out_dir.name}/{name}" if name in on_disk else "/dev/null",
+                                        f"{out_dir.name}/{name}" if name in files else "/dev/null")
+    return "".join(out)
+
+
 def write(out_dir: Path) -> dict[str, str]:
+    """Write the generated files into out_dir, deleting the files it holds that the generator no longer writes."""
     out_dir.mkdir(parents=True, exist_ok=True)
     files = render()
-    for stale in out_dir.glob("fq_*.c"):
-        if stale.name not in files:
+    for stale in out_dir.iterdir():
+        if stale.is_file() and stale.name not in files:
             stale.unlink()
     for name, text in files.items():
         p = out_dir / name

@@ -11,8 +11,8 @@ from typing import Callable
 
 import sympy as sp
 
-from symbolic import control, dynamics, flat, quaternion
-from symbolic.program import Program, recording
+from flatquat.symbolic import control, dynamics, flat, quaternion
+from flatquat.symbolic.program import Program, recording
 
 
 @dataclass(frozen=True)

@@ -32,12 +32,14 @@ typedef float fq_real;
 
 /* Flag bits returned by the int functions (a bitwise OR; 0 inside the domain). When nonzero, the
  * outputs hold the documented finite fallback, never NaN or Inf. */
+/* CDEF-BEGIN */
 #define FQ_OK 0  /* inside the domain */
 #define FQ_FLAG_FREEFALL 1  /* |acc + g e_z|^2 < FQ_A_MIN_SQ: no thrust direction */
 #define FQ_FLAG_DOWNWARD 2  /* acc + g e_z points (within 0.08 deg of) straight down */
 #define FQ_FLAG_Q3 4  /* q3 infeasible: q0_r^2 = (1 + (zdd+g)/|a|)/2 - q3^2 < FQ_Q0_MIN_SQ */
 #define FQ_FLAG_QV_NORM 8  /* 1 - |qv|^2 < FQ_Q0_MIN_SQ (|qv| -> 1, q0 -> 0) */
 #define FQ_FLAG_NONFINITE 16  /* an output was NaN or Inf (non-finite input) */
+/* CDEF-END */
 
 #define FQ_A_MIN_SQ FQ_C(1e-06)  /* (m/s^2)^2 */
 #define FQ_DOWN_EPS FQ_C(1e-06)  /* 1 + cos(angle of a from +z) below this is straight down */
@@ -47,6 +49,7 @@ typedef float fq_real;
 extern "C" {
 #endif
 
+/* CDEF-BEGIN */
 /* fq_rotation: Rotation matrix R(q), body to world, row-major.
  *   Paper: (2). Source: symbolic.quaternion.rotation. Operations: 32.
  *   in  q: unit quaternion [q0, q1, q2, q3]
@@ -173,6 +176,8 @@ void fq_drag_accel(const fq_real vel[3], fq_real k_drag, fq_real acc[3]);
  *   Returns 0 or FQ_FLAG_QV_NORM (1 - |qv|^2 < FQ_Q0_MIN_SQ), FQ_FLAG_NONFINITE; then outputs: tau = [0, 0, 0].
  */
 int fq_ctc_torque(const fq_real qv[3], const fq_real omega[3], const fq_real qv_ref[3], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], const fq_real int_err[3], const fq_real kp[3], const fq_real kd[3], const fq_real ki[3], const fq_real J[3], fq_real tau[3]);
+
+/* CDEF-END */
 
 #ifdef __cplusplus
 }

@@ -8,7 +8,7 @@
                                inertia, initial errors) on 2 worker processes; target <= 30 s
 Each single-flight figure is the best of `repeat` runs (the first, which may compile the C loop, is not timed).
 
-`run()` returns the dict; `python -m sim.bench` prints it as a Markdown table.
+`run()` returns the dict; `python -m flatquat.sim.bench` prints it as a Markdown table.
 """
 from __future__ import annotations
 

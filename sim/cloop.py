@@ -1,61 +1,19 @@
 """The firmware-mode loop in C (sim/csrc): plant RK4 at 1 kHz and the controller core's steps, no Python per tick.
 
-`load(precision)` returns the (ffi, lib) pair of the module built from sim/build_cloop.py: the one installed by
-setup.py if present, else compiled on first use into build/sim_cloop/ (rebuilt when a source changes).
+`load(precision)` returns the (ffi, lib) pair of the module sim/build_cloop.py describes, compiled when flatquat
+was installed. A missing or stale module is an ImportError that says how to build it: there is no fallback.
 """
 from __future__ import annotations
 
-import importlib
-import importlib.util
-import sys
 from functools import lru_cache
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
-BUILD = ROOT / "build" / "sim_cloop"
-
-
-def _newest_source_mtime() -> float:
-    from . import build_cloop
-    files = build_cloop.source_files() + build_cloop.header_files() + [Path(build_cloop.__file__)]
-    return max(f.stat().st_mtime for f in files if f.exists())
+from ..codegen.bindings import load_extension
 
 
 @lru_cache(maxsize=None)
 def load(precision: str = "double"):
-    name = f"sim._cloop_{precision}"
-    try:
-        mod = importlib.import_module(name)
-        if Path(mod.__file__).stat().st_mtime >= _newest_source_mtime():
-            return mod.ffi, mod.lib
-    except ImportError:
-        pass
-    BUILD.mkdir(parents=True, exist_ok=True)
-    import fcntl
-    with open(BUILD / ".lock", "w") as lock:          # one compiler at a time (parallel test or MC processes)
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        so = sorted(BUILD.glob(f"sim/_cloop_{precision}*.so"))
-        if not so or so[0].stat().st_mtime < _newest_source_mtime():
-            from . import build_cloop
-            ffi = build_cloop.make_ffi(precision, absolute=True)
-            ffi.compile(tmpdir=str(BUILD), verbose=False)
-            so = sorted(BUILD.glob(f"sim/_cloop_{precision}*.so"))
-    spec = importlib.util.spec_from_file_location(name, so[0])
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    sys.modules[name] = mod
-    return mod.ffi, mod.lib
-
-
-def available() -> bool:
-    try:
-        from .build_cloop import has_core
-        if not has_core():
-            return False
-        load("float")
-        return True
-    except Exception:   # noqa: BLE001 - no compiler, no core: the Python loop is used
-        return False
+    """(ffi, lib) of flatquat.sim._cloop_<precision>, built when flatquat was installed (setup.py)."""
+    return load_extension(f"flatquat.sim._cloop_{precision}", precision)
 
 
 def plant_struct(ffi, p, pushes=()):
@@ -66,8 +24,8 @@ def plant_struct(ffi, p, pushes=()):
     s.motors = 1 if p.motors else 0
     s.arm_length, s.thrust_max, s.thrust2torque, s.motor_lag = p.arm_length, p.thrust_max, p.thrust2torque, \
         p.motor_lag
-    if len(pushes) > 8:
-        raise ValueError("at most 8 pushes in the C loop")
+    if len(pushes) > len(s.push_t0):
+        raise ValueError(f"at most {len(s.push_t0)} pushes in the C loop (FQS_MAX_PUSHES)")
     s.n_push = len(pushes)
     for i, ps in enumerate(pushes):
         s.push_t0[i], s.push_dur[i] = ps.t0, ps.duration
@@ -75,8 +33,6 @@ def plant_struct(ffi, p, pushes=()):
     return s
 
 
-LOG_COLS = 28
-REF_COLS = 18
 
 
 def ref_table(traj, n_ticks: int, dt: float):
@@ -91,6 +47,8 @@ def run_c(ffi, lib, plant_s, ctrl_s, z0, q0, ref, noise=None, dt=1e-3, pos_div=1
     """Run the C loop over len(ref) - 1 ticks; returns (log array or None, fqs_run_t, final state)."""
     import numpy as np
     n_ticks = ref.shape[0] - 1
+    if ref.shape[1] != lib.FQS_REF_COLS:
+        raise ValueError(f"reference table has {ref.shape[1]} columns, the C loop reads {lib.FQS_REF_COLS}")
     st = ffi.new("fqs_state_t *")
     st.z, st.q = list(z0), list(q0)
     R = ffi.new("fqs_run_t *")
@@ -105,7 +63,7 @@ def run_c(ffi, lib, plant_s, ctrl_s, z0, q0, ref, noise=None, dt=1e-3, pos_div=1
     R.score_from = score_from
     L = None
     if log:
-        L = np.zeros((n_ticks // log_every + 1, LOG_COLS))
+        L = np.zeros((n_ticks // log_every + 1, lib.FQS_LOG_COLS))
         keep.append(L)
         R.log = ffi.cast("double *", ffi.from_buffer(L))
     lib.fqs_run_firmware(plant_s, ctrl_s, st, R)

@@ -1,7 +1,7 @@
 """The C controller core (firmware_shim/core/fq_controller.h) in the Python loops, through cffi.
 
-The (ffi, lib) pair is the lead's bindings (`codegen.bindings.load(precision)`) when they carry the core, else the
-simulation's own module (sim.cloop), which compiles the same sources. Float build by default, double on request.
+The (ffi, lib) pair is the bindings' (`flatquat.codegen.bindings.load(precision)`). Float build by default, double
+on request.
 
 Firmware mode: `schedule(tick)` is the app's gating (fq_oot_controller.c: attitude on even stabilizer ticks at
 500 Hz, position on stabilizer ticks 1 mod 10 at 100 Hz, no tick does both) counted from stabilizer tick 1 at t = 0
@@ -22,37 +22,24 @@ from functools import lru_cache
 
 from .reference import yaw_to_q3
 
-RATE_SOURCE = {"analytic": 0, "jerksnap": 1, "numeric": 2}
-ST_ACC_LIMITED = 2
-ST_TORQUE_SAT = 8
-ST_INT_RESET = 64
+# The CLI's friendly names of the rate sources, mapped in this one place onto the C names (FQC_RATES_*).
+RATE_SOURCE_NAMES = {"analytic": "FQC_RATES_ANALYTIC", "jerksnap": "FQC_RATES_REFERENCE",
+                     "numeric": "FQC_RATES_NUMERICAL"}
+
+
+def rate_source_value(lib, name: str) -> int:
+    """The FQC_RATES_* value of a friendly name (or of the C name itself)."""
+    c_name = RATE_SOURCE_NAMES.get(name, name)
+    if not c_name.startswith("FQC_RATES_") or not hasattr(lib, c_name):
+        raise ValueError(f"unknown rate source {name!r}: one of {', '.join(RATE_SOURCE_NAMES)}")
+    return getattr(lib, c_name)
 
 
 @lru_cache(maxsize=None)
 def load(precision: str = "float"):
-    """(ffi, lib) with the controller core, float or double."""
-    try:
-        from codegen import bindings
-        ffi, lib = bindings.load(precision)
-        if hasattr(lib, "fqc_init") and not _stale(f"codegen._fq_{precision}"):
-            return ffi, lib
-    except ImportError:
-        pass
-    from .cloop import load as load_cloop
-    return load_cloop(precision)
-
-
-def _stale(module: str) -> bool:
-    """True when the built module is older than a C source it compiles (a `make` would rebuild it)."""
-    import importlib
-    from pathlib import Path
-    root = Path(__file__).resolve().parent.parent
-    try:
-        built = Path(importlib.import_module(module).__file__).stat().st_mtime
-    except (ImportError, OSError, TypeError):
-        return True
-    srcs = list((root / "generated_c").glob("*.[ch]")) + list((root / "firmware_shim" / "core").glob("*.[ch]"))
-    return any(f.stat().st_mtime > built for f in srcs)
+    """(ffi, lib) with the controller core, float or double (the bindings of flatquat.codegen)."""
+    from ..codegen import bindings
+    return bindings.load(precision)
 
 
 def make_params(ffi, lib, profile: str, rate_source: str = "analytic", k_drag: float = 0.0,
@@ -61,7 +48,7 @@ def make_params(ffi, lib, profile: str, rate_source: str = "analytic", k_drag: f
     """fqc_params_t of a profile with the simulation's choices applied (and `overrides`: field -> value)."""
     p = ffi.new("fqc_params_t *")
     {"paper": lib.fqc_params_paper, "crazyflie": lib.fqc_params_crazyflie}[profile](p)
-    p.rate_source = RATE_SOURCE[rate_source]
+    p.rate_source = rate_source_value(lib, rate_source)
     p.k_drag = k_drag
     p.dt_att = 1.0 / att_rate_hz
     p.dt_pos = 1.0 / pos_rate_hz
@@ -168,8 +155,8 @@ class CoreController:
         st_p = self.lib.fqc_position_step(s, self.ref, self.meas)
         self.lib.fqc_attitude_step(s, self.meas, self.out)
         w = self.command()
-        pos_free = not (st_p & (ST_ACC_LIMITED | ST_INT_RESET))
-        band = float(getattr(self.params, "int_xi_band", float("inf")))
+        pos_free = not (st_p & (self.lib.FQC_ST_ACC_LIMITED | self.lib.FQC_ST_INT_RESET))
+        band = float(self.params.int_xi_band)
         e = tuple(min(max(float(s.pos_err[i]), -band), band) if pos_free else 0.0 for i in range(3))
         ground = self.out.thrust < self.params.thrust_ground
         tau_free = [abs(self.out.torque[i]) < self.params.torque_max[i] and not ground for i in range(3)]

@@ -1,4 +1,4 @@
-"""The Python reference controller: the paper's two layers evaluated from the lead's SymPy expressions (symbolic/),
+"""The Python reference controller, the independent check of the C core: the paper's two layers evaluated from the lead's SymPy expressions (symbolic/),
 lambdified once, in double precision; around them the same guards, limits and rate logic as the C core
 (firmware_shim/core/fq_controller.c, whose parameter profiles it reads, so the numbers have one source). It exists
 to check the C core in the same closed loop (tests/test_sim_loop.py: equal to 1e-9 m in double).
@@ -38,7 +38,7 @@ RATE_SOURCES = ("analytic", "jerksnap", "numeric")
 @lru_cache(maxsize=None)
 def lambdified():
     """The symbolic/ expressions as plain Python functions on floats (math module, CSE)."""
-    from symbolic import control, flat
+    from flatquat.symbolic import control, flat
 
     vec = lambda name: sp.Matrix(sp.symbols(f"{name}1:4"))   # noqa: E731
     a, ad, add = vec("a"), vec("ad"), vec("add")
@@ -98,18 +98,19 @@ class ControllerConfig:
     dt_att: float = 0.002                           # s (500 Hz)
 
     @classmethod
-    def from_core(cls, p) -> "ControllerConfig":
-        """From a fqc_params_t (cffi)."""
+    def from_core(cls, p, lib) -> "ControllerConfig":
+        """From a fqc_params_t (cffi) and its module (for the C names of the rate and q3 sources)."""
+        rate_names = {getattr(lib, c_name): name for name, c_name in
+                      (("analytic", "FQC_RATES_ANALYTIC"), ("jerksnap", "FQC_RATES_REFERENCE"),
+                       ("numeric", "FQC_RATES_NUMERICAL"))}
         t = lambda a: tuple(float(a[i]) for i in range(3))   # noqa: E731
         names = {f.name for f in fields(cls)}
         c = cls(mass=float(p.mass), g=float(p.g), J=t(p.J), kp_pos=t(p.kp_xi), kd_pos=t(p.kd_xi),
                 ki_pos=t(p.ki_xi), kp_att=t(p.kp_q), kd_att=t(p.kd_q), ki_att=t(p.ki_q),
-                rate_source={0: "analytic", 1: "jerksnap", 2: "numeric"}[int(p.rate_source)],
+                rate_source=rate_names[int(p.rate_source)],
                 torque_max=t(p.torque_max), int_xi_max=t(p.int_xi_max), int_q_max=t(p.int_q_max),
-                q3_from_yaw=int(p.q3_source) == 0, extrapolate=bool(p.extrapolate))
-        if hasattr(p, "int_xi_band"):
-            c.int_xi_band = float(p.int_xi_band)
-        for n in ("k_drag", "dob_bw", "dob_max", "thrust_max", "acc_z_min", "tilt_max", "pos_err_max", "vel_err_max",
+                q3_from_yaw=int(p.q3_source) == lib.FQC_Q3_FROM_YAW, extrapolate=bool(p.extrapolate))
+        for n in ("int_xi_band", "k_drag", "dob_bw", "dob_max", "thrust_max", "acc_z_min", "tilt_max", "pos_err_max", "vel_err_max",
                   "vel_ref_max", "acc_ref_max", "jerk_ref_max", "snap_ref_max", "omega_max", "yaw_acc_max",
                   "thrust_ground", "att_phase", "dt_pos", "dt_att"):
             assert n in names

@@ -79,7 +79,7 @@ def build_controller(o: SimOptions):
         ffi, lib = core.load("double")
         p = core.make_params(ffi, lib, o.profile, o.rate_source, k_drag, o.att_rate_hz, o.pos_rate_hz, att_phase,
                              o.params)
-        return ReferenceController(ControllerConfig.from_core(p))
+        return ReferenceController(ControllerConfig.from_core(p, lib))
     ffi, lib = core.load(o.precision)
     p = core.make_params(ffi, lib, o.profile, o.rate_source, k_drag, o.att_rate_hz, o.pos_rate_hz, att_phase,
                          o.params)

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from codegen.bindings import Buffers
-from codegen.registry import Spec
+from flatquat.codegen.bindings import Buffers
+from flatquat.codegen.registry import Spec
 
 G = 9.81  # m/s^2
 DEG = np.pi / 180

@@ -1,5 +1,5 @@
 """The Crazyflie adapter (firmware_shim/app/src/fq_oot_controller.c) compiled on the host against the firmware
-stand-in (tests/firmware_standin) and driven from Python through cffi: unit and convention conversions, every
+stand-in (firmware_shim/standin) and driven from Python through cffi: unit and convention conversions, every
 setpoint mode, the tick gating, the output mode, the PARAM/LOG groups.
 
 The module is built once per session into a temporary folder (host gcc, -Werror).
@@ -14,63 +14,30 @@ import numpy as np
 import pytest
 from cffi import FFI
 
-from tooling import ROOT, need
+import tooling
+from flatquat.codegen.build_bindings import header_cdef
+from tooling import need
 
 from test_core_closed_loop import attitude_of, axis_angle_quat, quat_mul
 
-APP = ROOT / "firmware_shim" / "app" / "src"
-CORE = ROOT / "firmware_shim" / "core"
-GEN = ROOT / "generated_c"
-STANDIN = ROOT / "tests" / "firmware_standin"
+APP = tooling.APP
+CORE = tooling.CORE
+GEN = tooling.GENERATED
+STANDIN = tooling.STANDIN
 G = 9.81
 DEG = math.pi / 180
 
-CDEF = """
-typedef uint32_t stabilizerStep_t;
-typedef struct attitude_s { uint32_t timestamp; float roll; float pitch; float yaw; } attitude_t;
-struct vec3_s { uint32_t timestamp; float x; float y; float z; };
-typedef struct vec3_s point_t;
-typedef struct vec3_s velocity_t;
-typedef struct vec3_s acc_t;
-typedef struct vec3_s jerk_t;
-typedef struct quaternion_s { union { struct { float q0; float q1; float q2; float q3; };
-                                      struct { float x; float y; float z; float w; }; }; } quaternion_t;
-typedef union { struct { float x; float y; float z; }; float axis[3]; } Axis3f;
-typedef struct baro_s { float pressure; float temperature; float asl; } baro_t;
-typedef struct sensorData_s { Axis3f acc; Axis3f gyro; Axis3f mag; baro_t baro; uint64_t interruptTimestamp; }
-    sensorData_t;
-typedef struct state_s { attitude_t attitude; quaternion_t attitudeQuaternion; point_t position;
-                         velocity_t velocity; acc_t acc; } state_t;
-typedef enum control_mode_e { controlModeLegacy = 0, controlModeForceTorque = 1, controlModeForce = 2 }
-    control_mode_t;
-typedef struct control_s {
-  union {
-    struct { int16_t roll; int16_t pitch; int16_t yaw; float thrust; };
-    struct { float thrustSi; union { float torque[3]; struct { float torqueX; float torqueY; float torqueZ; }; }; };
-    float normalizedForces[4];
-  };
-  control_mode_t controlMode;
-} control_t;
-typedef enum mode_e { modeDisable = 0, modeAbs, modeVelocity } stab_mode_t;
-typedef struct { stab_mode_t x; stab_mode_t y; stab_mode_t z; stab_mode_t roll; stab_mode_t pitch;
-                 stab_mode_t yaw; stab_mode_t quat; } setpoint_mode_t;
-typedef struct setpoint_s { uint32_t timestamp; attitude_t attitude; attitude_t attitudeRate;
-  quaternion_t attitudeQuaternion; float thrust; point_t position; velocity_t velocity; acc_t acceleration;
-  jerk_t jerk; bool velocity_body; setpoint_mode_t mode; } setpoint_t;
-typedef struct fq_standin_var_s { const char *group; const char *name; int type; void *address;
-                                  void (*callback)(void); } fq_standin_var_t;
-void controllerOutOfTreeInit(void);
-bool controllerOutOfTreeTest(void);
-void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const sensorData_t *sensors,
-                         const state_t *state, const stabilizerStep_t stabilizerStep);
-const fq_standin_var_t *fq_standin_param_group_ctrlFq(void);
-const fq_standin_var_t *fq_standin_log_group_ctrlFq(void);
-#define PARAM_UINT8 1
-#define PARAM_FLOAT 4
-#define LOG_UINT8 1
-#define LOG_UINT32 3
-#define LOG_FLOAT 7
-"""
+# The declarations come from the stand-in headers themselves (their CDEF blocks); the two accessors are what the
+# stand-in's PARAM_GROUP_STOP / LOG_GROUP_STOP macros define for the adapter's group.
+HEADERS = ("imu_types.h", "stabilizer_types.h", "controller.h", "param.h", "log.h")
+GROUP = "ctrlFq"
+ACCESSORS = (f"const fq_standin_var_t *fq_standin_param_group_{GROUP}(void);\n"
+             f"const fq_standin_var_t *fq_standin_log_group_{GROUP}(void);\n")
+
+
+def adapter_cdef() -> str:
+    return "".join(header_cdef(STANDIN / h) for h in HEADERS) + ACCESSORS
+
 
 CFLAGS = ["-std=gnu11", "-O1", "-fno-math-errno", "-Wall", "-Wextra", "-Wdouble-promotion", "-Wmissing-braces",
           "-Werror", "-Wno-unused-parameter"]
@@ -81,10 +48,9 @@ def app(tmp_path_factory):
     need("gcc")
     d = tmp_path_factory.mktemp("adapter")
     ffi = FFI()
-    ffi.cdef(CDEF)
+    ffi.cdef(adapter_cdef())
     ffi.set_source("_fq_adapter", '#include "autoconf.h"\n#include "controller.h"\n#include "param.h"\n#include "log.h"\n'
-                   'const fq_standin_var_t *fq_standin_param_group_ctrlFq(void);\n'
-                   'const fq_standin_var_t *fq_standin_log_group_ctrlFq(void);\n',
+                   + ACCESSORS,
                    sources=[str(APP / "fq_oot_controller.c"), str(APP / "fq_core_unity.c")],
                    include_dirs=[str(STANDIN), str(CORE), str(GEN)],
                    extra_compile_args=["-std=gnu11", "-O1", "-fno-math-errno"])

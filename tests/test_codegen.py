@@ -8,8 +8,8 @@ import sys
 
 import pytest
 
-from codegen import generate
-from codegen.registry import REGISTRY
+from flatquat.codegen import generate
+from flatquat.codegen.registry import REGISTRY
 from tooling import ARM_FLAGS, GENERATED, ROOT, STRICT, need
 
 C_FILES = sorted(GENERATED.glob("fq_*.c"))
@@ -21,10 +21,24 @@ def rendered():
 
 
 def test_generated_c_is_up_to_date(rendered):
-    on_disk = {p.name for p in GENERATED.iterdir() if p.is_file()}
-    assert on_disk == set(rendered), f"generated_c/ has other files than the generator writes: run make codegen"
-    for name, text in rendered.items():
-        assert (GENERATED / name).read_text() == text, f"generated_c/{name} is stale: run make codegen"
+    """Compare-or-update: the committed generated_c/ is what the generator writes; on a difference the failure
+    shows the unified diff and the command that updates it."""
+    diff = generate.compare(GENERATED, rendered)
+    assert not diff, ("generated_c/ differs from the generator; update it with `make codegen` "
+                      "(flatquat codegen --out generated_c):\n" + diff[:20000])
+
+
+def test_compare_shows_a_diff_and_write_updates(tmp_path, rendered):
+    out = tmp_path / "gen"
+    generate.write(out)
+    assert generate.compare(out, rendered) == ""
+    name = "fq_Q.c"
+    (out / name).write_text((out / name).read_text().replace("fq_Q", "fq_Q_edited", 1))
+    (out / "fq_stale.c").write_text("int old;\n")
+    diff = generate.compare(out, rendered)
+    assert f"--- gen/{name}" in diff and "-" in diff and "+++ /dev/null" in diff, diff[:2000]
+    generate.write(out)
+    assert generate.compare(out, rendered) == "" and not (out / "fq_stale.c").exists()
 
 
 def test_codegen_is_byte_identical_across_processes(tmp_path, rendered):
@@ -33,7 +47,7 @@ def test_codegen_is_byte_identical_across_processes(tmp_path, rendered):
     for seed in ("1", "12345"):
         out = tmp_path / f"gen{seed}"
         env = dict(os.environ, PYTHONHASHSEED=seed)
-        subprocess.run([sys.executable, "-m", "codegen.cli", "codegen", "--out", str(out)], cwd=ROOT, env=env,
+        subprocess.run([sys.executable, "-m", "flatquat.cli", "codegen", "--out", str(out)], cwd=ROOT, env=env,
                        check=True, capture_output=True)
         outs.append({p.name: p.read_bytes() for p in out.iterdir()})
     assert outs[0] == outs[1]

@@ -10,13 +10,13 @@ import re
 import numpy as np
 import pytest
 
-from codegen import bindings
-from tooling import ROOT
+from flatquat.codegen import bindings
+import tooling
 
 from test_core_closed_loop import G, attitude_of, axis_angle_quat, quat_mul
 
 PRECISIONS = ("float", "double")
-CORE = ROOT / "firmware_shim" / "core"
+CORE = tooling.CORE
 # The position gains and integrator clamp that the step-response, analytic-rate and integrator-clamp tests were
 # written for (the crazyflie profile's before its retune, see core/gain_design.py): those tests check the core's
 # mechanics, not the profile's tuning, so they pin them. They also test the paper's laws alone: the acceleration
@@ -106,18 +106,34 @@ def hemi(q):
 # ---------------------------------------------------------------------------------------------------------------
 # declarations and profiles
 
-def test_cdef_matches_the_header():
-    """Every function and FQC_ constant of fq_controller.h is declared for cffi, with the same value."""
+def test_bindings_declare_everything_the_header_exports():
+    """The bindings read fq_controller.h itself (its CDEF block): every function and FQC_ constant of the header
+    is in the compiled module with the header's value."""
     h = (CORE / "fq_controller.h").read_text()
-    cdef = (CORE / "fq_core_cdef.h").read_text()
-    for name in re.findall(r"^\w[\w ]*?\b(fqc_\w+)\(", h, re.M):
-        assert re.search(rf"\b{name}\(", cdef), f"{name} missing from fq_core_cdef.h"
+    names = re.findall(r"^\w[\w ]*?\b(fqc_\w+)\(", h, re.M)
     defines = dict(re.findall(r"^#define (FQC_\w+) (\d+)", h, re.M))
-    assert defines, "no constants found"
-    assert dict(re.findall(r"^#define (FQC_\w+) (\d+)", cdef, re.M)) == defines
-    ffi, lib = bindings.load("float")
-    for k, v in defines.items():
-        assert getattr(lib, k) == int(v)
+    assert names and defines, "no functions or constants found"
+    for precision in PRECISIONS:
+        ffi, lib = bindings.load(precision)
+        for name in names:
+            assert callable(getattr(lib, name)), name
+        for k, v in defines.items():
+            assert getattr(lib, k) == int(v), k
+
+
+def test_header_cdef_refuses_a_declaration_it_cannot_see(tmp_path):
+    from flatquat.codegen.build_bindings import header_cdef
+    ok = tmp_path / "ok.h"
+    ok.write_text("#define A 3 /* x */\n/* CDEF-BEGIN */\n#define B 0x10u\nint f(int a); /* doc */\n/* CDEF-END */\n")
+    assert header_cdef(ok) == "#define B 0x10\nint f(int a);\n"
+    bad = tmp_path / "bad.h"
+    bad.write_text("/* CDEF-BEGIN */\n#ifdef X\nint f(void);\n#endif\n/* CDEF-END */\n")
+    with pytest.raises(ValueError, match="preprocessor line"):
+        header_cdef(bad)
+    none = tmp_path / "none.h"
+    none.write_text("int f(void);\n")
+    with pytest.raises(ValueError, match="no /\\* CDEF-BEGIN"):
+        header_cdef(none)
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)

@@ -15,8 +15,8 @@ import math
 import numpy as np
 import pytest
 
-from codegen import bindings
-from sim.plant import quat_mul  # Hamilton product of (3), scalar first
+from flatquat.codegen import bindings
+from flatquat.sim.plant import quat_mul  # Hamilton product of (3), scalar first
 
 PRECISIONS = ("float", "double")
 

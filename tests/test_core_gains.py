@@ -1,23 +1,18 @@
 """The crazyflie profile's gains, integrator limits and disturbance estimate are the ones
-firmware_shim/core/gain_design.py derives, and the claims made there hold: margins and damping of the linearised
+flatquat/design.py derives, and the claims made there hold: margins and damping of the linearised
 cascade with a first-order motor lag, with and without the estimate, the linear prediction of the benchmark, and
 the instability of Table 1's attitude gains with a lag of a few milliseconds."""
 from __future__ import annotations
 
-import importlib.util
-
 import numpy as np
 import pytest
 
-from codegen import bindings
-from tooling import ROOT
+from flatquat import design
+from flatquat.codegen import bindings
 
 
 def gain_design():
-    spec = importlib.util.spec_from_file_location("gain_design", ROOT / "firmware_shim" / "core" / "gain_design.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return design
 
 
 @pytest.mark.parametrize("precision", ["float", "double"])
@@ -27,8 +22,6 @@ def test_crazyflie_profile_holds_the_designed_gains(precision):
     lib.fqc_params_crazyflie(p)
     rtol = 1e-6 if precision == "float" else 1e-12
     for name, values in gain_design().design().items():
-        if not hasattr(p, name):       # a field the C profile does not have yet (dob_bw, dob_max being added)
-            continue
         got = getattr(p, name)
         got = list(got) if isinstance(values, list) else float(got)
         assert np.allclose(got, values, rtol=rtol), name
@@ -53,7 +46,7 @@ def test_pole_placement():
 
 
 def test_cascade_margins_with_motor_lag():
-    """Criteria (i) and (ii) of gain_design.py, at the nominal and the worst lag, with some slack for the
+    """Criteria (i) and (ii) of flatquat/design.py, at the nominal and the worst lag, with some slack for the
     numbers quoted in the profile's comment."""
     gd = gain_design()
     pos, att = gd.axis_gains()

@@ -1,5 +1,5 @@
 """Cross-compilation of the Crazyflie app (adapter + controller core + generated C) for the Cortex-M4F with the
-firmware's flags, against the firmware stand-in headers (tests/firmware_standin):
+firmware's flags, against the firmware stand-in headers (firmware_shim/standin):
 
   * warning-free with -Werror, and once more with -Wconversion;
   * no double-precision arithmetic (no __aeabi_d* helper, no double libm function) and no heap, in the objects
@@ -20,12 +20,13 @@ from pathlib import Path
 
 import pytest
 
+import tooling
 from tooling import ROOT, need
 
-APP = ROOT / "firmware_shim" / "app" / "src"
-CORE = ROOT / "firmware_shim" / "core"
-GEN = ROOT / "generated_c"
-STANDIN = ROOT / "tests" / "firmware_standin"
+APP = tooling.APP
+CORE = tooling.CORE
+GEN = tooling.GENERATED
+STANDIN = tooling.STANDIN
 
 FW_FLAGS = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-std=gnu11", "-Os",
             "-fno-math-errno", "-fno-strict-aliasing", "-ffunction-sections", "-fdata-sections", "-Wall",
@@ -226,11 +227,9 @@ int main(void) {
 """
 
 
+@pytest.mark.firmware
 def test_standin_matches_the_firmware_headers(tmp_path):
-    base = os.environ.get("FLATQUAT_CRAZYFLIE_BASE")
-    if not base:
-        pytest.skip("set FLATQUAT_CRAZYFLIE_BASE to a crazyflie-firmware tree to compare the stand-in's layout")
-    base = Path(base)
+    base = tooling.need_firmware_tree()
     cc = need("gcc")
     (tmp_path / "probe.c").write_text(LAYOUT_PROBE)
     real_inc = [base / "src/modules/interface", base / "src/hal/interface", base / "src/utils/interface/lighthouse",

@@ -18,14 +18,15 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from codegen import bindings
-from tooling import REQUIRE_TOOLS, ROOT, need
+from flatquat.codegen import bindings
+import tooling
+from tooling import need
 
-FUZZ = ROOT / "firmware_shim" / "fuzz" / "fq_fuzz.c"
-CORE = ROOT / "firmware_shim" / "core"
-GEN = ROOT / "generated_c"
-APP = ROOT / "firmware_shim" / "app" / "src"
-STANDIN = ROOT / "tests" / "firmware_standin"
+FUZZ = tooling.FUZZ / "fq_fuzz.c"
+CORE = tooling.CORE
+GEN = tooling.GENERATED
+APP = tooling.APP
+STANDIN = tooling.STANDIN
 
 ITERATIONS = int(os.environ.get("FLATQUAT_FUZZ_ITERATIONS", "250000"))
 SEED = int(os.environ.get("FLATQUAT_FUZZ_SEED", "20260801"))
@@ -49,13 +50,7 @@ def fuzzers(tmp_path_factory):
         exe = d / f"fq_fuzz_{name}"
         r = subprocess.run([cc, *WARN, *SAN, f"-I{GEN}", f"-I{CORE}", *map(str, args), "-lm", "-o", str(exe)],
                            capture_output=True, text=True)
-        if r.returncode != 0:
-            if "asan" in r.stderr.lower() or "ubsan" in r.stderr.lower() or "cannot find -l" in r.stderr:
-                msg = f"sanitizer runtime missing (Debian: apt-get install gcc libasan8 libubsan1): {r.stderr}"
-                if REQUIRE_TOOLS:
-                    pytest.fail(msg)
-                pytest.skip(msg)
-            raise AssertionError(r.stderr)
+        assert r.returncode == 0, f"{name} fuzzer does not build:\n{r.stderr}"
         out[name] = exe
     return out
 

@@ -15,8 +15,8 @@ import pytest
 import sympy as sp
 
 import paper_reference as pr
-from codegen.bindings import Buffers
-from codegen.registry import REGISTRY, by_name
+from flatquat.codegen.bindings import Buffers
+from flatquat.codegen.registry import REGISTRY, by_name
 from envelope import G, call_c, sample
 
 N_SAMPLES = 1000

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from codegen.bindings import Buffers
-from codegen.registry import REGISTRY
+from flatquat.codegen.bindings import Buffers
+from flatquat.codegen.registry import REGISTRY
 
 FLAGGED = [s for s in REGISTRY if s.has_flag]
 

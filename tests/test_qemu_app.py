@@ -1,35 +1,25 @@
 """Emulator checks of the out-of-tree app (firmware_shim/app/src) on an emulated STM32F405: controllerOutOfTree()
 called on every 1 kHz tick, built bare-metal against the bench's stand-in firmware headers
-(tests/firmware_standin/). It must give the host's results for the same ticks, command about the hover thrust on a
+(firmware_shim/standin/). It must give the host's results for the same ticks, command about the hover thrust on a
 gentle flight (not a fallback), keep its schedule (never both steps on one tick) and count repeatably.
 
-Skipped when the tools are missing (or the app is not there yet), unless FLATQUAT_REQUIRE_TOOLS=1 (CI).
+Skipped (through tests/tooling.py) when the tools are missing, unless FLATQUAT_REQUIRE_TOOLS=1 (CI).
 """
 from __future__ import annotations
-
-import os
-import shutil
 
 import numpy as np
 import pytest
 
-from bench import app, arm, cases, host, measure
+import tooling
+from flatquat.bench import app, arm, cases, host, measure
 
-REQUIRE = os.environ.get("FLATQUAT_REQUIRE_TOOLS", "") == "1"
-MISSING = arm.missing_tools() + ([] if shutil.which("gcc") else ["gcc"])
-pytestmark = [
-    pytest.mark.skipif(bool(MISSING) and not REQUIRE,
-                       reason=f"emulator bench needs {', '.join(MISSING)} (Debian: gcc-arm-none-eabi, "
-                              "libnewlib-arm-none-eabi, qemu-system-arm, gcc)"),
-    pytest.mark.skipif(not app.available(), reason="firmware_shim/app has no sources yet"),
-]
+pytestmark = [pytest.mark.qemu, pytest.mark.slow]
 REL_BOUND = 1e-5
 
 
 @pytest.fixture(scope="module")
 def app_run(tmp_path_factory):
-    if MISSING:
-        pytest.fail(f"FLATQUAT_REQUIRE_TOOLS=1 but {', '.join(MISSING)} not found")
+    tooling.need_tools(*arm.TOOLS.values(), "gcc")
     work = tmp_path_factory.mktemp("app")
     case_list = [app.schedule_case()]
     m = measure.measure(case_list, app.sources(), app.include_dirs(), work, [], name="app", prelude=app.PRELUDE,

@@ -1,38 +1,30 @@
 """Emulator checks of the benchmark (issue 5): the generated C on an emulated STM32F405 (QEMU netduinoplus2)
 gives the host's results, and the instruction counters are exact and repeatable.
 
-Skipped when arm-none-eabi-gcc or qemu-system-arm is missing, unless FLATQUAT_REQUIRE_TOOLS=1 (CI), where a
+Skipped (through tests/tooling.py) when arm-none-eabi-gcc or qemu-system-arm is missing, unless FLATQUAT_REQUIRE_TOOLS=1 (CI), where a
 missing tool fails. Speed targets are not tested here: `make bench` reports them.
 """
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
 
-from bench import accuracy, arm, cases, measure, stack
+import tooling
+from flatquat.bench import accuracy, arm, cases, measure, stack
 
-REQUIRE = os.environ.get("FLATQUAT_REQUIRE_TOOLS", "") == "1"
-MISSING = arm.missing_tools()
-pytestmark = pytest.mark.skipif(bool(MISSING) and not REQUIRE,
-                                reason=f"emulator bench needs {', '.join(MISSING)} (Debian: gcc-arm-none-eabi, "
-                                       "libnewlib-arm-none-eabi, qemu-system-arm)")
-
-ROOT = arm.ROOT
-GEN = ROOT / "generated_c"
+pytestmark = [pytest.mark.qemu, pytest.mark.slow]
+GEN = tooling.GENERATED
 # Norm-wise float32 ULPs (of each output's largest element) the target may differ from the host double build.
 ULP_BOUND = 32.0
 
 
 @pytest.fixture(scope="module")
 def tools():
-    if MISSING:
-        pytest.fail(f"FLATQUAT_REQUIRE_TOOLS=1 but {', '.join(MISSING)} not found")
+    tooling.need_tools(*arm.TOOLS.values())
 
 
 def _specs():
-    from codegen.registry import REGISTRY
+    from flatquat.codegen.registry import REGISTRY
     return REGISTRY
 
 

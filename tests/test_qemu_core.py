@@ -2,28 +2,19 @@
 attitude steps and the 1 kHz schedule give the host's results (same call sequence, host float and double
 builds), execute no software double, and their instruction counts repeat exactly.
 
-Skipped when arm-none-eabi-gcc, qemu-system-arm or gcc is missing (or the core is not there yet), unless
+Skipped (through tests/tooling.py) when arm-none-eabi-gcc, qemu-system-arm or gcc is missing, unless
 FLATQUAT_REQUIRE_TOOLS=1 (CI), where a missing tool fails.
 """
 from __future__ import annotations
 
-import os
-import shutil
-
 import numpy as np
 import pytest
 
-from bench import arm, controller, host, measure
+import tooling
+from flatquat.bench import arm, controller, host, measure
 
-REQUIRE = os.environ.get("FLATQUAT_REQUIRE_TOOLS", "") == "1"
-MISSING = arm.missing_tools() + ([] if shutil.which("gcc") else ["gcc"])
-pytestmark = [
-    pytest.mark.skipif(bool(MISSING) and not REQUIRE,
-                       reason=f"emulator bench needs {', '.join(MISSING)} (Debian: gcc-arm-none-eabi, "
-                              "libnewlib-arm-none-eabi, qemu-system-arm, gcc)"),
-    pytest.mark.skipif(not controller.core_available(), reason="firmware_shim/core has no sources yet"),
-]
-GEN = arm.ROOT / "generated_c"
+pytestmark = [pytest.mark.qemu, pytest.mark.slow]
+GEN = tooling.GENERATED
 # Largest target-vs-host-double difference, relative to the case's largest output (norm-wise). Numerical
 # rates (backward differences, 1/dt^2 = 1e4) amplify float rounding and get a wider bound.
 REL_BOUND = 1e-5
@@ -36,8 +27,7 @@ def _sources():
 
 @pytest.fixture(scope="module")
 def core(tmp_path_factory):
-    if MISSING:
-        pytest.fail(f"FLATQUAT_REQUIRE_TOOLS=1 but {', '.join(MISSING)} not found")
+    tooling.need_tools(*arm.TOOLS.values(), "gcc")
     work = tmp_path_factory.mktemp("core")
     case_list = controller.all_cases()
     m = measure.measure(case_list, _sources(), [GEN, controller.CORE], work, [], name="core",

@@ -19,16 +19,8 @@ import json
 import numpy as np
 import pytest
 
-from sim.params import Noise, paper_pushes
-from sim.run import SimOptions, simulate
-
-
-def _core_or_skip(precision="double"):
-    from sim import core
-    try:
-        core.load(precision)
-    except Exception as e:   # noqa: BLE001
-        pytest.skip(f"controller core not built: {e}")
+from flatquat.sim.params import Noise, paper_pushes
+from flatquat.sim.run import SimOptions, simulate
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +37,6 @@ def _worst(a, b):
 
 @pytest.mark.parametrize("mode", ["continuous", "firmware"])
 def test_c_core_double_equals_python_reference(python_runs, mode):
-    _core_or_skip("double")
     run, _ = simulate(SimOptions(controller="c", precision="double", mode=mode))
     ref = python_runs[mode]
     assert run.t.shape == ref.t.shape
@@ -56,7 +47,6 @@ def test_c_core_double_equals_python_reference(python_runs, mode):
 
 @pytest.mark.parametrize("mode", ["continuous", "firmware"])
 def test_c_core_float_close_to_python_reference(python_runs, mode):
-    _core_or_skip("float")
     run, _ = simulate(SimOptions(controller="c", precision="float", mode=mode))
     err, where = _worst(run, python_runs[mode])
     assert err <= 2e-6, f"C float differs from the Python reference by {err:.3g} m at {where}"
@@ -65,7 +55,6 @@ def test_c_core_float_close_to_python_reference(python_runs, mode):
 
 @pytest.mark.parametrize("precision", ["double", "float"])
 def test_drag_free_tracks_to_numerical_precision(precision):
-    _core_or_skip(precision)
     run, m = simulate(SimOptions(precision=precision, drag=False, pushes=False))
     assert m["mode"] == "continuous" and run.t[-1] == pytest.approx(20.0)
     assert max(m["max_pos_err_m"]) <= 1e-6, m["max_pos_err_m"]
@@ -74,7 +63,6 @@ def test_drag_free_tracks_to_numerical_precision(precision):
 
 
 def test_drag_error_bounded():
-    _core_or_skip("float")
     _, m = simulate(SimOptions(pushes=False))
     assert max(m["rms_pos_err_m"]) <= 1e-3, m["rms_pos_err_m"]
     assert max(m["max_pos_err_m"]) <= 2e-3, m["max_pos_err_m"]
@@ -85,7 +73,6 @@ def test_drag_error_bounded():
 
 @pytest.mark.parametrize("mode", ["continuous", "firmware"])
 def test_pushes_are_recovered(mode):
-    _core_or_skip("float")
     run, m = simulate(SimOptions(mode=mode))
     pushes = paper_pushes(0.025)
     assert m["push_times_s"] == [p.t0 for p in pushes]
@@ -101,7 +88,6 @@ def test_pushes_are_recovered(mode):
 
 @pytest.mark.parametrize("mass_scale,inertia_scale", [(0.8, 0.8), (0.8, 1.2), (1.2, 0.8), (1.2, 1.2)])
 def test_model_mismatch_stays_bounded(mass_scale, inertia_scale):
-    _core_or_skip("float")
     run, m = simulate(SimOptions(mass_scale=mass_scale, inertia_scale=inertia_scale, pushes=False))
     assert m["finite"]
     assert max(m["max_pos_err_m"]) <= 0.06, m["max_pos_err_m"]
@@ -114,10 +100,6 @@ def test_model_mismatch_stays_bounded(mass_scale, inertia_scale):
 
 def test_c_loop_equals_python_loop_crazyflie_with_lag_and_noise():
     """The whole firmware-mode loop in C is the Python loop, bit for bit (double)."""
-    _core_or_skip("double")
-    from sim.cloop import available
-    if not available():
-        pytest.skip("the C loop cannot be built here")
     kw = dict(profile="crazyflie", precision="double", mode="firmware", motor_lag=0.02, t_end=3.0,
               noise=Noise(pos=1e-3, vel=5e-3, att=2e-3, gyro=5e-3), seed=7, init_pos_err=(0.05, -0.03, 0.02))
     a, _ = simulate(SimOptions(engine="python", **kw))
@@ -129,7 +111,6 @@ def test_c_loop_equals_python_loop_crazyflie_with_lag_and_noise():
 def test_crazyflie_figure_eight_with_drag_feedforward():
     """The Crazyflie benchmark flight (motor limits, 20 ms lag, drag) with the drag feed-forward: <= 5 mm RMS
     (2.2 mm measured)."""
-    _core_or_skip("float")
     run, m = simulate(SimOptions(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02,
                                  drag_feedforward=True, engine="c"))
     assert m["window_s"] == [4.0, 16.0]
@@ -137,7 +118,7 @@ def test_crazyflie_figure_eight_with_drag_feedforward():
     assert m["time_saturated_s"] == 0.0
 
 
-# the crazyflie profile's gains before the retune of firmware_shim/core/gain_design.py, for comparison
+# the crazyflie profile's gains before the retune of flatquat/design.py, for comparison
 FORMER_CF_GAINS = {"kp_xi": (7.6,) * 3, "kd_xi": (4.8,) * 3, "ki_xi": (1.875,) * 3, "kp_q": (81.0, 81.0, 25.0),
                    "kd_q": (16.2, 16.2, 9.0), "int_xi_max": (2.0,) * 3, "tilt_max": 0.7, "pos_err_max": 1.0}
 
@@ -146,7 +127,6 @@ def test_crazyflie_figure_eight_gains_alone():
     """With the paper's laws alone (acceleration feedback off, no drag feed-forward) the benchmark is the PID's
     drag rejection: the retuned gains (64 mm measured) more than halve the former profile's error (149 mm) and stay
     within the motor limits, with 20 and 50 ms of lag; the <= 10 mm of issue 4 is out of their reach."""
-    _core_or_skip("float")
     kw = dict(scenario="figure8", period=4.0, profile="crazyflie", engine="c")
     alone = {"dob_bw": 0.0}
     _, m20 = simulate(SimOptions(motor_lag=0.02, params=alone, **kw))
@@ -163,7 +143,6 @@ def test_crazyflie_benchmark_with_the_acceleration_feedback():
     paper's drag, no drag coefficient known to the controller: RMS position error (norm over x, y, z, the
     full-speed laps) <= 10 mm with 20 ms of motor lag (6.0 mm measured) and with 50 ms (5.5 mm), nothing
     saturated or flagged."""
-    _core_or_skip("float")
     kw = dict(scenario="figure8", period=4.0, profile="crazyflie")
     out = {}
     for lag in (0.02, 0.05):
@@ -180,7 +159,6 @@ def test_crazyflie_benchmark_with_the_acceleration_feedback():
 def test_c_core_double_equals_python_reference_with_the_acceleration_feedback(mode):
     """The crazyflie profile (acceleration feedback on) on the figure-eight with drag and lag: the C core (double)
     and the Python reference fly the same trajectory to 1e-9 m, in both loop modes."""
-    _core_or_skip("double")
     kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02, mode=mode, t_end=8.0)
     py, _ = simulate(SimOptions(controller="python", **kw))
     cc, _ = simulate(SimOptions(precision="double", **kw))
@@ -195,7 +173,6 @@ def test_crazyflie_absorbs_a_mass_error_within_seconds(mass_scale):
     stays below 2 cm and is back within 5 mm after 1 s with the acceleration feedback (10 mm and 0.4 s measured);
     with the PID alone below 8 cm and within 5 mm after 4 s (52 mm, 2.6 s); the former gains took the whole
     flight."""
-    _core_or_skip("float")
     kw = dict(profile="crazyflie", engine="c", motor_lag=0.02, mass_scale=mass_scale, pushes=False)
     for params, bound in (({}, 1.0), ({"dob_bw": 0.0}, 4.0), ({**FORMER_CF_GAINS, "dob_bw": 0.0}, None)):
         run, m = simulate(SimOptions(params=params, **kw))
@@ -211,8 +188,7 @@ def test_crazyflie_absorbs_a_mass_error_within_seconds(mass_scale):
 def test_crazyflie_montecarlo_summary():
     """A short seeded Monte Carlo of the crazyflie profile (mass, inertia +-20 %, initial errors, noise): every
     flight finite, mean RMS error from 2 s below 8 mm (3.4 mm measured over 200 flights), none above 20 mm."""
-    _core_or_skip("float")
-    from sim.montecarlo import MCConfig, run_montecarlo
+    from flatquat.sim.montecarlo import MCConfig, run_montecarlo
     r = run_montecarlo(MCConfig(n=24, seed=1, profile="crazyflie", workers=1))
     s = r["summary"]
     assert s["all_finite"]
@@ -222,8 +198,7 @@ def test_crazyflie_montecarlo_summary():
 
 
 def test_csv_trajectory_flies_like_the_original(tmp_path):
-    _core_or_skip("float")
-    from sim.cli import simulate_main
+    from flatquat.cli import simulate_main
     csv = tmp_path / "paper.csv"
     out = tmp_path / "m.json"
     assert simulate_main(["--write-trajectory", str(csv), "--no-pushes", "--json", str(tmp_path / "a.json")]) == 0
@@ -237,8 +212,7 @@ def test_csv_trajectory_flies_like_the_original(tmp_path):
 
 
 def test_cli_json_keys(tmp_path):
-    _core_or_skip("float")
-    from sim.cli import simulate_main
+    from flatquat.cli import simulate_main
     out = tmp_path / "m.json"
     assert simulate_main(["--scenario", "paper", "--no-drag", "--no-pushes", "--json", str(out),
                           "--plot", str(tmp_path / "figs")]) == 0
@@ -252,8 +226,7 @@ def test_cli_json_keys(tmp_path):
 
 
 def test_montecarlo_is_deterministic_per_seed():
-    _core_or_skip("float")
-    from sim.montecarlo import MCConfig, run_montecarlo
+    from flatquat.sim.montecarlo import MCConfig, run_montecarlo
     cfg = dict(n=4, scenario="paper", profile="crazyflie")
     a = run_montecarlo(MCConfig(seed=5, workers=1, **cfg))
     b = run_montecarlo(MCConfig(seed=5, workers=2, **cfg))
@@ -267,9 +240,8 @@ def test_montecarlo_is_deterministic_per_seed():
 @pytest.mark.parametrize("profile", ["paper", "crazyflie"])
 def test_plant_profile_matches_the_core_profile(profile):
     """The simulated vehicle and the controller's nominal model agree (mismatch only where a study asks)."""
-    _core_or_skip("double")
-    from sim import core
-    from sim.params import plant_profile
+    from flatquat.sim import core
+    from flatquat.sim.params import plant_profile
     ffi, lib = core.load("double")
     d = core.params_dict(core.make_params(ffi, lib, profile))
     p = plant_profile(profile)
@@ -281,7 +253,6 @@ def test_plant_profile_matches_the_core_profile(profile):
 def test_c_core_double_equals_python_reference_with_limits_active():
     """Crazyflie profile from a hard start (0.8 m off, 0.6 rad tilted, spinning, 20 ms lag): the guard, the torque
     limits, the input clamps and the motor limits all act, and the C core still equals the reference."""
-    _core_or_skip("double")
     kw = dict(profile="crazyflie", mode="firmware", init_pos_err=(0.8, -0.6, -0.5), init_att_err=(0.6, -0.4, 0.3),
               init_rate=(3.0, -2.0, 4.0), t_end=4.0, motor_lag=0.02)
     a, _ = simulate(SimOptions(controller="python", **kw))
@@ -294,8 +265,7 @@ def test_c_core_double_equals_python_reference_with_limits_active():
 
 
 def test_montecarlo_cli(tmp_path, capsys):
-    _core_or_skip("float")
-    from sim.cli import montecarlo_main
+    from flatquat.cli import montecarlo_main
     out = tmp_path / "mc.json"
     assert montecarlo_main(["-n", "6", "--seed", "2", "--plot", str(tmp_path), "--json", str(out)]) == 0
     s = json.loads(out.read_text())

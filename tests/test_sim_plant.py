@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from sim.params import PlantParams, Push, crazyflie_plant, paper_plant, paper_pushes
-from sim.plant import (Plant, clip_motors, motors_from_wrench, quat_exp, quat_mul, saturate_wrench,
+from flatquat.sim.params import PlantParams, Push, crazyflie_plant, paper_plant, paper_pushes
+from flatquat.sim.plant import (Plant, clip_motors, motors_from_wrench, quat_exp, quat_mul, saturate_wrench,
                        wrench_from_motors)
 
 
@@ -120,11 +120,8 @@ def test_quaternion_exp_and_product():
 
 
 def test_c_plant_equals_python_plant():
-    cl = pytest.importorskip("sim.cloop")
-    try:
-        ffi, lib = cl.load("double")
-    except Exception as e:   # noqa: BLE001
-        pytest.skip(f"C loop module cannot be built here: {e}")
+    from flatquat.sim import cloop as cl
+    ffi, lib = cl.load("double")
     rng = np.random.default_rng(0)
     for pp in (paper_plant(), crazyflie_plant(motor_lag=0.02), crazyflie_plant()):
         pushes = paper_pushes(pp.mass) + [Push(7.5, (0.0, 0.0, 0.3), 0.2)]

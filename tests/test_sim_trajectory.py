@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from sim.trajectory import (CSV_HEADER, PAPER_P0, PAPER_P1, PAPER_P2, FigureEight, Poly7Trajectory,
+from flatquat.sim.trajectory import (CSV_HEADER, PAPER_P0, PAPER_P1, PAPER_P2, FigureEight, Poly7Trajectory,
                             paper_scenario, smoothstep9)
 
 
@@ -131,9 +131,9 @@ def test_hermite_export_is_exact_at_knots_and_close_between():
 
 
 def test_feasibility_report():
-    from sim.metrics import feasibility
-    from sim.params import crazyflie_plant, paper_plant
-    from sim.run import SimOptions, simulate
+    from flatquat.sim.metrics import feasibility
+    from flatquat.sim.params import crazyflie_plant, paper_plant
+    from flatquat.sim.run import SimOptions, simulate
     ok = feasibility(paper_scenario(), crazyflie_plant())
     assert ok["feasible"] and ok["time_saturated_s"] == 0.0
     assert ok["max_motor_thrust_N"] < ok["motor_limit_N"] and ok["max_tilt_deg"] < 5.0
@@ -141,8 +141,5 @@ def test_feasibility_report():
     assert not hard["feasible"] and hard["max_motor_thrust_N"] > 0.12 and hard["time_saturated_s"] > 1.0
     # what the reference demands is what the closed loop commands when it tracks exactly (no drag)
     rep = feasibility(paper_scenario(), paper_plant(drag=False))
-    try:
-        _, m = simulate(SimOptions(drag=False, pushes=False))
-    except ImportError as e:
-        pytest.skip(str(e))
+    _, m = simulate(SimOptions(drag=False, pushes=False))
     assert m["max_thrust_N"] == pytest.approx(rep["max_thrust_N"], rel=1e-4)

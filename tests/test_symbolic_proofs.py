@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from symbolic import control, dynamics, flat, quaternion as qu
+from flatquat.symbolic import control, dynamics, flat, quaternion as qu
 
 R = dict(real=True)
 

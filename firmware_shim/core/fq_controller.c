@@ -412,7 +412,7 @@ void fqc_params_crazyflie(fqc_params_t *p)
   p->mass = FQ_C(0.029);                                          /* kg */
   p->g = FQ_C(9.81);                                              /* m/s^2 */
   fill3(p->J, FQ_C(16.571710e-6), FQ_C(16.655602e-6), FQ_C(29.261652e-6)); /* kg m^2 */
-  /* Gains: firmware_shim/core/gain_design.py (pole placement on the linearised cascade, margins taken at the
+  /* Gains: flatquat/design.py (pole placement on the linearised cascade, margins taken at the
    * motor input with a first-order motor lag). Position (x, y, z): s^3 + Kd s^2 + Kp s + Ki =
    * (s^2 + 2 0.5 6 s + 6^2)(s + 1). Attitude: s^2 + Kd s + Kp with wn = 15 rad/s (roll, pitch) and 5 rad/s (yaw),
    * damping 0.9; slow attitude integrators. Horizontal: modulus margin 0.67 (phase margin 44 deg, delay margin

@@ -44,6 +44,9 @@
 extern "C" {
 #endif
 
+/* The cffi bindings read their declarations from here to CDEF-END (codegen/build_bindings.py). */
+/* CDEF-BEGIN */
+
 /* Sources of q_ref_dot and q_ref_ddot (the feed-forward terms of (27)). */
 #define FQC_RATES_ANALYTIC 0  /* default: fq_flat_map_rates, acc derivatives include the feedback terms of (20) */
 #define FQC_RATES_REFERENCE 1 /* fq_flat_map_rates with the reference's jerk and snap only */
@@ -214,7 +217,7 @@ typedef struct fqc_state_s {
 
 /* Parameter profiles. */
 void fqc_params_paper(fqc_params_t *p);      /* Section 4.1 parameters, Table 1 gains */
-void fqc_params_crazyflie(fqc_params_t *p);  /* Crazyflie 2.1, gains of firmware_shim/core/gain_design.py */
+void fqc_params_crazyflie(fqc_params_t *p);  /* Crazyflie 2.1, gains of flatquat/design.py */
 int fqc_params_valid(const fqc_params_t *p); /* 1 when every parameter is finite and in range */
 
 /* Lifecycle. */
@@ -237,6 +240,8 @@ fq_real fqc_yaw_to_q3(fq_real yaw, const fq_real acc[3], fq_real g); /* q3 = sqr
 void fqc_reference_world(const fqc_state_t *s, fq_real q_world[4]);  /* q_ref rotated back to the world */
 void fqc_sincos(fq_real x, fq_real *s, fq_real *c);   /* sin, cos of x wrapped into [-pi, pi] (no libm) */
 void fqc_quat_from_rpy(fq_real roll, fq_real pitch, fq_real yaw, fq_real q[4]); /* ZYX Euler [rad] -> q */
+
+/* CDEF-END */
 
 #ifdef __cplusplus
 }

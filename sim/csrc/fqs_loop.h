@@ -5,7 +5,7 @@
  * k % pos_div == pos_offset, the attitude step when k % att_div == att_offset; the command is held (zero-order
  * hold) through one RK4 plant step. With pos_offset 0, att_offset 1 this is the app's RATE_DO_EXECUTE gating
  * (firmware_shim/app/src/fq_oot_controller.c) with k = stabilizer tick - 1.
- * sim/loop.py simulate_firmware is the same loop in Python; tests/test_sim_cloop.py compares them.
+ * sim/loop.py simulate_firmware is the same loop in Python; tests/test_sim_loop.py compares them.
  */
 #ifndef FQS_LOOP_H
 #define FQS_LOOP_H
@@ -13,11 +13,11 @@
 #include "fq_controller.h"
 #include "fqs_plant.h"
 
+/* CDEF-BEGIN */
 #define FQS_REF_COLS 18   /* pos[3] m, vel[3] m/s, acc[3] m/s^2, jerk[3] m/s^3, snap[3] m/s^4, yaw rad, rad/s, rad/s^2 */
 #define FQS_NOISE_COLS 15 /* pos[3] m, vel[3] m/s, attitude rotation vector[3] rad, gyro[3] rad/s, acc[3] m/s^2 */
 #define FQS_LOG_COLS 28   /* t, p[3], v[3], q[4], omega[3], q_ref (world)[4], w_cmd[4], w_applied[4], sat, status */
 
-/* CDEF-BEGIN */
 typedef struct {
     int n_ticks;          /* plant steps; the loop visits ticks 0..n_ticks */
     double dt;            /* s, plant step and tick period (0.001) */

@@ -1,6 +1,6 @@
 /* flatquat simulation plant in C (host only, double precision): the same model and integrator as sim/plant.py,
- * for the fast firmware-mode loop (benchmarks, Monte Carlo). tests/test_sim_cloop.py checks it against the
- * Python plant step by step.
+ * for the fast firmware-mode loop (benchmarks, Monte Carlo). tests/test_sim_plant.py checks it against the
+ * Python plant (flatquat.sim.plant) step by step.
  *
  *   m xi_dd   = m g + R(q) e_z T + F_D + F_ext      (29), R from (2), g = [0, 0, -g]
  *   F_D       = -1/2 rho C_D A |xi_d| xi_d           (30)   (drag_k = 1/2 rho C_D A in kg/m)
@@ -12,6 +12,7 @@
 #ifndef FQS_PLANT_H
 #define FQS_PLANT_H
 
+/* CDEF-BEGIN */
 #define FQS_MAX_PUSHES 8
 
 typedef struct {
@@ -52,5 +53,6 @@ void fqs_acceleration(const fqs_plant_t *p, double t, const fqs_state_t *s, cons
 
 void fqs_quat_mul(const double a[4], const double b[4], double out[4]);
 void fqs_quat_exp(const double u[3], double out[4]);
+/* CDEF-END */
 
 #endif

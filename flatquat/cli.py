@@ -1,8 +1,13 @@
-"""`flatquat simulate` and `flatquat montecarlo` (dispatched here by codegen/cli.py).
+"""The `flatquat` command: one entry point for everything a user runs.
 
-  flatquat simulate --scenario paper --plot docs/figures
-  flatquat simulate --scenario figure8 --period 4 --profile crazyflie --motor-lag 0.02 --json out.json
-  flatquat montecarlo -n 1000 --seed 1 --plot docs/figures
+  flatquat codegen [--out generated_c] [--check]   derive with SymPy, write (or compare) the generated C
+  flatquat simulate --scenario figure8 --period 4 --profile crazyflie --json out.json
+  flatquat montecarlo -n 1000 --seed 1
+  flatquat figures [--out docs/figures]            the paper's figures and docs/figures/results.md
+  flatquat bench                                   cost figures on the emulated STM32F405 (bench/RESULTS.md)
+  flatquat --version
+
+The Makefile targets call these. This module is the top layer: it imports every other one, none imports it.
 """
 from __future__ import annotations
 
@@ -10,9 +15,53 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
-from .params import TYPICAL_NOISE, Noise
+from . import __version__
 
+
+def codegen_main(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(prog="flatquat codegen", description="write generated_c/ from symbolic/")
+    p.add_argument("--out", type=Path, default=Path("generated_c"), help="output folder (default generated_c)")
+    p.add_argument("--check", action="store_true",
+                   help="write nothing; compare with --out, print a unified diff and exit 1 when they differ")
+    a = p.parse_args(argv)
+    from .codegen import generate
+    t = time.perf_counter()
+    if a.check:
+        diff = generate.compare(a.out)
+        if diff:
+            print(diff, end="")
+            print(f"flatquat codegen: {a.out} is stale; update it with `flatquat codegen --out {a.out}` "
+                  "(or `make codegen`)", file=sys.stderr)
+            return 1
+        print(f"flatquat codegen: {a.out} is up to date")
+        return 0
+    files = generate.write(a.out)
+    print(f"flatquat codegen: {len(files)} files in {a.out} ({time.perf_counter() - t:.1f} s, "
+          f"sha256 {generate.digest(files)[:16]})")
+    return 0
+
+
+def figures_main(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(prog="flatquat figures",
+                                description="the paper's Fig. 2/3/5 redrawn and docs/figures/results.md")
+    p.add_argument("--out", default="docs/figures", help="output folder (default docs/figures)")
+    p.add_argument("--mc", type=int, default=1000, help="Monte Carlo flights (0: none)")
+    p.add_argument("--no-figures", action="store_true", help="the tables only, no PNG")
+    a = p.parse_args(argv)
+    if not a.no_figures:
+        for extra in ([], ["--profile", "crazyflie"]):
+            rc = simulate_main(["--scenario", "paper", *extra, "--plot", a.out])
+            if rc:
+                return rc
+    from .sim import studies
+    return studies.main(["--out", a.out, "--mc", str(a.mc)] + (["--no-figures"] if a.no_figures else []))
+
+
+def bench_main(argv: list[str]) -> int:
+    from .bench import run
+    return run.main(argv)
 
 def _simulate_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="flatquat simulate",
@@ -50,7 +99,8 @@ def _simulate_parser() -> argparse.ArgumentParser:
 
 
 def options_from_args(a):
-    from .run import SimOptions
+    from .sim.params import TYPICAL_NOISE
+    from .sim.run import SimOptions
     return SimOptions(scenario=a.scenario, period=a.period, trajectory=a.trajectory, profile=a.profile,
                       mode=a.mode, precision=a.precision, controller=a.controller, engine=a.engine,
                       motor_lag=a.motor_lag, motors=False if a.no_motors else None, drag=not a.no_drag,
@@ -62,12 +112,12 @@ def options_from_args(a):
 
 def simulate_main(argv: list[str]) -> int:
     a = _simulate_parser().parse_args(argv)
-    from .metrics import feasibility, format_table
-    from .run import build_plant, build_trajectory, simulate
+    from .sim.metrics import feasibility, format_table
+    from .sim.run import build_plant, build_trajectory, simulate
     o = options_from_args(a)
     traj = build_trajectory(o)
     if a.write_trajectory:
-        from .trajectory import CF_MAX_PIECES, Poly7Trajectory
+        from .sim.trajectory import CF_MAX_PIECES, Poly7Trajectory
         p7 = Poly7Trajectory.from_trajectory(traj, 0.5)
         p7.write_csv(a.write_trajectory)
         note = "" if len(p7.durations) <= CF_MAX_PIECES else f" (more than the Crazyflie's {CF_MAX_PIECES})"
@@ -87,7 +137,7 @@ def simulate_main(argv: list[str]) -> int:
         with open(a.json, "w") as fh:
             json.dump(_jsonable(m), fh, indent=1)
     if a.plot:
-        from .plots import all_figures
+        from .sim.plots import all_figures
         prefix = f"{m['scenario']}_{o.profile}"
         paths = all_figures(run, a.plot, prefix, pushes=run.info["pushes"], label=f"{o.profile} profile")
         print("wrote " + ", ".join(paths))
@@ -125,7 +175,8 @@ def montecarlo_main(argv: list[str]) -> int:
     ap.add_argument("--plot", metavar="DIR", help="write the histogram PNG into DIR")
     ap.add_argument("--json", metavar="FILE")
     a = ap.parse_args(argv)
-    from .montecarlo import MCConfig, run_montecarlo, summary_text
+    from .sim.params import TYPICAL_NOISE, Noise
+    from .sim.montecarlo import MCConfig, run_montecarlo, summary_text
     cfg = MCConfig(n=a.n, seed=a.seed, scenario=a.scenario, period=a.period, profile=a.profile,
                    motor_lag=a.motor_lag, precision=a.precision, mass_spread=a.mass_spread,
                    inertia_spread=a.inertia_spread, pos_err=a.pos_err, att_err=a.att_err,
@@ -136,11 +187,32 @@ def montecarlo_main(argv: list[str]) -> int:
         with open(a.json, "w") as fh:
             json.dump(res["summary"], fh, indent=1)
     if a.plot:
-        from .montecarlo import plot_histogram
+        from .sim.montecarlo import plot_histogram
         print("wrote " + plot_histogram(res, a.plot))
     return 0 if res["summary"]["all_finite"] else 1
 
 
-if __name__ == "__main__":   # python -m sim.cli simulate ...
-    cmd, rest = (sys.argv[1], sys.argv[2:]) if len(sys.argv) > 1 else ("simulate", [])
-    sys.exit({"simulate": simulate_main, "montecarlo": montecarlo_main}[cmd](rest))
+COMMANDS = {"codegen": (codegen_main, "derive with SymPy and write the generated C"),
+            "simulate": (simulate_main, "closed-loop flight of the controller"),
+            "montecarlo": (montecarlo_main, "seeded Monte Carlo over the vehicle and the initial state"),
+            "figures": (figures_main, "the paper's figures and the studies (docs/figures)"),
+            "bench": (bench_main, "cost figures on the emulated STM32F405 and the host")}
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ap = argparse.ArgumentParser(prog="flatquat", description=__doc__.splitlines()[0],
+                                 epilog="flatquat CMD --help: the options of one command")
+    ap.add_argument("--version", action="version", version=f"flatquat {__version__}")
+    sub = ap.add_subparsers(dest="command", metavar="CMD")
+    for name, (_, text) in COMMANDS.items():
+        sub.add_parser(name, help=text, add_help=False)
+    if not argv or argv[0] not in COMMANDS:
+        ap.parse_args(argv)          # --version, --help, or an error naming the command (exit 2)
+        ap.print_help(sys.stderr)
+        return 2
+    return COMMANDS[argv[0]][0](argv[1:])
+
+
+if __name__ == "__main__":
+    sys.exit(main())

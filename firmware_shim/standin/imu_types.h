@@ -1,6 +1,7 @@
 /* Stand-in: the float 3-axis type of the firmware's src/hal/interface/imu_types.h. */
 #ifndef FQ_STANDIN_IMU_TYPES_H
 #define FQ_STANDIN_IMU_TYPES_H
+/* CDEF-BEGIN */
 typedef union {
   struct {
     float x;
@@ -9,4 +10,5 @@ typedef union {
   };
   float axis[3];
 } Axis3f;
+/* CDEF-END */
 #endif

@@ -2,7 +2,7 @@
 fqc_params_crazyflie) were chosen: pole placement on the linearised cascade, checked for stability margins with a
 first-order motor lag of 20 ms (nominal) and 50 ms (the worst case issue 3 asks for).
 
-Run `python firmware_shim/core/gain_design.py` to print the tables; tests/test_core_gains.py checks that the C
+Run `python -m flatquat.design` to print the tables; tests/test_core_gains.py checks that the C
 profile holds exactly these values and that the claims below hold.
 
 Model (one horizontal axis, small angles, hover). Through the flat map (16) a horizontal acceleration a needs

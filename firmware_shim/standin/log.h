@@ -5,11 +5,13 @@
 
 #include "param.h"
 
+/* CDEF-BEGIN */
 #define LOG_UINT8 1
 #define LOG_UINT16 2
 #define LOG_UINT32 3
 #define LOG_INT16 5
 #define LOG_FLOAT 7
+/* CDEF-END */
 
 #define LOG_GROUP_START(NAME) static const fq_standin_var_t fq_standin_logs_##NAME[] = {
 #define LOG_ADD(TYPE, NAME, ADDRESS) {0, #NAME, (TYPE), (void *)(ADDRESS), 0},

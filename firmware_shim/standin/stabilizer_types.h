@@ -8,6 +8,7 @@
 
 #include "imu_types.h"
 
+/* CDEF-BEGIN */
 typedef uint32_t stabilizerStep_t;  /* stabilizer loop count, 1 kHz */
 
 typedef struct attitude_s {
@@ -130,6 +131,7 @@ typedef struct setpoint_s {
   bool velocity_body;               /* velocity in the body (yaw) frame */
   setpoint_mode_t mode;
 } setpoint_t;
+/* CDEF-END */
 
 #define RATE_1000_HZ 1000
 #define RATE_500_HZ 500

@@ -6,10 +6,12 @@
 #include "stabilizer_types.h"
 
 #ifdef CONFIG_CONTROLLER_OOT
+/* CDEF-BEGIN */
 void controllerOutOfTreeInit(void);
 bool controllerOutOfTreeTest(void);
 void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const sensorData_t *sensors,
                          const state_t *state, const stabilizerStep_t stabilizerStep);
+/* CDEF-END */
 #endif
 
 #endif

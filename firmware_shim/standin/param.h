@@ -5,11 +5,14 @@
 
 #include <stdint.h>
 
+/* CDEF-BEGIN */
 #define PARAM_UINT8 1
 #define PARAM_UINT16 2
 #define PARAM_UINT32 3
 #define PARAM_FLOAT 4
+/* CDEF-END */
 #define PARAM_PERSISTENT (1 << 8)
+/* CDEF-BEGIN */
 
 typedef struct fq_standin_var_s {
   const char *group;   /* set on the terminating entry only */
@@ -18,6 +21,7 @@ typedef struct fq_standin_var_s {
   void *address;
   void (*callback)(void); /* PARAM_ADD_WITH_CALLBACK: called after a write, as the firmware's param task does */
 } fq_standin_var_t;
+/* CDEF-END */
 
 #define PARAM_GROUP_START(NAME) static const fq_standin_var_t fq_standin_params_##NAME[] = {
 #define PARAM_ADD(TYPE, NAME, ADDRESS) {0, #NAME, (TYPE), (void *)(ADDRESS), 0},
