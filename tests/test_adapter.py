@@ -18,7 +18,8 @@ import tooling
 from flatquat.codegen.build_bindings import header_cdef
 from tooling import need
 
-from test_core_closed_loop import attitude_of, axis_angle_quat, quat_mul
+from flatquat.sim.plant import quat_mul
+from flight import attitude_of, axis_angle_quat, crazyflie_vehicle
 
 APP = tooling.APP
 CORE = tooling.CORE
@@ -453,20 +454,19 @@ def test_altitude_hold_packets_hold_x_y(app):
 
 
 def test_closed_loop_through_the_adapter(app):
-    """The adapter flies: the firmware-convention structs around the plant of test_core_closed_loop, a 0.3 m
+    """The adapter flies: the firmware-convention structs around the simulator's plant (tests/flight.py), a 0.3 m
     step and a yaw of 120 deg, motors with 20 ms lag: within 2 cm and 2 deg after 6 s."""
-    from test_core_closed_loop import cf_plant
     sim = Sim(app)
-    plant = cf_plant(0.02)
-    plant.p = [0.0, 0.0, 1.0]
+    plant = crazyflie_vehicle(0.02)
+    plant.pos = [0.0, 0.0, 1.0]
     sim.position_mode(pos=(0.3, 0, 1.0), yaw_deg=120.0)
     for k in range(6000):
-        acc = plant.deriv((plant.p, plant.v, plant.q, plant.w, plant.f))[1]            # m/s^2
-        sim.set_state(pos=plant.p, vel=plant.v, q=plant.q, gyro_dps=[w / DEG for w in plant.w],
+        acc = plant.acceleration()                                                       # m/s^2
+        sim.set_state(pos=plant.pos, vel=plant.vel, q=plant.q, gyro_dps=[w / DEG for w in plant.omega],
                       acc_g=[a / 9.81 for a in acc])
         sim.step()
         plant.command(sim.control.thrustSi, sim.torque())
         plant.step(0.001)
-    assert np.linalg.norm(np.array(plant.p) - [0.3, 0, 1.0]) < 0.02
+    assert np.linalg.norm(np.array(plant.pos) - [0.3, 0, 1.0]) < 0.02
     q = plant.q
     assert abs(math.remainder(2 * math.atan2(q[3], q[0]) - 120 * DEG, 2 * math.pi)) < 2 * DEG

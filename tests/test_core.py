@@ -13,7 +13,8 @@ import pytest
 from flatquat.codegen import bindings
 import tooling
 
-from test_core_closed_loop import G, attitude_of, axis_angle_quat, quat_mul
+from flatquat.sim.plant import quat_mul
+from flight import G, attitude_of, axis_angle_quat
 
 PRECISIONS = ("float", "double")
 CORE = tooling.CORE
