@@ -8,7 +8,8 @@ FQ     := $(VENV)/bin/flatquat
 STAMP  := $(VENV)/.installed
 # The bindings compile generated_c/, the controller core and the simulation's C: rebuild them whenever those change.
 C_SOURCES := $(wildcard generated_c/*.c generated_c/*.h firmware_shim/core/*.c firmware_shim/core/*.h \
-               sim/csrc/*.c sim/csrc/*.h) codegen/build_bindings.py sim/build_cloop.py setup.py
+               firmware_shim/app/src/*.c firmware_shim/standin/*.h sim/csrc/*.c sim/csrc/*.h) \
+             codegen/build_bindings.py sim/build_cloop.py sim/build_fw.py setup.py
 BINDINGS  := $(VENV)/.bindings
 
 .PHONY: all codegen test test-fast bench fuzz figures firmware export clean venv
@@ -24,7 +25,7 @@ $(STAMP): pyproject.toml setup.py
 
 # Removing the built modules first makes the editable install recompile them (setuptools does not track headers).
 $(BINDINGS): $(STAMP) $(C_SOURCES)
-	rm -f codegen/_fq_*.so sim/_cloop_*.so
+	rm -f codegen/_fq_*.so sim/_cloop_*.so sim/_fw_*.so
 	$(PY) -m pip install -q --no-build-isolation --no-deps -e .
 	touch $@
 
@@ -68,5 +69,5 @@ fuzz: $(BINDINGS)
 	$(PY) -m pytest -q tests/test_fuzz_core.py -k campaign
 
 clean:
-	rm -rf build *.egg-info .pytest_cache codegen/_fq_*.so sim/_cloop_*.so $(BINDINGS)
+	rm -rf build *.egg-info .pytest_cache codegen/_fq_*.so sim/_cloop_*.so sim/_fw_*.so $(BINDINGS)
 	find . -name __pycache__ -prune -exec rm -rf {} +

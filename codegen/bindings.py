@@ -18,7 +18,7 @@ PRECISIONS = ("float", "double")
 
 
 def _c_sources() -> list[Path]:
-    return [p for d in (paths.GENERATED_C, paths.CORE, paths.SIM_CSRC) for p in d.glob("*.[ch]")]
+    return [p for d in (paths.GENERATED_C, paths.CORE, paths.APP, paths.STANDIN, paths.SIM_CSRC) for p in d.glob("*.[ch]")]
 
 
 def load_extension(module: str, precision: str):

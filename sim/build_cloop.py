@@ -23,7 +23,7 @@ _spec.loader.exec_module(bb)
 
 
 def source_files() -> list[Path]:
-    return sorted(CSRC.glob("*.c")) + bb.sources()
+    return [CSRC / "fqs_plant.c", CSRC / "fqs_loop.c"] + bb.sources()
 
 
 def headers() -> list[Path]:

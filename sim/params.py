@@ -125,3 +125,73 @@ def noise_table(noise: Noise | None, n_ticks: int, rng: np.random.Generator):
 # acc: 0.1 m/s^2, our assumption for the firmware's low-passed accelerometer in flight (the BMI088's own noise,
 # 175 ug/sqrt(Hz) over ~230 Hz, is 0.03 m/s^2; propeller vibration left after the firmware's filter adds to it).
 TYPICAL_NOISE = Noise(pos=1e-3, vel=5e-3, att=2e-3, gyro=5e-3, acc=0.1)
+
+
+# -- the vehicle beyond the rigid body: what the firmware path (sim/firmware.py, sim/csrc/fqs_fw.h) adds -----------
+DEG = np.pi / 180.0
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """A real Crazyflie 2.1 between the app and the rigid body: its sensing, estimate, motors and battery.
+
+    Every default with its source (firmware: bitcraze/crazyflie-firmware, read from its source; issue 10: the
+    values the project's issue 10 asks for, our assumption where no measurement is at hand):
+      acc_lpf_hz 30, gyro_lpf_hz 80  Hz   ACCEL_LPF_CUTOFF_FREQ / GYRO_LPF_CUTOFF_FREQ, sensors_bmi088_bmp3xx.c
+                                          (2nd-order Butterworth, lpf2p of filter.c, at the 1 kHz IMU rate)
+      acc_noise 0.3                m/s^2  RMS per axis after that filter (white at 1 kHz before it): issue 10;
+                                          propeller vibration left after the filter (airframe dependent)
+      acc_bias 0.1                 m/s^2  per axis, sign drawn per flight: issue 10
+      gyro_noise, gyro_bias 0.5    deg/s  per axis (bias sign drawn per flight): issue 10
+      pos_noise 1 mm, vel_noise 10 mm/s, att_noise 0.5 deg: state-estimate noise (white, per tick): issue 10
+      est_delay 5                  ms     state-estimate delay: issue 10
+      cg_offset (2, 1, 0)          mm     centre of mass from the rotors' centre, body frame (battery off
+                                          centre): issue 10; gives a body torque -c x (T e_z)
+      motor_spread 0.05                   per-motor thrust factor drawn uniform in 1 +- spread: issue 10
+      sag_frac 0.10 over sag_time 300 s   battery: the maximum motor thrust falls 10 % over 5 min: issue 10
+      motor_lag 0.02               s      first-order motor time constant (the plant's): issue 4
+      thrust_max 0.12 N, arm_length 0.046 m, thrust2torque 0.0069929 m: platform_defaults_cf2.h
+    Faults (off by default): motor_fault (motor index, gain, t0 s, duration s); pos_jump (t s, (dx, dy, dz) m), a
+    re-acquisition of the position estimate; bad_q (t s, ticks, kind 0 NaN / 1 norm 2) of the attitude estimate.
+    """
+    name: str = "crazyflie21"
+    acc_lpf_hz: float = 30.0
+    gyro_lpf_hz: float = 80.0
+    acc_noise: float = 0.3
+    acc_bias: float = 0.1
+    gyro_noise: float = 0.5 * DEG
+    gyro_bias: float = 0.5 * DEG
+    pos_noise: float = 1e-3
+    vel_noise: float = 0.01
+    att_noise: float = 0.5 * DEG
+    est_delay: int = 5
+    cg_offset: tuple = (0.002, 0.001, 0.0)
+    motor_spread: float = 0.05
+    sag_frac: float = 0.10
+    sag_time: float = 300.0
+    motor_lag: float = 0.02
+    thrust_max: float = 0.12
+    arm_length: float = 0.046
+    thrust2torque: float = 0.0069929
+    motor_fault: tuple | None = None
+    pos_jump: tuple | None = None
+    bad_q: tuple | None = None
+
+    def replace(self, **kw) -> "VehicleParams":
+        return dataclasses.replace(self, **kw)
+
+
+# `ideal`: the idealised vehicle of the earlier figures, for comparison rows only: no filter, noise, bias, delay,
+# CG offset, spread or sag (the motors' limits and lag stay: they are the firmware's and the plant's).
+VEHICLES = {
+    "crazyflie21": VehicleParams(),
+    "ideal": VehicleParams(name="ideal", acc_lpf_hz=0.0, gyro_lpf_hz=0.0, acc_noise=0.0, acc_bias=0.0,
+                           gyro_noise=0.0, gyro_bias=0.0, pos_noise=0.0, vel_noise=0.0, att_noise=0.0, est_delay=0,
+                           cg_offset=(0.0, 0.0, 0.0), motor_spread=0.0, sag_frac=0.0),
+}
+
+
+def vehicle(name: str, **kw) -> VehicleParams:
+    if name not in VEHICLES:
+        raise ValueError(f"unknown vehicle {name!r}: one of {', '.join(VEHICLES)}")
+    return VEHICLES[name].replace(**kw)

@@ -1,0 +1,60 @@
+"""cffi (API mode) build of the firmware-path loop: sim/csrc/fqs_fw.c and the plant with the Crazyflie app itself
+(firmware_shim/app/src: controllerOutOfTree, which compiles in the controller core and the generated C),
+against the stand-in of the firmware headers (firmware_shim/standin). Float only: the app is what flies, in single
+precision (its logs and control_t are float).
+
+`setup.py` lists `ffi_float` in `cffi_modules`: installing flatquat compiles the module
+flatquat.sim._fw_float. Declarations are read from the headers (codegen/build_bindings.py
+`header_cdef`). cffi executes this file (it is not imported).
+"""
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+from cffi import FFI
+
+ROOT = Path(__file__).resolve().parent.parent
+CSRC = ROOT / "sim" / "csrc"
+APP = ROOT / "firmware_shim" / "app" / "src"
+STANDIN = ROOT / "firmware_shim" / "standin"
+
+_spec = importlib.util.spec_from_file_location("_flatquat_build_bindings", ROOT / "codegen" / "build_bindings.py")
+bb = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(bb)
+
+LOG_GROUP = "ctrlFq"   # the app's PARAM/LOG group: the stand-in's macros define one accessor per group
+
+
+def source_files() -> list[Path]:
+    return [CSRC / "fqs_plant.c", CSRC / "fqs_fw.c", APP / "fq_oot_controller.c", APP / "fq_core_unity.c"]
+
+
+def headers() -> list[Path]:
+    return [CSRC / "fqs_plant.h", CSRC / "fqs_fw.h"]
+
+
+def cdef() -> str:
+    standin = "".join(bb.header_cdef(STANDIN / h) for h in ("param.h",))
+    accessors = (f"const fq_standin_var_t *fq_standin_param_group_{LOG_GROUP}(void);\n"
+                 f"const fq_standin_var_t *fq_standin_log_group_{LOG_GROUP}(void);\n")
+    return "".join(bb.header_cdef(h) for h in headers()) + standin + accessors
+
+
+def make_ffi(precision: str = "float") -> FFI:
+    if precision != "float":
+        raise ValueError("the app is built in float only (what flies)")
+    ffi = FFI()
+    ffi.cdef(cdef())
+    ffi.set_source(f"flatquat.sim._fw_{precision}",
+                   '#include "fqs_fw.h"\n#include "param.h"\n'
+                   f"const fq_standin_var_t *fq_standin_param_group_{LOG_GROUP}(void);\n"
+                   f"const fq_standin_var_t *fq_standin_log_group_{LOG_GROUP}(void);\n",
+                   sources=[bb._rel(f) for f in source_files()],
+                   include_dirs=[bb._rel(CSRC), bb._rel(STANDIN), bb._rel(bb.CORE), bb._rel(bb.GEN)],
+                   extra_compile_args=bb.CFLAGS + ["-Wall", "-Werror"])
+    return ffi
+
+
+def ffi_float() -> FFI:      # cffi_modules calls it (no work at import)
+    return make_ffi("float")

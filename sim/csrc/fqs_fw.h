@@ -1,0 +1,115 @@
+/* flatquat firmware-path loop in C (host only): the Crazyflie out-of-tree app itself (controllerOutOfTree of
+ * firmware_shim/app/src, compiled against firmware_shim/standin) in the loop, fed only what the firmware gives it,
+ * its control_t through the firmware's motor path, on a vehicle with the effects a real Crazyflie has.
+ *
+ * Per 1 kHz stabilizer tick (tick = k + 1 at t = k dt), the firmware's order:
+ *   sensors   accelerometer: specific force in the body frame (G) + bias + white noise, through the firmware's
+ *             2nd-order Butterworth low-pass at 1 kHz (sensors_bmi088_bmp3xx.c: lpf2pInit, 30 Hz);
+ *             gyro: body rate (deg/s) + bias + white noise, low-pass 80 Hz;
+ *   state     the estimator's output (kalman_core.c, externalize): position, velocity, attitude of the true state
+ *             est_delay ticks ago plus white noise; attitudeQuaternion x,y,z,w; attitude in degrees with the
+ *             legacy pitch sign; acc = R(q_est) (filtered accelerometer) - 1 G on z, in G, world frame;
+ *   setpoint  the high-level commander's full-state setpoint: position, velocity, acceleration, jerk (no snap),
+ *             attitude.yaw (deg) and attitudeRate.yaw (deg/s), modes x, y, z, yaw = modeAbs;
+ *   control   controllerOutOfTree(&control, &setpoint, &sensors, &state, tick); control is static (kept on the
+ *             ticks the app does not write), as in the stabilizer;
+ *   motors    power_distribution_quadrotor.c force-torque mode: m1 = T - R - P - Y ... floored at 0, scaled by
+ *             65535 / THRUST_MAX, the cap that lowers all motors together (powerDistributionCap), PWM -> thrust
+ *             (THRUST_MAX at full scale); then the vehicle: each motor's gain (spread, faults), the battery's
+ *             falling maximum thrust, and the centre-of-gravity offset's torque; the plant (fqs_plant.h, its own
+ *             motor model off) applies the motor lag to the resulting wrench (linear, so the same as per motor).
+ * The Python engine (sim/firmware.py) is the same loop; tests compare them.
+ */
+#ifndef FQS_FW_H
+#define FQS_FW_H
+
+#include "fqs_plant.h"
+
+/* CDEF-BEGIN */
+#define FQS_FW_NOISE_COLS 15 /* acc[3] m/s^2 (body, before the filter), gyro[3] rad/s, pos[3] m, vel[3] m/s,
+                                attitude rotation vector[3] rad */
+#define FQS_FW_REF_COLS 14   /* pos[3] m, vel[3] m/s, acc[3] m/s^2, jerk[3] m/s^3, yaw rad, yaw rate rad/s */
+#define FQS_FW_LOG_COLS 32   /* t, p[3], v[3], q[4], omega[3], q_ref (world)[4], w_cmd[4], w_applied[4], sat,
+                                status, motor thrust[4] N */
+#define FQS_FW_MAX_DELAY 64
+
+typedef struct {
+    double acc_lpf_hz;       /* Hz, 30 (ACCEL_LPF_CUTOFF_FREQ); 0 = no filter */
+    double gyro_lpf_hz;      /* Hz, 80 (GYRO_LPF_CUTOFF_FREQ); 0 = no filter */
+    double acc_bias[3];      /* m/s^2, body frame, added to the specific force */
+    double gyro_bias[3];     /* rad/s, body frame */
+    int est_delay;           /* ticks (ms) of estimate delay, 0..FQS_FW_MAX_DELAY */
+    double cg_offset[3];     /* m, body frame: the thrust acts at -cg_offset from the centre of mass */
+    double motor_gain[4];    /* per-motor thrust factor (spread), 1 = nominal */
+    double thrust_max;       /* N per motor at full PWM (THRUST_MAX, 0.12) */
+    double arm_length;       /* m (ARM_LENGTH) */
+    double thrust2torque;    /* m (THRUST2TORQUE) */
+    double sag_frac;         /* fraction of thrust_max lost over sag_time (battery) */
+    double sag_time;         /* s */
+    int fault_motor;         /* -1: none; else motor index 0..3 whose gain is fault_gain in the window */
+    double fault_gain;
+    double fault_t0;         /* s */
+    double fault_dur;        /* s */
+    double jump_t;           /* s: the position estimate jumps by jump_dpos from then on (re-acquisition); <0 none */
+    double jump_dpos[3];     /* m */
+    double badq_t;           /* s: from then on, badq_n ticks of a bad attitude estimate; <0 none */
+    int badq_n;
+    int badq_kind;           /* 0: NaN quaternion, 1: quaternion of norm 2 */
+} fqs_vehicle_t;
+
+/* The firmware's 2nd-order Butterworth low-pass (filter.c lpf2p). */
+typedef struct {
+    double b0, b1, b2, a1, a2, d1, d2;
+} fqs_lpf2p_t;
+
+typedef struct {
+    int k0;               /* first tick of this call (0, or where the previous chunk stopped: long flights run in
+                             chunks with the same fqs_fw_ctx_t, so the reference and noise tables stay small) */
+    int n_ticks;          /* ticks of this call: k0 .. k0 + n_ticks - 1; the plant steps after each */
+    double dt;            /* s (0.001) */
+    const double *ref;    /* n_ticks x FQS_FW_REF_COLS, row i for tick k0 + i */
+    const double *noise;  /* n_ticks x FQS_FW_NOISE_COLS or NULL */
+    int log_every;        /* log the ticks k % log_every == 0 (>= 1) */
+    double *log;          /* room for the logged ticks of this call x FQS_FW_LOG_COLS, or NULL */
+    int n_log;            /* out: rows written by this call */
+    int finite;           /* out: 1 while every state stayed finite */
+} fqs_fw_run_t;
+
+/* What persists between the chunks of one flight: the firmware's filters, the estimate's history, the held
+ * control and motor commands, and the streamed figures (accumulated over all chunks). */
+typedef struct {
+    fqs_lpf2p_t f_acc[3], f_gyro[3];
+    double hist[FQS_FW_MAX_DELAY + 1][10];   /* p[3], v[3], q[4] of the last ticks */
+    double w_cmd[4];       /* N, N m: the wrench the vehicle makes of the last PWM */
+    double motor[4];       /* N per motor after the vehicle's effects */
+    float control[4];      /* control_t of the app: thrustSi, torque[3] (held between its writes) */
+    int control_mode;
+    int started;           /* 0 until the first call (which initialises the app and the filters) */
+    int score_from;        /* in: first scored tick */
+    double sq_err[3];      /* out: sum of squared position errors over the scored ticks, per axis */
+    double max_err[3];     /* out: max |position error| per axis */
+    double sq_att_deg;     /* out: sum of squared attitude errors (angle between q and q_ref, deg) */
+    double max_att_deg;    /* out */
+    double max_tilt_deg;   /* out: largest tilt of the body z axis from the vertical */
+    long n_scored;         /* out: scored ticks */
+    long n_sat;            /* out: ticks with a motor at the cap or floored (all ticks) */
+    long n_motor_cap[4];   /* out: ticks each motor sat at the cap (all ticks) */
+    long status_ticks[16]; /* out: ticks with status bit i set (all ticks) */
+    long n_ticks;          /* out: ticks run */
+} fqs_fw_ctx_t;
+
+void fqs_lpf2p_init(fqs_lpf2p_t *f, double sample_hz, double cutoff_hz);
+double fqs_lpf2p_apply(fqs_lpf2p_t *f, double x);
+
+/* The firmware's force-torque power distribution and cap: per-motor thrust (N) for control T (N), tau (N m).
+ * Returns 1 when a motor was capped or floored. */
+int fqs_fw_motors(const fqs_vehicle_t *v, double thrust, const double tau[3], double motor[4]);
+
+/* Runs run->n_ticks ticks from the plant state s. The first call of a ctx (zeroed, score_from set) initialises
+ * the app (controllerOutOfTreeInit) and the filters at rest under s. The plant's own motor model must be off
+ * (motors = 0). Returns 0, or -1 when the state left the finite numbers (then run->finite = 0). */
+int fqs_run_adapter(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_t *s, fqs_fw_ctx_t *c,
+                    fqs_fw_run_t *run);
+/* CDEF-END */
+
+#endif
