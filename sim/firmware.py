@@ -110,13 +110,15 @@ def _status_names() -> dict:
 
 def fly(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=None, t_end: float | None = None,
         score_from_s: float = 0.0, log_every: int | None = 1, chunk_s: float = 10.0, dt: float = 1e-3,
-        noise: bool = True) -> FlightResult:
+        noise: bool = True, pushes=(), engine: str = "c") -> FlightResult:
     """Fly `traj` through the app on vehicle `v`. The plant's own motor model is turned off (the firmware path
     does the motors); its lag is the vehicle's."""
     from .cloop import plant_struct
     ffi, lib = load()
     pp = plant.replace(motors=False, motor_lag=v.motor_lag)
-    ps = plant_struct(ffi, pp)
+    if engine != "c":
+        raise ValueError(f"engine {engine!r}: the firmware path runs in C here (engine='c')")
+    ps = plant_struct(ffi, pp, pushes)
     draws = Draws.of(v, seed)
     vs = vehicle_struct(ffi, v, draws)
     t_end = traj.duration if t_end is None else t_end

@@ -38,9 +38,22 @@ def recovery_times(run: Run, pushes: list[Push], band: float = RECOVERY_BAND_M) 
     return out
 
 
+def attitude_error_deg(q: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
+    """Angle (deg) of the rotation from q_ref to q: 2 acos |<q, q_ref>| (q and -q are one rotation)."""
+    d = np.abs(np.sum(np.asarray(q) * np.asarray(q_ref), axis=-1))
+    return np.degrees(2.0 * np.arccos(np.clip(d, 0.0, 1.0)))
+
+
+def tilt_deg(q: np.ndarray) -> np.ndarray:
+    """Angle (deg) of the body z axis from the world's vertical: acos R_33, R from (2)."""
+    q = np.asarray(q)
+    return np.degrees(np.arccos(np.clip(1.0 - 2.0 * (q[..., 1] ** 2 + q[..., 2] ** 2), -1.0, 1.0)))
+
+
 def metrics(run: Run, window=None, pushes: list[Push] | None = None) -> dict:
-    """The metrics table: RMS and max position error per axis (m), max |q - q_r| per component, max thrust (N)
-    and torque (N m), time saturated (s), recovery after each push (s)."""
+    """The metrics table: RMS and max position error per axis (m), the attitude error as an angle (deg, RMS and
+    max) and per component (max |q - q_r|), the largest tilt (deg), max thrust (N) and torque (N m), time
+    saturated (s), recovery after each push (s)."""
     window = window or (run.t[0], run.t[-1])
     sel = _window(run, window)
     e = run.pos_err[sel]
@@ -52,6 +65,9 @@ def metrics(run: Run, window=None, pushes: list[Push] | None = None) -> dict:
         "max_pos_err_m": np.max(np.abs(e), axis=0).tolist(),
         "rms_pos_err_norm_m": float(np.sqrt(np.mean(np.sum(e**2, axis=1)))),
         "max_q_err": np.max(qerr, axis=0).tolist(),
+        "rms_att_err_deg": float(np.sqrt(np.mean(attitude_error_deg(run.q[sel], run.q_ref[sel]) ** 2))),
+        "max_att_err_deg": float(np.max(attitude_error_deg(run.q[sel], run.q_ref[sel]))),
+        "max_tilt_deg": float(np.max(tilt_deg(run.q[sel]))),
         "max_thrust_N": float(np.max(run.wrench_cmd[sel, 0])),
         "max_torque_Nm": np.max(np.abs(run.wrench_cmd[sel, 1:4]), axis=0).tolist(),
         "time_saturated_s": float(np.sum(run.saturated[sel]) * dt),
@@ -67,15 +83,15 @@ def metrics(run: Run, window=None, pushes: list[Push] | None = None) -> dict:
 
 def format_table(rows: dict[str, dict]) -> str:
     """Markdown table of several runs' metrics (errors in mm)."""
-    head = ("| run | RMS x/y/z (mm) | max x/y/z (mm) | max abs(q-q_r) q0..q3 | max T (N) | max abs(tau) (mN m) "
-            "| sat (s) | recovery (s) |")
-    lines = [head, "|" + "---|" * 8]
+    head = ("| run | RMS x/y/z (mm) | max x/y/z (mm) | attitude error RMS/max (deg) | max tilt (deg) | max T (N) "
+            "| max abs(tau) (mN m) | sat (s) | recovery (s) |")
+    lines = [head, "|" + "---|" * 9]
     for name, m in rows.items():
         mm = lambda v: "/".join(f"{1e3 * x:.3g}" for x in v)   # noqa: E731
         rec = m.get("recovery_s")
         rec_s = "/".join("-" if r is None else f"{r:.2f}" for r in rec) if rec else ""
         lines.append(f"| {name} | {mm(m['rms_pos_err_m'])} | {mm(m['max_pos_err_m'])} | "
-                     + "/".join(f"{x:.2g}" for x in m["max_q_err"])
+                     + f"{m['rms_att_err_deg']:.3g}/{m['max_att_err_deg']:.3g} | {m['max_tilt_deg']:.3g}"
                      + f" | {m['max_thrust_N']:.4g} | " + "/".join(f"{1e3 * x:.3g}" for x in m["max_torque_Nm"])
                      + f" | {m['time_saturated_s']:.3g} | {rec_s} |")
     return "\n".join(lines)

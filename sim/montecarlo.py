@@ -2,7 +2,7 @@
 error, sensor noise. Flight i draws from numpy's Generator seeded with (seed, i), so any flight can be replayed
 alone and the result does not depend on the number of workers.
 
-Firmware mode; the whole loop runs in C (sim.cloop) when it is available, else in Python (slow)."""
+Firmware mode; the whole loop runs in C (sim.cloop) by default, in Python with engine='python' (slow)."""
 from __future__ import annotations
 
 import multiprocessing as mp
@@ -32,7 +32,7 @@ class MCConfig:
     att_err: float = 0.05           # rad, std of the initial rotation vector per axis
     noise: Noise = field(default_factory=lambda: TYPICAL_NOISE)
     workers: int = 2
-    engine: str = "auto"            # auto | c | python
+    engine: str = "c"               # c (the compiled loop) | python
 
 
 def draw(cfg: MCConfig, i: int) -> dict:
@@ -47,13 +47,9 @@ def draw(cfg: MCConfig, i: int) -> dict:
 
 
 def _engine(cfg: MCConfig) -> str:
-    if cfg.engine != "auto":
-        return cfg.engine
-    try:
-        from .cloop import available
-        return "c" if available() else "python"
-    except ImportError:
-        return "python"
+    if cfg.engine not in ("c", "python"):
+        raise ValueError(f"engine must be 'c' or 'python', not {cfg.engine!r}")
+    return cfg.engine
 
 
 def _options(cfg: MCConfig, d: dict, engine: str):

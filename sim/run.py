@@ -23,7 +23,8 @@ class SimOptions:
     mode: str | None = None              # continuous | firmware (default: continuous for paper, firmware else)
     precision: str = "float"             # float | double (C core build)
     controller: str = "c"                # c | python
-    engine: str = "python"               # python | c (firmware mode only: the whole loop in C)
+    engine: str | None = None            # python | c (firmware mode: the whole loop in C); default: c on the
+                                         # firmware path (vehicle), python on the core-level loop
     motor_lag: float | None = None       # s (default: 0 for paper, 0 for crazyflie unless given)
     motors: bool | None = None           # per-motor limits (default: profile's)
     drag: bool = True
@@ -43,9 +44,18 @@ class SimOptions:
     init_rate: tuple = (0.0, 0.0, 0.0)        # rad/s
     t_end: float | None = None
     params: dict = field(default_factory=dict)    # overrides of fqc_params_t fields (studies), e.g. {"kp_xi": (..)}
+    # The firmware path (sim.firmware): None flies the core-level loop above (the controller core fed directly);
+    # a vehicle name (sim.params.VEHICLES: "crazyflie21", "ideal") flies the Crazyflie app itself, fed only what
+    # the firmware gives it, through the firmware's motor path, on that vehicle (crazyflie profile, firmware mode).
+    vehicle: str | None = None
+    vehicle_overrides: dict = field(default_factory=dict)   # VehicleParams fields, e.g. {"cg_offset": (..)}
+    log_every: int | None = 1            # firmware path: log every this many ticks (None: figures only)
 
     def resolved_mode(self) -> str:
         return self.mode or ("continuous" if self.profile == "paper" else "firmware")
+
+    def resolved_engine(self) -> str:
+        return self.engine or ("c" if self.vehicle is not None else "python")
 
 
 def build_trajectory(o: SimOptions) -> Trajectory:
@@ -95,18 +105,92 @@ def initial_state(o: SimOptions, plant: Plant, traj: Trajectory):
     return z, q
 
 
+def build_vehicle(o: SimOptions):
+    """The vehicle of the firmware path, or None for the core-level loop."""
+    if o.vehicle is None:
+        return None
+    from .params import vehicle
+    kw = dict(o.vehicle_overrides)
+    if o.motor_lag is not None:
+        kw.setdefault("motor_lag", o.motor_lag)
+    return vehicle(o.vehicle, **kw)
+
+
+def check_options(o: SimOptions) -> None:
+    """Combinations the loops cannot fly: one clear error instead of a silent choice."""
+    if o.vehicle is not None:
+        if o.profile != "crazyflie":
+            raise ValueError("the firmware path (--vehicle) flies the Crazyflie app: it needs --profile crazyflie")
+        if o.resolved_mode() != "firmware":
+            raise ValueError("the firmware path (--vehicle) runs in --mode firmware")
+        if o.controller != "c" or o.precision != "float":
+            raise ValueError("the firmware path flies the app as built for the Crazyflie: --controller c, "
+                             "--precision float")
+        if o.rate_source != "analytic" or o.drag_feedforward or o.params:
+            raise ValueError("the firmware path flies the app's own parameters (its PARAM defaults): no "
+                             "--rate-source, --drag-feedforward or parameter overrides")
+        if o.noise is not None:
+            raise ValueError("the firmware path draws its own sensor noise from the vehicle (--vehicle ideal for "
+                             "none); --noise is for the core-level loop")
+        if o.att_rate_hz != 500.0 or o.pos_rate_hz != 100.0:
+            raise ValueError("the firmware path runs at the firmware's rates (500/100 Hz)")
+    if o.resolved_engine() not in ("c", "python"):
+        raise ValueError(f"unknown engine {o.engine!r}: c or python")
+    if o.engine == "c" and o.resolved_mode() != "firmware":
+        raise ValueError("--engine c runs the firmware-mode loop: it needs --mode firmware")
+
+
+def simulate_vehicle(o: SimOptions, traj, pp, pushes, z0, q0) -> tuple[Run, dict]:
+    """The firmware path: the app on the vehicle (sim.firmware), with its streamed figures."""
+    from . import firmware
+    v = build_vehicle(o)
+    fr = firmware.fly(traj, pp, v, seed=o.seed, z0=z0, q0=q0, t_end=o.t_end, pushes=pushes,
+                      score_from_s=traj.score_window[0] if (traj.score_window and o.t_end is None) else 0.0,
+                      log_every=o.log_every, engine=o.resolved_engine())
+    m = {}
+    run = None
+    if fr.log is not None and len(fr.log):
+        L = fr.log
+        t = L[:, 0]
+        run = Run(t=t, pos=L[:, 1:4], vel=L[:, 4:7], q=L[:, 7:11], omega=L[:, 11:14], ref=traj.sample(t),
+                  q_ref=L[:, 14:18], wrench_cmd=L[:, 18:22], wrench=L[:, 22:26], saturated=L[:, 26] > 0,
+                  flags=L[:, 27].astype(int),
+                  info={"mode": "firmware", "dt": o.dt * (o.log_every or 1), "engine": o.resolved_engine(), "path": "app",
+                        "motors_N": L[:, 28:32], "finite": fr.finite})
+        m = metrics(run, window=traj.score_window if o.t_end is None else None, pushes=pushes)
+    rms = fr.rms_pos_err_m
+    m.update(rms_pos_err_m=list(rms), max_pos_err_m=list(fr.max_pos_err_m),
+             rms_pos_err_norm_m=float(np.linalg.norm(rms)), rms_att_err_deg=fr.rms_att_err_deg,
+             max_att_err_deg=fr.max_att_err_deg, max_tilt_deg=fr.max_tilt_deg,
+             time_saturated_s=fr.time_saturated_s, motor_time_at_cap_s=list(fr.motor_time_at_cap_s),
+             status_share={k: v for k, v in fr.status_share.items() if v > 0}, finite=fr.finite,
+             duration_s=fr.duration_s, vehicle=v.name, draws={"acc_bias": list(fr.draws.acc_bias),
+                                                             "gyro_bias": list(fr.draws.gyro_bias),
+                                                             "motor_gain": list(fr.draws.motor_gain)})
+    return run, m
+
+
 def simulate(o: SimOptions) -> tuple[Run, dict]:
+    check_options(o)
     traj = build_trajectory(o)
     pp = build_plant(o)
     pushes = build_pushes(o, pp)
     plant = Plant(pp, pushes)
     z0, q0 = initial_state(o, plant, traj)
     mode = o.resolved_mode()
+    if o.vehicle is not None:
+        run, m = simulate_vehicle(o, traj, pp, pushes, z0, q0)
+        m.update(scenario=traj.name, profile=o.profile, mode=mode, controller="app", precision="float",
+                 drag=o.drag, drag_feedforward=False, motor_lag_s=build_vehicle(o).motor_lag, motors=True,
+                 rate_source="analytic")
+        if run is not None:
+            run.info.update(pushes=pushes, traj=traj, plant=pp)
+        return run, m
     if mode == "continuous":
         ctrl = build_controller(o)
         run = simulate_continuous(plant, ctrl, traj, h=o.h, t_end=o.t_end, z0=z0, q0=q0)
     elif mode == "firmware":
-        if o.engine == "c":
+        if o.resolved_engine() == "c":
             from .cloop import simulate_firmware_c
             run = simulate_firmware_c(o, traj, pp, pushes, z0, q0)
         else:
