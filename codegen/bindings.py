@@ -17,13 +17,13 @@ from .. import paths
 PRECISIONS = ("float", "double")
 
 
-def _c_sources() -> list[Path]:
-    return [p for d in (paths.GENERATED_C, paths.CORE, paths.APP, paths.STANDIN, paths.SIM_CSRC) for p in d.glob("*.[ch]")]
+CORE_SOURCES = (paths.GENERATED_C, paths.CORE)     # what the bindings compile (folders of .c/.h)
 
 
-def load_extension(module: str, precision: str):
+def load_extension(module: str, precision: str, sources=CORE_SOURCES):
     """(ffi, lib) of the compiled cffi module `module`. In a source checkout a module older than one of the C
-    sources it compiles is refused (it would test old code): `make codegen` rebuilds it."""
+    files it compiles (the .c/.h of the folders `sources`) is refused (it would test old code): `make codegen`
+    rebuilds it."""
     if precision not in PRECISIONS:
         raise ValueError(f"precision must be one of {PRECISIONS}, not {precision!r}")
     try:
@@ -33,7 +33,7 @@ def load_extension(module: str, precision: str):
                           f"checkout), which needs a C compiler ({e})") from e
     if paths.source_root() is not None:
         built = Path(mod.__file__).stat().st_mtime
-        newer = sorted(p.name for p in _c_sources() if p.stat().st_mtime > built)
+        newer = sorted(p.name for d in sources for p in d.glob("*.[ch]") if p.stat().st_mtime > built)
         if newer:
             raise ImportError(f"{module} was built before {', '.join(newer[:3])} changed: run `make codegen` "
                               "to rebuild the bindings")

@@ -7,13 +7,14 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-from ..codegen.bindings import load_extension
+from .. import paths
+from ..codegen.bindings import CORE_SOURCES, load_extension
 
 
 @lru_cache(maxsize=None)
 def load(precision: str = "double"):
     """(ffi, lib) of flatquat.sim._cloop_<precision>, built when flatquat was installed (setup.py)."""
-    return load_extension(f"flatquat.sim._cloop_{precision}", precision)
+    return load_extension(f"flatquat.sim._cloop_{precision}", precision, CORE_SOURCES + (paths.SIM_CSRC,))
 
 
 def plant_struct(ffi, p, pushes=()):

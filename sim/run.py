@@ -50,6 +50,7 @@ class SimOptions:
     vehicle: str | None = None
     vehicle_overrides: dict = field(default_factory=dict)   # VehicleParams fields, e.g. {"cg_offset": (..)}
     log_every: int | None = 1            # firmware path: log every this many ticks (None: figures only)
+    score_from_s: float | None = None    # firmware path: score from this time (default: the trajectory's window)
 
     def resolved_mode(self) -> str:
         return self.mode or ("continuous" if self.profile == "paper" else "firmware")
@@ -145,7 +146,8 @@ def simulate_vehicle(o: SimOptions, traj, pp, pushes, z0, q0) -> tuple[Run, dict
     from . import firmware
     v = build_vehicle(o)
     fr = firmware.fly(traj, pp, v, seed=o.seed, z0=z0, q0=q0, t_end=o.t_end, pushes=pushes,
-                      score_from_s=traj.score_window[0] if (traj.score_window and o.t_end is None) else 0.0,
+                      score_from_s=o.score_from_s if o.score_from_s is not None else
+                      (traj.score_window[0] if o.t_end is None else 0.0),
                       log_every=o.log_every, engine=o.resolved_engine())
     m = {}
     run = None
