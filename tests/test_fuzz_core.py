@@ -22,6 +22,8 @@ from flatquat.codegen import bindings
 import tooling
 from tooling import need
 
+pytestmark = pytest.mark.slow          # sanitizer builds and the fuzz campaign (~12 s)
+
 FUZZ = tooling.FUZZ / "fq_fuzz.c"
 CORE = tooling.CORE
 GEN = tooling.GENERATED

@@ -22,6 +22,8 @@ import pytest
 from flatquat.sim.params import Noise, paper_pushes
 from flatquat.sim.run import SimOptions, simulate
 
+pytestmark = pytest.mark.slow          # closed-loop flights and Monte Carlo campaigns (~80 s)
+
 
 @pytest.fixture(scope="module")
 def python_runs():

@@ -130,6 +130,7 @@ def test_hermite_export_is_exact_at_knots_and_close_between():
     assert np.abs(f.sample(t).pos - p.sample(t).pos).max() < 2e-5     # m, with 0.5 s pieces
 
 
+@pytest.mark.slow                      # flies the paper scenario in closed loop (~3 s)
 def test_feasibility_report():
     from flatquat.sim.metrics import feasibility
     from flatquat.sim.params import crazyflie_plant, paper_plant
