@@ -33,6 +33,9 @@ class MCConfig:
     noise: Noise = field(default_factory=lambda: TYPICAL_NOISE)
     workers: int = 2
     engine: str = "c"               # c (the compiled loop) | python
+    # The firmware path: the app on this vehicle (sim.params.VEHICLES), whose per-flight draws (biases, motor
+    # spread) and sensor noise come from the flight's seed; None: the core-level loop with `noise`.
+    vehicle: str | None = None
 
 
 def draw(cfg: MCConfig, i: int) -> dict:
@@ -78,6 +81,8 @@ def flight(cfg: MCConfig, i: int, engine: str | None = None) -> dict:
     d = draw(cfg, i)
     engine = engine or _engine(cfg)
     o = _options(cfg, d, engine)
+    if cfg.vehicle is not None:
+        return {"i": i, **d, **_flight_vehicle(o, cfg.vehicle)}
     if engine == "c":
         return {"i": i, **d, **_flight_c(o)}
     from .metrics import metrics
@@ -86,6 +91,17 @@ def flight(cfg: MCConfig, i: int, engine: str | None = None) -> dict:
     m2 = metrics(run, window=(SCORE_FROM_S, run.t[-1]))
     return {"i": i, **d, "rms_pos_err_norm_m": m2["rms_pos_err_norm_m"], "max_pos_err_m": max(m2["max_pos_err_m"]),
             "time_saturated_s": m["time_saturated_s"], "finite": m["finite"]}
+
+
+def _flight_vehicle(o, vehicle: str) -> dict:
+    """The firmware path: the app on the vehicle, figures streamed in C (no log)."""
+    from dataclasses import replace
+    from .run import simulate
+    o = replace(o, vehicle=vehicle, noise=None, log_every=None, engine="c", score_from_s=SCORE_FROM_S)
+    _, m = simulate(o)
+    return {"rms_pos_err_norm_m": m["rms_pos_err_norm_m"], "max_pos_err_m": float(max(m["max_pos_err_m"])),
+            "rms_att_err_deg": m["rms_att_err_deg"], "max_tilt_deg": m["max_tilt_deg"],
+            "time_saturated_s": m["time_saturated_s"], "finite": m["finite"], "draws": m["draws"]}
 
 
 def _flight_c(o) -> dict:
@@ -118,9 +134,6 @@ def _worker(args):
 
 def run_montecarlo(cfg: MCConfig) -> dict:
     engine = _engine(cfg)
-    if engine == "c":
-        from .cloop import load
-        load(cfg.precision)              # build (if needed) once, before the workers fork
     t0 = time.perf_counter()
     workers = max(1, min(cfg.workers, cfg.n, os.cpu_count() or 1))
     edges = np.linspace(0, cfg.n, workers * 4 + 1).astype(int) if cfg.n >= workers * 4 else \
@@ -137,6 +150,7 @@ def run_montecarlo(cfg: MCConfig) -> dict:
     mx = np.array([f["max_pos_err_m"] for f in flights])
     summ = {
         "n": cfg.n, "seed": cfg.seed, "scenario": cfg.scenario, "profile": cfg.profile, "engine": engine,
+        "vehicle": cfg.vehicle or "core-level loop",
         "workers": workers, "wall_s": wall,
         "rms_pos_err_norm_m": {"mean": float(rms.mean()), "median": float(np.median(rms)),
                                "p95": float(np.percentile(rms, 95)), "max": float(rms.max())},
@@ -151,7 +165,7 @@ def run_montecarlo(cfg: MCConfig) -> dict:
 def summary_text(res: dict) -> str:
     s = res["summary"]
     r, m = s["rms_pos_err_norm_m"], s["max_pos_err_m"]
-    return (f"Monte Carlo: {s['n']} flights ({s['scenario']}, {s['profile']} profile, seed {s['seed']}, "
+    return (f"Monte Carlo: {s['n']} flights ({s['scenario']}, {s['profile']} profile, {s['vehicle']}, seed {s['seed']}, "
             f"{s['engine']} engine, {s['workers']} workers) in {s['wall_s']:.2f} s\n"
             f"  RMS position error norm (from 2 s): mean {1e3 * r['mean']:.2f} mm, median {1e3 * r['median']:.2f} mm, "
             f"95th pct {1e3 * r['p95']:.2f} mm, max {1e3 * r['max']:.2f} mm (flight {s['worst_flight']})\n"

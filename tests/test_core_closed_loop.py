@@ -15,6 +15,8 @@ import pytest
 from flight import (CF_THRUST_MAX, PRECISIONS, attitude_of, axis_angle_quat, circle, crazyflie_vehicle, hover_at,
                     paper_trajectory, paper_vehicle, run, yaw_spin)
 
+pytestmark = pytest.mark.slow   # closed-loop flights (make test-fast leaves them out)
+
 
 def test_paper_profile_reproduces_the_paper_simulation():
     """Section 4.2: paper parameters and Table 1 gains, drag (30) in the plant only, one 10 ms loop, q3_r = 0,
