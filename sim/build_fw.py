@@ -24,6 +24,10 @@ bb = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(bb)
 
 LOG_GROUP = "ctrlFq"   # the app's PARAM/LOG group: the stand-in's macros define one accessor per group
+# The firmware's types and the OOT hooks (controller.h declares them inside its CDEF block, under
+# CONFIG_CONTROLLER_OOT of autoconf.h), so Python can fill setpoint_t, state_t, sensorData_t and call
+# controllerOutOfTree itself (sim/firmware.py, the Python engine of the firmware path).
+STANDIN_HEADERS = ("imu_types.h", "stabilizer_types.h", "controller.h", "param.h")
 
 
 def source_files() -> list[Path]:
@@ -35,7 +39,7 @@ def headers() -> list[Path]:
 
 
 def cdef() -> str:
-    standin = "".join(bb.header_cdef(STANDIN / h) for h in ("param.h",))
+    standin = "".join(bb.header_cdef(STANDIN / h) for h in STANDIN_HEADERS)
     accessors = (f"const fq_standin_var_t *fq_standin_param_group_{LOG_GROUP}(void);\n"
                  f"const fq_standin_var_t *fq_standin_log_group_{LOG_GROUP}(void);\n")
     return "".join(bb.header_cdef(h) for h in headers()) + standin + accessors
@@ -47,7 +51,7 @@ def make_ffi(precision: str = "float") -> FFI:
     ffi = FFI()
     ffi.cdef(cdef())
     ffi.set_source(f"flatquat.sim._fw_{precision}",
-                   '#include "fqs_fw.h"\n#include "param.h"\n'
+                   '#include "fqs_fw.h"\n#include "autoconf.h"\n#include "controller.h"\n#include "param.h"\n'
                    f"const fq_standin_var_t *fq_standin_param_group_{LOG_GROUP}(void);\n"
                    f"const fq_standin_var_t *fq_standin_log_group_{LOG_GROUP}(void);\n",
                    sources=[bb._rel(f) for f in source_files()],

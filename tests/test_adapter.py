@@ -470,3 +470,88 @@ def test_closed_loop_through_the_adapter(app):
     assert np.linalg.norm(np.array(plant.pos) - [0.3, 0, 1.0]) < 0.02
     q = plant.q
     assert abs(math.remainder(2 * math.atan2(q[3], q[0]) - 120 * DEG, 2 * math.pi)) < 2 * DEG
+
+
+def _f32(x):
+    return float(np.float32(x))
+
+
+def _snap_expected(j_now, j_prev, dt=0.01):
+    """The adapter's float arithmetic: (jerk - jerk_prev) / dt_pos, each operation rounded to float."""
+    return _f32(_f32(_f32(j_now) - _f32(j_prev)) / _f32(dt))
+
+
+def _position_tick(sim, jerk):
+    """Set the setpoint's jerk, then run the 10 ticks from a position tick (1 mod 10) on."""
+    assert sim.tick % 10 == 1
+    sim.sp.jerk.x, sim.sp.jerk.y, sim.sp.jerk.z = jerk
+    sim.step(10)
+    return [sim.app.log(f"snap{c}") for c in "XYZ"]
+
+
+def test_snap_from_the_commanders_jerk_ramp(app):
+    """setpoint_t has no snap: the adapter derives it from successive jerks of the high-level commander's
+    setpoint, snap = (jerk - jerk_prev) / dt_pos per axis (world frame, float); 0 on the first position tick after
+    init (no previous jerk). A jerk ramp of slope (2, -0.5, 0.25) m/s^3 per position tick is a snap of
+    (200, -50, 25) m/s^4."""
+    assert "snapX" in app.logs and "snapZ" in app.logs
+    sim = Sim(app)
+    sim.position_mode(pos=(0, 0, 1))
+    slope = (2.0, -0.5, 0.25)
+    jerks = [tuple(0.3 + s * n for s in slope) for n in range(8)]
+    prev = None
+    for n, j in enumerate(jerks):
+        snap = _position_tick(sim, j)
+        if n == 0:
+            assert snap == [0.0, 0.0, 0.0], "no previous jerk on the first position tick after init"
+        else:
+            assert snap == [_snap_expected(j[i], prev[i]) for i in range(3)], f"position tick {n}"
+            assert np.allclose(snap, [200.0, -50.0, 25.0], rtol=1e-4)
+        assert app.log("status") & 1 == 0
+        prev = j
+    # (that the snap reaches the core: tests/test_firmware_path.py, the adapter path equal to a core-level loop fed
+    # this snap, and unequal to one fed snap 0)
+
+
+def test_snap_resets_on_a_mode_change_and_on_axes_without_jerk(app):
+    """The snap is 0 on the first position tick after any setpoint mode change (the previous jerk belongs to the
+    old mode), 0 on an axis that carries no jerk (velocity mode), and a non-finite jerk does not leave a
+    non-finite snap behind (one BAD_INPUT step, not two)."""
+    sim = Sim(app)
+    sim.position_mode(pos=(0, 0, 1))
+    slope = 1.5
+    n = 0
+
+    def jerk():
+        return (0.1 + slope * n, 0.2 - slope * n, 0.05 * n)
+
+    ramp = [_f32(slope / 0.01), _f32(-slope / 0.01), _f32(0.05 / 0.01)]
+    for n in range(4):
+        snap = _position_tick(sim, jerk())
+    assert np.allclose(snap, ramp, rtol=1e-4)
+    # a mode change that keeps x, y, z, yaw modeAbs (mode.quat): snap 0 on its first position tick, then the ramp
+    sim.sp.mode.quat = app.lib.modeAbs
+    n = 4
+    assert _position_tick(sim, jerk()) == [0.0, 0.0, 0.0]
+    n = 5
+    assert np.allclose(_position_tick(sim, jerk()), ramp, rtol=1e-4)
+    # x in velocity mode: no jerk on x (snap 0 there), y and z keep theirs after the mode's first tick
+    sim.sp.mode.x = app.lib.modeVelocity
+    n = 6
+    assert _position_tick(sim, jerk()) == [0.0, 0.0, 0.0]
+    n = 7
+    snap = _position_tick(sim, jerk())
+    assert snap[0] == 0.0 and np.allclose(snap[1:], ramp[1:], rtol=1e-4)
+    # a NaN jerk: that step is BAD_INPUT; the next finite jerk gives snap 0 on that axis, not NaN
+    sim.sp.mode.x = app.lib.modeAbs
+    n = 8
+    _position_tick(sim, jerk())                       # mode change
+    n = 9
+    snap = _position_tick(sim, (math.nan, *jerk()[1:]))
+    assert app.log("status") & 1
+    n = 10
+    snap = _position_tick(sim, jerk())
+    assert app.log("status") & 1 == 0
+    assert snap[0] == 0.0 and np.allclose(snap[1:], ramp[1:], rtol=1e-4)
+    n = 11
+    assert np.allclose(_position_tick(sim, jerk()), ramp, rtol=1e-4)

@@ -10,6 +10,7 @@
  *   setpoint->attitude.* and attitudeRate.* in deg, deg/s      -> rad, rad/s; setpoint pitch is legacy
  *                                                                  (inverted): pitch = -setpoint->attitude.pitch
  *   setpoint->thrust legacy 0..65535                           -> N: thrust / 65535 * 4 * THRUST_MAX
+ *   setpoint->jerk (m/s^3, world), no snap field               -> snap (m/s^4, world) derived here, below
  *   output: controlModeForceTorque, thrustSi in N, torque[3] in N m (body), every field set.
  *
  * Rates (stabilizer loop 1 kHz, RATE_DO_EXECUTE): attitude step on ATTITUDE_RATE ticks (even ticks, 500 Hz),
@@ -34,6 +35,17 @@
  *   commanded thrust direction a/|a| (swing-twist; fq_controller.c, item 2), in its chart frame.
  *   Any change of setpoint->mode resets the integrators (through the core's mode tag).
  *
+ * Snap: whatever the core needs that setpoint_t does not carry (snap), the adapter derives on board. The core's
+ * analytic reference rates (fq_flat_map_full, FQC_RATES_ANALYTIC) take the reference snap, setpoint_t has no
+ * snap field, and with snap 0 the figure-eight's error doubles (issue 10: 12 mm instead of 6 mm). So every
+ * position tick gives each modeAbs axis snap = (jerk - jerk_prev) / dt_pos (world frame, float) from the
+ * high-level commander's jerk of this and of the previous position tick (100 Hz). The previous jerk is still in
+ * the reference, so the only state is one byte (jerk_tag: the mode tag of that jerk; no heap). The snap is 0 on
+ * the first position tick after init or a mode change (no previous jerk of this mode), on axes that carry no
+ * jerk (modeVelocity, held), and when the difference is not finite (a bad jerk makes one step BAD_INPUT, not
+ * two); full-state setpoints carry jerk 0, so snap 0. A backward difference: the snap of 5 ms (half a position
+ * period) ago. LOG ctrlFq.snapX..Z shows it.
+ *
  * Parameters: the PARAM variables are a copy of the core's (g_app.user); every one has a callback (run by the
  * firmware's param task after a write) that bumps a counter, and the next position tick hands the copy to
  * fqc_set_params(), which validates it once and derives the step constants. So the core never runs on a
@@ -45,8 +57,9 @@
  * PARAM dobBw = 0 turns it off, e.g. with the complementary estimator, which fills only z).
  *
  * Cost: each tick copies only what its step reads (position tick: position, velocity, acceleration, quaternion;
- * attitude tick: quaternion, gyro), the reference fields the setpoint never sets (snap, yaw acceleration, q3) are
- * zeroed once, and the all-axes-modeAbs setpoint of the high-level commander is copied without per-axis branches.
+ * attitude tick: quaternion, gyro), the reference fields the setpoint never sets (yaw acceleration, q3) are
+ * zeroed once, and the all-axes-modeAbs setpoint of the high-level commander is copied without per-axis branches
+ * (but its jerk and snap: one loop of three).
  */
 #include <math.h>
 #include <stdbool.h>
@@ -98,6 +111,7 @@ typedef struct fq_app_s {
   uint8_t mode_tag;           /* incremented on every setpoint mode change (the core resets its integrators) */
   uint8_t reset_request;      /* PARAM: write 1 to reset the integrators */
   uint8_t fresh;              /* 1 until the first position tick after init or a mode change */
+  uint8_t jerk_tag;           /* mode_tag of the jerk in ref.jerk (the previous position tick's): snap needs it */
   volatile uint8_t param_gen; /* bumped by the PARAM callback (param task) */
   uint8_t param_seen;         /* param_gen when user was last handed to the core (stabilizer task) */
   /* logging */
@@ -152,7 +166,7 @@ FQA_MAYBE_UNUSED static void params_changed(void) { g_app.param_gen++; }
 
 void controllerOutOfTreeInit(void)
 {
-  memset(&g_app, 0, sizeof(g_app)); /* also the reference fields no setpoint sets: snap, yaw_acc, q3 */
+  memset(&g_app, 0, sizeof(g_app)); /* also the reference fields no setpoint sets: yaw_acc, q3 */
   params_for_platform(&g_app.user);
   fqc_init(&g_app.core, &g_app.user);
   g_app.param_seen = g_app.param_gen; /* the core has g_app.user */
@@ -196,7 +210,8 @@ static void begin_mode(void)
     g_app.carrot[i] = g_app.meas.pos[i];
   }
   g_app.yaw_des = fqc_twist_yaw(g_app.meas.q);
-  g_app.mode_tag++;
+  g_app.jerk_tag = g_app.mode_tag++; /* ref.jerk is the old mode's: no snap on this mode's first tick (also after
+                                      * 256 mode changes without a position tick) */
   g_app.ref.mode = g_app.mode_tag;
   fqc_reset_integrators(&g_app.core);
 }
@@ -233,6 +248,25 @@ static float axis_of(const struct vec3_s *v, int i) { return i == 0 ? v->x : (i 
 
 static stab_mode_t axis_mode(const setpoint_mode_t *md, int i) { return i == 0 ? md->x : (i == 1 ? md->y : md->z); }
 
+/* ref.jerk and ref.snap of this position tick from the commander's jerk (world) on the modeAbs axes: snap =
+ * (jerk - jerk_prev) / dt_pos with the previous position tick's jerk, still in ref.jerk (see the header); 0 on a
+ * mode's first position tick and when not finite. The other axes carry no jerk: jerk and snap 0. (Not inlined,
+ * and given only sp: keeps position_tick's frame, on the worst stack path, as it was.) */
+FQA_NOINLINE static void jerk_and_snap(const setpoint_t *sp)
+{
+  fqc_reference_t *r = &g_app.ref;
+  const fq_real dt = g_app.core.p.dt_pos;
+  const int have_prev = g_app.jerk_tag == g_app.mode_tag;
+  for (int i = 0; i < 3; i++) {
+    /* an axis without jerk has jerk 0 since its mode began: its snap is 0 - 0 */
+    const fq_real j = (axis_mode(&sp->mode, i) == modeAbs) ? (fq_real)axis_of(&sp->jerk, i) : (fq_real)0.0f;
+    const fq_real snap = (j - r->jerk[i]) / dt;
+    r->snap[i] = (have_prev && isfinite(snap)) ? snap : (fq_real)0.0f;
+    r->jerk[i] = j;
+  }
+  g_app.jerk_tag = g_app.mode_tag; /* ref.jerk is this mode's from now on */
+}
+
 /* Not inlined, and without local arrays: keeps the stabilizer task's worst stack path short. */
 FQA_NOINLINE static void position_tick(const setpoint_t *sp)
 {
@@ -245,7 +279,6 @@ FQA_NOINLINE static void position_tick(const setpoint_t *sp)
     copy3(r->pos, &sp->position.x);
     copy3(r->vel, &sp->velocity.x);
     copy3(r->acc, &sp->acceleration.x);
-    copy3(r->jerk, &sp->jerk.x);
   } else {
     copy3(r->vel, &sp->velocity.x);
     if (sp->velocity_body) {
@@ -262,7 +295,6 @@ FQA_NOINLINE static void position_tick(const setpoint_t *sp)
       if (mi == modeAbs) {
         r->pos[i] = axis_of(&sp->position, i);
         r->acc[i] = axis_of(&sp->acceleration, i);
-        r->jerk[i] = axis_of(&sp->jerk, i);
       } else {
         /* velocity mode integrates the reference; a disabled axis holds it (the carrot is set where the mode
          * began, begin_mode, and is only read by such axes) */
@@ -276,10 +308,10 @@ FQA_NOINLINE static void position_tick(const setpoint_t *sp)
         }
         r->pos[i] = g_app.carrot[i];
         r->acc[i] = 0.0f;
-        r->jerk[i] = 0.0f;
       }
     }
   }
+  jerk_and_snap(sp);
   g_app.status = fqc_position_step(&g_app.core, r, &g_app.meas);
 }
 
@@ -474,6 +506,9 @@ LOG_ADD(LOG_FLOAT, chartYaw, &g_app.core.chart_yaw)
 LOG_ADD(LOG_FLOAT, distX, &g_app.core.dist[0])
 LOG_ADD(LOG_FLOAT, distY, &g_app.core.dist[1])
 LOG_ADD(LOG_FLOAT, distZ, &g_app.core.dist[2])
+LOG_ADD(LOG_FLOAT, snapX, &g_app.ref.snap[0]) /* the snap derived from the commander's jerk (m/s^4, world) */
+LOG_ADD(LOG_FLOAT, snapY, &g_app.ref.snap[1])
+LOG_ADD(LOG_FLOAT, snapZ, &g_app.ref.snap[2])
 LOG_ADD(LOG_FLOAT, thrust, &g_app.out.thrust)
 LOG_ADD(LOG_FLOAT, tauX, &g_app.out.torque[0])
 LOG_ADD(LOG_FLOAT, tauY, &g_app.out.torque[1])
