@@ -84,6 +84,14 @@ int fqs_fw_motors(const fqs_vehicle_t *v, double thrust, const double tau[3], do
     return sat;
 }
 
+/* The fault windows [t0, t0 + duration) on the tick grid t = k dt: a 1e-9 s guard on both ends (as the plant's
+ * pushes, sim/params.py Push.active), so that a window of n dt holds exactly n ticks whatever the rounding of k dt
+ * and t0 + n dt (without it, e.g. bad_q (0.035 s, 2 ticks) took 3 ticks). */
+static int in_window(double t, double t0, double duration)
+{
+    return t >= t0 - 1e-9 && t < t0 + duration - 1e-9;
+}
+
 /* The vehicle between the PWM and the body: battery, motor gains, CG offset -> wrench (T, tau) for the plant. */
 static void vehicle_wrench(const fqs_vehicle_t *v, double t, double motor[4], double w[4])
 {
@@ -91,7 +99,7 @@ static void vehicle_wrench(const fqs_vehicle_t *v, double t, double motor[4], do
     if (v->sag_time > 0.0) top *= 1.0 - v->sag_frac * fmin(t / v->sag_time, 1.0);
     for (int i = 0; i < 4; i++) {
         double m = fmin(motor[i], top) * v->motor_gain[i];
-        if (i == v->fault_motor && t >= v->fault_t0 && t < v->fault_t0 + v->fault_dur) m *= v->fault_gain;
+        if (i == v->fault_motor && in_window(t, v->fault_t0, v->fault_dur)) m *= v->fault_gain;
         motor[i] = m;
     }
     const double arm = 0.707106781 * v->arm_length;
@@ -202,7 +210,7 @@ int fqs_run_adapter(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_
         state.acc.x = (float)aw[0];
         state.acc.y = (float)aw[1];
         state.acc.z = (float)(aw[2] - 1.0);
-        if (v->badq_t >= 0.0 && t >= v->badq_t && t < v->badq_t + v->badq_n * dt) {
+        if (v->badq_t >= 0.0 && in_window(t, v->badq_t, v->badq_n * dt)) {
             for (int j = 0; j < 4; j++) qe[j] = v->badq_kind == 0 ? (double)NAN : 2.0 * qe[j];
         }
         state.attitudeQuaternion.w = (float)qe[0];   /* x, y, z, w: the scalar last */
