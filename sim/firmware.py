@@ -8,9 +8,20 @@ the log is decimated by `log_every` ticks (None: no log, figures only).
 The random draws of a flight come from one seed, in a fixed order: first the per-flight draws (bias signs, motor
 spread) from `np.random.default_rng([seed, 0])`, then the per-tick noise from `np.random.default_rng([seed, 1])`
 chunk after chunk, so a flight's draws do not depend on the chunk size.
+
+Two engines fly the same loop (`fly(..., engine=)`): "c", fqs_run_adapter of sim/csrc/fqs_fw.c, and "python"
+(`fly_python`), the same loop tick for tick in Python as sim/plant.py mirrors sim/csrc/fqs_plant.c: the sensors
+(the firmware's lpf2p, written here from the same Butterworth formula: `Lpf2p`), the estimate's delay, noise and
+faults, the firmware structs filled through cffi, the app's own controllerOutOfTree called through cffi, the
+firmware's motor path (`fw_motors`, a transcription of fqs_fw_motors in float32 and int32), the vehicle's
+wrench and the plant flatquat.sim.plant.Plant with its motor model off; same tables, same draws per seed. Its
+`controller="core"` replaces the app by `CoreLevelAdapter`: the controller core (flatquat.codegen float build)
+fed exactly what the adapter passes it (units converted, the adapter's snap from jerk differences, its
+parameters, its gating), so tests/test_firmware_path.py holds the adapter path equal to a core-level loop.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -24,8 +35,10 @@ REF_COLS = ("pos", "vel", "acc", "jerk")
 @lru_cache(maxsize=None)
 def load():
     """(ffi, lib) of flatquat.sim._fw_float (built when flatquat was installed)."""
-    from ..codegen.bindings import load_extension
-    return load_extension("flatquat.sim._fw_float", "float")
+    from .. import paths
+    from ..codegen.bindings import CORE_SOURCES, load_extension
+    return load_extension("flatquat.sim._fw_float", "float",
+                          CORE_SOURCES + (paths.SIM_CSRC, paths.APP, paths.STANDIN))
 
 
 @lru_cache(maxsize=None)
@@ -108,48 +121,66 @@ def _status_names() -> dict:
     return {name: int(getattr(core, name)) for name in dir(core) if name.startswith("FQC_ST_")}
 
 
+def _initial_state(traj, pp: PlantParams, z0, q0):
+    """z (13), q of the flight's start: by default hovering at the reference's first point, actuators at m g."""
+    if z0 is None:
+        r0 = traj.sample(np.array([0.0]))
+        return [*r0.pos[0], *r0.vel[0], 0.0, 0.0, 0.0, pp.mass * pp.g, 0.0, 0.0, 0.0], (1.0, 0.0, 0.0, 0.0)
+    return list(z0), tuple(q0)
+
+
+def _tables(traj, v: VehicleParams, seed: int, n_total: int, chunk: int, dt: float, noise: bool):
+    """Per chunk (k0, n, ref (n x FQS_FW_REF_COLS), noise (n x FQS_FW_NOISE_COLS) or None): what both engines
+    read, drawn in the order the module docstring gives."""
+    sd = noise_sd(v) if noise else None
+    rng = np.random.default_rng([seed, 1])
+    for k0 in range(0, n_total, chunk):
+        n = min(chunk, n_total - k0)
+        t = (k0 + np.arange(n)) * dt
+        r = traj.sample(t)
+        ref = np.ascontiguousarray(np.hstack([r.pos, r.vel, r.acc, r.jerk, r.yaw[:, :2]]), dtype=np.float64)
+        nz = None
+        if sd is not None and np.any(sd > 0):
+            nz = np.ascontiguousarray(rng.standard_normal((n, len(sd))) * sd)
+        yield k0, n, ref, nz
+
+
 def fly(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=None, t_end: float | None = None,
         score_from_s: float = 0.0, log_every: int | None = 1, chunk_s: float = 10.0, dt: float = 1e-3,
         noise: bool = True, pushes=(), engine: str = "c") -> FlightResult:
     """Fly `traj` through the app on vehicle `v`. The plant's own motor model is turned off (the firmware path
-    does the motors); its lag is the vehicle's."""
+    does the motors); its lag is the vehicle's. engine "c" (fqs_run_adapter) or "python" (`fly_python`, the
+    same loop in Python: slower, same figures)."""
+    if engine == "python":
+        return fly_python(traj, plant, v, seed=seed, z0=z0, q0=q0, t_end=t_end, score_from_s=score_from_s,
+                          log_every=log_every, chunk_s=chunk_s, dt=dt, noise=noise, pushes=pushes)
+    if engine != "c":
+        raise ValueError(f"engine {engine!r}: the firmware path runs in 'c' or 'python'")
     from .cloop import plant_struct
     ffi, lib = load()
     pp = plant.replace(motors=False, motor_lag=v.motor_lag)
-    if engine != "c":
-        raise ValueError(f"engine {engine!r}: the firmware path runs in C here (engine='c')")
     ps = plant_struct(ffi, pp, pushes)
     draws = Draws.of(v, seed)
     vs = vehicle_struct(ffi, v, draws)
     t_end = traj.duration if t_end is None else t_end
     n_total = int(round(t_end / dt))
     st = ffi.new("fqs_state_t *")
-    if z0 is None:
-        r0 = traj.sample(np.array([0.0]))
-        z0 = [*r0.pos[0], *r0.vel[0], 0.0, 0.0, 0.0, pp.mass * pp.g, 0.0, 0.0, 0.0]
-        q0 = (1.0, 0.0, 0.0, 0.0)
+    z0, q0 = _initial_state(traj, pp, z0, q0)
     st.z, st.q = list(z0), list(q0)
     ctx = ffi.new("fqs_fw_ctx_t *")
     ctx.score_from = int(round(score_from_s / dt))
     run = ffi.new("fqs_fw_run_t *")
     run.dt = dt
     run.log_every = max(1, int(log_every or 1))
-    sd = noise_sd(v) if noise else None
-    rng = np.random.default_rng([seed, 1])
     chunk = max(1, int(round(chunk_s / dt)))
     logs = []
     finite = True
-    for k0 in range(0, n_total, chunk):
-        n = min(chunk, n_total - k0)
-        t = (k0 + np.arange(n)) * dt
-        r = traj.sample(t)
-        ref = np.ascontiguousarray(np.hstack([r.pos, r.vel, r.acc, r.jerk, r.yaw[:, :2]]), dtype=np.float64)
+    for k0, n, ref, nz in _tables(traj, v, seed, n_total, chunk, dt, noise):
         keep = [ref]
         run.k0, run.n_ticks = k0, n
         run.ref = ffi.cast("const double *", ffi.from_buffer(ref))
         run.noise = ffi.NULL
-        if sd is not None and np.any(sd > 0):
-            nz = np.ascontiguousarray(rng.standard_normal((n, lib.FQS_FW_NOISE_COLS)) * sd)
+        if nz is not None:
             keep.append(nz)
             run.noise = ffi.cast("const double *", ffi.from_buffer(nz))
         run.log = ffi.NULL
@@ -164,6 +195,12 @@ def fly(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=N
         if not run.finite:
             finite = False
             break
+    return _result(ctx, dt, finite and all(np.isfinite(list(st.z))), draws, logs,
+                   {"vehicle": v.name, "seed": seed, "engine": "c"})
+
+
+def _result(ctx, dt: float, finite: bool, draws: Draws, logs: list, info: dict) -> FlightResult:
+    """FlightResult of the streamed figures `ctx` (the C fqs_fw_ctx_t, or the Python engine's _Figures)."""
     ns = max(int(ctx.n_scored), 1)
     names = _status_names()
     share = {k: int(ctx.status_ticks[int(np.log2(b))]) / max(int(ctx.n_ticks), 1) for k, b in names.items()
@@ -174,5 +211,465 @@ def fly(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=N
         rms_att_err_deg=float(np.sqrt(ctx.sq_att_deg / ns)), max_att_err_deg=float(ctx.max_att_deg),
         max_tilt_deg=float(ctx.max_tilt_deg), time_saturated_s=int(ctx.n_sat) * dt,
         motor_time_at_cap_s=tuple(int(ctx.n_motor_cap[i]) * dt for i in range(4)), status_share=share,
-        finite=finite and all(np.isfinite(list(st.z))), duration_s=int(ctx.n_ticks) * dt, draws=draws,
-        log=np.vstack(logs) if logs else None, info={"vehicle": v.name, "seed": seed})
+        finite=finite, duration_s=int(ctx.n_ticks) * dt, draws=draws,
+        log=np.vstack(logs) if logs else None, info=info)
+
+
+# -- the Python engine: fqs_run_adapter (sim/csrc/fqs_fw.c) tick for tick ----------------------------------------
+G_MPS2 = 9.81                 # m/s^2 per G: the firmware's GRAVITY_MAGNITUDE (FQS_G_MPS2)
+RAD2DEG = 57.29577951308232   # FQS_RAD2DEG
+PWM_MAX = 65535               # UINT16_MAX (FQS_PWM_MAX)
+_F32 = np.float32
+
+
+def f32(x: float) -> float:
+    """x rounded to single precision (as a C float assignment). Each float operation the C does is written here
+    as f32 of the same operation in double on float operands: for + - * / that is the float result exactly
+    (double has more than 2 x 24 + 2 bits, so the double rounding is innocuous)."""
+    return float(_F32(x))
+
+
+class Lpf2p:
+    """The firmware's 2nd-order Butterworth low-pass (filter.c lpf2p: bilinear transform with pre-warping, direct
+    form II), written from the same formula as fqs_lpf2p_init / fqs_lpf2p_apply, in double as there."""
+
+    def __init__(self, sample_hz: float, cutoff_hz: float):
+        self.d1 = self.d2 = 0.0
+        if cutoff_hz <= 0.0:                 # pass-through
+            self.b0, self.b1, self.b2, self.a1, self.a2 = 1.0, 0.0, 0.0, 0.0, 0.0
+            return
+        ohm = math.tan(math.pi * cutoff_hz / sample_hz)
+        k = 2.0 * math.cos(math.pi / 4.0) * ohm
+        c = 1.0 + k + ohm * ohm
+        self.b0 = ohm * ohm / c
+        self.b1 = 2.0 * self.b0
+        self.b2 = self.b0
+        self.a1 = 2.0 * (ohm * ohm - 1.0) / c
+        self.a2 = (1.0 - k + ohm * ohm) / c
+
+    def apply(self, x: float) -> float:
+        d0 = x - self.d1 * self.a1 - self.d2 * self.a2
+        if not math.isfinite(d0):
+            d0 = x                           # as filter.c: a bad value does not stay in the filter
+        y = d0 * self.b0 + self.d1 * self.b1 + self.d2 * self.b2
+        self.d2 = self.d1
+        self.d1 = d0
+        return y
+
+    def settle(self, x: float) -> None:
+        """At rest under the constant input x (fqs_fw.c lpf2p_settle)."""
+        self.d1 = self.d2 = x / (1.0 + self.a1 + self.a2)
+
+
+def fw_motors(thrust: float, tau, arm_length: float, thrust2torque: float, thrust_max: float):
+    """power_distribution_quadrotor.c force-torque mode and powerDistributionCap, in float32 and int32 as the
+    firmware computes them: a transcription of fqs_fw_motors (tests/test_firmware_path.py holds them equal).
+    Returns (per-motor thrust N, saturated: a motor capped or floored)."""
+    arm = _F32(0.707106781) * _F32(arm_length)
+    r = _F32(0.25) / arm * _F32(tau[0])
+    p = _F32(0.25) / arm * _F32(tau[1])
+    t = _F32(0.25) * _F32(thrust)
+    y = _F32(0.25) * _F32(tau[2]) / _F32(thrust2torque)
+    f = (t - r - p - y, t - r + p + y, t + r + p - y, t + r - p + y)
+    tm, full = _F32(thrust_max), _F32(PWM_MAX)
+    pwm = []
+    sat = False
+    for fi in f:
+        if fi < 0.0:
+            fi = _F32(0.0)
+            sat = True
+        x = fi / tm * full
+        pwm.append(int(x) if np.isfinite(x) and abs(x) < 2.0 ** 31 else -2 ** 31)   # x86-64 cvttss2si
+    hi = max(0, *pwm)
+    red = hi - PWM_MAX if hi > PWM_MAX else 0
+    sat = sat or red > 0
+    return [max(c - red, 0) / PWM_MAX * thrust_max for c in pwm], sat
+
+
+def _fmin(a: float, b: float) -> float:
+    """C fmin (a NaN argument loses)."""
+    if a != a:
+        return b
+    if b != b:
+        return a
+    return a if a <= b else b
+
+
+def _in_window(t: float, t0: float, duration: float) -> bool:
+    """fqs_fw.c in_window: [t0, t0 + duration) on the tick grid, with its 1e-9 s guard on both ends."""
+    return t >= t0 - 1e-9 and t < t0 + duration - 1e-9
+
+
+def _rotate(q, a):
+    """R(q) a of (2), as fqs_fw.c rotate."""
+    q0, q1, q2, q3 = q
+    return ((1 - 2 * (q2 * q2 + q3 * q3)) * a[0] + 2 * (q1 * q2 - q0 * q3) * a[1] + 2 * (q0 * q2 + q1 * q3) * a[2],
+            2 * (q1 * q2 + q0 * q3) * a[0] + (1 - 2 * (q1 * q1 + q3 * q3)) * a[1] + 2 * (q2 * q3 - q0 * q1) * a[2],
+            2 * (q1 * q3 - q0 * q2) * a[0] + 2 * (q0 * q1 + q2 * q3) * a[1] + (1 - 2 * (q1 * q1 + q2 * q2)) * a[2])
+
+
+def _rotate_t(q, a):
+    return _rotate((q[0], -q[1], -q[2], -q[3]), a)
+
+
+def _clamp1(x: float) -> float:
+    return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
+
+
+class _Vehicle:
+    """The fqs_vehicle_t of a flight as Python numbers (read from the struct the C engine gets)."""
+
+    def __init__(self, vs):
+        for name in ("acc_lpf_hz", "gyro_lpf_hz", "est_delay", "thrust_max", "arm_length", "thrust2torque",
+                     "sag_frac", "sag_time", "fault_motor", "fault_gain", "fault_t0", "fault_dur", "jump_t",
+                     "badq_t", "badq_n", "badq_kind"):
+            setattr(self, name, getattr(vs, name))
+        for name, n in (("acc_bias", 3), ("gyro_bias", 3), ("cg_offset", 3), ("motor_gain", 4), ("jump_dpos", 3)):
+            setattr(self, name, [getattr(vs, name)[i] for i in range(n)])
+
+    def wrench(self, t: float, motor: list) -> list:
+        """fqs_fw.c vehicle_wrench: battery, motor gains, fault, CG offset; scales `motor` in place."""
+        top = self.thrust_max
+        if self.sag_time > 0.0:
+            top *= 1.0 - self.sag_frac * _fmin(t / self.sag_time, 1.0)
+        for i in range(4):
+            m = _fmin(motor[i], top) * self.motor_gain[i]
+            if i == self.fault_motor and _in_window(t, self.fault_t0, self.fault_dur):
+                m *= self.fault_gain
+            motor[i] = m
+        arm = 0.707106781 * self.arm_length
+        T = motor[0] + motor[1] + motor[2] + motor[3]
+        return [T,
+                arm * (-motor[0] - motor[1] + motor[2] + motor[3]) - T * self.cg_offset[1],
+                arm * (-motor[0] + motor[1] + motor[2] - motor[3]) + T * self.cg_offset[0],
+                self.thrust2torque * (-motor[0] + motor[1] - motor[2] + motor[3])]
+
+
+class _Figures:
+    """The streamed figures of fqs_fw_ctx_t, kept in Python (same names, so `_result` reads either)."""
+
+    def __init__(self, score_from: int):
+        self.score_from = score_from
+        self.sq_err, self.max_err = [0.0] * 3, [0.0] * 3
+        self.sq_att_deg = self.max_att_deg = self.max_tilt_deg = 0.0
+        self.n_scored = self.n_sat = self.n_ticks = 0
+        self.n_motor_cap = [0] * 4
+        self.status_ticks = [0] * 16
+
+
+class AppController:
+    """The Crazyflie app itself (controllerOutOfTree of flatquat.sim._fw_float, the module the C engine links),
+    with its LOG variables status and qr0..qr3 (the world-frame reference attitude)."""
+
+    name = "app"
+
+    def __init__(self):
+        ffi, lib = load()
+        self.ffi, self.lib = ffi, lib
+        logs = _var_table(ffi, lib.fq_standin_log_group_ctrlFq())
+        self._status = ffi.cast("uint32_t *", logs["status"])
+        self._qr = [ffi.cast("float *", logs[f"qr{i}"]) for i in range(4)]
+        self.step = lib.controllerOutOfTree
+
+    def init(self):
+        self.lib.controllerOutOfTreeInit()
+
+    def status(self) -> int:
+        return int(self._status[0])
+
+    def q_ref(self):
+        return [p[0] for p in self._qr]
+
+
+def _var_table(ffi, t) -> dict:
+    """name -> address of a stand-in PARAM/LOG table (fq_standin_var_t, terminated by a NULL name)."""
+    out = {}
+    i = 0
+    while t[i].name != ffi.NULL:
+        out[ffi.string(t[i].name).decode()] = t[i].address
+        i += 1
+    return out
+
+
+def app_params():
+    """fqc_params_t (float core, flatquat.codegen) set the way the adapter sets its own, from the same C: the
+    crazyflie profile (fqc_params_crazyflie), params_for_platform of fq_oot_controller.c transcribed in float
+    (platform_defaults.h values, stabilizer rates), then every value of the app's PARAM table ctrlFq as the app
+    holds it after controllerOutOfTreeInit (matched to the struct's fields by address)."""
+    from ..codegen import bindings
+    cffi_, clib = bindings.load("float")
+    ffi, lib = load()
+    p = cffi_.new("fqc_params_t *")
+    clib.fqc_params_crazyflie(p)
+    thrust_max, arm_length, thrust2torque = _F32(0.12), _F32(0.046), _F32(0.0069928948992470565)
+    p.mass = float(_F32(0.029))                                                  # CF_MASS
+    p.thrust_max = float(_F32(0.8333) * _F32(4.0) * thrust_max)                  # FQA_THRUST_SHARE
+    df = _F32(0.25) * thrust_max                                                 # FQA_TORQUE_SHARE
+    p.torque_max[0] = p.torque_max[1] = float(_F32(4.0) * (_F32(0.707106781) * arm_length) * df)
+    p.torque_max[2] = float(_F32(4.0) * thrust2torque * df)
+    p.dt_pos = float(_F32(1.0) / _F32(100.0))                                    # POSITION_RATE
+    p.dt_att = float(_F32(1.0) / _F32(500.0))                                    # ATTITUDE_RATE
+    p.att_phase = float(_F32(1.0) / _F32(1000.0))                                # RATE_MAIN_LOOP
+    lib.controllerOutOfTreeInit()
+    table = {k: int(ffi.cast("uintptr_t", a)) for k, a in _var_table(ffi, lib.fq_standin_param_group_ctrlFq()).items()}
+    base = table["KpXi_x"] - cffi_.offsetof("fqc_params_t", "kp_xi")           # &g_app.user
+    size = cffi_.sizeof("fqc_params_t")
+    fields = {}
+    for fname, f in cffi_.typeof("fqc_params_t").fields:
+        n = f.type.length if f.type.kind == "array" else 1
+        item = f.type.item if f.type.kind == "array" else f.type
+        for i in range(n):
+            fields[f.offset + i * cffi_.sizeof(item)] = (fname, i if f.type.kind == "array" else None, item.cname)
+    for name, addr in table.items():
+        off = addr - base
+        if not 0 <= off < size:
+            continue                                           # not a core parameter (ctrlFq.reset)
+        fname, i, cname = fields[off]
+        value = cffi_.cast(f"{cname} *", addr)[0]             # the app's own variable
+        if i is None:
+            setattr(p, fname, value)
+        else:
+            getattr(p, fname)[i] = value
+    return p
+
+
+class CoreLevelAdapter:
+    """The core-level loop fed exactly what the adapter passes: fq_oot_controller.c's high-level-commander path
+    re-done in Python around the controller core of flatquat.codegen (float build), with the adapter's
+    conversions (attitudeQuaternion x,y,z,w -> scalar first, gyro deg/s -> rad/s, state->acc G -> m/s^2 with
+    9.81, setpoint yaw and yaw rate deg -> rad; every product rounded to float as the adapter's float arithmetic),
+    its snap from jerk differences ((jerk - jerk_prev) / dt_pos in float; 0 on a mode's first position tick and
+    when not finite), its parameters (`app_params`), its gating (attitude step on even stabilizer ticks, position
+    step on ticks 1 mod 10, control untouched otherwise), its mode start (position reference tag, integrators
+    reset) and its control_t output (controlModeForceTorque). Same call as controllerOutOfTree.
+
+    Covers the setpoints the firmware path sends (x, y, z modeAbs in the world frame, yaw modeAbs): any other
+    setpoint raises, rather than pretend."""
+
+    name = "core"
+
+    def __init__(self, snap: bool = True):
+        from ..codegen import bindings
+        self.ffi, self.lib = bindings.load("float")
+        fffi, flib = load()
+        self.mode_abs, self.force_torque = int(flib.modeAbs), int(flib.controlModeForceTorque)
+        self.snap = snap                     # False: the old adapter (snap 0), for the report of issue 10 only
+        self.deg2rad = f32(0.017453292519943295)
+        self.g = f32(G_MPS2)
+
+    def init(self):
+        ffi, lib = self.ffi, self.lib
+        self.p = app_params()
+        self.s = ffi.new("fqc_state_t *")
+        lib.fqc_init(self.s, self.p)
+        self.ref = ffi.new("fqc_reference_t *")
+        self.meas = ffi.new("fqc_measurement_t *")
+        self.out = ffi.new("fqc_output_t *")
+        self.qw = ffi.new("float[4]", [1.0, 0.0, 0.0, 0.0])
+        self.dt = self.s.p.dt_pos
+        self.fresh, self.last_mode, self.mode_tag, self.jerk_tag = True, None, 0, 0
+        self._status = 0
+
+    def status(self) -> int:
+        return self._status
+
+    def q_ref(self):
+        return list(self.qw)
+
+    def _attitude(self, state):
+        m, aq = self.meas, state.attitudeQuaternion
+        m.q[0], m.q[1], m.q[2], m.q[3] = aq.w, aq.x, aq.y, aq.z          # x, y, z, w -> scalar first
+
+    def step(self, control, sp, sensors, state, tick):
+        if tick % 2 == 0:                                                 # ATTITUDE_RATE: even ticks
+            self._attitude_tick(control, sensors, state)
+        elif (tick - 1) % 10 == 0:                                        # POSITION_RATE shifted by one
+            self._position_tick(sp, state)
+
+    def _position_tick(self, sp, state):
+        lib, m, r = self.lib, self.meas, self.ref
+        md = sp.mode
+        mode = (md.x, md.y, md.z, md.roll, md.pitch, md.yaw, md.quat)
+        A = self.mode_abs
+        if not (md.x == md.y == md.z == md.yaw == A and not sp.velocity_body):
+            raise ValueError("CoreLevelAdapter covers the high-level commander's setpoint (x, y, z, yaw modeAbs)")
+        self._attitude(state)
+        for i, c in enumerate("xyz"):
+            m.pos[i] = getattr(state.position, c)
+            m.vel[i] = getattr(state.velocity, c)
+            m.acc[i] = f32(self.g * getattr(state.acc, c))                # G -> m/s^2, float
+        if self.fresh or mode != self.last_mode:                          # begin_mode
+            # (the carrot and the held heading: read only by velocity-mode axes and a non-modeAbs yaw)
+            self.mode_tag = (self.mode_tag + 1) & 0xFF
+            r.mode = self.mode_tag
+            lib.fqc_reset_integrators(self.s)
+            self.last_mode, self.fresh = mode, False
+        yaw = f32(self.deg2rad * sp.attitude.yaw)                         # deg -> rad
+        rate = f32(self.deg2rad * sp.attitudeRate.yaw)
+        if not math.isfinite(yaw):
+            yaw = lib.fqc_twist_yaw(m.q)
+        r.yaw, r.yaw_rate = yaw, rate
+        have_prev = self.jerk_tag == self.mode_tag
+        for i, c in enumerate("xyz"):
+            r.pos[i] = getattr(sp.position, c)
+            r.vel[i] = getattr(sp.velocity, c)
+            r.acc[i] = getattr(sp.acceleration, c)
+            j = getattr(sp.jerk, c)
+            snap = f32(f32(j - r.jerk[i]) / self.dt)                      # float (jerk - jerk_prev) / dt_pos
+            r.snap[i] = snap if (self.snap and have_prev and math.isfinite(snap)) else 0.0
+            r.jerk[i] = j
+        self.jerk_tag = self.mode_tag
+        self._status = int(lib.fqc_position_step(self.s, r, m))
+        lib.fqc_reference_world(self.s, self.qw)
+
+    def _attitude_tick(self, control, sensors, state):
+        if self.fresh:                                                    # before the first position tick
+            control.controlMode = self.force_torque
+            control.thrustSi = control.torque[0] = control.torque[1] = control.torque[2] = 0.0
+            return
+        m, out = self.meas, self.out
+        self._attitude(state)
+        g = sensors.gyro
+        m.omega[0], m.omega[1], m.omega[2] = (f32(self.deg2rad * g.x), f32(self.deg2rad * g.y),
+                                              f32(self.deg2rad * g.z))  # deg/s -> rad/s, float
+        self.lib.fqc_attitude_step(self.s, m, out)
+        control.controlMode = self.force_torque
+        control.thrustSi = out.thrust
+        control.torque[0], control.torque[1], control.torque[2] = out.torque[0], out.torque[1], out.torque[2]
+        self._status = int(out.status)
+
+
+def fly_python(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=None,
+               t_end: float | None = None, score_from_s: float = 0.0, log_every: int | None = 1,
+               chunk_s: float = 10.0, dt: float = 1e-3, noise: bool = True, pushes=(),
+               controller: str | object = "app") -> FlightResult:
+    """The firmware path's loop in Python, fqs_run_adapter's order tick for tick (sim/csrc/fqs_fw.h): same
+    arguments, tables, draws and FlightResult (its log has the same columns) as `fly`. `controller`: "app" (the
+    app's controllerOutOfTree through cffi), "core" (`CoreLevelAdapter`), or an object with their methods."""
+    from .plant import Plant, quat_exp, quat_mul
+    ffi, lib = load()
+    ctrl = {"app": AppController, "core": CoreLevelAdapter}[controller]() if isinstance(controller, str) \
+        else controller
+    pp = plant.replace(motors=False, motor_lag=v.motor_lag)
+    pl = Plant(pp, pushes)
+    draws = Draws.of(v, seed)
+    V = _Vehicle(vehicle_struct(ffi, v, draws))
+    t_end = traj.duration if t_end is None else t_end
+    n_total = int(round(t_end / dt))
+    z, q = _initial_state(traj, pp, z0, q0)
+    z = list(z)
+    fig = _Figures(int(round(score_from_s / dt)))
+    every = max(1, int(log_every or 1))
+    chunk = max(1, int(round(chunk_s / dt)))
+    nh = lib.FQS_FW_MAX_DELAY + 1
+    delay = min(max(int(V.est_delay), 0), lib.FQS_FW_MAX_DELAY)
+    control, sp = ffi.new("control_t *"), ffi.new("setpoint_t *")
+    sensors, state = ffi.new("sensorData_t *"), ffi.new("state_t *")
+    sp.mode.x = sp.mode.y = sp.mode.z = sp.mode.yaw = lib.modeAbs      # the high-level commander's full state
+    force_torque = lib.controlModeForceTorque
+    # the app from boot; the sensors at rest under the initial state (the filters run since boot)
+    ctrl.init()
+    w_cmd = list(z[9:13])
+    a = pl.acceleration(0.0, z, q, w_cmd)
+    fb = _rotate_t(q, (a[0], a[1], a[2] + pp.g))
+    f_acc = [Lpf2p(1.0 / dt, V.acc_lpf_hz) for _ in range(3)]
+    f_gyro = [Lpf2p(1.0 / dt, V.gyro_lpf_hz) for _ in range(3)]
+    for j in range(3):
+        f_acc[j].settle((fb[j] + V.acc_bias[j]) / G_MPS2)
+        f_gyro[j].settle((z[6 + j] + V.gyro_bias[j]) * RAD2DEG)
+    hist = [None] * nh
+    motor = [0.0] * 4
+    logs = []
+    finite = True
+    cap = V.thrust_max * (1.0 - 1e-6)
+    for k0, n, ref, nzt in _tables(traj, v, seed, n_total, chunk, dt, noise):
+        R = ref.tolist()
+        NZ = nzt.tolist() if nzt is not None else None
+        rows = []
+        for i in range(n):
+            k = k0 + i
+            t = k * dt
+            r = R[i]
+            nz = NZ[i] if NZ is not None else None
+            hist[k % nh] = (z[0], z[1], z[2], z[3], z[4], z[5], q[0], q[1], q[2], q[3])
+            e = hist[(k - delay if k >= delay else 0) % nh]
+            # sensors: accelerometer (specific force, body, G) and gyro (deg/s) through the firmware's filters
+            a = pl.acceleration(t, z, q, w_cmd)
+            fb = _rotate_t(q, (a[0], a[1], a[2] + pp.g))
+            acc_f = [0.0] * 3
+            for j in range(3):
+                acc_f[j] = f_acc[j].apply((fb[j] + V.acc_bias[j] + (nz[j] if nz else 0.0)) / G_MPS2)
+                g = (z[6 + j] + V.gyro_bias[j] + (nz[3 + j] if nz else 0.0)) * RAD2DEG
+                sensors.gyro.axis[j] = f_gyro[j].apply(g)
+                sensors.acc.axis[j] = acc_f[j]
+            # the estimate: the delayed true state plus noise (and the faults)
+            qe = e[6:10]
+            if nz:
+                qe = quat_mul(qe, quat_exp(nz[12:15]))
+            pe = [e[j] + (nz[6 + j] if nz else 0.0) + (V.jump_dpos[j] if V.jump_t >= 0.0 and t >= V.jump_t else 0.0)
+                  for j in range(3)]
+            ve = [e[3 + j] + (nz[9 + j] if nz else 0.0) for j in range(3)]
+            aw = _rotate(qe, acc_f)                   # kalman externalize: R (filtered acc) - 1 G on z, in G
+            state.acc.x, state.acc.y, state.acc.z = aw[0], aw[1], aw[2] - 1.0
+            if V.badq_t >= 0.0 and _in_window(t, V.badq_t, V.badq_n * dt):
+                qe = tuple(math.nan if V.badq_kind == 0 else 2.0 * x for x in qe)
+            aq = state.attitudeQuaternion
+            aq.w, aq.x, aq.y, aq.z = qe              # x, y, z, w: the scalar last
+            q0_, q1_, q2_, q3_ = qe                  # legacy Euler angles (11) in degrees, pitch inverted
+            state.attitude.roll = RAD2DEG * math.atan2(2 * (q0_ * q1_ + q2_ * q3_), 1 - 2 * (q1_ * q1_ + q2_ * q2_))
+            state.attitude.pitch = -RAD2DEG * math.asin(_clamp1(2 * (q0_ * q2_ - q1_ * q3_)))
+            state.attitude.yaw = RAD2DEG * math.atan2(2 * (q0_ * q3_ + q1_ * q2_), 1 - 2 * (q2_ * q2_ + q3_ * q3_))
+            state.position.x, state.position.y, state.position.z = pe
+            state.velocity.x, state.velocity.y, state.velocity.z = ve
+            # the setpoint: no snap, yaw in degrees
+            sp.timestamp = k + 1
+            sp.position.x, sp.position.y, sp.position.z = r[0], r[1], r[2]
+            sp.velocity.x, sp.velocity.y, sp.velocity.z = r[3], r[4], r[5]
+            sp.acceleration.x, sp.acceleration.y, sp.acceleration.z = r[6], r[7], r[8]
+            sp.jerk.x, sp.jerk.y, sp.jerk.z = r[9], r[10], r[11]
+            sp.attitude.yaw = RAD2DEG * r[12]
+            sp.attitudeRate.yaw = RAD2DEG * r[13]
+            ctrl.step(control, sp, sensors, state, k + 1)
+            # the firmware's motor path, then the vehicle
+            sat = False
+            if control.controlMode == force_torque:
+                motor, sat = fw_motors(control.thrustSi, (control.torque[0], control.torque[1], control.torque[2]),
+                                       V.arm_length, V.thrust2torque, V.thrust_max)
+            else:
+                motor = [0.0] * 4                    # before the app's first attitude tick
+            for j in range(4):
+                fig.n_motor_cap[j] += motor[j] >= cap
+            w_cmd = V.wrench(t, motor)
+            fig.n_sat += sat
+            st = ctrl.status()
+            for b in range(16):
+                fig.status_ticks[b] += (st >> b) & 1
+            fig.n_ticks += 1
+            if k >= fig.score_from or log_every:
+                qr = ctrl.q_ref()
+            if k >= fig.score_from:
+                for j in range(3):
+                    err = abs(r[j] - z[j])
+                    fig.sq_err[j] += err * err
+                    fig.max_err[j] = max(fig.max_err[j], err)
+                d = q[0] * qr[0] + q[1] * qr[1] + q[2] * qr[2] + q[3] * qr[3]
+                ang = 2.0 * math.acos(_fmin(1.0, abs(d))) * RAD2DEG
+                fig.sq_att_deg += ang * ang
+                fig.max_att_deg = max(fig.max_att_deg, ang)
+                cz = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
+                fig.max_tilt_deg = max(fig.max_tilt_deg, math.acos(_clamp1(cz)) * RAD2DEG)
+                fig.n_scored += 1
+            if log_every and k % every == 0:
+                sg = -1.0 if q[0] < 0.0 else 1.0     # logged in the hemisphere q0 >= 0
+                rows.append([t, *z[0:6], *(sg * x for x in q), *z[6:9], *qr, *w_cmd,
+                             *pl.applied_wrench(z, w_cmd), float(sat), float(st), *motor])
+            z, q = pl.step(t, z, q, w_cmd, dt)
+            if not (math.isfinite(z[0]) and math.isfinite(z[1]) and math.isfinite(z[2]) and math.isfinite(q[0])):
+                finite = False
+                break
+        if log_every:
+            logs.append(np.array(rows, dtype=float).reshape(-1, lib.FQS_FW_LOG_COLS))
+        if not finite:
+            break
+    return _result(fig, dt, finite and all(math.isfinite(x) for x in z), draws, logs,
+                   {"vehicle": v.name, "seed": seed, "engine": "python", "controller": ctrl.name})
