@@ -56,12 +56,20 @@ def figures_main(argv: list[str]) -> int:
             if rc:
                 return rc
     from .sim import studies
-    return studies.main(["--out", a.out, "--mc", str(a.mc)] + (["--no-figures"] if a.no_figures else []))
+    rc = studies.main(["--out", a.out, "--mc", str(a.mc)] + (["--no-figures"] if a.no_figures else []))
+    if not rc:
+        from . import readme
+        readme.update_checkout()             # the README's figures block from the committed results files
+    return rc
 
 
 def bench_main(argv: list[str]) -> int:
     from .bench import run
-    return run.main(argv)
+    rc = run.main(argv)
+    if not rc:
+        from . import readme
+        readme.update_checkout()             # the README's figures block from the committed results files
+    return rc
 
 def _simulate_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="flatquat simulate",

@@ -4,6 +4,10 @@
 
 Every number in results.md comes from a run made here; nothing is typed in. The controller is the C core (float
 build) unless a row says otherwise.
+
+results.json and results.md hold only what is the same on every run (the flights are seeded, the Monte Carlo's
+flights come back in order): a rerun is byte-identical. Wall times (the whole run, the Monte Carlo's, the
+simulation benchmarks of sim/bench.py) depend on the machine: they are printed after the report, never written.
 """
 from __future__ import annotations
 
@@ -287,7 +291,7 @@ def figures(out: Path, mc_res=None) -> list[str]:
     from .plots import all_figures, fig_3d, fig_error
     paths = []
     for prof in ("paper", "crazyflie"):
-        o = SimOptions(profile=prof, engine="c")
+        o = SimOptions(profile=prof, engine="c" if prof == "crazyflie" else None)   # C loop: firmware mode only
         run, _ = simulate(o)
         paths += all_figures(run, out, f"paper_{prof}", pushes=run.info["pushes"],
                              label=f"{prof} profile" + (", motor limits, firmware mode" if prof != "paper" else ""))
@@ -329,21 +333,44 @@ def main(argv=None) -> int:
     if a.mc:
         from .montecarlo import MCConfig, run_montecarlo, summary_text
         mc = run_montecarlo(MCConfig(n=a.mc, seed=1))
-        res["montecarlo"] = mc["summary"]
-        res["montecarlo_text"] = summary_text(mc)
-    from .bench import run as bench_run
-    res["bench"] = bench_run(repeat=3, mc_flights=a.mc or 100)
+        res["montecarlo"] = _deterministic_mc_summary(mc["summary"])
+        res["montecarlo_text"] = _deterministic_mc_text(summary_text(mc), mc["summary"])
     if not a.no_figures:
         res["figures"] = [Path(p).name for p in figures(out, mc)]
-    res["wall_s"] = time.perf_counter() - t0
     (out / "results.json").write_text(json.dumps(res, indent=1, default=str))
     (out / "results.md").write_text(report(res))
     print(report(res))
+    # this machine's figures: printed, not written
+    from .bench import run as bench_run, table as bench_table
+    t1 = time.perf_counter()
+    bench = bench_run(repeat=3, mc_flights=a.mc or 100)
+    lines = ["## This run (printed only; not in results.json or results.md)", "",
+             f"- `flatquat figures`: {t1 - t0:.1f} s wall"
+             + (f"; the {a.mc}-flight Monte Carlo {mc['summary']['wall_s']:.2f} s on {mc['summary']['workers']} "
+                f"workers" if mc is not None else "") + ".",
+             "", "Simulation benchmarks (sim/bench.py, wall time on this machine, "
+             f"{time.perf_counter() - t1:.1f} s):", "", bench_table(bench), ""]
+    print("\n".join(lines))
     return 0
 
 
+# Keys of the Monte Carlo summary that describe the machine, not the flights (wall time, worker processes).
+MC_HOST_KEYS = ("wall_s", "workers")
+
+
+def _deterministic_mc_summary(summ: dict) -> dict:
+    return {k: v for k, v in summ.items() if k not in MC_HOST_KEYS}
+
+
+def _deterministic_mc_text(text: str, summ: dict) -> str:
+    """summary_text without the wall time and the worker count (the flights do not depend on either)."""
+    for part in (f" in {summ['wall_s']:.2f} s", f", {summ['workers']} workers"):
+        assert part in text, (part, text)
+        text = text.replace(part, "", 1)
+    return text
+
+
 def report(res: dict) -> str:
-    from .bench import table as bench_table
     keys = [("rms_pos_err_m", "RMS x/y/z (mm)"), ("max_pos_err_m", "max x/y/z (mm)"),
             ("max_thrust_N", "max T (N)"), ("time_saturated_s", "saturated (s)"), ("recovery_s", "recovery (s)")]
     P = res["paper"]
@@ -440,7 +467,7 @@ def report(res: dict) -> str:
         s.append(f"| {f['trajectory']} | {f['profile']} | {f['max_thrust_N']:.4g} | {f['max_motor_thrust_N']:.4g} "
                  f"| {f['motor_limit_N']} | {f['max_tilt_deg']:.3g} | {f['max_body_rate_rad_s']:.3g} "
                  f"| {f['time_saturated_s']:.3g} |")
-    s += ["", "## Simulation benchmarks (this machine)", "", bench_table(res["bench"]), ""]
+    s.append("")
     if res.get("figures"):
         s += ["## Figures", ""] + [f"![{f}]({f})" for f in res["figures"]] + [""]
     return "\n".join(s)
