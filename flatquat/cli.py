@@ -84,8 +84,8 @@ def _simulate_parser() -> argparse.ArgumentParser:
     ap.add_argument("--precision", choices=["float", "double"], default="float", help="C core build")
     ap.add_argument("--controller", choices=["c", "python"], default="c",
                     help="the C core through cffi, or the Python reference controller from symbolic/")
-    ap.add_argument("--engine", choices=["python", "c"], default="python",
-                    help="firmware mode: run the whole loop in C (fast) instead of Python")
+    ap.add_argument("--engine", choices=["python", "c"], default=None,
+                    help="firmware mode: the whole loop in C (fast; the default with a vehicle) or in Python")
     ap.add_argument("--motor-lag", type=float, default=None, metavar="S", help="first-order motor lag in s")
     ap.add_argument("--no-motors", action="store_true", help="no per-motor limits (crazyflie profile)")
     ap.add_argument("--no-drag", action="store_true", help="drop the drag (29)-(30) from the plant")
@@ -95,7 +95,31 @@ def _simulate_parser() -> argparse.ArgumentParser:
     ap.add_argument("--rate-source", choices=["analytic", "jerksnap", "numeric"], default="analytic")
     ap.add_argument("--att-rate", type=float, default=500.0, metavar="HZ", help="attitude rate (firmware mode)")
     ap.add_argument("--noise", action="store_true", help="typical sensor noise (firmware mode)")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=0, help="seed of the noise and the vehicle's draws")
+    v = ap.add_argument_group("the firmware path: the Crazyflie app on a vehicle (crazyflie profile, firmware mode)")
+    v.add_argument("--vehicle", choices=["crazyflie21", "ideal", "none"], default=None,
+                   help="crazyflie21 (default with --profile crazyflie): the app fed only what the firmware gives "
+                        "it, on a realistic Crazyflie 2.1 (sim.params.VehicleParams); ideal: the same path, no "
+                        "sensor noise, bias, delay, CG offset, spread or sag; none: the core-level loop")
+    v.add_argument("--acc-noise", type=float, metavar="M/S2", help="accelerometer noise RMS after the 30 Hz filter")
+    v.add_argument("--acc-bias", type=float, metavar="M/S2", help="accelerometer bias per axis (sign drawn)")
+    v.add_argument("--gyro-noise", type=float, metavar="DEG/S", help="gyro noise per axis")
+    v.add_argument("--gyro-bias", type=float, metavar="DEG/S", help="gyro bias per axis (sign drawn)")
+    v.add_argument("--est-delay", type=int, metavar="MS", help="state-estimate delay")
+    v.add_argument("--cg-offset", type=float, nargs=3, metavar=("X", "Y", "Z"), help="centre of mass offset, mm")
+    v.add_argument("--motor-spread", type=float, metavar="FRAC", help="per-motor thrust factor 1 +- FRAC (drawn)")
+    v.add_argument("--sag", type=float, metavar="FRAC", help="battery: max thrust falls by FRAC over 5 min")
+    v.add_argument("--rotor-tau", type=float, metavar="S",
+                   help="rotor-speed motor model (thrust ~ speed^2, speed time constant S) instead of --motor-lag")
+    v.add_argument("--motor-fault", type=float, nargs=4, metavar=("MOTOR", "GAIN", "T0", "DUR"),
+                   help="motor 0-3 at GAIN of its thrust from T0 s for DUR s")
+    v.add_argument("--pos-jump", type=float, nargs=4, metavar=("T", "DX", "DY", "DZ"),
+                   help="the position estimate jumps by (DX, DY, DZ) m at T s (a re-acquisition)")
+    v.add_argument("--bad-quat", type=float, nargs=3, metavar=("T", "TICKS", "KIND"),
+                   help="a bad attitude estimate from T s for TICKS ticks: KIND 0 NaN, 1 norm 2")
+    v.add_argument("--duration", type=float, metavar="S", help="fly this long (default: the trajectory's duration)")
+    v.add_argument("--log-every", type=int, default=1, metavar="TICKS",
+                   help="log every this many ticks (long flights: memory); 0: figures only, no plots")
     ap.add_argument("--mass-scale", type=float, default=1.0, help="plant mass / controller's model mass")
     ap.add_argument("--inertia-scale", type=float, default=1.0, help="plant inertia / controller's model")
     ap.add_argument("--plot", metavar="DIR", help="write the figures (PNG) into DIR")
@@ -106,16 +130,48 @@ def _simulate_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def vehicle_from_args(a) -> tuple[str | None, dict]:
+    """--vehicle and its knobs -> (vehicle name or None, VehicleParams overrides), in SI units."""
+    import math
+    name = a.vehicle
+    if name is None:
+        name = "crazyflie21" if a.profile == "crazyflie" and (a.mode or "firmware") == "firmware" else "none"
+    if name == "none":
+        return None, {}
+    kw = {}
+    deg = math.pi / 180.0
+    for opt, field_, scale in (("acc_noise", "acc_noise", 1.0), ("acc_bias", "acc_bias", 1.0),
+                               ("gyro_noise", "gyro_noise", deg), ("gyro_bias", "gyro_bias", deg),
+                               ("motor_spread", "motor_spread", 1.0), ("sag", "sag_frac", 1.0),
+                               ("rotor_tau", "rotor_tau", 1.0)):
+        if getattr(a, opt) is not None:
+            kw[field_] = getattr(a, opt) * scale
+    if a.est_delay is not None:
+        kw["est_delay"] = a.est_delay
+    if a.cg_offset is not None:
+        kw["cg_offset"] = tuple(1e-3 * x for x in a.cg_offset)
+    if a.motor_fault is not None:
+        m, g, t0, d = a.motor_fault
+        kw["motor_fault"] = (int(m), g, t0, d)
+    if a.pos_jump is not None:
+        kw["pos_jump"] = (a.pos_jump[0], tuple(a.pos_jump[1:]))
+    if a.bad_quat is not None:
+        kw["bad_q"] = (a.bad_quat[0], int(a.bad_quat[1]), int(a.bad_quat[2]))
+    return name, kw
+
+
 def options_from_args(a):
     from .sim.params import TYPICAL_NOISE
     from .sim.run import SimOptions
+    vehicle, vkw = vehicle_from_args(a)
     return SimOptions(scenario=a.scenario, period=a.period, trajectory=a.trajectory, profile=a.profile,
                       mode=a.mode, precision=a.precision, controller=a.controller, engine=a.engine,
                       motor_lag=a.motor_lag, motors=False if a.no_motors else None, drag=not a.no_drag,
                       drag_feedforward=a.drag_feedforward,
                       pushes=False if a.no_pushes else (True if a.pushes else None), rate_source=a.rate_source,
                       att_rate_hz=a.att_rate, noise=TYPICAL_NOISE if a.noise else None, seed=a.seed,
-                      mass_scale=a.mass_scale, inertia_scale=a.inertia_scale)
+                      mass_scale=a.mass_scale, inertia_scale=a.inertia_scale, vehicle=vehicle,
+                      vehicle_overrides=vkw, log_every=a.log_every or None, t_end=a.duration)
 
 
 def simulate_main(argv: list[str]) -> int:
@@ -135,16 +191,26 @@ def simulate_main(argv: list[str]) -> int:
     t0 = time.perf_counter()
     try:
         run, m = simulate(o)
-    except ImportError as e:
-        print(f"error: {e}", file=sys.stderr)
+    except (ImportError, ValueError) as e:
+        print(f"flatquat simulate: error: {e}", file=sys.stderr)
         return 2
-    m["wall_s"] = time.perf_counter() - t0
-    label = f"{m['scenario']}, {o.profile}, {m['mode']}, {o.controller}"
-    print(format_table({label: m}))
+    wall = time.perf_counter() - t0
+    label = f"{m['scenario']}, {o.profile}, {m['mode']}, " + (f"app on {m['vehicle']}" if o.vehicle else o.controller)
+    if run is not None:
+        print(format_table({label: m}))
+    if o.vehicle:
+        print(f"{label}: {m['duration_s']:.1f} s flown, RMS position error {1e3 * m['rms_pos_err_norm_m']:.2f} mm, "
+              f"attitude error RMS {m['rms_att_err_deg']:.2f} deg, max tilt {m['max_tilt_deg']:.1f} deg, "
+              f"saturated {m['time_saturated_s']:.2f} s ({wall:.1f} s wall)")
+    else:
+        print(f"({wall:.1f} s wall)")
     if a.json:
         with open(a.json, "w") as fh:
             json.dump(_jsonable(m), fh, indent=1)
     if a.plot:
+        if run is None:
+            print("flatquat simulate: error: --plot needs a log (--log-every >= 1)", file=sys.stderr)
+            return 2
         from .sim.plots import all_figures
         prefix = f"{m['scenario']}_{o.profile}"
         paths = all_figures(run, a.plot, prefix, pushes=run.info["pushes"], label=f"{o.profile} profile")
@@ -159,6 +225,8 @@ def _jsonable(m: dict) -> dict:
             out[k] = v
         elif isinstance(v, tuple):
             out[k] = list(v)
+        elif isinstance(v, dict):
+            out[k] = _jsonable(v)
         else:
             out[k] = str(v)
     return out
@@ -178,17 +246,26 @@ def montecarlo_main(argv: list[str]) -> int:
     ap.add_argument("--inertia-spread", type=float, default=0.2, help="uniform +-fraction of the inertia")
     ap.add_argument("--pos-err", type=float, default=0.05, help="initial position error std, m")
     ap.add_argument("--att-err", type=float, default=0.05, help="initial attitude error std, rad")
-    ap.add_argument("--no-noise", action="store_true")
+    ap.add_argument("--no-noise", action="store_true", help="core-level loop: no sensor noise")
+    ap.add_argument("--vehicle", choices=["crazyflie21", "ideal", "none"], default=None,
+                    help="the firmware path: the app on this vehicle, its draws per flight (default crazyflie21 "
+                         "with the crazyflie profile); none: the core-level loop with the typical noise")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--plot", metavar="DIR", help="write the histogram PNG into DIR")
     ap.add_argument("--json", metavar="FILE")
     a = ap.parse_args(argv)
     from .sim.params import TYPICAL_NOISE, Noise
     from .sim.montecarlo import MCConfig, run_montecarlo, summary_text
+    vehicle = a.vehicle or ("crazyflie21" if a.profile == "crazyflie" else "none")
     cfg = MCConfig(n=a.n, seed=a.seed, scenario=a.scenario, period=a.period, profile=a.profile,
                    motor_lag=a.motor_lag, precision=a.precision, mass_spread=a.mass_spread,
                    inertia_spread=a.inertia_spread, pos_err=a.pos_err, att_err=a.att_err,
-                   noise=Noise() if a.no_noise else TYPICAL_NOISE, workers=a.workers)
+                   noise=Noise() if a.no_noise else TYPICAL_NOISE, workers=a.workers,
+                   vehicle=None if vehicle == "none" else vehicle)
+    if cfg.vehicle is not None and cfg.profile != "crazyflie":
+        print("flatquat montecarlo: error: --vehicle flies the Crazyflie app: it needs --profile crazyflie",
+              file=sys.stderr)
+        return 2
     res = run_montecarlo(cfg)
     print(summary_text(res))
     if a.json:

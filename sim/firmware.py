@@ -84,6 +84,7 @@ def vehicle_struct(ffi, v: VehicleParams, d: Draws):
     s.motor_gain = list(d.motor_gain)
     s.thrust_max, s.arm_length, s.thrust2torque = v.thrust_max, v.arm_length, v.thrust2torque
     s.sag_frac, s.sag_time = v.sag_frac, v.sag_time
+    s.rotor_tau = v.rotor_tau
     s.fault_motor = -1
     if v.motor_fault is not None:
         s.fault_motor, s.fault_gain, s.fault_t0, s.fault_dur = v.motor_fault
@@ -158,7 +159,7 @@ def fly(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=N
         raise ValueError(f"engine {engine!r}: the firmware path runs in 'c' or 'python'")
     from .cloop import plant_struct
     ffi, lib = load()
-    pp = plant.replace(motors=False, motor_lag=v.motor_lag)
+    pp = plant.replace(motors=False, motor_lag=0.0 if v.rotor_tau > 0 else v.motor_lag)
     ps = plant_struct(ffi, pp, pushes)
     draws = Draws.of(v, seed)
     vs = vehicle_struct(ffi, v, draws)
@@ -322,18 +323,34 @@ class _Vehicle:
     def __init__(self, vs):
         for name in ("acc_lpf_hz", "gyro_lpf_hz", "est_delay", "thrust_max", "arm_length", "thrust2torque",
                      "sag_frac", "sag_time", "fault_motor", "fault_gain", "fault_t0", "fault_dur", "jump_t",
-                     "badq_t", "badq_n", "badq_kind"):
+                     "badq_t", "badq_n", "badq_kind", "rotor_tau"):
             setattr(self, name, getattr(vs, name))
         for name, n in (("acc_bias", 3), ("gyro_bias", 3), ("cg_offset", 3), ("motor_gain", 4), ("jump_dpos", 3)):
             setattr(self, name, [getattr(vs, name)[i] for i in range(n)])
+        self.rotor = [0.0] * 4
 
-    def wrench(self, t: float, motor: list) -> list:
-        """fqs_fw.c vehicle_wrench: battery, motor gains, fault, CG offset; scales `motor` in place."""
-        top = self.thrust_max
+    def start(self, thrust: float) -> None:
+        """The rotor speeds (fraction of full speed) at hover under the initial thrust (fqs_run_adapter's start)."""
+        self.rotor = [math.sqrt(max(0.0, 0.25 * thrust) / self.thrust_max) for _ in range(4)]
+
+    def top(self, t: float) -> float:
+        """fqs_fw.c thrust_top: the most thrust a motor gives at time t (N), lowered by the battery's sag."""
         if self.sag_time > 0.0:
-            top *= 1.0 - self.sag_frac * _fmin(t / self.sag_time, 1.0)
+            return self.thrust_max * (1.0 - self.sag_frac * _fmin(t / self.sag_time, 1.0))
+        return self.thrust_max
+
+    def wrench(self, t: float, dt: float, motor: list) -> list:
+        """fqs_fw.c vehicle_wrench: battery, rotor speed (rotor_tau > 0), motor gains, fault, CG offset; scales
+        `motor` in place."""
+        top = self.top(t)
         for i in range(4):
-            m = _fmin(motor[i], top) * self.motor_gain[i]
+            m = _fmin(motor[i], top)
+            if self.rotor_tau > 0.0:
+                target = math.sqrt(m / self.thrust_max)    # speed^2 ~ thrust
+                a = dt / (self.rotor_tau + dt)              # backward Euler of s' = (target - s) / rotor_tau
+                self.rotor[i] += a * (target - self.rotor[i])
+                m = self.thrust_max * self.rotor[i] * self.rotor[i]
+            m *= self.motor_gain[i]
             if i == self.fault_motor and _in_window(t, self.fault_t0, self.fault_dur):
                 m *= self.fault_gain
             motor[i] = m
@@ -550,7 +567,7 @@ def fly_python(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=Non
     ffi, lib = load()
     ctrl = {"app": AppController, "core": CoreLevelAdapter}[controller]() if isinstance(controller, str) \
         else controller
-    pp = plant.replace(motors=False, motor_lag=v.motor_lag)
+    pp = plant.replace(motors=False, motor_lag=0.0 if v.rotor_tau > 0 else v.motor_lag)
     pl = Plant(pp, pushes)
     draws = Draws.of(v, seed)
     V = _Vehicle(vehicle_struct(ffi, v, draws))
@@ -570,6 +587,7 @@ def fly_python(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=Non
     # the app from boot; the sensors at rest under the initial state (the filters run since boot)
     ctrl.init()
     w_cmd = list(z[9:13])
+    V.start(z[9])
     a = pl.acceleration(0.0, z, q, w_cmd)
     fb = _rotate_t(q, (a[0], a[1], a[2] + pp.g))
     f_acc = [Lpf2p(1.0 / dt, V.acc_lpf_hz) for _ in range(3)]
@@ -581,7 +599,6 @@ def fly_python(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=Non
     motor = [0.0] * 4
     logs = []
     finite = True
-    cap = V.thrust_max * (1.0 - 1e-6)
     for k0, n, ref, nzt in _tables(traj, v, seed, n_total, chunk, dt, noise):
         R = ref.tolist()
         NZ = nzt.tolist() if nzt is not None else None
@@ -637,9 +654,11 @@ def fly_python(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=Non
                                        V.arm_length, V.thrust2torque, V.thrust_max)
             else:
                 motor = [0.0] * 4                    # before the app's first attitude tick
+            top = V.top(t) * (1.0 - 1e-6)           # at the cap: full PWM, or the most the sagging battery gives
             for j in range(4):
-                fig.n_motor_cap[j] += motor[j] >= cap
-            w_cmd = V.wrench(t, motor)
+                fig.n_motor_cap[j] += motor[j] >= top
+                sat = sat or motor[j] >= top
+            w_cmd = V.wrench(t, dt, motor)
             fig.n_sat += sat
             st = ctrl.status()
             for b in range(16):

@@ -46,6 +46,8 @@ def draw(cfg: MCConfig, i: int) -> dict:
         "init_pos_err": tuple(float(x) for x in cfg.pos_err * rng.standard_normal(3)),
         "init_att_err": tuple(float(x) for x in cfg.att_err * rng.standard_normal(3)),
         "noise_seed": int(rng.integers(0, 2**31 - 1)),
+        # firmware path: the centre of mass at the vehicle's offset distance, in a drawn horizontal direction
+        "cg_direction_rad": float(rng.uniform(-np.pi, np.pi)),
     }
 
 
@@ -82,7 +84,7 @@ def flight(cfg: MCConfig, i: int, engine: str | None = None) -> dict:
     engine = engine or _engine(cfg)
     o = _options(cfg, d, engine)
     if cfg.vehicle is not None:
-        return {"i": i, **d, **_flight_vehicle(o, cfg.vehicle)}
+        return {"i": i, **d, **_flight_vehicle(o, cfg.vehicle, d["cg_direction_rad"])}
     if engine == "c":
         return {"i": i, **d, **_flight_c(o)}
     from .metrics import metrics
@@ -93,11 +95,16 @@ def flight(cfg: MCConfig, i: int, engine: str | None = None) -> dict:
             "time_saturated_s": m["time_saturated_s"], "finite": m["finite"]}
 
 
-def _flight_vehicle(o, vehicle: str) -> dict:
-    """The firmware path: the app on the vehicle, figures streamed in C (no log)."""
+def _flight_vehicle(o, vehicle: str, cg_direction_rad: float) -> dict:
+    """The firmware path: the app on the vehicle, figures streamed in C (no log); the centre of mass at the
+    vehicle's horizontal offset distance in the drawn direction."""
     from dataclasses import replace
     from .run import simulate
-    o = replace(o, vehicle=vehicle, noise=None, log_every=None, engine="c", score_from_s=SCORE_FROM_S)
+    from .params import vehicle as vehicle_params
+    c = np.asarray(vehicle_params(vehicle).cg_offset)
+    r, th = float(np.hypot(c[0], c[1])), cg_direction_rad
+    o = replace(o, vehicle=vehicle, noise=None, log_every=None, engine="c", score_from_s=SCORE_FROM_S,
+                vehicle_overrides={"cg_offset": (r * np.cos(th), r * np.sin(th), float(c[2]))})
     _, m = simulate(o)
     return {"rms_pos_err_norm_m": m["rms_pos_err_norm_m"], "max_pos_err_m": float(max(m["max_pos_err_m"])),
             "rms_att_err_deg": m["rms_att_err_deg"], "max_tilt_deg": m["max_tilt_deg"],

@@ -142,14 +142,17 @@ class VehicleParams:
       acc_noise 0.3                m/s^2  RMS per axis after that filter (white at 1 kHz before it): issue 10;
                                           propeller vibration left after the filter (airframe dependent)
       acc_bias 0.1                 m/s^2  per axis, sign drawn per flight: issue 10
-      gyro_noise, gyro_bias 0.5    deg/s  per axis (bias sign drawn per flight): issue 10
+      gyro_noise, gyro_bias 0.5    deg/s  per axis, white at 1 kHz before the 80 Hz filter (bias sign drawn
+                                          per flight): issue 10
       pos_noise 1 mm, vel_noise 10 mm/s, att_noise 0.5 deg: state-estimate noise (white, per tick): issue 10
       est_delay 5                  ms     state-estimate delay: issue 10
       cg_offset (2, 1, 0)          mm     centre of mass from the rotors' centre, body frame (battery off
                                           centre): issue 10; gives a body torque -c x (T e_z)
       motor_spread 0.05                   per-motor thrust factor drawn uniform in 1 +- spread: issue 10
       sag_frac 0.10 over sag_time 300 s   battery: the maximum motor thrust falls 10 % over 5 min: issue 10
-      motor_lag 0.02               s      first-order motor time constant (the plant's): issue 4
+      motor_lag 0.02               s      first-order motor time constant (the plant's, on the wrench): issue 4
+      rotor_tau 0                  s      > 0: the rotor-speed model instead (each rotor's speed follows its
+                                          command with this time constant, thrust ~ speed^2; the plant lag off)
       thrust_max 0.12 N, arm_length 0.046 m, thrust2torque 0.0069929 m: platform_defaults_cf2.h
     Faults (off by default): motor_fault (motor index, gain, t0 s, duration s); pos_jump (t s, (dx, dy, dz) m), a
     re-acquisition of the position estimate; bad_q (t s, ticks, kind 0 NaN / 1 norm 2) of the attitude estimate.
@@ -170,6 +173,7 @@ class VehicleParams:
     sag_frac: float = 0.10
     sag_time: float = 300.0
     motor_lag: float = 0.02
+    rotor_tau: float = 0.0
     thrust_max: float = 0.12
     arm_length: float = 0.046
     thrust2torque: float = 0.0069929

@@ -5,7 +5,7 @@ modes cannot drift apart again").
   * the pieces the Python engine writes itself equal the C ones: the firmware's low-pass (lpf2p), the motor path
     (power distribution, cap, PWM), the app's parameters (`app_params` against the app's own struct);
   * a realistic flight (crazyflie21 vehicle: noise, biases, filters, estimate delay, CG offset, motor spread;
-    figure-eight T = 4 s, 2.5 s) and one with every fault and pushes: the Python engine's
+    figure-eight T = 4 s, 2.5 s) and one with every fault, pushes and the rotor-speed model: the Python engine's
     log and figures equal the C engine's (measured: equal bit for bit; the bound is the float rounding of the app,
     1e-6 m);
   * the same flight through the app (C engine) and through `CoreLevelAdapter`, the controller core fed the
@@ -27,7 +27,7 @@ POS, Q, OMEGA, QREF, WCMD, SAT, STATUS, MOTOR = (slice(1, 4), slice(7, 11), slic
                                                  slice(18, 22), 26, 27, slice(28, 32))
 # (the fault and bad-q windows end where k dt and t0 + n dt round apart: fqs_fw.c's in_window guard matters)
 FAULTS = dict(motor_fault=(2, 0.6, 0.8, 0.16), pos_jump=(1.2, (0.02, -0.01, 0.0)), bad_q=(2.047, 3, 0),
-              sag_time=3.0, est_delay=7)
+              sag_time=3.0, est_delay=7, rotor_tau=0.03)
 
 
 def _case(name):

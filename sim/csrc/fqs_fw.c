@@ -92,13 +92,27 @@ static int in_window(double t, double t0, double duration)
     return t >= t0 - 1e-9 && t < t0 + duration - 1e-9;
 }
 
-/* The vehicle between the PWM and the body: battery, motor gains, CG offset -> wrench (T, tau) for the plant. */
-static void vehicle_wrench(const fqs_vehicle_t *v, double t, double motor[4], double w[4])
+/* The vehicle between the PWM and the body: battery, rotor speed (optional), motor gains, CG offset -> wrench
+ * (T, tau) for the plant. rotor: the rotor-speed state (advanced by dt when v->rotor_tau > 0). */
+/* The most thrust a motor gives at time t (N): thrust_max, lowered by the battery's sag. */
+static double thrust_top(const fqs_vehicle_t *v, double t)
 {
-    double top = v->thrust_max;
-    if (v->sag_time > 0.0) top *= 1.0 - v->sag_frac * fmin(t / v->sag_time, 1.0);
+    return v->sag_time > 0.0 ? v->thrust_max * (1.0 - v->sag_frac * fmin(t / v->sag_time, 1.0)) : v->thrust_max;
+}
+
+static void vehicle_wrench(const fqs_vehicle_t *v, double t, double dt, double motor[4], double rotor[4], double w[4])
+{
+    const double top = thrust_top(v, t);
     for (int i = 0; i < 4; i++) {
-        double m = fmin(motor[i], top) * v->motor_gain[i];
+        double m = fmin(motor[i], top);
+        if (v->rotor_tau > 0.0) {
+            /* speed s (fraction of full speed) with thrust = thrust_max s^2: s follows sqrt(m / thrust_max) */
+            const double target = sqrt(m / v->thrust_max);
+            const double a = dt / (v->rotor_tau + dt);   /* backward Euler of s' = (target - s) / rotor_tau */
+            rotor[i] += a * (target - rotor[i]);
+            m = v->thrust_max * rotor[i] * rotor[i];
+        }
+        m *= v->motor_gain[i];
         if (i == v->fault_motor && in_window(t, v->fault_t0, v->fault_dur)) m *= v->fault_gain;
         motor[i] = m;
     }
@@ -156,6 +170,7 @@ int fqs_run_adapter(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_
         /* the app from boot; the sensors at rest under the initial state (the filters run since boot) */
         controllerOutOfTreeInit();
         for (int i = 0; i < 4; i++) c->w_cmd[i] = s->z[9 + i];   /* the actuators' state until a first command */
+        for (int i = 0; i < 4; i++) c->rotor[i] = sqrt(fmax(0.0, 0.25 * s->z[9]) / v->thrust_max);   /* hover */
         double a[3], f[3], fb[3];
         fqs_acceleration(plant, 0.0, s, c->w_cmd, a);
         f[0] = a[0]; f[1] = a[1]; f[2] = a[2] + plant->g;
@@ -242,8 +257,16 @@ int fqs_run_adapter(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_
         } else {
             for (int j = 0; j < 4; j++) c->motor[j] = 0.0;   /* before the app's first attitude tick */
         }
-        for (int j = 0; j < 4; j++) c->n_motor_cap[j] += c->motor[j] >= v->thrust_max * (1.0 - 1e-6);
-        vehicle_wrench(v, t, c->motor, c->w_cmd);
+        {   /* at the cap: full PWM, or the most the sagging battery gives (counted as saturation too) */
+            const double top = thrust_top(v, t) * (1.0 - 1e-6);
+            int capped = 0;
+            for (int j = 0; j < 4; j++) {
+                c->n_motor_cap[j] += c->motor[j] >= top;
+                capped |= c->motor[j] >= top;
+            }
+            sat |= capped;
+        }
+        vehicle_wrench(v, t, dt, c->motor, c->rotor, c->w_cmd);
         c->n_sat += sat;
         const uint32_t st = app_status ? *app_status : 0u;
         for (int b = 0; b < 16; b++) c->status_ticks[b] += (st >> b) & 1u;

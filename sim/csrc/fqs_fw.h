@@ -55,6 +55,9 @@ typedef struct {
     double badq_t;           /* s: from then on, badq_n ticks of a bad attitude estimate; <0 none */
     int badq_n;
     int badq_kind;           /* 0: NaN quaternion, 1: quaternion of norm 2 */
+    double rotor_tau;        /* s: > 0 selects the rotor-speed motor model: each rotor's speed follows the speed
+                                its thrust command needs with this time constant, thrust ~ speed^2 (then the plant
+                                has no lag of its own); 0: the plant's first-order lag of the wrench */
 } fqs_vehicle_t;
 
 /* The firmware's 2nd-order Butterworth low-pass (filter.c lpf2p). */
@@ -82,6 +85,7 @@ typedef struct {
     double hist[FQS_FW_MAX_DELAY + 1][10];   /* p[3], v[3], q[4] of the last ticks */
     double w_cmd[4];       /* N, N m: the wrench the vehicle makes of the last PWM */
     double motor[4];       /* N per motor after the vehicle's effects */
+    double rotor[4];       /* rotor speed / full speed (rotor-speed model), 0..1 */
     float control[4];      /* control_t of the app: thrustSi, torque[3] (held between its writes) */
     int control_mode;
     int started;           /* 0 until the first call (which initialises the app and the filters) */
@@ -92,8 +96,8 @@ typedef struct {
     double max_att_deg;    /* out */
     double max_tilt_deg;   /* out: largest tilt of the body z axis from the vertical */
     long n_scored;         /* out: scored ticks */
-    long n_sat;            /* out: ticks with a motor at the cap or floored (all ticks) */
-    long n_motor_cap[4];   /* out: ticks each motor sat at the cap (all ticks) */
+    long n_sat;            /* out: ticks with a motor at the cap (full PWM or the battery's limit) or floored */
+    long n_motor_cap[4];   /* out: ticks each motor sat at the cap (full PWM or the battery's limit; all ticks) */
     long status_ticks[16]; /* out: ticks with status bit i set (all ticks) */
     long n_ticks;          /* out: ticks run */
 } fqs_fw_ctx_t;
