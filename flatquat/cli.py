@@ -74,7 +74,8 @@ def bench_main(argv: list[str]) -> int:
 def _simulate_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="flatquat simulate",
                                  description="Closed-loop flight of the controller (the generated C core by default).")
-    ap.add_argument("--scenario", choices=["paper", "figure8"], default="paper")
+    ap.add_argument("--scenario", choices=["paper", "figure8", "hover"], default="paper",
+                    help="paper: Section 4.2; figure8: --period; hover: 10 s at (0, 0, 1) m, scored from 2 s")
     ap.add_argument("--period", type=float, default=6.0, help="figure-eight period T in s (default 6)")
     ap.add_argument("--trajectory", metavar="FILE.csv",
                     help="Crazyflie high-level-commander polynomials (33 columns); overrides --scenario")
@@ -118,8 +119,9 @@ def _simulate_parser() -> argparse.ArgumentParser:
     v.add_argument("--bad-quat", type=float, nargs=3, metavar=("T", "TICKS", "KIND"),
                    help="a bad attitude estimate from T s for TICKS ticks: KIND 0 NaN, 1 norm 2")
     v.add_argument("--duration", type=float, metavar="S", help="fly this long (default: the trajectory's duration)")
-    v.add_argument("--log-every", type=int, default=1, metavar="TICKS",
-                   help="log every this many ticks (long flights: memory); 0: figures only, no plots")
+    v.add_argument("--log-every", type=int, default=None, metavar="TICKS",
+                   help="log every this many ticks (default 1, coarser beyond 100 s of flight so that the log "
+                        "stays under 100000 rows); 0: figures only, no plots")
     ap.add_argument("--mass-scale", type=float, default=1.0, help="plant mass / controller's model mass")
     ap.add_argument("--inertia-scale", type=float, default=1.0, help="plant inertia / controller's model")
     ap.add_argument("--plot", metavar="DIR", help="write the figures (PNG) into DIR")
@@ -160,6 +162,16 @@ def vehicle_from_args(a) -> tuple[str | None, dict]:
     return name, kw
 
 
+def _log_every(a) -> int | None:
+    """--log-every, or 1 tick, decimated for long flights so that the log stays under 100000 rows."""
+    if a.log_every is not None:
+        return a.log_every or None
+    if a.duration is None:
+        return 1
+    ticks = int(round(a.duration * 1000.0))        # 1 kHz
+    return max(1, -(-ticks // 100000))              # ceil
+
+
 def options_from_args(a):
     from .sim.params import TYPICAL_NOISE
     from .sim.run import SimOptions
@@ -171,7 +183,7 @@ def options_from_args(a):
                       pushes=False if a.no_pushes else (True if a.pushes else None), rate_source=a.rate_source,
                       att_rate_hz=a.att_rate, noise=TYPICAL_NOISE if a.noise else None, seed=a.seed,
                       mass_scale=a.mass_scale, inertia_scale=a.inertia_scale, vehicle=vehicle,
-                      vehicle_overrides=vkw, log_every=a.log_every or None, t_end=a.duration)
+                      vehicle_overrides=vkw, log_every=_log_every(a), t_end=a.duration)
 
 
 def simulate_main(argv: list[str]) -> int:

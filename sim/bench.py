@@ -6,6 +6,9 @@
   paper_flight_continuous_s    the paper's set-up (RK4 0.01 s, controller in every stage), C core through cffi
   montecarlo_1000_s            1000 seeded flights (paper scenario, crazyflie profile, noise, +-20 % mass and
                                inertia, initial errors) on 2 worker processes; target <= 30 s
+  firmware_1h_cpu_s            a one-hour flight on the firmware path (the app on the crazyflie21 vehicle,
+  firmware_1h_peak_rss_mb      figure-eight then hover, C engine, figures streamed, no log): CPU seconds and peak
+                               memory of the process that flies it (issue 10: <= 60 s, <= 500 MB)
 Each single-flight figure is the best of `repeat` runs (the first, which may compile the C loop, is not timed).
 
 `run()` returns the dict; `python -m flatquat.sim.bench` prints it as a Markdown table.
@@ -15,7 +18,28 @@ from __future__ import annotations
 import os
 import time
 
-TARGETS = {"paper_flight_fw_c_s": 0.3, "montecarlo_1000_s": 30.0}
+TARGETS = {"paper_flight_fw_c_s": 0.3, "montecarlo_1000_s": 30.0, "firmware_1h_cpu_s": 60.0,
+           "firmware_1h_peak_rss_mb": 500.0}
+
+_LONG_FLIGHT = """
+import json, resource, time
+from flatquat.sim.run import SimOptions, simulate
+t0 = time.process_time()
+_, m = simulate(SimOptions(scenario="figure8", period=4.0, profile="crazyflie", vehicle="crazyflie21",
+                           t_end=3600.0, log_every=None))
+cpu = time.process_time() - t0
+print(json.dumps({"cpu_s": cpu, "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+                  "finite": m["finite"], "duration_s": m["duration_s"]}))
+"""
+
+
+def long_flight() -> dict:
+    """The one-hour firmware-path flight in a fresh process (its peak memory is the flight's alone)."""
+    import json
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-c", _LONG_FLIGHT], capture_output=True, text=True, check=True)
+    return json.loads(r.stdout.strip().splitlines()[-1])
 
 
 def _best(fn, repeat: int) -> float:
@@ -40,6 +64,8 @@ def run(repeat: int = 3, mc_flights: int = 1000, workers: int = 2) -> dict:
     out["montecarlo_1000_s" if mc_flights == 1000 else f"montecarlo_{mc_flights}_s"] = mc["summary"]["wall_s"]
     out["montecarlo_engine"] = mc["summary"]["engine"]
     out["montecarlo_workers"] = mc["summary"]["workers"]
+    lf = long_flight()
+    out["firmware_1h_cpu_s"], out["firmware_1h_peak_rss_mb"] = lf["cpu_s"], lf["peak_rss_mb"]
     out["cpu_count"] = os.cpu_count()
     out["targets"] = dict(TARGETS)
     out["meets_targets"] = {k: out[k] <= v for k, v in TARGETS.items() if k in out}
@@ -51,7 +77,9 @@ def table(r: dict) -> str:
             ("20 s paper flight, firmware mode, Python loop + C core", "paper_flight_fw_py_s"),
             ("20 s paper flight, continuous mode (RK4 0.01 s), Python loop + C core", "paper_flight_continuous_s"),
             (f"1000-flight Monte Carlo, {r.get('montecarlo_workers')} workers ({r.get('montecarlo_engine')} engine)",
-             "montecarlo_1000_s")]
+             "montecarlo_1000_s"),
+            ("1 h flight, firmware path (app on crazyflie21), C engine: CPU time", "firmware_1h_cpu_s"),
+            ("the same: peak memory of its process (MB, not s)", "firmware_1h_peak_rss_mb")]
     lines = ["| simulation benchmark | wall time (s) | target (s) |", "|---|---|---|"]
     for label, key in rows:
         if key in r:
@@ -69,6 +97,10 @@ def summary_lines(r: dict) -> list[str]:
     if key in r:
         out.append(f"1000-flight Monte Carlo (crazyflie profile, noise, +-20 % mass and inertia) on "
                    f"{r['montecarlo_workers']} workers: {r[key]:.2f} s (target <= {TARGETS[key]:g} s).")
+    if "firmware_1h_cpu_s" in r:
+        out.append(f"One-hour flight on the firmware path (the app on crazyflie21, C engine, figures streamed): "
+                   f"{r['firmware_1h_cpu_s']:.1f} s of CPU (target <= 60 s), peak memory "
+                   f"{r['firmware_1h_peak_rss_mb']:.0f} MB (target <= 500 MB).")
     return out
 
 

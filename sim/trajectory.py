@@ -297,9 +297,26 @@ class Poly7Trajectory(Trajectory):
         return cls(durations, coef, name=f"{traj.name}_poly7")
 
 
+class Hover(Trajectory):
+    """Hold `position` (m) at yaw 0 for `duration` s, scored after the first `settle` s."""
+
+    def __init__(self, position=(0.0, 0.0, 1.0), duration: float = 10.0, settle: float = 2.0):
+        self.position = np.asarray(position, dtype=float)
+        self.duration = float(duration)
+        self.score_window = (float(settle), self.duration)
+        self.name = "hover"
+
+    def _derivs(self, t):
+        out = np.zeros((N_DERIV, t.size, 3))
+        out[0] = self.position
+        return out
+
+
 def make_trajectory(scenario: str = "paper", period: float = 6.0, csv_path: str | None = None) -> Trajectory:
     if csv_path:
         return Poly7Trajectory.read_csv(csv_path)
+    if scenario == "hover":
+        return Hover()
     if scenario == "paper":
         return paper_scenario()
     if scenario == "figure8":
