@@ -594,3 +594,19 @@ def test_same_seed_same_bytes_and_chunks_change_nothing():
     np.testing.assert_array_equal(e.log, a.log[::3])
     d = run(seed=12)
     assert d.draws != a.draws and np.abs(d.log[:, 1:4] - a.log[:, 1:4]).max() > 1e-3
+
+
+@pytest.mark.slow
+def test_montecarlo_on_the_firmware_path_draws_per_seed():
+    """Every flight's vehicle draws (bias signs, motor spread, CG direction, noise) come from its own seed: the same
+    figures with 1 or 2 workers, flight K replayed alone equals flight K of the run, and flights differ."""
+    from dataclasses import replace
+
+    from flatquat.sim.montecarlo import MCConfig, flight, run_montecarlo
+    cfg = MCConfig(n=4, scenario="figure8", period=4.0, motor_lag=0.02, vehicle="crazyflie21", workers=2)
+    a = run_montecarlo(cfg)["flights"]
+    b = run_montecarlo(replace(cfg, workers=1))["flights"]
+    assert a == b
+    assert flight(cfg, 2) == a[2]
+    assert a[0]["draws"] != a[1]["draws"] and a[0]["cg_direction_rad"] != a[1]["cg_direction_rad"]
+    assert all(f["finite"] for f in a)
