@@ -208,6 +208,12 @@ def linked_sizes(objs: list[Path], entry_points: list[str], build_dir: Path, nam
     cmd = [tool("gcc"), *ARM_CFLAGS, f"-T{TARGET / 'stm32f405.ld'}", *ARM_LDFLAGS, f"-Wl,-e,{entry_points[0]}",
            *[f"-Wl,-u,{e}" for e in entry_points], *map(str, objs), "-lm", "-o", str(elf)]
     _run(cmd, cwd=build_dir)
+    return image_sizes(elf)
+
+
+def image_sizes(elf: Path) -> Sizes:
+    """text (vector table, code, read-only data, unwind index), data and bss of an ELF linked with
+    bench/target/stm32f405.ld (`arm-none-eabi-size -A`; the painted stack is not counted)."""
     out = _run([tool("size"), "-A", str(elf)])
     sec = {}
     for line in out.splitlines():
@@ -216,6 +222,13 @@ def linked_sizes(objs: list[Path], entry_points: list[str], build_dir: Path, nam
             sec[parts[0]] = int(parts[1])
     return Sizes(text=sec.get(".text", 0) + sec.get(".ARM.exidx", 0) + sec.get(".isr_vector", 0),
                  data=sec.get(".data", 0), bss=sec.get(".bss", 0))
+
+
+def berkeley_sizes(elf: Path) -> Sizes:
+    """text, data and bss as `arm-none-eabi-size` prints them by default (Berkeley format: text is every
+    allocated read-only section), the figures a firmware build reports."""
+    line = _run([tool("size"), str(elf)]).splitlines()[1].split()
+    return Sizes(text=int(line[0]), data=int(line[1]), bss=int(line[2]))
 
 
 def undefined_symbols(objs: list[Path]) -> set[str]:

@@ -9,12 +9,17 @@ is printed after the report and never written (`host_report`).
 
     flatquat bench [--vectors N] [--build-dir DIR] [--no-host] [--no-baseline]
 
+With CRAZYFLIE_BASE naming a crazyflie-firmware tree, it also builds the real firmware with and without the app
+(bench/image.py) and prints that flash delta beside the stand-in image's; it is not written (it depends on the
+tree).
+
 See bench/README.md for the method.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import subprocess
 import sys
@@ -23,13 +28,13 @@ from pathlib import Path
 
 import numpy as np
 
-from flatquat.bench import accuracy, app, arm, baseline, cases, controller, host, measure, stack, trace
+from flatquat.bench import accuracy, app, arm, baseline, cases, controller, host, image, measure, stack, trace
 
 ROOT = Path(__file__).resolve().parent.parent
 BENCH = Path(__file__).resolve().parent
 GEN = ROOT / "generated_c"
 
-# Targets of issue 5 (instructions unless stated): (key, limit, description).
+# Targets of issue 5 (instructions unless stated) and issue 12's flash target: (key, limit, description).
 TARGETS = (
     ("instr_per_ms", 150, "app schedule, averaged per ms over 10 ms, all glue included"),
     ("worst_tick_instr", 559, "worst single 1 kHz tick (default rate source)"),
@@ -39,7 +44,8 @@ TARGETS = (
     ("soft_double_instr", 0, "software-double instructions executed"),
     ("heap_symbols", 0, "heap functions referenced (malloc, free, ...)"),
     ("stack_bytes", 256, "worst-path stack in bytes (static analysis)"),
-    ("flash_bytes", 6144, "module flash in bytes, library code it pulls in included"),
+    ("flash_added_bytes", 9216, "module flash in bytes added to the firmware image (issue 12): text + data of the "
+                                "stand-in firmware image with vs without the app"),
 )
 FIRMWARE_CONTROLLERS = {"Lee": (2660, 1336), "PID": (3391, 847), "Mellinger": (559, 284), "Brescianini": (1739, 231)}
 HEAP_FUNCS = {"malloc", "free", "calloc", "realloc", "_sbrk", "_sbrk_r", "_malloc_r", "_free_r"}
@@ -212,7 +218,7 @@ def render(res: dict) -> str:
              f"(`{' '.join(arm.ARM_CFLAGS)}`). Instruction counts are exact and repeatable "
              f"(see Method); cycles are an estimate.")
     L.append("")
-    L.append("## Targets (issue 5)")
+    L.append("## Targets (issue 5; flash: issue 12)")
     L.append("")
     L.append("| figure | measured | target | status | margin |")
     L.append("|---|---:|---:|---|---|")
@@ -275,6 +281,22 @@ def render(res: dict) -> str:
     for row in sz["rows"]:
         L.append(f"| {row['name']} | {row['flash']} | {row['ram']} |")
     L.append("")
+    img = sz.get("firmware_image")
+    if img:
+        d, a_ = img["delta"], img["app"]
+        lib = (f"library code {sum(img['library'][c] for c in image.FLASH_TEXT)} B "
+               f"({', '.join(img['library_members'])})" if img["library_members"] else
+               "no library code (what the app calls, the image links already)")
+        L.append(f"What the app adds to a linked image (the headline flash figure, `flash_added_bytes`): "
+                 f"{img['method']}. Text {d['text']:+d} B, data {d['data']:+d} B, bss {d['bss']:+d} B "
+                 f"(image {img['without_app']['text']} -> {img['with_app']['text']} B of text): the app's code "
+                 f"{a_['code']} B, its PARAM/LOG tables ({', '.join(sorted(set(img['param_groups'] + img['log_groups'])))}) "
+                 f"{a_['tables']} B and their names {a_['strings']} B, {lib}, alignment and string merging "
+                 f"{img['fill_and_merging']:+d} B. The module rows above link the code alone (`--gc-sections` from "
+                 f"the entry points: no tables, no names, their own copy of the library code). A real firmware "
+                 f"build both ways is printed by `CRAZYFLIE_BASE=<crazyflie-firmware tree> flatquat bench`, not "
+                 f"written here (it depends on the tree).")
+        L.append("")
     L.append(f"Worst-path stack (static: -fstack-usage frames, prologues of library code, call graph; tail calls "
              f"counted conservatively): {sz['stack_worst']['bytes']} B along "
              f"{' -> '.join(sz['stack_worst']['path'])}. Heap functions referenced: "
@@ -435,9 +457,14 @@ def run_app(build: Path, res: dict, no_host: bool = False) -> dict:
     for kind, c in zip(kinds, calls):
         by_kind.setdefault(kind, []).append(c)
     linked = arm.linked_sizes(m.program.module_objects, app.ENTRY_POINTS, build / "app")
+    img = image.standin_delta(build / "image", app_objects=m.program.module_objects)
     st = stack.analyse(m.program.elf, ["controllerOutOfTree"], [build / "app" / "module"])["controllerOutOfTree"]
     res["sizes"]["rows"].append({"name": "module as flown: the app (core + generated_c included) linked with the "
                                          "library code it pulls in", "flash": linked.flash, "ram": linked.ram})
+    res["sizes"]["rows"].append({"name": "what the app adds to a linked image: stand-in firmware image with vs "
+                                         "without the app (its PARAM/LOG tables and their names included)",
+                                 "flash": img["delta"]["flash"], "ram": img["delta"]["ram"]})
+    res["sizes"]["firmware_image"] = img
     res["sizes"]["stack_static"]["controllerOutOfTree"] = {"bytes": st.bytes, "path": st.path}
     res["sizes"]["stack_worst"] = {"bytes": st.bytes, "path": st.path}
     rows = []
@@ -490,6 +517,7 @@ def run_app(build: Path, res: dict, no_host: bool = False) -> dict:
                      "schedule_source": "app (firmware_shim/app, controllerOutOfTree every tick)"})
     return {"summary": {**summ,
                         "flash_bytes": linked.flash, "static_ram_bytes": linked.ram, "stack_bytes": st.bytes,
+                        "flash_added_bytes": img["delta"]["flash"], "static_ram_added_bytes": img["delta"]["ram"],
                         "stack_measured_bytes": max(c.stack_bytes for c in calls),
                         "soft_double_instr_app": sum(c.soft_double for c in calls),
                         "app_accuracy_ok": acc["status_match"]},
@@ -582,7 +610,7 @@ def run(args) -> dict:
         "attitude_math_instr": att_math,
         "soft_double_instr": sum(f["soft_double"] for f in funcs),
         "heap_symbols": len(res["sizes"]["heap"]),
-        "stack_bytes": worst_stack.bytes, "flash_bytes": linked.flash,
+        "stack_bytes": worst_stack.bytes, "flash_bytes": linked.flash, "flash_added_bytes": None,
         "instr_per_ms": None, "worst_tick_instr": None,
         "position_step_instr": None, "attitude_step_instr": None,
     }
@@ -614,6 +642,17 @@ def run(args) -> dict:
     res["where"] = where
 
     res["host_callgrind"] = host_ir is not None
+    fw_base = os.environ.get("CRAZYFLIE_BASE")
+    if fw_base:
+        standin = res["sizes"].get("firmware_image")
+        try:
+            real = image.real_delta(Path(fw_base), build / "firmware")
+            host_info["firmware"] = image.real_report(real, standin)
+        except (OSError, RuntimeError) as e:
+            host_info["firmware"] = f"Real firmware: the build in CRAZYFLIE_BASE={fw_base} failed: {e}"
+        print(f"bench: real firmware ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
+    else:
+        host_info["firmware"] = image.HINT
     host_info["bench_wall_s"] = time.perf_counter() - t0
     if not args.no_host:
         host_info["codegen_s"] = host.codegen_seconds()
@@ -637,6 +676,8 @@ def host_report(h: dict) -> str:
          f"- bench measurements: {h['bench_wall_s']:.1f} s wall."]
     if "codegen_s" in h:
         L.append(f"- `flatquat codegen` generator time from a clean output folder: {h['codegen_s']:.2f} s.")
+    if h.get("firmware"):
+        L += ["", h["firmware"]]
     if h.get("sim_table"):
         L += ["", "Simulation benchmarks (sim/bench.py, wall time on this machine):", "", h["sim_table"]]
     return "\n".join(L) + "\n"

@@ -129,7 +129,8 @@ def _bench_text(b: dict) -> str:
             f"and {_n(b.get('instr_per_ms'))} per ms on average ({_target(b, 'instr_per_ms')}){load_txt}; "
             f"{_n(b.get('soft_double_instr'))} software-double instructions, {heap_txt}, "
             f"{_n(b.get('stack_bytes'))} B worst-path stack ({_target(b, 'stack_bytes')}), "
-            f"{_n(b.get('flash_bytes'))} B flash ({_target(b, 'flash_bytes')}), "
+            f"{_n(b.get('flash_added_bytes'))} B flash added to a linked firmware image "
+            f"({_target(b, 'flash_added_bytes')}), "
             f"{_n(b.get('static_ram_bytes'))} B static RAM. Where the instructions go, per function and per "
             f"step: [bench/RESULTS.md](bench/RESULTS.md).")
 

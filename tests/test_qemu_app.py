@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import tooling
-from flatquat.bench import app, arm, cases, host, measure
+from flatquat.bench import app, arm, cases, host, image, measure
 
 pytestmark = [pytest.mark.qemu, pytest.mark.slow]
 REL_BOUND = 1e-5
@@ -63,3 +63,18 @@ def test_app_schedule_and_repeatability(app_run, tmp_path):
                             prelude=app.PRELUDE, extra_cflags=app.APP_CFLAGS, icount_run=False)
     assert [c.instr for c in again.results[0].calls] == [c.instr for c in calls]
     assert m.crosscheck_ok
+
+
+def test_image_delta_is_the_app_with_its_tables(tmp_path):
+    """What the app adds to a linked image (bench/image.py, the headline flash figure): both images link and boot,
+    the stand-in stabilizer is the same in both (none of its sections changes), the app's PARAM/LOG tables and
+    their names are kept as the firmware keeps them, and the map files account for the delta but alignment."""
+    tooling.need_tools(*arm.TOOLS.values())
+    img = image.standin_delta(tmp_path)
+    d, a = img["delta"], img["app"]
+    assert img["param_groups"] == ["ctrlFq"] and img["log_groups"] == ["ctrlFq"]
+    assert a["tables"] > 0 and a["strings"] > 0 and a["code"] > 0
+    assert img["firmware_text"] == 0, "the stand-in stabilizer differs between the two images"
+    assert 0 <= img["fill_and_merging"] < 64, img["fill_and_merging"]
+    assert d["bss"] == a["bss"] > 0 and d["data"] == a["data"]
+
