@@ -27,8 +27,21 @@ UPDATE_HINT = ("run `flatquat figures` (make figures) or `flatquat bench` (make 
 BENCHMARK_TARGET_MM = 10.0                 # issue 4: RMS error of the figure-eight benchmark
 FIRMWARE_CONTROLLERS_MM = (39.0, 58.0)     # issue 4: the Crazyflie firmware's controllers on the same benchmark
 
-# Rows of docs/figures/results.json the block quotes.
-BENCH_ROW = "figure-8 T=4 s, 20 ms lag, drag, {}"
+# Rows of docs/figures/results.json the block quotes. The Crazyflie headline: the firmware path (the app in the
+# loop, the firmware's motor path) on the realistic vehicle crazyflie21, with the ideal vehicle of the same path
+# beside it; the core-level loop's rows ("crazyflie_core_level") are the previous, idealised figures (comparison).
+FW = "firmware_path"
+HEADLINE = "figure-8 T=4 s, crazyflie21"                              # sim/studies.py HEADLINE
+HEADLINE_IDEAL = "figure-8 T=4 s, ideal"
+PREVIOUS = "figure-8 T=4 s, core-level loop, idealised (previous headline)"
+FW_ROWS = {"t6": "figure-8 T=6 s, crazyflie21", "t6_ideal": "figure-8 T=6 s, ideal", "hover": "hover, crazyflie21",
+           "hover_ideal": "hover, ideal", "cg": "figure-8 T=4 s, crazyflie21, CG offset 5 mm",
+           "cg_hover": "hover, crazyflie21, CG offset 5 mm", "m85": "figure-8 T=4 s, crazyflie21, motor m1 at 85 %",
+           "m85_hover": "hover, crazyflie21, motor m1 at 85 %",
+           "acc": "figure-8 T=4 s, crazyflie21, accelerometer noise 1.0 m/s^2, bias 0.5 m/s^2",
+           "m50_hover": "hover, crazyflie21, motor m1 at 50 % for 0.5 s from 4 s"}
+CORE = "crazyflie_core_level"
+BENCH_ROW = "figure-8 T=4 s, 20 ms lag, drag, {}"                    # rows of CORE
 
 
 def _sci(x: float) -> str:
@@ -43,6 +56,11 @@ def _mm(x_m: float) -> str:
     return f"{v:.0f}" if abs(v) >= 9.95 else f"{v:.1f}" if abs(v) >= 0.995 else f"{v:.2g}"
 
 
+def _len(x_m: float) -> str:
+    """A length with its unit: millimetres below a metre (_mm), else metres with two significant figures."""
+    return f"{_mm(x_m)} mm" if abs(x_m) < 0.9995 else f"{x_m:.2g} m"
+
+
 def _hz(f: float | None) -> str:
     return "-" if f is None else f"{f:.0f}"
 
@@ -55,7 +73,7 @@ def _range(vals: list[str]) -> str:
 def _figures_text(r: dict) -> str:
     from .sim.metrics import RECOVERY_BAND_M     # a push is recovered when the error stays below it
     band = 1e3 * RECOVERY_BAND_M
-    P, C = r["paper"], r["crazyflie"]
+    P = r["paper"]
     nd = max(P["paper, no drag, no pushes"]["max_pos_err_m"])
     nd_d = max(P["paper, no drag, no pushes (C double)"]["max_pos_err_m"])
     dr = max(P["paper, drag, no pushes"]["max_pos_err_m"])
@@ -69,35 +87,71 @@ def _figures_text(r: dict) -> str:
         rec_txt += f" ({never} never)"
     st = r["attitude_rate_stability"]
     a, n = st["analytic"], st["numeric"]
-    row = lambda name: C[BENCH_ROW.format(name)]                                         # noqa: E731
-    fb = row("accel fb")
-    norm = lambda name: _mm(row(name)["rms_pos_err_norm_m"])                             # noqa: E731
-    off = [row(f"accel fb, drag ff x{s} of the plant's")["rms_pos_err_norm_m"] for s in ("0.5", "1.5", "2")]
-    lag50 = C["figure-8 T=4 s, 50 ms lag, drag, accel fb"]["rms_pos_err_norm_m"]
-    txt = (f"Simulation (`flatquat figures`, C core in the loop): without drag the paper scenario is tracked to "
-           f"{_sci(nd)} m (float build; {_sci(nd_d)} m double), with the paper's drag to {_mm(dr)} mm max; "
-           f"{rec_txt}. Table 1's attitude gains are stable at a {_hz(a['lowest_stable_hz'])} Hz attitude rate "
-           f"and unstable at {_hz(a['highest_unstable_hz'])} Hz in the firmware loop ({_hz(n['lowest_stable_hz'])} "
-           f"/ {_hz(n['highest_unstable_hz'])} Hz with numerical q_r rates). Crazyflie benchmark (figure-eight "
-           f"T = 4 s, motor limits, 20 ms motor lag, the paper's drag, which the controller is not told): RMS error "
-           + "/".join(_mm(x) for x in fb["rms_pos_err_m"])
-           + f" mm (x/y/z; norm {_mm(fb['rms_pos_err_norm_m'])} mm, target {BENCHMARK_TARGET_MM:g} mm; "
-           f"{_mm(lag50)} mm with 50 ms of lag, {norm('accel fb, sensor noise')} mm with sensor noise; "
-           f"{norm('accel fb, rates numeric')} mm with `--rate-source numeric`, {norm('accel fb, rates jerksnap')} "
-           f"mm with `jerksnap`) with the crazyflie profile's acceleration feedback; the paper's laws alone, PID on "
-           f"position, reach {norm('PID alone')} mm (the firmware's own controllers "
-           f"{FIRMWARE_CONTROLLERS_MM[0]:g}-{FIRMWARE_CONTROLLERS_MM[1]:g} mm, issue 4's figures); with the drag "
-           f"feed-forward of a matched coefficient as well, {norm('accel fb, drag ff')} mm "
-           f"({_mm(min(off))}-{_mm(max(off))} mm with the coefficient off by x0.5-x2).")
+    txt = (f"The paper reproduced (`flatquat figures`, the C core in the paper's loop): without drag the paper "
+           f"scenario is tracked to {_sci(nd)} m (float build; {_sci(nd_d)} m double), with the paper's drag to "
+           f"{_mm(dr)} mm max; {rec_txt}. Table 1's attitude gains are stable at a {_hz(a['lowest_stable_hz'])} "
+           f"Hz attitude rate and unstable at {_hz(a['highest_unstable_hz'])} Hz in the firmware loop "
+           f"({_hz(n['lowest_stable_hz'])} / {_hz(n['highest_unstable_hz'])} Hz with numerical q_r rates).")
+    return txt
+
+
+def _crazyflie_text(r: dict) -> str:
+    """The Crazyflie paragraph: the firmware path's figures (headline crazyflie21, ideal beside it), the stress
+    cases, the Monte Carlo, then the core-level loop's previous figures, labelled."""
+    F, C = r[FW], r[CORE]
+    h, hi, prev = F[HEADLINE], F[HEADLINE_IDEAL], F[PREVIOUS]
+    row = {k: F[v] for k, v in FW_ROWS.items()}
+    norm = lambda m: _len(m["rms_pos_err_norm_m"])                                      # noqa: E731
+    mx = lambda m: _len(max(m["max_pos_err_m"]))                                         # noqa: E731
+    seeds = sorted(h["seeds"]["rms_pos_err_norm_m"])
+    k = len(seeds) // 2
+    med = seeds[k] if len(seeds) % 2 else 0.5 * (seeds[k - 1] + seeds[k])
+    rank = 1 + sum(x < h["rms_pos_err_norm_m"] - 1e-12 for x in seeds)
+    sd = h["seeds"]["seeds"]
+    miss = ": missed" if 1e3 * h["rms_pos_err_norm_m"] > BENCHMARK_TARGET_MM else ""
+    txt = (f"Crazyflie, on the firmware path (the app's controllerOutOfTree in the loop, fed only what the "
+           f"firmware gives it, its control_t through the firmware's motor path; C engine, seed {h['seed']}): "
+           f"figure-eight T = 4 s, 20 ms motor lag, the paper's drag, which the controller is not told. On the "
+           f"realistic Crazyflie 2.1 (`--vehicle crazyflie21`: filtered, biased, noisy accelerometer, gyro noise "
+           f"and bias, estimate noise and delay, CG offset, motor spread, battery sag) RMS error "
+           + "/".join(_mm(x) for x in h["rms_pos_err_m"])
+           + f" mm (x/y/z; norm {norm(h)}, target {BENCHMARK_TARGET_MM:g} mm{miss}; max {mx(h)}), attitude error "
+           f"RMS {h['rms_att_err_deg']:.1f} deg, max tilt {h['max_tilt_deg']:.0f} deg; seed {h['seed']} is "
+           + ("the lowest" if rank == 1 else f"number {rank} from the lowest")
+           + f" of seeds {sd[0]}-{sd[-1]}, whose norms span {_len(seeds[0])} to {_len(seeds[-1])} (median "
+           f"{_len(med)}). On the ideal vehicle of the same path (`--vehicle ideal`, comparison): {norm(hi)}, "
+           f"attitude error RMS {hi['rms_att_err_deg']:.1f} deg. The previous headline, the core-level loop on an "
+           f"idealised plant (the core fed directly, reference snap included; comparison only, not a Crazyflie "
+           f"figure): {norm(prev)}. crazyflie21, seed {h['seed']}: T = 6 s {norm(row['t6'])} (ideal "
+           f"{norm(row['t6_ideal'])}); hover {norm(row['hover'])} (ideal {norm(row['hover_ideal'])}), attitude "
+           f"error RMS {row['hover']['rms_att_err_deg']:.0f} deg; CG offset 5 mm {norm(row['cg'])} (hover "
+           f"{norm(row['cg_hover'])}); one motor at 85 % {norm(row['m85'])}, max tilt "
+           f"{row['m85']['max_tilt_deg']:.0f} deg (hover {norm(row['m85_hover'])}); accelerometer noise 1 m/s^2 "
+           f"and bias 0.5 m/s^2 {norm(row['acc'])}; a motor at 50 % for 0.5 s in hover: max error "
+           f"{mx(row['m50_hover'])}.")
     mc = r.get("montecarlo")
     if mc:
         rm = mc["rms_pos_err_norm_m"]
-        txt += (f" Monte Carlo ({mc['n']} seeded flights, {mc['scenario']} scenario, {mc['profile']} profile, "
-                f"mass and inertia spread, initial errors, sensor noise): RMS error norm median "
-                f"{_mm(rm['median'])} mm, 95th percentile {_mm(rm['p95'])} mm, max {_mm(rm['max'])} mm; all "
-                f"finite: {'yes' if mc['all_finite'] else 'NO'}.")
-    return txt + (" All measured figures (tracking tables, rate sources, attitude-rate stability, the Crazyflie "
-                  "benchmark, robustness, Monte Carlo): [docs/figures/results.md](docs/figures/results.md).")
+        txt += (f" Monte Carlo ({mc['n']} seeded flights on the firmware path, {mc['vehicle']}, {mc['scenario']} "
+                f"T = {mc['period']:g} s, mass and inertia spread, initial errors, the vehicle's draws per flight): "
+                f"RMS error norm mean {_len(rm['mean'])}, 95th percentile {_len(rm['p95'])}, max {_len(rm['max'])}; "
+                f"all finite: {'yes' if mc['all_finite'] else 'NO'}.")
+    off = [C[BENCH_ROW.format(f"accel fb, drag ff x{s} of the plant's")]["rms_pos_err_norm_m"]
+           for s in ("0.5", "1.5", "2")]
+    cnorm = lambda name: _len(C[BENCH_ROW.format(name)]["rms_pos_err_norm_m"])          # noqa: E731
+    txt += (f" Core-level loop, idealised plant (comparison only, not Crazyflie figures): the paper's laws alone, "
+            f"PID on position, {cnorm('PID alone')} (the firmware's own controllers "
+            f"{FIRMWARE_CONTROLLERS_MM[0]:g}-{FIRMWARE_CONTROLLERS_MM[1]:g} mm, issue 4's figures); with the drag "
+            f"feed-forward of a matched coefficient {cnorm('accel fb, drag ff')} ({_mm(min(off))}-"
+            f"{_mm(max(off))} mm with the coefficient off by x0.5-x2)")
+    mcc = r.get("montecarlo_core_level")
+    if mcc:
+        rc = mcc["rms_pos_err_norm_m"]
+        txt += (f"; its Monte Carlo ({mcc['n']} flights, {mcc['scenario']} scenario) median {_len(rc['median'])}, "
+                f"95th percentile {_len(rc['p95'])}")
+    return txt + (". All measured figures (tracking tables, rate sources, attitude-rate stability, the firmware "
+                  "path's table with its commands, robustness, Monte Carlo): "
+                  "[docs/figures/results.md](docs/figures/results.md).")
 
 
 def _target(b: dict, key: str) -> str:
@@ -150,6 +204,8 @@ def render(results_figures: dict, results_bench: dict) -> str:
         "`flatquat bench` (`make bench`, bench/results.json), which rewrite this block:",
         "",
         _figures_text(results_figures),
+        "",
+        _crazyflie_text(results_figures),
         "",
         _bench_text(results_bench),
     ]) + "\n"

@@ -5,6 +5,16 @@
 Every number in results.md comes from a run made here; nothing is typed in. The controller is the C core (float
 build) unless a row says otherwise.
 
+Two kinds of Crazyflie rows (issue 10's honest-figures rule):
+- the Crazyflie figures, `firmware_path()` and the rows marked "firmware path": the app itself (controllerOutOfTree,
+  its PARAM defaults) in the loop, fed only what the firmware gives it, its control_t through the firmware's motor
+  path, on the realistic vehicle `crazyflie21` (SimOptions.vehicle, sim/firmware.py); the `ideal` vehicle of the
+  same path is a comparison row, never the headline;
+- the core-level loop (SimOptions.vehicle None: the controller core fed directly, with the reference snap, on an
+  idealised plant), kept for the studies that override the core's parameters per flight (the firmware path flies
+  the app's own defaults): labelled in results.md as CORE_LEVEL, a comparison only, not a Crazyflie figure.
+The paper reproduction (paper profile, continuous mode) reproduces the paper; it is not a Crazyflie figure.
+
 results.json and results.md hold only what is the same on every run (the flights are seeded, the Monte Carlo's
 flights come back in order): a rerun is byte-identical. Wall times (the whole run, the Monte Carlo's, the
 simulation benchmarks of sim/bench.py) depend on the machine: they are printed after the report, never written.
@@ -101,6 +111,93 @@ def attitude_rate_stability(tmpdir: Path):
                      "lowest_stable_hz": res[first_bad - 1]["att_rate_hz"] if first_bad > 0 else None,
                      "highest_unstable_hz": res[first_bad]["att_rate_hz"] if first_bad < len(res) else None}
     return out
+
+
+CORE_LEVEL = "core-level loop, idealised vehicle: comparison only, not a Crazyflie figure"
+SEED = 1                  # the firmware path's seed in every study (the vehicle's draws and its sensor noise)
+SEEDS = tuple(range(10))  # the seed spread column of firmware_path()
+FW_BASE = dict(profile="crazyflie", motor_lag=0.02, seed=SEED, engine="c")   # + vehicle, scenario, ...
+FW_CLI = "flatquat simulate --profile crazyflie --motor-lag 0.02 --seed 1"  # the same, on the command line
+HEADLINE = "figure-8 T=4 s, crazyflie21"          # the README's Crazyflie headline (flatquat/readme.py)
+HEADLINE_IDEAL = "figure-8 T=4 s, ideal"
+PREVIOUS = "figure-8 T=4 s, core-level loop, idealised (previous headline)"
+
+
+def _fw(**kw):
+    """One flight on the firmware path (the app on a vehicle): FW_BASE with kw."""
+    return simulate(SimOptions(**{**FW_BASE, **kw}))
+
+
+def _fw_cases() -> list[tuple[str, dict, str]]:
+    """(row, SimOptions fields beyond FW_BASE, the CLI options beyond FW_CLI) of firmware_path()."""
+    f4 = (dict(scenario="figure8", period=4.0), "--scenario figure8 --period 4")
+    f6 = (dict(scenario="figure8", period=6.0), "--scenario figure8 --period 6")
+    hv = (dict(scenario="hover"), "--scenario hover")
+    pa = (dict(scenario="paper"), "--scenario paper")
+    stress = (("CG offset 5 mm", {"cg_offset": (0.005, 0.0, 0.0)}, "--cg-offset 5 0 0"),
+              ("motor m1 at 85 %", {"motor_fault": (0, 0.85, 0.0, 1e9)}, "--motor-fault 0 0.85 0 1e9"),
+              ("accelerometer noise 1.0 m/s^2, bias 0.5 m/s^2", {"acc_noise": 1.0, "acc_bias": 0.5},
+               "--acc-noise 1.0 --acc-bias 0.5"))
+    cases = []
+    for name, (sc, cli) in (("figure-8 T=4 s", f4), ("figure-8 T=6 s", f6), ("hover", hv),
+                            ("paper scenario, pushes", pa)):
+        for veh in ("ideal", "crazyflie21"):
+            cases.append((f"{name}, {veh}", dict(vehicle=veh, **sc), f"{cli} --vehicle {veh}"))
+    for label, ov, cli_ov in stress:
+        for name, (sc, cli) in (("figure-8 T=4 s", f4), ("hover", hv)):
+            cases.append((f"{name}, crazyflie21, {label}", dict(vehicle="crazyflie21", vehicle_overrides=ov, **sc),
+                          f"{cli} --vehicle crazyflie21 {cli_ov}"))
+    cases.append(("hover, crazyflie21, motor m1 at 50 % for 0.5 s from 4 s",
+                  dict(vehicle="crazyflie21", vehicle_overrides={"motor_fault": (0, 0.5, 4.0, 0.5)}, **hv[0]),
+                  f"{hv[1]} --vehicle crazyflie21 --motor-fault 0 0.5 4 0.5"))
+    cases.append((PREVIOUS, dict(vehicle=None, **f4[0]), f"{f4[1]} --vehicle none --engine c"))
+    return cases
+
+
+def firmware_path() -> dict:
+    """Issue 10's closing table: the Crazyflie figures on the firmware path, ideal vs crazyflie21, figure-eight
+    T = 4 and 6 s, hover (10 s at (0, 0, 1) m, scored from 2 s), the paper scenario with its pushes, and the stress
+    cases on crazyflie21 (each replaces one knob of the preset: the CG offset (2, 1, 0) mm by (5, 0, 0) mm; the
+    accelerometer's 0.3 / 0.1 m/s^2 by 1.0 / 0.5; a motor fault multiplies that motor's drawn gain), all with the C
+    engine and seed SEED; the crazyflie21 rows also over SEEDS (RMS error norm only: the spread of the vehicle's
+    draws and noise). Last row: the previous headline, the core-level loop on the idealised plant (comparison)."""
+    rows = {}
+    for name, kw, cli in _fw_cases():
+        if kw.get("vehicle") is None:
+            kw = {k: v for k, v in kw.items() if k != "vehicle"}
+            m = _m(profile="crazyflie", motor_lag=0.02, engine="c", **kw)[1]
+            m["path"] = "core-level loop (idealised plant)"
+        else:
+            m = _fw(**kw)[1]
+            m["path"] = "firmware path (the app in the loop)"
+            m["seed"] = FW_BASE["seed"]
+            if kw["vehicle"] == "crazyflie21":
+                m["seeds"] = {"seeds": list(SEEDS), "rms_pos_err_norm_m": [
+                    _fw(**{**kw, "seed": sd, "log_every": None})[1]["rms_pos_err_norm_m"] for sd in SEEDS]}
+        m["command"] = f"{FW_CLI} {cli}"
+        rows[name] = m
+    return rows
+
+
+def _seed_torques(draws: dict) -> dict:
+    """The constant body torques (N m) of crazyflie21 at hover for a flight's draws: from its motor gains (the
+    allocation's roll and pitch arms) and from the preset's CG offset, -c x (m g e_z); what the app's attitude law
+    (its PARAM defaults) can hold with its integrator alone, J K_i int_q_max, and the attitude error its
+    proportional term needs for the rest, 2 asin((tau - J K_i int_q_max) / (J K_p)) (deg, roll/pitch)."""
+    from .firmware import app_params
+    from .params import plant_profile, vehicle
+    p, v, ap = plant_profile("crazyflie"), vehicle("crazyflie21"), app_params()
+    w = p.mass * p.g / 4.0 * np.asarray(draws["motor_gain"])             # N per motor
+    arm = 0.707106781 * v.arm_length
+    c = np.asarray(v.cg_offset)
+    mot = np.array([arm * (-w[0] - w[1] + w[2] + w[3]), arm * (-w[0] + w[1] + w[2] - w[3])])
+    cg = np.array([-p.mass * p.g * c[1], p.mass * p.g * c[0]])
+    J = np.array([ap.J[0], ap.J[1]])
+    held = J * np.array([ap.ki_q[0], ap.ki_q[1]]) * np.array([ap.int_q_max[0], ap.int_q_max[1]])
+    rest = np.maximum(np.abs(mot + cg) - held, 0.0) / (J * np.array([ap.kp_q[0], ap.kp_q[1]]))
+    return {"motors_roll_pitch_Nm": mot.tolist(), "cg_roll_pitch_Nm": cg.tolist(),
+            "integrator_max_roll_pitch_Nm": held.tolist(), "ki_q_roll_pitch": [float(ap.ki_q[0]), float(ap.ki_q[1])],
+            "att_err_needed_roll_pitch_deg": np.degrees(2.0 * np.arcsin(np.minimum(rest, 1.0))).tolist()}
 
 
 ALONE = {"dob_bw": 0.0}   # the paper's laws alone: the core's acceleration feedback (item 10) off
@@ -235,29 +332,44 @@ def gain_sweep():
 
 def mass_absorption():
     """Paper scenario, crazyflie profile, 20 ms lag, plant mass x0.8 / x1.2 (the controller keeps 0.029 kg): the
-    largest altitude error and the time after which it stays within 5 mm; and the same with the former gains."""
+    largest altitude error and the time after which it stays within 5 mm. The profile's defaults on the firmware
+    path (crazyflie21, and the ideal vehicle for comparison); the core-level loop for comparison, and for the
+    variants that need the core's parameters overridden (PID alone, the former gains), which the firmware path
+    cannot fly."""
     out = {}
     old = {"kp_xi": (7.6,) * 3, "kd_xi": (4.8,) * 3, "ki_xi": (1.875,) * 3, "kp_q": (81.0, 81.0, 25.0),
            "kd_q": (16.2, 16.2, 9.0), "int_xi_max": (2.0,) * 3, "tilt_max": 0.7, "pos_err_max": 1.0}
-    for name, prm in (("profile (accel fb)", {}), ("profile, PID alone", ALONE), ("former gains", {**old, **ALONE})):
+    cases = [("firmware path, crazyflie21, app defaults", dict(vehicle="crazyflie21"), True),
+             ("firmware path, ideal, app defaults", dict(vehicle="ideal"), True),
+             ("core-level, profile (accel fb)", {}, False),
+             ("core-level, profile, PID alone", {"params": ALONE}, False),
+             ("core-level, former gains", {"params": {**old, **ALONE}}, False)]
+    for name, kw, fw in cases:
         for ms in (0.8, 1.2):
-            run, m = _m(profile="crazyflie", engine="c", motor_lag=0.02, mass_scale=ms, pushes=False, params=prm)
+            if fw:
+                run, m = _fw(mass_scale=ms, pushes=False, **kw)
+            else:
+                run, m = _m(profile="crazyflie", engine="c", motor_lag=0.02, mass_scale=ms, pushes=False, **kw)
             ez = np.abs(run.pos_err[:, 2])
             above = np.nonzero(ez > 5e-3)[0]
             settle = float(run.t[above[-1]]) if above.size else 0.0
             out[f"{name}, mass x{ms:g}"] = {"max_alt_err_m": float(ez.max()), "within_5mm_after_s": settle,
                                             "rms_pos_err_norm_m": m["rms_pos_err_norm_m"],
-                                            "end_s": float(run.t[-1])}
+                                            "end_s": float(run.t[-1]), "firmware_path": fw}
     return out
 
 
 def mismatch():
+    """Plant/controller mismatch (mass and inertia x0.8 / x1.2; no pushes). Paper profile: the paper's loop
+    (continuous mode). Crazyflie: the firmware path on crazyflie21 (seed SEED), and the ideal vehicle for
+    comparison."""
     rows = {}
     for ms in (0.8, 1.2):
         for js in (0.8, 1.2):
             rows[f"paper, mass x{ms:g}, inertia x{js:g}"] = _m(mass_scale=ms, inertia_scale=js, pushes=False)[1]
-            rows[f"crazyflie, mass x{ms:g}, inertia x{js:g}, 20 ms lag"] = _m(
-                profile="crazyflie", engine="c", motor_lag=0.02, mass_scale=ms, inertia_scale=js, pushes=False)[1]
+            for veh in ("crazyflie21", "ideal"):
+                rows[f"firmware path, {veh}, mass x{ms:g}, inertia x{js:g}, 20 ms lag"] = _fw(
+                    vehicle=veh, mass_scale=ms, inertia_scale=js, pushes=False)[1]
     return rows
 
 
@@ -287,25 +399,59 @@ def _md_table(rows: dict, keys: list[tuple[str, str]]) -> str:
     return "\n".join(lines)
 
 
-def figures(out: Path, mc_res=None) -> list[str]:
-    from .plots import all_figures, fig_3d, fig_error
+def figures(out: Path, mcs: dict | None = None) -> list[str]:
+    """The PNGs. The paper profile's from the paper's loop (continuous mode); every crazyflie-profile figure from
+    the firmware path on crazyflie21 (seed SEED); the Monte Carlo histograms (firmware path; core-level)."""
+    from .plots import all_figures, fig_3d, fig_error, histogram
     paths = []
-    for prof in ("paper", "crazyflie"):
-        o = SimOptions(profile=prof, engine="c" if prof == "crazyflie" else None)   # C loop: firmware mode only
-        run, _ = simulate(o)
-        paths += all_figures(run, out, f"paper_{prof}", pushes=run.info["pushes"],
-                             label=f"{prof} profile" + (", motor limits, firmware mode" if prof != "paper" else ""))
-    run, _ = simulate(SimOptions(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02, engine="c"))
+    run, _ = simulate(SimOptions(profile="paper"))
+    paths += all_figures(run, out, "paper_paper", pushes=run.info["pushes"], label="paper profile")
+    run, _ = _fw(vehicle="crazyflie21")
+    paths += all_figures(run, out, "paper_crazyflie", pushes=run.info["pushes"],
+                         label=f"app on crazyflie21, seed {SEED}")
+    run, _ = _fw(vehicle="crazyflie21", scenario="figure8", period=4.0)
     p = out / "figure8_T4_crazyflie_3d.png"
-    fig_3d(run, p, title="Figure-8 T = 4 s, crazyflie, 20 ms lag, paper drag, no drag coefficient known")
+    fig_3d(run, p, title=f"Figure-8 T = 4 s, app on crazyflie21 (firmware path, seed {SEED})")
     paths.append(str(p))
     p = out / "figure8_T4_crazyflie_error.png"
-    fig_error(run, p, title="Figure-8 T = 4 s: position error (acceleration feedback, no drag feed-forward)")
+    fig_error(run, p, title=f"Figure-8 T = 4 s, app on crazyflie21 (firmware path, seed {SEED})")
     paths.append(str(p))
-    if mc_res is not None:
-        from .montecarlo import plot_histogram
-        paths.append(plot_histogram(mc_res, out))
+    for key, what in (("firmware", "firmware path"), ("core_level", "comparison")):
+        mc = (mcs or {}).get(key)
+        if mc is None:
+            continue
+        sm = mc["summary"]
+        path = out / f"montecarlo_{sm['scenario']}_{sm['profile']}.png"
+        histogram(1e3 * np.array([f["rms_pos_err_norm_m"] for f in mc["flights"]]), path,
+                  "RMS position error norm from 2 s (mm)",
+                  f"Monte Carlo, {sm['n']} flights: {sm['scenario']}, {sm['vehicle']}, {what}")
+        paths.append(str(path))
     return paths
+
+
+# The Monte Carlo runs of `flatquat figures`: the firmware path's (the Crazyflie figure) and the core-level loop's
+# on the paper scenario (the earlier one, a comparison).
+MC_FIRMWARE = dict(vehicle="crazyflie21", scenario="figure8", period=4.0, motor_lag=0.02)
+MC_CORE_LEVEL = dict(vehicle=None, scenario="paper")
+
+
+def _stats(x) -> dict:
+    x = np.asarray(x, dtype=float)
+    return {"mean": float(x.mean()), "median": float(np.median(x)), "p95": float(np.percentile(x, 95)),
+            "max": float(x.max())}
+
+
+def _mc_results(mc: dict) -> dict:
+    """The summary without the host's figures, the config's period and lag, and for the firmware path the
+    attitude error and tilt over the flights."""
+    cfg = mc["cfg"]
+    out = {**_deterministic_mc_summary(mc["summary"]), "period": cfg.period, "motor_lag_s": cfg.motor_lag}
+    fl = mc["flights"]
+    if cfg.vehicle is not None:
+        out["rms_att_err_deg"] = _stats([f["rms_att_err_deg"] for f in fl])
+        out["max_tilt_deg"] = _stats([f["max_tilt_deg"] for f in fl])
+        out["n_finite"] = int(sum(bool(f["finite"]) for f in fl))
+    return out
 
 
 def main(argv=None) -> int:
@@ -323,20 +469,25 @@ def main(argv=None) -> int:
     import tempfile
     with tempfile.TemporaryDirectory() as td:
         res["attitude_rate_stability"] = attitude_rate_stability(Path(td))
-    res["crazyflie"] = crazyflie_benchmark()
+    res["firmware_path"] = firmware_path()
+    res["firmware_path_seed_torques"] = _seed_torques(res["firmware_path"][HEADLINE]["draws"])
+    res["crazyflie_core_level"] = crazyflie_benchmark()
     res["dob_sweep"] = dob_sweep()
     res["gain_sweep"] = gain_sweep()
     res["mismatch"] = mismatch()
     res["mass_absorption"] = mass_absorption()
     res["feasibility"] = feasibility_reports()
-    mc = None
+    mcs = {}
     if a.mc:
         from .montecarlo import MCConfig, run_montecarlo, summary_text
-        mc = run_montecarlo(MCConfig(n=a.mc, seed=1))
-        res["montecarlo"] = _deterministic_mc_summary(mc["summary"])
-        res["montecarlo_text"] = _deterministic_mc_text(summary_text(mc), mc["summary"])
+        for key, kw, rkey in (("firmware", MC_FIRMWARE, "montecarlo"),
+                              ("core_level", MC_CORE_LEVEL, "montecarlo_core_level")):
+            mc = run_montecarlo(MCConfig(n=a.mc, seed=1, **kw))
+            mcs[key] = mc
+            res[rkey] = _mc_results(mc)
+            res[rkey + "_text"] = _deterministic_mc_text(summary_text(mc), mc["summary"])
     if not a.no_figures:
-        res["figures"] = [Path(p).name for p in figures(out, mc)]
+        res["figures"] = [Path(p).name for p in figures(out, mcs)]
     (out / "results.json").write_text(json.dumps(res, indent=1, default=str))
     (out / "results.md").write_text(report(res))
     print(report(res))
@@ -344,10 +495,10 @@ def main(argv=None) -> int:
     from .bench import run as bench_run, table as bench_table
     t1 = time.perf_counter()
     bench = bench_run(repeat=3, mc_flights=a.mc or 100)
+    mc_txt = "".join(f"; the {a.mc}-flight Monte Carlo ({k}) {m['summary']['wall_s']:.2f} s on "
+                     f"{m['summary']['workers']} workers" for k, m in mcs.items())
     lines = ["## This run (printed only; not in results.json or results.md)", "",
-             f"- `flatquat figures`: {t1 - t0:.1f} s wall"
-             + (f"; the {a.mc}-flight Monte Carlo {mc['summary']['wall_s']:.2f} s on {mc['summary']['workers']} "
-                f"workers" if mc is not None else "") + ".",
+             f"- `flatquat figures`: {t1 - t0:.1f} s wall" + mc_txt + ".",
              "", "Simulation benchmarks (sim/bench.py, wall time on this machine, "
              f"{time.perf_counter() - t1:.1f} s):", "", bench_table(bench), ""]
     print("\n".join(lines))
@@ -368,6 +519,74 @@ def _deterministic_mc_text(text: str, summ: dict) -> str:
         assert part in text, (part, text)
         text = text.replace(part, "", 1)
     return text
+
+
+def firmware_path_report(res: dict) -> list[str]:
+    """The results.md section of firmware_path() (issue 10's closing table)."""
+    F = res.get("firmware_path")
+    if not F:
+        return []
+    from .params import vehicle
+    v = vehicle("crazyflie21")
+    dr = F[HEADLINE]["draws"]
+    s = ["## The Crazyflie on the firmware path (the Crazyflie figures)", "",
+         "The app itself (firmware_shim/app: controllerOutOfTree with its PARAM defaults) in the loop at 1 kHz, fed "
+         "only what the firmware gives it (the high-level commander's setpoint, which has no snap: the app derives "
+         "it from successive jerks; state_t and sensorData_t as the firmware fills them), its control_t through "
+         "the firmware's force-torque power distribution and cap, PWM to thrust, then the vehicle "
+         "(sim/params.py VehicleParams, sim/csrc/fqs_fw.c; C engine, seed "
+         f"{SEED}). crazyflie21, the realistic Crazyflie 2.1: accelerometer noise {v.acc_noise:g} m/s^2 RMS after "
+         f"the firmware's {v.acc_lpf_hz:g} Hz low-pass and bias {v.acc_bias:g} m/s^2 per axis; gyro noise and bias "
+         f"{np.degrees(v.gyro_noise):g} deg/s ({v.gyro_lpf_hz:g} Hz low-pass); estimate noise "
+         f"{1e3 * v.pos_noise:g} mm, {1e3 * v.vel_noise:g} mm/s, {np.degrees(v.att_noise):g} deg and a "
+         f"{v.est_delay} ms delay; CG offset " + "/".join(f"{1e3 * c:g}" for c in v.cg_offset) + " mm; motor "
+         f"thrust spread +-{100 * v.motor_spread:g} % drawn per seed; battery sag {100 * v.sag_frac:g} % over "
+         f"{v.sag_time:g} s; {1e3 * v.motor_lag:g} ms motor lag; the paper's drag, which the controller is not "
+         "told. ideal: the same path without any of these (the motors' limits and lag stay): comparison rows. "
+         "The stress rows change one knob of crazyflie21 (the CG offset replaces the preset's; a motor fault "
+         "multiplies that motor's drawn gain; the accelerometer figures replace the preset's 0.3 / 0.1 m/s^2, the "
+         "noise being its RMS after the 30 Hz filter). Scored over the full-speed laps (figure-8), from 2 s "
+         "(hover: 10 s at (0, 0, 1) m), over the whole flight (paper scenario); saturated: time with a motor at its "
+         "cap or floored, over the whole flight (firmware path) or the scored window (core-level row). The last "
+         f"row is the previous headline ({CORE_LEVEL}).", "",
+         f"Seed {SEED}'s draws (crazyflie21): motor gains " + "/".join(f"{g:.3f}" for g in dr["motor_gain"])
+         + " (m1-m4), accelerometer bias " + "/".join(f"{b:+g}" for b in dr["acc_bias"]) + " m/s^2, gyro bias "
+         + "/".join(f"{np.degrees(b):+.2g}" for b in dr["gyro_bias"]) + " deg/s (body x/y/z).", "",
+         "| run | RMS x/y/z (mm) | RMS norm (mm) | max (mm) | attitude error RMS (deg) | max tilt (deg) | saturated "
+         "(s) | finite | RMS norm over seeds " + f"{SEEDS[0]}-{SEEDS[-1]}" + ": median (min-max) (mm) | "
+         "command |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for name, m in F.items():
+        sd = m.get("seeds")
+        if sd:
+            x = 1e3 * np.asarray(sd["rms_pos_err_norm_m"])
+            spread = f"{np.median(x):.3g} ({x.min():.3g}-{x.max():.3g})"
+        else:
+            spread = "no random draws"
+        s.append(f"| {name} | " + "/".join(f"{1e3 * e:.3g}" for e in m["rms_pos_err_m"])
+                 + f" | {1e3 * m['rms_pos_err_norm_m']:.3g} | {1e3 * max(m['max_pos_err_m']):.3g} "
+                 f"| {m['rms_att_err_deg']:.3g} | {m['max_tilt_deg']:.3g} | {m['time_saturated_s']:.3g} "
+                 f"| {'yes' if m['finite'] else 'NO'} | {spread} | `{m['command']}` |")
+    h = F[HEADLINE]
+    x = 1e3 * np.asarray(h["seeds"]["rms_pos_err_norm_m"])
+    rank = int(np.sum(x < 1e3 * h["rms_pos_err_norm_m"] - 1e-9)) + 1
+    tq = res.get("firmware_path_seed_torques")
+    s += ["", f"The seed matters on crazyflie21: on the figure-eight T = 4 s, seed {SEED} gives "
+          f"{1e3 * h['rms_pos_err_norm_m']:.3g} mm, rank {rank} of the {len(x)} seeds {SEEDS[0]}-{SEEDS[-1]} "
+          f"(median {np.median(x):.3g} mm, {x.min():.3g}-{x.max():.3g} mm); the Monte Carlo below gives the spread "
+          "over the draws."]
+    if tq:
+        s[-1] += (" The constant body torques at hover show why: seed "
+                  f"{SEED}'s motor gains give roll/pitch " + "/".join(f"{1e3 * t:+.2g}" for t in
+                                                                     tq["motors_roll_pitch_Nm"])
+                  + " mN m against the CG offset's " + "/".join(f"{1e3 * t:+.2g}" for t in tq["cg_roll_pitch_Nm"])
+                  + " mN m (roll/pitch). The app's attitude integrator holds at most J K_i int_q_max = "
+                  + "/".join(f"{1e3 * t:.2g}" for t in tq["integrator_max_roll_pitch_Nm"])
+                  + " mN m (K_i = " + "/".join(f"{k:g}" for k in tq["ki_q_roll_pitch"]) + " 1/s^3); the rest "
+                  "takes a steady attitude error of 2 asin((tau - J K_i int_q_max) / (J K_p)) = "
+                  + "/".join(f"{e:.2g}" for e in tq["att_err_needed_roll_pitch_deg"]) + " deg for seed "
+                  f"{SEED}'s sum.")
+    s.append("")
+    return s
 
 
 def report(res: dict) -> str:
@@ -406,15 +625,22 @@ def report(res: dict) -> str:
         s.append(f"| {name} | {'-' if lo is None else f'{lo:.1f}'} | {'-' if hi is None else f'{hi:.1f}'} |")
     s += ["", "The attitude loop alone (ZOH double integrator after the CTC cancellation, u = -K_p e - K_d e_dot) "
           "is stable for T < 2 K_d / K_p = 10 ms, i.e. above 100 Hz; closing Table 1's position loop around it "
-          "(the q_r it sends moves at 100 Hz) raises the limit further.", "",
-          "## The Crazyflie benchmark (crazyflie profile, motor limits, lag, drag; scored over the full-speed laps)",
-          "", "'accel fb': the crazyflie profile as it ships, with the core's acceleration feedback (a 20 rad/s "
+          "(the q_r it sends moves at 100 Hz) raises the limit further.", ""]
+    s += firmware_path_report(res)
+    s += [f"## The Crazyflie benchmark on the core-level loop ({CORE_LEVEL})", "",
+          "The studies of issue 4 on the core-level loop: the controller core fed directly (the reference snap "
+          "included, no sensor filter, bias, delay, CG offset or motor spread; crazyflie profile, motor limits, lag, "
+          "drag; scored over the full-speed laps). They stay here because they override the core's parameters, "
+          "rate source or feed-forward per flight, which the firmware path (the app's own PARAM defaults) does not "
+          "do. The Crazyflie figures are the firmware path's, above.", "",
+          "'accel fb': the crazyflie profile as it ships, with the core's acceleration feedback (a 20 rad/s "
           "estimate of the disturbance acceleration from the measured acceleration, subtracted from (20); "
           "fq_controller.c item 10); 'PID alone': the paper's laws only (dob_bw = 0); 'drag ff': the drag "
           "feed-forward with the paper's coefficient (matched to the plant unless a factor is given). Sensor noise: "
           "position 1 mm, velocity 5 mm/s, attitude 2 mrad, gyro 5 mrad/s, acceleration 0.1 m/s^2 (1 sigma per "
-          "1 kHz tick).", "", format_table(res["crazyflie"]), "",
-          "The estimate's bandwidth (figure-8 T = 4 s, drag, no feed-forward; RMS of the error norm over the "
+          "1 kHz tick).", "", format_table(res["crazyflie_core_level"]), "",
+          f"The estimate's bandwidth ({CORE_LEVEL}; figure-8 T = 4 s, drag, no feed-forward; RMS of the error "
+          "norm over the "
           "full-speed laps; the linear prediction of flatquat/design.py; the disturbed start of the closed-loop tests "
           "with 50 ms of lag, largest error over its last 0.5 s). The profile uses 20 rad/s: the vertical loop "
           "the estimate closes around the motor lag keeps damping >= 0.25 at 50 ms up to ~30 rad/s "
@@ -426,7 +652,8 @@ def report(res: dict) -> str:
                  f"| {1e3 * r['rms_20ms_noise_m']:.3g} | {1e3 * r['predicted_20ms_m']:.3g} "
                  f"| {1e3 * r['disturbed_50ms_final_err_m']:.3g} |")
     s += ["",
-          "How far gains alone go (acceleration feedback off) without the drag feed-forward (one column with it, "
+          f"How far gains alone go ({CORE_LEVEL}; acceleration feedback off) without the drag feed-forward "
+          "(one column with it, "
           "for comparison), in the pole "
           "family of flatquat/design.py: position (s^2 + 2 zeta w_p s + w_p^2)(s + p), attitude "
           "w_a = 2.5 w_p (damping 0.9); the first row is the profile's former design. Margins of the linearised "
@@ -449,10 +676,15 @@ def report(res: dict) -> str:
           "identified for the Crazyflie; `--drag-feedforward` sets the paper's model (30) on the Crazyflie's mass, "
           f"rho C_D A / (2 m) = {_paper_k_drag():.4f} 1/m, which is also the simulated plant's drag (so the 'drag "
           "ff' rows are a matched model); the 'drag ff xS' rows show what a coefficient off by the factor S costs.",
-          "", "## Robustness: plant/controller mismatch", "", format_table(res["mismatch"]), ""]
+          "", "## Robustness: plant/controller mismatch", "",
+          "Paper scenario, no pushes. Paper profile: the paper's loop (continuous mode). Crazyflie: the firmware "
+          f"path, the app on crazyflie21 (seed {SEED}) and on the ideal vehicle (comparison). Plant mass and inertia "
+          "scaled; the controller keeps its model.", "", format_table(res["mismatch"]), ""]
     if res.get("mass_absorption"):
         s += ["Mass mismatch (paper scenario, crazyflie profile, 20 ms lag): largest altitude error, and the time "
-              "after which it stays within 5 mm (the run's end if it never does).", "",
+              "after which it stays within 5 mm (the run's end if it never does). 'firmware path': the app with its "
+              f"defaults on the vehicle (seed {SEED}); 'core-level': {CORE_LEVEL} (the PID-alone and former-gains "
+              "rows override the core's parameters, which only the core-level loop can).", "",
               "| run | max altitude error (mm) | within 5 mm after (s) | RMS error norm (mm) |", "|---|---|---|---|"]
         for name, r in res["mass_absorption"].items():
             after = (f"{r['within_5mm_after_s']:.2f}" if r["within_5mm_after_s"] < r["end_s"] - 0.05
@@ -460,7 +692,24 @@ def report(res: dict) -> str:
             s.append(f"| {name} | {1e3 * r['max_alt_err_m']:.3g} | {after} | {1e3 * r['rms_pos_err_norm_m']:.3g} |")
         s.append("")
     if "montecarlo_text" in res:
-        s += ["## Monte Carlo", "", "```", res["montecarlo_text"], "```", ""]
+        mc = res["montecarlo"]
+        s += ["## Monte Carlo", "",
+              f"On the firmware path (the Crazyflie figure): the app on {mc['vehicle']}, {mc['scenario']} T = "
+              f"{mc['period']:g} s, {1e3 * mc['motor_lag_s']:g} ms motor lag, {mc['n']} flights, seed {mc['seed']}. "
+              "Per flight (seeded by (seed, flight)): plant mass and inertia x(1 +- 0.2), initial position (5 cm) and "
+              "attitude (0.05 rad) errors, the vehicle's draws (accelerometer and gyro bias signs, motor spread, "
+              "noise) and the CG offset's direction (its distance the preset's); scored from 2 s (the ramp-in "
+              "included).", "", "```", res["montecarlo_text"], "```", ""]
+        if "rms_att_err_deg" in mc:
+            a, t = mc["rms_att_err_deg"], mc["max_tilt_deg"]
+            s += [f"Attitude error RMS per flight: mean {a['mean']:.3g} deg, 95th percentile {a['p95']:.3g} deg, max "
+                  f"{a['max']:.3g} deg; max tilt per flight: mean {t['mean']:.3g} deg, 95th percentile "
+                  f"{t['p95']:.3g} deg, max {t['max']:.3g} deg; finite: {mc['n_finite']} of {mc['n']}.", ""]
+        if "montecarlo_core_level_text" in res:
+            s += [f"The earlier Monte Carlo ({CORE_LEVEL}): the core-level loop on the paper scenario, crazyflie "
+                  "profile, no motor lag, the core-level sensor noise (position 1 mm, velocity 5 mm/s, attitude 2 "
+                  "mrad, gyro 5 mrad/s, acceleration 0.1 m/s^2), the same mass, inertia and initial-error draws.", "",
+                  "```", res["montecarlo_core_level_text"], "```", ""]
     s += ["## Feasibility of the references", "", "| trajectory | profile | max T (N) | max motor (N) | limit (N) "
           "| max tilt (deg) | max rate (rad/s) | saturated (s) |", "|---|---|---|---|---|---|---|---|"]
     for f in res["feasibility"]:

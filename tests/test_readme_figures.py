@@ -57,16 +57,51 @@ def test_a_planted_stale_number_is_detected_and_update_fixes_it(tmp_path):
     assert path.read_text() == text and readme.update(path) is False
     # a results file that moved on without the README
     res = json.loads((tmp_path / readme.FIGURES_JSON).read_text())
-    res["crazyflie"][readme.BENCH_ROW.format("PID alone")]["rms_pos_err_norm_m"] = 0.123
+    res[readme.CORE][readme.BENCH_ROW.format("PID alone")]["rms_pos_err_norm_m"] = 0.123
     (tmp_path / readme.FIGURES_JSON).write_text(json.dumps(res))
     msg = _stale_message(path)
     assert msg is not None and "+" in msg and "123 mm" in msg
     readme.update(path)
     assert _stale_message(path) is None and "123 mm" in readme.current(path)
+    # the Crazyflie headline moved on: the firmware path's crazyflie21 figure-eight
+    res[readme.FW][readme.HEADLINE]["rms_pos_err_norm_m"] = 0.0777
+    (tmp_path / readme.FIGURES_JSON).write_text(json.dumps(res))
+    msg = _stale_message(path)
+    assert msg is not None and "norm 78 mm" in msg
+    readme.update(path)
+    assert _stale_message(path) is None and "norm 78 mm" in readme.current(path)
     # only the block changes: the text around it stays as it was
     before, after = text.split(readme.BEGIN)[0], text.split(readme.END)[1]
     new = path.read_text()
     assert new.startswith(before + readme.BEGIN) and new.endswith(readme.END + after)
+
+
+def test_the_crazyflie_headline_is_the_firmware_path_on_the_realistic_vehicle():
+    """Issue 10's honest-figures rule: the README's Crazyflie headline is measured with the app in the loop on
+    crazyflie21 (the ideal vehicle of the same path beside it), the core-level loop's figure is the labelled
+    previous one, and the Monte Carlo it quotes flies the firmware path too."""
+    res = json.loads((ROOT / readme.FIGURES_JSON).read_text())
+    fw = res[readme.FW]
+    head, ideal, prev = fw[readme.HEADLINE], fw[readme.HEADLINE_IDEAL], fw[readme.PREVIOUS]
+    for m, veh in ((head, "crazyflie21"), (ideal, "ideal")):
+        assert m["vehicle"] == veh and m["controller"] == "app" and m["mode"] == "firmware", m.get("vehicle")
+        assert m["scenario"] == "figure8_T4" and m["motor_lag_s"] == 0.02 and m["drag"]
+        assert f"--vehicle {veh}" in m["command"] and f"--seed {m['seed']}" in m["command"]
+    assert "vehicle" not in prev and prev["controller"] == "c" and "--vehicle none" in prev["command"]
+    assert res["montecarlo"]["vehicle"] == "crazyflie21" and res["montecarlo"]["scenario"] == "figure8"
+    assert res["montecarlo_core_level"]["vehicle"] == "core-level loop"
+    block = " ".join(readme.current(README).split())      # the paragraph unwrapped
+    crazyflie = block[block.index("Crazyflie, on the firmware path"):]
+    h = readme._len(head["rms_pos_err_norm_m"])
+    i_head = crazyflie.index(f"norm {h}")
+    i_ideal = crazyflie.index(f"(`--vehicle ideal`, comparison): {readme._len(ideal['rms_pos_err_norm_m'])}")
+    i_prev = crazyflie.index("The previous headline, the core-level loop on an idealised plant")
+    assert i_head < i_ideal < i_prev
+    md = (ROOT / "docs/figures/results.md").read_text()
+    for title in ("## The Crazyflie benchmark on the core-level loop", "The estimate's bandwidth",
+                  "How far gains alone go", "The earlier Monte Carlo"):
+        line = next(x for x in md.splitlines() if x.startswith(title))
+        assert "comparison only, not a Crazyflie figure" in line, line
 
 
 def test_markers_must_be_one_pair(tmp_path):
@@ -81,6 +116,7 @@ def test_render_copes_with_partial_runs():
     fig = json.loads((ROOT / readme.FIGURES_JSON).read_text())
     bench = json.loads((ROOT / readme.BENCH_JSON).read_text())
     fig.pop("montecarlo", None)
+    fig.pop("montecarlo_core_level", None)
     for k in ("worst_tick_instr", "instr_per_ms", "static_ram_bytes"):
         bench[k] = None
     bench["details"].pop("controller", None)
@@ -91,8 +127,9 @@ def test_render_copes_with_partial_runs():
 # ------------------------------------------------------------------ the results files hold no host figures
 
 # Keys ending in _s that are simulated times (not wall times); a new one must be added here on purpose.
-SIMULATED_TIME_KEYS = {"disturbed_50ms_saturated_s", "end_s", "motor_lag_s", "push_times_s", "recovery_s",
-                       "time_saturated_s", "time_saturated_s_mean", "window_s", "within_5mm_after_s"}
+SIMULATED_TIME_KEYS = {"disturbed_50ms_saturated_s", "duration_s", "end_s", "motor_lag_s", "motor_time_at_cap_s",
+                       "push_times_s", "recovery_s", "time_saturated_s", "time_saturated_s_mean", "window_s",
+                       "within_5mm_after_s"}
 HOST_KEYS = {"date", "commit", "meta", "host", "python", "machine", "platform", "qemu", "cpu_count", "workers",
              "hostname", "time", "timestamp"}
 DATE = re.compile(r"\b20\d\d-[01]\d-[0-3]\d\b")
