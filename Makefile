@@ -12,7 +12,7 @@ C_SOURCES := $(wildcard generated_c/*.c generated_c/*.h firmware_shim/core/*.c f
              codegen/build_bindings.py sim/build_cloop.py sim/build_fw.py setup.py
 BINDINGS  := $(VENV)/.bindings
 
-.PHONY: all codegen test test-fast bench fuzz figures firmware export clean venv
+.PHONY: all codegen test test-fast bench fuzz figures firmware sil-firmware export clean venv
 
 all: codegen
 
@@ -56,6 +56,12 @@ figures: $(BINDINGS)
 ## firmware: Crazyflie firmware (cf2) with this controller: make firmware CRAZYFLIE_BASE=<crazyflie-firmware checkout>
 firmware:
 	$(MAKE) -C firmware_shim/app $(if $(CRAZYFLIE_BASE),CRAZYFLIE_BASE=$(abspath $(CRAZYFLIE_BASE)))
+
+## sil-firmware: the firmware's Python bindings (cffirmware, SWIG) from CRAZYFLIE_BASE with this app compiled in, into
+## build/sil-firmware (for `flatquat compare --bindings build/sil-firmware`); nothing is written into the tree
+sil-firmware: $(BINDINGS)
+	@test -n "$(CRAZYFLIE_BASE)" || { echo "usage: make sil-firmware CRAZYFLIE_BASE=<crazyflie-firmware tree>" >&2; exit 1; }
+	$(PY) -m flatquat.sim.sil_firmware --base "$(abspath $(CRAZYFLIE_BASE))" --out build/sil-firmware
 
 ## export: the generated C and the controller core into DEST, for an in-tree firmware build
 export:

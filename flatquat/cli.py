@@ -5,6 +5,7 @@
   flatquat montecarlo -n 1000 --seed 1
   flatquat figures [--out docs/figures]            the paper's figures and docs/figures/results.md
   flatquat bench                                   cost figures on the emulated STM32F405 (bench/RESULTS.md)
+  flatquat compare --bindings build/sil-firmware   PID, Mellinger, Brescianini, Lee and the app: one table
   flatquat --version
 
 The Makefile targets call these. This module is the top layer: it imports every other one, none imports it.
@@ -289,11 +290,80 @@ def montecarlo_main(argv: list[str]) -> int:
     return 0 if res["summary"]["all_finite"] else 1
 
 
+# the options of `flatquat simulate` that `flatquat compare` takes as they are (the vehicle, its faults, duration)
+_COMPARE_FROM_SIMULATE = ("vehicle", "acc_noise", "acc_bias", "gyro_noise", "gyro_bias", "est_delay", "cg_offset",
+                          "motor_spread", "sag", "rotor_tau", "motor_fault", "pos_jump", "bad_quat", "duration")
+
+
+def compare_main(argv: list[str]) -> int:
+    from .sim import compare
+    ap = argparse.ArgumentParser(prog="flatquat compare",
+                                 description="PID, Mellinger, Brescianini, Lee and this app, each through the "
+                                             "firmware's own bindings (cffirmware with the app compiled in), on "
+                                             "the same vehicle, trajectory and draws: one table (sim/compare.py)")
+    ap.add_argument("--bindings", metavar="DIR",
+                    help=f"the build folder of `{compare.MAKE_HINT}` (build/sil-firmware; default ${compare.ENV})")
+    ap.add_argument("--scenario", nargs="+", choices=["figure8", "hover", "paper"], default=["figure8", "hover"],
+                    help="one or more (default figure8 hover): as flatquat simulate")
+    ap.add_argument("--period", type=float, default=4.0, help="figure-eight period T in s (default 4)")
+    ap.add_argument("--trajectory", metavar="FILE.csv", help="a Crazyflie 33-column CSV instead of --scenario")
+    ap.add_argument("--controllers", nargs="+", choices=compare.CONTROLLERS, default=list(compare.CONTROLLERS))
+    ap.add_argument("--seed", type=int, default=0, help="seed of the noise and the vehicle's draws")
+    ap.add_argument("--no-pushes", action="store_true", help="no pushes on the paper scenario")
+    ap.add_argument("--workers", type=int, default=2, help="flights in parallel (each in its own process)")
+    ap.add_argument("--json", metavar="FILE", help="write the rows as JSON")
+    group = ap.add_argument_group("the vehicle (as flatquat simulate; default crazyflie21)")
+    for act in _simulate_parser()._actions:      # the same options, help and defaults (argparse's `parents` way)
+        if act.dest in _COMPARE_FROM_SIMULATE:
+            group._add_action(act)
+    a = ap.parse_args(argv)
+    a.profile, a.mode = "crazyflie", None
+    vehicle, vkw = vehicle_from_args(a)
+    if vehicle is None:
+        print("flatquat compare: error: --vehicle none is the core-level loop; compare flies the firmware path "
+              "(crazyflie21 or ideal)", file=sys.stderr)
+        return 2
+    try:
+        d = compare.bindings_dir(a.bindings)
+        compare.load_bindings(d)                 # controllerOutOfTree present (the flights run in child processes)
+    except compare.BindingsMissing as e:
+        print(f"flatquat compare: error: {e}", file=sys.stderr)
+        return 2
+    scenarios = ["csv"] if a.trajectory else a.scenario
+    jobs = [compare.Job(c, scenario=sc, period=a.period, trajectory=a.trajectory, t_end=a.duration,
+                        pushes=False if a.no_pushes else None, seed=a.seed, vehicle=vehicle, vehicle_overrides=vkw)
+            for sc in scenarios for c in a.controllers]
+    t0 = time.perf_counter()
+    try:
+        results = compare.run_flights(jobs, d, workers=a.workers)
+    except (compare.BindingsMissing, ValueError) as e:
+        print(f"flatquat compare: error: {e}", file=sys.stderr)
+        return 2
+    from .sim.sil_firmware import loaded_stamp
+    fwv = loaded_stamp(d).get("firmware") or "unknown version"
+    print(compare.format_table(results, title=f"flatquat compare: vehicle {vehicle}, seed {a.seed}, "
+                                              f"crazyflie-firmware {fwv} (bindings {d})"))
+    print("RMS / max err: position error (norm) over the scored window; saturated: time with a motor capped or "
+          "floored; stable: finite, error < 1 m, tilt < 90 deg, control_t finite. Motors: the firmware's "
+          f"powerDistribution and powerDistributionCap. ({time.perf_counter() - t0:.1f} s wall)")
+    if a.json:
+        rows = [{"scenario": r.info.get("label"), "controller": r.controller, "control_mode": r.control_mode,
+                 "rms_pos_err_m": list(r.rms_pos_err_m), "rms_pos_err_norm_m": r.rms_pos_err_norm_m,
+                 "max_pos_err_m": r.max_pos_err_m, "max_tilt_deg": r.max_tilt_deg,
+                 "time_saturated_s": r.time_saturated_s, "finite": r.finite, "stable": r.stable, "note": r.note,
+                 "nonfinite_control_ticks": r.nonfinite_control_ticks, "duration_s": r.duration_s}
+                for r in results]
+        with open(a.json, "w") as fh:
+            json.dump({"vehicle": vehicle, "seed": a.seed, "firmware": fwv, "rows": rows}, fh, indent=1)
+    return 0
+
+
 COMMANDS = {"codegen": (codegen_main, "derive with SymPy and write the generated C"),
             "simulate": (simulate_main, "closed-loop flight of the controller"),
             "montecarlo": (montecarlo_main, "seeded Monte Carlo over the vehicle and the initial state"),
             "figures": (figures_main, "the paper's figures and the studies (docs/figures)"),
-            "bench": (bench_main, "cost figures on the emulated STM32F405 and the host")}
+            "bench": (bench_main, "cost figures on the emulated STM32F405 and the host"),
+            "compare": (compare_main, "the firmware's own controllers and this app side by side (its bindings)")}
 
 
 def main(argv: list[str] | None = None) -> int:
