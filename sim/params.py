@@ -153,7 +153,8 @@ class VehicleParams:
       motor_lag 0.02               s      first-order motor time constant (the plant's, on the wrench): issue 4
       rotor_tau 0                  s      > 0: the rotor-speed model instead (each rotor's speed follows its
                                           command with this time constant, thrust ~ speed^2; the plant lag off)
-      thrust_max 0.12 N, arm_length 0.046 m, thrust2torque 0.0069929 m: platform_defaults_cf2.h
+      thrust_max 0.12 N, arm_length 0.046 m, thrust2torque 0.0069928948992470565 m: platform_defaults_cf2.h
+                                          (the value the firmware compiles, as firmware_shim/standin has it)
     Faults (off by default): motor_fault (motor index, gain, t0 s, duration s); pos_jump (t s, (dx, dy, dz) m), a
     re-acquisition of the position estimate; bad_q (t s, ticks, kind 0 NaN / 1 norm 2) of the attitude estimate.
     """
@@ -176,7 +177,7 @@ class VehicleParams:
     rotor_tau: float = 0.0
     thrust_max: float = 0.12
     arm_length: float = 0.046
-    thrust2torque: float = 0.0069929
+    thrust2torque: float = 0.0069928948992470565
     motor_fault: tuple | None = None
     pos_jump: tuple | None = None
     bad_q: tuple | None = None
