@@ -28,7 +28,10 @@ t0 = time.process_time()
 _, m = simulate(SimOptions(scenario="figure8", period=4.0, profile="crazyflie", vehicle="crazyflie21",
                            t_end=3600.0, log_every=None))
 cpu = time.process_time() - t0
-print(json.dumps({"cpu_s": cpu, "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+# VmHWM: this process's peak resident memory since its exec (ru_maxrss would keep the forking parent's peak)
+hwm = [ln for ln in open("/proc/self/status") if ln.startswith("VmHWM:")]
+peak = float(hwm[0].split()[1]) / 1024.0 if hwm else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+print(json.dumps({"cpu_s": cpu, "peak_rss_mb": peak,
                   "finite": m["finite"], "duration_s": m["duration_s"]}))
 """
 
