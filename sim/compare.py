@@ -4,10 +4,10 @@ app compiled in: `make sil-firmware CRAZYFLIE_BASE=<tree>`, sim/sil_firmware.py)
 trajectory and the same random draws.
 
 The loop is the firmware path's Python engine (sim/firmware.py `fly_python`, sim/csrc/fqs_fw.h) tick for tick:
-the same sensing (the firmware's lpf2p on accelerometer and gyro, biases, noise), the same estimate (delay,
-noise, faults), the same setpoint, the same vehicle (motor gains, battery, CG offset, faults, lag) and plant,
-the same tables and draws per seed (`firmware._tables`, `firmware.Draws`). What differs is that everything
-between the controller and the PWM is the firmware's compiled code, called through its bindings:
+both run `firmware.Flight`, so the same sensing (the firmware's lpf2p on accelerometer and gyro, biases, noise),
+the same estimate (delay, noise, faults), the same setpoint, the same vehicle (motor gains, battery, CG offset,
+faults, lag) and plant, the same tables and draws per seed. What differs is that everything between the
+controller and the PWM is the firmware's compiled code, called through its bindings:
 
   structs     setpoint_t, state_t, sensorData_t, control_t, motors_thrust_uncapped_t / _pwm_t of cffirmware:
               the firmware's own layout (the firmware path uses the stand-in's through cffi);
@@ -172,154 +172,65 @@ def fly(controller: str, traj, plant: PlantParams, v: VehicleParams, bindings=No
         chunk_s: float = 10.0, dt: float = 1e-3, noise: bool = True, pushes=()) -> CompareResult:
     """One flight of `controller` through the firmware's bindings, in this process (the firmware's statics as
     they are: `run_flights` gives each flight a fresh process). Same arguments as firmware.fly_python."""
-    from .plant import Plant, quat_exp, quat_mul
-    from .firmware import G_MPS2, RAD2DEG, Lpf2p, _clamp1, _in_window, _rotate, _rotate_t
+    from .firmware import RAD2DEG, _clamp1
     cf = load_bindings(bindings)
-    ffi, _ = fw.load()
     ctrl = FirmwareController(cf, controller)
-    pp = plant.replace(motors=False, motor_lag=0.0 if v.rotor_tau > 0 else v.motor_lag)
-    pl = Plant(pp, pushes)
-    draws = fw.Draws.of(v, seed)
-    V = fw._Vehicle(fw.vehicle_struct(ffi, v, draws))
-    t_end = traj.duration if t_end is None else t_end
-    n_total = int(round(t_end / dt))
-    z, q = fw._initial_state(traj, pp, z0, q0)
-    z = list(z)
-    score_from = int(round(score_from_s / dt))
-    every = max(1, int(log_every or 1))
-    chunk = max(1, int(round(chunk_s / dt)))
-    nh = fw.load()[1].FQS_FW_MAX_DELAY + 1
-    delay = min(max(int(V.est_delay), 0), nh - 1)
-    # the firmware's structs, and proxies of their members (SWIG: one object per member, made once)
+    # the firmware's structs (control_t between ticks as the stabilizer keeps it)
     control, sp = cf.control_t(), cf.setpoint_t()
     sensors, state = cf.sensorData_t(), cf.state_t()
     unc, pwm = cf.motors_thrust_uncapped_t(), cf.motors_thrust_pwm_t()
     pm = pwm.motors
-    s_gyro, s_acc = sensors.gyro, sensors.acc
-    st_acc, st_q, st_att = state.acc, state.attitudeQuaternion, state.attitude
-    st_pos, st_vel = state.position, state.velocity
-    sp_pos, sp_vel, sp_acc, sp_jerk = sp.position, sp.velocity, sp.acceleration, sp.jerk
-    sp_att, sp_rate = sp.attitude, sp.attitudeRate
-    md = sp.mode
-    md.x = md.y = md.z = md.yaw = cf.modeAbs                        # the high-level commander's full state
-    md.roll = md.pitch = md.quat = cf.modeDisable
+    fl = fw.Flight(traj, plant, v, (sensors, state, sp), cf, seed=seed, z0=z0, q0=q0, t_end=t_end, chunk_s=chunk_s,
+                   dt=dt, noise=noise, pushes=pushes, log_every=log_every, log_cols=LOG_COLS,
+                   rate_ff=body_rate_feedforward)
     modes = {cf.controlModeLegacy: "legacy", cf.controlModeForceTorque: "force-torque",
              cf.controlModeForce: "force"}
     cf.powerDistributionInit()
-    # from boot; the sensors at rest under the initial state (the filters run since boot)
-    ctrl.init()
-    w_cmd = list(z[9:13])
-    V.start(z[9])
-    a = pl.acceleration(0.0, z, q, w_cmd)
-    fb = _rotate_t(q, (a[0], a[1], a[2] + pp.g))
-    f_acc = [Lpf2p(1.0 / dt, V.acc_lpf_hz) for _ in range(3)]
-    f_gyro = [Lpf2p(1.0 / dt, V.gyro_lpf_hz) for _ in range(3)]
-    for j in range(3):
-        f_acc[j].settle((fb[j] + V.acc_bias[j]) / G_MPS2)
-        f_gyro[j].settle((z[6 + j] + V.gyro_bias[j]) * RAD2DEG)
-    hist = [None] * nh
+    ctrl.init()                               # from boot
+    score_from = int(round(score_from_s / dt))
     sq_err, max_err, max_tilt, n_scored, n_sat, n_ticks = [0.0] * 3, 0.0, 0.0, 0, 0, 0
     diverged = ""
     n_bad, t_bad = 0, None                    # ticks with a non-finite control_t, the first one
     legacy = cf.controlModeLegacy
-    logs = []
-    finite = True
-    for k0, n, ref, nzt in fw._tables(traj, v, seed, n_total, chunk, dt, noise):
-        R = ref.tolist()
-        W = (body_rate_feedforward(ref) * RAD2DEG).tolist()
-        NZ = nzt.tolist() if nzt is not None else None
-        rows = []
-        for i in range(n):
-            k = k0 + i
-            t = k * dt
-            r = R[i]
-            nz = NZ[i] if NZ is not None else None
-            hist[k % nh] = (z[0], z[1], z[2], z[3], z[4], z[5], q[0], q[1], q[2], q[3])
-            e = hist[(k - delay if k >= delay else 0) % nh]
-            # sensors: accelerometer (specific force, body, G) and gyro (deg/s) through the firmware's filters
-            a = pl.acceleration(t, z, q, w_cmd)
-            fb = _rotate_t(q, (a[0], a[1], a[2] + pp.g))
-            acc_f = [0.0] * 3
-            gyro = [0.0] * 3
+    thrust_max = fl.V.thrust_max
+    for k, t, r, z, q, log in fl.ticks():
+        ctrl.step(control, sp, sensors, state, k + 1)
+        if control.controlMode == legacy:
+            bad = not math.isfinite(control.thrust)
+        else:
+            bad = not (math.isfinite(control.thrustSi) and math.isfinite(control.torqueX) and
+                       math.isfinite(control.torqueY) and math.isfinite(control.torqueZ))
+        if bad:                                   # (the power distribution turns NaN into 0 PWM)
+            n_bad += 1
+            t_bad = t if t_bad is None else t_bad
+        # the firmware's power distribution and cap (bindings), PWM -> thrust, then the vehicle
+        cf.powerDistribution(control, unc)
+        sat = bool(cf.powerDistributionCap(unc, pwm))
+        p4 = (pm.m1, pm.m2, pm.m3, pm.m4)
+        motor = [c / fw.PWM_MAX * thrust_max for c in p4]
+        if min(p4) == 0 and max(p4) > 0:
+            sat = True                            # a motor floored while another runs
+        sat = sat or any(fl.at_cap(t, motor))
+        fl.actuate(t, motor)
+        n_sat += sat
+        n_ticks += 1
+        err = (abs(r[0] - z[0]), abs(r[1] - z[1]), abs(r[2] - z[2]))
+        en = math.sqrt(err[0] * err[0] + err[1] * err[1] + err[2] * err[2])
+        cz = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
+        tilt = math.acos(_clamp1(cz)) * RAD2DEG
+        if not diverged and (en > DIVERGED_M or tilt > FLIPPED_DEG):
+            diverged = (f"error > {DIVERGED_M:g} m" if en > DIVERGED_M else f"tilt > {FLIPPED_DEG:g} deg") + \
+                f" at {t:.2f} s"
+        if k >= score_from:
             for j in range(3):
-                acc_f[j] = f_acc[j].apply((fb[j] + V.acc_bias[j] + (nz[j] if nz else 0.0)) / G_MPS2)
-                gyro[j] = f_gyro[j].apply((z[6 + j] + V.gyro_bias[j] + (nz[3 + j] if nz else 0.0)) * RAD2DEG)
-            s_gyro.x, s_gyro.y, s_gyro.z = gyro
-            s_acc.x, s_acc.y, s_acc.z = acc_f
-            # the estimate: the delayed true state plus noise (and the faults)
-            qe = e[6:10]
-            if nz:
-                qe = quat_mul(qe, quat_exp(nz[12:15]))
-            pe = [e[j] + (nz[6 + j] if nz else 0.0) + (V.jump_dpos[j] if V.jump_t >= 0.0 and t >= V.jump_t else 0.0)
-                  for j in range(3)]
-            ve = [e[3 + j] + (nz[9 + j] if nz else 0.0) for j in range(3)]
-            aw = _rotate(qe, acc_f)                   # kalman externalize: R (filtered acc) - 1 G on z, in G
-            st_acc.x, st_acc.y, st_acc.z = aw[0], aw[1], aw[2] - 1.0
-            if V.badq_t >= 0.0 and _in_window(t, V.badq_t, V.badq_n * dt):
-                qe = tuple(math.nan if V.badq_kind == 0 else 2.0 * x for x in qe)
-            st_q.w, st_q.x, st_q.y, st_q.z = qe      # x, y, z, w: the scalar last
-            q0_, q1_, q2_, q3_ = qe                  # legacy Euler angles in degrees, pitch inverted
-            st_att.roll = RAD2DEG * math.atan2(2 * (q0_ * q1_ + q2_ * q3_), 1 - 2 * (q1_ * q1_ + q2_ * q2_))
-            st_att.pitch = -RAD2DEG * math.asin(_clamp1(2 * (q0_ * q2_ - q1_ * q3_)))
-            st_att.yaw = RAD2DEG * math.atan2(2 * (q0_ * q3_ + q1_ * q2_), 1 - 2 * (q2_ * q2_ + q3_ * q3_))
-            st_pos.x, st_pos.y, st_pos.z = pe
-            st_vel.x, st_vel.y, st_vel.z = ve
-            # the high-level commander's setpoint
-            sp.timestamp = k + 1
-            sp_pos.x, sp_pos.y, sp_pos.z = r[0], r[1], r[2]
-            sp_vel.x, sp_vel.y, sp_vel.z = r[3], r[4], r[5]
-            sp_acc.x, sp_acc.y, sp_acc.z = r[6], r[7], r[8]
-            sp_jerk.x, sp_jerk.y, sp_jerk.z = r[9], r[10], r[11]
-            sp_att.yaw = RAD2DEG * r[12]
-            sp_rate.roll, sp_rate.pitch = W[i]
-            sp_rate.yaw = RAD2DEG * r[13]
-            ctrl.step(control, sp, sensors, state, k + 1)
-            if control.controlMode == legacy:
-                bad = not math.isfinite(control.thrust)
-            else:
-                bad = not (math.isfinite(control.thrustSi) and math.isfinite(control.torqueX) and
-                           math.isfinite(control.torqueY) and math.isfinite(control.torqueZ))
-            if bad:                                   # (the power distribution turns NaN into 0 PWM)
-                n_bad += 1
-                t_bad = t if t_bad is None else t_bad
-            # the firmware's power distribution and cap (bindings), PWM -> thrust, then the vehicle
-            cf.powerDistribution(control, unc)
-            sat = bool(cf.powerDistributionCap(unc, pwm))
-            p4 = (pm.m1, pm.m2, pm.m3, pm.m4)
-            motor = [c / fw.PWM_MAX * V.thrust_max for c in p4]
-            if min(p4) == 0 and max(p4) > 0:
-                sat = True                            # a motor floored while another runs
-            top = V.top(t) * (1.0 - 1e-6)            # at the cap: full PWM, or the most the sagging battery gives
-            for j in range(4):
-                sat = sat or motor[j] >= top
-            w_cmd = V.wrench(t, dt, motor)
-            n_sat += sat
-            n_ticks += 1
-            err = (abs(r[0] - z[0]), abs(r[1] - z[1]), abs(r[2] - z[2]))
-            en = math.sqrt(err[0] * err[0] + err[1] * err[1] + err[2] * err[2])
-            cz = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
-            tilt = math.acos(_clamp1(cz)) * RAD2DEG
-            if not diverged and (en > DIVERGED_M or tilt > FLIPPED_DEG):
-                diverged = (f"error > {DIVERGED_M:g} m" if en > DIVERGED_M else f"tilt > {FLIPPED_DEG:g} deg") + \
-                    f" at {t:.2f} s"
-            if k >= score_from:
-                for j in range(3):
-                    sq_err[j] += err[j] * err[j]
-                max_err = max(max_err, en)
-                max_tilt = max(max_tilt, tilt)
-                n_scored += 1
-            if log_every and k % every == 0:
-                sg = -1.0 if q[0] < 0.0 else 1.0     # logged in the hemisphere q0 >= 0
-                rows.append([t, *z[0:6], *(sg * x for x in q), *z[6:9], *motor])
-            z, q = pl.step(t, z, q, w_cmd, dt)
-            if not (math.isfinite(z[0]) and math.isfinite(z[1]) and math.isfinite(z[2]) and math.isfinite(q[0])):
-                finite = False
-                break
-        if log_every:
-            logs.append(np.array(rows, dtype=float).reshape(-1, LOG_COLS))
-        if not finite:
-            break
-    finite = finite and all(math.isfinite(x) for x in z)
+                sq_err[j] += err[j] * err[j]
+            max_err = max(max_err, en)
+            max_tilt = max(max_tilt, tilt)
+            n_scored += 1
+        if log is not None:
+            sg = -1.0 if q[0] < 0.0 else 1.0     # logged in the hemisphere q0 >= 0
+            log.append([t, *z[0:6], *(sg * x for x in q), *z[6:9], *motor])
+    finite = fl.finite
     seen_mode = control.controlMode           # as the controller last wrote it
     note = diverged if finite else "not finite" + (f" (after {diverged})" if diverged else "")
     if n_bad:
@@ -329,7 +240,7 @@ def fly(controller: str, traj, plant: PlantParams, v: VehicleParams, bindings=No
                          max_pos_err_m=max_err, max_tilt_deg=max_tilt, time_saturated_s=n_sat * dt, finite=finite,
                          stable=finite and not diverged and not n_bad, note=note, nonfinite_control_ticks=n_bad,
                          control_mode=modes.get(seen_mode, str(seen_mode)), duration_s=n_ticks * dt,
-                         log=np.vstack(logs) if logs else None,
+                         log=np.vstack(fl.logs) if fl.logs else None,
                          info={"vehicle": v.name, "seed": seed, "bindings": str(bindings_dir(bindings))})
 
 

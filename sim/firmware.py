@@ -18,6 +18,8 @@ wrench and the plant flatquat.sim.plant.Plant with its motor model off; same tab
 `controller="core"` replaces the app by `CoreLevelAdapter`: the controller core (flatquat.codegen float build)
 fed exactly what the adapter passes it (units converted, the adapter's snap from jerk differences, its
 parameters, its gating), so tests/test_firmware_path.py holds the adapter path equal to a core-level loop.
+The Python engine's vehicle and plant tick (sensing, estimate, setpoint, wrench, plant step) is `Flight`, which
+sim/compare.py flies too around the firmware's own controllers and power distribution.
 """
 from __future__ import annotations
 
@@ -556,139 +558,211 @@ class CoreLevelAdapter:
         self._status = int(out.status)
 
 
+class Flight:
+    """The tick machinery of the Python loops around the firmware, fqs_run_adapter's order tick for tick
+    (sim/csrc/fqs_fw.h): one flight's vehicle and plant, shared by `fly_python` (the app or the core through cffi)
+    and sim/compare.py (the firmware's own controllers through cffirmware), which differ only in the controller
+    they call, the power distribution they run and the figures they keep. A vehicle effect goes here (and into
+    sim/csrc/fqs_fw.c): both loops fly it.
+
+    `structs` are the firmware inputs (sensorData_t, state_t, setpoint_t) of either struct layer, the stand-in's
+    through cffi or the firmware's own through cffirmware (same member names); `modes` holds their modeAbs and
+    modeDisable (the cffi lib or cffirmware). Per-flight set-up as `fly`: the plant with its motor model off, the
+    draws of `seed`, the start state (`_initial_state`), the filters at rest under it (run since boot).
+
+    `ticks()` yields (k, t, r, z, q, log) per 1 kHz tick k, t = k dt, having written into the structs the sensors
+    (specific force, G, and body rate, deg/s, with biases and noise through the firmware's lpf2p), the estimate
+    (the true state `est_delay` ticks ago plus noise, the position jump, the bad quaternion; the acceleration as
+    the kalman estimator externalizes it) and the high-level commander's setpoint of reference row r (`rate_ff`,
+    if given, maps a chunk's reference rows to the body-rate feed-forward in rad/s, sent as attitudeRate.roll /
+    .pitch); z, q are the true state at t and `log` the chunk's row list when tick k is logged (every `log_every`
+    ticks), else None. In the loop body the caller runs its controller and power distribution and passes the
+    per-motor thrust to `at_cap` and `actuate`; the generator then steps the plant under the wrench, and stops
+    when the state is no longer finite. One `ticks()` per Flight; after it: `finite`, `logs` (an array of
+    `log_cols` columns per chunk)."""
+
+    def __init__(self, traj, plant: PlantParams, v: VehicleParams, structs, modes, seed: int = 0, z0=None, q0=None,
+                 t_end: float | None = None, chunk_s: float = 10.0, dt: float = 1e-3, noise: bool = True,
+                 pushes=(), log_every: int | None = None, log_cols: int = 0, rate_ff=None):
+        from .plant import Plant
+        ffi, lib = load()
+        self.traj, self.v, self.seed, self.dt, self.noise = traj, v, seed, dt, noise
+        self.pp = pp = plant.replace(motors=False, motor_lag=0.0 if v.rotor_tau > 0 else v.motor_lag)
+        self.plant = pl = Plant(pp, pushes)
+        self.draws = Draws.of(v, seed)
+        self.V = V = _Vehicle(vehicle_struct(ffi, v, self.draws))
+        t_end = traj.duration if t_end is None else t_end
+        self.n_total = int(round(t_end / dt))
+        self.chunk = max(1, int(round(chunk_s / dt)))
+        self.log_every, self.every, self.log_cols = log_every, max(1, int(log_every or 1)), log_cols
+        self.rate_ff = rate_ff
+        self.nh = lib.FQS_FW_MAX_DELAY + 1
+        self.delay = min(max(int(V.est_delay), 0), lib.FQS_FW_MAX_DELAY)
+        self.sensors, self.state, self.sp = structs
+        md = self.sp.mode
+        md.x = md.y = md.z = md.yaw = modes.modeAbs                      # the high-level commander's full state
+        md.roll = md.pitch = md.quat = modes.modeDisable
+        # the vehicle from boot; the sensors at rest under the initial state (the filters run since boot)
+        z, q = _initial_state(traj, pp, z0, q0)
+        self.z, self.q = z, q = list(z), q
+        self.w_cmd = list(z[9:13])
+        V.start(z[9])
+        a = pl.acceleration(0.0, z, q, self.w_cmd)
+        fb = _rotate_t(q, (a[0], a[1], a[2] + pp.g))
+        self.f_acc = [Lpf2p(1.0 / dt, V.acc_lpf_hz) for _ in range(3)]
+        self.f_gyro = [Lpf2p(1.0 / dt, V.gyro_lpf_hz) for _ in range(3)]
+        for j in range(3):
+            self.f_acc[j].settle((fb[j] + V.acc_bias[j]) / G_MPS2)
+            self.f_gyro[j].settle((z[6 + j] + V.gyro_bias[j]) * RAD2DEG)
+        self.finite = True
+        self.logs = []
+
+    def at_cap(self, t: float, motor) -> list:
+        """Per motor: at the cap (full PWM, or the most the sagging battery gives at t)."""
+        top = self.V.top(t) * (1.0 - 1e-6)
+        return [m >= top for m in motor]
+
+    def actuate(self, t: float, motor: list) -> list:
+        """The vehicle under the per-motor thrust `motor` (N) of the power distribution (scaled in place to what
+        the rotors give: battery, rotor speed, gains, fault): the commanded wrench the plant steps under."""
+        self.w_cmd = self.V.wrench(t, self.dt, motor)
+        return self.w_cmd
+
+    def ticks(self):
+        from .plant import quat_exp, quat_mul
+        V, pl, g, dt = self.V, self.plant, self.pp.g, self.dt
+        nh, delay, f_acc, f_gyro = self.nh, self.delay, self.f_acc, self.f_gyro
+        log_every, every, rate_ff = self.log_every, self.every, self.rate_ff
+        hist = [None] * nh
+        # the structs' members (SWIG: one proxy object per member, made once; cffi: views into the struct)
+        sensors, state, sp = self.sensors, self.state, self.sp
+        s_gyro, s_acc = sensors.gyro, sensors.acc
+        st_acc, st_q, st_att = state.acc, state.attitudeQuaternion, state.attitude
+        st_pos, st_vel = state.position, state.velocity
+        sp_pos, sp_vel, sp_acc, sp_jerk = sp.position, sp.velocity, sp.acceleration, sp.jerk
+        sp_att, sp_rate = sp.attitude, sp.attitudeRate
+        z, q = self.z, self.q
+        finite = True
+        for k0, n, ref, nzt in _tables(self.traj, self.v, self.seed, self.n_total, self.chunk, dt, self.noise):
+            R = ref.tolist()
+            W = (rate_ff(ref) * RAD2DEG).tolist() if rate_ff is not None else None
+            NZ = nzt.tolist() if nzt is not None else None
+            rows = []
+            for i in range(n):
+                k = k0 + i
+                t = k * dt
+                r = R[i]
+                nz = NZ[i] if NZ is not None else None
+                hist[k % nh] = (z[0], z[1], z[2], z[3], z[4], z[5], q[0], q[1], q[2], q[3])
+                e = hist[(k - delay if k >= delay else 0) % nh]
+                # sensors: accelerometer (specific force, body, G) and gyro (deg/s) through the firmware's filters
+                a = pl.acceleration(t, z, q, self.w_cmd)
+                fb = _rotate_t(q, (a[0], a[1], a[2] + g))
+                acc_f = [0.0] * 3
+                gyro = [0.0] * 3
+                for j in range(3):
+                    acc_f[j] = f_acc[j].apply((fb[j] + V.acc_bias[j] + (nz[j] if nz else 0.0)) / G_MPS2)
+                    gyro[j] = f_gyro[j].apply((z[6 + j] + V.gyro_bias[j] + (nz[3 + j] if nz else 0.0)) * RAD2DEG)
+                s_gyro.x, s_gyro.y, s_gyro.z = gyro
+                s_acc.x, s_acc.y, s_acc.z = acc_f
+                # the estimate: the delayed true state plus noise (and the faults)
+                qe = e[6:10]
+                if nz:
+                    qe = quat_mul(qe, quat_exp(nz[12:15]))
+                pe = [e[j] + (nz[6 + j] if nz else 0.0) + (V.jump_dpos[j] if V.jump_t >= 0.0 and t >= V.jump_t
+                                                           else 0.0) for j in range(3)]
+                ve = [e[3 + j] + (nz[9 + j] if nz else 0.0) for j in range(3)]
+                aw = _rotate(qe, acc_f)                   # kalman externalize: R (filtered acc) - 1 G on z, in G
+                st_acc.x, st_acc.y, st_acc.z = aw[0], aw[1], aw[2] - 1.0
+                if V.badq_t >= 0.0 and _in_window(t, V.badq_t, V.badq_n * dt):
+                    qe = tuple(math.nan if V.badq_kind == 0 else 2.0 * x for x in qe)
+                st_q.w, st_q.x, st_q.y, st_q.z = qe      # x, y, z, w: the scalar last
+                q0_, q1_, q2_, q3_ = qe                  # legacy Euler angles (11) in degrees, pitch inverted
+                st_att.roll = RAD2DEG * math.atan2(2 * (q0_ * q1_ + q2_ * q3_), 1 - 2 * (q1_ * q1_ + q2_ * q2_))
+                st_att.pitch = -RAD2DEG * math.asin(_clamp1(2 * (q0_ * q2_ - q1_ * q3_)))
+                st_att.yaw = RAD2DEG * math.atan2(2 * (q0_ * q3_ + q1_ * q2_), 1 - 2 * (q2_ * q2_ + q3_ * q3_))
+                st_pos.x, st_pos.y, st_pos.z = pe
+                st_vel.x, st_vel.y, st_vel.z = ve
+                # the high-level commander's setpoint: no snap, yaw in degrees
+                sp.timestamp = k + 1
+                sp_pos.x, sp_pos.y, sp_pos.z = r[0], r[1], r[2]
+                sp_vel.x, sp_vel.y, sp_vel.z = r[3], r[4], r[5]
+                sp_acc.x, sp_acc.y, sp_acc.z = r[6], r[7], r[8]
+                sp_jerk.x, sp_jerk.y, sp_jerk.z = r[9], r[10], r[11]
+                sp_att.yaw = RAD2DEG * r[12]
+                if W is not None:
+                    sp_rate.roll, sp_rate.pitch = W[i]
+                sp_rate.yaw = RAD2DEG * r[13]
+                # the caller: controller, power distribution, at_cap / actuate, figures, log
+                yield k, t, r, z, q, (rows if log_every and k % every == 0 else None)
+                z, q = pl.step(t, z, q, self.w_cmd, dt)
+                self.z, self.q = z, q
+                if not (math.isfinite(z[0]) and math.isfinite(z[1]) and math.isfinite(z[2]) and
+                        math.isfinite(q[0])):
+                    finite = False
+                    break
+            if log_every:
+                self.logs.append(np.array(rows, dtype=float).reshape(-1, self.log_cols))
+            if not finite:
+                break
+        self.finite = finite and all(math.isfinite(x) for x in z)
+
+
 def fly_python(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=None,
                t_end: float | None = None, score_from_s: float = 0.0, log_every: int | None = 1,
                chunk_s: float = 10.0, dt: float = 1e-3, noise: bool = True, pushes=(),
                controller: str | object = "app") -> FlightResult:
-    """The firmware path's loop in Python, fqs_run_adapter's order tick for tick (sim/csrc/fqs_fw.h): same
-    arguments, tables, draws and FlightResult (its log has the same columns) as `fly`. `controller`: "app" (the
-    app's controllerOutOfTree through cffi), "core" (`CoreLevelAdapter`), or an object with their methods."""
-    from .plant import Plant, quat_exp, quat_mul
+    """The firmware path's loop in Python, fqs_run_adapter's order tick for tick (sim/csrc/fqs_fw.h; the vehicle
+    and plant: `Flight`): same arguments, tables, draws and FlightResult (its log has the same columns) as `fly`.
+    `controller`: "app" (the app's controllerOutOfTree through cffi), "core" (`CoreLevelAdapter`), or an object
+    with their methods."""
     ffi, lib = load()
     ctrl = {"app": AppController, "core": CoreLevelAdapter}[controller]() if isinstance(controller, str) \
         else controller
-    pp = plant.replace(motors=False, motor_lag=0.0 if v.rotor_tau > 0 else v.motor_lag)
-    pl = Plant(pp, pushes)
-    draws = Draws.of(v, seed)
-    V = _Vehicle(vehicle_struct(ffi, v, draws))
-    t_end = traj.duration if t_end is None else t_end
-    n_total = int(round(t_end / dt))
-    z, q = _initial_state(traj, pp, z0, q0)
-    z = list(z)
-    fig = _Figures(int(round(score_from_s / dt)))
-    every = max(1, int(log_every or 1))
-    chunk = max(1, int(round(chunk_s / dt)))
-    nh = lib.FQS_FW_MAX_DELAY + 1
-    delay = min(max(int(V.est_delay), 0), lib.FQS_FW_MAX_DELAY)
     control, sp = ffi.new("control_t *"), ffi.new("setpoint_t *")
     sensors, state = ffi.new("sensorData_t *"), ffi.new("state_t *")
-    sp.mode.x = sp.mode.y = sp.mode.z = sp.mode.yaw = lib.modeAbs      # the high-level commander's full state
+    fl = Flight(traj, plant, v, (sensors, state, sp), lib, seed=seed, z0=z0, q0=q0, t_end=t_end, chunk_s=chunk_s,
+                dt=dt, noise=noise, pushes=pushes, log_every=log_every, log_cols=lib.FQS_FW_LOG_COLS)
+    V, pl = fl.V, fl.plant
+    fig = _Figures(int(round(score_from_s / dt)))
     force_torque = lib.controlModeForceTorque
-    # the app from boot; the sensors at rest under the initial state (the filters run since boot)
-    ctrl.init()
-    w_cmd = list(z[9:13])
-    V.start(z[9])
-    a = pl.acceleration(0.0, z, q, w_cmd)
-    fb = _rotate_t(q, (a[0], a[1], a[2] + pp.g))
-    f_acc = [Lpf2p(1.0 / dt, V.acc_lpf_hz) for _ in range(3)]
-    f_gyro = [Lpf2p(1.0 / dt, V.gyro_lpf_hz) for _ in range(3)]
-    for j in range(3):
-        f_acc[j].settle((fb[j] + V.acc_bias[j]) / G_MPS2)
-        f_gyro[j].settle((z[6 + j] + V.gyro_bias[j]) * RAD2DEG)
-    hist = [None] * nh
-    motor = [0.0] * 4
-    logs = []
-    finite = True
-    for k0, n, ref, nzt in _tables(traj, v, seed, n_total, chunk, dt, noise):
-        R = ref.tolist()
-        NZ = nzt.tolist() if nzt is not None else None
-        rows = []
-        for i in range(n):
-            k = k0 + i
-            t = k * dt
-            r = R[i]
-            nz = NZ[i] if NZ is not None else None
-            hist[k % nh] = (z[0], z[1], z[2], z[3], z[4], z[5], q[0], q[1], q[2], q[3])
-            e = hist[(k - delay if k >= delay else 0) % nh]
-            # sensors: accelerometer (specific force, body, G) and gyro (deg/s) through the firmware's filters
-            a = pl.acceleration(t, z, q, w_cmd)
-            fb = _rotate_t(q, (a[0], a[1], a[2] + pp.g))
-            acc_f = [0.0] * 3
+    ctrl.init()                                  # the app from boot
+    for k, t, r, z, q, log in fl.ticks():
+        ctrl.step(control, sp, sensors, state, k + 1)
+        # the firmware's motor path, then the vehicle
+        sat = False
+        if control.controlMode == force_torque:
+            motor, sat = fw_motors(control.thrustSi, (control.torque[0], control.torque[1], control.torque[2]),
+                                   V.arm_length, V.thrust2torque, V.thrust_max)
+        else:
+            motor = [0.0] * 4                    # before the app's first attitude tick
+        cap = fl.at_cap(t, motor)
+        for j in range(4):
+            fig.n_motor_cap[j] += cap[j]
+        sat = sat or any(cap)
+        w_cmd = fl.actuate(t, motor)
+        fig.n_sat += sat
+        st = ctrl.status()
+        for b in range(16):
+            fig.status_ticks[b] += (st >> b) & 1
+        fig.n_ticks += 1
+        if k >= fig.score_from or log_every:
+            qr = ctrl.q_ref()
+        if k >= fig.score_from:
             for j in range(3):
-                acc_f[j] = f_acc[j].apply((fb[j] + V.acc_bias[j] + (nz[j] if nz else 0.0)) / G_MPS2)
-                g = (z[6 + j] + V.gyro_bias[j] + (nz[3 + j] if nz else 0.0)) * RAD2DEG
-                sensors.gyro.axis[j] = f_gyro[j].apply(g)
-                sensors.acc.axis[j] = acc_f[j]
-            # the estimate: the delayed true state plus noise (and the faults)
-            qe = e[6:10]
-            if nz:
-                qe = quat_mul(qe, quat_exp(nz[12:15]))
-            pe = [e[j] + (nz[6 + j] if nz else 0.0) + (V.jump_dpos[j] if V.jump_t >= 0.0 and t >= V.jump_t else 0.0)
-                  for j in range(3)]
-            ve = [e[3 + j] + (nz[9 + j] if nz else 0.0) for j in range(3)]
-            aw = _rotate(qe, acc_f)                   # kalman externalize: R (filtered acc) - 1 G on z, in G
-            state.acc.x, state.acc.y, state.acc.z = aw[0], aw[1], aw[2] - 1.0
-            if V.badq_t >= 0.0 and _in_window(t, V.badq_t, V.badq_n * dt):
-                qe = tuple(math.nan if V.badq_kind == 0 else 2.0 * x for x in qe)
-            aq = state.attitudeQuaternion
-            aq.w, aq.x, aq.y, aq.z = qe              # x, y, z, w: the scalar last
-            q0_, q1_, q2_, q3_ = qe                  # legacy Euler angles (11) in degrees, pitch inverted
-            state.attitude.roll = RAD2DEG * math.atan2(2 * (q0_ * q1_ + q2_ * q3_), 1 - 2 * (q1_ * q1_ + q2_ * q2_))
-            state.attitude.pitch = -RAD2DEG * math.asin(_clamp1(2 * (q0_ * q2_ - q1_ * q3_)))
-            state.attitude.yaw = RAD2DEG * math.atan2(2 * (q0_ * q3_ + q1_ * q2_), 1 - 2 * (q2_ * q2_ + q3_ * q3_))
-            state.position.x, state.position.y, state.position.z = pe
-            state.velocity.x, state.velocity.y, state.velocity.z = ve
-            # the setpoint: no snap, yaw in degrees
-            sp.timestamp = k + 1
-            sp.position.x, sp.position.y, sp.position.z = r[0], r[1], r[2]
-            sp.velocity.x, sp.velocity.y, sp.velocity.z = r[3], r[4], r[5]
-            sp.acceleration.x, sp.acceleration.y, sp.acceleration.z = r[6], r[7], r[8]
-            sp.jerk.x, sp.jerk.y, sp.jerk.z = r[9], r[10], r[11]
-            sp.attitude.yaw = RAD2DEG * r[12]
-            sp.attitudeRate.yaw = RAD2DEG * r[13]
-            ctrl.step(control, sp, sensors, state, k + 1)
-            # the firmware's motor path, then the vehicle
-            sat = False
-            if control.controlMode == force_torque:
-                motor, sat = fw_motors(control.thrustSi, (control.torque[0], control.torque[1], control.torque[2]),
-                                       V.arm_length, V.thrust2torque, V.thrust_max)
-            else:
-                motor = [0.0] * 4                    # before the app's first attitude tick
-            top = V.top(t) * (1.0 - 1e-6)           # at the cap: full PWM, or the most the sagging battery gives
-            for j in range(4):
-                fig.n_motor_cap[j] += motor[j] >= top
-                sat = sat or motor[j] >= top
-            w_cmd = V.wrench(t, dt, motor)
-            fig.n_sat += sat
-            st = ctrl.status()
-            for b in range(16):
-                fig.status_ticks[b] += (st >> b) & 1
-            fig.n_ticks += 1
-            if k >= fig.score_from or log_every:
-                qr = ctrl.q_ref()
-            if k >= fig.score_from:
-                for j in range(3):
-                    err = abs(r[j] - z[j])
-                    fig.sq_err[j] += err * err
-                    fig.max_err[j] = max(fig.max_err[j], err)
-                d = q[0] * qr[0] + q[1] * qr[1] + q[2] * qr[2] + q[3] * qr[3]
-                ang = 2.0 * math.acos(_fmin(1.0, abs(d))) * RAD2DEG
-                fig.sq_att_deg += ang * ang
-                fig.max_att_deg = max(fig.max_att_deg, ang)
-                cz = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
-                fig.max_tilt_deg = max(fig.max_tilt_deg, math.acos(_clamp1(cz)) * RAD2DEG)
-                fig.n_scored += 1
-            if log_every and k % every == 0:
-                sg = -1.0 if q[0] < 0.0 else 1.0     # logged in the hemisphere q0 >= 0
-                rows.append([t, *z[0:6], *(sg * x for x in q), *z[6:9], *qr, *w_cmd,
-                             *pl.applied_wrench(z, w_cmd), float(sat), float(st), *motor])
-            z, q = pl.step(t, z, q, w_cmd, dt)
-            if not (math.isfinite(z[0]) and math.isfinite(z[1]) and math.isfinite(z[2]) and math.isfinite(q[0])):
-                finite = False
-                break
-        if log_every:
-            logs.append(np.array(rows, dtype=float).reshape(-1, lib.FQS_FW_LOG_COLS))
-        if not finite:
-            break
-    return _result(fig, dt, finite and all(math.isfinite(x) for x in z), draws, logs,
+                err = abs(r[j] - z[j])
+                fig.sq_err[j] += err * err
+                fig.max_err[j] = max(fig.max_err[j], err)
+            d = q[0] * qr[0] + q[1] * qr[1] + q[2] * qr[2] + q[3] * qr[3]
+            ang = 2.0 * math.acos(_fmin(1.0, abs(d))) * RAD2DEG
+            fig.sq_att_deg += ang * ang
+            fig.max_att_deg = max(fig.max_att_deg, ang)
+            cz = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
+            fig.max_tilt_deg = max(fig.max_tilt_deg, math.acos(_clamp1(cz)) * RAD2DEG)
+            fig.n_scored += 1
+        if log is not None:
+            sg = -1.0 if q[0] < 0.0 else 1.0     # logged in the hemisphere q0 >= 0
+            log.append([t, *z[0:6], *(sg * x for x in q), *z[6:9], *qr, *w_cmd,
+                        *pl.applied_wrench(z, w_cmd), float(sat), float(st), *motor])
+    return _result(fig, dt, fl.finite, fl.draws, fl.logs,
                    {"vehicle": v.name, "seed": seed, "engine": "python", "controller": ctrl.name})
