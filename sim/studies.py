@@ -182,8 +182,9 @@ def firmware_path() -> dict:
 def _seed_torques(draws: dict) -> dict:
     """The constant body torques (N m) of crazyflie21 at hover for a flight's draws: from its motor gains (the
     allocation's roll and pitch arms) and from the preset's CG offset, -c x (m g e_z); what the app's attitude law
-    (its PARAM defaults) can hold with its integrator alone, J K_i int_q_max, and the attitude error its
-    proportional term needs for the rest, 2 asin((tau - J K_i int_q_max) / (J K_p)) (deg, roll/pitch)."""
+    (its PARAM defaults) can hold with its integrator alone, 2 J K_i int_q_max (the torque of (26) is J Q(qv) times
+    (27), Q = 2 I at hover), and the attitude error its proportional term needs for the rest,
+    2 asin((tau - 2 J K_i int_q_max) / (2 J K_p)) (deg, roll/pitch)."""
     from .firmware import app_params
     from .params import plant_profile, vehicle
     p, v, ap = plant_profile("crazyflie"), vehicle("crazyflie21"), app_params()
@@ -193,8 +194,8 @@ def _seed_torques(draws: dict) -> dict:
     mot = np.array([arm * (-w[0] - w[1] + w[2] + w[3]), arm * (-w[0] + w[1] + w[2] - w[3])])
     cg = np.array([-p.mass * p.g * c[1], p.mass * p.g * c[0]])
     J = np.array([ap.J[0], ap.J[1]])
-    held = J * np.array([ap.ki_q[0], ap.ki_q[1]]) * np.array([ap.int_q_max[0], ap.int_q_max[1]])
-    rest = np.maximum(np.abs(mot + cg) - held, 0.0) / (J * np.array([ap.kp_q[0], ap.kp_q[1]]))
+    held = 2.0 * J * np.array([ap.ki_q[0], ap.ki_q[1]]) * np.array([ap.int_q_max[0], ap.int_q_max[1]])
+    rest = np.maximum(np.abs(mot + cg) - held, 0.0) / (2.0 * J * np.array([ap.kp_q[0], ap.kp_q[1]]))
     return {"motors_roll_pitch_Nm": mot.tolist(), "cg_roll_pitch_Nm": cg.tolist(),
             "integrator_max_roll_pitch_Nm": held.tolist(), "ki_q_roll_pitch": [float(ap.ki_q[0]), float(ap.ki_q[1])],
             "att_err_needed_roll_pitch_deg": np.degrees(2.0 * np.arcsin(np.minimum(rest, 1.0))).tolist()}
@@ -579,10 +580,10 @@ def firmware_path_report(res: dict) -> list[str]:
                   f"{SEED}'s motor gains give roll/pitch " + "/".join(f"{1e3 * t:+.2g}" for t in
                                                                      tq["motors_roll_pitch_Nm"])
                   + " mN m against the CG offset's " + "/".join(f"{1e3 * t:+.2g}" for t in tq["cg_roll_pitch_Nm"])
-                  + " mN m (roll/pitch). The app's attitude integrator holds at most J K_i int_q_max = "
+                  + " mN m (roll/pitch). The app's attitude integrator holds at most 2 J K_i int_q_max = "
                   + "/".join(f"{1e3 * t:.2g}" for t in tq["integrator_max_roll_pitch_Nm"])
                   + " mN m (K_i = " + "/".join(f"{k:g}" for k in tq["ki_q_roll_pitch"]) + " 1/s^3); the rest "
-                  "takes a steady attitude error of 2 asin((tau - J K_i int_q_max) / (J K_p)) = "
+                  "takes a steady attitude error of 2 asin((tau - 2 J K_i int_q_max) / (2 J K_p)) = "
                   + "/".join(f"{e:.2g}" for e in tq["att_err_needed_roll_pitch_deg"]) + " deg for seed "
                   f"{SEED}'s sum.")
     s.append("")
