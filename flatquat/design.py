@@ -1,4 +1,4 @@
-"""How the crazyflie profile's gains, integrator limits and disturbance estimate (fq_controller.c,
+"""How the crazyflie profile's gains, integrator limits, disturbance estimate and attitude layer (fq_controller.c,
 fqc_params_crazyflie) were chosen: pole placement on the linearised cascade, checked for stability margins with a
 first-order motor lag of 20 ms (nominal) and 50 ms (the worst case issue 3 asks for).
 
@@ -7,9 +7,10 @@ profile holds exactly these values and that the claims below hold.
 
 Model (one horizontal axis, small angles, hover). Through the flat map (16) a horizontal acceleration a needs
 qv ~ a / (2 g), and the CTC law (26)-(27) with Q(qv) ~ 2 I makes the attitude error obey
-    e_q'' + K_d,q e_q' + K_p,q e_q + K_i,q int e_q = 0        (e_q = qv_r - qv)
+    e_q'' + K_d,q e_q' + K_p,q e_q + K_i,q int e_q = c        (e_q = qv_r - qv, c = tau_d / (2 J) a torque)
 when the torque acts at once. The motors are a first-order lag 1/(tau_m s + 1) between the commanded and the
-applied torque (and thrust). The position law (20) closes
+applied torque (and thrust); the profile's lead on the attitude feedback (below, fq_controller.c 11.) sits before
+it. The position law (20) closes
     e'' + K_d,xi e' + K_p,xi e + K_i,xi int e = -(disturbance, e.g. the drag (30)/m) + (error of the inner loop).
 The feed-forward qv_r', qv_r'' come from the default rate source (FQC_RATES_ANALYTIC: derivatives of (20) with
 the model's acceleration (23)). Margins are taken with the loop broken at the motor input (the one actuator of
@@ -35,12 +36,13 @@ xi_ddot* = (20) - d, and the analytic rates subtract d' from acc_dot (d'' taken 
   e'' = -(K_p e + K_d e' + K_i int e) (the model xi_ddot = xi_ddot* + d, exact once d has taken the
   disturbance). The measured one, e'' = a_r - xi_ddot_meas, was tried: its tilt part 2 g q feeds the vehicle's
   own tilt back through K_d,xi e'' in acc_dot and K_p,xi e'' - K_d,xi^2 e'' in acc_ddot, i.e. the attitude loop
-  acts on q_r - q with K_p,q + K_d,q K_d,xi + K_p,xi - K_d,xi^2 = 407 instead of 225 (exactly: the same loop
-  gain), close to the lag's limit K_d,q / tau_m = 540 at 50 ms: modulus margin 0.05, phase 2.6 deg, delay
-  2 ms, damping 0.03 (a 3 Hz mode) at 50 ms, unstable beyond 54 ms (0.50, 29 deg, 21 ms, 0.47 at 20 ms),
-  although it predicts 2.8 mm on the benchmark. A third source, e'' = a_r - (xi_ddot* + raw) (the measured
-  e'' with the commanded tilt in place of the vehicle's, "command"), keeps the margins of the model's exactly
-  and predicts 4.4 mm.
+  acts on q_r - q with K_p,q + K_d,q K_d,xi + K_p,xi - K_d,xi^2 instead of K_p,q (exactly: the same loop gain).
+  With the attitude layer before issue 11 that was 407 instead of 225, close to the lag's limit K_d,q / tau_m =
+  540 at 50 ms: modulus margin 0.05, damping 0.03 (a 3 Hz mode) at 50 ms, unstable beyond 54 ms, although it
+  predicted 2.8 mm on the benchmark. With the profile's (1581 instead of 1140): 0.75 / 0.51 at 20 ms, 0.30 / 0.18
+  (a 5.4 Hz mode) at 50 ms, unstable beyond 78 ms, 2.7 mm predicted. A third source, e'' = a_r - (xi_ddot* +
+  raw) (the measured e'' with the commanded tilt in place of the vehicle's, "command"), keeps the margins of the
+  model's exactly and predicts 3.1 mm (the model's: 3.5 mm).
 
 Criterion.
   (i)   at the nominal lag tau_m = 20 ms: modulus margin >= 0.5 and every closed-loop pole damped >= 0.45;
@@ -51,32 +53,39 @@ Criterion.
         feedback terms come from the model (23), which is wrong under a constant disturbance w (a mass error,
         wind, drag at constant speed): the integrator holds a feedback acceleration -w, the model then predicts
         e'' = w, and the feed-forward rates it produces make the attitude loop realise only the fraction
-        r = 1 - (K_d,q K_d,xi - K_d,xi^2 + K_p,xi) / K_p,q of the commanded tilt until the slow attitude
+        r = 1 - (K_d,q K_d,xi - K_d,xi^2 + K_p,xi) / K_p,q of the commanded tilt until the attitude
         integrator catches up (q_ref shows ~1/r times the tilt the vehicle has). As r -> 0 this runs away
         through the integrator clamps: with K_d,q = 30 (r = 0.10) the closed-loop simulation drifts by up to
-        60 mm in hover with a 20-30 % lighter vehicle, with K_d,q = 27 (r = 0.19) by less than 0.1 mm;
+        60 mm in hover with a 20-30 % lighter vehicle, with K_d,q = 27 (r = 0.19) by less than 0.1 mm (the
+        attitude layer before issue 11; the profile's has r = 0.61);
   (v)   within (i)-(iv), the largest rejection of the drag on the aggressive benchmark (figure-eight, T = 4 s,
         figure8_drag_rms below), checked in the closed-loop simulation (sim/studies.py) and by the closed-loop
         tests (paper trajectory within the motor limits with 0, 20 and 50 ms of lag, disturbed start 0.2 m /
         10 deg / spinning with the firmware's motor cap acting for less than 0.1 s, 720 deg spin, circles at
-        yaw 0 and 180 deg).
-  A search over the pole families below (position w_p, zeta_p, p; attitude w_a, zeta_a) under (i)-(iv) has its
-  optimum on the boundary of (ii); the disturbed start with 50 ms of lag (motor cap) then rules out attitude
-  bandwidths above ~15 rad/s. The gains were chosen without the estimate and hold (i)-(iv) with dob_bw = 0.
-  With the estimate (dob_bw = 20 rad/s, the model's e''):
-  (i)   holds: horizontal unchanged (modulus 0.67, phase 44 deg, delay 32 ms, damping 0.53), vertical modulus
+        yaw 0 and 180 deg);
+  (vi)  (issue 11) a steady body torque up to the worst expected (worst_torque: 5 mm of CG offset, one motor
+        15 % weak, +-5 % motor spread on one axis) is held by the attitude integrator with margin, removed
+        without a limit cycle, and within (i)-(ii) on the cascade and on each attitude axis alone (yaw); the
+        delay margin stays above 10 ms at 20 and at 50 ms (the 5 ms estimate delay, the gyro's 80 Hz filter and
+        the 500 Hz sampling come on top of the modelled lag).
+  A search over the pole families below (position w_p, zeta_p, p; attitude w_a, zeta_a) under (i)-(iv) had its
+  optimum on the boundary of (ii); the disturbed start with 50 ms of lag (motor cap) then ruled out attitude
+  bandwidths above ~15 rad/s (without the lead of issue 11: the attitude layer below replaces that choice). The
+  gains were chosen without the estimate and hold (i)-(iv) with dob_bw = 0.
+  With the estimate (dob_bw = 20 rad/s, the model's e'') and the profile's attitude layer:
+  (i)   holds: horizontal unchanged (modulus 0.76, phase 54 deg, delay 15 ms, damping 0.48), vertical modulus
         0.70 (0.72 without), phase 48 deg, delay 35 ms (90 ms without), damping 0.52 (0.47 without);
-  (ii)  holds: horizontal unchanged (0.35, 21 deg, 19 ms, damping 0.26: on the boundary, as before), vertical
-        0.42 (0.49 without), 25 deg, 23 ms (64 ms without), damping 0.31 (0.35 without);
+  (ii)  holds: horizontal unchanged (0.46, 26 deg, 12 ms, damping 0.31), vertical 0.42 (0.49 without), 25 deg,
+        23 ms (64 ms without), damping 0.31 (0.35 without);
   (iii) holds (the integrator is unchanged; the estimate takes a disturbance within ~3 / dob_bw = 0.15 s);
   (iv)  changes meaning. In the quasi-steady state of a constant disturbance w with |w| <= dob_max the estimate
         holds all of it (d = w), the integrator nothing, the model's e'' = -(feedback) is then 0 and true, and
         r = 1 whatever the gains (quasi_steady_tilt). What the integrator still holds is realised with the old
-        fraction r_0 = 0.19: the excess of a disturbance over dob_max (the estimate clamped), and the opposite
-        of an error b of the acceleration measurement (accelerometer bias, g times a tilt-estimate error: the
-        estimate takes w + b), which leaves q_r - q = (1 - r_0) b / (2 g r_0) = 0.22 b [1 per m/s^2]
-        (bias_tilt_offset) until the attitude integrator takes it. So (iv) now bounds those, and still holds
-        (r_0 >= 0.15).
+        fraction r_0 = 0.61 (0.19 before issue 11): the excess of a disturbance over dob_max (the estimate
+        clamped), and the opposite of an error b of the acceleration measurement (accelerometer bias, g times a
+        tilt-estimate error: the estimate takes w + b), which leaves q_r - q = (1 - r_0) b / (2 g r_0) = 0.032 b
+        [1 per m/s^2] (0.22 b before; bias_tilt_offset) until the attitude integrator takes it. So (iv) now
+        bounds those, and still holds (r_0 >= 0.15).
 
 Choice.
   Position (x, y, z): s^3 + K_d s^2 + K_p s + K_i = (s^2 + 2 zeta w s + w^2)(s + p) with w = 6 rad/s,
@@ -84,13 +93,9 @@ Choice.
   proportional gain at the benchmark's frequencies (1.6 and 3.1 rad/s) for a given K_d (the bandwidth the
   lagged attitude loop can carry); a step in the setpoint overshoots by up to 25 % (smooth trajectories, as the
   firmware's high-level commander sends, are fed forward and do not excite it).
-  Attitude (roll, pitch): s^2 + 2 zeta w s + w^2 with w = 15 rad/s, zeta = 0.9: K_p,q = 225, K_d,q = 27. A motor
-  lag tau_m adds the pole -1/tau_m; the loop tau_m s^3 + s^2 + K_d s + K_p alone is stable for
-  K_p < K_d / tau_m (540 at 50 ms). Table 1's K_p,q = 2000, K_d,q = 10 (damping 0.11) violate it for any lag
-  above 5 ms.
-  Yaw: w = 5 rad/s, zeta = 0.9 (the yaw torque authority is 5 times smaller than roll/pitch).
-  Attitude integrators: K_i,q = 1 (roll, pitch), 0.5 (yaw) 1/s^3: slow, for a torque bias (unequal motors);
-  the strong position integrator absorbs what a torque bias does to the position.
+  Attitude: the attitude layer below (issue 11). A motor lag tau_m adds the pole -1/tau_m; a PD loop
+  tau_m s^3 + s^2 + K_d s + K_p alone is stable for K_p < K_d / tau_m. Table 1's K_p,q = 2000, K_d,q = 10
+  (damping 0.11) violate it for any lag above 5 ms.
   Integrator limits: the position integrator integrates the error clamped to +-int_xi_band = 5 cm, i.e. at
   most K_i * 5 cm = 1.8 m/s^2 of correction per second (no windup from a large initial error), and its
   correction K_i * int is clamped to 0.5 g (int_xi_max = 0.5 g / K_i = 0.13625 m s: a 50 % mass or thrust
@@ -106,13 +111,17 @@ Choice.
   approaches at ~K_p 0.25 m / K_d = 1.5 m/s and overshoots by < 0.1 m. Errors of normal flight stay far below.
   Disturbance estimate: dob_bw = 20 rad/s, dob_max = 0.5 g (as the integrator's clamp: a 50 % mass or thrust
   error, gusts). The bandwidth is bounded from below by the benchmark and from above by the vertical margins
-  and the noise (dob_table, the core's e''):
+  and the noise (dob_table, the core's e''; chosen with the attitude layer before issue 11, whose figures are
+  these, the profile's in brackets):
       dob_bw [rad/s]                             0         10        20        30        40
       figure-eight [mm], 20 / 50 ms lag         67/68     16/16    8.7/8.2   6.0/5.5   4.7/4.1
+        (the profile's attitude layer)         (19/19)   (4.2/4.2) (3.5/3.4) (3.6/3.6) (3.8/3.7)
       vertical damping / modulus at 50 ms     0.35/0.49 0.41/0.45 0.31/0.42 0.26/0.38 0.22/0.36
       |noise to qv''| [1/s^2 per m/s^2]          0         14        28        41        55
-  <= 10 mm needs dob_bw >= 17 rad/s; (ii) on the vertical axis holds up to 32 rad/s (damping 0.25; the inner
-  pair tau_m s^2 + s + dob_bw loses damping as sqrt(dob_bw tau_m) grows). The accelerometer noise enters the
+        (the profile's attitude layer)           0        (33)      (65)      (98)     (131)
+  <= 10 mm needed dob_bw >= 17 rad/s (3.5 rad/s with the profile's attitude layer); (ii) on the vertical axis
+  holds up to 32 rad/s (damping 0.25; the inner pair tau_m s^2 + s + dob_bw loses damping as sqrt(dob_bw tau_m)
+  grows). The accelerometer noise enters the
   command through d (low-passed: the thrust, and q_r through d / (2 g)) and unfiltered through d' = dob_bw
   (raw - d) in acc_dot: K_d,q dob_bw / (2 g) of qv'' per m/s^2 straight into the torque (acc_noise_feedthrough;
   the measured or the "command" e'' add K_d,q K_d,xi + K_p,xi - K_d,xi^2 through K_d,xi e''), so the torque
@@ -122,14 +131,56 @@ Choice.
   fq_controller.c quotes ~6 mm from the closed-loop simulation) and on the vertical damping (0.31), at half
   the torque noise of 40 rad/s (2.9 1/s^2 RMS of qv'' at 0.1 m/s^2, ~2.5 % of the torque limit).
 
+Attitude layer (issue 11 item 1; fq_controller.c 11.). The layer before it (PD poles 15 rad/s / 0.9, yaw 5 rad/s /
+0.9, K_i,q = 1 / 1 / 0.5, int_q_max = 5 s: old_attitude) had the stiffness 2 J K_p,q = 7.5 mN m per unit of
+qv (3.7 mN m per rad) and an integrator that could hold 2 J K_i,q int_q_max = 0.17 / 0.17 / 0.29 mN m, against
+steady torques of 0.64 mN m (the crazyflie21 vehicle's 2.24 mm CG offset) to 2.29 mN m (worst_torque at hover:
+5 mm of CG offset 1.42, one motor 15 % weak 0.41, the +-5 % spread 0.46 mN m on one axis; yaw 0.19 mN m). The
+rest needs a steady attitude error, which the position integrator can only produce through q_r, and with the
+analytic rates q_r must then lead the vehicle by 1/r_0 = 5.2 times that error (criterion (iv)): the worst case
+asks the position integrator for 29 m/s^2 (its clamp is 4.9), and already 0.64 mN m drives it into its clamp,
+the hover limit cycle at ~1.3 Hz that issue 11 reports. What the layer does instead:
+  - the attitude integrator holds the torque. Its authority 2 J K_i,q int_q_max = 3.0 / 3.0 / 0.4 mN m
+    (INT_Q_TORQUE) is 1.31 / 1.31 / 2.1 times worst_torque at hover, 1.13 times at the figure-eight's 0.33 N of
+    thrust, 77 / 77 / 48 % of the torque limits (the feedback keeps the rest);
+  - it integrates in the body frame (FQC_INT_Q_BODY): a CG offset or a weak motor is a body-fixed torque, which
+    (27)'s chart-frame integrator can hold only at hover (its torque J Q(qv) K_i,q int turns with the tilt; on
+    the figure-eight, ideal vehicle, 5 mm offset along x and motor 1 at 85 %: 7.6 deg of attitude error and
+    14 mm with it, 1.1 deg and 5.4 mm with the body frame). At hover both are the same (the linear model);
+  - PID poles (s^2 + 2 zeta w s + w^2)(s + p): roll and pitch w = 30 rad/s, zeta = 1, p = 4 rad/s (K_p,q = 1140,
+    K_d,q = 64, K_i,q = 3600); yaw 10 rad/s, 1, 3 rad/s (160, 23, 300). A 2.29 mN m step (the worst case from a
+    take-off with the integrators at 0, torque_step) peaks at 9.0 deg of attitude error and 25 mm of position
+    error and is back within 3 mm after 1.45 s (20 ms lag; 12.6 deg, 26 mm, 1.40 s at 50 ms). p = 6 rad/s
+    removes it faster (1.25 s) but rings longer at 50 ms: the disturbed start of the closed-loop tests (spinning
+    at 3 / -2 / 5 rad/s) then keeps the firmware's motor cap acting until 1.5 s (1.0 s with p = 4);
+  - the lead (LEAD_TAU s + 1) / (LEAD_ALPHA LEAD_TAU s + 1), LEAD_TAU = 20 ms, LEAD_ALPHA = 0.3, on the attitude
+    feedback: without it an integrator of any use costs (ii) (the PD loop of 15 rad/s was on its boundary; any
+    K_i,q above ~100 breaks it, the profile's gains are unstable at 50 ms without it), with it the cascade has
+    0.76 / 0.48 (delay 15 ms) at 20 ms and 0.46 / 0.31 (12 ms) at 50 ms, unstable beyond 106 ms; roll alone
+    0.76 / 0.84 and 0.46 / 0.28, yaw alone 0.90 / 1.0 and 0.65 / 0.49. The lead acts only on the feedback (the reference part
+    qr'' + K_p,q qr + K_d,q qr' is not led): on the firmware path a lead on the whole torque amplified the noise
+    the position loop's estimate puts into qr' (10.: K_d,q dob_bw / (2 g) per m/s^2) 1/0.3 times, and stiffer
+    gains then saturated a weak motor on the figure-eight;
+  - no rate-based disturbance-torque estimate (the angular analogue of 10., tdob_bw of _cascade: d_t from the
+    measured angular acceleration minus the last command). For a constant torque it rejects only a little
+    faster than the integrator and costs the 50 ms margins more: with the profile's gains and lead, 5 / 10 /
+    20 rad/s leave 0.35 / 0.23, 0.27 / 0.17, 0.15 / 0.09 at 50 ms (a PD loop with it instead of the integrator,
+    0.41 / 0.26 at 5 rad/s, has only 0.42 of damping at 20 ms and a slower rejection, 28 mm and 2.2 s); it would also need
+    three more states and two parameters, and the controller's static RAM is at its 1 KiB.
+  The stiffer loop costs: the unfiltered noise path of the estimate's rate into the torque (acc_noise_feedthrough)
+  grows with K_d,q (65 1/s^2 per m/s^2 at 20 rad/s, 27 before); on crazyflie21 it is most of the torque's jitter
+  (1.1 of 1.2 mN m RMS in hover), so item 2's work on that estimate matters more now.
+
 What the estimate does (figure8_drag_rms; sim/studies.py measures it). The drag of the paper's model at the
 benchmark's 2 m/s is ~1 m/s^2; feedback alone rejects it by 1/|s^2 + K_d s + K_p + K_i/s| at 1.6-3.1 rad/s, and
 the motor lag bounds K_d and K_p: under (i)-(iv) the best by gains alone is ~60 mm RMS (67 mm predicted for the
-profile); even with the 50 ms requirement dropped the linear optimum is ~17 mm. The estimate takes the drag out
+profile with the attitude layer before issue 11, 19 mm with the profile's: its attitude loop realises the
+command better); even with the 50 ms requirement dropped the linear optimum was ~17 mm. The estimate takes the drag out
 before the feedback sees it: the residual is the drag times s / (s + dob_bw) (0.08-0.15 at the benchmark's
-frequencies for 20 rad/s) plus what the rates miss, 8.7 mm predicted at 20 ms and 8.2 mm at 50 ms, with no drag
-coefficient and no change to the horizontal margins. The drag feed-forward (k_drag of fqc_params_t, a
-coefficient known to better than +-15 %) still gets lower (0.9 mm predicted); with both on, raw subtracts the
+frequencies for 20 rad/s) plus what the rates miss, 8.7 mm predicted at 20 ms and 8.2 mm at 50 ms (3.5 / 3.4 mm
+with the profile's attitude layer), with no drag coefficient and no change to the horizontal margins. The drag
+feed-forward (k_drag of fqc_params_t, a coefficient known to better than +-15 %) got lower (0.9 mm predicted; with
+the profile's attitude layer 4.2 mm, the lag error of its unled reference part); with both on, raw subtracts the
 fed-forward drag and d takes what the coefficient misses. The linearisation leaves out what the estimate does at
 large tilt (the thrust's lag then enters the horizontal raw, and d closes the vertical loop's kind of inner loop
 there too) and the discrete filter (backward Euler at 100 Hz).
@@ -145,9 +196,8 @@ A_INT_MAX = 0.5 * G  # m/s^2: largest correction of the position integrator, K_i
 
 # Pole placement choices (see the module docstring).
 POS_POLES = (6.0, 0.5, 1.0)   # w [rad/s], zeta, p [rad/s]: (s^2 + 2 zeta w s + w^2)(s + p), x, y and z
-ATT_POLES = (15.0, 0.9)       # w [rad/s], zeta: roll and pitch
-YAW_POLES = (5.0, 0.9)        # w [rad/s], zeta
-KI_Q = (1.0, 1.0, 0.5)        # 1/s^3
+ATT_POLES = (30.0, 1.0, 4.0)  # w [rad/s], zeta, p [rad/s]: (s^2 + 2 zeta w s + w^2)(s + p), roll and pitch (PID)
+YAW_POLES = (10.0, 1.0, 3.0)  # the same for yaw
 INT_XI_BAND = 0.05            # m
 TILT_MAX = 0.6                # rad
 POS_ERR_MAX = 0.25            # m
@@ -166,6 +216,27 @@ DOB_EDD = "model"
 # The paper drag (30) on the Crazyflie's mass: what the simulation's plant uses (not an identified value).
 PAPER_K_DRAG = 0.5 * 1.225 * 0.8 * 0.01425 / 0.029   # rho C_D A / (2 m) [1/m]
 
+# The attitude layer (fq_controller.c item 11; issue 11 item 1). The vehicle (firmware_shim/core's profile and the
+# platform defaults the app uses): mass, inertia, the allocation's arms, the per-axis torque limits.
+CF_MASS = 0.029                                     # kg
+CF_J = (16.571710e-6, 16.655602e-6, 29.261652e-6)   # kg m^2
+ARM_XY = 0.707106781 * 0.046                        # m: roll/pitch arm of each motor (power_distribution)
+THRUST2TORQUE = 0.0069929                           # m: yaw torque per N of motor thrust
+TORQUE_MAX = (0.0039, 0.0039, 0.00084)              # N m: the profile's limits (0.25 THRUST_MAX per motor per axis)
+# The worst steady torque to expect (issue 11): the centre of gravity 5 mm off centre, one motor 15 % weak, and
+# the motors' +-5 % spread (sim.params.VehicleParams) all adding up on one axis.
+CG_WORST = 0.005                                    # m
+MOTOR_WEAK = 0.85                                   # thrust factor of the weak motor
+MOTOR_SPREAD = 0.05                                 # +- per motor
+# The integrator's authority 2 J K_i,q int_q_max per axis [N m]: 1.3 times the worst case at hover (2.29 mN m roll
+# and pitch, 0.19 mN m yaw: worst_torque), 77 % / 48 % of the torque limits, so that the feedback keeps a quarter.
+INT_Q_TORQUE = (3.0e-3, 3.0e-3, 0.4e-3)
+# Lead on the attitude feedback torque, (LEAD_TAU s + 1) / (LEAD_ALPHA LEAD_TAU s + 1): cancels a first-order motor
+# lag of LEAD_TAU (the nominal) and leaves one of LEAD_ALPHA LEAD_TAU; LEAD_ALPHA is FQC_LEAD_ALPHA of the core.
+LEAD_TAU = TAU_NOMINAL                              # s
+LEAD_ALPHA = 0.3
+INT_Q_BODY = 1                                      # FQC_INT_Q_BODY: the attitude integrator in the body frame
+
 
 def pid_from_poles(w: float, zeta: float, p: float) -> tuple[float, float, float]:
     """(K_p, K_d, K_i) with s^3 + K_d s^2 + K_p s + K_i = (s^2 + 2 zeta w s + w^2)(s + p)."""
@@ -179,16 +250,46 @@ def pd_from_poles(w: float, zeta: float) -> tuple[float, float]:
 
 def design() -> dict[str, list[float] | float]:
     """The crazyflie profile's gains (diagonals; x, y, z for position; roll, pitch, yaw for attitude), the limits
-    derived from them, and the disturbance estimate."""
+    derived from them, the disturbance estimate and the attitude layer's integrator frame and lead."""
     kp, kd, ki = pid_from_poles(*POS_POLES)
-    kpq, kdq = pd_from_poles(*ATT_POLES)
-    kpy, kdy = pd_from_poles(*YAW_POLES)
+    kpq, kdq, kiq = pid_from_poles(*ATT_POLES)
+    kpy, kdy, kiy = pid_from_poles(*YAW_POLES)
+    ki_q = [kiq, kiq, kiy]
     return {
         "kp_xi": [kp] * 3, "kd_xi": [kd] * 3, "ki_xi": [ki] * 3,
-        "kp_q": [kpq, kpq, kpy], "kd_q": [kdq, kdq, kdy], "ki_q": list(KI_Q),
+        "kp_q": [kpq, kpq, kpy], "kd_q": [kdq, kdq, kdy], "ki_q": ki_q,
+        "int_q_max": [INT_Q_TORQUE[i] / (2.0 * CF_J[i] * ki_q[i]) for i in range(3)],
         "int_xi_max": [A_INT_MAX / ki] * 3, "int_xi_band": INT_XI_BAND, "tilt_max": TILT_MAX,
         "pos_err_max": POS_ERR_MAX, "dob_bw": DOB_BW, "dob_max": DOB_MAX,
+        "lead_tau": LEAD_TAU, "int_q_frame": INT_Q_BODY,
     }
+
+
+def lead_of(d: dict | None = None) -> tuple[float, float] | None:
+    """(lead_tau, LEAD_ALPHA) of a design dict (default design()), None when its lead is off."""
+    tau = float((d or design()).get("lead_tau", 0.0))
+    return (tau, LEAD_ALPHA) if tau > 0 else None
+
+
+def worst_torque(thrust: float = CF_MASS * G, cg: float = CG_WORST, weak: float = MOTOR_WEAK,
+                 spread: float = MOTOR_SPREAD) -> tuple[float, float, float]:
+    """The largest steady body torque per axis (roll, pitch, yaw) [N m] at a total thrust `thrust`: the CG offset
+    c x (T e_z) (|c| T on the axis perpendicular to c, no yaw), one motor at `weak` of its command (the controller
+    commands it T/4 / weak, so it lacks (1 - weak) / weak T/4: on roll and pitch through ARM_XY, on yaw through
+    THRUST2TORQUE), and the +-spread of every motor (T/4 spread each, all four adding up on one axis)."""
+    f = thrust / 4.0
+    lack = (1.0 - weak) / weak * f
+    rp = cg * thrust + (lack + 4.0 * spread * f) * ARM_XY
+    return (rp, rp, (lack + 4.0 * spread * f) * THRUST2TORQUE)
+
+
+def old_attitude() -> dict:
+    """The attitude layer before issue 11 (PD poles 15 rad/s / 0.9, yaw 5 rad/s / 0.9, K_i,q = 1, 1, 0.5,
+    int_q_max = 5 s, chart-frame integrator, no lead): design() with these, for comparisons."""
+    kpq, kdq = pd_from_poles(15.0, 0.9)
+    kpy, kdy = pd_from_poles(5.0, 0.9)
+    return {**design(), "kp_q": [kpq, kpq, kpy], "kd_q": [kdq, kdq, kdy], "ki_q": [1.0, 1.0, 0.5],
+            "int_q_max": [5.0] * 3, "lead_tau": 0.0, "int_q_frame": 0}
 
 
 def gains_alone() -> dict[str, list[float] | float]:
@@ -208,32 +309,44 @@ def _check_edd(edd: str) -> None:
 
 
 def _cascade(pos, att, tau_m: float, feedforward: bool = True, dob_bw: float = 0.0, edd: str = DOB_EDD,
-             dob_frozen: bool = False):
+             dob_frozen: bool = False, lead: tuple | None = None, tdob_bw: float = 0.0):
     """Linear forms of the cascade for one horizontal axis.
 
-    State z = [x, v, int e, q, q', int e_q, r] (r: the lagged q'' command), and d (the disturbance estimate)
-    when dob_bw > 0; inputs xr, vr, ar, jr, sr (the reference and its derivatives); exogenous w (a disturbance
-    acceleration acting on v: drag, push) and b (an error of the acceleration measurement: accelerometer noise or
-    bias, g times a tilt-estimate error). Returns (rows of dz/dt over [state, inputs] with the lag state driven
-    by the command u, the command u over [state, inputs, w, b], the columns of dz/dt over [w, b]).
+    State z = [x, v, int e, q, q', int e_q, r] (r: the lagged q'' command), then d (the disturbance estimate)
+    when dob_bw > 0, y (the lead's low pass) with a lead, and d_t (a rate-based torque estimate) when tdob_bw > 0;
+    inputs xr, vr, ar, jr, sr (the reference and its derivatives); exogenous w (a disturbance acceleration acting on
+    v: drag, push), b (an error of the acceleration measurement: accelerometer noise or bias, g times a
+    tilt-estimate error) and c (a disturbance torque in units of q'', tau_d / (2 J), acting on q'). Returns (rows
+    of dz/dt over [state, inputs] with the lag state driven by the command u, the command u over [state, inputs,
+    w, b, c], the columns of dz/dt over [w, b, c]).
     dob_frozen: the estimate at its clamp dob_max (constant: d' = 0, and the core's raw, clamped to the same
-    range, equals d)."""
+    range, equals d).
+    lead: (tau_l, alpha), the core's lead (item 11) on the attitude feedback: u = u_ref + L(s) u_fb with
+    u_ref = qr'' + K_p,q qr + K_d,q qr' (the reference part) and u_fb = -K_p,q q - K_d,q q' + K_i,q int e_q,
+    L = (tau_l s + 1) / (alpha tau_l s + 1), y' = (u_fb - y) / (alpha tau_l), L u_fb = y + (u_fb - y) / alpha.
+    The attitude integrator is the same in the chart and in the body frame here (at hover Q(qv) = 2 I).
+    tdob_bw: the angular analogue of the acceleration feedback (not in the core; the comparison of the module
+    docstring): d_t' = tdob_bw (raw_t - d_t) with raw_t the measured q'' minus the last command (no motor model,
+    as 10. uses the last thrust), and the command u - d_t."""
     _check_edd(edd)
     kp, kd, ki = pos
     kpq, kdq, kiq = att
     dob = dob_bw > 0
-    n, m = (8 if dob else 7), 5
-    Z = np.eye(n + m + 2)
+    il = 7 + int(dob)                           # index of y
+    it = il + int(lead is not None)             # index of d_t
+    n, m = it + int(tdob_bw > 0), 5
+    N = n + m + 3
+    Z = np.eye(N)
     x, v, ie, q, qd, iq, r = (Z[k] for k in range(7))
     xr, vr, ar, jr, sr = (Z[n + k] for k in range(m))
-    w, b = Z[n + m], Z[n + m + 1]
+    w, b, cq = Z[n + m], Z[n + m + 1], Z[n + m + 2]
     e, ed = xr - x, vr - v
     fb = kp * e + kd * ed + ki * ie              # (20) feedback part
     acc = 2 * G * q + w                          # the plant's v' (hover, small angles)
     if dob:
         d = Z[7]
         raw = (acc + b) - 2 * G * q              # measured minus what the thrust along the measured axis explains
-        dd = np.zeros(n + m + 2) if dob_frozen else dob_bw * (raw - d)   # d' of the first-order estimate
+        dd = np.zeros(N) if dob_frozen else dob_bw * (raw - d)   # d' of the first-order estimate
         a = ar + fb - d                          # (20) - d
         if edd == "measured":
             e2 = ar - (acc + b)
@@ -242,7 +355,7 @@ def _cascade(pos, att, tau_m: float, feedforward: bool = True, dob_bw: float = 0
         else:
             e2 = -fb
     else:
-        d = dd = np.zeros(n + m + 2)
+        d = dd = np.zeros(N)
         a = ar + fb
         e2 = -fb                                 # model (23): xi_ddot = xi_ddot*
     ad_fb = kp * ed + kd * e2 + ki * e
@@ -251,25 +364,35 @@ def _cascade(pos, att, tau_m: float, feedforward: bool = True, dob_bw: float = 0
     add = sr + kp * e2 + kd * e3 + ki * ed
     s = 1.0 if feedforward else 0.0
     qr, qrd, qrdd = a / (2 * G), s * ad / (2 * G), s * add / (2 * G)
-    u = qrdd + kpq * (qr - q) + kdq * (qrd - qd) + kiq * iq   # (27): commanded qv''
-    M = np.zeros((n, n + m + 2))
+    u_fb = -kpq * q - kdq * qd + kiq * iq
+    u = qrdd + kpq * qr + kdq * qrd + u_fb       # (27): commanded qv''
+    M = np.zeros((n, N))
     M[0], M[1], M[2], M[3], M[5] = v, acc, e, qd, qr - q
+    if lead is not None:
+        tl, al = lead
+        y = Z[il]
+        M[il] = (u_fb - y) / (al * tl)
+        u = u - u_fb + y + (u_fb - y) / al
+    if tdob_bw > 0:
+        dt_ = Z[it]
+        u = u - dt_
+        M[it] = tdob_bw * ((r + cq) - u - dt_)
     if tau_m > 0:
-        M[4], M[6] = r, (u - r) / tau_m
+        M[4], M[6] = r + cq, (u - r) / tau_m
     else:
-        M[4], M[6] = u, -r
+        M[4], M[6] = u + cq, -r
     if dob:
         M[7] = dd
     return M[:, :n + m], u, M[:, n + m:]
 
 
 def cascade_matrix(pos, att, tau_m: float, feedforward: bool = True, dob_bw: float = 0.0,
-                   edd: str = DOB_EDD) -> np.ndarray:
+                   edd: str = DOB_EDD, lead: tuple | None = None, tdob_bw: float = 0.0) -> np.ndarray:
     """State matrix of the linearised cascade for one horizontal axis (regulation, reference 0).
 
-    State: x, v, int e, q, q', int e_q, r (the lagged q'' command; unused when tau_m = 0), and d when
-    dob_bw > 0."""
-    M = _cascade(pos, att, tau_m, feedforward, dob_bw, edd)[0]
+    State: x, v, int e, q, q', int e_q, r (the lagged q'' command; unused when tau_m = 0), d when dob_bw > 0,
+    the lead's y with a lead, d_t when tdob_bw > 0 (_cascade)."""
+    M = _cascade(pos, att, tau_m, feedforward, dob_bw, edd, lead=lead, tdob_bw=tdob_bw)[0]
     return M[:, :M.shape[0]]
 
 
@@ -286,15 +409,15 @@ def dc_realisation(pos, att, dob_bw: float = 0.0) -> float:
 
 
 def quasi_steady_tilt(pos, att, tau_m: float, dob_bw: float = 0.0, edd: str = DOB_EDD, w: float = 1.0,
-                      b: float = 0.0, d_clamp: float | None = None) -> tuple[float, float]:
+                      b: float = 0.0, d_clamp: float | None = None, lead: tuple | None = None) -> tuple[float, float]:
     """(q, q_r) in the quasi-steady state of the linear cascade (reference 0, the attitude integrator off) under
     a constant disturbance acceleration w and a constant error b of the acceleration measurement; d_clamp: the
     estimate held at that value (its clamp dob_max, below w + b)."""
     kpq, kdq = att[0], att[1]
     frozen = d_clamp is not None
-    M, u, E = _cascade(pos, (kpq, kdq, 0.0), tau_m, True, dob_bw, edd, dob_frozen=frozen)
+    M, u, E = _cascade(pos, (kpq, kdq, 0.0), tau_m, True, dob_bw, edd, dob_frozen=frozen, lead=lead)
     n = M.shape[0]
-    A, c = M[:, :n], E @ np.array([w, b])
+    A, c = M[:, :n], E[:, :2] @ np.array([w, b])
     z = np.zeros(n)
     fixed = [5] + ([7] if frozen else [])        # the free attitude integrator; the held estimate
     if frozen:
@@ -317,9 +440,9 @@ def bias_tilt_offset(pos, att, edd: str = DOB_EDD) -> float:
 
 
 def min_damping(pos, att, tau_m: float, feedforward: bool = True, dob_bw: float = 0.0,
-                edd: str = DOB_EDD) -> tuple[float, float]:
+                edd: str = DOB_EDD, lead: tuple | None = None, tdob_bw: float = 0.0) -> tuple[float, float]:
     """(smallest damping ratio, largest real part in 1/s) of the cascade's poles."""
-    return _damping(np.linalg.eigvals(cascade_matrix(pos, att, tau_m, feedforward, dob_bw, edd)))
+    return _damping(np.linalg.eigvals(cascade_matrix(pos, att, tau_m, feedforward, dob_bw, edd, lead, tdob_bw)))
 
 
 def _damping(ev: np.ndarray) -> tuple[float, float]:
@@ -330,6 +453,52 @@ def _damping(ev: np.ndarray) -> tuple[float, float]:
 def attitude_loop_poles(kp: float, kd: float, tau_m: float) -> np.ndarray:
     """Poles of tau_m s^3 + s^2 + K_d s + K_p (PD attitude loop through a first-order motor lag)."""
     return np.roots([tau_m, 1.0, kd, kp]) if tau_m > 0 else np.roots([1.0, kd, kp])
+
+
+def attitude_char_poly(kp: float, kd: float, ki: float, tau_m: float, lead: tuple | None = None) -> np.ndarray:
+    """Characteristic polynomial of one attitude axis alone (the reference held, q'' = the lagged command): the
+    PID of (27) with the lead L = (tau_l s + 1) / (alpha tau_l s + 1) on its feedback, through 1 / (tau_m s + 1):
+    s^3 (tau_m s + 1)(alpha tau_l s + 1) + (tau_l s + 1)(K_d s^2 + K_p s + K_i)."""
+    tl, al = lead if lead is not None else (0.0, 1.0)
+    den = np.polymul([1.0, 0.0, 0.0, 0.0], np.polymul([tau_m, 1.0], [al * tl, 1.0]))
+    return np.trim_zeros(np.polyadd(den, np.polymul([tl, 1.0], [kd, kp, ki])), "f")
+
+
+def attitude_loop_gain(kp: float, kd: float, ki: float, tau_m: float, lead: tuple | None = None,
+                       w: np.ndarray = None) -> np.ndarray:
+    """L(jw) of one attitude axis alone, broken at the motor input: L (K_d s^2 + K_p s + K_i) / (s^3 (tau_m s + 1))."""
+    w = W if w is None else w
+    tl, al = lead if lead is not None else (0.0, 1.0)
+    s = 1j * w
+    return (tl * s + 1.0) / (al * tl * s + 1.0) * (kd * s * s + kp * s + ki) / (s**3 * (tau_m * s + 1.0))
+
+
+def torque_step(pos, att, tau_m: float, torque: float, J: float = CF_J[0], lead: tuple | None = None,
+                dob_bw: float = DOB_BW, tdob_bw: float = 0.0, t_end: float = 6.0, dt: float = 1e-3,
+                band: float = 3e-3) -> dict:
+    """A constant disturbance torque [N m] switched on at t = 0 on one horizontal axis of the linear cascade (hover,
+    the reference held; the integrators start at 0, as at take-off): the largest attitude error 2 |q_r - q| [rad],
+    the largest position error [m], the time after which the position error stays within `band` [s], and the
+    attitude error left at t_end [rad]."""
+    from scipy.linalg import expm
+    M, _, E = _cascade(pos, att, tau_m, True, dob_bw, lead=lead, tdob_bw=tdob_bw)
+    n = M.shape[0]
+    A, bc = M[:, :n], E[:, 2] * torque / (2.0 * J)
+    Ab = np.zeros((n + 1, n + 1))
+    Ab[:n, :n], Ab[:n, n] = A, bc
+    Eb = expm(Ab * dt)                           # exact zero-order-hold step (A may be singular)
+    Ad, Bd = Eb[:n, :n], Eb[:n, n]
+    z = np.zeros(n)
+    ks = int(round(t_end / dt))
+    X = np.empty((ks, n))
+    for k in range(ks):
+        z = Ad @ z + Bd
+        X[k] = z
+    att_err = 2.0 * np.abs(X @ M[5, :n])
+    x = np.abs(X[:, 0])
+    out = np.nonzero(x > band)[0]
+    return {"peak_att_rad": float(att_err.max()), "peak_pos_m": float(x.max()),
+            "settle_s": float((out[-1] + 1) * dt) if len(out) else 0.0, "final_att_rad": float(att_err[-1])}
 
 
 def measured_edd_stiffness(pos, att) -> float:
@@ -343,10 +512,11 @@ def measured_edd_stiffness(pos, att) -> float:
 W = np.logspace(-2, 3, 6000)   # rad/s, frequency grid of the margins
 
 
-def loop_gain(pos, att, tau_m: float, w: np.ndarray = W, dob_bw: float = 0.0, edd: str = DOB_EDD) -> np.ndarray:
+def loop_gain(pos, att, tau_m: float, w: np.ndarray = W, dob_bw: float = 0.0, edd: str = DOB_EDD,
+              lead: tuple | None = None, tdob_bw: float = 0.0) -> np.ndarray:
     """L(jw) of one horizontal axis, the loop broken at the motor input (negative-feedback convention: the
     closed loop is 1 + L = 0). tau_m > 0."""
-    M, u, _ = _cascade(pos, att, tau_m, True, dob_bw, edd)
+    M, u, _ = _cascade(pos, att, tau_m, True, dob_bw, edd, lead=lead, tdob_bw=tdob_bw)
     n = M.shape[0]
     A = M[:, :n].copy()
     A[6] = 0.0
@@ -463,9 +633,28 @@ def _dob(d: dict | None) -> float:
 
 
 def horizontal_margins(tau_m: float, d: dict | None = None, edd: str = DOB_EDD) -> dict[str, float]:
-    """margins() of the x axis with the gains and the estimate of d (default design(): the estimate on)."""
+    """margins() of the x axis with the gains, the estimate and the lead of d (default design())."""
     pos, att = axis_gains(d)
-    return margins(loop_gain(pos, att, tau_m, dob_bw=_dob(d), edd=edd))
+    return margins(loop_gain(pos, att, tau_m, dob_bw=_dob(d), edd=edd, lead=lead_of(d)))
+
+
+def horizontal_damping(tau_m: float, d: dict | None = None, edd: str = DOB_EDD) -> tuple[float, float]:
+    """min_damping of the x axis with the gains, the estimate and the lead of d (default design())."""
+    pos, att = axis_gains(d)
+    return min_damping(pos, att, tau_m, dob_bw=_dob(d), edd=edd, lead=lead_of(d))
+
+
+def attitude_margins(axis: int, tau_m: float, d: dict | None = None) -> dict[str, float]:
+    """margins() of one attitude axis alone (0 roll, 2 yaw) with the gains and the lead of d."""
+    d = d or design()
+    return margins(attitude_loop_gain(d["kp_q"][axis], d["kd_q"][axis], d["ki_q"][axis], tau_m, lead_of(d)))
+
+
+def attitude_damping(axis: int, tau_m: float, d: dict | None = None) -> tuple[float, float]:
+    """(smallest damping ratio, largest real part) of one attitude axis alone (attitude_char_poly)."""
+    d = d or design()
+    return _damping(np.roots(attitude_char_poly(d["kp_q"][axis], d["kd_q"][axis], d["ki_q"][axis], tau_m,
+                                                lead_of(d))))
 
 
 def vertical_margins(tau_m: float, d: dict | None = None) -> dict[str, float]:
@@ -475,7 +664,7 @@ def vertical_margins(tau_m: float, d: dict | None = None) -> dict[str, float]:
 
 def figure8_drag_rms(pos, att, tau_m: float, period: float = 4.0, k_drag: float = PAPER_K_DRAG,
                      feedforward_drag: bool = False, n: int = 1024, harmonics: int = 40, dob_bw: float = 0.0,
-                     edd: str = DOB_EDD) -> float:
+                     edd: str = DOB_EDD, lead: tuple | None = None) -> float:
     """Linear prediction [m] of the periodic RMS position error (norm of x and y) on the figure-eight
     x = sin(2 pi t/T), y = 0.5 sin(4 pi t/T) with the drag -k_drag |v| v of the reference velocity as the
     disturbance (zero when it is fed forward: an exact cancellation; with the estimate on this presumes that the
@@ -486,7 +675,7 @@ def figure8_drag_rms(pos, att, tau_m: float, period: float = 4.0, k_drag: float 
     refs = (np.sin(w0 * t), 0.5 * np.sin(2 * w0 * t))
     vel = (w0 * np.cos(w0 * t), w0 * np.cos(2 * w0 * t))
     speed = np.hypot(*vel)
-    M, _, E = _cascade(pos, att, tau_m, True, dob_bw, edd)
+    M, _, E = _cascade(pos, att, tau_m, True, dob_bw, edd, lead=lead)
     ns = M.shape[0]
     A, Bref, dcol = M[:, :ns], M[:, ns:], E[:, 0]
     wk = w0 * np.arange(1, harmonics + 1)
@@ -503,17 +692,17 @@ def figure8_drag_rms(pos, att, tau_m: float, period: float = 4.0, k_drag: float 
     return float(np.sqrt(total))
 
 
-def acc_noise_feedthrough(pos, att, dob_bw: float, edd: str = DOB_EDD) -> float:
+def acc_noise_feedthrough(pos, att, dob_bw: float, edd: str = DOB_EDD, lead: tuple | None = None) -> float:
     """Direct gain [1/s^2 per m/s^2] from an error of the measured acceleration to the commanded qv'' (27), i.e.
     what reaches the torque unfiltered: -(K_d,q (K_d,xi + dob_bw) + K_p,xi - K_d,xi^2) / (2 g) with the measured
     or the commanded e'' (K_d,xi e'' in acc_dot and acc_ddot, d' = dob_bw (raw - d) in acc_dot),
     -K_d,q dob_bw / (2 g) with the model's; 0 without the estimate."""
-    M, u, _ = _cascade(pos, att, TAU_NOMINAL, True, dob_bw, edd)
-    return float(u[-1])
+    M, u, E = _cascade(pos, att, TAU_NOMINAL, True, dob_bw, edd, lead=lead)
+    return float(u[-2])                           # the column of b (then c)
 
 
 def acc_noise_rms(pos, att, tau_m: float, dob_bw: float, edd: str = DOB_EDD, sigma: float = 0.1,
-                  dt: float = 0.01) -> dict[str, float]:
+                  dt: float = 0.01, lead: tuple | None = None) -> dict[str, float]:
     """RMS responses to white noise of standard deviation sigma [m/s^2] on the measured acceleration, sampled
     every dt (flat spectrum up to pi/dt rad/s; the simulation's TYPICAL_NOISE has 0.1 m/s^2, read at 100 Hz):
     horizontal position x [m], tilt 2 q [rad] and commanded qv'' u [1/s^2]; vertical position z [m] and
@@ -521,11 +710,11 @@ def acc_noise_rms(pos, att, tau_m: float, dob_bw: float, edd: str = DOB_EDD, sig
     wk = np.linspace(0.0, np.pi / dt, 20001)[1:]
     psd = sigma**2 * dt / np.pi                   # one-sided, per rad/s
     out = {}
-    M, u, E = _cascade(pos, att, tau_m, True, dob_bw, edd)
+    M, u, E = _cascade(pos, att, tau_m, True, dob_bw, edd, lead=lead)
     n = M.shape[0]
     R = np.linalg.inv(1j * wk[:, None, None] * np.eye(n)[None] - M[None, :, :n])
     X = R @ E[:, 1]                               # states per unit b
-    U = X @ u[:n] + u[-1]
+    U = X @ u[:n] + u[-2]
     for key, h in (("x", X[:, 0]), ("tilt", 2 * X[:, 3]), ("u", U)):
         out[key] = float(np.sqrt(np.trapezoid(np.abs(h) ** 2, wk) * psd))
     Mz, ac, Ez = _vertical((pos[0], pos[1], pos[2]), tau_m, dob_bw)
@@ -544,7 +733,7 @@ def table(d: dict | None = None) -> list[tuple[float, float, float, dict, dict]]
     pos, att = axis_gains(d)
     rows = []
     for tau in (0.002, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.08):
-        z, re = min_damping(pos, att, tau, dob_bw=_dob(d))
+        z, re = min_damping(pos, att, tau, dob_bw=_dob(d), lead=lead_of(d))
         rows.append((tau, z, re, horizontal_margins(tau, d), vertical_margins(tau, d)))
     return rows
 
@@ -554,19 +743,47 @@ def dob_table(edd: str = DOB_EDD, bws=DOB_BWS, lags=(TAU_NOMINAL, TAU_WORST)) ->
     prediction, the noise feed-through, with the profile's gains."""
     d = design()
     pos, att = axis_gains(d)
+    ld = lead_of(d)
     zpos = (d["kp_xi"][2], d["kd_xi"][2], d["ki_xi"][2])
     rows = []
     for bw in bws:
         for tau in lags:
             rows.append({
                 "dob_bw": bw, "tau_m": tau,
-                "h": margins(loop_gain(pos, att, tau, dob_bw=bw, edd=edd)),
-                "h_damping": min_damping(pos, att, tau, dob_bw=bw, edd=edd)[0],
+                "h": margins(loop_gain(pos, att, tau, dob_bw=bw, edd=edd, lead=ld)),
+                "h_damping": min_damping(pos, att, tau, dob_bw=bw, edd=edd, lead=ld)[0],
                 "v": margins(z_loop_gain(zpos, tau, dob_bw=bw)),
                 "v_damping": vertical_min_damping(zpos, tau, bw)[0],
-                "figure8_m": figure8_drag_rms(pos, att, tau, dob_bw=bw, edd=edd),
-                "noise_u": acc_noise_feedthrough(pos, att, bw, edd) if bw > 0 else 0.0,
+                "figure8_m": figure8_drag_rms(pos, att, tau, dob_bw=bw, edd=edd, lead=ld),
+                "noise_u": acc_noise_feedthrough(pos, att, bw, edd, lead=ld) if bw > 0 else 0.0,
             })
+    return rows
+
+
+def attitude_table(lags=(TAU_NOMINAL, TAU_WORST)) -> list[dict]:
+    """The attitude layers the module docstring compares, on the x axis with the profile's position gains and
+    estimate: per layer its margins and smallest damping at each lag (cascade at the motor input) and the response
+    to the worst steady torque switched on (torque_step at the nominal lag). Layers: the profile's; its gains
+    without the lead; the layer before issue 11; a PD loop of the profile's bandwidth with the lead and a
+    rate-based torque estimate instead of the integrator; the profile's with that estimate added."""
+    d = design()
+    pos = axis_gains(d)[0]
+    ld = lead_of(d)
+    prof = (d["kp_q"][0], d["kd_q"][0], d["ki_q"][0])
+    old = axis_gains(old_attitude())[1]
+    pd = pd_from_poles(*ATT_POLES[:2]) + (0.0,)
+    layers = [("profile", prof, ld, 0.0), ("profile gains, no lead", prof, None, 0.0),
+              ("before issue 11", old, None, 0.0)]
+    layers += [(f"PD + lead + torque estimate {bw:g} rad/s", pd, ld, bw) for bw in (5.0, 10.0, 20.0)]
+    layers += [(f"profile + torque estimate {bw:g} rad/s", prof, ld, bw) for bw in (5.0, 10.0, 20.0)]
+    rows = []
+    for name, att, lead, tb in layers:
+        row = {"layer": name, "att": att, "lead": lead, "tdob_bw": tb}
+        for tau in lags:
+            row[tau] = (margins(loop_gain(pos, att, tau, dob_bw=_dob(d), lead=lead, tdob_bw=tb)),
+                        min_damping(pos, att, tau, dob_bw=_dob(d), lead=lead, tdob_bw=tb))
+        row["step"] = torque_step(pos, att, TAU_NOMINAL, worst_torque()[0], lead=lead, tdob_bw=tb)
+        rows.append(row)
     return rows
 
 
@@ -597,17 +814,32 @@ if __name__ == "__main__":
         for r in dob_table(edd):
             print(f"{r['dob_bw']:6.0f} {1e3 * r['tau_m']:8.0f}  | {_fmt_margins(r['h'])} {r['h_damping']:8.3f} | "
                   f"{_fmt_margins(r['v'])} {r['v_damping']:8.3f} | {1e3 * r['figure8_m']:9.2f} {r['noise_u']:10.1f}")
-    nz = acc_noise_rms(pos, att, TAU_NOMINAL, DOB_BW)
+    ld = lead_of()
+    print(f"worst steady torque at hover [mN m] {np.round(1e3 * np.array(worst_torque()), 3)}, at 0.33 N "
+          f"{np.round(1e3 * np.array(worst_torque(0.33)), 3)}; integrator authority {1e3 * np.array(INT_Q_TORQUE)}")
+    print("attitude layer | modulus / damping / delay [ms] at 20 ms | at 50 ms | worst-torque step: peak attitude "
+          "error [deg], peak position error [mm], within 3 mm after [s]")
+    for r in attitude_table():
+        cells = [f"{r[t][0]['modulus']:.2f} / {r[t][1][0] if r[t][1][1] < 0 else -r[t][1][0]:.2f} / "
+                 f"{1e3 * r[t][0]['delay_s']:.0f}" for t in (TAU_NOMINAL, TAU_WORST)]
+        st = r["step"]
+        print(f"{r['layer']:38s} | {cells[0]:18s} | {cells[1]:18s} | {np.degrees(st['peak_att_rad']):6.1f} "
+              f"{1e3 * st['peak_pos_m']:7.0f} {st['settle_s']:6.2f}")
+    for ax, name in ((0, "roll"), (2, "yaw")):
+        print(f"{name} alone: " + ", ".join(
+            f"{1e3 * t:.0f} ms modulus {attitude_margins(ax, t)['modulus']:.2f} damping {attitude_damping(ax, t)[0]:.2f}"
+            for t in (TAU_NOMINAL, TAU_WORST)))
+    nz = acc_noise_rms(pos, att, TAU_NOMINAL, DOB_BW, lead=ld)
     print(f"0.1 m/s^2 white acceleration noise at 100 Hz, dob_bw {DOB_BW:g}, 20 ms: RMS x {1e3 * nz['x']:.2f} mm, "
           f"tilt {1e3 * nz['tilt']:.2f} mrad, qv'' command {nz['u']:.2f} 1/s^2, z {1e3 * nz['z']:.2f} mm, "
           f"a_c {nz['a_c']:.3f} m/s^2")
     print(f"quasi-steady q_r - q per m/s^2 of acceleration-measurement bias: {bias_tilt_offset(pos, att):.4f}; "
-          f"measured e'' would make the attitude gain {measured_edd_stiffness(pos, att):.0f} (limit at 50 ms: "
-          f"{att[1] / TAU_WORST:.0f})")
+          f"measured e'' would make the attitude gain {measured_edd_stiffness(pos, att):.0f} instead of {att[0]:.0f}")
     for tau in (TAU_NOMINAL, TAU_WORST):
         print(f"figure-8 T = 4 s, paper drag, lag {1e3 * tau:.0f} ms, linear prediction: RMS "
-              f"{1e3 * figure8_drag_rms(pos, att, tau):.1f} mm by gains alone, "
-              f"{1e3 * figure8_drag_rms(pos, att, tau, dob_bw=DOB_BW):.1f} mm with the estimate, "
-              f"{1e3 * figure8_drag_rms(pos, att, tau, feedforward_drag=True):.2f} mm with the drag feed-forward")
+              f"{1e3 * figure8_drag_rms(pos, att, tau, lead=ld):.1f} mm by gains alone, "
+              f"{1e3 * figure8_drag_rms(pos, att, tau, dob_bw=DOB_BW, lead=ld):.1f} mm with the estimate, "
+              f"{1e3 * figure8_drag_rms(pos, att, tau, feedforward_drag=True, lead=ld):.2f} mm with the drag "
+              "feed-forward")
     print("Table 1 attitude loop, max Re of the poles [1/s] at lag 0, 2, 5, 10 ms:",
           [round(float(np.max(attitude_loop_poles(2000.0, 10.0, t).real)), 2) for t in (0.0, 0.002, 0.005, 0.01)])

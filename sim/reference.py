@@ -75,6 +75,8 @@ class ControllerConfig:
     k_drag: float = 0.0                             # 1/m, drag feed-forward rho C_D A / (2 m); 0 = off
     dob_bw: float = 0.0                             # rad/s, acceleration feedback's bandwidth; 0 = off
     dob_max: float = 0.0                            # m/s^2, clamp of each component of its estimate
+    lead_tau: float = 0.0                           # s, the lead on the attitude feedback (core 11.); 0 = off
+    int_q_frame: int = 0                            # 0: (27)'s chart-frame integrator, 1: body frame (core 11.)
     thrust_max: float = 10.0                        # N
     acc_z_min: float = 0.1                          # m/s^2
     tilt_max: float = 1.5                           # rad
@@ -109,8 +111,10 @@ class ControllerConfig:
                 ki_pos=t(p.ki_xi), kp_att=t(p.kp_q), kd_att=t(p.kd_q), ki_att=t(p.ki_q),
                 rate_source=rate_names[int(p.rate_source)],
                 torque_max=t(p.torque_max), int_xi_max=t(p.int_xi_max), int_q_max=t(p.int_q_max),
-                q3_from_yaw=int(p.q3_source) == lib.FQC_Q3_FROM_YAW, extrapolate=bool(p.extrapolate))
-        for n in ("int_xi_band", "k_drag", "dob_bw", "dob_max", "thrust_max", "acc_z_min", "tilt_max", "pos_err_max", "vel_err_max",
+                q3_from_yaw=int(p.q3_source) == lib.FQC_Q3_FROM_YAW, extrapolate=bool(p.extrapolate),
+                int_q_frame=int(p.int_q_frame))
+        for n in ("int_xi_band", "k_drag", "dob_bw", "dob_max", "lead_tau", "thrust_max", "acc_z_min", "tilt_max",
+                  "pos_err_max", "vel_err_max",
                   "vel_ref_max", "acc_ref_max", "jerk_ref_max", "snap_ref_max", "omega_max", "yaw_acc_max",
                   "thrust_ground", "att_phase", "dt_pos", "dt_att"):
             assert n in names
@@ -135,6 +139,18 @@ class PosOut:
 
 def _clamp(x, lim):
     return -lim if x < -lim else (lim if x > lim else x)
+
+
+LEAD_ALPHA = 0.3   # FQC_LEAD_ALPHA of the core: the lead's pole at lead_tau * this
+
+
+def _half_q(q0, qv, v):
+    """Q(qv) v / 2 = q0 v - qv x v + qv (qv . v) / q0 (core 11.'s half_q, q0 floored at 0.1)."""
+    c0 = q0 if q0 > 0.1 else 0.1
+    k = (qv[0] * v[0] + qv[1] * v[1] + qv[2] * v[2]) / c0
+    return (c0 * v[0] - (qv[1] * v[2] - qv[2] * v[1]) + k * qv[0],
+            c0 * v[1] - (qv[2] * v[0] - qv[0] * v[2]) + k * qv[1],
+            c0 * v[2] - (qv[0] * v[1] - qv[1] * v[0]) + k * qv[2])
 
 
 def _wrap_pi(a):
@@ -205,6 +221,7 @@ class ReferenceController:
         self.tau = (0.0, 0.0, 0.0)
         self.thrust_out = self.cfg.mass * self.cfg.g
         self.dist = (0.0, 0.0, 0.0)       # m/s^2
+        self.lead_y = (0.0, 0.0, 0.0)     # N m, the lead's low pass (core 11.)
 
     @property
     def uses_acc(self) -> bool:
@@ -296,8 +313,10 @@ class ReferenceController:
             qd, qdd = tuple(r[0:3]), tuple(r[3:6])
         return PosOut((q0, q1, q2, q3), T, qd, qdd, tuple(acc), int_rate, lim, ground, 0, tuple(dist))
 
-    def attitude_law(self, po: PosOut, meas, int_att, t_since_pos: float = 0.0):
-        """(26)-(27): body torque (N m) and d/dt of int eps_q (0 where the anti-windup holds it)."""
+    def attitude_law(self, po: PosOut, meas, int_att, t_since_pos: float = 0.0, lead_y=None):
+        """(26)-(27) with core addition 11 (the body-frame integrator, the lead on the feedback): body torque
+        (N m), d/dt of the integrator (0 where the anti-windup holds it) and the lead's new low pass (lead_y: its
+        value before this step; None: the controller's)."""
         c = self.cfg
         q = meas["q"]
         n = math.sqrt(sum(x * x for x in q))
@@ -311,23 +330,42 @@ class ReferenceController:
         qrd = [po.qv_ref_dot[i] + t * po.qv_ref_ddot[i] for i in range(3)]
         if not _dot(qr, qr) < 0.9999:
             qr, qrd = list(po.q_ref[1:4]), list(po.qv_ref_dot)
-        tau = list(self.f["ctc"](*qv, *w, *qr, *qrd, *po.qv_ref_ddot, *int_att,
+        body = c.int_q_frame == 1
+        tau = list(self.f["ctc"](*qv, *w, *qr, *qrd, *po.qv_ref_ddot, *((0.0,) * 3 if body else int_att),
                                  *c.kp_att, *c.kd_att, *c.ki_att, *c.J))
         thrust = min(max(po.thrust, 0.0), c.thrust_max)
         ground = thrust < c.thrust_ground
+        err = [qr[i] - qv[i] for i in range(3)]
+        if body:                                            # 11.: the integral term as a body torque
+            tau = [tau[i] + 2.0 * c.J[i] * c.ki_att[i] * int_att[i] for i in range(3)]
+            err = list(_half_q(q[0], qv, err))
+        y = tuple(self.lead_y if lead_y is None else lead_y)
+        if c.lead_tau > 0.0:                                # 11.: the lead on all but the reference part
+            ref = _half_q(q[0], qv, [po.qv_ref_ddot[i] + c.kp_att[i] * qr[i] + c.kd_att[i] * qrd[i]
+                                     for i in range(3)])
+            a = c.dt_att / (LEAD_ALPHA * c.lead_tau + c.dt_att)     # backward Euler of y' = (fb - y) / (alpha tau)
+            new_y = []
+            for i in range(3):
+                tr = 2.0 * c.J[i] * ref[i]
+                fb = tau[i] - tr
+                yi = y[i] + a * (fb - y[i])
+                new_y.append(yi if math.isfinite(yi) else 0.0)
+                tau[i] = tr + yi + (fb - yi) * (1.0 / LEAD_ALPHA)
+            y = tuple(new_y)
         rate = [0.0, 0.0, 0.0]
         for i in range(3):
             sat = abs(tau[i]) > c.torque_max[i]
             tau[i] = _clamp(tau[i], c.torque_max[i])
             if not sat and not ground:
-                rate[i] = qr[i] - qv[i]
-        return (thrust, *tau), tuple(rate)
+                rate[i] = err[i]
+        return (thrust, *tau), tuple(rate), y
 
     # -- continuous mode: pure evaluation with the integrators as ODE states ---------------------------------
     def evaluate(self, ref, meas, int_pos, int_att, commit: bool = False):
         po = self.position_law(ref, meas, int_pos, self.hist, self.dist)
-        w, eq = self.attitude_law(po, meas, int_att, 0.0)
+        w, eq, y = self.attitude_law(po, meas, int_att, 0.0)
         if commit:
+            self.lead_y = y
             self.dist = (0.0, 0.0, 0.0) if po.ground else po.dist
         if commit and not po.flags:
             self.hist = [po.q_ref[1:4]] + self.hist[:1]
@@ -363,7 +401,7 @@ class ReferenceController:
         if not self.have_ref:
             self.tau, self.thrust_out = (0.0, 0.0, 0.0), 0.0
             return self.command()
-        w, rate = self.attitude_law(self.out, meas, self.int_att, self.t_since_pos)
+        w, rate, self.lead_y = self.attitude_law(self.out, meas, self.int_att, self.t_since_pos)
         self.t_since_pos += c.dt_att
         if w[0] < c.thrust_ground:
             self.int_att = [0.0, 0.0, 0.0]

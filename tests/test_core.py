@@ -24,6 +24,13 @@ CORE = tooling.CORE
 # feedback (core addition 10, which reads a measured acceleration they do not model) is off; tests of it below.
 PAPER_LAWS = dict(dob_bw=0.0)
 MECHANICS_GAINS = dict(kp_xi=(7.6,) * 3, kd_xi=(4.8,) * 3, ki_xi=(1.875,) * 3, int_xi_max=(2.0,) * 3, **PAPER_LAWS)
+# The attitude law (26)-(27) as the paper writes it: the integrator in the chart frame through Q(qv), no lead (core
+# addition 11 off; its tests below). ATT_MECHANICS adds the attitude gains the attitude step-response and
+# saturation tests were written for (the crazyflie profile's before issue 11: PD poles 15 rad/s / 0.9, slow
+# integrators): they check the core's mechanics, not the profile's tuning.
+ATT_LAWS = dict(int_q_frame=0, lead_tau=0.0)
+ATT_MECHANICS = dict(kp_q=(225.0, 225.0, 25.0), kd_q=(27.0, 27.0, 9.0), ki_q=(1.0, 1.0, 0.5), int_q_max=(5.0,) * 3,
+                     **ATT_LAWS)
 
 
 def tol(precision):
@@ -198,7 +205,7 @@ def test_position_step_evaluates_law_20_and_the_flat_map(precision):
 @pytest.mark.parametrize("precision", PRECISIONS)
 def test_attitude_step_evaluates_ctc_26_27(precision):
     """At a tilted, rotating attitude the torque is fq_ctc_torque of the chart-frame quantities (chart yaw 0)."""
-    c = Core(precision, extrapolate=0)
+    c = Core(precision, extrapolate=0, **ATT_MECHANICS)
     ffi, lib = c.ffi, c.lib
     c.set_ref(pos=(0.05, 0, 1))
     c.set_meas(pos=(0, 0, 1))
@@ -238,7 +245,7 @@ def test_position_step_response_on_the_model(precision):
 def test_attitude_step_response(precision):
     """Attitude only (rigid body (10), ideal actuators): a 10 deg roll reference is reached without overshoot
     beyond 5 % (damping 0.9) and within 1 % after 0.8 s."""
-    c = Core(precision, extrapolate=0)
+    c = Core(precision, extrapolate=0, **ATT_MECHANICS)
     c.set_meas()
     q_r = axis_angle_quat([1, 0, 0], math.radians(10))
     assert c.lib.fqc_set_attitude_reference(c.s, list(q_r), 0.28, c.m) & c.lib.FQC_ST_BAD_INPUT == 0
@@ -585,6 +592,124 @@ def test_hemisphere(precision):
 
 
 # ---------------------------------------------------------------------------------------------------------------
+# core addition 11: the attitude integrator in the body frame, the lead on the attitude feedback
+
+def half_q(q0, qv, v):
+    """Q(qv) v / 2 from the generated Q(qv) (independent of the core's closed form)."""
+    ffi, lib = bindings.load("double")
+    Q = ffi.new("double[9]")
+    lib.fq_Q(list(qv), Q)
+    return 0.5 * np.array(list(Q)).reshape(3, 3) @ np.asarray(v, float)
+
+
+def tilted_step(c, int_q=(0.01, -0.02, 0.015), q_axis=(0.3, -1, 0.2), angle=0.3, omega=(0.3, -0.2, 0.1)):
+    """A manual reference (rates 0), a preset integrator, one attitude step at a tilted, rotating attitude."""
+    c.set_meas()
+    q_r = axis_angle_quat([0.2, 1, 0], 0.25)
+    assert c.lib.fqc_set_attitude_reference(c.s, list(q_r), 0.28, c.m) & c.lib.FQC_ST_BAD_INPUT == 0
+    for i in range(3):
+        c.s.int_q[i] = int_q[i]
+    q = axis_angle_quat(q_axis, angle)
+    c.set_meas(q=q, omega=omega)
+    c.att_step()
+    return q, omega, list(c.s.q_ref)[1:]
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_body_frame_integrator_is_a_body_torque(precision):
+    """int_q_frame = FQC_INT_Q_BODY: the torque is (26)-(27) with a zero integral plus 2 J K_i,q int (the integral
+    acts on the body axes, not through Q(qv)), and the integrator advances by dt Q(qv) (qv_r - qv) / 2; with
+    FQC_INT_Q_CHART it is (27)'s K_i,q int through J Q(qv) and advances by dt (qv_r - qv). Small gains keep every
+    axis below its torque limit; the lead off."""
+    gains = dict(kp_q=(20.0, 25.0, 5.0), kd_q=(3.0, 3.5, 1.0), ki_q=(40.0, 30.0, 20.0), int_q_max=(1.0,) * 3,
+                 lead_tau=0.0)
+    for frame in (0, 1):
+        c = Core(precision, extrapolate=0, int_q_frame=frame, **gains)
+        ffi, lib = c.ffi, c.lib
+        i0 = (0.01, -0.02, 0.015)
+        q, w, qv_r = tilted_step(c, i0)
+        tau = ffi.new("fq_real[3]")
+        lib.fq_ctc_torque(list(q[1:]), list(w), qv_r, [0, 0, 0], [0, 0, 0], [0, 0, 0] if frame else list(i0),
+                          list(c.p.kp_q), list(c.p.kd_q), list(c.p.ki_q), list(c.p.J), tau)
+        J, ki = np.array(list(c.p.J)), np.array(list(c.p.ki_q))
+        want = np.array(list(tau)) + (2 * J * ki * np.array(i0) if frame else 0.0)
+        assert np.all(np.abs(want) < np.array(list(c.p.torque_max)))
+        np.testing.assert_allclose(c.torque(), want, rtol=tol(precision), atol=1e-12)
+        e = np.array(qv_r) - np.array(q[1:])
+        rate = half_q(q[0], q[1:], e) if frame else e
+        np.testing.assert_allclose(c.vec("int_q"), np.array(i0) + c.p.dt_att * rate, rtol=tol(precision), atol=1e-9)
+    assert not np.allclose(half_q(q[0], q[1:], e), e, rtol=1e-2)     # the two frames differ at this tilt
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_body_frame_integrator_ignores_the_chart(precision):
+    """A re-centring of the chart rotates (27)'s chart-frame integrator (1.) but leaves the body-frame one as it
+    is: the body axes do not move with the chart."""
+    out = {}
+    for frame in (0, 1):
+        c = Core(precision, int_q_frame=frame, **PAPER_LAWS)
+        c.set_ref(yaw=0.0)
+        c.pos_step()
+        for i, x in enumerate((0.01, -0.02, 0.005)):
+            c.s.int_q[i] = x
+        c.set_ref(yaw=math.radians(60))
+        st = c.pos_step()
+        assert st & c.lib.FQC_ST_RECENTRED
+        out[frame] = c.vec("int_q")
+    np.testing.assert_allclose(out[1], [0.01, -0.02, 0.005], rtol=1e-6)
+    assert not np.allclose(out[0], [0.01, -0.02, 0.005], rtol=1e-2)
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_lead_on_the_attitude_feedback(precision):
+    """lead_tau > 0: the torque is its reference part J Q(qv) (qv_r'' + K_p,q qv_r + K_d,q qv_r_dot) plus the rest
+    through (lead_tau s + 1) / (alpha lead_tau s + 1), alpha = design.LEAD_ALPHA, by backward Euler at dt_att: the
+    first step from rest is ref + y + (fb - y) / alpha, y = c fb / (1 + c), c = dt / (alpha lead_tau); held
+    inputs converge to the unled torque (DC gain 1); fqc_reset clears the lead, fqc_reset_integrators does not."""
+    from flatquat import design
+    gains = dict(kp_q=(20.0, 25.0, 5.0), kd_q=(3.0, 3.5, 1.0), ki_q=(0.0,) * 3, int_q_frame=1)
+    a = Core(precision, extrapolate=0, lead_tau=0.0, **gains)
+    b = Core(precision, extrapolate=0, lead_tau=0.03, **gains)
+    q, w, qv_r = tilted_step(a, (0, 0, 0))
+    tilted_step(b, (0, 0, 0))
+    J, kp = np.array(list(b.p.J)), np.array(list(b.p.kp_q))
+    ref = 2 * J * half_q(q[0], q[1:], kp * np.array(qv_r))       # qv_r_dot = qv_r'' = 0 (manual reference)
+    fb = a.torque() - ref
+    cl = b.p.dt_att / (design.LEAD_ALPHA * 0.03)
+    y = cl * fb / (1 + cl)
+    want = ref + y + (fb - y) / design.LEAD_ALPHA
+    assert np.all(np.abs(want) < np.array(list(b.p.torque_max)))
+    np.testing.assert_allclose(b.torque(), want, rtol=10 * tol(precision), atol=1e-12)
+    np.testing.assert_allclose(b.vec("lead_y"), y, rtol=10 * tol(precision), atol=1e-15)
+    for _ in range(200):
+        b.att_step()
+    np.testing.assert_allclose(b.torque(), a.torque(), rtol=1e-4, atol=1e-12)
+    b.lib.fqc_reset_integrators(b.s)
+    assert np.all(b.vec("lead_y") != 0)
+    b.lib.fqc_reset(b.s)
+    assert np.all(b.vec("lead_y") == 0)
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_item_11_parameters(precision):
+    """The paper profile keeps (26)-(27) as the paper writes them (chart-frame integrator, no lead); the crazyflie
+    profile has the body-frame integrator and a 20 ms lead; int_q_frame beyond FQC_INT_Q_BODY, a negative, huge
+    (> 1 s) or non-finite lead_tau is an invalid parameter set."""
+    ffi, lib = bindings.load(precision)
+    p = ffi.new("fqc_params_t *")
+    lib.fqc_params_paper(p)
+    assert p.int_q_frame == lib.FQC_INT_Q_CHART and p.lead_tau == 0.0
+    lib.fqc_params_crazyflie(p)
+    assert p.int_q_frame == lib.FQC_INT_Q_BODY and p.lead_tau == pytest.approx(0.02)
+    assert lib.fqc_params_valid(p) == 1
+    for field, bad in (("int_q_frame", 2), ("lead_tau", -0.01), ("lead_tau", 1.5), ("lead_tau", math.nan),
+                       ("lead_tau", math.inf)):
+        q = ffi.new("fqc_params_t *")
+        lib.fqc_params_crazyflie(q)
+        setattr(q, field, bad)
+        assert lib.fqc_params_valid(q) == 0, (field, bad)
+
+# ---------------------------------------------------------------------------------------------------------------
 # guard, saturation, anti-windup, resets
 
 @pytest.mark.parametrize("precision", PRECISIONS)
@@ -607,7 +732,7 @@ def test_guard_keeps_the_command_in_the_limits_and_the_domain(precision, pos_err
 
 @pytest.mark.parametrize("precision", PRECISIONS)
 def test_torque_saturation_and_attitude_anti_windup(precision):
-    c = Core(precision)
+    c = Core(precision, **ATT_MECHANICS)
     c.set_meas(omega=(20.0, 0.0, 10.0))
     c.lib.fqc_set_attitude_reference(c.s, [1, 0, 0, 0], 0.28, c.m)
     st = c.att_step()

@@ -1,7 +1,8 @@
-"""The crazyflie profile's gains, integrator limits and disturbance estimate are the ones
+"""The crazyflie profile's gains, integrator limits, disturbance estimate and attitude layer are the ones
 flatquat/design.py derives, and the claims made there hold: margins and damping of the linearised
-cascade with a first-order motor lag, with and without the estimate, the linear prediction of the benchmark, and
-the instability of Table 1's attitude gains with a lag of a few milliseconds."""
+cascade with a first-order motor lag, with and without the estimate, the attitude layer (integrator authority
+against the worst steady torque, the lead, the rejected rate-based torque estimate), the linear prediction of the
+benchmark, and the instability of Table 1's attitude gains with a lag of a few milliseconds."""
 from __future__ import annotations
 
 import numpy as np
@@ -50,8 +51,9 @@ def test_cascade_margins_with_motor_lag():
     numbers quoted in the profile's comment."""
     gd = gain_design()
     pos, att = gd.axis_gains()
+    ld = gd.lead_of()
     for tau, mmin, zmin in [(0.002, 0.5, 0.45), (gd.TAU_NOMINAL, 0.5, 0.45), (gd.TAU_WORST, 0.35, 0.25)]:
-        z, re = gd.min_damping(pos, att, tau)
+        z, re = gd.min_damping(pos, att, tau, lead=ld)
         assert z >= zmin, f"damping {z:.3f} at motor lag {tau} s"
         assert re < 0
         h = gd.horizontal_margins(tau)
@@ -60,20 +62,17 @@ def test_cascade_margins_with_motor_lag():
         assert h["delay_s"] > 0.01                 # more than the 2-6 ms of sampling and computation delay
         v = gd.vertical_margins(tau)
         assert v["modulus"] >= mmin and v["phase_deg"] > 20
-    # the quoted numbers (fq_controller.c): 0.67 / 44 deg / 32 ms at 20 ms, 0.35 / 21 deg / 19 ms at 50 ms, by
+    # the quoted numbers (fq_controller.c): 0.76 / 54 deg / 15 ms at 20 ms, 0.46 / 26 deg / 12 ms at 50 ms, by
     # gains alone and with the estimate (which leaves the horizontal loop as it is)
     for d in (gd.gains_alone(), gd.design()):
         h20, h50 = gd.horizontal_margins(0.02, d), gd.horizontal_margins(0.05, d)
-        assert h20["modulus"] == pytest.approx(0.67, abs=0.01) and h20["phase_deg"] == pytest.approx(44, abs=1)
-        assert h50["modulus"] == pytest.approx(0.35, abs=0.01) and h50["phase_deg"] == pytest.approx(21, abs=1)
-        assert 1e3 * h20["delay_s"] == pytest.approx(32, abs=1) and 1e3 * h50["delay_s"] == pytest.approx(19, abs=1)
-    # beyond the required range the margin keeps shrinking: the design is not stable for any lag
-    assert gd.min_damping(pos, att, 0.12)[1] > 0
-    yaw = (d := gd.design())["kp_q"][2], d["kd_q"][2]
-    for tau in (0.0, 0.02, 0.05):
-        assert np.max(gd.attitude_loop_poles(*yaw, tau).real) < 0
-    # the PD attitude loop alone: K_p < K_d / tau_m at the worst lag, with a factor 2 to spare
-    assert att[0] < 0.5 * att[1] / gd.TAU_WORST
+        assert h20["modulus"] == pytest.approx(0.76, abs=0.01) and h20["phase_deg"] == pytest.approx(54, abs=1)
+        assert h50["modulus"] == pytest.approx(0.46, abs=0.01) and h50["phase_deg"] == pytest.approx(26, abs=1)
+        assert 1e3 * h20["delay_s"] == pytest.approx(15, abs=1) and 1e3 * h50["delay_s"] == pytest.approx(12, abs=1)
+        assert gd.horizontal_damping(0.02, d)[0] == pytest.approx(0.48, abs=0.01)
+        assert gd.horizontal_damping(0.05, d)[0] == pytest.approx(0.31, abs=0.01)
+    # beyond the required range the margin keeps shrinking: the design is not stable for any lag (~106 ms)
+    assert gd.min_damping(pos, att, 0.09, lead=ld)[1] < 0 < gd.min_damping(pos, att, 0.12, lead=ld)[1]
 
 
 def test_steady_realisation_of_the_analytic_rates():
@@ -118,18 +117,26 @@ def test_margins_of_a_known_loop():
 
 def test_benchmark_prediction_and_what_gains_cannot_do():
     """The linear prediction of the figure-eight T = 4 s with the paper's drag: the drag dominates without the
-    feed-forward and the inner loop's lag error remains with it; the old profile's gains were much worse."""
+    feed-forward and the inner loop's lag error remains with it; the old profile's gains were much worse. With the
+    attitude layer of issue 11 the gains alone predict 19 mm (67 mm before: its attitude loop realises the command
+    better), the lag error left with the drag fed forward is 4.2 mm (0.9 mm before: the lead is on the feedback
+    only, the reference part lags by the motors') and does not grow at 50 ms (2.3 mm there before)."""
     gd = gain_design()
     pos, att = gd.axis_gains()
-    off = gd.figure8_drag_rms(pos, att, gd.TAU_NOMINAL)
-    on = gd.figure8_drag_rms(pos, att, gd.TAU_NOMINAL, feedforward_drag=True)
-    assert 0.03 < off < 0.10, off            # above the 10 mm of issue 4: gains alone do not get there
-    assert on < 0.003, on
-    assert gd.figure8_drag_rms(pos, att, gd.TAU_WORST, feedforward_drag=True) > 2 * on   # lag error grows
+    ld = gd.lead_of()
+    off = gd.figure8_drag_rms(pos, att, gd.TAU_NOMINAL, lead=ld)
+    on = gd.figure8_drag_rms(pos, att, gd.TAU_NOMINAL, feedforward_drag=True, lead=ld)
+    assert 0.012 < off < 0.025, off          # above the 10 mm of issue 4: gains alone do not get there
+    assert on == pytest.approx(0.0042, abs=2e-4), on
+    assert gd.figure8_drag_rms(pos, att, gd.TAU_WORST, feedforward_drag=True, lead=ld) < 1.1 * on
     old = gd.figure8_drag_rms((7.6, 4.8, 1.875), (81.0, 16.2, 1.0), gd.TAU_NOMINAL)
     assert old > 2.5 * off
+    # the attitude layer before issue 11 (the numbers the drag studies were made with)
+    pos0, att0 = gd.axis_gains(gd.old_attitude())
+    assert gd.figure8_drag_rms(pos0, att0, gd.TAU_NOMINAL) == pytest.approx(0.067, abs=0.001)
+    assert gd.figure8_drag_rms(pos0, att0, gd.TAU_NOMINAL, feedforward_drag=True) < 0.001
     # no drag, no feed-forward difference
-    assert gd.figure8_drag_rms(pos, att, 0.02, k_drag=0.0) == pytest.approx(on, rel=1e-9)
+    assert gd.figure8_drag_rms(pos, att, 0.02, k_drag=0.0, lead=ld) == pytest.approx(on, rel=1e-9)
 
 
 def test_table_1_attitude_gains_diverge_with_a_few_ms_of_motor_lag():
@@ -143,8 +150,9 @@ def test_table_1_attitude_gains_diverge_with_a_few_ms_of_motor_lag():
 # ---- the disturbance estimate (acceleration feedback, fq_controller.c 10.) --------------------------------------
 
 # The numbers of the structure without the estimate, as gain_design.py gave them before the estimate was modelled
-# (dob_bw = 0 must keep reproducing them): (lag, horizontal modulus, phase [deg], delay [s], min damping,
-# vertical modulus, phase, delay, figure-eight RMS without / with the drag feed-forward [m]).
+# (dob_bw = 0 with the attitude layer of that time, old_attitude, must keep reproducing them): (lag, horizontal
+# modulus, phase [deg], delay [s], min damping, vertical modulus, phase, delay, figure-eight RMS without / with the
+# drag feed-forward [m]).
 GAINS_ALONE = [
     (0.02, 0.6710270800966558, 44.14361601315849, 0.032137738896842426, 0.5272184227577885,
      0.71704751136939, 42.16171382260114, 0.09025620537531115, 0.06727220686306518, 0.0009045626630058307),
@@ -162,8 +170,9 @@ def test_profile_estimate_parameters():
 
 def test_without_the_estimate_the_numbers_are_unchanged():
     gd = gain_design()
-    pos, att = gd.axis_gains()
-    d0 = gd.gains_alone()
+    d0 = {**gd.old_attitude(), "dob_bw": 0.0}
+    pos, att = gd.axis_gains(d0)
+    assert gd.lead_of(d0) is None
     for tau, hm, hp, hd, z, vm, vp, vd, off, on in GAINS_ALONE:
         for h in (gd.horizontal_margins(tau, d0), gd.margins(gd.loop_gain(pos, att, tau, dob_bw=0.0))):
             assert (h["modulus"], h["phase_deg"], h["delay_s"]) == pytest.approx((hm, hp, hd), rel=1e-12)
@@ -190,7 +199,8 @@ def test_margins_with_the_estimate_meet_criteria_i_and_ii():
             assert m["modulus"] >= mmin, (tau, m)
             assert m["phase_deg"] >= np.degrees(2 * np.arcsin(mmin / 2)) - 1e-9
             assert m["delay_s"] > 0.01
-        for z, re in (gd.min_damping(pos, att, tau, dob_bw=bw), gd.vertical_min_damping(zpos, tau, bw)):
+        for z, re in (gd.min_damping(pos, att, tau, dob_bw=bw, lead=gd.lead_of(d)),
+                      gd.vertical_min_damping(zpos, tau, bw)):
             assert z >= zmin and re < 0, (tau, z, re)
     # the docstring's numbers: vertical 0.70 / 48 deg / 35 ms / 0.52 at 20 ms, 0.42 / 25 deg / 23 ms / 0.31 at 50 ms
     v20, v50 = gd.vertical_margins(0.02, d), gd.vertical_margins(0.05, d)
@@ -247,47 +257,70 @@ def test_vertical_estimate_loop_against_the_hand_derivation():
 
 def test_horizontal_estimate_is_a_feedforward():
     """raw = w exactly on the horizontal axis: with the model's (or the "command") e'' the loop at the motor input
-    is the one without the estimate, and the poles are those plus -dob_bw."""
+    is the one without the estimate, and the poles are those plus -dob_bw (with and without the lead)."""
     gd = gain_design()
     pos, att = gd.axis_gains()
     w = gd.W
-    for tau in (0.02, 0.05):
-        L0 = gd.loop_gain(pos, att, tau)
-        ev0 = np.linalg.eigvals(gd.cascade_matrix(pos, att, tau))
-        for bw in (10.0, 20.0, 40.0):
-            for edd in ("model", "command"):
-                L = gd.loop_gain(pos, att, tau, w, dob_bw=bw, edd=edd)
-                assert np.max(np.abs(L - L0) / np.abs(L0)) < 1e-9
-                ev = np.linalg.eigvals(gd.cascade_matrix(pos, att, tau, dob_bw=bw, edd=edd))
-                np.testing.assert_allclose(np.sort_complex(ev), np.sort_complex(np.append(ev0, -bw)), atol=1e-7)
+    for ld in (None, gd.lead_of()):
+        for tau in (0.02, 0.05):
+            L0 = gd.loop_gain(pos, att, tau, lead=ld)
+            ev0 = np.linalg.eigvals(gd.cascade_matrix(pos, att, tau, lead=ld))
+            for bw in (10.0, 20.0, 40.0):
+                for edd in ("model", "command"):
+                    L = gd.loop_gain(pos, att, tau, w, dob_bw=bw, edd=edd, lead=ld)
+                    # (with the lead |L| reaches 1e17 below 0.05 rad/s, where the inverse loses digits)
+                    ok = np.abs(L0) < 1e9
+                    assert np.max(np.abs(L - L0)[ok] / np.abs(L0)[ok]) < (1e-9 if ld is None else 1e-7)
+                    ev = np.linalg.eigvals(gd.cascade_matrix(pos, att, tau, dob_bw=bw, edd=edd, lead=ld))
+                    np.testing.assert_allclose(np.sort_complex(ev), np.sort_complex(np.append(ev0, -bw)),
+                                               rtol=1e-9, atol=1e-6)
 
 
 def test_measured_edd_feeds_the_tilt_back():
-    """The rejected source e'' = a_r - xi_ddot_meas: exactly the loop of the model's e'' with K_p,q raised to
-    K_p,q + K_d,q K_d,xi + K_p,xi - K_d,xi^2 (407), which meets (i) at 20 ms barely and violates (ii) at 50 ms
-    (a 3 Hz mode with almost no damping), unstable beyond ~54 ms: why the core keeps the model's e''."""
+    """The rejected source e'' = a_r - xi_ddot_meas: without the lead exactly the loop of the model's e'' with K_p,q
+    raised to K_p,q + K_d,q K_d,xi + K_p,xi - K_d,xi^2. With the attitude layer before issue 11 (407 for 225) it met
+    (i) at 20 ms barely and violated (ii) at 50 ms (a 3 Hz mode with almost no damping), unstable beyond ~54 ms:
+    why the core keeps the model's e''. With the profile's (1581 for 1140) it still violates (ii) at 50 ms (a 5.4 Hz
+    mode, damping 0.18) where the model's meets it, and is unstable beyond ~78 ms (the model's ~106 ms)."""
     gd = gain_design()
+    pos0, att0 = gd.axis_gains(gd.old_attitude())
     pos, att = gd.axis_gains()
-    c = gd.measured_edd_stiffness(pos, att)
-    assert c == pytest.approx(att[0] * (2 - gd.dc_realisation(pos, att))) and c == pytest.approx(407.0)
-    for tau in (0.02, 0.05):
-        L = gd.loop_gain(pos, att, tau, dob_bw=20.0, edd="measured")
-        L2 = gd.loop_gain(pos, (c, att[1], att[2]), tau, dob_bw=20.0, edd="model")
-        assert np.max(np.abs(L - L2) / np.abs(L2)) < 1e-9
-    m20 = gd.margins(gd.loop_gain(pos, att, 0.02, dob_bw=20.0, edd="measured"))
+    ld = gd.lead_of()
+    for p_, a_ in ((pos0, att0), (pos, att)):
+        c = gd.measured_edd_stiffness(p_, a_)
+        assert c == pytest.approx(a_[0] * (2 - gd.dc_realisation(p_, a_)))
+        for tau in (0.02, 0.05):
+            L = gd.loop_gain(p_, a_, tau, dob_bw=20.0, edd="measured")
+            L2 = gd.loop_gain(p_, (c, a_[1], a_[2]), tau, dob_bw=20.0, edd="model")
+            assert np.max(np.abs(L - L2) / np.abs(L2)) < 1e-9
+    assert gd.measured_edd_stiffness(pos0, att0) == pytest.approx(407.0)
+    assert gd.measured_edd_stiffness(pos, att) == pytest.approx(1581.0)
+    # before issue 11
+    m20 = gd.margins(gd.loop_gain(pos0, att0, 0.02, dob_bw=20.0, edd="measured"))
     assert 0.5 <= m20["modulus"] < 0.52
-    assert gd.min_damping(pos, att, 0.02, dob_bw=20.0, edd="measured")[0] >= 0.45
-    m50 = gd.margins(gd.loop_gain(pos, att, 0.05, dob_bw=20.0, edd="measured"))
-    z50, re50 = gd.min_damping(pos, att, 0.05, dob_bw=20.0, edd="measured")
+    assert gd.min_damping(pos0, att0, 0.02, dob_bw=20.0, edd="measured")[0] >= 0.45
+    m50 = gd.margins(gd.loop_gain(pos0, att0, 0.05, dob_bw=20.0, edd="measured"))
+    z50, re50 = gd.min_damping(pos0, att0, 0.05, dob_bw=20.0, edd="measured")
     assert m50["modulus"] < 0.1 and z50 < 0.05 and re50 < 0
-    ev = np.linalg.eigvals(gd.cascade_matrix(pos, att, 0.05, dob_bw=20.0, edd="measured"))
+    ev = np.linalg.eigvals(gd.cascade_matrix(pos0, att0, 0.05, dob_bw=20.0, edd="measured"))
     worst = ev[np.argmin(-ev.real / np.abs(ev))]
     assert abs(worst.imag) / (2 * np.pi) == pytest.approx(3.2, abs=0.2)       # the 3 Hz mode
-    assert gd.min_damping(pos, att, 0.055, dob_bw=20.0, edd="measured")[1] > 0
+    assert gd.min_damping(pos0, att0, 0.055, dob_bw=20.0, edd="measured")[1] > 0
+    # the profile's attitude layer
+    m50 = gd.margins(gd.loop_gain(pos, att, 0.05, dob_bw=20.0, edd="measured", lead=ld))
+    z50, re50 = gd.min_damping(pos, att, 0.05, dob_bw=20.0, edd="measured", lead=ld)
+    assert m50["modulus"] < 0.35 and z50 < 0.2 and re50 < 0
+    assert gd.horizontal_margins(0.05)["modulus"] >= 0.35 and gd.horizontal_damping(0.05)[0] >= 0.25
+    ev = np.linalg.eigvals(gd.cascade_matrix(pos, att, 0.05, dob_bw=20.0, edd="measured", lead=ld))
+    worst = ev[np.argmin(-ev.real / np.abs(ev))]
+    assert abs(worst.imag) / (2 * np.pi) == pytest.approx(5.4, abs=0.3)
+    assert gd.min_damping(pos, att, 0.07, dob_bw=20.0, edd="measured", lead=ld)[1] < 0 < \
+        gd.min_damping(pos, att, 0.08, dob_bw=20.0, edd="measured", lead=ld)[1]
     # ... while it would be the better one on the benchmark
-    assert gd.figure8_drag_rms(pos, att, 0.02, dob_bw=20.0, edd="measured") < \
-        gd.figure8_drag_rms(pos, att, 0.02, dob_bw=20.0, edd="command") < \
-        gd.figure8_drag_rms(pos, att, 0.02, dob_bw=20.0, edd="model")
+    for p_, a_, l_ in ((pos0, att0, None), (pos, att, ld)):
+        assert gd.figure8_drag_rms(p_, a_, 0.02, dob_bw=20.0, edd="measured", lead=l_) < \
+            gd.figure8_drag_rms(p_, a_, 0.02, dob_bw=20.0, edd="command", lead=l_) < \
+            gd.figure8_drag_rms(p_, a_, 0.02, dob_bw=20.0, edd="model", lead=l_)
 
 
 def test_steady_realisation_with_the_estimate():
@@ -321,22 +354,29 @@ def test_steady_realisation_with_the_estimate():
 
 def test_benchmark_prediction_with_the_estimate():
     """The figure-eight T = 4 s with the paper's drag and no drag coefficient: below the 10 mm of issue 4 with the
-    profile's estimate, far below the gains alone, better with the bandwidth; 10 rad/s is not enough."""
+    profile's estimate, far below the gains alone. With the attitude layer the estimate's bandwidth was chosen
+    with (before issue 11): better with the bandwidth, 10 rad/s not enough, 8.7 mm at 20 rad/s; with the
+    profile's: 3.5 mm at 20 rad/s, 10 rad/s enough as well, no gain beyond 20 rad/s."""
     gd = gain_design()
     d = gd.design()
     pos, att = gd.axis_gains(d)
+    ld = gd.lead_of(d)
+    pos0, att0 = gd.axis_gains(gd.old_attitude())
     for tau in (gd.TAU_NOMINAL, gd.TAU_WORST):
-        off = gd.figure8_drag_rms(pos, att, tau)
-        on = gd.figure8_drag_rms(pos, att, tau, dob_bw=d["dob_bw"])
-        assert on < 0.010, on
+        off = gd.figure8_drag_rms(pos, att, tau, lead=ld)
+        on = gd.figure8_drag_rms(pos, att, tau, dob_bw=d["dob_bw"], lead=ld)
+        assert on < 0.004, on
         assert on < 0.2 * off
-        rms = [gd.figure8_drag_rms(pos, att, tau, dob_bw=bw) for bw in gd.DOB_BWS]
-        assert all(np.diff(rms) < 0)
-        assert rms[1] > 0.010                         # dob_bw = 10 rad/s misses the benchmark
-    assert gd.figure8_drag_rms(pos, att, 0.02, dob_bw=20.0) == pytest.approx(0.0087, abs=3e-4)
+        rms = [gd.figure8_drag_rms(pos, att, tau, dob_bw=bw, lead=ld) for bw in gd.DOB_BWS]
+        assert rms[1] < 0.005 and max(rms[2:]) < 0.004 and max(rms[2:]) < 1.1 * min(rms[2:])
+        rms0 = [gd.figure8_drag_rms(pos0, att0, tau, dob_bw=bw) for bw in gd.DOB_BWS]
+        assert all(np.diff(rms0) < 0)
+        assert rms0[1] > 0.010                        # dob_bw = 10 rad/s missed the benchmark then
+    assert gd.figure8_drag_rms(pos0, att0, 0.02, dob_bw=20.0) == pytest.approx(0.0087, abs=3e-4)
+    assert gd.figure8_drag_rms(pos, att, 0.02, dob_bw=20.0, lead=ld) == pytest.approx(0.0035, abs=2e-4)
     # with the drag fed forward exactly the estimate has nothing left to take
-    assert gd.figure8_drag_rms(pos, att, 0.02, feedforward_drag=True, dob_bw=20.0) == \
-        pytest.approx(gd.figure8_drag_rms(pos, att, 0.02, feedforward_drag=True), rel=1e-9)
+    assert gd.figure8_drag_rms(pos, att, 0.02, feedforward_drag=True, dob_bw=20.0, lead=ld) == \
+        pytest.approx(gd.figure8_drag_rms(pos, att, 0.02, feedforward_drag=True, lead=ld), rel=1e-9)
 
 
 def test_acceleration_noise_paths():
@@ -352,7 +392,145 @@ def test_acceleration_noise_paths():
             assert gd.acc_noise_feedthrough(pos, att, bw, edd) == \
                 pytest.approx(-(kdq * (kd + bw) + kp - kd * kd) / (2 * gd.G))
     assert gd.acc_noise_feedthrough(pos, att, 0.0) == 0.0
-    n10, n20, n40 = (gd.acc_noise_rms(pos, att, 0.02, bw) for bw in (10.0, 20.0, 40.0))
+    ld = gd.lead_of()
+    n10, n20, n40 = (gd.acc_noise_rms(pos, att, 0.02, bw, lead=ld) for bw in (10.0, 20.0, 40.0))
     assert n20["u"] > 1.7 * n10["u"] and n40["u"] > 1.7 * n20["u"]
-    assert n40["x"] < 1.1 * n10["x"] and n20["x"] < 2e-3 and n20["z"] < 1e-3
+    assert n40["x"] < 1.2 * n10["x"] and n20["x"] < 2e-3 and n20["z"] < 1e-3
+    # the stiffer attitude layer of issue 11 carries more of it into the torque (K_d,q 64 instead of 27)
+    assert gd.acc_noise_feedthrough(pos, att, 20.0, lead=ld) == pytest.approx(-65.2, abs=0.1)
+    pos0, att0 = gd.axis_gains(gd.old_attitude())
+    assert gd.acc_noise_feedthrough(pos0, att0, 20.0) == pytest.approx(-27.5, abs=0.1)
     assert gd.acc_noise_rms(pos, att, 0.02, 0.0) == {"x": 0.0, "tilt": 0.0, "u": 0.0, "z": 0.0, "a_c": 0.0}
+
+
+# ---- the attitude layer (issue 11 item 1, fq_controller.c 11.) ---------------------------------------------------
+
+def test_worst_steady_torque_and_the_integrator_authority():
+    """worst_torque's closed form (5 mm CG offset at hover thrust 1.42 mN m, one motor at 85 % 0.41, +-5 % spread
+    0.46 on one axis; yaw 0.19 mN m), the integrator's authority 2 J K_i,q int_q_max (what the C profile holds) with
+    its margins over it, within the torque limits; the layer before issue 11 held only 0.17 mN m, below even the
+    crazyflie21 vehicle's 2.24 mm offset, and the position integrator would have to hold 29 m/s^2 (clamp 4.9)."""
+    gd = gain_design()
+    d = gd.design()
+    T = gd.CF_MASS * gd.G
+    rp, _, yaw = gd.worst_torque()
+    f = T / 4
+    assert rp == pytest.approx(0.005 * T + (0.15 / 0.85 * f + 0.2 * f) * 0.046 / np.sqrt(2), rel=1e-6)
+    assert 1e3 * rp == pytest.approx(2.29, abs=0.01) and 1e3 * yaw == pytest.approx(0.187, abs=0.001)
+    assert 1e3 * 0.005 * T == pytest.approx(1.42, abs=0.01)
+    auth = 2.0 * np.asarray(gd.CF_J) * np.asarray(d["ki_q"]) * np.asarray(d["int_q_max"])
+    np.testing.assert_allclose(auth, gd.INT_Q_TORQUE, rtol=1e-12)
+    worst = np.array(gd.worst_torque())
+    assert np.all(auth >= 1.3 * worst)                                     # with margin at hover
+    assert np.all(auth >= 1.1 * np.array(gd.worst_torque(0.33)))           # the figure-eight's 0.33 N of thrust
+    assert np.all(auth <= 0.8 * np.asarray(gd.TORQUE_MAX))                  # the feedback keeps a fifth or more
+    # the C profile's limits are the design's
+    ffi, lib = bindings.load("double")
+    p = ffi.new("fqc_params_t *")
+    lib.fqc_params_crazyflie(p)
+    np.testing.assert_allclose(list(p.torque_max), gd.TORQUE_MAX, rtol=1e-12)
+    assert int(p.int_q_frame) == lib.FQC_INT_Q_BODY and float(p.lead_tau) == gd.LEAD_TAU
+    # before issue 11
+    old = gd.old_attitude()
+    old_auth = 2.0 * gd.CF_J[0] * old["ki_q"][0] * old["int_q_max"][0]
+    assert 1e3 * old_auth == pytest.approx(0.166, abs=0.001)
+    assert old_auth < 0.00224 * T                                            # crazyflie21's CG offset
+    pos0, att0 = gd.axis_gains(old)
+    need = 2 * gd.G * (rp - old_auth) / (2 * gd.CF_J[0] * att0[0] * gd.dc_realisation(pos0, att0))
+    assert need == pytest.approx(29.3, abs=0.2) and need > 5 * gd.A_INT_MAX
+
+
+def test_attitude_pole_placement():
+    """K_p,q, K_d,q, K_i,q place s^3 + K_d s^2 + K_p s + K_i at (s^2 + 2 zeta w s + w^2)(s + p) (roll and pitch
+    30 rad/s, 1, 4 rad/s; yaw 10 rad/s, 1, 3 rad/s)."""
+    gd = gain_design()
+    d = gd.design()
+    for axis, (w, zeta, p) in ((0, gd.ATT_POLES), (1, gd.ATT_POLES), (2, gd.YAW_POLES)):
+        poles = np.sort_complex(np.roots([1.0, d["kd_q"][axis], d["kp_q"][axis], d["ki_q"][axis]]))
+        want = np.sort_complex(np.roots(np.polymul([1.0, 2 * zeta * w, w * w], [1.0, p])))
+        np.testing.assert_allclose(poles, want, atol=1e-6)
+    assert (d["kp_q"], d["kd_q"], d["ki_q"]) == ([1140.0, 1140.0, 160.0], [64.0, 64.0, 23.0], [3600.0, 3600.0, 300.0])
+
+
+def test_attitude_axis_alone_against_its_closed_forms():
+    """attitude_char_poly is 1 + attitude_loop_gain's numerator over its denominator, and with the lead matched to
+    the motor lag (tau_l = tau_m) the motor pole cancels: the polynomial is (tau s + 1) times the loop through a lag
+    of alpha tau."""
+    gd = gain_design()
+    kp, kd, ki = 1260.0, 66.0, 5400.0
+    w = np.logspace(-1, 3, 300)
+    for lead in (None, (0.02, 0.3)):
+        for tau in (0.01, 0.02, 0.05):
+            poly = gd.attitude_char_poly(kp, kd, ki, tau, lead)
+            s = 1j * w
+            L = gd.attitude_loop_gain(kp, kd, ki, tau, lead, w)
+            tl, al = lead if lead else (0.0, 1.0)
+            den = s**3 * (tau * s + 1) * (al * tl * s + 1)
+            np.testing.assert_allclose((1 + L) * den, np.polyval(poly, s), rtol=1e-9)
+    matched = gd.attitude_char_poly(kp, kd, ki, 0.02, (0.02, 0.3))
+    np.testing.assert_allclose(matched, np.polymul([0.02, 1.0], gd.attitude_char_poly(kp, kd, ki, 0.3 * 0.02)),
+                               rtol=1e-12)
+
+
+def test_attitude_layer_margins():
+    """Criterion (vi): the cascade with the profile's attitude layer meets (i) and (ii) and keeps more than 10 ms
+    of delay margin at 20 and 50 ms; each attitude axis alone (roll, yaw) meets them too; without the lead the same
+    gains do not (unstable at 50 ms: why the lead), nor does any attitude integrator of use on the layer before
+    issue 11 (K_i,q = 225, p = 1 rad/s: 0.32 / 0.24)."""
+    gd = gain_design()
+    d = gd.design()
+    pos, att = gd.axis_gains(d)
+    for tau, mmin, zmin in ((gd.TAU_NOMINAL, 0.5, 0.45), (gd.TAU_WORST, 0.35, 0.25)):
+        h = gd.horizontal_margins(tau, d)
+        z, re = gd.horizontal_damping(tau, d)
+        assert h["modulus"] >= mmin and z >= zmin and re < 0 and h["delay_s"] > 0.010, (tau, h, z)
+        for axis in (0, 2):
+            m = gd.attitude_margins(axis, tau, d)
+            z, re = gd.attitude_damping(axis, tau, d)
+            assert m["modulus"] >= mmin and z >= zmin and re < 0 and m["delay_s"] > 0.010, (axis, tau, m, z)
+    m50 = gd.margins(gd.loop_gain(pos, att, gd.TAU_WORST, dob_bw=20.0))
+    z50 = gd.min_damping(pos, att, gd.TAU_WORST, dob_bw=20.0)[0]
+    assert m50["modulus"] < 0.1 and z50 < 0.1
+    pos0, att0 = gd.axis_gains(gd.old_attitude())
+    pid = gd.pid_from_poles(15.0, 0.9, 1.0)
+    assert gd.margins(gd.loop_gain(pos0, pid, gd.TAU_WORST, dob_bw=20.0))["modulus"] < 0.35
+    assert gd.min_damping(pos0, pid, gd.TAU_WORST, dob_bw=20.0)[0] < 0.25
+    # the lead also keeps the loop inside (i) when the motors are much faster than it assumes (2 ms)
+    assert gd.horizontal_margins(0.002, d)["modulus"] >= 0.5 and gd.horizontal_damping(0.002, d)[0] >= 0.45
+
+
+def test_worst_torque_step_is_removed_in_about_a_second():
+    """The worst steady torque switched on with the integrators at 0 (a take-off): the profile's layer peaks below
+    14 deg of attitude error (9.0 / 12.6 deg at 20 / 50 ms) and 30 mm of position error and is back within 3 mm
+    in 1.45 s (20 ms) / 1.40 s (50 ms), with no attitude error left; the layer before issue 11 does not come back (in the linear model the
+    position integrator runs away; on the vehicle it hits its clamp: the limit cycle)."""
+    gd = gain_design()
+    d = gd.design()
+    pos, att = gd.axis_gains(d)
+    tw = gd.worst_torque()[0]
+    for tau, settle in ((gd.TAU_NOMINAL, 1.45), (gd.TAU_WORST, 1.40)):
+        r = gd.torque_step(pos, att, tau, tw, lead=gd.lead_of(d))
+        assert r["peak_att_rad"] < np.radians(14) and r["peak_pos_m"] < 0.030, r
+        assert r["settle_s"] == pytest.approx(settle, abs=0.03) and r["final_att_rad"] < 1e-4, r
+    pos0, att0 = gd.axis_gains(gd.old_attitude())
+    r0 = gd.torque_step(pos0, att0, gd.TAU_NOMINAL, tw)
+    assert r0["settle_s"] == pytest.approx(6.0) and r0["peak_pos_m"] > 0.3
+
+
+def test_a_rate_based_torque_estimate_is_not_worth_it():
+    """The angular analogue of the acceleration feedback (tdob_bw of the design's cascade): added to the profile's
+    layer it rejects the worst-torque step faster, but at 5, 10, 20 rad/s it leaves the 50 ms margins below (ii);
+    instead of the integrator (a PD loop of the same bandwidth with the lead) it misses (i)'s damping at 20 ms at
+    every bandwidth and at 5 rad/s is slower than the integrator."""
+    gd = gain_design()
+    rows = {r["layer"]: r for r in gd.attitude_table()}
+    prof = rows["profile"]
+    for bw in (5, 10, 20):
+        r = rows[f"profile + torque estimate {bw} rad/s"]
+        m50, (z50, _) = r[gd.TAU_WORST]
+        assert (m50["modulus"] < 0.35 or z50 < 0.25) and m50["modulus"] < prof[gd.TAU_WORST][0]["modulus"]
+        assert z50 < prof[gd.TAU_WORST][1][0]
+        assert r["step"]["peak_att_rad"] < prof["step"]["peak_att_rad"]
+        pd = rows[f"PD + lead + torque estimate {bw} rad/s"]
+        assert pd[gd.TAU_NOMINAL][1][0] < 0.45
+    assert rows["PD + lead + torque estimate 5 rad/s"]["step"]["settle_s"] > prof["step"]["settle_s"]

@@ -127,15 +127,16 @@ FORMER_CF_GAINS = {"kp_xi": (7.6,) * 3, "kd_xi": (4.8,) * 3, "ki_xi": (1.875,) *
 
 def test_crazyflie_figure_eight_gains_alone():
     """With the paper's laws alone (acceleration feedback off, no drag feed-forward) the benchmark is the PID's
-    drag rejection: the retuned gains (64 mm measured) more than halve the former profile's error (149 mm) and stay
-    within the motor limits, with 20 and 50 ms of lag; the <= 10 mm of issue 4 is out of their reach."""
+    drag rejection: the retuned gains (64 mm measured with the attitude layer before issue 11, 18 mm with the
+    profile's) more than halve the former profile's error (149 mm) and stay within the motor limits, with 20 and
+    50 ms of lag; the <= 10 mm of issue 4 is out of their reach."""
     kw = dict(scenario="figure8", period=4.0, profile="crazyflie", engine="c")
     alone = {"dob_bw": 0.0}
     _, m20 = simulate(SimOptions(motor_lag=0.02, params=alone, **kw))
     _, m50 = simulate(SimOptions(motor_lag=0.05, params=alone, **kw))
     _, old = simulate(SimOptions(motor_lag=0.02, params={**FORMER_CF_GAINS, **alone}, **kw))
     for m in (m20, m50):
-        assert 0.02 < m["rms_pos_err_norm_m"] <= 0.08, m["rms_pos_err_m"]
+        assert 0.010 < m["rms_pos_err_norm_m"] <= 0.08, m["rms_pos_err_m"]
         assert m["time_saturated_s"] == 0.0 and m["flagged_steps"] == 0
     assert m20["rms_pos_err_norm_m"] < 0.5 * old["rms_pos_err_norm_m"]
 
@@ -143,8 +144,9 @@ def test_crazyflie_figure_eight_gains_alone():
 def test_crazyflie_benchmark_with_the_acceleration_feedback():
     """Issue 4's benchmark: figure-eight T = 4 s, crazyflie profile (acceleration feedback on), motor limits, the
     paper's drag, no drag coefficient known to the controller: RMS position error (norm over x, y, z, the
-    full-speed laps) <= 10 mm with 20 ms of motor lag (6.0 mm measured) and with 50 ms (5.5 mm), nothing
-    saturated or flagged."""
+    full-speed laps) <= 10 mm with 20 ms of motor lag (6.0 mm measured with the attitude layer before issue 11,
+    3.7 mm with the profile's) and with 50 ms (5.5 mm before), nothing saturated or flagged; the estimate takes the
+    error to a fifth of the PID's alone (6.0 of 64 mm before, 3.7 of 19 mm now)."""
     kw = dict(scenario="figure8", period=4.0, profile="crazyflie")
     out = {}
     for lag in (0.02, 0.05):
@@ -154,7 +156,7 @@ def test_crazyflie_benchmark_with_the_acceleration_feedback():
         assert m["time_saturated_s"] == 0.0 and m["flagged_steps"] == 0
         out[lag] = m
     _, alone = simulate(SimOptions(motor_lag=0.02, engine="c", params={"dob_bw": 0.0}, **kw))
-    assert out[0.02]["rms_pos_err_norm_m"] < 0.15 * alone["rms_pos_err_norm_m"]
+    assert out[0.02]["rms_pos_err_norm_m"] < 0.25 * alone["rms_pos_err_norm_m"]
 
 
 @pytest.mark.parametrize("mode", ["continuous", "firmware"])

@@ -309,8 +309,10 @@ def test_accelerometer_bias_is_in_the_body_frame(monkeypatch):
 @pytest.mark.parametrize("seed", [3, 4])
 def test_gyro_bias_seen_by_the_attitude_law(monkeypatch, seed):
     """Gyro bias 2 deg/s per axis, sign drawn per seed: the attitude law holds the measured rate b against its
-    D term, kp e = kd qv_dot = kd b / 2, so its attitude error settles at e = kd b / (2 kp) with the sign of b (yaw:
-    within 5 %; roll and pitch: 5x larger, the position loop moves the reference too, but with the same sign)."""
+    D term, kp e = kd qv_dot = kd b / 2, so its attitude error heads for e = kd b / (2 kp) with the sign of b (yaw:
+    its peak within 60-100 % of it; roll and pitch, where the position loop moves the reference too, with the same
+    sign), until the attitude integrator (core 11., p = 3 rad/s on yaw) takes the D term's torque over: after 2 s
+    less than 5 % of it is left."""
     pl = crazyflie_plant()
     v = vehicle("ideal", gyro_bias=np.deg2rad(2.0))
     r, P = _probe(monkeypatch, ["qerrX", "qerrY", "qerrZ"], hover(2.0), pl, v, seed=seed)
@@ -318,11 +320,13 @@ def test_gyro_bias_seen_by_the_attitude_law(monkeypatch, seed):
     assert np.allclose(np.abs(b), np.deg2rad(2.0))
     d = design.design()
     e = np.array(d["kd_q"]) * b / (2 * np.array(d["kp_q"]))
-    e_app = P[900:1100].mean(0)
-    assert e_app[2] == pytest.approx(e[2], rel=0.05)
-    assert np.all(np.sign(e_app) == np.sign(b)) and np.all(np.abs(e_app[:2]) > np.abs(e[:2]))
+    k = int(np.argmax(np.abs(P[:, 2])))                          # the yaw error's peak
+    assert 0.6 * abs(e[2]) < abs(P[k, 2]) <= abs(e[2]) and np.sign(P[k, 2]) == np.sign(b[2])
+    early = P[50:150].mean(0)
+    assert np.all(np.sign(early) == np.sign(b))
+    assert np.all(np.abs(P[-100:, 2]) < 0.05 * abs(e[2]))
     # the vehicle really rotates by -e about z (the estimate is the truth here)
-    assert r.log[1000, 10] == pytest.approx(-e_app[2], rel=0.02)
+    assert r.log[k, 10] == pytest.approx(-P[k, 2], rel=0.02)
 
 
 # -- centre of gravity --------------------------------------------------------------------------------------------
@@ -341,8 +345,9 @@ def _motor_torque(M):
 def test_cg_offset_torque(c):
     """cg_offset c, everything else ideal: the vehicle's wrench is the motors' plus -c x (T e_z) (T c_x about y,
     -T c_y about x) on every tick; in steady hover the motors cancel it (their torque is -(-c x T e_z)), and the
-    vehicle drifts towards the heavy side (the side of c) while the controller catches up. (1 mm: with the default
-    2 mm the hover is not steady within 4 s, the guard limits the command; the issue's closing table has it.)"""
+    vehicle drifts towards the heavy side (the side of c) while the controller catches up: by more than 1 mm, and
+    back within 0.5 mm after 3 s (the body-frame attitude integrator of core 11. holds the torque). (1 mm: before
+    issue 11, with the default 2 mm, the hover was not steady within 4 s.)"""
     pl = crazyflie_plant()
     r = fw.fly(hover(3.0), pl, vehicle("ideal", cg_offset=c), seed=1)
     L = r.log
@@ -357,7 +362,10 @@ def test_cg_offset_torque(c):
     np.testing.assert_allclose(L[k, 23:25].mean(0), 0.0, atol=0.01 * np.abs(cg).max())   # the body's net torque
     for j in (0, 1):
         if c[j]:
-            assert np.sign(L[-1, 1 + j] - HOVER_P[j]) == np.sign(c[j]) and abs(L[-1, 1 + j]) > 1e-3
+            drift = L[:, 1 + j] - HOVER_P[j]
+            peak = drift[np.argmax(np.abs(drift))]
+            assert np.sign(peak) == np.sign(c[j]) and abs(peak) > 1e-3, (j, peak)
+            assert abs(drift[-1]) < 5e-4, (j, drift[-1])
     # before the controller has reacted (the lag state starts at the hover wrench): the CG torque's sign
     for axis in (0, 1):
         if tau_cg[5, axis]:
@@ -459,14 +467,20 @@ def test_motor_fault_window():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("t0,n", [(0.035, 2), (0.021, 1), (0.042, 3), (1.0, 20)])
-def test_motor_fault_window_holds_exactly_its_ticks(t0, n):
+def test_motor_fault_window_holds_exactly_its_ticks(monkeypatch, t0, n):
     """A fault of n ms from t0 acts on exactly the n ticks k = t0/dt .. t0/dt + n - 1 (the window is on the tick
-    grid, whatever the rounding of k dt and t0 + n dt)."""
+    grid, whatever the rounding of k dt and t0 + n dt): the motor gives half of what the firmware's motor path
+    makes of the app's command on those ticks, all of it on the others (compared with the command, not with the
+    other motors, which the controller moves within the window)."""
     pl = crazyflie_plant()
-    r = fw.fly(hover(0.2 if t0 < 0.1 else 1.1), pl, vehicle("ideal", motor_fault=(2, 0.5, t0, n * DT)), seed=7)
+    v = vehicle("ideal", motor_fault=(2, 0.5, t0, n * DT))
+    r, P = _probe(monkeypatch, ["thrust", "tauX", "tauY", "tauZ"], hover(0.2 if t0 < 0.1 else 1.1), pl, v, seed=7)
     M = r.log[:, 28:32]
     k0 = int(round(t0 / DT))
-    assert set(np.nonzero(M[:, 2] < 0.75 * M[:, 0])[0]) == set(range(k0, k0 + n))
+    cmd = np.array([fw.fw_motors(p[0], p[1:4], v.arm_length, v.thrust2torque, v.thrust_max)[0] for p in P])
+    on = cmd[:, 2] > 0.01
+    assert on[k0 - 5:k0 + n + 5].all()
+    assert set(np.nonzero(on & (M[:, 2] < 0.75 * cmd[:, 2]))[0]) == set(range(k0, k0 + n))
 
 
 @pytest.mark.slow

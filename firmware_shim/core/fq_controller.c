@@ -6,6 +6,7 @@
  *   attitude (27):   tau' = qv_r_ddot + K_p,q eps_q + K_d,q (qv_r_dot - qv_dot) + K_i,q int(eps_q) dt,
  *                    eps_q = qv_r - qv, qv_dot = Q(qv)^-1 omega (5)
  *   torque (26):     tau = J Q(qv) tau' + J D_q[Q qv_dot] qv_dot + (Q qv_dot) x (J Q qv_dot)
+ *                    (crazyflie profile: the integral term in the body frame and a lead on the feedback, 11.)
  * Every one of these is evaluated by a generated function (generated_c/); this file adds what a flying
  * controller needs around them:
  *
@@ -88,6 +89,30 @@
  *     with almost no damping at 50 ms of motor lag. A non-finite acceleration or a non-unit quaternion is a
  *     bad input while dob_bw > 0. On the Crazyflie benchmark d takes the error from 64 to ~6 mm RMS without any
  *     drag coefficient (gain_design.py models it).
+ * 11. Attitude layer for steady torques, beyond the paper (crazyflie profile; the paper profile keeps (26)-(27) as
+ *     they are: int_q_frame = FQC_INT_Q_CHART, lead_tau = 0). A centre of gravity off the rotors' centre
+ *     (c x T e_z) and unequal motors are constant torques in the body frame. (27) integrates eps_q = qv_r - qv in
+ *     the chart frame's qv coordinates and (26) applies K_i,q int through J Q(qv): at hover Q = 2 I and that is a
+ *     torque bias, but as the vehicle tilts Q(qv) turns it (by ~|qv|, 0.26 at 30 deg), so the integrator has to
+ *     move with every tilt to hold a body-fixed torque (on the figure-eight with a 5 mm CG offset and a weak motor
+ *     that left ~7 deg of yaw error). With int_q_frame = FQC_INT_Q_BODY the integrator integrates the body-frame
+ *     error Q(qv) eps_q / 2 (= eps_q at hover; half_q) and its torque 2 J K_i,q int is added to (26) as a body
+ *     torque instead of through Q(qv) (fq_ctc_torque is called with a zero integral); it is not rotated on a
+ *     re-centring (1.). Its clamp int_q_max is sized in flatquat/design.py so that 2 J K_i,q int_q_max covers the
+ *     worst steady torque expected (5 mm of CG offset plus one motor 15 % weak) with margin; the integral gain
+ *     removes such a torque in about a second.
+ *     The motors lag the commanded torque (first order, 20 ms nominal, 50 ms the worst the design takes): with
+ *     the lag the PD part of (27) is stable only for K_p,q < K_d,q / tau_m, and an attitude loop stiff enough for
+ *     those torques has no margin left at 50 ms. With lead_tau > 0 the torque of (26) is split into its reference
+ *     part J Q(qv) (qv_r'' + K_p,q qv_r + K_d,q qv_r_dot) and the rest (the feedback on the measured qv and omega,
+ *     the D_q and gyroscopic terms, the integral), and the rest goes through the lead (lead_tau s + 1) /
+ *     (FQC_LEAD_ALPHA lead_tau s + 1), which cancels a motor lag of lead_tau and leaves one of 0.3 lead_tau. The
+ *     reference part is not led: it carries the position loop's noise (the disturbance estimate's rate, 10.),
+ *     which the lead's high-frequency gain 1/0.3 would amplify. The lead's low pass runs by backward Euler at
+ *     dt_att (lead_y, body frame), is not updated while fq_ctc_torque flags its domain, and is reset with the
+ *     state (fqc_reset), not with the integrators (that would kick the torque). A rate-based disturbance-torque
+ *     estimate (the angular analogue of 10., from the gyro and the commanded torque) was modelled in design.py
+ *     and not built: for a constant torque it costs the 50 ms margins more than the integrator does.
  */
 #include "fq_controller.h"
 
@@ -113,6 +138,8 @@
 #define FQC_Q3_MARGIN FQ_C(1e-4)       /* FQC_Q3_DIRECT: q0_r^2 kept >= this */
 #define FQC_YAW_MAX FQ_C(1e6)          /* [rad] reference yaw clamp before wrapping */
 #define FQC_FAST_MAX FQ_C(0.99)        /* bound of the one-test input check (sum of (value / limit)^2) */
+#define FQC_LEAD_ALPHA FQ_C(0.3)       /* item 11: the lead's pole at lead_tau * this (high-frequency gain 1/0.3) */
+#define FQC_LEAD_TAU_MAX FQ_C(1.0)     /* [s] largest lead_tau accepted */
 #ifdef FQ_DOUBLE
 #define FQC_REAL_MAX 1.7976931348623157e308
 #else
@@ -337,11 +364,9 @@ static void zrot_mul(fq_real c, fq_real s, const fq_real *q, fq_real *out)
   hemisphere(out);
 }
 
-/* v_chart = Rz(-chart_yaw) v_world. */
-static FQC_INLINE void to_chart(const fqc_state_t *s, const fq_real *v, fq_real *out)
+/* v_chart = Rz(-chart_yaw) v_world, with cy, sy = cos, sin(chart_yaw) (chart_cs). */
+static FQC_INLINE void to_chart(fq_real cy, fq_real sy, const fq_real *v, fq_real *out)
 {
-  const fq_real cy = s->chart_cos;
-  const fq_real sy = s->chart_sin;
   const fq_real x = v[0];
   const fq_real y = v[1];
   out[0] = cy * x + sy * y;
@@ -414,17 +439,24 @@ void fqc_params_crazyflie(fqc_params_t *p)
   fill3(p->J, FQ_C(16.571710e-6), FQ_C(16.655602e-6), FQ_C(29.261652e-6)); /* kg m^2 */
   /* Gains: flatquat/design.py (pole placement on the linearised cascade, margins taken at the
    * motor input with a first-order motor lag). Position (x, y, z): s^3 + Kd s^2 + Kp s + Ki =
-   * (s^2 + 2 0.5 6 s + 6^2)(s + 1). Attitude: s^2 + Kd s + Kp with wn = 15 rad/s (roll, pitch) and 5 rad/s (yaw),
-   * damping 0.9; slow attitude integrators. Horizontal: modulus margin 0.67 (phase margin 44 deg, delay margin
-   * 32 ms) and smallest damping ratio 0.53 at 20 ms of lag; 0.35 (21 deg, 19 ms) and 0.26 at 50 ms (the
-   * acceleration feedback closes no horizontal loop). Vertical, with it: 0.70 (48 deg, 35 ms), damping 0.52 at
-   * 20 ms; 0.42 (25 deg, 23 ms), 0.31 at 50 ms. Unstable above ~100 ms. */
+   * (s^2 + 2 0.5 6 s + 6^2)(s + 1). Attitude (item 11): the same PID form with (30 rad/s, 1, 4 rad/s) for roll and
+   * pitch, (10 rad/s, 1, 3 rad/s) for yaw, the integrator in the body frame, the lead on the feedback (motor lag
+   * 20 ms). Horizontal: modulus margin 0.76 (phase margin 54 deg, delay margin 15 ms) and smallest damping ratio
+   * 0.48 at 20 ms of lag; 0.46 (26 deg, 12 ms) and 0.31 at 50 ms (the acceleration feedback closes no horizontal
+   * loop). Vertical, with it: 0.70 (48 deg, 35 ms), damping 0.52 at 20 ms; 0.42 (25 deg, 23 ms), 0.31 at 50 ms.
+   * Yaw alone: 0.90 (65 deg, 49 ms) at 20 ms, 0.65 (40 deg, 38 ms) at 50 ms. */
   fill3(p->kp_xi, FQ_C(42.0), FQ_C(42.0), FQ_C(42.0));     /* 1/s^2 */
   fill3(p->kd_xi, FQ_C(7.0), FQ_C(7.0), FQ_C(7.0));        /* 1/s */
   fill3(p->ki_xi, FQ_C(36.0), FQ_C(36.0), FQ_C(36.0));     /* 1/s^3 */
-  fill3(p->kp_q, FQ_C(225.0), FQ_C(225.0), FQ_C(25.0));    /* 1/s^2 */
-  fill3(p->kd_q, FQ_C(27.0), FQ_C(27.0), FQ_C(9.0));       /* 1/s */
-  fill3(p->ki_q, FQ_C(1.0), FQ_C(1.0), FQ_C(0.5));         /* 1/s^3 */
+  fill3(p->kp_q, FQ_C(1140.0), FQ_C(1140.0), FQ_C(160.0)); /* 1/s^2 */
+  fill3(p->kd_q, FQ_C(64.0), FQ_C(64.0), FQ_C(23.0));      /* 1/s */
+  fill3(p->ki_q, FQ_C(3600.0), FQ_C(3600.0), FQ_C(300.0)); /* 1/s^3 */
+  /* Attitude integrator (item 11): body frame, its torque 2 J K_i,q int_q_max clamped to 3.0 / 3.0 / 0.4 mN m,
+   * 1.3 times the worst steady torque at hover (5 mm CG offset, one motor 15 % weak, +-5 % motor spread: 2.29 /
+   * 2.29 / 0.19 mN m) and 77 / 77 / 48 % of the torque limits below. */
+  fill3(p->int_q_max, FQ_C(0.0251432512), FQ_C(0.0250166080), FQ_C(0.0227829470)); /* s */
+  p->int_q_frame = FQC_INT_Q_BODY;
+  p->lead_tau = FQ_C(0.02); /* s: the motors' first-order lag the attitude feedback's lead compensates */
   /* Drag feed-forward off: no drag coefficient has been identified for the Crazyflie. The paper's model (30)
    * with C_D = 0.8, rho = 1.225 kg/m^3, A = 0.01425 m^2 on this mass gives rho C_D A / (2 m) = 0.2407 1/m (what
    * the simulation's plant uses; sim --drag-feedforward sets it). */
@@ -444,7 +476,6 @@ void fqc_params_crazyflie(fqc_params_t *p)
    * a 20 % mass error is absorbed in ~2.5 s). */
   fill3(p->int_xi_max, FQ_C(0.13625), FQ_C(0.13625), FQ_C(0.13625)); /* m s: 0.5 g / Ki */
   p->int_xi_band = FQ_C(0.05);                            /* m */
-  fill3(p->int_q_max, FQ_C(5.0), FQ_C(5.0), FQ_C(5.0));   /* s */
   p->pos_err_max = FQ_C(0.25);         /* m: a far setpoint is approached at ~Kp 0.25 m / Kd = 1.5 m/s */
   p->vel_err_max = FQ_C(2.0);          /* m/s */
   p->vel_ref_max = FQ_C(5.0);          /* m/s */
@@ -471,8 +502,8 @@ void fqc_params_crazyflie(fqc_params_t *p)
   (FQC_BITS(mass, 1) | FQC_BITS(g, 1) | FQC_BITS(J, 3) | FQC_BITS(thrust_max, 1) | FQC_BITS(acc_z_min, 1) |    \
    FQC_BITS(tilt_max, 1) | FQC_BITS(torque_max, 3) | FQC_BITS(pos_err_max, 1) | FQC_BITS(vel_err_max, 1) |     \
    FQC_BITS(omega_max, 1) | FQC_BITS(chart_band, 1) | FQC_BITS(dt_pos, 1) | FQC_BITS(dt_att, 1))
-_Static_assert(FQC_N_REAL == 52 && offsetof(fqc_params_t, rate_source) == 52 * sizeof(fq_real),
-               "fqc_params_t: 52 fq_real fields, then the uint8_t options");
+_Static_assert(FQC_N_REAL == 53 && offsetof(fqc_params_t, rate_source) == 53 * sizeof(fq_real),
+               "fqc_params_t: 53 fq_real fields, then the uint8_t options");
 
 int fqc_params_valid(const fqc_params_t *p)
 {
@@ -488,6 +519,7 @@ int fqc_params_valid(const fqc_params_t *p)
   }
   if (!(p->tilt_max <= FQ_C(1.5)) || !(p->chart_band <= FQC_HALF_PI)) return 0;
   if (p->rate_source > FQC_RATES_NUMERICAL || p->q3_source > FQC_Q3_DIRECT) return 0;
+  if (p->int_q_frame > FQC_INT_Q_BODY || !(p->lead_tau <= FQC_LEAD_TAU_MAX)) return 0;
   if (!(p->dob_bw <= FQ_C(1e4))) return 0; /* rad/s: keeps dob_bw dt_pos and the estimate's rate finite */
   /* the guard needs room between its vertical bounds */
   return (p->acc_z_min * p->mass < p->thrust_max) ? 1 : 0;
@@ -587,8 +619,15 @@ static void set_chart(fqc_state_t *s, fq_real yaw)
   s->chart_q[1] = FQ_C(0.0);
   s->chart_q[2] = FQ_C(0.0);
   s->chart_q[3] = -sh;
-  s->chart_cos = ch * ch - sh * sh; /* double-angle formulas */
-  s->chart_sin = FQ_C(2.0) * sh * ch;
+}
+
+/* cos and sin of chart_yaw from the half angle of chart_q (double-angle formulas; not stored: static RAM). */
+static FQC_INLINE void chart_cs(const fqc_state_t *s, fq_real *cy, fq_real *sy)
+{
+  const fq_real ch = s->chart_q[0];
+  const fq_real sh = -s->chart_q[3];
+  *cy = ch * ch - sh * sh;
+  *sy = FQ_C(2.0) * sh * ch;
 }
 
 void fqc_reset(fqc_state_t *s)
@@ -634,12 +673,15 @@ static void recentre(fqc_state_t *s, fq_real yaw_new)
   for (int k = 0; k < 2; k++) {
     zrot_mul(c, -sn, s->q_hist[k], s->q_hist[k]);
   }
-  /* linearisation of the change of eps_q: c eps - s e_z x eps (the q0 part is second order) */
-  const fq_real ix = s->int_q[0];
-  const fq_real iy = s->int_q[1];
-  s->int_q[0] = c * ix + sn * iy;
-  s->int_q[1] = c * iy - sn * ix;
-  s->int_q[2] = c * s->int_q[2];
+  /* linearisation of the change of eps_q: c eps - s e_z x eps (the q0 part is second order); the body-frame
+   * integrator (item 11) does not depend on the chart */
+  if (s->p.int_q_frame != FQC_INT_Q_BODY) {
+    const fq_real ix = s->int_q[0];
+    const fq_real iy = s->int_q[1];
+    s->int_q[0] = c * ix + sn * iy;
+    s->int_q[1] = c * iy - sn * ix;
+    s->int_q[2] = c * s->int_q[2];
+  }
   zero_rates(s); /* the rates are recomputed by the caller for the new chart */
   set_chart(s, wrap_pi(s->chart_yaw + d));
 }
@@ -1044,9 +1086,14 @@ FQC_NOINLINE static uint32_t stage_chart_q3(fqc_state_t *s, const fqc_reference_
     recentre(s, FQ_C(0.0));
     st |= FQC_ST_RECENTRED;
   }
-  to_chart(s, s->acc_cmd, w->ac);
-  to_chart(s, w->acc_dot, w->ac_dot);
-  to_chart(s, w->acc_ddot, w->ac_ddot);
+  {
+    fq_real cy;
+    fq_real sy;
+    chart_cs(s, &cy, &sy);
+    to_chart(cy, sy, s->acc_cmd, w->ac);
+    to_chart(cy, sy, w->acc_dot, w->ac_dot);
+    to_chart(cy, sy, w->acc_ddot, w->ac_ddot);
+  }
   if (p->q3_source == FQC_Q3_FROM_YAW) {
     q3_rates(w, p->g, sh, ch, w->q3_dot, w->q3_ddot); /* psi_dot, psi_ddot from stage_law */
   } else {
@@ -1113,7 +1160,7 @@ FQC_NOINLINE static uint32_t flat_map_alone(fqc_state_t *s)
   }
   const int ff = fq_flat_map_full(w->ac, w->ac_dot, w->ac_ddot, w->q3, FQ_C(0.0), FQ_C(0.0), p->mass, p->g, w->q,
                                   &w->thrust, s->qv_ref_dot, s->qv_ref_ddot);
-  s->flags_flat = (int16_t)ff;
+  s->flags_flat = (int8_t)ff;
   if (ff != 0) {
     return FQC_ST_BAD_INPUT;
   }
@@ -1138,8 +1185,8 @@ uint32_t fqc_position_step(fqc_state_t *s, const fqc_reference_t *ref, const fqc
   fqc_work_t *w = &s->w;
   const int ff = fq_flat_map_full(w->ac, w->ac_dot, w->ac_ddot, w->q3, w->q3_dot, w->q3_ddot, p->mass, p->g,
                                   w->q, &w->thrust, s->qv_ref_dot, s->qv_ref_ddot);
-  s->flags_rates = (int16_t)ff;
-  s->flags_flat = (int16_t)ff;
+  s->flags_rates = (int8_t)ff;
+  s->flags_flat = (int8_t)ff;
   if (ff != 0) {
     const uint32_t fs = flat_map_alone(s);
     if (fs & FQC_ST_BAD_INPUT) {
@@ -1258,6 +1305,57 @@ FQC_NOINLINE static uint32_t attitude_inputs_slow(fqc_state_t *s, const fqc_meas
   return c ? FQC_ST_CLAMPED_INPUT : 0;
 }
 
+/* out = Q(qv) v / 2 = c0 v - qv x v + qv (qv . v) / c0: the closed form of the inverse of Q^-1 = (q0 I + [qv]x) / 2
+ * (3)-(6) for a unit quaternion, c0 = q0 >= 0 (floored at 0.1 by the caller, where the attitude is within 11.5 deg
+ * of upside down, only to stay finite), inv_c0 = 1 / c0. Maps a rate of qv to the body rate it corresponds to,
+ * halved: the identity at q0 = 1. */
+static FQC_INLINE void half_q(fq_real c0, fq_real inv_c0, const fq_real *qv, const fq_real *v, fq_real *out)
+{
+  const fq_real v0 = v[0]; /* out may be v */
+  const fq_real v1 = v[1];
+  const fq_real v2 = v[2];
+  const fq_real k = (qv[0] * v0 + qv[1] * v1 + qv[2] * v2) * inv_c0;
+  out[0] = c0 * v0 - (qv[1] * v2 - qv[2] * v1) + k * qv[0];
+  out[1] = c0 * v1 - (qv[2] * v0 - qv[0] * v2) + k * qv[1];
+  out[2] = c0 * v2 - (qv[0] * v1 - qv[1] * v0) + k * qv[2];
+}
+
+/* Item 11 on the torque of (26)-(27) in w->tau: the body-frame integral term 2 J K_i,q int (body), the
+ * integrand Q(qv) (qv_r - qv) / 2 into w->e_int (body), and the lead on the feedback torque (lead_tau > 0). */
+FQC_NOINLINE static void attitude_item11(fqc_state_t *s, const fq_real *qv, int body, int fc)
+{
+  const fqc_params_t *p = &s->p;
+  fqc_work_t *w = &s->w;
+  const fq_real c0 = (w->qc[0] > FQ_C(0.1)) ? w->qc[0] : FQ_C(0.1);
+  const fq_real inv_c0 = FQ_C(1.0) / c0;
+  if (body) {
+    if (fc == 0) { /* (a flagged law's fallback torque is 0: left so) */
+      for (int i = 0; i < 3; i++) {
+        w->tau[i] += FQ_C(2.0) * p->J[i] * p->ki_q[i] * s->int_q[i];
+      }
+    }
+    half_q(c0, inv_c0, qv, s->qv_err, w->e_int);
+  }
+  if (p->lead_tau > FQ_C(0.0) && fc == 0) {
+    /* the reference part of (26)'s J Q(qv) tau': J Q(qv) (qv_r'' + K_p,q qv_r + K_d,q qv_r_dot); the rest of the
+     * torque (the feedback on qv and omega, the D_q and gyroscopic terms, the integral) goes through the lead
+     * (lead_tau s + 1) / (FQC_LEAD_ALPHA lead_tau s + 1), its low pass y by backward Euler */
+    for (int i = 0; i < 3; i++) {
+      w->tau_ref[i] = s->qv_ref_ddot[i] + p->kp_q[i] * w->qv_r[i] + p->kd_q[i] * w->qv_r_dot[i];
+    }
+    half_q(c0, inv_c0, qv, w->tau_ref, w->tau_ref);
+    /* y <- (y + c fb) / (1 + c) with c = dt / (alpha lead_tau), i.e. y + a (fb - y), a = dt / (alpha lead_tau + dt) */
+    const fq_real a = p->dt_att / (FQC_LEAD_ALPHA * p->lead_tau + p->dt_att);
+    for (int i = 0; i < 3; i++) {
+      const fq_real ref = FQ_C(2.0) * p->J[i] * w->tau_ref[i];
+      const fq_real fb = w->tau[i] - ref;
+      const fq_real y = s->lead_y[i] + a * (fb - s->lead_y[i]);
+      s->lead_y[i] = fin(y) ? y : FQ_C(0.0); /* (only with extreme finite gains; the torque limit then acts) */
+      w->tau[i] = ref + y + (fb - y) * (FQ_C(1.0) / FQC_LEAD_ALPHA);
+    }
+  }
+}
+
 uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_output_t *out)
 {
   const fqc_params_t *p = &s->p;
@@ -1331,10 +1429,12 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
     }
   }
 
-  /* (26)-(27) */
-  const int fc = fq_ctc_torque(qv, omega, w->qv_r, w->qv_r_dot, s->qv_ref_ddot, s->int_q, p->kp_q, p->kd_q,
-                               p->ki_q, p->J, w->tau);
-  s->flags_ctc = (int16_t)fc;
+  /* (26)-(27); with the body-frame integrator (item 11) its term is added below as a body torque instead */
+  const int body = (p->int_q_frame == FQC_INT_Q_BODY) ? 1 : 0;
+  static const fq_real zero3[3] = {FQ_C(0.0), FQ_C(0.0), FQ_C(0.0)};
+  const int fc = fq_ctc_torque(qv, omega, w->qv_r, w->qv_r_dot, s->qv_ref_ddot, body ? zero3 : s->int_q, p->kp_q,
+                               p->kd_q, p->ki_q, p->J, w->tau);
+  s->flags_ctc = (int8_t)fc;
   /* torque limit; the attitude integrator of (27) with anti-windup and the ground reset */
   int integrate = 1;
   if (fc != 0) {
@@ -1348,11 +1448,18 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
     st |= FQC_ST_INT_RESET;
     integrate = 0;
   }
+  for (int i = 0; i < 3; i++) {
+    s->qv_err[i] = w->qv_r[i] - qv[i];
+  }
+  if (body || p->lead_tau > FQ_C(0.0)) {
+    attitude_item11(s, qv, body, fc); /* w->tau and w->e_int */
+  }
+  const fq_real *e_int = body ? w->e_int : s->qv_err;
   const fq_real dt = p->dt_att;
 #pragma GCC unroll 3
   for (int i = 0; i < 3; i++) {
     const fq_real lim = p->torque_max[i];
-    fq_real v = w->tau[i]; /* finite: fq_ctc_torque's fallback is 0 */
+    fq_real v = w->tau[i]; /* finite: fq_ctc_torque's fallback is 0, item 11 adds finite terms */
     int free_axis = integrate;
     if (!(FQ_FABS(v) <= lim)) {
       v = (v > lim) ? lim : ((v < -lim) ? -lim : FQ_C(0.0));
@@ -1361,10 +1468,8 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
         free_axis = 0; /* no integration on a saturated axis */
       }
     }
-    const fq_real err = w->qv_r[i] - qv[i];
-    s->qv_err[i] = err;
     if (free_axis) {
-      fq_real nv = s->int_q[i] + err * dt;
+      fq_real nv = s->int_q[i] + e_int[i] * dt;
       const fq_real imax = p->int_q_max[i];
       if (!(FQ_FABS(nv) <= imax)) {
         nv = nv > FQ_C(0.0) ? imax : -imax;

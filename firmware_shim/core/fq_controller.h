@@ -28,7 +28,10 @@
  *   6. anti-windup, integrator resets, input/parameter validation, torque saturation;
  *   7. second-order extrapolation of q_ref between the 100 Hz position steps (crazyflie profile);
  *   8. acceleration feedback: a disturbance estimate from the measured acceleration, subtracted from (20), and
- *      the measured error acceleration in the analytic rates (crazyflie profile; off in the paper profile).
+ *      the measured error acceleration in the analytic rates (crazyflie profile; off in the paper profile);
+ *   9. the attitude integrator of (27) in the body frame (a body-fixed torque bias: CG offset, unequal motors) and
+ *      a lead on the attitude feedback torque that compensates the motors' lag (crazyflie profile; off in the
+ *      paper profile).
  *
  * Frames and units: world frame z up (gravity -g e_z, (7)); quaternions scalar first [q0, q1, q2, q3], body to
  * world (2); body rates omega in rad/s; SI units everywhere (m, m/s, m/s^2, N, N m, rad, s, kg).
@@ -56,6 +59,10 @@ extern "C" {
 #define FQC_Q3_FROM_YAW 0 /* default: q3 from the reference yaw (swing-twist), laws run in the chart frame */
 #define FQC_Q3_DIRECT 1   /* q3_ref given directly (the paper's flat output); chart fixed at yaw 0 */
 
+/* Coordinates of the attitude integrator (fq_controller.c item 11). */
+#define FQC_INT_Q_CHART 0 /* (27): int(qv_r - qv) dt in the chart frame's qv coordinates, torque J Q(qv) K_i,q int */
+#define FQC_INT_Q_BODY 1  /* int(Q(qv) (qv_r - qv) / 2) dt in the body frame, torque 2 J K_i,q int: body-fixed */
+
 /* Status bits (an OR) returned by the step functions and reported in fqc_output_t.status. */
 #define FQC_ST_BAD_INPUT 1       /* a non-finite input or a non-unit quaternion: step skipped, state intact */
 #define FQC_ST_ACC_LIMITED 2     /* the domain guard changed the commanded acceleration (tilt/thrust limits) */
@@ -81,13 +88,14 @@ typedef struct fqc_params_s {
   fq_real k_drag;         /* rho C_D A / (2 m) [1/m]: drag feed-forward of (29)-(30); 0 = off */
   fq_real dob_bw;         /* [rad/s] bandwidth of the disturbance estimate from the measured acceleration; 0 = off */
   fq_real dob_max;        /* [m/s^2] clamp of each component of that estimate */
+  fq_real lead_tau;       /* [s] motor time constant the attitude feedback's lead compensates (item 11); 0 = off */
   fq_real thrust_max;     /* [N] largest total thrust the position loop may command */
   fq_real acc_z_min;      /* [m/s^2] smallest vertical specific thrust zdd + g the guard allows, > 0 */
   fq_real tilt_max;       /* [rad] largest tilt of the thrust axis from +z, in (0, 1.5] */
   fq_real torque_max[3];  /* [N m] per-axis torque limit */
   fq_real int_xi_max[3];  /* [m s] clamp of the position integrator */
   fq_real int_xi_band;    /* [m] the position integrator integrates eps clamped to +-int_xi_band */
-  fq_real int_q_max[3];   /* [s] clamp of the attitude integrator */
+  fq_real int_q_max[3];   /* [s] clamp of the attitude integrator (its torque is at most 2 J K_i,q int_q_max) */
   fq_real pos_err_max;    /* [m] clamp of each position error component */
   fq_real vel_err_max;    /* [m/s] clamp of each velocity error component */
   fq_real vel_ref_max;    /* [m/s] clamp of the reference velocity used by the drag feed-forward */
@@ -104,6 +112,7 @@ typedef struct fqc_params_s {
   uint8_t rate_source;    /* FQC_RATES_* */
   uint8_t q3_source;      /* FQC_Q3_* */
   uint8_t extrapolate;    /* 1: extrapolate q_ref between position steps (second order), 0: hold */
+  uint8_t int_q_frame;    /* FQC_INT_Q_*: the frame of the attitude integrator */
 } fqc_params_t;
 
 /* The reference (setpoint) of the position step, world frame. */
@@ -162,6 +171,8 @@ typedef struct fqc_work_s {
       fq_real omega[3];                       /* [rad/s] clamped body rate (only when one is out of range) */
       fq_real qv_r[3], qv_r_dot[3];           /* reference at this instant (extrapolated) [1, 1/s] */
       fq_real tau[3];                         /* [N m] torque of (26) before the limit */
+      fq_real e_int[3];                       /* integrand of the body-frame integrator (item 11) */
+      fq_real tau_ref[3];                     /* Q(qv) y / 2 of the lead's reference part (item 11) */
     };
   };
 } fqc_work_t;
@@ -184,13 +195,13 @@ typedef struct fqc_state_s {
   fqc_derived_t d;
   /* integrators */
   fq_real int_xi[3];       /* int (xi_r - xi) dt [m s], world frame, (20) */
-  fq_real int_q[3];        /* int (qv_r - qv) dt [s], chart frame, (27) */
+  fq_real int_q[3];        /* [s] int (qv_r - qv) dt, chart frame (27); FQC_INT_Q_BODY: int Q(qv) (qv_r - qv) / 2 dt,
+                            * body frame */
   fq_real dist[3];         /* [m/s^2] disturbance estimate (measured minus explained acceleration), world */
+  fq_real lead_y[3];       /* [N m] the lead's low-passed feedback torque, body frame (lead_tau > 0) */
   /* chart: the laws run in the world frame rotated about z by chart_yaw */
   fq_real chart_yaw;       /* [rad] in (-pi, pi] */
   fq_real chart_q[4];      /* [cos(chart_yaw/2), 0, 0, -sin(chart_yaw/2)]: q_chart = chart_q (x) q_world */
-  fq_real chart_cos;       /* cos(chart_yaw), sin(chart_yaw): v_chart = Rz(-chart_yaw) v_world */
-  fq_real chart_sin;
   /* reference attitude (chart frame) and its rates, from the last position step */
   fq_real q_ref[4];        /* q_r, q0 >= 0 */
   fq_real qv_ref_dot[3];   /* [1/s] */
@@ -205,9 +216,9 @@ typedef struct fqc_state_s {
   fq_real qv_err[3];       /* qv_r - qv, chart frame */
   uint32_t status_pos;     /* FQC_ST_* of the last position step */
   uint32_t status_att;     /* FQC_ST_* of the last attitude step */
-  int16_t flags_flat;      /* FQ_FLAG_* of the flat map (16)-(17) in the last position step */
-  int16_t flags_rates;     /* FQ_FLAG_* of fq_flat_map_full (the flat map with its rates) in that step */
-  int16_t flags_ctc;       /* FQ_FLAG_* of the last fq_ctc_torque */
+  int8_t flags_flat;       /* FQ_FLAG_* of the flat map (16)-(17) in the last position step (all fit in 5 bits) */
+  int8_t flags_rates;      /* FQ_FLAG_* of fq_flat_map_full (the flat map with its rates) in that step */
+  int8_t flags_ctc;        /* FQ_FLAG_* of the last fq_ctc_torque */
   uint8_t n_hist;          /* valid entries of q_hist */
   uint8_t have_ref;        /* a valid reference exists */
   uint8_t mode;            /* last reference mode tag */

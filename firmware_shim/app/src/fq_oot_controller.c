@@ -52,6 +52,10 @@
  * value that has not been validated, and no step validates anything. An invalid set: FQC_ST_BAD_PARAMS, zero
  * thrust and torque, until a valid one is written.
  *
+ * Attitude layer (the core's item 11): PARAM iQFrame (1: the attitude integrator in the body frame, 0: the paper's
+ * (27)) and leadTau (s, the motors' time constant the lead on the attitude feedback compensates; 0 = off; measure
+ * it on the vehicle, e.g. from a thrust step, before raising the attitude gains).
+ *
  * Acceleration: state->acc (G, world frame, z without gravity; filled as a full vector by the Kalman estimator,
  * the one position flight uses) is the measurement of the core's acceleration feedback (fq_controller.c item 10;
  * PARAM dobBw = 0 turns it off, e.g. with the complementary estimator, which fills only z).
@@ -473,6 +477,8 @@ PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, iXiBand, &g_app.user.int_xi_band, params_ch
 PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, iQMax_x, &g_app.user.int_q_max[0], params_changed)
 PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, iQMax_y, &g_app.user.int_q_max[1], params_changed)
 PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, iQMax_z, &g_app.user.int_q_max[2], params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_UINT8, iQFrame, &g_app.user.int_q_frame, params_changed)
+PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, leadTau, &g_app.user.lead_tau, params_changed)
 PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, posErrMax, &g_app.user.pos_err_max, params_changed)
 PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, velErrMax, &g_app.user.vel_err_max, params_changed)
 PARAM_ADD_WITH_CALLBACK(PARAM_FLOAT, chartBand, &g_app.user.chart_band, params_changed)
