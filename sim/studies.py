@@ -289,7 +289,7 @@ def _pole_gains(wp: float, wa: float, zeta: float = 0.5, p: float = 1.0, zeta_a:
     gd = gain_design()
     kp, kd, ki = gd.pid_from_poles(wp, zeta, p)
     kpq, kdq = gd.pd_from_poles(wa, zeta_a)
-    kpy, kdy = gd.pd_from_poles(*gd.YAW_POLES)
+    kpy, kdy = gd.pd_from_poles(*gd.YAW_POLES[:2])
     return {"kp_xi": (kp,) * 3, "kd_xi": (kd,) * 3, "ki_xi": (ki,) * 3, "kp_q": (kpq, kpq, kpy),
             "kd_q": (kdq, kdq, kdy), "int_xi_max": (gd.A_INT_MAX / ki,) * 3}
 
