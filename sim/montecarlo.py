@@ -36,6 +36,9 @@ class MCConfig:
     # The firmware path: the app on this vehicle (sim.params.VEHICLES), whose per-flight draws (biases, motor
     # spread) and sensor noise come from the flight's seed; None: the core-level loop with `noise`.
     vehicle: str | None = None
+    # firmware path: VehicleParams fields every flight replaces (a stress case); a "cg_offset" given here sets the
+    # offset's size and height, its horizontal direction is still drawn per flight
+    vehicle_overrides: dict = field(default_factory=dict)
 
 
 def draw(cfg: MCConfig, i: int) -> dict:
@@ -84,7 +87,7 @@ def flight(cfg: MCConfig, i: int, engine: str | None = None) -> dict:
     engine = engine or _engine(cfg)
     o = _options(cfg, d, engine)
     if cfg.vehicle is not None:
-        return {"i": i, **d, **_flight_vehicle(o, cfg.vehicle, d["cg_direction_rad"])}
+        return {"i": i, **d, **_flight_vehicle(o, cfg.vehicle, d["cg_direction_rad"], cfg.vehicle_overrides)}
     if engine == "c":
         return {"i": i, **d, **_flight_c(o)}
     from .metrics import metrics
@@ -95,16 +98,18 @@ def flight(cfg: MCConfig, i: int, engine: str | None = None) -> dict:
             "time_saturated_s": m["time_saturated_s"], "finite": m["finite"]}
 
 
-def _flight_vehicle(o, vehicle: str, cg_direction_rad: float) -> dict:
-    """The firmware path: the app on the vehicle, figures streamed in C (no log); the centre of mass at the
-    vehicle's horizontal offset distance in the drawn direction."""
+def _flight_vehicle(o, vehicle: str, cg_direction_rad: float, overrides: dict | None = None) -> dict:
+    """The firmware path: the app on the vehicle (with `overrides`), figures streamed in C (no log); the centre
+    of mass at the horizontal offset distance (the vehicle's, or the overrides') in the drawn direction."""
     from dataclasses import replace
     from .run import simulate
     from .params import vehicle as vehicle_params
-    c = np.asarray(vehicle_params(vehicle).cg_offset)
+    ov = dict(overrides or {})
+    c = np.asarray(ov.get("cg_offset", vehicle_params(vehicle).cg_offset))
     r, th = float(np.hypot(c[0], c[1])), cg_direction_rad
+    ov["cg_offset"] = (r * np.cos(th), r * np.sin(th), float(c[2]))
     o = replace(o, vehicle=vehicle, noise=None, log_every=None, engine="c", score_from_s=SCORE_FROM_S,
-                vehicle_overrides={"cg_offset": (r * np.cos(th), r * np.sin(th), float(c[2]))})
+                vehicle_overrides=ov)
     _, m = simulate(o)
     return {"rms_pos_err_norm_m": m["rms_pos_err_norm_m"], "max_pos_err_m": float(max(m["max_pos_err_m"])),
             "rms_att_err_deg": m["rms_att_err_deg"], "max_tilt_deg": m["max_tilt_deg"],

@@ -434,6 +434,7 @@ def figures(out: Path, mcs: dict | None = None) -> list[str]:
 # on the paper scenario (the earlier one, a comparison).
 MC_FIRMWARE = dict(vehicle="crazyflie21", scenario="figure8", period=4.0, motor_lag=0.02)
 MC_CORE_LEVEL = dict(vehicle=None, scenario="paper")
+MC_TARGETS = 200   # flights of each Monte Carlo of the targets table (sim/targets.py)
 
 
 def _stats(x) -> dict:
@@ -478,6 +479,8 @@ def main(argv=None) -> int:
     res["mismatch"] = mismatch()
     res["mass_absorption"] = mass_absorption()
     res["feasibility"] = feasibility_reports()
+    from .targets import targets
+    res["targets"] = targets(MC_TARGETS if a.mc else 0)
     mcs = {}
     if a.mc:
         from .montecarlo import MCConfig, run_montecarlo, summary_text
@@ -628,6 +631,8 @@ def report(res: dict) -> str:
           "is stable for T < 2 K_d / K_p = 10 ms, i.e. above 100 Hz; closing Table 1's position loop around it "
           "(the q_r it sends moves at 100 Hz) raises the limit further.", ""]
     s += firmware_path_report(res)
+    from .targets import report as targets_report
+    s += targets_report(res.get("targets", {}))
     s += [f"## The Crazyflie benchmark on the core-level loop ({CORE_LEVEL})", "",
           "The studies of issue 4 on the core-level loop: the controller core fed directly (the reference snap "
           "included, no sensor filter, bias, delay, CG offset or motor spread; crazyflie profile, motor limits, lag, "

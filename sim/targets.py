@@ -1,0 +1,164 @@
+"""The robust crazyflie profile's targets (issue 11): each case flown on the firmware path (the app in the loop on
+the realistic Crazyflie 2.1, C engine), once on the fixed seed SEED with its command, and as a Monte Carlo over the
+vehicle's realism draws (MC_FLIGHTS flights: motor spread, biases, noise, the CG offset's direction, mass and
+inertia +-20 %, initial errors; sim.montecarlo), reported as mean and 95th percentile. The figures are measured,
+printed by `flatquat figures` into docs/figures/results.md, and never asserted here: the tests check behaviour.
+
+Fault and step figures from the logged run (the fixed seed): the altitude loss is the largest z_ref - z after the
+fault starts, the lateral excursion the largest horizontal error norm after it, the recovery time the time from
+the fault's start until the error norm stays below RECOVER_BAND_M for the rest of the flight.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .loop import Run
+from .run import SimOptions, simulate
+
+SEED = 1
+MC_FLIGHTS = 200
+BASE = dict(profile="crazyflie", motor_lag=0.02, seed=SEED, engine="c", vehicle="crazyflie21")
+CLI = "flatquat simulate --profile crazyflie --seed 1 --vehicle crazyflie21"   # + --motor-lag, the case
+RECOVER_BAND_M = 0.020    # m: "back within 20 mm"
+SETTLE_BAND_M = 0.005     # m: "hover within 5 mm"
+
+CG5 = {"cg_offset": (0.005, 0.0, 0.0)}
+WEAK = {"motor_fault": (0, 0.85, 0.0, 1e9)}
+FAULT = {"motor_fault": (0, 0.5, 4.0, 0.5)}
+NOISY = {"acc_noise": 1.0, "acc_bias": 0.5}
+F4 = dict(scenario="figure8", period=4.0)
+HOVER = dict(scenario="hover")
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    target: str
+    kw: dict                      # SimOptions fields beyond BASE
+    cli: str                      # the command-line options beyond CLI
+    mc: bool = True               # also flown as a Monte Carlo over the draws
+    extra: tuple = field(default=())   # names of the figures beyond RMS / attitude error (see _extra)
+
+
+def cases() -> list[Case]:
+    f4, hv = "--scenario figure8 --period 4", "--scenario hover"
+    return [
+        Case("figure-8 T=4 s, 20 ms lag", "<= 10 mm RMS", dict(**F4), f4),
+        Case("figure-8 T=4 s, 50 ms lag", "<= 15 mm RMS", dict(**F4, motor_lag=0.05), f4),
+        Case("hover", "<= 2 mm RMS, <= 0.5 deg attitude RMS", dict(**HOVER), hv),
+        Case("hover, CG 5 mm + m1 at 85 %", "attitude RMS <= 1 deg (no limit cycle); <= 3 mm",
+             dict(**HOVER, vehicle_overrides={**CG5, **WEAK}), f"{hv} --cg-offset 5 0 0 --motor-fault 0 0.85 0 1e9"),
+        Case("figure-8 T=4 s, CG 5 mm + m1 at 85 %", "attitude RMS <= 1 deg; <= 20 mm",
+             dict(**F4, vehicle_overrides={**CG5, **WEAK}), f"{f4} --cg-offset 5 0 0 --motor-fault 0 0.85 0 1e9"),
+        Case("figure-8 T=4 s, accelerometer noise 1.0, bias 0.5 m/s^2", "<= 20 mm; never worse than estimate off",
+             dict(**F4, vehicle_overrides=NOISY), f"{f4} --acc-noise 1.0 --acc-bias 0.5"),
+        Case("hover, accelerometer noise 1.0, bias 0.5 m/s^2", "never worse than estimate off",
+             dict(**HOVER, vehicle_overrides=NOISY), f"{hv} --acc-noise 1.0 --acc-bias 0.5"),
+        Case("hover at 1 m, m1 at 50 % for 0.5 s from 4 s", "altitude loss <= 0.15 m, lateral <= 0.3 m, "
+             "back within 20 mm in <= 2 s", dict(**HOVER, vehicle_overrides=FAULT),
+             f"{hv} --motor-fault 0 0.5 4 0.5", extra=("fault",)),
+        Case("figure-8 T=4 s, mass +25 %", "<= 20 mm", dict(**F4, mass_scale=1.25), f"{f4} --mass-scale 1.25",
+             mc=False),
+        Case("figure-8 T=4 s, mass -25 %", "<= 20 mm", dict(**F4, mass_scale=0.75), f"{f4} --mass-scale 0.75",
+             mc=False),
+        Case("hover, mass +25 %", "within 5 mm in <= 1 s", dict(**HOVER, mass_scale=1.25),
+             f"{hv} --mass-scale 1.25", mc=False, extra=("settle",)),
+        Case("hover, mass -25 %", "within 5 mm in <= 1 s", dict(**HOVER, mass_scale=0.75),
+             f"{hv} --mass-scale 0.75", mc=False, extra=("settle",)),
+        Case("figure-8 T=3 s", "<= 2x the T=4 s error", dict(scenario="figure8", period=3.0),
+             "--scenario figure8 --period 3"),
+    ]
+
+
+def time_in_band(run: Run, t0: float, band: float) -> float | None:
+    """Seconds from t0 until the position error norm stays below band to the end of the run (None: never)."""
+    err = np.linalg.norm(run.pos_err, axis=1)
+    sel = run.t >= t0 - 1e-9
+    ts, es = run.t[sel], err[sel]
+    above = np.nonzero(es >= band)[0]
+    if above.size == 0:
+        return 0.0
+    if above[-1] == es.size - 1:
+        return None
+    return float(ts[above[-1] + 1] - t0)
+
+
+def fault_figures(run: Run, t_fault: float) -> dict:
+    """Altitude loss (m), lateral excursion (m) and recovery time (s) after a fault starting at t_fault."""
+    sel = run.t >= t_fault - 1e-9
+    e = run.pos_err[sel]                       # reference minus position (m)
+    z_loss = float(np.max(run.ref.pos[sel, 2] - run.pos[sel, 2]))
+    return {"altitude_loss_m": max(z_loss, 0.0), "lateral_m": float(np.max(np.hypot(e[:, 0], e[:, 1]))),
+            "recover_s": time_in_band(run, t_fault, RECOVER_BAND_M)}
+
+
+def _extra(case: Case, run: Run) -> dict:
+    out = {}
+    if "fault" in case.extra:
+        out.update(fault_figures(run, case.kw["vehicle_overrides"]["motor_fault"][2]))
+    if "settle" in case.extra:
+        out["settle_s"] = time_in_band(run, 0.0, SETTLE_BAND_M)
+    return out
+
+
+def _mc(case: Case, n: int) -> dict:
+    from .montecarlo import MCConfig, run_montecarlo
+    kw = case.kw
+    cfg = MCConfig(n=n, seed=SEED, vehicle=BASE["vehicle"], scenario=kw["scenario"],
+                   period=kw.get("period", 6.0), motor_lag=kw.get("motor_lag", BASE["motor_lag"]),
+                   vehicle_overrides=kw.get("vehicle_overrides", {}))
+    res = run_montecarlo(cfg)
+    fl = res["flights"]
+
+    def st(key):
+        x = np.array([f[key] for f in fl], dtype=float)
+        return {"mean": float(x.mean()), "p95": float(np.percentile(x, 95)), "max": float(x.max())}
+    return {"n": n, "rms_pos_err_norm_m": st("rms_pos_err_norm_m"), "max_pos_err_m": st("max_pos_err_m"),
+            "rms_att_err_deg": st("rms_att_err_deg"), "all_finite": bool(all(f["finite"] for f in fl))}
+
+
+def targets(mc_flights: int = MC_FLIGHTS) -> dict:
+    """Every case of cases(): the seed-SEED flight's figures and command, and its Monte Carlo (0: none)."""
+    rows = {}
+    for c in cases():
+        run, m = simulate(SimOptions(**{**BASE, **c.kw}))
+        lag = c.kw.get("motor_lag", BASE["motor_lag"])
+        row = {"target": c.target, "command": f"{CLI} --motor-lag {lag:g} {c.cli}",
+               "rms_pos_err_norm_m": m["rms_pos_err_norm_m"], "max_pos_err_m": float(max(m["max_pos_err_m"])),
+               "rms_att_err_deg": m["rms_att_err_deg"], "max_tilt_deg": m["max_tilt_deg"],
+               "finite": m["finite"], **_extra(c, run)}
+        if c.mc and mc_flights:
+            row["montecarlo"] = _mc(c, mc_flights)
+        rows[c.name] = row
+    return rows
+
+
+def report(rows: dict) -> list[str]:
+    """The results.md section."""
+    if not rows:
+        return []
+    mm = lambda x: f"{1e3 * x:.3g}"   # noqa: E731
+    out = ["## The robust profile's targets (issue 11)", "",
+           "Firmware path, crazyflie21, C engine; the flight of seed 1 with its command, and the Monte Carlo over the "
+           "vehicle's draws (" + f"{MC_FLIGHTS}" + " flights each: motor spread, biases, noise, CG direction, mass "
+           "and inertia +-20 %, initial errors; mean / 95th percentile). Fault figures: altitude loss = max z_ref - z "
+           "after the fault starts, lateral = max horizontal error after it, recovery = from the fault's start until "
+           "the error stays below 20 mm. Settle: from t = 0 until the error stays below 5 mm.", "",
+           "| case | target | RMS (mm) | max (mm) | att. RMS (deg) | other | MC RMS mean / p95 (mm) | command |",
+           "|---|---|---|---|---|---|---|---|"]
+    for name, r in rows.items():
+        other = []
+        if "altitude_loss_m" in r:
+            rec = r["recover_s"]
+            other.append(f"alt. loss {mm(r['altitude_loss_m'])} mm, lateral {mm(r['lateral_m'])} mm, recovery "
+                         + (f"{rec:.2f} s" if rec is not None else "never"))
+        if "settle_s" in r:
+            other.append("settle " + (f"{r['settle_s']:.2f} s" if r["settle_s"] is not None else "never"))
+        mc = r.get("montecarlo")
+        mct = (f"{mm(mc['rms_pos_err_norm_m']['mean'])} / {mm(mc['rms_pos_err_norm_m']['p95'])}"
+               + ("" if mc["all_finite"] else " (non-finite flights)")) if mc else "-"
+        out.append(f"| {name} | {r['target']} | {mm(r['rms_pos_err_norm_m'])} | {mm(r['max_pos_err_m'])} | "
+                   f"{r['rms_att_err_deg']:.2f} | {'; '.join(other) or '-'} | {mct} | `{r['command']}` |")
+    return out + [""]

@@ -1,0 +1,84 @@
+"""The issue 11 targets table (flatquat.sim.targets): its fault and settling figures on constructed runs, and its
+commands reproducing its rows through the CLI. The table's numbers are measured, never asserted here."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from flatquat.cli import simulate_main
+from flatquat.sim import targets as tg
+from flatquat.sim.loop import Run
+from flatquat.sim.trajectory import RefSample
+
+
+def _run(t, pos, ref_pos) -> Run:
+    n = len(t)
+    z3 = np.zeros((n, 3))
+    ref = RefSample(t=t, pos=ref_pos, vel=z3, acc=z3, jerk=z3, snap=z3, yaw=z3)
+    q = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+    return Run(t=t, pos=pos, vel=z3, q=q, omega=z3, ref=ref, q_ref=q, wrench_cmd=np.zeros((n, 4)),
+               wrench=np.zeros((n, 4)), saturated=np.zeros(n, bool), flags=np.zeros(n, int))
+
+
+def _dip(t, t0, depth, side, tau):
+    """A hover at 1 m with a dip of `depth` (m) and a sideways push of `side` (m) at t0, decaying with tau (s)."""
+    s = np.where(t >= t0, np.exp(-np.clip(t - t0, 0, None) / tau) * np.clip((t - t0) / 0.1, 0, 1), 0.0)
+    pos = np.zeros((len(t), 3))
+    pos[:, 2] = 1.0 - depth * s
+    pos[:, 0] = side * s
+    ref = np.zeros((len(t), 3))
+    ref[:, 2] = 1.0
+    return pos, ref
+
+
+def test_fault_figures_measure_the_dip_and_the_recovery():
+    t = np.arange(0.0, 10.0, 0.001)
+    pos, ref = _dip(t, 4.0, 0.2, 0.1, 0.5)
+    f = tg.fault_figures(_run(t, pos, ref), 4.0)
+    assert f["altitude_loss_m"] == pytest.approx(0.2 * np.exp(-0.1 / 0.5), rel=1e-3)
+    assert f["lateral_m"] == pytest.approx(0.1 * np.exp(-0.1 / 0.5), rel=1e-3)
+    # |e| = 0.2236 exp(-(t - 4)/0.5) falls below 20 mm at t - 4 = 0.5 ln(0.2236 / 0.02)
+    assert f["recover_s"] == pytest.approx(0.5 * np.log(np.hypot(0.2, 0.1) / tg.RECOVER_BAND_M), abs=2e-3)
+
+
+def test_altitude_loss_is_never_negative_and_a_climb_is_no_loss():
+    t = np.arange(0.0, 6.0, 0.01)
+    pos, ref = _dip(t, 2.0, -0.1, 0.0, 0.3)          # it climbs instead
+    assert tg.fault_figures(_run(t, pos, ref), 2.0)["altitude_loss_m"] == 0.0
+
+
+def test_time_in_band_never_when_the_error_stays_out():
+    t = np.arange(0.0, 5.0, 0.01)
+    pos, ref = np.zeros((len(t), 3)), np.zeros((len(t), 3))
+    pos[:, 0] = 0.03 + 0.01 * np.sin(t)              # always outside 20 mm
+    assert tg.time_in_band(_run(t, pos, ref), 0.0, tg.RECOVER_BAND_M) is None
+    pos[:, 0] = 0.001                                 # always inside
+    assert tg.time_in_band(_run(t, pos, ref), 0.0, tg.RECOVER_BAND_M) == 0.0
+    pos[:, 0] = np.where(t < 1.5, 0.03, 0.001)         # inside from 1.5 s on, a re-entry would count again
+    assert tg.time_in_band(_run(t, pos, ref), 0.5, tg.RECOVER_BAND_M) == pytest.approx(1.0, abs=0.011)
+
+
+def test_every_case_has_a_command_with_its_options():
+    for c in tg.cases():
+        assert "--scenario" in c.cli, c.name
+        for key, opt in (("cg_offset", "--cg-offset"), ("motor_fault", "--motor-fault"),
+                         ("acc_noise", "--acc-noise"), ("acc_bias", "--acc-bias")):
+            assert (key in c.kw.get("vehicle_overrides", {})) == (opt in c.cli), (c.name, key)
+        assert ("mass_scale" in c.kw) == ("--mass-scale" in c.cli), c.name
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["hover, CG 5 mm + m1 at 85 %", "hover at 1 m, m1 at 50 % for 0.5 s from 4 s"])
+def test_a_rows_command_reproduces_it(name, tmp_path, monkeypatch, capsys):
+    """The command printed beside a row gives that row's figures when a user runs it."""
+    case = next(c for c in tg.cases() if c.name == name)
+    monkeypatch.setattr(tg, "cases", lambda: [case])
+    row = tg.targets(0)[name]
+    out = tmp_path / "m.json"
+    argv = row["command"].split()[2:] + ["--json", str(out)]
+    assert simulate_main(argv) == 0
+    m = json.loads(out.read_text())
+    assert m["rms_pos_err_norm_m"] == pytest.approx(row["rms_pos_err_norm_m"], rel=1e-9)
+    assert m["rms_att_err_deg"] == pytest.approx(row["rms_att_err_deg"], rel=1e-9)
