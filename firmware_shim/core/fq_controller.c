@@ -1320,9 +1320,10 @@ static FQC_INLINE void half_q(fq_real c0, fq_real inv_c0, const fq_real *qv, con
   out[2] = c0 * v2 - (qv[0] * v1 - qv[1] * v0) + k * qv[2];
 }
 
-/* Item 11 on the torque of (26)-(27) in w->tau: the body-frame integral term 2 J K_i,q int (body), the
- * integrand Q(qv) (qv_r - qv) / 2 into w->e_int (body), and the lead on the feedback torque (lead_tau > 0). */
-FQC_NOINLINE static void attitude_item11(fqc_state_t *s, const fq_real *qv, int body, int fc)
+/* Item 11, the steady-torque rejection, on the torque of (26)-(27) in w->tau: the body-frame integral term
+ * 2 J K_i,q int (body), the integrand Q(qv) (qv_r - qv) / 2 into w->e_int (body), and the lead on the feedback
+ * torque (lead_tau > 0). */
+FQC_NOINLINE static void attitude_torque_rejection(fqc_state_t *s, const fq_real *qv, int body, int fc)
 {
   const fqc_params_t *p = &s->p;
   fqc_work_t *w = &s->w;
@@ -1452,7 +1453,7 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
     s->qv_err[i] = w->qv_r[i] - qv[i];
   }
   if (body || p->lead_tau > FQ_C(0.0)) {
-    attitude_item11(s, qv, body, fc); /* w->tau and w->e_int */
+    attitude_torque_rejection(s, qv, body, fc); /* w->tau and w->e_int */
   }
   const fq_real *e_int = body ? w->e_int : s->qv_err;
   const fq_real dt = p->dt_att;
