@@ -38,37 +38,53 @@ class Case:
     target: str
     kw: dict                      # SimOptions fields beyond BASE
     cli: str                      # the command-line options beyond CLI
+    limits: dict = field(default_factory=dict)   # figure -> upper bound (see LIMIT_KEYS); the row says met / missed
     mc: bool = True               # also flown as a Monte Carlo over the draws
     extra: tuple = field(default=())   # names of the figures beyond RMS / attitude error (see _extra)
+
+
+# The figures a Case's limits may bound (row keys, SI units) and how the report names them. "rms_ratio_of" bounds
+# the row's RMS norm by the multiple of another case's (limits["rms_ratio_of"] = (case name, factor)).
+LIMIT_KEYS = {"rms_pos_err_norm_m": "RMS", "rms_att_err_deg": "attitude RMS", "altitude_loss_m": "altitude loss",
+              "lateral_m": "lateral", "recover_s": "recovery", "settle_s": "settle"}
 
 
 def cases() -> list[Case]:
     f4, hv = "--scenario figure8 --period 4", "--scenario hover"
     return [
-        Case("figure-8 T=4 s, 20 ms lag", "<= 10 mm RMS", dict(**F4), f4),
-        Case("figure-8 T=4 s, 50 ms lag", "<= 15 mm RMS", dict(**F4, motor_lag=0.05), f4),
-        Case("hover", "<= 2 mm RMS, <= 0.5 deg attitude RMS", dict(**HOVER), hv),
+        Case("figure-8 T=4 s, 20 ms lag", "<= 10 mm RMS", dict(**F4), f4, limits={"rms_pos_err_norm_m": 0.010}),
+        Case("figure-8 T=4 s, 50 ms lag", "<= 15 mm RMS", dict(**F4, motor_lag=0.05), f4,
+             limits={"rms_pos_err_norm_m": 0.015}),
+        Case("hover", "<= 2 mm RMS, <= 0.5 deg attitude RMS", dict(**HOVER), hv,
+             limits={"rms_pos_err_norm_m": 0.002, "rms_att_err_deg": 0.5}),
         Case("hover, CG 5 mm + m1 at 85 %", "attitude RMS <= 1 deg (no limit cycle); <= 3 mm",
-             dict(**HOVER, vehicle_overrides={**CG5, **WEAK}), f"{hv} --cg-offset 5 0 0 --motor-fault 0 0.85 0 1e9"),
+             dict(**HOVER, vehicle_overrides={**CG5, **WEAK}), f"{hv} --cg-offset 5 0 0 --motor-fault 0 0.85 0 1e9",
+             limits={"rms_pos_err_norm_m": 0.003, "rms_att_err_deg": 1.0}),
         Case("figure-8 T=4 s, CG 5 mm + m1 at 85 %", "attitude RMS <= 1 deg; <= 20 mm",
-             dict(**F4, vehicle_overrides={**CG5, **WEAK}), f"{f4} --cg-offset 5 0 0 --motor-fault 0 0.85 0 1e9"),
+             dict(**F4, vehicle_overrides={**CG5, **WEAK}), f"{f4} --cg-offset 5 0 0 --motor-fault 0 0.85 0 1e9",
+             limits={"rms_pos_err_norm_m": 0.020, "rms_att_err_deg": 1.0}),
         Case("figure-8 T=4 s, accelerometer noise 1.0, bias 0.5 m/s^2", "<= 20 mm; never worse than estimate off",
-             dict(**F4, vehicle_overrides=NOISY), f"{f4} --acc-noise 1.0 --acc-bias 0.5"),
+             dict(**F4, vehicle_overrides=NOISY), f"{f4} --acc-noise 1.0 --acc-bias 0.5",
+             limits={"rms_pos_err_norm_m": 0.020}),
         Case("hover, accelerometer noise 1.0, bias 0.5 m/s^2", "never worse than estimate off",
              dict(**HOVER, vehicle_overrides=NOISY), f"{hv} --acc-noise 1.0 --acc-bias 0.5"),
         Case("hover at 1 m, m1 at 50 % for 0.5 s from 4 s", "altitude loss <= 0.15 m, lateral <= 0.3 m, "
              "back within 20 mm in <= 2 s", dict(**HOVER, vehicle_overrides=FAULT),
-             f"{hv} --motor-fault 0 0.5 4 0.5", extra=("fault",)),
+             f"{hv} --motor-fault 0 0.5 4 0.5", extra=("fault",),
+             limits={"altitude_loss_m": 0.15, "lateral_m": 0.3, "recover_s": 2.0}),
         Case("figure-8 T=4 s, mass +25 %", "<= 20 mm", dict(**F4, mass_scale=1.25), f"{f4} --mass-scale 1.25",
-             mc=False),
+             mc=False, limits={"rms_pos_err_norm_m": 0.020}),
         Case("figure-8 T=4 s, mass -25 %", "<= 20 mm", dict(**F4, mass_scale=0.75), f"{f4} --mass-scale 0.75",
-             mc=False),
+             mc=False, limits={"rms_pos_err_norm_m": 0.020}),
         Case("hover, mass +25 %", "within 5 mm in <= 1 s", dict(**HOVER, mass_scale=1.25),
-             f"{hv} --mass-scale 1.25", mc=False, extra=("settle",)),
+             f"{hv} --mass-scale 1.25", mc=False, extra=("settle",),
+             limits={"settle_s": 1.0}),
         Case("hover, mass -25 %", "within 5 mm in <= 1 s", dict(**HOVER, mass_scale=0.75),
-             f"{hv} --mass-scale 0.75", mc=False, extra=("settle",)),
+             f"{hv} --mass-scale 0.75", mc=False, extra=("settle",),
+             limits={"settle_s": 1.0}),
         Case("figure-8 T=3 s", "<= 2x the T=4 s error", dict(scenario="figure8", period=3.0),
-             "--scenario figure8 --period 3"),
+             "--scenario figure8 --period 3",
+             limits={"rms_ratio_of": ("figure-8 T=4 s, 20 ms lag", 2.0)}),
     ]
 
 
@@ -132,7 +148,29 @@ def targets(mc_flights: int = MC_FLIGHTS) -> dict:
         if c.mc and mc_flights:
             row["montecarlo"] = _mc(c, mc_flights)
         rows[c.name] = row
+    for c in cases():
+        rows[c.name]["missed"] = missed(c, rows)
     return rows
+
+
+def missed(case: Case, rows: dict) -> list[str]:
+    """The case's limits that its seed-SEED row misses, each as '<figure> <value> > <limit>' (SI units, with the
+    unit); [] when every limit is met. A figure that never happened (recovery or settling: None) misses."""
+    r, out = rows[case.name], []
+    unit = lambda k: "deg" if k.endswith("_deg") else "s" if k.endswith("_s") else "m"   # noqa: E731
+    for key, lim in case.limits.items():
+        if key == "rms_ratio_of":
+            other, factor = lim
+            bound = factor * rows[other]["rms_pos_err_norm_m"]
+            if not r["rms_pos_err_norm_m"] <= bound:
+                out.append(f"RMS {r['rms_pos_err_norm_m']:.4g} m > {factor:g} x {other}'s = {bound:.4g} m")
+            continue
+        v = r[key]
+        if v is None:
+            out.append(f"{LIMIT_KEYS[key]} never (limit {lim:g} {unit(key)})")
+        elif not v <= lim:
+            out.append(f"{LIMIT_KEYS[key]} {v:.4g} {unit(key)} > {lim:g} {unit(key)}")
+    return out
 
 
 def report(rows: dict) -> list[str]:
@@ -146,8 +184,8 @@ def report(rows: dict) -> list[str]:
            "and inertia +-20 %, initial errors; mean / 95th percentile). Fault figures: altitude loss = max z_ref - z "
            "after the fault starts, lateral = max horizontal error after it, recovery = from the fault's start until "
            "the error stays below 20 mm. Settle: from t = 0 until the error stays below 5 mm.", "",
-           "| case | target | RMS (mm) | max (mm) | att. RMS (deg) | other | MC RMS mean / p95 (mm) | command |",
-           "|---|---|---|---|---|---|---|---|"]
+           "| case | target | met | RMS (mm) | max (mm) | att. RMS (deg) | other | MC RMS mean / p95 (mm) | command |",
+           "|---|---|---|---|---|---|---|---|---|"]
     for name, r in rows.items():
         other = []
         if "altitude_loss_m" in r:
@@ -159,6 +197,7 @@ def report(rows: dict) -> list[str]:
         mc = r.get("montecarlo")
         mct = (f"{mm(mc['rms_pos_err_norm_m']['mean'])} / {mm(mc['rms_pos_err_norm_m']['p95'])}"
                + ("" if mc["all_finite"] else " (non-finite flights)")) if mc else "-"
-        out.append(f"| {name} | {r['target']} | {mm(r['rms_pos_err_norm_m'])} | {mm(r['max_pos_err_m'])} | "
+        met = "yes" if not r["missed"] else "MISSED: " + "; ".join(r["missed"])
+        out.append(f"| {name} | {r['target']} | {met} | {mm(r['rms_pos_err_norm_m'])} | {mm(r['max_pos_err_m'])} | "
                    f"{r['rms_att_err_deg']:.2f} | {'; '.join(other) or '-'} | {mct} | `{r['command']}` |")
     return out + [""]

@@ -69,6 +69,30 @@ def test_every_case_has_a_command_with_its_options():
         assert ("mass_scale" in c.kw) == ("--mass-scale" in c.cli), c.name
 
 
+def test_missed_names_each_limit_a_row_misses():
+    case = tg.Case("a", "t", {}, "", limits={"rms_pos_err_norm_m": 0.01, "recover_s": 2.0})
+    ratio = tg.Case("b", "t", {}, "", limits={"rms_ratio_of": ("a", 2.0)})
+    rows = {"a": {"rms_pos_err_norm_m": 0.009, "recover_s": 1.0}, "b": {"rms_pos_err_norm_m": 0.017}}
+    assert tg.missed(case, rows) == [] and tg.missed(ratio, rows) == []
+    rows = {"a": {"rms_pos_err_norm_m": 0.011, "recover_s": None}, "b": {"rms_pos_err_norm_m": 0.023}}
+    m = tg.missed(case, rows)
+    assert len(m) == 2 and m[0].startswith("RMS 0.011 m > 0.01") and m[1].startswith("recovery never")
+    assert tg.missed(ratio, rows) == ["RMS 0.023 m > 2 x a's = 0.022 m"]
+
+
+def test_every_case_bounds_known_figures():
+    names = {c.name for c in tg.cases()}
+    for c in tg.cases():
+        assert c.limits or "estimate off" in c.target, c.name
+        for key, lim in c.limits.items():
+            if key == "rms_ratio_of":
+                assert lim[0] in names, c.name
+            else:
+                assert key in tg.LIMIT_KEYS, (c.name, key)
+                assert key not in ("altitude_loss_m", "lateral_m", "recover_s") or "fault" in c.extra
+                assert key != "settle_s" or "settle" in c.extra
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["hover, CG 5 mm + m1 at 85 %", "hover at 1 m, m1 at 50 % for 0.5 s from 4 s"])
 def test_a_rows_command_reproduces_it(name, tmp_path, monkeypatch, capsys):
