@@ -154,6 +154,21 @@ def _crazyflie_text(r: dict) -> str:
                   "[docs/figures/results.md](docs/figures/results.md).")
 
 
+def _targets_text(r: dict) -> str:
+    """The robust profile's targets (sim/targets.py): how many the fixed-seed flights meet, and each miss with its
+    number; empty when the results hold no targets table."""
+    rows = r.get("targets") or {}
+    if not rows:
+        return ""
+    miss = {name: row["missed"] for name, row in rows.items() if row["missed"]}
+    txt = (f"The robust crazyflie profile's targets (issue 11; firmware path, crazyflie21, seed 1, each with its "
+           f"command and a Monte Carlo in docs/figures/results.md): {len(rows) - len(miss)} of {len(rows)} cases "
+           f"meet every limit")
+    if miss:
+        txt += "; missed: " + "; ".join(f"{name}: {', '.join(m)}" for name, m in miss.items())
+    return txt + "."
+
+
 def _target(b: dict, key: str) -> str:
     t = b.get("targets", {}).get(key)
     if not t:
@@ -207,6 +222,7 @@ def render(results_figures: dict, results_bench: dict) -> str:
         "",
         _crazyflie_text(results_figures),
         "",
+        *([_targets_text(results_figures), ""] if results_figures.get("targets") else []),
         _bench_text(results_bench),
     ]) + "\n"
 
