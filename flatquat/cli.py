@@ -119,6 +119,9 @@ def _simulate_parser() -> argparse.ArgumentParser:
                    help="the position estimate jumps by (DX, DY, DZ) m at T s (a re-acquisition)")
     v.add_argument("--bad-quat", type=float, nargs=3, metavar=("T", "TICKS", "KIND"),
                    help="a bad attitude estimate from T s for TICKS ticks: KIND 0 NaN, 1 norm 2")
+    v.add_argument("--app-param", action="append", default=[], metavar="NAME=VALUE",
+                   help="set a PARAM of the app's group ctrlFq after its init, as cfclient does (repeatable), "
+                        "e.g. dobBw=0 turns the disturbance estimate off")
     v.add_argument("--duration", type=float, metavar="S", help="fly this long (default: the trajectory's duration)")
     v.add_argument("--log-every", type=int, default=None, metavar="TICKS",
                    help="log every this many ticks (default 1, coarser beyond 100 s of flight so that the log "
@@ -173,6 +176,21 @@ def _log_every(a) -> int | None:
     return max(1, -(-ticks // 100000))              # ceil
 
 
+def app_params_from_args(a) -> tuple:
+    """--app-param NAME=VALUE ... -> ((name, value), ...); ValueError naming the option for a malformed one."""
+    out = []
+    for item in a.app_param:
+        name, sep, value = item.partition("=")
+        try:
+            x = float(value)
+        except ValueError:
+            x = None
+        if not sep or not name or x is None:
+            raise ValueError(f"--app-param {item!r}: expected NAME=VALUE with a number, e.g. dobBw=0")
+        out.append((name, x))
+    return tuple(out)
+
+
 def options_from_args(a):
     from .sim.params import TYPICAL_NOISE
     from .sim.run import SimOptions
@@ -184,14 +202,19 @@ def options_from_args(a):
                       pushes=False if a.no_pushes else (True if a.pushes else None), rate_source=a.rate_source,
                       att_rate_hz=a.att_rate, noise=TYPICAL_NOISE if a.noise else None, seed=a.seed,
                       mass_scale=a.mass_scale, inertia_scale=a.inertia_scale, vehicle=vehicle,
-                      vehicle_overrides=vkw, log_every=_log_every(a), t_end=a.duration)
+                      vehicle_overrides=vkw, log_every=_log_every(a), t_end=a.duration,
+                      app_params=app_params_from_args(a))
 
 
 def simulate_main(argv: list[str]) -> int:
     a = _simulate_parser().parse_args(argv)
     from .sim.metrics import feasibility, format_table
     from .sim.run import build_plant, build_trajectory, simulate
-    o = options_from_args(a)
+    try:
+        o = options_from_args(a)
+    except ValueError as e:
+        print(f"flatquat simulate: error: {e}", file=sys.stderr)
+        return 2
     traj = build_trajectory(o)
     if a.write_trajectory:
         from .sim.trajectory import CF_MAX_PIECES, Poly7Trajectory

@@ -150,13 +150,15 @@ def _tables(traj, v: VehicleParams, seed: int, n_total: int, chunk: int, dt: flo
 
 def fly(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=None, t_end: float | None = None,
         score_from_s: float = 0.0, log_every: int | None = 1, chunk_s: float = 10.0, dt: float = 1e-3,
-        noise: bool = True, pushes=(), engine: str = "c") -> FlightResult:
+        noise: bool = True, pushes=(), engine: str = "c", app_params: tuple = ()) -> FlightResult:
     """Fly `traj` through the app on vehicle `v`. The plant's own motor model is turned off (the firmware path
     does the motors); its lag is the vehicle's. engine "c" (fqs_run_adapter) or "python" (`fly_python`, the
-    same loop in Python: slower, same figures)."""
+    same loop in Python: slower, same figures). app_params: ((PARAM name, value), ...) of the group ctrlFq,
+    written after the app's init, before its first tick (`set_app_params`)."""
     if engine == "python":
         return fly_python(traj, plant, v, seed=seed, z0=z0, q0=q0, t_end=t_end, score_from_s=score_from_s,
-                          log_every=log_every, chunk_s=chunk_s, dt=dt, noise=noise, pushes=pushes)
+                          log_every=log_every, chunk_s=chunk_s, dt=dt, noise=noise, pushes=pushes,
+                          app_params=app_params)
     if engine != "c":
         raise ValueError(f"engine {engine!r}: the firmware path runs in 'c' or 'python'")
     from .cloop import plant_struct
@@ -178,6 +180,10 @@ def fly(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=N
     chunk = max(1, int(round(chunk_s / dt)))
     logs = []
     finite = True
+    if app_params:
+        run.k0, run.n_ticks, run.ref, run.noise, run.log = 0, 0, ffi.NULL, ffi.NULL, ffi.NULL
+        lib.fqs_run_adapter(ps, vs, st, ctx, run)   # no tick: the app's init (and the sensors at rest) only
+        set_app_params(ffi, lib, app_params)
     for k0, n, ref, nz in _tables(traj, v, seed, n_total, chunk, dt, noise):
         keep = [ref]
         run.k0, run.n_ticks = k0, n
@@ -408,6 +414,39 @@ def _var_table(ffi, t) -> dict:
         out[ffi.string(t[i].name).decode()] = t[i].address
         i += 1
     return out
+
+
+def set_app_params(ffi, lib, values) -> None:
+    """Write PARAM variables of the app's group ctrlFq, as cfclient / cflib's param.set_value do: each (name, value)
+    of `values` into its variable (float or uint8 by its PARAM type), then its callback (the firmware's param task
+    runs it after a write; the app hands the set to the core on its next position tick). Call after
+    controllerOutOfTreeInit (which restores the defaults). ValueError names an unknown parameter, a value that is not
+    finite or not a whole number for an integer parameter, or a set the app rejects (controllerOutOfTreeTest)."""
+    table = {}
+    t = lib.fq_standin_param_group_ctrlFq()
+    i = 0
+    while t[i].name != ffi.NULL:
+        table[ffi.string(t[i].name).decode()] = t[i]
+        i += 1
+    for name, value in values:
+        if name not in table:
+            raise ValueError(f"unknown app parameter ctrlFq.{name} (one of {', '.join(sorted(table))})")
+        value = float(value)
+        e = table[name]
+        kind = e.type & 0xFF
+        if not math.isfinite(value):
+            raise ValueError(f"app parameter ctrlFq.{name}: {value} is not finite")
+        if kind == lib.PARAM_FLOAT:
+            ffi.cast("float *", e.address)[0] = value
+        elif kind == lib.PARAM_UINT8 and value == int(value) and 0 <= value <= 255:
+            ffi.cast("uint8_t *", e.address)[0] = int(value)
+        else:
+            raise ValueError(f"app parameter ctrlFq.{name}: {value:g} is not a value of its type")
+        if e.callback != ffi.NULL:
+            e.callback()
+    if values and not lib.controllerOutOfTreeTest():
+        raise ValueError("app parameters " + ", ".join(f"ctrlFq.{n}={v:g}" for n, v in values) +
+                         ": the app rejects the set (fqc_params_valid)")
 
 
 def app_params():
@@ -711,7 +750,7 @@ class Flight:
 def fly_python(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=None,
                t_end: float | None = None, score_from_s: float = 0.0, log_every: int | None = 1,
                chunk_s: float = 10.0, dt: float = 1e-3, noise: bool = True, pushes=(),
-               controller: str | object = "app") -> FlightResult:
+               controller: str | object = "app", app_params: tuple = ()) -> FlightResult:
     """The firmware path's loop in Python, fqs_run_adapter's order tick for tick (sim/csrc/fqs_fw.h; the vehicle
     and plant: `Flight`): same arguments, tables, draws and FlightResult (its log has the same columns) as `fly`.
     `controller`: "app" (the app's controllerOutOfTree through cffi), "core" (`CoreLevelAdapter`), or an object
@@ -727,6 +766,10 @@ def fly_python(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=Non
     fig = _Figures(int(round(score_from_s / dt)))
     force_torque = lib.controlModeForceTorque
     ctrl.init()                                  # the app from boot
+    if app_params:
+        if not isinstance(ctrl, AppController):
+            raise ValueError("app_params set the app's PARAM variables: they need controller='app'")
+        set_app_params(ffi, lib, app_params)
     for k, t, r, z, q, log in fl.ticks():
         ctrl.step(control, sp, sensors, state, k + 1)
         # the firmware's motor path, then the vehicle

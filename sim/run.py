@@ -50,6 +50,8 @@ class SimOptions:
     vehicle: str | None = None
     vehicle_overrides: dict = field(default_factory=dict)   # VehicleParams fields, e.g. {"cg_offset": (..)}
     log_every: int | None = 1            # firmware path: log every this many ticks (None: figures only)
+    app_params: tuple = ()               # firmware path: ((PARAM name, value), ...) of the app's group ctrlFq,
+                                         # written after its init (sim.firmware.set_app_params), e.g. (("dobBw", 0),)
     score_from_s: float | None = None    # firmware path: score from this time (default: the trajectory's window)
 
     def resolved_mode(self) -> str:
@@ -135,6 +137,9 @@ def check_options(o: SimOptions) -> None:
                              "none); --noise is for the core-level loop")
         if o.att_rate_hz != 500.0 or o.pos_rate_hz != 100.0:
             raise ValueError("the firmware path runs at the firmware's rates (500/100 Hz)")
+    elif o.app_params:
+        raise ValueError("--app-param sets the Crazyflie app's PARAM variables: it needs the firmware path "
+                         "(--profile crazyflie --vehicle crazyflie21|ideal)")
     if o.resolved_engine() not in ("c", "python"):
         raise ValueError(f"unknown engine {o.engine!r}: c or python")
     if o.engine == "c" and o.resolved_mode() != "firmware":
@@ -148,7 +153,7 @@ def simulate_vehicle(o: SimOptions, traj, pp, pushes, z0, q0) -> tuple[Run, dict
     fr = firmware.fly(traj, pp, v, seed=o.seed, z0=z0, q0=q0, t_end=o.t_end, pushes=pushes,
                       score_from_s=o.score_from_s if o.score_from_s is not None else
                       (traj.score_window[0] if o.t_end is None else 0.0),
-                      log_every=o.log_every, engine=o.resolved_engine())
+                      log_every=o.log_every, engine=o.resolved_engine(), app_params=tuple(o.app_params))
     m = {}
     run = None
     if fr.log is not None and len(fr.log):
