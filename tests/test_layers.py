@@ -4,7 +4,7 @@ and an import from a lower layer to a higher one, or a cycle between modules, fa
 
 Layers, lowest first (a module may import its own layer and the ones below):
 
-  0  flatquat (the __init__), flatquat.paths
+  0  flatquat (the __init__), flatquat.paths, flatquat.validate
   1  flatquat.symbolic
   2  flatquat.codegen
   3  flatquat.design
@@ -29,7 +29,7 @@ PACKAGE_DIRS = {"flatquat": "flatquat", "symbolic": "flatquat.symbolic", "codege
                 "sim": "flatquat.sim", "bench": "flatquat.bench"}
 FOLDER_NAMES = {"symbolic", "codegen", "sim", "bench", "tests"}
 
-LAYERS = {"flatquat": 0, "flatquat.paths": 0, "flatquat.symbolic": 1, "flatquat.codegen": 2,
+LAYERS = {"flatquat": 0, "flatquat.paths": 0, "flatquat.validate": 0, "flatquat.symbolic": 1, "flatquat.codegen": 2,
           "flatquat.design": 3, "flatquat.sim": 4, "flatquat.bench": 5, "flatquat.readme": 5, "flatquat.cli": 6}
 
 
