@@ -6,6 +6,7 @@
   flatquat figures [--out docs/figures]            the paper's figures and docs/figures/results.md
   flatquat bench                                   cost figures on the emulated STM32F405 (bench/RESULTS.md)
   flatquat compare --bindings build/sil-firmware   PID, Mellinger, Brescianini, Lee and the app: one table
+  flatquat trajectory waypoints.csv -o traj.csv    minimum-snap degree-7 pieces for the Crazyflie (33 columns)
   flatquat --version
 
 The Makefile targets call these. This module is the top layer: it imports every other one, none imports it.
@@ -128,7 +129,9 @@ def _simulate_parser() -> argparse.ArgumentParser:
     ap.add_argument("--plot", metavar="DIR", help="write the figures (PNG) into DIR")
     ap.add_argument("--json", metavar="FILE", help="write the metrics as JSON")
     ap.add_argument("--write-trajectory", metavar="FILE.csv",
-                    help="write the reference as Crazyflie degree-7 pieces (0.5 s) for upload with cflib")
+                    help="write the reference as Crazyflie degree-7 pieces continuous through snap (the piece "
+                         "options below; flatquat trajectory does the same without a flight)")
+    _add_piece_options(ap)
     ap.add_argument("--feasibility", action="store_true", help="print the feasibility report of the trajectory")
     return ap
 
@@ -194,11 +197,9 @@ def simulate_main(argv: list[str]) -> int:
     o = options_from_args(a)
     traj = build_trajectory(o)
     if a.write_trajectory:
-        from .sim.trajectory import CF_MAX_PIECES, Poly7Trajectory
-        p7 = Poly7Trajectory.from_trajectory(traj, 0.5)
-        p7.write_csv(a.write_trajectory)
-        note = "" if len(p7.durations) <= CF_MAX_PIECES else f" (more than the Crazyflie's {CF_MAX_PIECES})"
-        print(f"wrote {a.write_trajectory}: {len(p7.durations)} pieces{note}")
+        rc = _write_pieces(a, traj, a.write_trajectory, build_plant(o), "flatquat simulate")
+        if rc:
+            return rc
     if a.feasibility:
         print(json.dumps(feasibility(traj, build_plant(o)), indent=1))
     t0 = time.perf_counter()
@@ -358,12 +359,170 @@ def compare_main(argv: list[str]) -> int:
     return 0
 
 
+# ----------------------------------------------------------------------------------------------------------------
+# flatquat trajectory: waypoints or a scenario -> the Crazyflie's degree-7 pieces (sim/mintraj.py)
+# ----------------------------------------------------------------------------------------------------------------
+def _add_piece_options(ap) -> None:
+    """--pieces / --piece-duration / --max-pieces: how a written trajectory is cut (flatquat trajectory and
+    flatquat simulate --write-trajectory)."""
+    from . import validate as v
+    from .sim.trajectory import CF_MAX_PIECES
+    g = ap.add_argument_group("the written pieces (degree 7, continuous through snap)")
+    g.add_argument("--pieces", type=v.positive_int, metavar="N",
+                   help="this many equal pieces (default: the waypoints' own pieces when they fit, else 0.5 s "
+                        f"pieces, at most --max-pieces)")
+    g.add_argument("--piece-duration", type=v.positive, metavar="S",
+                   help="pieces of about this duration (s) instead of --pieces")
+    g.add_argument("--max-pieces", type=v.positive_int, default=CF_MAX_PIECES, metavar="N",
+                   help=f"refuse more pieces than this (default {CF_MAX_PIECES}: the Crazyflie's trajectory memory "
+                        "holds 31 pieces of 4 x 8 floats)")
+
+
+def _pieces_of(a, traj, refit_always: bool = False):
+    """traj as the pieces the options ask for: (Poly7Trajectory, fit error in m or None when traj is written as
+    it is)."""
+    from .sim import mintraj
+    from .sim.trajectory import Poly7Trajectory
+    if a.pieces is not None and a.piece_duration is not None:
+        raise mintraj.WaypointError("--pieces, --piece-duration: give one of them")
+    own = isinstance(traj, Poly7Trajectory) and not refit_always
+    if own and a.pieces is None and a.piece_duration is None and traj.durations.size <= a.max_pieces:
+        return traj, None
+    n = mintraj.resolve_pieces(traj.duration, a.pieces, a.piece_duration, a.max_pieces)
+    p7 = mintraj.fit_pieces(traj, n)
+    return p7, mintraj.fit_error(traj, p7)
+
+
+def _pieces_report(p7, plant, limits, fit_err) -> tuple[dict, list[str]]:
+    import numpy as np
+    from .sim import mintraj
+    chk = mintraj.check_limits(p7, plant, limits)
+    rep = chk["report"]
+    rep.update(pieces=int(p7.durations.size), duration_s=float(p7.duration),
+               piece_durations_s=[float(d) for d in p7.durations],
+               max_knot_jump=[float(x) for x in np.abs(mintraj.knot_jumps(p7)).max(axis=(0, 2))[:5]]
+               if p7.durations.size > 1 else [0.0] * 5,
+               fit_error_m=fit_err, convention="absolute: the positions as given (cflib's "
+               "start_trajectory(relative=True) flies them shifted to start at the hover point)")
+    return rep, chk["violations"]
+
+
+def _print_pieces(path, rep, viol, prog) -> None:
+    fit = "" if rep["fit_error_m"] is None else f", {1e3 * rep['fit_error_m']:.3g} mm from the source"
+    d = rep["piece_durations_s"]
+    dur = f"{d[0]:.3g} s" if max(d) - min(d) < 1e-9 else f"{min(d):.3g}-{max(d):.3g} s"
+    print(f"wrote {path}: {rep['pieces']} pieces of {dur} ({rep['duration_s']:.3g} s{fit}; absolute positions)")
+    mot = (f", motors {rep['min_motor_thrust_N']:.3f}-{rep['max_motor_thrust_N']:.3f} N of {rep['motor_limit_N']}"
+           if rep["motor_limit_N"] else "")
+    print(f"feasibility ({rep['profile']}): max speed {rep['max_speed_m_s']:.2f} m/s, acceleration "
+          f"{rep['max_acc_m_s2']:.2f} m/s^2, tilt {rep['max_tilt_deg']:.1f} deg, body rate "
+          f"{rep['max_body_rate_rad_s']:.2f} rad/s{mot}, saturated {rep['time_saturated_s']:.3g} s: "
+          + ("within the limits" if not viol else "outside the limits"))
+    for w in viol:
+        print(f"{prog}: warning: {w}", file=sys.stderr)
+
+
+def _write_pieces(a, traj, path, plant, prog) -> int:
+    """--write-trajectory of flatquat simulate: the reference as pieces, with its feasibility report."""
+    from .sim import mintraj
+    from .validate import InputError
+    try:
+        p7, err = _pieces_of(a, traj)
+        p7.write_csv(path)
+    except InputError as e:
+        print(f"flatquat: error: {e}", file=sys.stderr)
+        return 2
+    rep, viol = _pieces_report(p7, plant, mintraj.Limits(), err)
+    _print_pieces(path, rep, viol, prog)
+    return 0
+
+
+def trajectory_main(argv: list[str]) -> int:
+    from . import validate as v
+    ap = v.Parser(prog="flatquat trajectory",
+                  description="Waypoints (a CSV of t,x,y,z[,yaw], or uav_trajectories' x,y,z waypoint file) or a "
+                              "scenario -> the Crazyflie high-level commander's 33-column CSV of degree-7 pieces: "
+                              "minimum snap through the waypoints, continuous through snap, timed to keep the "
+                              "vehicle's limits; prints the feasibility report (sim/mintraj.py).")
+    src = ap.add_mutually_exclusive_group(required=True)
+    src.add_argument("waypoints", nargs="?", metavar="WAYPOINTS.csv",
+                     help="rows t,x,y,z[,yaw] (s, m, rad; optional header naming the columns) or x,y,z (no times: "
+                          "allocated from the limits)")
+    src.add_argument("--scenario", choices=["paper", "figure8", "hover"],
+                     help="write a scenario of flatquat simulate instead (no flight)")
+    ap.add_argument("--period", type=v.positive, default=6.0, help="figure-eight period T in s (default 6)")
+    ap.add_argument("-o", "--out", type=v.output_file, metavar="FILE.csv",
+                    help="the 33-column CSV to write (default <input stem>_poly7.csv here)")
+    ap.add_argument("--profile", choices=["crazyflie", "paper"], default="crazyflie",
+                    help="the vehicle whose limits the report and the time allocation use (default crazyflie)")
+    lim = ap.add_argument_group("time allocation: every limit the reference keeps")
+    lim.add_argument("--v-max", type=v.positive, default=None, metavar="M/S",
+                     help="speed (default: 1 m/s for waypoints without times, else not limited)")
+    lim.add_argument("--a-max", type=v.positive, default=None, metavar="M/S2",
+                     help="reference acceleration, gravity not included (default: 2 m/s^2 for waypoints without "
+                          "times, else not limited)")
+    lim.add_argument("--motor-frac", type=v.real(0.0, 1.0, lo_open=True), default=0.85, metavar="FRAC",
+                     help="largest motor thrust as a fraction of THRUST_MAX (default 0.85)")
+    lim.add_argument("--tilt-max", type=v.real(0.0, 90.0, lo_open=True, hi_open=True), default=None,
+                     metavar="DEG", help="tilt (default the controller's domain guard, flatquat.design.TILT_MAX)")
+    lim.add_argument("--rate-max", type=v.positive, default=6.0, metavar="RAD/S",
+                     help="body rate of the exact reference attitude (default 6 rad/s)")
+    lim.add_argument("--keep-times", action="store_true",
+                     help="keep the file's times even when they break a limit (then warn); default: stretch them")
+    _add_piece_options(ap)
+    ap.add_argument("--json", type=v.output_file, metavar="FILE", help="write the feasibility report as JSON")
+    ap.add_argument("--strict", action="store_true", help="exit 1 when the written pieces break a limit")
+    a = ap.parse_args(argv)
+    import math
+    from .sim import mintraj
+    from .sim.params import plant_profile
+    from .sim.trajectory import make_trajectory
+    from .validate import InputError
+    plant = plant_profile(a.profile)
+    limits = mintraj.Limits(v_max=a.v_max, a_max=a.a_max, motor_frac=a.motor_frac, rate_max=a.rate_max,
+                            tilt_max=None if a.tilt_max is None else math.radians(a.tilt_max))
+    extra = {}
+    try:
+        if a.scenario:
+            traj = make_trajectory(a.scenario, a.period)
+            stem = traj.name
+            p7, err = _pieces_of(a, traj, refit_always=True)
+        else:
+            wp = mintraj.read_waypoints(a.waypoints)
+            stem = wp.source
+            if wp.t is None:
+                limits.v_max = a.v_max or mintraj.V_GUESS
+                limits.a_max = a.a_max or mintraj.A_GUESS
+            al = mintraj.allocate(wp, plant, limits, keep_times=a.keep_times)
+            extra = {"waypoints": len(wp), "waypoint_format": wp.fmt, "time_stretch": al.stretch,
+                     "knot_times_s": [float(x) for x in al.times]}
+            if wp.t is None:
+                print(f"{a.waypoints}: {len(wp)} waypoints ({wp.fmt}), times allocated: {al.times[-1]:.3g} s")
+            elif al.stretch > 1.0:
+                print(f"{a.waypoints}: {len(wp)} waypoints, times stretched x{al.stretch:.3g} "
+                      f"({wp.t[-1]:.3g} s -> {al.times[-1]:.3g} s) to keep the limits (--keep-times: as given)")
+            p7, err = _pieces_of(a, al.traj)
+        out = a.out or Path(f"{stem}_poly7.csv")
+        p7.write_csv(out)
+    except InputError as e:
+        print(f"flatquat: error: {e}", file=sys.stderr)
+        return 2
+    rep, viol = _pieces_report(p7, plant, limits, err)
+    rep.update(extra)
+    _print_pieces(out, rep, viol, "flatquat trajectory")
+    if a.json:
+        with open(a.json, "w") as fh:
+            json.dump(_jsonable(rep), fh, indent=1)
+    return 1 if (viol and a.strict) else 0
+
+
 COMMANDS = {"codegen": (codegen_main, "derive with SymPy and write the generated C"),
             "simulate": (simulate_main, "closed-loop flight of the controller"),
             "montecarlo": (montecarlo_main, "seeded Monte Carlo over the vehicle and the initial state"),
             "figures": (figures_main, "the paper's figures and the studies (docs/figures)"),
             "bench": (bench_main, "cost figures on the emulated STM32F405 and the host"),
-            "compare": (compare_main, "the firmware's own controllers and this app side by side (its bindings)")}
+            "compare": (compare_main, "the firmware's own controllers and this app side by side (its bindings)"),
+            "trajectory": (trajectory_main, "waypoints or a scenario -> the Crazyflie's degree-7 pieces (CSV)")}
 
 
 def main(argv: list[str] | None = None) -> int:
