@@ -7,7 +7,9 @@ Position layer (100 Hz in firmware mode), eps = xi_r - xi:
   xi_dd* = xi_dd_r + K_p eps + K_d eps_dot + K_i int eps                   (20)  symbolic.control.position_law
   [+ k |xi_dot_r| xi_dot_r, the drag feed-forward, -(30)/m; beyond the paper]
   [- d, the disturbance estimate from the measured acceleration (acceleration feedback, core addition 10):
-   raw = xi_dd_meas - ((T/m) R(q) e_z - g e_z), d <- d + alpha (raw - d), d_dot = dob_bw (raw - d_before)]
+   raw = xi_dd_meas - ((T/m) R(q) e_z - g e_z), d <- d + alpha (raw - d); v <- v + beta ((raw - d_before)^2 - v);
+   the command subtracts d_used = d - clamp(d, +-dob_k sqrt(alpha / (2 - alpha) v)), and d_used's rate
+   (d_used - d_used_before) / dt_pos enters the analytic rates]
   domain guard (vertical thrust, tilt, total thrust)                       (core addition 3)
   q_r, T = Gamma(xi_dd*, q3_r)                                             (19), (16)-(17) symbolic.flat.flat_map
   q_r_dot, q_r_ddot: "analytic": d/dt of (20) with eps_dd = -(K_p eps + K_d eps_dot + K_i int eps) from the
@@ -75,6 +77,9 @@ class ControllerConfig:
     k_drag: float = 0.0                             # 1/m, drag feed-forward rho C_D A / (2 m); 0 = off
     dob_bw: float = 0.0                             # rad/s, acceleration feedback's bandwidth; 0 = off
     dob_max: float = 0.0                            # m/s^2, clamp of each component of its estimate
+    dob_k: float = 0.0                              # -, soft threshold in standard deviations of its noise
+    dob_var0: float = 9.0                           # (m/s^2)^2, innovation variance before any is measured
+    dob_var_tau: float = 1.0                        # s, time constant of the innovation variance
     lead_tau: float = 0.0                           # s, the lead on the attitude feedback (core 11.); 0 = off
     int_q_frame: int = 0                            # 0: (27)'s chart-frame integrator, 1: body frame (core 11.)
     thrust_max: float = 10.0                        # N
@@ -113,7 +118,7 @@ class ControllerConfig:
                 torque_max=t(p.torque_max), int_xi_max=t(p.int_xi_max), int_q_max=t(p.int_q_max),
                 q3_from_yaw=int(p.q3_source) == lib.FQC_Q3_FROM_YAW, extrapolate=bool(p.extrapolate),
                 int_q_frame=int(p.int_q_frame))
-        for n in ("int_xi_band", "k_drag", "dob_bw", "dob_max", "lead_tau", "thrust_max", "acc_z_min", "tilt_max",
+        for n in ("int_xi_band", "k_drag", "dob_bw", "dob_max", "dob_k", "dob_var0", "dob_var_tau", "lead_tau", "thrust_max", "acc_z_min", "tilt_max",
                   "pos_err_max", "vel_err_max",
                   "vel_ref_max", "acc_ref_max", "jerk_ref_max", "snap_ref_max", "omega_max", "yaw_acc_max",
                   "thrust_ground", "att_phase", "dt_pos", "dt_att"):
@@ -134,7 +139,7 @@ class PosOut:
     limited: bool = False
     ground: bool = False
     flags: int = 0
-    dist: tuple = (0.0, 0.0, 0.0)           # m/s^2, the disturbance estimate after this step
+    dist: tuple = (0.0,) * 9                # core 10.'s state after this step: d, variance, used (m/s^2, ...)
 
 
 def _clamp(x, lim):
@@ -220,15 +225,20 @@ class ReferenceController:
         self.t_since_pos = 0.0
         self.tau = (0.0, 0.0, 0.0)
         self.thrust_out = self.cfg.mass * self.cfg.g
-        self.dist = (0.0, 0.0, 0.0)       # m/s^2
+        self.dist = self.dist0()          # core 10.: d, variance, used
         self.lead_y = (0.0, 0.0, 0.0)     # N m, the lead's low pass (core 11.)
 
     @property
     def uses_acc(self) -> bool:
         return self.cfg.dob_bw > 0.0
 
+    def dist0(self) -> tuple:
+        """Core addition 10's state after a reset: (d (3), innovation variance (3), the part of d used (3))."""
+        return (0.0,) * 3 + (self.cfg.dob_var0,) * 3 + (0.0,) * 3
+
     def dist_update(self, meas, dist, drag=(0.0, 0.0, 0.0)):
-        """Core addition 10: (new estimate, its rate); `drag`: the drag acceleration the feed-forward compensates."""
+        """Core addition 10: (new state (d, variance, used), the rate of the used part); `drag`: the drag
+        acceleration the feed-forward compensates."""
         c = self.cfg
         T = self.out.thrust
         if not (self.have_ref and T >= c.thrust_ground):
@@ -237,20 +247,27 @@ class ReferenceController:
         k = T / (c.mass * (q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3))
         ez = (2 * (q0 * q2 + q1 * q3), 2 * (q2 * q3 - q0 * q1), q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3)   # R e_z (2)
         alpha = c.dob_bw * c.dt_pos / (1.0 + c.dob_bw * c.dt_pos)
-        new, rate = [], []
+        cvar = alpha / (2.0 - alpha)                 # variance of the filter's output per unit white input
+        beta = c.dt_pos / (c.dt_pos + c.dob_var_tau)
+        d, v, u, rate = list(dist[0:3]), list(dist[3:6]), list(dist[6:9]), []
         for i in range(3):
             raw = _clamp(meas["acc"][i] - k * ez[i] + (c.g if i == 2 else 0.0) - drag[i], c.dob_max)
-            r = raw - dist[i]
-            rate.append(c.dob_bw * r)
-            new.append(dist[i] + alpha * r)          # within +-dob_max: a convex combination
-        return tuple(new), tuple(rate)
+            r = raw - d[i]
+            d[i] += alpha * r                        # within +-dob_max: a convex combination
+            v[i] = min(v[i] + beta * (r * r - v[i]), c.dob_var0)
+            thr = c.dob_k * math.sqrt(cvar * v[i])
+            un = d[i] - thr if d[i] > thr else d[i] + thr if d[i] < -thr else 0.0   # soft threshold
+            rate.append((un - u[i]) / c.dt_pos)
+            u[i] = un
+        return tuple(d + v + u), tuple(rate)
 
     # -- pure laws -----------------------------------------------------------------------------------------
-    def position_law(self, ref, meas, int_pos, hist=(), dist=(0.0, 0.0, 0.0)) -> PosOut:
+    def position_law(self, ref, meas, int_pos, hist=(), dist=None) -> PosOut:
         """ref: dict pos, vel, acc, jerk, snap (3-seq), yaw (rad, rad/s, rad/s^2); meas: dict pos, vel, q, omega
         (and acc, m/s^2, with the acceleration feedback). `hist`: previous qv_r, newest first (numeric rates);
         `dist`: the disturbance estimate before this step."""
         c, f = self.cfg, self.f
+        dist = self.dist0() if dist is None else dist
         e = [_clamp(ref["pos"][i] - meas["pos"][i], c.pos_err_max) for i in range(3)]
         ed = [_clamp(ref["vel"][i] - meas["vel"][i], c.vel_err_max) for i in range(3)]
         ar = [_clamp(x, c.acc_ref_max) for x in ref["acc"]]
@@ -266,7 +283,7 @@ class ReferenceController:
         if c.k_drag > 0.0:
             acc = [acc[i] - drag[i] for i in range(3)]
         if dob:
-            acc = [acc[i] - dist[i] for i in range(3)]
+            acc = [acc[i] - dist[6 + i] for i in range(3)]
         ground = c.mass * (acc[2] + c.g) < c.thrust_ground       # no upward thrust asked: "on the ground"
         acc, lim = guard(c, acc)
         if c.rate_source == "analytic":
@@ -366,7 +383,7 @@ class ReferenceController:
         w, eq, y = self.attitude_law(po, meas, int_att, 0.0)
         if commit:
             self.lead_y = y
-            self.dist = (0.0, 0.0, 0.0) if po.ground else po.dist
+            self.dist = self.dist0() if po.ground else po.dist
         if commit and not po.flags:
             self.hist = [po.q_ref[1:4]] + self.hist[:1]
             self.out = po
@@ -385,7 +402,7 @@ class ReferenceController:
         if po.ground:
             self.int_pos = [0.0, 0.0, 0.0]
             self.int_att = [0.0, 0.0, 0.0]
-            self.dist = (0.0, 0.0, 0.0)
+            self.dist = self.dist0()
         else:
             self.int_pos = [_clamp(self.int_pos[i] + po.int_rate[i] * c.dt_pos, c.int_xi_max[i])
                             for i in range(3)]

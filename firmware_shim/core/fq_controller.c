@@ -78,11 +78,22 @@
  *     state->acc, world frame, gravity removed), as the incremental (INDI-type) controllers do:
  *         raw = xi_ddot_meas - ((T/m) R(q_meas) e_z - g e_z)         (9) with T the thrust commanded last
  *         d  <- d + alpha (raw - d),  alpha = dob_bw dt / (1 + dob_bw dt)   (first-order filter, backward Euler)
- *         d_dot = dob_bw (raw - d_before)                             (the filter's rate at the sample)
+ *     What it trusts (issue 11 item 2): raw carries the accelerometer's noise, and at 0.3 m/s^2 after the
+ *     firmware's 30 Hz filter the whole estimate doubled the hover error (1.0 -> 4.1 mm, 0.74 -> 1.5 deg) while it
+ *     helped the figure-eight only by 1.4 mm. So the command subtracts only the part of d that stands out of its
+ *     own noise, measured in flight: v, the variance of the innovation raw - d (backward Euler, time constant
+ *     dob_var_tau, starting at and bounded by dob_var0), gives d's noise sigma_d = sqrt(alpha / (2 - alpha) v)
+ *     (a first-order filter's output variance for white input), and
+ *         d_used = d - clamp(d, -dob_k sigma_d, dob_k sigma_d)        (soft threshold)
+ *         d_dot  = (d_used - d_used_before) / dt                     (the rate of what is subtracted)
+ *     With no disturbance d stays within its noise and the law is the paper's; a disturbance larger than it
+ *     (mass, thrust, drag, a push) is subtracted less dob_k sigma_d, which the integral term of (20) takes. The
+ *     threshold rises with the noise, so the estimate switches itself off on a noisy accelerometer
+ *     (sim/studies.py dob_noise_sweep: on / off over noise 0.1-2 m/s^2 and bias 0-0.5 m/s^2).
  *     (with the drag feed-forward on, raw also subtracts the drag it compensates: d is the rest), each component
  *     clamped to +-dob_max; d is reset with the integrators and not updated before the first
  *     reference or "on the ground". The command becomes xi_ddot* = (20) - d and the analytic rates subtract
- *     d_dot (d's second derivative is taken as zero). With d cancelling the disturbance, the model (23) of the
+ *     d_used's rate (its second derivative is taken as zero). With d cancelling the disturbance, the model (23) of the
  *     analytic rates holds again (eps_ddot = -(K_p eps + K_d eps_dot + K_i int eps) + d - d_true). Using the
  *     measured eps_ddot = xi_r_ddot - xi_ddot_meas there instead was tried: 2.5 instead of 6 mm on the
  *     benchmark, but it feeds the attitude loop's own lag back through the feed-forward and left a 3 Hz mode
@@ -401,6 +412,9 @@ void fqc_params_paper(fqc_params_t *p)
   p->k_drag = FQ_C(0.0); /* the paper's controller ignores the drag (30) of its simulation model */
   p->dob_bw = FQ_C(0.0); /* the paper's laws only: no acceleration feedback */
   p->dob_max = FQ_C(0.0);
+  p->dob_k = FQ_C(0.0);
+  p->dob_var0 = FQ_C(9.0);   /* (m/s^2)^2 (3 m/s^2 RMS) */
+  p->dob_var_tau = FQ_C(1.0); /* s */
   /* The paper states no limits: these are wide enough never to act on its trajectory. */
   p->thrust_max = FQ_C(10.0);          /* N (40 g) */
   p->acc_z_min = FQ_C(0.1);            /* m/s^2 */
@@ -465,6 +479,9 @@ void fqc_params_crazyflie(fqc_params_t *p)
    * disturbance acceleration, at most 0.5 g per axis. */
   p->dob_bw = FQ_C(20.0);  /* rad/s */
   p->dob_max = FQ_C(4.905); /* m/s^2 */
+  p->dob_k = FQ_C(3.0);     /* -: acts beyond 3 standard deviations of its noise (10.; studies.dob_noise_sweep) */
+  p->dob_var0 = FQ_C(9.0);   /* (m/s^2)^2: 3 m/s^2 RMS, above the noisiest accelerometer considered (2 m/s^2) */
+  p->dob_var_tau = FQ_C(1.0); /* s */
   /* Limits from the motors: 4 x 0.12 N; keep ~17 % for the attitude loop. Per-axis torque: 0.03 N of a motor's
    * 0.049 N headroom at hover, roll/pitch arm 0.046 / sqrt(2) m, yaw 0.0069929 m thrust-to-torque. */
   p->thrust_max = FQ_C(0.40);          /* N */
@@ -501,9 +518,10 @@ void fqc_params_crazyflie(fqc_params_t *p)
 #define FQC_POSITIVE                                                                                            \
   (FQC_BITS(mass, 1) | FQC_BITS(g, 1) | FQC_BITS(J, 3) | FQC_BITS(thrust_max, 1) | FQC_BITS(acc_z_min, 1) |    \
    FQC_BITS(tilt_max, 1) | FQC_BITS(torque_max, 3) | FQC_BITS(pos_err_max, 1) | FQC_BITS(vel_err_max, 1) |     \
-   FQC_BITS(omega_max, 1) | FQC_BITS(chart_band, 1) | FQC_BITS(dt_pos, 1) | FQC_BITS(dt_att, 1))
-_Static_assert(FQC_N_REAL == 53 && offsetof(fqc_params_t, rate_source) == 53 * sizeof(fq_real),
-               "fqc_params_t: 53 fq_real fields, then the uint8_t options");
+   FQC_BITS(omega_max, 1) | FQC_BITS(chart_band, 1) | FQC_BITS(dt_pos, 1) | FQC_BITS(dt_att, 1) |          \
+   FQC_BITS(dob_var_tau, 1))
+_Static_assert(FQC_N_REAL == 56 && offsetof(fqc_params_t, rate_source) == 56 * sizeof(fq_real),
+               "fqc_params_t: 56 fq_real fields, then the uint8_t options");
 
 int fqc_params_valid(const fqc_params_t *p)
 {
@@ -593,6 +611,12 @@ uint32_t fqc_set_params(fqc_state_t *s, const fqc_params_t *p)
     if (!(FQ_FABS(s->dist[i]) <= p->dob_max)) {
       s->dist[i] = (s->dist[i] > FQ_C(0.0)) ? p->dob_max : -p->dob_max;
     }
+    if (!(FQ_FABS(s->dist_used[i]) <= FQ_FABS(s->dist[i]))) {
+      s->dist_used[i] = s->dist[i];
+    }
+    if (!(s->dist_var[i] <= p->dob_var0)) {
+      s->dist_var[i] = p->dob_var0;
+    }
   }
   return 0;
 }
@@ -606,6 +630,8 @@ void fqc_reset_integrators(fqc_state_t *s)
     s->int_xi[i] = FQ_C(0.0);
     s->int_q[i] = FQ_C(0.0);
     s->dist[i] = FQ_C(0.0);
+    s->dist_used[i] = FQ_C(0.0);
+    s->dist_var[i] = s->p.dob_var0; /* nothing measured yet: trusted only beyond a large noise */
   }
 }
 
@@ -874,14 +900,32 @@ static void dist_update(fqc_state_t *s, const fqc_measurement_t *m, fq_real n2, 
   const fq_real raw[3] = {a[0] - k * FQ_C(2.0) * (q[0] * q[2] + q[1] * q[3]) - drag[0],
                           a[1] - k * FQ_C(2.0) * (q[2] * q[3] - q[0] * q[1]) - drag[1],
                           a[2] - k * (q[0] * q[0] - q[1] * q[1] - q[2] * q[2] + q[3] * q[3]) + p->g - drag[2]};
+  /* the estimate's noise: for white raw of variance v the filter's output has variance alpha / (2 - alpha) v */
+  const fq_real cvar = alpha / (FQ_C(2.0) - alpha);
+  const fq_real beta = p->dt_pos / (p->dt_pos + p->dob_var_tau); /* backward Euler, time constant dob_var_tau */
+  const fq_real k2 = p->dob_k * p->dob_k;
+  const fq_real inv_dt = FQ_C(1.0) / p->dt_pos;
   for (int i = 0; i < 3; i++) {
     fq_real x = raw[i];
     if (!(FQ_FABS(x) <= lim)) { /* clamped to the estimate's range */
       x = (x > FQ_C(0.0)) ? lim : -lim;
     }
     const fq_real r = x - s->dist[i];
-    rate[i] = p->dob_bw * r; /* d_dot [m/s^3] */
     s->dist[i] += alpha * r; /* a convex combination of two values in [-lim, lim] (fqc_set_params keeps d there) */
+    fq_real v = s->dist_var[i] + beta * (r * r - s->dist_var[i]); /* innovation variance */
+    v = (v <= p->dob_var0) ? v : p->dob_var0; /* a push is not noise: the threshold stays bounded */
+    s->dist_var[i] = v;
+    /* soft threshold: d_used = d - clamp(d, -thr, thr), thr = dob_k sqrt(cvar v); compared squared (no sqrt
+     * unless it acts) */
+    const fq_real d = s->dist[i];
+    const fq_real t2 = k2 * cvar * v;
+    fq_real u = FQ_C(0.0);
+    if (d * d > t2) {
+      const fq_real thr = FQ_SQRT(t2);
+      u = (d > FQ_C(0.0)) ? d - thr : d + thr;
+    }
+    rate[i] = (u - s->dist_used[i]) * inv_dt; /* d/dt of what the command subtracts [m/s^3] */
+    s->dist_used[i] = u;
   }
 }
 
@@ -968,9 +1012,9 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
       acc[i] -= drag[i];
     }
   }
-  if (dob) { /* 10.: minus the estimated disturbance */
+  if (dob) { /* 10.: minus the estimated disturbance (its part beyond the noise) */
     for (int i = 0; i < 3; i++) {
-      acc[i] -= s->dist[i];
+      acc[i] -= s->dist_used[i];
     }
   }
   const fq_real sa = acc[0] + acc[1] + acc[2];
