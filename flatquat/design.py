@@ -206,6 +206,23 @@ POS_ERR_MAX = 0.25            # m
 DOB_BW = 20.0                 # rad/s: bandwidth of the disturbance estimate (0 = off, the paper's laws)
 DOB_MAX = 0.5 * G             # m/s^2: clamp of each component of the estimate
 DOB_BWS = (0.0, 10.0, 20.0, 30.0, 40.0)   # rad/s: the bandwidths the tables compare
+# What the estimate trusts (fq_controller.c 10., issue 11 item 2): the command subtracts only the part of the
+# estimate beyond DOB_K standard deviations of its own noise, the noise measured in flight from the innovation's
+# variance (time constant DOB_VAR_TAU, starting at and bounded by DOB_VAR0). The linear analysis below holds with the
+# threshold inactive (the paper's laws: dob_bw = 0) or fully active (dob_bw); the threshold itself is sized by the
+# noise sweep of sim/studies.py dob_noise_sweep on the firmware path: dob_k = 3 left the hover 10-20 % worse than
+# the estimate off at 0.3 m/s^2 of accelerometer noise (a 3-sigma excursion of a 20 rad/s filter sampled at 100 Hz
+# passes every few seconds), dob_k = 4 within a few per cent at every noise from 0.1 to 2 m/s^2 (a Gaussian 4-sigma
+# excursion: 6e-5 of the samples), at 1 mm less benefit on the figure-eight.
+DOB_K = 4.0                   # -
+DOB_VAR0 = 9.0                # (m/s^2)^2: 3 m/s^2 RMS, above the noisiest accelerometer considered (2 m/s^2)
+DOB_VAR_TAU = 1.0             # s
+# The estimate's slow part (below DOB_WASHOUT) is left to the integral term of (20): a constant disturbance is the
+# integrator's (as with the estimate off), and an accelerometer bias, which the estimate cannot tell from one, is
+# not subtracted for ever (a 0.5 m/s^2 bias otherwise sat above the threshold and let all the estimate's noise
+# through: hover 3.7 instead of 1.0 mm). Below the integrator's pole POS_POLES[2] = 1 rad/s so that the hand-over is
+# slower than the integrator.
+DOB_WASHOUT = 0.3             # rad/s
 # Where the analytic rates take the error's second derivative from while the estimate is on (EDD_SOURCES):
 #   "model"     e'' = -(K_p e + K_d e' + K_i int e): (23) with xi_ddot = xi_ddot* + d (the core)
 #   "command"   e'' = a_r - (xi_ddot* + raw): the same with the unfiltered raw (raw unclamped)
@@ -261,6 +278,7 @@ def design() -> dict[str, list[float] | float]:
         "int_q_max": [INT_Q_TORQUE[i] / (2.0 * CF_J[i] * ki_q[i]) for i in range(3)],
         "int_xi_max": [A_INT_MAX / ki] * 3, "int_xi_band": INT_XI_BAND, "tilt_max": TILT_MAX,
         "pos_err_max": POS_ERR_MAX, "dob_bw": DOB_BW, "dob_max": DOB_MAX,
+        "dob_k": DOB_K, "dob_var0": DOB_VAR0, "dob_var_tau": DOB_VAR_TAU, "dob_washout": DOB_WASHOUT,
         "lead_tau": LEAD_TAU, "int_q_frame": INT_Q_BODY,
     }
 

@@ -8,7 +8,8 @@ Position layer (100 Hz in firmware mode), eps = xi_r - xi:
   [+ k |xi_dot_r| xi_dot_r, the drag feed-forward, -(30)/m; beyond the paper]
   [- d, the disturbance estimate from the measured acceleration (acceleration feedback, core addition 10):
    raw = xi_dd_meas - ((T/m) R(q) e_z - g e_z), d <- d + alpha (raw - d); v <- v + beta ((raw - d_before)^2 - v);
-   the command subtracts d_used = d - clamp(d, +-dob_k sqrt(alpha / (2 - alpha) v)), and d_used's rate
+   s <- s + gamma (d - s) (washout); h = d - s; the command subtracts
+   d_used = h - clamp(h, +-dob_k sqrt(alpha / (2 - alpha) v)), and d_used's rate
    (d_used - d_used_before) / dt_pos enters the analytic rates]
   domain guard (vertical thrust, tilt, total thrust)                       (core addition 3)
   q_r, T = Gamma(xi_dd*, q3_r)                                             (19), (16)-(17) symbolic.flat.flat_map
@@ -80,6 +81,7 @@ class ControllerConfig:
     dob_k: float = 0.0                              # -, soft threshold in standard deviations of its noise
     dob_var0: float = 9.0                           # (m/s^2)^2, innovation variance before any is measured
     dob_var_tau: float = 1.0                        # s, time constant of the innovation variance
+    dob_washout: float = 0.0                        # rad/s, the estimate's slow part is the integral term's
     lead_tau: float = 0.0                           # s, the lead on the attitude feedback (core 11.); 0 = off
     int_q_frame: int = 0                            # 0: (27)'s chart-frame integrator, 1: body frame (core 11.)
     thrust_max: float = 10.0                        # N
@@ -118,7 +120,7 @@ class ControllerConfig:
                 torque_max=t(p.torque_max), int_xi_max=t(p.int_xi_max), int_q_max=t(p.int_q_max),
                 q3_from_yaw=int(p.q3_source) == lib.FQC_Q3_FROM_YAW, extrapolate=bool(p.extrapolate),
                 int_q_frame=int(p.int_q_frame))
-        for n in ("int_xi_band", "k_drag", "dob_bw", "dob_max", "dob_k", "dob_var0", "dob_var_tau", "lead_tau", "thrust_max", "acc_z_min", "tilt_max",
+        for n in ("int_xi_band", "k_drag", "dob_bw", "dob_max", "dob_k", "dob_var0", "dob_var_tau", "dob_washout", "lead_tau", "thrust_max", "acc_z_min", "tilt_max",
                   "pos_err_max", "vel_err_max",
                   "vel_ref_max", "acc_ref_max", "jerk_ref_max", "snap_ref_max", "omega_max", "yaw_acc_max",
                   "thrust_ground", "att_phase", "dt_pos", "dt_att"):
@@ -139,7 +141,7 @@ class PosOut:
     limited: bool = False
     ground: bool = False
     flags: int = 0
-    dist: tuple = (0.0,) * 9                # core 10.'s state after this step: d, variance, used (m/s^2, ...)
+    dist: tuple = (0.0,) * 12               # core 10.'s state after this step: d, variance, used, slow part
 
 
 def _clamp(x, lim):
@@ -233,8 +235,9 @@ class ReferenceController:
         return self.cfg.dob_bw > 0.0
 
     def dist0(self) -> tuple:
-        """Core addition 10's state after a reset: (d (3), innovation variance (3), the part of d used (3))."""
-        return (0.0,) * 3 + (self.cfg.dob_var0,) * 3 + (0.0,) * 3
+        """Core addition 10's state after a reset: (d (3), innovation variance (3), the part used (3), the slow
+        part (3))."""
+        return (0.0,) * 3 + (self.cfg.dob_var0,) * 3 + (0.0,) * 6
 
     def dist_update(self, meas, dist, drag=(0.0, 0.0, 0.0)):
         """Core addition 10: (new state (d, variance, used), the rate of the used part); `drag`: the drag
@@ -249,17 +252,20 @@ class ReferenceController:
         alpha = c.dob_bw * c.dt_pos / (1.0 + c.dob_bw * c.dt_pos)
         cvar = alpha / (2.0 - alpha)                 # variance of the filter's output per unit white input
         beta = c.dt_pos / (c.dt_pos + c.dob_var_tau)
-        d, v, u, rate = list(dist[0:3]), list(dist[3:6]), list(dist[6:9]), []
+        gamma = c.dob_washout * c.dt_pos / (1.0 + c.dob_washout * c.dt_pos)
+        d, v, u, sl, rate = list(dist[0:3]), list(dist[3:6]), list(dist[6:9]), list(dist[9:12]), []
         for i in range(3):
             raw = _clamp(meas["acc"][i] - k * ez[i] + (c.g if i == 2 else 0.0) - drag[i], c.dob_max)
             r = raw - d[i]
             d[i] += alpha * r                        # within +-dob_max: a convex combination
             v[i] = min(v[i] + beta * (r * r - v[i]), c.dob_var0)
+            sl[i] += gamma * (d[i] - sl[i])          # the slow part, the integral term's
+            h = d[i] - sl[i]
             thr = c.dob_k * math.sqrt(cvar * v[i])
-            un = d[i] - thr if d[i] > thr else d[i] + thr if d[i] < -thr else 0.0   # soft threshold
+            un = h - thr if h > thr else h + thr if h < -thr else 0.0   # soft threshold
             rate.append((un - u[i]) / c.dt_pos)
             u[i] = un
-        return tuple(d + v + u), tuple(rate)
+        return tuple(d + v + u + sl), tuple(rate)
 
     # -- pure laws -----------------------------------------------------------------------------------------
     def position_law(self, ref, meas, int_pos, hist=(), dist=None) -> PosOut:

@@ -269,6 +269,47 @@ def dob_sweep():
     return rows
 
 
+DOB_NOISES = (0.1, 0.3, 1.0, 2.0)   # m/s^2 RMS per axis after the firmware's 30 Hz filter (issue 11 item 2)
+DOB_BIASES = (0.0, 0.5)             # m/s^2 per axis
+
+
+def dob_noise_sweep() -> list[dict]:
+    """Issue 11 item 2: the disturbance estimate on (the profile: dob_k standard deviations of its noise) against
+    off (dobBw = 0, written as the app's PARAM), on the firmware path (crazyflie21, 20 ms lag, seed 1), over the
+    accelerometer's noise and bias, hovering and on the figure-eight T = 4 s: RMS position error norm and attitude
+    error. The same seed gives both rows the same noise."""
+    rows = []
+    for scen in ("hover", "figure8"):
+        for noise in DOB_NOISES:
+            for bias in DOB_BIASES:
+                r = {"scenario": scen, "acc_noise": noise, "acc_bias": bias}
+                for key, app in (("on", ()), ("off", (("dobBw", 0.0),))):
+                    m = _fw(scenario=scen, period=4.0, vehicle="crazyflie21",
+                            vehicle_overrides={"acc_noise": noise, "acc_bias": bias}, app_params=app)[1]
+                    r[f"rms_{key}_m"] = m["rms_pos_err_norm_m"]
+                    r[f"att_{key}_deg"] = m["rms_att_err_deg"]
+                    r[f"finite_{key}"] = m["finite"]
+                rows.append(r)
+    return rows
+
+
+def dob_noise_report(rows: list[dict]) -> list[str]:
+    if not rows:
+        return []
+    out = ["## The disturbance estimate against accelerometer noise (issue 11 item 2)", "",
+           "Firmware path, crazyflie21, 20 ms lag, seed 1; on = the profile (the estimate acts beyond "
+           "dob_k standard deviations of its own noise), off = `--app-param dobBw=0`. Command: `flatquat simulate "
+           "--profile crazyflie --vehicle crazyflie21 --seed 1 --motor-lag 0.02 --scenario S [--period 4] "
+           "--acc-noise N --acc-bias B [--app-param dobBw=0]`.", "",
+           "| scenario | acc. noise (m/s^2) | bias (m/s^2) | RMS on (mm) | RMS off (mm) | on / off | att. on / off (deg) |",
+           "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {r['scenario']} | {r['acc_noise']:g} | {r['acc_bias']:g} | {1e3 * r['rms_on_m']:.3g} | "
+                   f"{1e3 * r['rms_off_m']:.3g} | {r['rms_on_m'] / r['rms_off_m']:.3f} | "
+                   f"{r['att_on_deg']:.2f} / {r['att_off_deg']:.2f} |")
+    return out + [""]
+
+
 def gain_design():
     """flatquat.design (how the crazyflie profile's gains were chosen)."""
     from .. import design
@@ -475,6 +516,7 @@ def main(argv=None) -> int:
     res["firmware_path_seed_torques"] = _seed_torques(res["firmware_path"][HEADLINE]["draws"])
     res["crazyflie_core_level"] = crazyflie_benchmark()
     res["dob_sweep"] = dob_sweep()
+    res["dob_noise_sweep"] = dob_noise_sweep()
     res["gain_sweep"] = gain_sweep()
     res["mismatch"] = mismatch()
     res["mass_absorption"] = mass_absorption()
@@ -657,6 +699,7 @@ def report(res: dict) -> str:
         s.append(f"| {r['dob_bw_rad_s']:g} | {1e3 * r['rms_20ms_m']:.3g} | {1e3 * r['rms_50ms_m']:.3g} "
                  f"| {1e3 * r['rms_20ms_noise_m']:.3g} | {1e3 * r['predicted_20ms_m']:.3g} "
                  f"| {1e3 * r['disturbed_50ms_final_err_m']:.3g} |")
+    s += [""] + dob_noise_report(res.get("dob_noise_sweep", []))
     s += ["",
           f"How far gains alone go ({CORE_LEVEL}; acceleration feedback off) without the drag feed-forward "
           "(one column with it, "

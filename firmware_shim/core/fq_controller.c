@@ -415,6 +415,7 @@ void fqc_params_paper(fqc_params_t *p)
   p->dob_k = FQ_C(0.0);
   p->dob_var0 = FQ_C(9.0);   /* (m/s^2)^2 (3 m/s^2 RMS) */
   p->dob_var_tau = FQ_C(1.0); /* s */
+  p->dob_washout = FQ_C(0.0); /* rad/s */
   /* The paper states no limits: these are wide enough never to act on its trajectory. */
   p->thrust_max = FQ_C(10.0);          /* N (40 g) */
   p->acc_z_min = FQ_C(0.1);            /* m/s^2 */
@@ -479,9 +480,10 @@ void fqc_params_crazyflie(fqc_params_t *p)
    * disturbance acceleration, at most 0.5 g per axis. */
   p->dob_bw = FQ_C(20.0);  /* rad/s */
   p->dob_max = FQ_C(4.905); /* m/s^2 */
-  p->dob_k = FQ_C(3.0);     /* -: acts beyond 3 standard deviations of its noise (10.; studies.dob_noise_sweep) */
+  p->dob_k = FQ_C(4.0);     /* -: acts beyond 4 standard deviations of its noise (10.; design.py DOB_K) */
   p->dob_var0 = FQ_C(9.0);   /* (m/s^2)^2: 3 m/s^2 RMS, above the noisiest accelerometer considered (2 m/s^2) */
   p->dob_var_tau = FQ_C(1.0); /* s */
+  p->dob_washout = FQ_C(0.3); /* rad/s: below the position integrator's pole (1 rad/s; design.py DOB_WASHOUT) */
   /* Limits from the motors: 4 x 0.12 N; keep ~17 % for the attitude loop. Per-axis torque: 0.03 N of a motor's
    * 0.049 N headroom at hover, roll/pitch arm 0.046 / sqrt(2) m, yaw 0.0069929 m thrust-to-torque. */
   p->thrust_max = FQ_C(0.40);          /* N */
@@ -520,8 +522,8 @@ void fqc_params_crazyflie(fqc_params_t *p)
    FQC_BITS(tilt_max, 1) | FQC_BITS(torque_max, 3) | FQC_BITS(pos_err_max, 1) | FQC_BITS(vel_err_max, 1) |     \
    FQC_BITS(omega_max, 1) | FQC_BITS(chart_band, 1) | FQC_BITS(dt_pos, 1) | FQC_BITS(dt_att, 1) |          \
    FQC_BITS(dob_var_tau, 1))
-_Static_assert(FQC_N_REAL == 56 && offsetof(fqc_params_t, rate_source) == 56 * sizeof(fq_real),
-               "fqc_params_t: 56 fq_real fields, then the uint8_t options");
+_Static_assert(FQC_N_REAL == 57 && offsetof(fqc_params_t, rate_source) == 57 * sizeof(fq_real),
+               "fqc_params_t: 57 fq_real fields, then the uint8_t options");
 
 int fqc_params_valid(const fqc_params_t *p)
 {
@@ -538,7 +540,7 @@ int fqc_params_valid(const fqc_params_t *p)
   if (!(p->tilt_max <= FQ_C(1.5)) || !(p->chart_band <= FQC_HALF_PI)) return 0;
   if (p->rate_source > FQC_RATES_NUMERICAL || p->q3_source > FQC_Q3_DIRECT) return 0;
   if (p->int_q_frame > FQC_INT_Q_BODY || !(p->lead_tau <= FQC_LEAD_TAU_MAX)) return 0;
-  if (!(p->dob_bw <= FQ_C(1e4))) return 0; /* rad/s: keeps dob_bw dt_pos and the estimate's rate finite */
+  if (!(p->dob_bw <= FQ_C(1e4)) || !(p->dob_washout <= FQ_C(1e4))) return 0; /* rad/s: keeps dob_bw dt_pos finite */
   /* the guard needs room between its vertical bounds */
   return (p->acc_z_min * p->mass < p->thrust_max) ? 1 : 0;
 }
@@ -611,8 +613,11 @@ uint32_t fqc_set_params(fqc_state_t *s, const fqc_params_t *p)
     if (!(FQ_FABS(s->dist[i]) <= p->dob_max)) {
       s->dist[i] = (s->dist[i] > FQ_C(0.0)) ? p->dob_max : -p->dob_max;
     }
-    if (!(FQ_FABS(s->dist_used[i]) <= FQ_FABS(s->dist[i]))) {
-      s->dist_used[i] = s->dist[i];
+    if (!(FQ_FABS(s->dist_slow[i]) <= p->dob_max)) {
+      s->dist_slow[i] = (s->dist_slow[i] > FQ_C(0.0)) ? p->dob_max : -p->dob_max;
+    }
+    if (!(FQ_FABS(s->dist_used[i]) <= FQ_FABS(s->dist[i] - s->dist_slow[i]))) {
+      s->dist_used[i] = s->dist[i] - s->dist_slow[i];
     }
     if (!(s->dist_var[i] <= p->dob_var0)) {
       s->dist_var[i] = p->dob_var0;
@@ -631,6 +636,7 @@ void fqc_reset_integrators(fqc_state_t *s)
     s->int_q[i] = FQ_C(0.0);
     s->dist[i] = FQ_C(0.0);
     s->dist_used[i] = FQ_C(0.0);
+    s->dist_slow[i] = FQ_C(0.0);
     s->dist_var[i] = s->p.dob_var0; /* nothing measured yet: trusted only beyond a large noise */
   }
 }
@@ -905,6 +911,8 @@ static void dist_update(fqc_state_t *s, const fqc_measurement_t *m, fq_real n2, 
   const fq_real beta = p->dt_pos / (p->dt_pos + p->dob_var_tau); /* backward Euler, time constant dob_var_tau */
   const fq_real k2 = p->dob_k * p->dob_k;
   const fq_real inv_dt = FQ_C(1.0) / p->dt_pos;
+  const fq_real wdt = p->dob_washout * p->dt_pos;
+  const fq_real gamma = wdt / (FQ_C(1.0) + wdt); /* backward Euler of the washout's low pass */
   for (int i = 0; i < 3; i++) {
     fq_real x = raw[i];
     if (!(FQ_FABS(x) <= lim)) { /* clamped to the estimate's range */
@@ -917,7 +925,8 @@ static void dist_update(fqc_state_t *s, const fqc_measurement_t *m, fq_real n2, 
     s->dist_var[i] = v;
     /* soft threshold: d_used = d - clamp(d, -thr, thr), thr = dob_k sqrt(cvar v); compared squared (no sqrt
      * unless it acts) */
-    const fq_real d = s->dist[i];
+    s->dist_slow[i] += gamma * (s->dist[i] - s->dist_slow[i]); /* the slow part: the integral term's */
+    const fq_real d = s->dist[i] - s->dist_slow[i];
     const fq_real t2 = k2 * cvar * v;
     fq_real u = FQ_C(0.0);
     if (d * d > t2) {

@@ -92,6 +92,8 @@ typedef struct fqc_params_s {
                            * threshold on the noise measured in flight); 0 = it acts whole */
   fq_real dob_var0;       /* [(m/s^2)^2] the innovation variance assumed before any is measured, and its bound */
   fq_real dob_var_tau;    /* [s] time constant of the innovation variance measured in flight, > 0 */
+  fq_real dob_washout;    /* [rad/s] the estimate's slow part (below this) is left to the integral term of (20);
+                           * 0 = none */
   fq_real lead_tau;       /* [s] motor time constant the attitude feedback's lead compensates (item 11); 0 = off */
   fq_real thrust_max;     /* [N] largest total thrust the position loop may command */
   fq_real acc_z_min;      /* [m/s^2] smallest vertical specific thrust zdd + g the guard allows, > 0 */
@@ -203,7 +205,8 @@ typedef struct fqc_state_s {
                             * body frame */
   fq_real dist[3];         /* [m/s^2] disturbance estimate (measured minus explained acceleration), world */
   fq_real dist_var[3];     /* [(m/s^2)^2] variance of the estimate's innovation raw - dist, measured in flight */
-  fq_real dist_used[3];    /* [m/s^2] the part of dist the command subtracts (beyond dob_k of its noise) */
+  fq_real dist_slow[3];    /* [m/s^2] dist low-passed at dob_washout (left to the integral term; 0 without it) */
+  fq_real dist_used[3];    /* [m/s^2] the part of dist - dist_slow the command subtracts (beyond dob_k of its noise) */
   fq_real lead_y[3];       /* [N m] the lead's low-passed feedback torque, body frame (lead_tau > 0) */
   /* chart: the laws run in the world frame rotated about z by chart_yaw */
   fq_real chart_yaw;       /* [rad] in (-pi, pi] */
