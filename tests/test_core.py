@@ -315,36 +315,92 @@ def set_acc(c, a):
         c.m.acc[i] = float(a[i])
 
 
+def estimator_model(p, d, v, slow, used, raw):
+    """Core addition 10 written from its description: first-order filter d, innovation variance v (backward Euler,
+    dob_var_tau, bounded by dob_var0), washout s, soft threshold at dob_k sigma_d with sigma_d^2 = alpha/(2-alpha) v;
+    returns the new (d, v, slow, used) and the rate of the used part."""
+    dt = p.dob_bw * p.dt_pos
+    alpha = dt / (1 + dt)
+    beta = p.dt_pos / (p.dt_pos + p.dob_var_tau)
+    gamma = p.dob_washout * p.dt_pos / (1 + p.dob_washout * p.dt_pos)
+    r = raw - d
+    d = d + alpha * r
+    v = np.minimum(v + beta * (r * r - v), p.dob_var0)
+    slow = slow + gamma * (d - slow)
+    h = d - slow
+    thr = p.dob_k * np.sqrt(alpha / (2 - alpha) * v)
+    new = np.sign(h) * np.maximum(np.abs(h) - thr, 0.0)
+    return d, v, slow, new, (new - used) / p.dt_pos
+
+
 @pytest.mark.parametrize("precision", PRECISIONS)
 def test_acceleration_feedback_estimates_a_disturbance(precision):
-    """Core addition 10: with xi_ddot_meas = (T/m) R e_z - g e_z + d0, the estimate follows the backward-Euler
-    first-order filter d_k = d_{k-1} + alpha (d0 - d_{k-1}), its rate is dob_bw (d0 - d_{k-1}), the command is
-    (20) minus d, and the analytic rates' acc_dot is the paper's minus that rate. Nothing before a reference."""
+    """Core addition 10: with xi_ddot_meas = (T/m) R e_z - g e_z + d0, the estimate follows estimator_model, the
+    command is (20) minus the used part, and the analytic rates' acc_dot is the paper's minus that part's rate.
+    Nothing before a reference. A disturbance well above the noise is used at once (less the threshold), and its
+    constant part is handed to the integral term over the washout."""
     d0 = np.array([0.6, -0.4, 0.3])                               # m/s^2
     c, off = Core(precision), Core(precision, **PAPER_LAWS)
-    bw, dt = c.p.dob_bw, c.p.dt_pos
-    assert bw == 20.0 and off.p.dob_bw == 0.0
-    alpha = bw * dt / (1 + bw * dt)
+    p = c.p
+    assert p.dob_bw == 20.0 and off.p.dob_bw == 0.0 and p.dob_k > 0 and p.dob_washout > 0
     q = axis_angle_quat([1.0, -0.5, 0.0], 0.2)                    # tilted: the thrust axis matters
-    d = np.zeros(3)
-    for k in range(40):
+    d, v, slow, used = np.zeros(3), np.full(3, p.dob_var0), np.zeros(3), np.zeros(3)
+    seen_used = False
+    for k in range(1100):                                         # no disturbance for 8 s (the noise is learnt)
+        dk = d0 if k >= 800 else np.zeros(3)
         t = 0.01 * k
         for x in (c, off):
-            x.set_ref(pos=(0.05 * t, 0.0, 1.0 + 0.02 * t), vel=(0.05, 0, 0.02), acc=(0.3, -0.2, 0.1),
+            x.set_ref(pos=(0.0, 0.01, 1.0 + 0.002 * np.sin(t)), vel=(0.02, 0, 0.0), acc=(0.3, -0.2, 0.1),
                       jerk=(0.1, 0.2, 0.0))
             x.set_meas(pos=(0.0, 0.01, 1.0), vel=(0.02, 0.0, 0.0), q=q)
-            set_acc(x, explained_acc(c, q) + d0)                  # the same measurement for both
+            set_acc(x, explained_acc(c, q) + dk)                  # the same measurement for both
         first = not c.s.have_ref
         off.s.int_xi = list(c.s.int_xi)
         assert c.pos_step() & c.lib.FQC_ST_BAD_INPUT == 0
         off.pos_step()
-        rate = np.zeros(3) if first else bw * (d0 - d)
-        d = d if first else d + alpha * (d0 - d)
-        assert np.allclose(c.vec("dist"), d, atol=10 * tol(precision)), k
-        assert np.allclose(c.vec("acc_cmd"), off.vec("acc_cmd") - d, atol=10 * tol(precision))
+        rate = np.zeros(3)
+        if not first:
+            d, v, slow, used, rate = estimator_model(p, d, v, slow, used, dk)
+        tl = 10 * tol(precision)
+        assert np.allclose(c.vec("dist"), d, atol=tl), k
+        assert np.allclose(c.vec("dist_var"), v, rtol=1e-4, atol=tl), k
+        assert np.allclose(c.vec("dist_slow"), slow, atol=tl), k
+        assert np.allclose(c.vec("dist_used"), used, atol=tl), k
+        assert np.allclose(c.vec("acc_cmd"), off.vec("acc_cmd") - used, atol=tl)
         assert np.allclose(np.array([c.s.w.acc_dot[i] for i in range(3)]),
-                           np.array([off.s.w.acc_dot[i] for i in range(3)]) - rate, atol=100 * tol(precision))
+                           np.array([off.s.w.acc_dot[i] for i in range(3)]) - rate, atol=1000 * tol(precision))
+        seen_used |= bool(np.all(np.abs(used) > 0.5 * np.abs(d0)))
     assert np.allclose(d, d0, atol=1e-3)
+    assert seen_used, "a disturbance far above the noise is used"
+    assert np.all(np.abs(used) < np.abs(d0) * np.exp(-0.5 * p.dob_washout * 3.0)), "handed over by the washout"
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_acceleration_feedback_ignores_noise_alone(precision):
+    """Issue 11 item 2: an accelerometer with white noise (0.3 and 2 m/s^2) and no disturbance: after the variance
+    has been measured, the used part stays zero in nearly every step, so the command is the paper's law's; the
+    first-order estimate alone (dob_k = 0, no washout) would subtract the noise in every step."""
+    rng = np.random.default_rng(3)
+    for sigma in (0.3, 2.0):
+        for k_sig, wash in ((None, None), (0.0, 0.0)):
+            c = Core(precision)
+            if k_sig is not None:
+                c.s.p.dob_k, c.s.p.dob_washout = k_sig, wash
+                assert c.lib.fqc_set_params(c.s, c.ffi.addressof(c.s.p)) == 0
+            q = (1.0, 0.0, 0.0, 0.0)
+            acting = 0
+            for k in range(1500):
+                c.set_ref(pos=(0, 0, 1))
+                c.set_meas(pos=(0, 0, 1), q=q)
+                set_acc(c, explained_acc(c, q) + rng.normal(0.0, sigma, 3))
+                assert c.pos_step() & c.lib.FQC_ST_BAD_INPUT == 0
+                if k >= 500:
+                    acting += bool(np.any(c.vec("dist_used") != 0.0))
+            if k_sig is None:
+                assert acting <= 0.01 * 1000, (sigma, acting)
+                assert np.allclose(np.sqrt(c.vec("dist_var")), sigma, rtol=0.25)
+            else:
+                assert acting == 1000
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)
@@ -375,7 +431,8 @@ def test_acceleration_feedback_limits_resets_and_bad_input(precision):
         assert c.snapshot() == before and np.array_equal(c.vec("dist"), dist)
     # reset with the integrators (here: on request)
     lib.fqc_reset_integrators(c.s)
-    assert np.all(c.vec("dist") == 0)
+    assert np.all(c.vec("dist") == 0) and np.all(c.vec("dist_used") == 0) and np.all(c.vec("dist_slow") == 0)
+    assert np.all(c.vec("dist_var") == np.float32(c.p.dob_var0))
     # with the acceleration feedback off the acceleration is not read at all
     o = Core(precision, **PAPER_LAWS)
     o.set_ref(pos=(0, 0, 1))
@@ -383,10 +440,11 @@ def test_acceleration_feedback_limits_resets_and_bad_input(precision):
     set_acc(o, (np.nan, np.nan, np.nan))
     assert o.pos_step() & lib.FQC_ST_BAD_INPUT == 0
     # invalid: a negative or absurd bandwidth
-    for bw in (-1.0, 1e5, np.nan):
+    for name, bad in (("dob_bw", -1.0), ("dob_bw", 1e5), ("dob_bw", np.nan), ("dob_k", -1.0), ("dob_k", np.inf),
+                      ("dob_var0", -1.0), ("dob_var_tau", 0.0), ("dob_washout", -0.1), ("dob_washout", 1e5)):
         x = Core(precision)
-        x.p.dob_bw = bw
-        assert not lib.fqc_params_valid(x.p)
+        setattr(x.p, name, bad)
+        assert not lib.fqc_params_valid(x.p), name
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)

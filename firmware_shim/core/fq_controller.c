@@ -669,6 +669,7 @@ void fqc_reset(fqc_state_t *s)
   set_chart(s, FQ_C(0.0));
   s->q_ref[0] = FQ_C(1.0);
   s->mode = 0;
+  fqc_reset_integrators(s); /* and the disturbance estimate's noise: dob_var0 */
 }
 
 void fqc_init(fqc_state_t *s, const fqc_params_t *p)
