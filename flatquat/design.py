@@ -217,11 +217,12 @@ DOB_BWS = (0.0, 10.0, 20.0, 30.0, 40.0)   # rad/s: the bandwidths the tables com
 DOB_K = 4.0                   # -
 DOB_VAR0 = 9.0                # (m/s^2)^2: 3 m/s^2 RMS, above the noisiest accelerometer considered (2 m/s^2)
 DOB_VAR_TAU = 1.0             # s
-# The estimate's slow part (below DOB_WASHOUT) is left to the integral term of (20): a constant disturbance is the
-# integrator's (as with the estimate off), and an accelerometer bias, which the estimate cannot tell from one, is
-# not subtracted for ever (a 0.5 m/s^2 bias otherwise sat above the threshold and let all the estimate's noise
-# through: hover 3.7 instead of 1.0 mm). Below the integrator's pole POS_POLES[2] = 1 rad/s so that the hand-over is
-# slower than the integrator.
+# The threshold acts on the estimate's fast part d - s only; its slow part s (d low-passed at DOB_WASHOUT) is left
+# to the integral term of (20), which tells a bias from a disturbance by the position. Without that, a 0.5 m/s^2
+# bias sat above the threshold and let all the estimate's noise through (hover 3.7 instead of 1.0 mm); using s whole
+# or moving it into the integrator's state let its low-frequency noise through (hover up to 2.5x at 2 m/s^2). The
+# price: a constant disturbance is handed back to the integrator as a ramp of rate ~DOB_WASHOUT d (a 20 % mass
+# error: 30 instead of 10 mm, 3-4 s to settle within 5 mm; the PID alone 50 mm, 2.5 s).
 DOB_WASHOUT = 0.3             # rad/s
 # Where the analytic rates take the error's second derivative from while the estimate is on (EDD_SOURCES):
 #   "model"     e'' = -(K_p e + K_d e' + K_i int e): (23) with xi_ddot = xi_ddot* + d (the core)

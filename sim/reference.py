@@ -8,7 +8,7 @@ Position layer (100 Hz in firmware mode), eps = xi_r - xi:
   [+ k |xi_dot_r| xi_dot_r, the drag feed-forward, -(30)/m; beyond the paper]
   [- d, the disturbance estimate from the measured acceleration (acceleration feedback, core addition 10):
    raw = xi_dd_meas - ((T/m) R(q) e_z - g e_z), d <- d + alpha (raw - d); v <- v + beta ((raw - d_before)^2 - v);
-   s <- s + gamma (d - s) (washout); h = d - s; the command subtracts
+   s <- s + gamma (d - s) (the slow part, left to the integral term); h = d - s; the command subtracts
    d_used = h - clamp(h, +-dob_k sqrt(alpha / (2 - alpha) v)), and d_used's rate
    (d_used - d_used_before) / dt_pos enters the analytic rates]
   domain guard (vertical thrust, tilt, total thrust)                       (core addition 3)
@@ -259,10 +259,10 @@ class ReferenceController:
             r = raw - d[i]
             d[i] += alpha * r                        # within +-dob_max: a convex combination
             v[i] = min(v[i] + beta * (r * r - v[i]), c.dob_var0)
-            sl[i] += gamma * (d[i] - sl[i])          # the slow part, the integral term's
-            h = d[i] - sl[i]
+            sl[i] += gamma * (d[i] - sl[i])          # the slow part: left to the integral term
+            h = d[i] - sl[i]                         # the fast part: used beyond its noise (soft threshold)
             thr = c.dob_k * math.sqrt(cvar * v[i])
-            un = h - thr if h > thr else h + thr if h < -thr else 0.0   # soft threshold
+            un = h - thr if h > thr else h + thr if h < -thr else 0.0
             rate.append((un - u[i]) / c.dt_pos)
             u[i] = un
         return tuple(d + v + u + sl), tuple(rate)

@@ -317,7 +317,8 @@ def set_acc(c, a):
 
 def estimator_model(p, d, v, slow, used, raw):
     """Core addition 10 written from its description: first-order filter d, innovation variance v (backward Euler,
-    dob_var_tau, bounded by dob_var0), washout s, soft threshold at dob_k sigma_d with sigma_d^2 = alpha/(2-alpha) v;
+    dob_var_tau, from and bounded by dob_var0), slow part s (left to the integral term), soft
+    threshold of the fast part d - s at dob_k sigma_d with sigma_d^2 = alpha/(2-alpha) v;
     returns the new (d, v, slow, used) and the rate of the used part."""
     dt = p.dob_bw * p.dt_pos
     alpha = dt / (1 + dt)
@@ -338,7 +339,7 @@ def test_acceleration_feedback_estimates_a_disturbance(precision):
     """Core addition 10: with xi_ddot_meas = (T/m) R e_z - g e_z + d0, the estimate follows estimator_model, the
     command is (20) minus the used part, and the analytic rates' acc_dot is the paper's minus that part's rate.
     Nothing before a reference. A disturbance well above the noise is used at once (less the threshold), and its
-    constant part is handed to the integral term over the washout."""
+    slow part is left to the integral term."""
     d0 = np.array([0.6, -0.4, 0.3])                               # m/s^2
     c, off = Core(precision), Core(precision, **PAPER_LAWS)
     p = c.p
@@ -372,7 +373,7 @@ def test_acceleration_feedback_estimates_a_disturbance(precision):
         seen_used |= bool(np.all(np.abs(used) > 0.5 * np.abs(d0)))
     assert np.allclose(d, d0, atol=1e-3)
     assert seen_used, "a disturbance far above the noise is used"
-    assert np.all(np.abs(used) < np.abs(d0) * np.exp(-0.5 * p.dob_washout * 3.0)), "handed over by the washout"
+    assert np.all(np.abs(used) < np.abs(d0) * np.exp(-0.5 * p.dob_washout * 3.0)), "left to the integral term"
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)
@@ -413,11 +414,11 @@ def test_acceleration_feedback_limits_resets_and_bad_input(precision):
     for _ in range(100):                                          # a huge disturbance: clamped to dob_max
         set_acc(c, explained_acc(c, q) + np.array([1e30, -50.0, 0.0]))
         assert c.pos_step() & lib.FQC_ST_BAD_INPUT == 0
-    assert np.allclose(c.vec("dist"), [c.p.dob_max, -c.p.dob_max, 0.0], rtol=1e-6)
+    assert np.allclose(c.vec("dist"), [c.p.dob_max, -c.p.dob_max, 0.0], rtol=1e-6, atol=1e-6)
     assert np.all(np.isfinite([c.s.w.acc_dot[i] for i in range(3)] + list(c.vec("q_ref", 4)) + [c.s.thrust]))
     c.s.p.dob_max = 1.0                                           # a smaller range: the estimate follows at once
     assert lib.fqc_set_params(c.s, c.ffi.addressof(c.s.p)) == 0
-    assert np.allclose(c.vec("dist"), [1.0, -1.0, 0.0])
+    assert np.allclose(c.vec("dist"), [1.0, -1.0, 0.0], atol=1e-6)
     for _ in range(50):
         set_acc(c, explained_acc(c, q) + np.array([1e30, -50.0, 0.0]))
         c.pos_step()

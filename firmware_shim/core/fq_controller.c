@@ -82,12 +82,19 @@
  *     firmware's 30 Hz filter the whole estimate doubled the hover error (1.0 -> 4.1 mm, 0.74 -> 1.5 deg) while it
  *     helped the figure-eight only by 1.4 mm. So the command subtracts only the part of d that stands out of its
  *     own noise, measured in flight: v, the variance of the innovation raw - d (backward Euler, time constant
- *     dob_var_tau, starting at and bounded by dob_var0), gives d's noise sigma_d = sqrt(alpha / (2 - alpha) v)
- *     (a first-order filter's output variance for white input), and
- *         d_used = d - clamp(d, -dob_k sigma_d, dob_k sigma_d)        (soft threshold)
+ *     dob_var_tau, starting at and bounded by dob_var0: ~5 s of flight before it is trusted), gives d's noise sigma_d = sqrt(alpha / (2 - alpha) v)
+ *     (a first-order filter's output variance for white input). The slow part s of d (d low-passed at
+ *     dob_washout) is left to the integral term of (20), which has the position to tell a bias from a real
+ *     disturbance; the fast part is used beyond dob_k sigma_d:
+ *         s <- s + gamma (d - s),  h = d - s
+ *         d_used = h - clamp(h, -dob_k sigma_d, dob_k sigma_d)        (soft threshold of the fast part)
  *         d_dot  = (d_used - d_used_before) / dt                     (the rate of what is subtracted)
- *     With no disturbance d stays within its noise and the law is the paper's; a disturbance larger than it
- *     (mass, thrust, drag, a push) is subtracted less dob_k sigma_d, which the integral term of (20) takes. The
+ *     With no disturbance the fast part stays within its noise and the law is the paper's; a fast disturbance
+ *     (a push, a fault, drag on the figure-eight) is used less dob_k sigma_d. An accelerometer bias or a constant
+ *     disturbance ends up in s and is not subtracted (with the threshold on d itself a 0.5 m/s^2 bias sat above
+ *     it and let all the noise through: 3.7 instead of 1.0 mm in hover; using s whole, or handing it to the
+ *     integrator's state, let its low-frequency noise through: up to 2.5x the hover error at 2 m/s^2). The cost:
+ *     a mass error is the integrator's again after ~1 / dob_washout (sim/studies.py mass_absorption). The
  *     threshold rises with the noise, so the estimate switches itself off on a noisy accelerometer
  *     (sim/studies.py dob_noise_sweep: on / off over noise 0.1-2 m/s^2 and bias 0-0.5 m/s^2).
  *     (with the drag feed-forward on, raw also subtracts the drag it compensates: d is the rest), each component
@@ -483,7 +490,7 @@ void fqc_params_crazyflie(fqc_params_t *p)
   p->dob_k = FQ_C(4.0);     /* -: acts beyond 4 standard deviations of its noise (10.; design.py DOB_K) */
   p->dob_var0 = FQ_C(9.0);   /* (m/s^2)^2: 3 m/s^2 RMS, above the noisiest accelerometer considered (2 m/s^2) */
   p->dob_var_tau = FQ_C(1.0); /* s */
-  p->dob_washout = FQ_C(0.3); /* rad/s: below the position integrator's pole (1 rad/s; design.py DOB_WASHOUT) */
+  p->dob_washout = FQ_C(0.3); /* rad/s: the slow part is left to the integral term (design.py DOB_WASHOUT) */
   /* Limits from the motors: 4 x 0.12 N; keep ~17 % for the attitude loop. Per-axis torque: 0.03 N of a motor's
    * 0.049 N headroom at hover, roll/pitch arm 0.046 / sqrt(2) m, yaw 0.0069929 m thrust-to-torque. */
   p->thrust_max = FQ_C(0.40);          /* N */
@@ -616,8 +623,8 @@ uint32_t fqc_set_params(fqc_state_t *s, const fqc_params_t *p)
     if (!(FQ_FABS(s->dist_slow[i]) <= p->dob_max)) {
       s->dist_slow[i] = (s->dist_slow[i] > FQ_C(0.0)) ? p->dob_max : -p->dob_max;
     }
-    if (!(FQ_FABS(s->dist_used[i]) <= FQ_FABS(s->dist[i] - s->dist_slow[i]))) {
-      s->dist_used[i] = s->dist[i] - s->dist_slow[i];
+    if (!(FQ_FABS(s->dist_used[i]) <= FQ_C(2.0) * p->dob_max)) { /* slow part + fast part */
+      s->dist_used[i] = s->dist[i];
     }
     if (!(s->dist_var[i] <= p->dob_var0)) {
       s->dist_var[i] = p->dob_var0;
@@ -909,11 +916,13 @@ static void dist_update(fqc_state_t *s, const fqc_measurement_t *m, fq_real n2, 
                           a[2] - k * (q[0] * q[0] - q[1] * q[1] - q[2] * q[2] + q[3] * q[3]) + p->g - drag[2]};
   /* the estimate's noise: for white raw of variance v the filter's output has variance alpha / (2 - alpha) v */
   const fq_real cvar = alpha / (FQ_C(2.0) - alpha);
-  const fq_real beta = p->dt_pos / (p->dt_pos + p->dob_var_tau); /* backward Euler, time constant dob_var_tau */
+  /* backward Euler, time constant dob_var_tau, from dob_var0: nothing is trusted before the noise is measured
+   * (a running mean of the first samples instead let the take-off's bias transient through) */
+  const fq_real beta = p->dt_pos / (p->dt_pos + p->dob_var_tau);
   const fq_real k2 = p->dob_k * p->dob_k;
   const fq_real inv_dt = FQ_C(1.0) / p->dt_pos;
   const fq_real wdt = p->dob_washout * p->dt_pos;
-  const fq_real gamma = wdt / (FQ_C(1.0) + wdt); /* backward Euler of the washout's low pass */
+  const fq_real gamma = wdt / (FQ_C(1.0) + wdt); /* backward Euler of the slow part's low pass */
   for (int i = 0; i < 3; i++) {
     fq_real x = raw[i];
     if (!(FQ_FABS(x) <= lim)) { /* clamped to the estimate's range */
@@ -926,8 +935,8 @@ static void dist_update(fqc_state_t *s, const fqc_measurement_t *m, fq_real n2, 
     s->dist_var[i] = v;
     /* soft threshold: d_used = d - clamp(d, -thr, thr), thr = dob_k sqrt(cvar v); compared squared (no sqrt
      * unless it acts) */
-    s->dist_slow[i] += gamma * (s->dist[i] - s->dist_slow[i]); /* the slow part: the integral term's */
-    const fq_real d = s->dist[i] - s->dist_slow[i];
+    s->dist_slow[i] += gamma * (s->dist[i] - s->dist_slow[i]); /* the slow part: left to the integral term */
+    const fq_real d = s->dist[i] - s->dist_slow[i];             /* the fast part: used beyond its noise */
     const fq_real t2 = k2 * cvar * v;
     fq_real u = FQ_C(0.0);
     if (d * d > t2) {
