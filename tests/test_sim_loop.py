@@ -144,19 +144,21 @@ def test_crazyflie_figure_eight_gains_alone():
 def test_crazyflie_benchmark_with_the_acceleration_feedback():
     """Issue 4's benchmark: figure-eight T = 4 s, crazyflie profile (acceleration feedback on), motor limits, the
     paper's drag, no drag coefficient known to the controller: RMS position error (norm over x, y, z, the
-    full-speed laps) <= 10 mm with 20 ms of motor lag (6.0 mm measured with the attitude layer before issue 11,
-    3.7 mm with the profile's) and with 50 ms (5.5 mm before), nothing saturated or flagged; the estimate takes the
-    error to a fifth of the PID's alone (6.0 of 64 mm before, 3.7 of 19 mm now)."""
+    full-speed laps) <= 10 mm with 20 and 50 ms of motor lag (6.7 / 7.3 mm measured), nothing saturated or
+    flagged, and once the estimate trusts itself (its noise measured: from 6 s) the error stays below 15 mm (11.6 /
+    13.4 mm; before, 24 mm: the first seconds fly on the paper's laws alone); the estimate takes the RMS error to
+    below 40 % of the PID's alone (6.7 of 19 mm)."""
     kw = dict(scenario="figure8", period=4.0, profile="crazyflie")
     out = {}
     for lag in (0.02, 0.05):
-        _, m = simulate(SimOptions(motor_lag=lag, engine="c", **kw))
+        run, m = simulate(SimOptions(motor_lag=lag, engine="c", **kw))
+        e = np.linalg.norm(run.pos_err, axis=1)
         assert m["rms_pos_err_norm_m"] <= 0.010, m["rms_pos_err_m"]
-        assert max(m["max_pos_err_m"]) <= 0.015, m["max_pos_err_m"]
+        assert e[run.t >= 6.0].max() <= 0.015, e[run.t >= 6.0].max()
         assert m["time_saturated_s"] == 0.0 and m["flagged_steps"] == 0
         out[lag] = m
     _, alone = simulate(SimOptions(motor_lag=0.02, engine="c", params={"dob_bw": 0.0}, **kw))
-    assert out[0.02]["rms_pos_err_norm_m"] < 0.25 * alone["rms_pos_err_norm_m"]
+    assert out[0.02]["rms_pos_err_norm_m"] < 0.4 * alone["rms_pos_err_norm_m"]
 
 
 @pytest.mark.parametrize("mode", ["continuous", "firmware"])
@@ -173,20 +175,24 @@ def test_c_core_double_equals_python_reference_with_the_acceleration_feedback(mo
 
 @pytest.mark.parametrize("mass_scale", [0.8, 1.2])
 def test_crazyflie_absorbs_a_mass_error_within_seconds(mass_scale):
-    """Paper scenario, crazyflie profile, 20 ms lag, plant mass +-20 % off the controller's: the altitude error
-    stays below 2 cm and is back within 5 mm after 1 s with the acceleration feedback (10 mm and 0.4 s measured);
-    with the PID alone below 8 cm and within 5 mm after 4 s (52 mm, 2.6 s); the former gains took the whole
-    flight."""
+    """Paper scenario, crazyflie profile, 20 ms lag, plant mass +-20 % off the controller's from t = 0: the
+    altitude error stays below 8 cm and is back within 5 mm after 4 s (49 / 52 mm, 2.5 / 2.6 s measured), with
+    the acceleration feedback exactly as with the PID alone: the estimate trusts nothing before it has measured
+    its noise (~5 s, fq_controller.c 10.) and a constant disturbance is the integral term's (before issue 11 item 2
+    the estimate took it: 10 mm, 0.4 s); the former gains took the whole flight."""
     kw = dict(profile="crazyflie", engine="c", motor_lag=0.02, mass_scale=mass_scale, pushes=False)
-    for params, bound in (({}, 1.0), ({"dob_bw": 0.0}, 4.0), ({**FORMER_CF_GAINS, "dob_bw": 0.0}, None)):
+    peaks = []
+    for params, bound in (({}, 4.0), ({"dob_bw": 0.0}, 4.0), ({**FORMER_CF_GAINS, "dob_bw": 0.0}, None)):
         run, m = simulate(SimOptions(params=params, **kw))
         ez = np.abs(run.pos_err[:, 2])
+        peaks.append(ez.max())
         if bound is None:
             assert ez[run.t >= 4.0].max() > 0.05, "the former gains are slow: the comparison must show it"
         else:
-            assert ez.max() < (0.02 if params == {} else 0.08), ez.max()
+            assert ez.max() < 0.08, ez.max()
             assert ez[run.t >= bound].max() < 0.005
             assert ez.max() > 0.005       # the mismatch is felt (not a trivially matched run)
+    assert peaks[0] <= peaks[1] * (1 + 1e-6)       # never worse than the estimate off
 
 
 def test_crazyflie_montecarlo_summary():
