@@ -252,7 +252,8 @@ class ReferenceController:
         alpha = c.dob_bw * c.dt_pos / (1.0 + c.dob_bw * c.dt_pos)
         cvar = alpha / (2.0 - alpha)                 # variance of the filter's output per unit white input
         beta = c.dt_pos / (c.dt_pos + c.dob_var_tau)
-        gamma = c.dob_washout * c.dt_pos / (1.0 + c.dob_washout * c.dt_pos)
+        wdt = 0.0 if self.out.limited else c.dob_washout * c.dt_pos      # not while the guard held the last command
+        gamma = wdt / (1.0 + wdt)
         d, v, u, sl, rate = list(dist[0:3]), list(dist[3:6]), list(dist[6:9]), list(dist[9:12]), []
         for i in range(3):
             raw = _clamp(meas["acc"][i] - k * ez[i] + (c.g if i == 2 else 0.0) - drag[i], c.dob_max)

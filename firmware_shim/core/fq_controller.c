@@ -921,7 +921,9 @@ static void dist_update(fqc_state_t *s, const fqc_measurement_t *m, fq_real n2, 
   const fq_real beta = p->dt_pos / (p->dt_pos + p->dob_var_tau);
   const fq_real k2 = p->dob_k * p->dob_k;
   const fq_real inv_dt = FQ_C(1.0) / p->dt_pos;
-  const fq_real wdt = p->dob_washout * p->dt_pos;
+  /* the slow part moves only while the integral term integrates (not while the guard held the last command: its
+   * anti-windup), so that what leaves the estimate can be taken up */
+  const fq_real wdt = s->limited ? FQ_C(0.0) : p->dob_washout * p->dt_pos;
   const fq_real gamma = wdt / (FQ_C(1.0) + wdt); /* backward Euler of the slow part's low pass */
   for (int i = 0; i < 3; i++) {
     fq_real x = raw[i];
