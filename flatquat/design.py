@@ -302,6 +302,28 @@ def worst_torque(thrust: float = CF_MASS * G, cg: float = CG_WORST, weak: float 
     return (rp, rp, (lack + 4.0 * spread * f) * THRUST2TORQUE)
 
 
+MOTOR_THRUST_MAX = 0.12                             # N per motor (the firmware's THRUST_MAX, full battery)
+
+
+def motor_fault_budget(gain: float, thrust: float = CF_MASS * G, f_max: float = MOTOR_THRUST_MAX) -> dict:
+    """Issue 11 item 4, the app's yaw yield (fq_oot_controller.c yaw_yield): one motor at `gain` of its thrust.
+    Roll and pitch need the weak motor's diagonal partner at the weak motor's thrust (the pair's difference is
+    the torque about one axis), so the pair gives at most 2 gain f_max, and the other pair at most 2 f_max, with
+    roll and pitch still balanced. The thrust `thrust` [N] (default: hover) is kept when it fits in that sum; then
+    the weak pair gives min(thrust / 4, gain f_max) each and the other pair the rest, and their difference is a yaw
+    torque THRUST2TORQUE (f_other - f_weak) x 4 that the heading has to give way to (countering it would need
+    more of the weak pair, which is at its limit). Returns the motors' thrusts [N], whether the thrust is kept, the yaw torque [N m] and the
+    heading's angular acceleration [rad/s^2] it causes."""
+    f_weak = min(thrust / 4.0, gain * f_max)
+    f_other = thrust / 2.0 - f_weak
+    kept = f_other <= f_max
+    f_other = min(f_other, f_max)
+    tau_z = 2.0 * THRUST2TORQUE * (f_other - f_weak) * 2.0
+    return {"f_weak_pair": f_weak, "f_other_pair": f_other, "thrust_kept": bool(kept),
+            "capacity_n": 2.0 * (min(gain, 1.0) * f_max + f_max), "yaw_torque_nm": tau_z,
+            "yaw_limit_nm": TORQUE_MAX[2], "yaw_acc_rad_s2": tau_z / CF_J[2]}
+
+
 def old_attitude() -> dict:
     """The attitude layer before issue 11 (PD poles 15 rad/s / 0.9, yaw 5 rad/s / 0.9, K_i,q = 1, 1, 0.5,
     int_q_max = 5 s, chart-frame integrator, no lead): design() with these, for comparisons."""

@@ -393,6 +393,50 @@ FQA_TICK static void position_rate_tick(control_t *control, const setpoint_t *se
   fqc_reference_world(&g_app.core, g_app.q_ref_world);
 }
 
+/* Altitude first at the motors (issue 11 items 3 and 4): the yaw torque yields to the thrust and the roll and pitch
+ * torques. The firmware's powerDistributionForceTorque turns (thrust, torque) into the four motor thrusts
+ *   f0 = t - r - p - y, f1 = t - r + p + y, f2 = t + r + p - y, f3 = t + r - p + y
+ * (t = T/4, r = tau_x / (4 a), p = tau_y / (4 a), a = ARM_LENGTH / sqrt(2), y = tau_z / (4 THRUST2TORQUE)), floors
+ * each at 0, and when one exceeds THRUST_MAX its powerDistributionCap lowers all four by the excess: it keeps the
+ * torque and gives up thrust. Roll and pitch must be kept (the attitude is what keeps the thrust pointing up), but
+ * yaw need not: the diagonal pairs (f0, f2) and (f1, f3) balance roll and pitch by themselves, and their
+ * difference only turns the vehicle about z. So before the firmware's cap, y is moved into the interval where
+ * every motor stays in [0, THRUST_MAX] with t, r, p unchanged (0 <= f_i <= THRUST_MAX is linear in y); when no y
+ * fits (t, r, p alone exceed a motor), y takes the middle of the two pairs' bounds (the excess is shared by both
+ * pairs) and the firmware's cap does the rest. A weak motor, a heavy vehicle, a sagging battery: the thrust and
+ * the attitude are kept and the heading drifts until the motors have room again (flatquat/design.py,
+ * motor_fault_budget). Float, as the power distribution computes it. */
+FQA_NOINLINE static float yaw_yield(float thrust, const float torque[3])
+{
+  const float arm = 0.707106781f * ARM_LENGTH;
+  const float r = 0.25f / arm * torque[0];
+  const float p = 0.25f / arm * torque[1];
+  const float t = 0.25f * thrust;
+  const float y = 0.25f * torque[2] / THRUST2TORQUE;
+  const float u0 = t - r - p; /* the motors without yaw: y enters f0, f2 with -1 and f1, f3 with +1 */
+  const float u1 = t - r + p;
+  const float u2 = t + r + p;
+  const float u3 = t + r - p;
+  const float fm = THRUST_MAX;
+  float lo = u0 - fm;
+  lo = (u2 - fm > lo) ? u2 - fm : lo;
+  lo = (-u1 > lo) ? -u1 : lo;
+  lo = (-u3 > lo) ? -u3 : lo;
+  float hi = fm - u1;
+  hi = (fm - u3 < hi) ? fm - u3 : hi;
+  hi = (u0 < hi) ? u0 : hi;
+  hi = (u2 < hi) ? u2 : hi;
+  float yy = y;
+  if (!(lo <= hi)) {
+    yy = 0.5f * (lo + hi);
+  } else if (y < lo) {
+    yy = lo;
+  } else if (y > hi) {
+    yy = hi;
+  }
+  return (yy == y) ? torque[2] : 4.0f * THRUST2TORQUE * yy;
+}
+
 /* An ATTITUDE_RATE tick: the attitude step and the control output. */
 FQA_TICK static void attitude_rate_tick(control_t *control, const setpoint_t *setpoint, const sensorData_t *sensors,
                                         const state_t *state)
@@ -412,7 +456,7 @@ FQA_TICK static void attitude_rate_tick(control_t *control, const setpoint_t *se
   control->thrustSi = (float)g_app.out.thrust;     /* N */
   control->torque[0] = (float)g_app.out.torque[0]; /* N m */
   control->torque[1] = (float)g_app.out.torque[1];
-  control->torque[2] = (float)g_app.out.torque[2];
+  control->torque[2] = yaw_yield(g_app.out.thrust, g_app.out.torque); /* altitude first at the motors */
   g_app.status = g_app.out.status;
 }
 

@@ -1,0 +1,60 @@
+"""Issue 11 item 4: one motor at 50 % of its thrust for 0.5 s in a hover at 1 m, on the firmware path (the app
+itself through the firmware's motor path, crazyflie21, 20 ms lag): altitude first. The app's yaw yield
+(fq_oot_controller.c yaw_yield) gives up the heading so that the firmware's powerDistributionCap does not have
+to give up thrust: the weak motor's diagonal pair balances roll and pitch at the weak motor's thrust, the other
+pair carries the rest, and the difference turns the vehicle about z until the motor recovers.
+
+Targets (the issue's): altitude loss <= 0.15 m, lateral excursion <= 0.3 m, back within 20 mm in <= 2 s of the
+fault's start. Measured (seed 1, motor 1): 25 mm, 62 mm, 1.24 s; without the yaw yield 310 mm, 118 mm, 1.74 s.
+The heading swings by up to ~110 deg during the fault and is back within 5 deg 2 s after it ends."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flatquat.sim.run import SimOptions, simulate
+from flatquat.sim.targets import fault_figures
+
+T0, DUR = 4.0, 0.5
+
+
+def fly(motor, gain=0.5, seed=1):
+    return simulate(SimOptions(profile="crazyflie", engine="c", vehicle="crazyflie21", motor_lag=0.02, seed=seed,
+                               scenario="hover", t_end=10.0,
+                               vehicle_overrides={"motor_fault": (motor, gain, T0, DUR)}))
+
+
+@pytest.mark.parametrize("motor", [0, 1, 2, 3])
+def test_a_half_motor_for_half_a_second_keeps_the_altitude(motor):
+    run, m = fly(motor)
+    assert m["finite"]
+    f = fault_figures(run, T0)
+    assert f["altitude_loss_m"] <= 0.15, f
+    assert f["lateral_m"] <= 0.3, f
+    assert f["recover_s"] is not None and f["recover_s"] <= 2.0, f
+    yaw = np.degrees(2.0 * np.arctan2(run.q[:, 3], run.q[:, 0]))
+    during = (run.t >= T0) & (run.t < T0 + DUR)
+    assert np.abs(yaw[during]).max() > 20.0, "the heading is what gives way"
+    after = run.t >= T0 + DUR + 2.0
+    assert np.abs(yaw[after]).max() <= 5.0, "and comes back"
+
+
+def test_without_a_fault_the_yaw_yield_does_not_act():
+    """No fault, the figure-eight: the heading is held as before (the yield only acts when a motor would leave
+    [0, THRUST_MAX])."""
+    run, m = simulate(SimOptions(profile="crazyflie", engine="c", vehicle="crazyflie21", motor_lag=0.02, seed=1,
+                                 scenario="figure8", period=4.0))
+    yaw = np.degrees(2.0 * np.arctan2(run.q[:, 3], run.q[:, 0]))
+    assert np.abs(yaw[run.t >= 1.0]).max() < 3.0
+
+
+def test_the_fault_budget_of_the_design():
+    """flatquat.design.motor_fault_budget: at 50 % the hover thrust (0.2845 N) fits in the pairs' 0.36 N with the
+    weak pair at 2 x 0.06 N and the other at 2 x 0.0822 N (a 0.62 mN m yaw torque, 21 rad/s^2 of heading); at 10 %
+    it does not (the other pair would need 0.130 N per motor)."""
+    from flatquat import design
+    b = design.motor_fault_budget(0.5)
+    assert b["thrust_kept"] and b["f_weak_pair"] == pytest.approx(0.06)
+    assert b["f_other_pair"] == pytest.approx(design.CF_MASS * design.G / 2 - 0.06)
+    assert b["yaw_torque_nm"] == pytest.approx(4 * design.THRUST2TORQUE * (b["f_other_pair"] - 0.06))
+    assert not design.motor_fault_budget(0.1)["thrust_kept"]
