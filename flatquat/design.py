@@ -187,6 +187,8 @@ there too) and the discrete filter (backward Euler at 100 Hz).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 G = 9.81  # m/s^2
@@ -199,7 +201,7 @@ POS_POLES = (6.0, 0.5, 1.0)   # w [rad/s], zeta, p [rad/s]: (s^2 + 2 zeta w s + 
 ATT_POLES = (30.0, 1.0, 4.0)  # w [rad/s], zeta, p [rad/s]: (s^2 + 2 zeta w s + w^2)(s + p), roll and pitch (PID)
 YAW_POLES = (10.0, 1.0, 3.0)  # the same for yaw
 INT_XI_BAND = 0.05            # m
-TILT_MAX = 0.6                # rad
+# TILT_MAX and THRUST_LIMIT: from the vehicle's capacity (issue 11 item 3), below worst_torque.
 POS_ERR_MAX = 0.25            # m
 
 # Acceleration feedback (disturbance observer, fq_controller.c 10.).
@@ -278,6 +280,7 @@ def design() -> dict[str, list[float] | float]:
         "kp_q": [kpq, kpq, kpy], "kd_q": [kdq, kdq, kdy], "ki_q": ki_q,
         "int_q_max": [INT_Q_TORQUE[i] / (2.0 * CF_J[i] * ki_q[i]) for i in range(3)],
         "int_xi_max": [A_INT_MAX / ki] * 3, "int_xi_band": INT_XI_BAND, "tilt_max": TILT_MAX,
+        "thrust_max": THRUST_LIMIT,
         "pos_err_max": POS_ERR_MAX, "dob_bw": DOB_BW, "dob_max": DOB_MAX,
         "dob_k": DOB_K, "dob_var0": DOB_VAR0, "dob_var_tau": DOB_VAR_TAU, "dob_washout": DOB_WASHOUT,
         "lead_tau": LEAD_TAU, "int_q_frame": INT_Q_BODY,
@@ -303,6 +306,18 @@ def worst_torque(thrust: float = CF_MASS * G, cg: float = CG_WORST, weak: float 
 
 
 MOTOR_THRUST_MAX = 0.12                             # N per motor (the firmware's THRUST_MAX, full battery)
+# Limits from the vehicle (issue 11 item 3). Each motor keeps THRUST_RESERVE for the attitude loop: the worst steady
+# roll or pitch torque at hover (worst_torque: 5 mm CG offset, a motor 15 % weak, +-5 % spread; 2.29 mN m) over the
+# four motors' arms, 17.6 mN of the 120; the position loop may command the rest of the four motors' thrust,
+# THRUST_LIMIT = 4 (0.12 - 0.0176) = 0.409 N (it was 0.40 N, a round 83 %). The tilt limit is the tilt at which that
+# thrust just holds the weight, acos(m g / THRUST_LIMIT) = 46.0 deg (it was 34 deg, which made feasible flights
+# such as the figure-eight T = 3 s, 44 deg, untrackable: 0.33-0.47 m RMS); any steeper and the altitude is lost.
+# The domain guard keeps the altitude first within them: it shrinks the horizontal part of the command.
+THRUST_RESERVE = worst_torque()[0] / (4.0 * ARM_XY)   # N per motor
+THRUST_LIMIT = 4.0 * (MOTOR_THRUST_MAX - THRUST_RESERVE)   # N
+TILT_MAX = math.acos(CF_MASS * G / THRUST_LIMIT)    # rad
+
+
 
 
 def motor_fault_budget(gain: float, thrust: float = CF_MASS * G, f_max: float = MOTOR_THRUST_MAX) -> dict:

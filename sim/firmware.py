@@ -461,7 +461,8 @@ def app_params():
     clib.fqc_params_crazyflie(p)
     thrust_max, arm_length, thrust2torque = _F32(0.12), _F32(0.046), _F32(0.0069928948992470565)
     p.mass = float(_F32(0.029))                                                  # CF_MASS
-    p.thrust_max = float(_F32(0.8333) * _F32(4.0) * thrust_max)                  # FQA_THRUST_SHARE
+    p.thrust_max = float(_F32(4.0) * (_F32(1.0) - _F32(0.14688960)) * thrust_max)  # FQA_THRUST_RESERVE
+    p.tilt_max = float(np.arccos(_F32(0.029) * _F32(9.81) / _F32(p.thrust_max)))   # acos(m g / thrust_max)
     df = _F32(0.25) * thrust_max                                                 # FQA_TORQUE_SHARE
     p.torque_max[0] = p.torque_max[1] = float(_F32(4.0) * (_F32(0.707106781) * arm_length) * df)
     p.torque_max[2] = float(_F32(4.0) * thrust2torque * df)

@@ -491,11 +491,15 @@ void fqc_params_crazyflie(fqc_params_t *p)
   p->dob_var0 = FQ_C(9.0);   /* (m/s^2)^2: 3 m/s^2 RMS, above the noisiest accelerometer considered (2 m/s^2) */
   p->dob_var_tau = FQ_C(1.0); /* s */
   p->dob_washout = FQ_C(0.3); /* rad/s: the slow part is left to the integral term (design.py DOB_WASHOUT) */
-  /* Limits from the motors: 4 x 0.12 N; keep ~17 % for the attitude loop. Per-axis torque: 0.03 N of a motor's
-   * 0.049 N headroom at hover, roll/pitch arm 0.046 / sqrt(2) m, yaw 0.0069929 m thrust-to-torque. */
-  p->thrust_max = FQ_C(0.40);          /* N */
+  /* Per-axis torque limits: 0.03 N of a motor's thrust per axis, roll/pitch arm 0.046 / sqrt(2) m, yaw 0.0069929 m
+   * thrust-to-torque. */
+  /* Limits from the vehicle (issue 11 item 3, design.py THRUST_LIMIT, TILT_MAX): each motor keeps 17.6 mN of its
+   * 120 for the worst steady torque at hover (5 mm CG offset, a motor 15 % weak, +-5 % spread), the position loop
+   * commands at most the rest, 4 (0.12 - 0.0176) N; the tilt limit is where that thrust just holds the weight,
+   * acos(m g / thrust_max) = 46.0 deg. The guard keeps the altitude first within them. */
+  p->thrust_max = FQ_C(0.40949299053761967); /* N */
   p->acc_z_min = FQ_C(2.0);            /* m/s^2 (0.058 N, above the motors' minimum) */
-  p->tilt_max = FQ_C(0.6);             /* rad (34 deg; the figure-eight T = 4 s needs 29; see gain_design.py) */
+  p->tilt_max = FQ_C(0.8027419105581401); /* rad (46.0 deg) */
   fill3(p->torque_max, FQ_C(0.0039), FQ_C(0.0039), FQ_C(0.00084)); /* N m */
   /* Position integrator: its correction Ki int is clamped to 0.5 g (a 50 % mass or thrust error), and it
    * integrates the error clamped to 5 cm (at most Ki 5 cm = 1.8 m/s^2 per second: no windup from a large error;

@@ -96,7 +96,8 @@
 #define FQA_DEG2RAD 0.017453292519943295f
 #define FQA_G_MPS2 9.81f              /* m/s^2 per G of state->acc: the firmware's GRAVITY_MAGNITUDE */
 #define FQA_MANUAL_THRUST_OFF 1000.0f /* legacy units: below this the manual mode stops the motors */
-#define FQA_THRUST_SHARE 0.8333f      /* share of 4 * THRUST_MAX the position loop may command */
+#define FQA_THRUST_RESERVE 0.14688960f /* share of THRUST_MAX each motor keeps for the attitude loop: the worst steady
+                                        * torque at hover over the arms (flatquat/design.py THRUST_RESERVE) */
 #define FQA_TORQUE_SHARE 0.25f        /* share of THRUST_MAX per motor for each torque axis */
 #define FQA_CARROT_MAX 1.0f           /* [m] velocity-mode position reference kept this close to the vehicle */
 
@@ -153,7 +154,15 @@ static void params_for_platform(fqc_params_t *p)
 {
   fqc_params_crazyflie(p);
   p->mass = CF_MASS;                                                    /* kg (thrust-upgrade kit aware) */
-  p->thrust_max = FQA_THRUST_SHARE * 4.0f * THRUST_MAX;                 /* N */
+  p->thrust_max = 4.0f * (1.0f - FQA_THRUST_RESERVE) * THRUST_MAX;     /* N (issue 11 item 3) */
+  {
+    /* the tilt at which that thrust just holds the weight, acos(m g / thrust_max) (design.py TILT_MAX) */
+    const float w = CF_MASS * FQA_G_MPS2;
+    const float h2 = p->thrust_max * p->thrust_max - w * w;
+    /* atan2(sqrt(h2), w) as half the twist angle of [w, 0, 0, sqrt(h2)] (the core's atan2, no libm) */
+    const fq_real q[4] = {w, 0.0f, 0.0f, (h2 > 0.0f) ? sqrtf(h2) : 0.0f};
+    p->tilt_max = (h2 > 0.0f) ? 0.5f * fqc_twist_yaw(q) : 0.1f; /* a vehicle that cannot hover: a token limit */
+  }
   const float df = FQA_TORQUE_SHARE * THRUST_MAX;                        /* N per motor per axis */
   p->torque_max[0] = 4.0f * (0.707106781f * ARM_LENGTH) * df;           /* N m, power_distribution geometry */
   p->torque_max[1] = p->torque_max[0];

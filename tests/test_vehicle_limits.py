@@ -1,0 +1,52 @@
+"""Issue 11 item 3: the crazyflie profile's thrust and tilt limits come from the vehicle (flatquat/design.py
+THRUST_RESERVE, THRUST_LIMIT, TILT_MAX; fq_controller.c and the app derive the same), the altitude is kept first
+when the thrust runs out, and a flight the feasibility report calls feasible is flown within 2x the error of its
+clean (slower) version. On the firmware path (the app, crazyflie21, 20 ms lag, seed 1)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from flatquat import design
+from flatquat.sim.metrics import feasibility
+from flatquat.sim.run import SimOptions, build_plant, build_trajectory, simulate
+
+BASE = dict(profile="crazyflie", engine="c", vehicle="crazyflie21", motor_lag=0.02, seed=1)
+
+
+def test_the_limits_are_derived_from_the_motors_and_the_worst_torque():
+    reserve = design.worst_torque()[0] / (4.0 * design.ARM_XY)        # N per motor for the worst steady torque
+    assert 0.1 * design.MOTOR_THRUST_MAX < reserve < 0.2 * design.MOTOR_THRUST_MAX
+    assert design.THRUST_LIMIT == 4.0 * (design.MOTOR_THRUST_MAX - reserve)
+    held = math.cos(design.TILT_MAX) * design.THRUST_LIMIT                # the weight, just held at the limit
+    assert held == pytest.approx(design.CF_MASS * design.G, rel=1e-12)
+    d = design.design()
+    assert d["thrust_max"] == design.THRUST_LIMIT and d["tilt_max"] == design.TILT_MAX
+
+
+def test_a_feasible_faster_figure_eight_is_flown_within_twice_its_clean_error():
+    """Figure-eight T = 3 s: feasible by the report (44 deg of tilt, 0.396 N at most; the motors never leave
+    [0, 0.12 N]); flown within 2x the T = 4 s error (15.0 of 2 x 7.9 mm measured; 0.33 m with the former 34 deg /
+    0.40 N limits)."""
+    o = SimOptions(**BASE, scenario="figure8", period=3.0)
+    rep = feasibility(build_trajectory(o), build_plant(o))
+    assert rep["feasible"]
+    assert math.radians(rep["max_tilt_deg"]) < design.TILT_MAX and rep["max_thrust_N"] < design.THRUST_LIMIT
+    fast = simulate(o)[1]
+    clean = simulate(SimOptions(**BASE, scenario="figure8", period=4.0))[1]
+    assert fast["finite"] and fast["rms_pos_err_norm_m"] <= 2.0 * clean["rms_pos_err_norm_m"], \
+        (fast["rms_pos_err_norm_m"], clean["rms_pos_err_norm_m"])
+
+
+def test_altitude_first_when_the_thrust_runs_out():
+    """Mass +30 % and one motor at 85 % on the figure-eight T = 4 s (the thrust saturates for ~8 s): the
+    horizontal tracking gives way (0.8 m RMS), the altitude does not (within 0.1 m after the take-off transient;
+    the issue saw this vehicle fall to the floor)."""
+    run, m = simulate(SimOptions(**BASE, scenario="figure8", period=4.0, mass_scale=1.3,
+                                 vehicle_overrides={"motor_fault": (0, 0.85, 0.0, 1e9)}))
+    assert m["finite"] and m["time_saturated_s"] > 2.0
+    ez = np.abs(run.pos_err[:, 2])
+    assert ez[run.t >= 2.0].max() <= 0.1, ez[run.t >= 2.0].max()
+    assert np.hypot(run.pos_err[:, 0], run.pos_err[:, 1]).max() > 0.3    # what gives way
