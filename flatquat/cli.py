@@ -129,7 +129,11 @@ def _simulate_parser() -> argparse.ArgumentParser:
                         "stays under 100000 rows); 0: figures only, no plots")
     ap.add_argument("--mass-scale", type=float, default=1.0, help="plant mass / controller's model mass")
     ap.add_argument("--inertia-scale", type=float, default=1.0, help="plant inertia / controller's model")
-    ap.add_argument("--plot", metavar="DIR", help="write the figures (PNG) into DIR")
+    ap.add_argument("--plot", metavar="DIR",
+                    help="write the figures into DIR as <input stem>_<profile>_<figure>.<format>: quaternion, "
+                         "position, error, attitude (roll/pitch/yaw, attitude error in deg), commands (thrust, "
+                         "body torque, motors), 3d")
+    _add_plot_format(ap)
     ap.add_argument("--json", metavar="FILE", help="write the metrics as JSON")
     ap.add_argument("--write-trajectory", metavar="FILE.csv",
                     help="write the reference as Crazyflie degree-7 pieces continuous through snap (the piece "
@@ -249,10 +253,27 @@ def simulate_main(argv: list[str]) -> int:
             print("flatquat simulate: error: --plot needs a log (--log-every >= 1)", file=sys.stderr)
             return 2
         from .sim.plots import all_figures
-        prefix = f"{m['scenario']}_{o.profile}"
-        paths = all_figures(run, a.plot, prefix, pushes=run.info["pushes"], label=f"{o.profile} profile")
+        paths = all_figures(run, a.plot, plot_prefix(a.trajectory, m["scenario"], o.profile),
+                            pushes=run.info["pushes"], label=plot_label(a.trajectory, o.profile),
+                            fmt=a.plot_format)
         print("wrote " + ", ".join(paths))
     return 0 if m["finite"] else 1
+
+
+def _add_plot_format(ap) -> None:
+    from .sim.plots import FORMATS
+    ap.add_argument("--plot-format", choices=FORMATS, default="png",
+                    help="png (1600 x 1000 px, the default), or vector: pdf, svg")
+
+
+def plot_prefix(trajectory: str | None, scenario: str, profile: str) -> str:
+    """Figure file names start with the input's stem (a CSV's file name without .csv; a scenario's name, e.g.
+    figure8_T4) and the profile, so that two inputs never overwrite each other's figures."""
+    return f"{Path(trajectory).stem if trajectory else scenario}_{profile}"
+
+
+def plot_label(trajectory: str | None, profile: str) -> str:
+    return f"{Path(trajectory).name}, {profile} profile" if trajectory else f"{profile} profile"
 
 
 def _jsonable(m: dict) -> dict:
