@@ -80,16 +80,24 @@ def _subplots(plt, n, title):
     return fig, list(axs[:, 0])
 
 
-def _finish(plt, fig, axs, path):
+def _finish(fig, axs):
     for ax in axs:
         ax.grid(alpha=0.3)
     axs[-1].set_xlabel("t (s)")
     fig.tight_layout()
-    _save(fig, path)
-    plt.close(fig)
+    return fig
 
 
-def fig_quaternion(run: Run, path, title=""):
+def save(fig, path) -> str:
+    """Write `fig` to `path` (format by the extension: FORMATS) and close it."""
+    try:
+        _save(fig, path)
+    finally:
+        _plt().close(fig)
+    return str(path)
+
+
+def build_quaternion(run: Run, title=""):
     """Fig. 2 style: q0..q3 (blue) and q_r (red dashed)."""
     plt = _plt()
     fig, axs = _subplots(plt, 4, title or "Quaternion tracking, cf. Fig. 2")
@@ -99,7 +107,7 @@ def fig_quaternion(run: Run, path, title=""):
         ax.set_ylabel(f"$q_{i}$")
         floor_ylim(ax, np.r_[run.q[:, i], run.q_ref[:, i]], FLOORS["quaternion"])
     axs[0].legend(loc="lower right", fontsize=9)
-    _finish(plt, fig, axs, path)
+    return _finish(fig, axs)
 
 
 def position_title(pushes) -> str:
@@ -110,7 +118,7 @@ def position_title(pushes) -> str:
     return "Position and reference"
 
 
-def fig_position(run: Run, path, pushes=None, title=""):
+def build_position(run: Run, pushes=None, title=""):
     """Fig. 3 style: x, y, z (blue) and reference (red dashed); pushes marked."""
     plt = _plt()
     fig, axs = _subplots(plt, 3, title or position_title(pushes))
@@ -121,10 +129,10 @@ def fig_position(run: Run, path, pushes=None, title=""):
         ax.set_ylabel(f"{lab} (m)")
         floor_ylim(ax, np.r_[run.pos[:, i], run.ref.pos[:, i]], FLOORS["position_m"])
     axs[0].legend(loc="lower right", fontsize=9)
-    _finish(plt, fig, axs, path)
+    return _finish(fig, axs)
 
 
-def fig_error(run: Run, path, pushes=None, title=""):
+def build_error(run: Run, pushes=None, title=""):
     """The position error xi_r - xi per axis and its norm, mm."""
     plt = _plt()
     fig, axs = _subplots(plt, 1, title or "Position error")
@@ -137,10 +145,10 @@ def fig_error(run: Run, path, pushes=None, title=""):
     ax.set_ylabel(r"$\xi_r - \xi$ (mm)")
     floor_ylim(ax, e, FLOORS["error_mm"])
     ax.legend(fontsize=9, ncol=4)
-    _finish(plt, fig, axs, path)
+    return _finish(fig, axs)
 
 
-def fig_3d(run: Run, path, title=""):
+def build_3d(run: Run, title=""):
     """Fig. 5 style: 3D path and reference."""
     plt = _plt()
     fig = plt.figure(figsize=FIGSIZE_IN)
@@ -153,8 +161,7 @@ def fig_3d(run: Run, path, title=""):
     ax.legend(fontsize=9)
     fig.suptitle(title or "3D trajectory, cf. Fig. 5", fontsize=13)
     fig.tight_layout()
-    _save(fig, path)
-    plt.close(fig)
+    return fig
 
 
 def euler_deg(q: np.ndarray) -> np.ndarray:
@@ -169,7 +176,7 @@ def euler_deg(q: np.ndarray) -> np.ndarray:
     return np.degrees(np.stack([roll, pitch, yaw], axis=1))
 
 
-def fig_attitude(run: Run, path, pushes=None, title=""):
+def build_attitude(run: Run, pushes=None, title=""):
     """Roll, pitch, yaw (deg) of the vehicle and of the reference attitude q_r, and the attitude error as one
     angle, 2 acos |<q, q_r>| (deg; q and -q are one rotation)."""
     from .metrics import attitude_error_deg
@@ -188,7 +195,7 @@ def fig_attitude(run: Run, path, pushes=None, title=""):
     _pushlines(axs[3], pushes)
     axs[3].set_ylabel("error (deg)")
     floor_ylim(axs[3], np.r_[err, 0.0], FLOORS["angle_deg"])
-    _finish(plt, fig, axs, path)
+    return _finish(fig, axs)
 
 
 def motor_thrusts(run: Run, plant=None) -> tuple[np.ndarray, bool] | None:
@@ -212,7 +219,7 @@ def commands_panels(run: Run, plant=None) -> list[str]:
     return labels
 
 
-def fig_commands(run: Run, path, pushes=None, title="", plant=None):
+def build_commands(run: Run, pushes=None, title="", plant=None):
     """The controller's command and what the motors gave: collective thrust T (N), body torque tau (N m) per
     axis, and the four motor thrusts (N) against [0, THRUST_MAX] when the plant has motors."""
     plt = _plt()
@@ -241,36 +248,64 @@ def fig_commands(run: Run, path, pushes=None, title="", plant=None):
         floor_ylim(ax, m, FLOORS["motor_N"])
         ax.legend(loc="lower right", fontsize=9, ncol=4,
                   title=None if own else "allocation of the applied wrench", title_fontsize=8)
-    _finish(plt, fig, axs, path)
+    return _finish(fig, axs)
 
 
 FIGURES = ("quaternion", "position", "error", "attitude", "commands", "3d")
+TITLES = {"quaternion": "Quaternion tracking, cf. Fig. 2", "error": "Position error",
+          "attitude": "Attitude (roll, pitch, yaw) and attitude error", "commands": "Commands: thrust, body torque, motors",
+          "3d": "3D trajectory, cf. Fig. 5"}          # position: position_title(pushes)
+
+
+def title_of(name: str, pushes=None, label: str = "") -> str:
+    """The title of figure `name`: what it shows, the pushes only when there are any, then ` (label)`."""
+    base = position_title(pushes) if name == "position" else TITLES[name]
+    return base + (f" ({label})" if label else "")
+
+
+def build(name: str, run: Run, pushes=None, label: str = "", plant=None):
+    """The matplotlib Figure `name` (FIGURES) of `run`, titled title_of(name, pushes, label); not saved."""
+    title = title_of(name, pushes, label)
+    if name == "quaternion":
+        return build_quaternion(run, title=title)
+    if name == "3d":
+        return build_3d(run, title=title)
+    if name == "commands":
+        return build_commands(run, pushes=pushes, title=title, plant=plant)
+    if name not in FIGURES:
+        raise ValueError(f"unknown figure {name!r}: one of {', '.join(FIGURES)}")
+    return {"position": build_position, "error": build_error, "attitude": build_attitude}[name](
+        run, pushes=pushes, title=title)
+
+
+def figure_path(outdir, prefix: str, name: str, fmt: str = "png") -> Path:
+    return Path(outdir) / f"{prefix}_{name}.{fmt}"
 
 
 def all_figures(run: Run, outdir, prefix: str, pushes=None, label: str = "", fmt: str = "png") -> list[str]:
-    """Every figure of `run` into `outdir` as `<prefix>_<figure>.<fmt>` (FIGURES); titles end in ` (label)`."""
+    """Every figure of `run` into `outdir` as `<prefix>_<figure>.<fmt>` (FIGURES); titles end in ` (label)`.
+    `prefix` should start with the input's stem (flatquat.cli.plot_prefix) so that two inputs do not overwrite
+    each other's figures."""
     if fmt not in FORMATS:
         raise ValueError(f"figure format must be one of {', '.join(FORMATS)}, not {fmt!r}")
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    sfx = f" ({label})" if label else ""
     plant = run.info.get("plant")
-    paths = []
-    for name, fn, kw in (("quaternion", fig_quaternion, {"title": "Quaternion tracking, cf. Fig. 2" + sfx}),
-                         ("position", fig_position, {"pushes": pushes, "title": position_title(pushes) + sfx}),
-                         ("error", fig_error, {"pushes": pushes, "title": "Position error" + sfx}),
-                         ("attitude", fig_attitude, {"pushes": pushes,
-                                                     "title": "Attitude and attitude error" + sfx}),
-                         ("commands", fig_commands, {"pushes": pushes, "plant": plant,
-                                                     "title": "Commands: thrust, body torque, motors" + sfx}),
-                         ("3d", fig_3d, {"title": "3D trajectory, cf. Fig. 5" + sfx})):
-        p = out / f"{prefix}_{name}.{fmt}"
-        fn(run, p, **kw)
-        paths.append(str(p))
-    return paths
+    return [save(build(name, run, pushes=pushes, label=label, plant=plant), figure_path(out, prefix, name, fmt))
+            for name in FIGURES]
 
 
-def histogram(values: np.ndarray, path, xlabel: str, title: str):
+def fig_3d(run: Run, path, title=""):
+    """build_3d saved to `path`."""
+    return save(build_3d(run, title=title), path)
+
+
+def fig_error(run: Run, path, pushes=None, title=""):
+    """build_error saved to `path`."""
+    return save(build_error(run, pushes=pushes, title=title), path)
+
+
+def build_histogram(values: np.ndarray, xlabel: str, title: str):
     plt = _plt()
     fig, ax = plt.subplots(1, 1, figsize=FIGSIZE_IN)
     ax.hist(values, bins=40, color="tab:blue", alpha=0.8)
@@ -279,5 +314,8 @@ def histogram(values: np.ndarray, path, xlabel: str, title: str):
     ax.set_title(title, fontsize=13)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    _save(fig, path)
-    plt.close(fig)
+    return fig
+
+
+def histogram(values: np.ndarray, path, xlabel: str, title: str) -> str:
+    return save(build_histogram(values, xlabel, title), path)

@@ -221,8 +221,9 @@ def test_cli_json_keys(tmp_path):
     assert simulate_main(["--scenario", "paper", "--no-drag", "--no-pushes", "--json", str(out),
                           "--plot", str(tmp_path / "figs")]) == 0
     pngs = sorted(p.name for p in (tmp_path / "figs").glob("*.png"))
-    assert pngs == [f"paper_paper_{n}.png" for n in ("3d", "error", "position", "quaternion")]
-    assert all((tmp_path / "figs" / n).stat().st_size < 60_000 for n in pngs)     # small, for the README
+    assert pngs == sorted(f"paper_paper_{n}.png" for n in ("3d", "attitude", "commands", "error", "position",
+                                                            "quaternion"))
+    assert all((tmp_path / "figs" / n).stat().st_size < 150_000 for n in pngs)    # 1600 x 1000, 256 colours
     m = json.loads(out.read_text())
     assert len(m["rms_pos_err_m"]) == 3 and len(m["max_pos_err_m"]) == 3
     assert max(m["max_pos_err_m"]) <= 1e-6
