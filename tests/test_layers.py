@@ -7,7 +7,7 @@ Layers, lowest first (a module may import its own layer and the ones below):
   0  flatquat (the __init__), flatquat.paths, flatquat.validate
   1  flatquat.symbolic
   2  flatquat.codegen
-  3  flatquat.design
+  3  flatquat.design, flatquat.api
   4  flatquat.sim
   5  flatquat.bench, flatquat.readme
   6  flatquat.cli
@@ -30,7 +30,7 @@ PACKAGE_DIRS = {"flatquat": "flatquat", "symbolic": "flatquat.symbolic", "codege
 FOLDER_NAMES = {"symbolic", "codegen", "sim", "bench", "tests"}
 
 LAYERS = {"flatquat": 0, "flatquat.paths": 0, "flatquat.validate": 0, "flatquat.symbolic": 1, "flatquat.codegen": 2,
-          "flatquat.design": 3, "flatquat.sim": 4, "flatquat.bench": 5, "flatquat.readme": 5, "flatquat.cli": 6}
+          "flatquat.design": 3, "flatquat.api": 3, "flatquat.sim": 4, "flatquat.bench": 5, "flatquat.readme": 5, "flatquat.cli": 6}
 
 
 def layer_of(name: str) -> int | None:
