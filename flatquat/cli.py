@@ -290,49 +290,127 @@ def _jsonable(m: dict) -> dict:
     return out
 
 
-def montecarlo_main(argv: list[str]) -> int:
-    ap = argparse.ArgumentParser(prog="flatquat montecarlo",
-                                 description="Seeded Monte Carlo over mass, inertia, initial error and noise.")
-    ap.add_argument("-n", type=int, default=100, help="number of flights")
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--scenario", choices=["paper", "figure8"], default="paper")
-    ap.add_argument("--period", type=float, default=6.0)
-    ap.add_argument("--profile", choices=["paper", "crazyflie"], default="crazyflie")
-    ap.add_argument("--motor-lag", type=float, default=None, metavar="S")
-    ap.add_argument("--precision", choices=["float", "double"], default="float")
-    ap.add_argument("--mass-spread", type=float, default=0.2, help="uniform +-fraction of the mass (0.2)")
-    ap.add_argument("--inertia-spread", type=float, default=0.2, help="uniform +-fraction of the inertia")
-    ap.add_argument("--pos-err", type=float, default=0.05, help="initial position error std, m")
-    ap.add_argument("--att-err", type=float, default=0.05, help="initial attitude error std, rad")
-    ap.add_argument("--no-noise", action="store_true", help="core-level loop: no sensor noise")
+def _montecarlo_parser():
+    from . import validate as v
+    from .sim.montecarlo import MCConfig
+    d = MCConfig()
+    ap = v.Parser(prog="flatquat montecarlo",
+                  description="Seeded Monte Carlo over mass, inertia, initial error and noise (sim/montecarlo.py). "
+                              "Flight K draws from (--seed, K) alone: --rerun K replays it, and the results do not "
+                              "depend on --workers or --scheduler.")
+    ap.add_argument("-n", type=v.positive_int, default=d.n, metavar="N", help=f"number of flights (default {d.n})")
+    ap.add_argument("--seed", type=v.nonnegative_int, default=d.seed,
+                    help=f"seed of every flight's draws: flight K uses (seed, K) (default {d.seed})")
+    src = ap.add_mutually_exclusive_group()
+    src.add_argument("--scenario", choices=["paper", "figure8"], default=d.scenario,
+                     help=f"the reference flown (default {d.scenario}); as flatquat simulate")
+    src.add_argument("--trajectory", metavar="FILE.csv",
+                     help="a Crazyflie 33-column CSV of degree-7 pieces instead of --scenario (with --scheduler: a "
+                          "path every worker can read)")
+    ap.add_argument("--period", type=v.positive, default=d.period, metavar="S",
+                    help=f"figure-eight period T in s (default {d.period:g}; --scenario figure8)")
+    ap.add_argument("--profile", choices=["paper", "crazyflie"], default=d.profile,
+                    help=f"controller profile and plant (default {d.profile})")
+    ap.add_argument("--motor-lag", type=v.nonnegative, default=None, metavar="S",
+                    help="first-order motor time constant in s (default: the profile's or the vehicle's)")
+    ap.add_argument("--precision", choices=["float", "double"], default=d.precision,
+                    help="C core build (core-level loop; the firmware path is float)")
+    ap.add_argument("--mass-spread", type=v.real(0.0, 1.0, hi_open=True), default=d.mass_spread, metavar="FRAC",
+                    help=f"plant mass uniform in model x (1 +- FRAC), FRAC in [0, 1) (default {d.mass_spread:g})")
+    ap.add_argument("--inertia-spread", type=v.real(0.0, 1.0, hi_open=True), default=d.inertia_spread,
+                    metavar="FRAC", help="plant inertia uniform in model x (1 +- FRAC), one factor, FRAC in [0, 1) "
+                                         f"(default {d.inertia_spread:g})")
+    ap.add_argument("--pos-err", type=v.nonnegative, default=d.pos_err, metavar="M",
+                    help=f"initial position error, std per axis in m (default {d.pos_err:g})")
+    ap.add_argument("--att-err", type=v.nonnegative, default=d.att_err, metavar="RAD",
+                    help=f"initial attitude error, std of the rotation vector per axis in rad (default {d.att_err:g})")
+    ap.add_argument("--no-noise", action="store_true",
+                    help="core-level loop (--vehicle none): no sensor noise (default: the typical noise); the "
+                         "firmware path draws its vehicle's own")
     ap.add_argument("--vehicle", choices=["crazyflie21", "ideal", "none"], default=None,
                     help="the firmware path: the app on this vehicle, its draws per flight (default crazyflie21 "
                          "with the crazyflie profile); none: the core-level loop with the typical noise")
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--plot", metavar="DIR", help="write the histogram PNG into DIR")
-    ap.add_argument("--json", metavar="FILE")
-    a = ap.parse_args(argv)
+    run = ap.add_argument_group("where and how the flights run")
+    run.add_argument("--workers", type=v.positive_int, default=d.workers,
+                     help=f"local processes flying in parallel (default {d.workers}; at most the cores)")
+    run.add_argument("--scheduler", metavar="ADDRESS",
+                     help="run the flights on the Dask distributed cluster of this scheduler (e.g. "
+                          "tcp://127.0.0.1:8786; pip install 'flatquat[distributed]'; every worker needs flatquat "
+                          "installed); the same per-flight function and results as the local run")
+    run.add_argument("--rerun", type=v.nonnegative_int, metavar="K",
+                     help="fly only flight K (0 to N-1) of the run these options describe and print its draws and "
+                          "figures: the same as flight K in the whole run's --json")
+    run.add_argument("--progress", choices=["auto", "always", "never"], default="auto",
+                     help="progress on stderr: a bar on a terminal (auto, the default), lines every 10 %% also "
+                          "when not a terminal (always), or none (never)")
+    out = ap.add_argument_group("output")
+    out.add_argument("--plot", type=v.output_dir, metavar="DIR",
+                     help="write the histogram montecarlo_<input stem>_<profile>.<format> into DIR")
+    _add_plot_format(out)
+    out.add_argument("--json", type=v.output_file, metavar="FILE",
+                     help="write the summary, the configuration and every flight's draws and figures as JSON")
+    return ap
+
+
+def montecarlo_main(argv: list[str]) -> int:
+    a = _montecarlo_parser().parse_args(argv)
     from .sim.params import TYPICAL_NOISE, Noise
-    from .sim.montecarlo import MCConfig, run_montecarlo, summary_text
+    from .sim.montecarlo import (MCConfig, SchedulerError, flight_text, rerun, run_montecarlo, summary_text,
+                                 to_json)
+    from .validate import InputError
+    prog = "flatquat montecarlo"
     vehicle = a.vehicle or ("crazyflie21" if a.profile == "crazyflie" else "none")
+    if vehicle != "none" and a.profile != "crazyflie":
+        print(f"{prog}: error: --vehicle flies the Crazyflie app: it needs --profile crazyflie", file=sys.stderr)
+        return 2
+    trajectory = None
+    if a.trajectory:
+        from .sim.trajectory import make_trajectory
+        try:
+            make_trajectory(csv_path=a.trajectory)        # read (and refused) here, before any flight
+        except (OSError, ValueError) as e:
+            msg = str(e) if isinstance(e, InputError) or str(e).startswith(a.trajectory) else f"{a.trajectory}: {e}"
+            print(f"flatquat: error: {msg}", file=sys.stderr)
+            return 2
+        trajectory = str(Path(a.trajectory).resolve())
     cfg = MCConfig(n=a.n, seed=a.seed, scenario=a.scenario, period=a.period, profile=a.profile,
                    motor_lag=a.motor_lag, precision=a.precision, mass_spread=a.mass_spread,
                    inertia_spread=a.inertia_spread, pos_err=a.pos_err, att_err=a.att_err,
                    noise=Noise() if a.no_noise else TYPICAL_NOISE, workers=a.workers,
-                   vehicle=None if vehicle == "none" else vehicle)
-    if cfg.vehicle is not None and cfg.profile != "crazyflie":
-        print("flatquat montecarlo: error: --vehicle flies the Crazyflie app: it needs --profile crazyflie",
-              file=sys.stderr)
+                   vehicle=None if vehicle == "none" else vehicle, trajectory=trajectory)
+    if a.rerun is not None:
+        if a.rerun >= cfg.n:
+            print(f"flatquat: error: --rerun: flight {a.rerun} is not one of the {cfg.n} flights (0 to "
+                  f"{cfg.n - 1}; -n {cfg.n})", file=sys.stderr)
+            return 2
+        f = rerun(cfg, a.rerun)
+        print(flight_text(f))
+        if a.json:
+            with open(a.json, "w") as fh:
+                json.dump({"rerun": a.rerun, "config": cfg.as_json(), "flights": [f]}, fh, indent=1)
+        if not f["finite"]:
+            print(f"{prog}: flight {a.rerun} is not finite", file=sys.stderr)
+            return 1
+        return 0
+    show = a.progress == "always" or (a.progress == "auto" and sys.stderr.isatty())
+    try:
+        res = run_montecarlo(cfg, scheduler=a.scheduler, progress=show)
+    except SchedulerError as e:
+        print(f"flatquat: error: {e}", file=sys.stderr)
         return 2
-    res = run_montecarlo(cfg)
     print(summary_text(res))
     if a.json:
         with open(a.json, "w") as fh:
-            json.dump(res["summary"], fh, indent=1)
+            json.dump(to_json(res), fh, indent=1)
     if a.plot:
         from .sim.montecarlo import plot_histogram
-        print("wrote " + plot_histogram(res, a.plot))
-    return 0 if res["summary"]["all_finite"] else 1
+        print("wrote " + plot_histogram(res, a.plot, a.plot_format))
+    bad = res["summary"]["non_finite_flights"]
+    if bad:
+        print(f"{prog}: {len(bad)} of {cfg.n} flights not finite (flights {', '.join(map(str, bad[:10]))}"
+              f"{', ...' if len(bad) > 10 else ''}): replay one alone with --rerun {bad[0]}", file=sys.stderr)
+        return 1
+    return 0
 
 
 # the options of `flatquat simulate` that `flatquat compare` takes as they are (the vehicle, its faults, duration)

@@ -1,14 +1,18 @@
 """Seeded Monte Carlo: plant mass and inertia drawn around the controller's model, initial position and attitude
 error, sensor noise. Flight i draws from numpy's Generator seeded with (seed, i), so any flight can be replayed
-alone and the result does not depend on the number of workers.
+alone (`rerun`, `flatquat montecarlo --rerun K`) and the result depends neither on the number of workers nor on
+where the flight runs: here (a process pool) or on a Dask distributed cluster (`scheduler`, the optional
+dependency of the extra `distributed`), both through the one per-flight function `flight(cfg, i)`.
 
 Firmware mode; the whole loop runs in C (sim.cloop) by default, in Python with engine='python' (slow)."""
 from __future__ import annotations
 
+import math
 import multiprocessing as mp
 import os
+import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
@@ -39,6 +43,18 @@ class MCConfig:
     # firmware path: VehicleParams fields every flight replaces (a stress case); a "cg_offset" given here sets the
     # offset's size and height, its horizontal direction is still drawn per flight
     vehicle_overrides: dict = field(default_factory=dict)
+    # a Crazyflie 33-column CSV flown instead of `scenario` (a path every worker can read: this machine, or a
+    # file system the cluster's workers share)
+    trajectory: str | None = None
+
+    def name(self) -> str:
+        """The input's name: the CSV's stem, or the scenario."""
+        return Path(self.trajectory).stem if self.trajectory else self.scenario
+
+    def as_json(self) -> dict:
+        d = asdict(self)
+        d["noise"] = asdict(self.noise) if self.noise is not None else None
+        return d
 
 
 def draw(cfg: MCConfig, i: int) -> dict:
@@ -62,7 +78,8 @@ def _engine(cfg: MCConfig) -> str:
 
 def _options(cfg: MCConfig, d: dict, engine: str):
     from .run import SimOptions
-    return SimOptions(scenario=cfg.scenario, period=cfg.period, profile=cfg.profile, mode="firmware",
+    return SimOptions(scenario=cfg.scenario, period=cfg.period, trajectory=cfg.trajectory, profile=cfg.profile,
+                      mode="firmware",
                       precision=cfg.precision, engine=engine, motor_lag=cfg.motor_lag, pushes=False,
                       noise=cfg.noise, seed=d["noise_seed"], mass_scale=d["mass_scale"],
                       inertia_scale=d["inertia_scale"], init_pos_err=d["init_pos_err"],
@@ -73,10 +90,10 @@ SCORE_FROM_S = 2.0    # s: flights are scored after the initial transient
 
 
 @lru_cache(maxsize=4)
-def _ref_table(scenario: str, period: float, dt: float):
+def _ref_table(scenario: str, period: float, trajectory: str | None, dt: float):
     from .cloop import ref_table
     from .run import SimOptions, build_trajectory
-    traj = build_trajectory(SimOptions(scenario=scenario, period=period))
+    traj = build_trajectory(SimOptions(scenario=scenario, period=period, trajectory=trajectory))
     n = int(round(traj.duration / dt))
     return ref_table(traj, n, dt), traj
 
@@ -122,7 +139,7 @@ def _flight_c(o) -> dict:
     from .run import build_plant, initial_state
     from .plant import Plant
     ffi, lib = cloop.load(o.precision)
-    ref, traj = _ref_table(o.scenario, o.period, o.dt)
+    ref, traj = _ref_table(o.scenario, o.period, o.trajectory, o.dt)
     pp = build_plant(o)
     p = core.make_params(ffi, lib, o.profile, o.rate_source, 0.0, o.att_rate_hz, o.pos_rate_hz, 1e-3, o.params)
     cs = ffi.new("fqc_state_t *")
@@ -144,54 +161,177 @@ def _worker(args):
     return [flight(cfg, i, engine) for i in range(lo, hi)]
 
 
-def run_montecarlo(cfg: MCConfig) -> dict:
-    engine = _engine(cfg)
-    t0 = time.perf_counter()
-    workers = max(1, min(cfg.workers, cfg.n, os.cpu_count() or 1))
-    edges = np.linspace(0, cfg.n, workers * 4 + 1).astype(int) if cfg.n >= workers * 4 else \
-        np.linspace(0, cfg.n, workers + 1).astype(int)
-    chunks = [(cfg, int(a), int(b), engine) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+def _chunks(cfg: MCConfig, engine: str, parts: int) -> list[tuple]:
+    """Flights 0..n-1 in `parts` contiguous chunks (at least one flight each)."""
+    edges = np.linspace(0, cfg.n, max(1, min(parts, cfg.n)) + 1).astype(int)
+    return [(cfg, int(a), int(b), engine) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+
+
+class Progress:
+    """Flights done, on a stream (stderr): a bar redrawn in place on a terminal, else a line every 10 %."""
+
+    def __init__(self, total: int, stream=None, every_frac: float = 0.1):
+        self.total, self.done, self.stream = total, 0, stream if stream is not None else sys.stderr
+        self.t0 = time.perf_counter()
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.step = max(1, math.ceil(every_frac * total))
+        self._next = self.step
+
+    def line(self) -> str:
+        el = time.perf_counter() - self.t0
+        frac = self.done / self.total if self.total else 1.0
+        left = f", about {el / frac - el:.0f} s left" if 0 < frac < 1 else ""
+        bar = "#" * int(round(30 * frac))
+        return f"flatquat montecarlo: [{bar:<30}] {self.done}/{self.total} flights ({100 * frac:.0f} %), {el:.1f} s{left}"
+
+    def update(self, k: int) -> None:
+        self.done += k
+        if self.tty:
+            print("\r" + self.line(), end="\n" if self.done >= self.total else "", file=self.stream, flush=True)
+        elif self.done >= self._next or self.done >= self.total:
+            print(self.line(), file=self.stream, flush=True)
+            while self._next <= self.done:
+                self._next += self.step
+
+
+def _run_local(chunks, workers: int, progress) -> list[list[dict]]:
     if workers == 1:
-        parts = [_worker(c) for c in chunks]
+        parts = []
+        for c in chunks:
+            parts.append(_worker(c))
+            if progress:
+                progress.update(c[2] - c[1])
+        return parts
+    with mp.get_context("fork").Pool(workers) as pool:
+        parts = []
+        for c, p in zip(chunks, pool.imap(_worker, chunks)):
+            parts.append(p)
+            if progress:
+                progress.update(c[2] - c[1])
+        return parts
+
+
+class SchedulerError(RuntimeError):
+    """The Dask scheduler cannot be used (dask.distributed missing, nothing at the address)."""
+
+
+def connect(address: str, timeout_s: float = 10.0):
+    """A dask.distributed Client of the scheduler at `address` (e.g. tcp://127.0.0.1:8786)."""
+    try:
+        from dask.distributed import Client
+    except ImportError as e:
+        raise SchedulerError("--scheduler needs dask.distributed: pip install 'flatquat[distributed]' "
+                             f"({e})") from None
+    try:
+        return Client(address, timeout=f"{timeout_s:g}s")
+    except (OSError, TimeoutError) as e:
+        raise SchedulerError(f"no Dask scheduler answers at {address!r} within {timeout_s:g} s ({e})") from None
+
+
+def _run_dask(chunks, address: str, progress) -> tuple[list[list[dict]], int]:
+    """The same chunks through `_worker` on the cluster; results in flight order."""
+    from dask.distributed import as_completed
+    client = connect(address)
+    try:
+        workers = len(client.scheduler_info().get("workers", {}))
+        futs = client.map(_worker, chunks, pure=False)
+        size = {f.key: c[2] - c[1] for f, c in zip(futs, chunks)}
+        for f in as_completed(futs):
+            if progress:
+                progress.update(size[f.key])
+        return client.gather(futs), workers
+    finally:
+        client.close()
+
+
+def run_montecarlo(cfg: MCConfig, scheduler: str | None = None, progress: Progress | bool | None = None) -> dict:
+    """Every flight of `cfg`: in a local process pool (cfg.workers) or, with `scheduler` (an address), on that
+    Dask distributed cluster; the same `flight(cfg, i)` either way. `progress`: a Progress, or True for one on
+    stderr."""
+    engine = _engine(cfg)
+    if cfg.n < 1:
+        raise ValueError(f"the Monte Carlo needs at least one flight, got n = {cfg.n}")
+    if progress is True:
+        progress = Progress(cfg.n)
+    t0 = time.perf_counter()
+    if scheduler:
+        parts, workers = _run_dask(_chunks(cfg, engine, 100), scheduler, progress or None)
     else:
-        with mp.get_context("fork").Pool(workers) as pool:
-            parts = pool.map(_worker, chunks)
+        workers = max(1, min(cfg.workers, cfg.n, os.cpu_count() or 1))
+        parts = _run_local(_chunks(cfg, engine, 1 if workers == 1 else max(workers * 4, 100)), workers,
+                           progress or None)
     flights = [f for p in parts for f in p]
     wall = time.perf_counter() - t0
-    rms = np.array([f["rms_pos_err_norm_m"] for f in flights])
-    mx = np.array([f["max_pos_err_m"] for f in flights])
-    summ = {
-        "n": cfg.n, "seed": cfg.seed, "scenario": cfg.scenario, "profile": cfg.profile, "engine": engine,
-        "vehicle": cfg.vehicle or "core-level loop",
-        "workers": workers, "wall_s": wall,
+    if [f["i"] for f in flights] != list(range(cfg.n)):
+        raise RuntimeError("Monte Carlo: flights came back incomplete or out of order")
+    return {"summary": summarise(cfg, flights, engine, workers, wall, scheduler), "flights": flights, "cfg": cfg}
+
+
+def summarise(cfg: MCConfig, flights: list[dict], engine: str, workers: int, wall: float,
+              scheduler: str | None = None) -> dict:
+    """The statistics over the finite flights; the non-finite ones listed by index."""
+    bad = [f["i"] for f in flights if not f["finite"] or not np.isfinite(f["rms_pos_err_norm_m"])]
+    good = [f for f in flights if f["i"] not in set(bad)]
+    rms = np.array([f["rms_pos_err_norm_m"] for f in good]) if good else np.array([np.nan])
+    mx = np.array([f["max_pos_err_m"] for f in good]) if good else np.array([np.nan])
+    return {
+        "n": cfg.n, "seed": cfg.seed, "scenario": cfg.name(), "trajectory": cfg.trajectory,
+        "profile": cfg.profile, "engine": engine, "vehicle": cfg.vehicle or "core-level loop",
+        "workers": workers, "scheduler": scheduler or "local", "wall_s": wall,
         "rms_pos_err_norm_m": {"mean": float(rms.mean()), "median": float(np.median(rms)),
                                "p95": float(np.percentile(rms, 95)), "max": float(rms.max())},
         "max_pos_err_m": {"mean": float(mx.mean()), "p95": float(np.percentile(mx, 95)), "max": float(mx.max())},
-        "time_saturated_s_mean": float(np.mean([f["time_saturated_s"] for f in flights])),
-        "all_finite": bool(all(f["finite"] for f in flights)),
-        "worst_flight": int(flights[int(np.argmax(rms))]["i"]),
+        "time_saturated_s_mean": float(np.mean([f["time_saturated_s"] for f in good])) if good else float("nan"),
+        "n_finite": len(good), "non_finite_flights": bad, "all_finite": not bad,
+        "worst_flight": int(good[int(np.argmax(rms))]["i"]) if good else None,
     }
-    return {"summary": summ, "flights": flights, "cfg": cfg}
+
+
+def rerun(cfg: MCConfig, k: int) -> dict:
+    """Flight k of `cfg` alone: the same draws and figures as in the whole run."""
+    if not 0 <= k < cfg.n:
+        raise ValueError(f"flight {k} is not one of the {cfg.n} flights (0 to {cfg.n - 1})")
+    return flight(cfg, k)
+
+
+def to_json(res: dict) -> dict:
+    """The JSON of a run: its summary, its configuration, and every flight's draws and figures."""
+    return {"summary": res["summary"], "config": res["cfg"].as_json(), "flights": res["flights"]}
 
 
 def summary_text(res: dict) -> str:
     s = res["summary"]
     r, m = s["rms_pos_err_norm_m"], s["max_pos_err_m"]
+    where = f"{s['workers']} workers" + ("" if s.get("scheduler", "local") == "local" else
+                                         f" of the Dask scheduler {s['scheduler']}")
+    over = "" if s.get("all_finite", True) else f" [over the {s['n_finite']} finite flights]"
     return (f"Monte Carlo: {s['n']} flights ({s['scenario']}, {s['profile']} profile, {s['vehicle']}, seed {s['seed']}, "
-            f"{s['engine']} engine, {s['workers']} workers) in {s['wall_s']:.2f} s\n"
+            f"{s['engine']} engine, {where}) in {s['wall_s']:.2f} s{over}\n"
             f"  RMS position error norm (from 2 s): mean {1e3 * r['mean']:.2f} mm, median {1e3 * r['median']:.2f} mm, "
             f"95th pct {1e3 * r['p95']:.2f} mm, max {1e3 * r['max']:.2f} mm (flight {s['worst_flight']})\n"
             f"  max position error per flight: mean {1e3 * m['mean']:.2f} mm, 95th pct {1e3 * m['p95']:.2f} mm, "
             f"max {1e3 * m['max']:.2f} mm\n"
-            f"  time saturated: mean {s['time_saturated_s_mean']:.3f} s; all finite: {s['all_finite']}")
+            f"  time saturated: mean {s['time_saturated_s_mean']:.3f} s; all finite: {s['all_finite']}"
+            + ("" if s["all_finite"] else f" (not finite: flights {', '.join(map(str, s['non_finite_flights']))})"))
 
 
-def plot_histogram(res: dict, outdir) -> str:
+def flight_text(f: dict) -> str:
+    """One flight's draws and figures, one line."""
+    return (f"flight {f['i']}: mass x{f['mass_scale']:.4f}, inertia x{f['inertia_scale']:.4f}, initial error "
+            f"{1e3 * float(np.linalg.norm(f['init_pos_err'])):.1f} mm / "
+            f"{np.degrees(float(np.linalg.norm(f['init_att_err']))):.2f} deg, noise seed {f['noise_seed']}: "
+            f"RMS position error {1e3 * f['rms_pos_err_norm_m']:.3f} mm, max {1e3 * f['max_pos_err_m']:.3f} mm, "
+            f"saturated {f['time_saturated_s']:.3f} s, finite {f['finite']}")
+
+
+def plot_histogram(res: dict, outdir, fmt: str = "png") -> str:
+    """montecarlo_<input stem>_<profile>.<fmt>: the histogram of the finite flights' RMS errors."""
     from .plots import histogram
     Path(outdir).mkdir(parents=True, exist_ok=True)
     s = res["summary"]
-    path = str(Path(outdir) / f"montecarlo_{s['scenario']}_{s['profile']}.png")
-    rms = 1e3 * np.array([f["rms_pos_err_norm_m"] for f in res["flights"]])
+    path = str(Path(outdir) / f"montecarlo_{s['scenario']}_{s['profile']}.{fmt}")
+    rms = 1e3 * np.array([f["rms_pos_err_norm_m"] for f in res["flights"] if f["i"] not in
+                          set(s["non_finite_flights"])])
     histogram(rms, path, "RMS position error from 2 s (mm)",
               f"Monte Carlo, {s['n']} flights, seed {s['seed']} ({s['profile']})")
     return path
