@@ -230,8 +230,8 @@ def connect(address: str, timeout_s: float = 10.0):
 
 def _run_dask(chunks, address: str, progress) -> tuple[list[list[dict]], int]:
     """The same chunks through `_worker` on the cluster; results in flight order."""
-    from dask.distributed import as_completed
     client = connect(address)
+    from dask.distributed import as_completed
     try:
         workers = len(client.scheduler_info().get("workers", {}))
         futs = client.map(_worker, chunks, pure=False)
@@ -258,7 +258,7 @@ def run_montecarlo(cfg: MCConfig, scheduler: str | None = None, progress: Progre
         parts, workers = _run_dask(_chunks(cfg, engine, 100), scheduler, progress or None)
     else:
         workers = max(1, min(cfg.workers, cfg.n, os.cpu_count() or 1))
-        parts = _run_local(_chunks(cfg, engine, 1 if workers == 1 else max(workers * 4, 100)), workers,
+        parts = _run_local(_chunks(cfg, engine, cfg.n if workers == 1 else max(workers * 4, 100)), workers,
                            progress or None)
     flights = [f for p in parts for f in p]
     wall = time.perf_counter() - t0

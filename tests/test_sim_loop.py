@@ -273,7 +273,7 @@ def test_montecarlo_cli(tmp_path, capsys):
     from flatquat.cli import montecarlo_main
     out = tmp_path / "mc.json"
     assert montecarlo_main(["-n", "6", "--seed", "2", "--plot", str(tmp_path), "--json", str(out)]) == 0
-    s = json.loads(out.read_text())
+    s = json.loads(out.read_text())["summary"]
     assert s["n"] == 6 and s["all_finite"] and s["rms_pos_err_norm_m"]["max"] >= s["rms_pos_err_norm_m"]["mean"]
     assert (tmp_path / "montecarlo_paper_crazyflie.png").exists()
     assert "Monte Carlo: 6 flights" in capsys.readouterr().out

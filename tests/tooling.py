@@ -1,7 +1,8 @@
 """Shared test helpers: the one gate for optional tools, and the repository layout.
 
-Every optional check goes through `need(tool)` / `need_tools(...)` (ARM toolchain, QEMU, valgrind, the host gcc)
-or `need_firmware_tree()`: each skips with the reason and the Debian package (or the variable) that would run it.
+Every optional check goes through `need(tool)` / `need_tools(...)` (ARM toolchain, QEMU, valgrind, the host gcc),
+`need_module(name)` (an optional Python dependency: dask.distributed) or `need_firmware_tree()`: each skips with
+the reason and the Debian package, the pyproject extra (or the variable) that would run it.
 With FLATQUAT_REQUIRE_TOOLS=1 (set by .ci/run) a missing tool is a failure instead; nothing else may skip.
 A crazyflie-firmware tree cannot be installed from a package registry, so `need_firmware_tree` skips (naming
 FLATQUAT_CRAZYFLIE_BASE) even under FLATQUAT_REQUIRE_TOOLS, unless FLATQUAT_REQUIRE_FIRMWARE=1.
@@ -55,6 +56,20 @@ def need_tools(*tools: str) -> list[str]:
 def need(tool: str) -> str:
     """Path of `tool`, or skip (fail under FLATQUAT_REQUIRE_TOOLS=1) with the Debian package to install."""
     return need_tools(tool)[0]
+
+
+# optional Python modules -> the pyproject.toml extra that installs them (`pip install -e ".[dev]"` has them all)
+PYTHON_EXTRAS = {"dask.distributed": "distributed"}
+
+
+def need_module(name: str):
+    """The imported module `name`, or skip (fail under FLATQUAT_REQUIRE_TOOLS=1) naming the extra to install."""
+    import importlib
+    try:
+        return importlib.import_module(name)
+    except ImportError as e:
+        extra = PYTHON_EXTRAS.get(name, "dev")
+        _missing(f"{name} not importable ({e}; pip install -e '.[{extra}]')", REQUIRE_TOOLS)
 
 
 def need_firmware_tree() -> Path:
