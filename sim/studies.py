@@ -509,8 +509,8 @@ def main(argv=None) -> int:
     return 0
 
 
-# Keys of the Monte Carlo summary that describe the machine, not the flights (wall time, worker processes).
-MC_HOST_KEYS = ("wall_s", "workers")
+# Keys of the Monte Carlo summary that describe the machine, not the flights (wall time, worker processes, where).
+MC_HOST_KEYS = ("wall_s", "workers", "scheduler")
 
 
 def _deterministic_mc_summary(summ: dict) -> dict:
