@@ -307,8 +307,8 @@ def _montecarlo_parser():
     src.add_argument("--trajectory", metavar="FILE.csv",
                      help="a Crazyflie 33-column CSV of degree-7 pieces instead of --scenario (with --scheduler: a "
                           "path every worker can read)")
-    ap.add_argument("--period", type=v.positive, default=d.period, metavar="S",
-                    help=f"figure-eight period T in s (default {d.period:g}; --scenario figure8)")
+    ap.add_argument("--period", type=v.positive, default=None, metavar="S",
+                    help=f"figure-eight period T in s (default {d.period:g}; --scenario figure8 only)")
     ap.add_argument("--profile", choices=["paper", "crazyflie"], default=d.profile,
                     help=f"controller profile and plant (default {d.profile})")
     ap.add_argument("--motor-lag", type=v.nonnegative, default=None, metavar="S",
@@ -331,8 +331,9 @@ def _montecarlo_parser():
                     help="the firmware path: the app on this vehicle, its draws per flight (default crazyflie21 "
                          "with the crazyflie profile); none: the core-level loop with the typical noise")
     run = ap.add_argument_group("where and how the flights run")
-    run.add_argument("--workers", type=v.positive_int, default=d.workers,
-                     help=f"local processes flying in parallel (default {d.workers}; at most the cores)")
+    run.add_argument("--workers", type=v.positive_int, default=None,
+                     help=f"local processes flying in parallel (default {d.workers}; at most the cores; not with "
+                          "--scheduler, whose cluster has its own)")
     run.add_argument("--scheduler", metavar="ADDRESS",
                      help="run the flights on the Dask distributed cluster of this scheduler (e.g. "
                           "tcp://127.0.0.1:8786; pip install 'flatquat[distributed]'; every worker needs flatquat "
@@ -360,8 +361,20 @@ def montecarlo_main(argv: list[str]) -> int:
     from .validate import InputError
     prog = "flatquat montecarlo"
     vehicle = a.vehicle or ("crazyflie21" if a.profile == "crazyflie" else "none")
+    conflict = None
     if vehicle != "none" and a.profile != "crazyflie":
-        print(f"{prog}: error: --vehicle flies the Crazyflie app: it needs --profile crazyflie", file=sys.stderr)
+        conflict = "--vehicle: the firmware path flies the Crazyflie app: it needs --profile crazyflie"
+    elif vehicle != "none" and a.no_noise:
+        conflict = (f"--no-noise: the firmware path (--vehicle {vehicle}) draws its vehicle's own sensor noise; "
+                    "--vehicle ideal has none, --vehicle none is the core-level loop --no-noise applies to")
+    elif vehicle != "none" and a.precision != "float":
+        conflict = f"--precision: the firmware path (--vehicle {vehicle}) flies the app as built: float"
+    elif a.period is not None and (a.scenario != "figure8" or a.trajectory):
+        conflict = "--period: only --scenario figure8 has a period"
+    elif a.workers is not None and a.scheduler:
+        conflict = "--workers: with --scheduler the cluster's workers fly the flights"
+    if conflict:
+        print(f"flatquat: error: {conflict}", file=sys.stderr)
         return 2
     trajectory = None
     if a.trajectory:
@@ -373,10 +386,11 @@ def montecarlo_main(argv: list[str]) -> int:
             print(f"flatquat: error: {msg}", file=sys.stderr)
             return 2
         trajectory = str(Path(a.trajectory).resolve())
-    cfg = MCConfig(n=a.n, seed=a.seed, scenario=a.scenario, period=a.period, profile=a.profile,
+    d = MCConfig()
+    cfg = MCConfig(n=a.n, seed=a.seed, scenario=a.scenario, period=a.period or d.period, profile=a.profile,
                    motor_lag=a.motor_lag, precision=a.precision, mass_spread=a.mass_spread,
                    inertia_spread=a.inertia_spread, pos_err=a.pos_err, att_err=a.att_err,
-                   noise=Noise() if a.no_noise else TYPICAL_NOISE, workers=a.workers,
+                   noise=Noise() if a.no_noise else TYPICAL_NOISE, workers=a.workers or d.workers,
                    vehicle=None if vehicle == "none" else vehicle, trajectory=trajectory)
     if a.rerun is not None:
         if a.rerun >= cfg.n:

@@ -138,6 +138,20 @@ def test_bad_values_are_one_line(capsys, args, what):
     assert capsys.readouterr().err == f"flatquat: error: {what}\n"
 
 
+@pytest.mark.parametrize("args, what", [
+    (["--profile", "paper", "--vehicle", "crazyflie21"], "--vehicle: the firmware path flies the Crazyflie app"),
+    (["--no-noise"], "--no-noise: the firmware path (--vehicle crazyflie21) draws its vehicle's own sensor noise"),
+    (["--precision", "double"], "--precision: the firmware path (--vehicle crazyflie21) flies the app as built"),
+    (["--period", "4"], "--period: only --scenario figure8 has a period"),
+    (["--scheduler", "tcp://127.0.0.1:8786", "--workers", "4"], "--workers: with --scheduler the cluster's"),
+])
+def test_conflicting_options_are_refused(capsys, args, what):
+    """Options the run would otherwise drop without a word."""
+    assert montecarlo_main(["-n", "2"] + args) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"flatquat: error: {what}") and err.count("\n") == 1
+
+
 def test_progress_lines(capsys):
     assert montecarlo_main(["-n", "3", "--progress", "always"] + FAST) == 0
     err = capsys.readouterr().err
@@ -149,7 +163,7 @@ def test_progress_lines(capsys):
 def test_without_dask_the_scheduler_option_says_what_to_install(monkeypatch, capsys):
     import sys
     monkeypatch.setitem(sys.modules, "dask.distributed", None)      # as if not installed
-    assert montecarlo_main(["-n", "2", "--scheduler", "tcp://127.0.0.1:8786"] + FAST) == 2
+    assert montecarlo_main(["-n", "2", "--scheduler", "tcp://127.0.0.1:8786", "--vehicle", "none"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("flatquat: error: --scheduler needs dask.distributed: pip install 'flatquat[distributed]'")
     assert err.count("\n") == 1
