@@ -340,13 +340,15 @@ def _montecarlo_parser():
                           "installed); the same per-flight function and results as the local run")
     run.add_argument("--rerun", type=v.nonnegative_int, metavar="K",
                      help="fly only flight K (0 to N-1) of the run these options describe and print its draws and "
-                          "figures: the same as flight K in the whole run's --json")
+                          "figures: the same as flight K in the whole run's --json; with --plot, its time series "
+                          "(as flatquat simulate --plot)")
     run.add_argument("--progress", choices=["auto", "always", "never"], default="auto",
                      help="progress on stderr: a bar on a terminal (auto, the default), lines every 10 %% also "
                           "when not a terminal (always), or none (never)")
     out = ap.add_argument_group("output")
     out.add_argument("--plot", type=v.output_dir, metavar="DIR",
-                     help="write the histogram montecarlo_<input stem>_<profile>.<format> into DIR")
+                     help="write the histogram montecarlo_<input stem>_<profile>.<format> into DIR (with --rerun K: "
+                          "flight K's figures, montecarlo_<input stem>_<profile>_flight<K>_<figure>.<format>)")
     _add_plot_format(out)
     out.add_argument("--json", type=v.output_file, metavar="FILE",
                      help="write the summary, the configuration and every flight's draws and figures as JSON")
@@ -402,6 +404,14 @@ def montecarlo_main(argv: list[str]) -> int:
         if a.json:
             with open(a.json, "w") as fh:
                 json.dump({"rerun": a.rerun, "config": cfg.as_json(), "flights": [f]}, fh, indent=1)
+        if a.plot:
+            from .sim.montecarlo import replay
+            from .sim.plots import all_figures
+            run, _ = replay(cfg, a.rerun)
+            paths = all_figures(run, a.plot, f"montecarlo_{cfg.name()}_{cfg.profile}_flight{a.rerun}",
+                                pushes=[], label=f"Monte Carlo flight {a.rerun}, seed {cfg.seed}",
+                                fmt=a.plot_format)
+            print("wrote " + ", ".join(paths))
         if not f["finite"]:
             print(f"{prog}: flight {a.rerun} is not finite", file=sys.stderr)
             return 1

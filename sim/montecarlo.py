@@ -115,19 +115,23 @@ def flight(cfg: MCConfig, i: int, engine: str | None = None) -> dict:
             "time_saturated_s": m["time_saturated_s"], "finite": m["finite"]}
 
 
-def _flight_vehicle(o, vehicle: str, cg_direction_rad: float, overrides: dict | None = None) -> dict:
-    """The firmware path: the app on the vehicle (with `overrides`), figures streamed in C (no log); the centre
-    of mass at the horizontal offset distance (the vehicle's, or the overrides') in the drawn direction."""
+def _vehicle_options(o, vehicle: str, cg_direction_rad: float, overrides: dict | None = None, log_every=None):
+    """The options of a firmware-path flight: the app on the vehicle (with `overrides`), the centre of mass at
+    the horizontal offset distance (the vehicle's, or the overrides') in the drawn direction."""
     from dataclasses import replace
-    from .run import simulate
     from .params import vehicle as vehicle_params
     ov = dict(overrides or {})
     c = np.asarray(ov.get("cg_offset", vehicle_params(vehicle).cg_offset))
     r, th = float(np.hypot(c[0], c[1])), cg_direction_rad
     ov["cg_offset"] = (r * np.cos(th), r * np.sin(th), float(c[2]))
-    o = replace(o, vehicle=vehicle, noise=None, log_every=None, engine="c", score_from_s=SCORE_FROM_S,
-                vehicle_overrides=ov)
-    _, m = simulate(o)
+    return replace(o, vehicle=vehicle, noise=None, log_every=log_every, engine="c", score_from_s=SCORE_FROM_S,
+                   vehicle_overrides=ov)
+
+
+def _flight_vehicle(o, vehicle: str, cg_direction_rad: float, overrides: dict | None = None) -> dict:
+    """The firmware path, figures streamed in C (no log)."""
+    from .run import simulate
+    _, m = simulate(_vehicle_options(o, vehicle, cg_direction_rad, overrides))
     return {"rms_pos_err_norm_m": m["rms_pos_err_norm_m"], "max_pos_err_m": float(max(m["max_pos_err_m"])),
             "rms_att_err_deg": m["rms_att_err_deg"], "max_tilt_deg": m["max_tilt_deg"],
             "time_saturated_s": m["time_saturated_s"], "finite": m["finite"], "draws": m["draws"]}
@@ -292,6 +296,19 @@ def rerun(cfg: MCConfig, k: int) -> dict:
     if not 0 <= k < cfg.n:
         raise ValueError(f"flight {k} is not one of the {cfg.n} flights (0 to {cfg.n - 1})")
     return flight(cfg, k)
+
+
+def replay(cfg: MCConfig, k: int):
+    """Flight k of `cfg` flown again with its log, for its figures: (Run, metrics), the same draws, options and
+    loop as flight(cfg, k) (the C loop logging every tick)."""
+    from .run import simulate
+    if not 0 <= k < cfg.n:
+        raise ValueError(f"flight {k} is not one of the {cfg.n} flights (0 to {cfg.n - 1})")
+    d = draw(cfg, k)
+    o = _options(cfg, d, _engine(cfg))
+    if cfg.vehicle is not None:
+        o = _vehicle_options(o, cfg.vehicle, d["cg_direction_rad"], cfg.vehicle_overrides, log_every=1)
+    return simulate(o)
 
 
 def to_json(res: dict) -> dict:

@@ -193,7 +193,7 @@ def build_attitude(run: Run, pushes=None, title=""):
     err = attitude_error_deg(run.q, run.q_ref)
     axs[3].plot(run.t, err, "k-", lw=0.9)
     _pushlines(axs[3], pushes)
-    axs[3].set_ylabel("error (deg)")
+    axs[3].set_ylabel("attitude error (deg)")
     floor_ylim(axs[3], np.r_[err, 0.0], FLOORS["angle_deg"])
     return _finish(fig, axs)
 

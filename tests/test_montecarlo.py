@@ -50,6 +50,30 @@ def test_json_has_every_flight_and_rerun_replays_one(tmp_path, capsys, vehicle):
     assert _json(one)["flights"] == [res["flights"][other]] != [res["flights"][worst]]
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("vehicle", [None, "crazyflie21"])
+def test_replay_is_the_same_flight_with_its_log(vehicle):
+    """The logged replay behind `--rerun K --plot` is flight K: its RMS error from 2 s equals the flight's."""
+    from flatquat.sim.metrics import metrics
+    cfg = MCConfig(n=4, seed=9, profile="crazyflie", vehicle=vehicle)
+    f = montecarlo.rerun(cfg, 3)
+    run, m = montecarlo.replay(cfg, 3)
+    if vehicle is None:
+        m = metrics(run, window=(montecarlo.SCORE_FROM_S, run.t[-1]))
+    assert m["rms_pos_err_norm_m"] == pytest.approx(f["rms_pos_err_norm_m"], rel=1e-9)
+    from flatquat.sim.params import plant_profile
+    assert run.t[-1] > 10.0
+    assert run.info["plant"].mass == pytest.approx(plant_profile("crazyflie").mass * f["mass_scale"], rel=1e-12)
+
+
+@pytest.mark.slow
+def test_rerun_plot_writes_the_flights_figures(tmp_path, capsys):
+    from flatquat.sim.plots import FIGURES
+    assert montecarlo_main(["-n", "4", "--rerun", "1", "--plot", str(tmp_path)] + FAST) == 0
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == sorted(f"montecarlo_paper_crazyflie_flight1_{n}.png" for n in FIGURES)
+
+
 def test_rerun_outside_the_run_is_refused(capsys):
     assert montecarlo_main(["-n", "4", "--rerun", "4"] + FAST) == 2
     err = capsys.readouterr().err.strip()

@@ -82,7 +82,7 @@ def test_titles_say_what_is_shown(hover_run):
 
 def test_attitude_panels_in_degrees(hover_run):
     fig = plots.build("attitude", hover_run)
-    assert _ylabels(fig) == ["roll (deg)", "pitch (deg)", "yaw (deg)", "error (deg)"]
+    assert _ylabels(fig) == ["roll (deg)", "pitch (deg)", "yaw (deg)", "attitude error (deg)"]
     plots._plt().close(fig)
 
 
