@@ -213,3 +213,14 @@ def test_simulate_from_another_folder(installed):
     compiled = [p for p in cache.rglob("*") if p.suffix in (".so", ".o", ".c")] if cache.exists() else []
     assert not compiled, f"compiled at run time: {compiled}"
     assert sorted(p.name for p in work.iterdir()) == ["out_c.json", "out_default.json"]
+
+
+def test_checked_api_from_the_install(installed):
+    """flatquat.api reads its declarations from the installed header (package data), not from a checkout."""
+    code = ("import json; from flatquat import api; q, T, f = api.flat_map([1.0, 0.0, 0.0], 0.0, 0.029, 9.81); "
+            "print(json.dumps({'header': str(api.HEADER), 'n': len(api.FUNCTIONS), 'q': q.tolist(), 'f': int(f)}))")
+    out = json.loads(run([installed["py"], "-c", code], cwd=installed["tmp"], env=installed["env"]).stdout)
+    assert out["header"].startswith(str(installed["site"]) + os.sep), out["header"]
+    from flatquat import api
+    assert out["n"] == len(api.FUNCTIONS) and out["f"] == 0
+    assert out["q"] == api.flat_map([1.0, 0.0, 0.0], 0.0, 0.029, 9.81)[0].tolist()
