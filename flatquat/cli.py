@@ -359,7 +359,7 @@ def montecarlo_main(argv: list[str]) -> int:
     a = _montecarlo_parser().parse_args(argv)
     from .sim.params import TYPICAL_NOISE, Noise
     from .sim.montecarlo import (MCConfig, SchedulerError, flight_text, rerun, run_montecarlo, summary_text,
-                                 to_json)
+                                 to_json, write_json)
     from .validate import InputError
     prog = "flatquat montecarlo"
     vehicle = a.vehicle or ("crazyflie21" if a.profile == "crazyflie" else "none")
@@ -402,8 +402,7 @@ def montecarlo_main(argv: list[str]) -> int:
         f = rerun(cfg, a.rerun)
         print(flight_text(f))
         if a.json:
-            with open(a.json, "w") as fh:
-                json.dump({"rerun": a.rerun, "config": cfg.as_json(), "flights": [f]}, fh, indent=1)
+            write_json({"rerun": a.rerun, "config": cfg.as_json(), "flights": [f]}, a.json)
         if a.plot:
             from .sim.montecarlo import replay
             from .sim.plots import all_figures
@@ -424,8 +423,7 @@ def montecarlo_main(argv: list[str]) -> int:
         return 2
     print(summary_text(res))
     if a.json:
-        with open(a.json, "w") as fh:
-            json.dump(to_json(res), fh, indent=1)
+        write_json(to_json(res), a.json)
     if a.plot:
         from .sim.montecarlo import plot_histogram
         print("wrote " + plot_histogram(res, a.plot, a.plot_format))

@@ -316,6 +316,16 @@ def to_json(res: dict) -> dict:
     return {"summary": res["summary"], "config": res["cfg"].as_json(), "flights": res["flights"]}
 
 
+def write_json(doc: dict, path) -> None:
+    """`doc` as JSON with its "flights" one a line (10^5 flights stay a file a person can grep)."""
+    import json
+    head = {k: v for k, v in doc.items() if k != "flights"}
+    text = json.dumps(head, indent=1)
+    body = ",\n".join("  " + json.dumps(f) for f in doc.get("flights", []))
+    text = (text[:-2] + ",\n" if head else "{\n") + f' "flights": [\n{body}\n ]\n}}\n'
+    Path(path).write_text(text)
+
+
 def summary_text(res: dict) -> str:
     s = res["summary"]
     r, m = s["rms_pos_err_norm_m"], s["max_pos_err_m"]

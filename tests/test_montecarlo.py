@@ -38,6 +38,8 @@ def test_json_has_every_flight_and_rerun_replays_one(tmp_path, capsys, vehicle):
         if vehicle != "none":
             assert set(f["draws"]) == {"acc_bias", "gyro_bias", "motor_gain"}
     assert res["config"]["seed"] == 3 and res["config"]["n"] == 5
+    lines = full.read_text().splitlines()
+    assert sum(line.lstrip().startswith('{"i": ') for line in lines) == 5          # one flight a line
     worst = res["summary"]["worst_flight"]
     capsys.readouterr()
     assert montecarlo_main(opts + ["--rerun", str(worst), "--json", str(one)]) == 0
