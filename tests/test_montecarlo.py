@@ -223,3 +223,16 @@ def test_dask_cluster_gives_the_local_results(tmp_path, capsys):
     loc = tmp_path / "l.json"
     assert montecarlo_main(["-n", "4", "--seed", "2", "--profile", "crazyflie", "--json", str(loc)]) == 0
     assert _json(out)["flights"] == _json(loc)["flights"]
+
+
+def test_a_bad_trajectory_file_is_refused_before_any_flight(tmp_path, capsys, monkeypatch):
+    def no_flight(*a, **k):
+        raise AssertionError("a flight was started")
+
+    monkeypatch.setattr(montecarlo, "flight", no_flight)
+    bad = tmp_path / "three.csv"
+    bad.write_text("1,2,3\n")
+    for path in (bad, tmp_path):
+        assert montecarlo_main(["-n", "2", "--trajectory", str(path)] + FAST) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"flatquat: error: {path}") and err.count("\n") == 1
