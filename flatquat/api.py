@@ -4,6 +4,7 @@
     q, thrust, flags = api.flat_map([1.0, 0.0, 0.0], 0.0, 0.029, 9.81)          # one call
     q, thrust, flags = api.flat_map(acc, q3, 0.029, 9.81)      # acc (N, 3), q3 (N,) or a number: N calls
     R = api.rotation(q, precision="double")                     # (9,) or (N, 9), row-major
+    api.flag_names(flags)                                       # e.g. ['FQ_FLAG_FREEFALL']
 
 One wrapper per function of `generated_c/flatquat.h`, named without its `fq_` prefix (`FUNCTIONS`). The wrappers
 are made from the header's CDEF block, the very declarations the cffi bindings are compiled from
@@ -289,6 +290,18 @@ class Function:
             flags.reshape(-1)[:] = ret
 
 
+@lru_cache(maxsize=1)
+def _flags() -> dict[str, int]:
+    return {m.group(1): int(m.group(2), 0) for m in
+            re.finditer(r"^#define (FQ_FLAG_\w+) (\d+)$", header_cdef(HEADER), re.M)}
+
+
+def flag_names(flags) -> list[str]:
+    """The FQ_FLAG_* names set in one flag word (FLAGS: from the header's #defines)."""
+    f = int(flags)
+    return [name for name, bit in FLAGS.items() if f & bit]
+
+
 def _install() -> dict[str, Function]:
     fns = {s.name: Function(s) for s in signatures()}
     globals().update(fns)
@@ -296,4 +309,5 @@ def _install() -> dict[str, Function]:
 
 
 FUNCTIONS: dict[str, Function] = _install()
-__all__ = ["ArgumentError", "FUNCTIONS", "signatures", *FUNCTIONS]
+FLAGS: dict[str, int] = _flags()          # FQ_FLAG_FREEFALL: 1, ... (the bits of the flag word)
+__all__ = ["ArgumentError", "FLAGS", "FUNCTIONS", "flag_names", "signatures", *FUNCTIONS]

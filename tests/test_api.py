@@ -80,6 +80,17 @@ def test_flat_map_as_in_the_readme():
     assert flags[0] == 0 and flags[2] == 0
 
 
+def test_flag_names_from_the_header():
+    _, lib = bindings.load("float")
+    assert api.FLAGS == {n: getattr(lib, n) for n in ("FQ_FLAG_FREEFALL", "FQ_FLAG_DOWNWARD", "FQ_FLAG_Q3",
+                                                       "FQ_FLAG_QV_NORM", "FQ_FLAG_NONFINITE")}
+    _, _, flags = api.flat_map([0.0, 0.0, -9.81], 0.0, 0.029, 9.81)
+    assert api.flag_names(flags) == ["FQ_FLAG_FREEFALL"]
+    _, _, flags = api.flat_map([np.nan, 0.0, 0.0], 0.0, 0.029, 9.81)
+    assert "FQ_FLAG_NONFINITE" in api.flag_names(flags)
+    assert api.flag_names(0) == []
+
+
 def test_output_into_a_given_array():
     R = np.full(9, np.nan, dtype=np.float64)
     got = api.rotation([1.0, 0.0, 0.0, 0.0], precision="double", R=R)
