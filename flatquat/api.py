@@ -23,7 +23,8 @@ argument, the shape and dtype it needs and what it got:
 * outputs are allocated and returned: (n,) or (N, n) arrays, scalars as () or (N,), of the build's dtype, then
   the flag word (int32, FQ_OK = 0) for the functions that return one. One result alone is returned as it is,
   several as a tuple in the header's order. An output can be written into an array you pass by its name
-  (`api.rotation(q, R=buf)`): it must be a writeable, C-contiguous NumPy array of exactly that shape and dtype.
+  (`api.rotation(q, R=buf)`): it must be a writeable, C-contiguous NumPy array of exactly that shape and dtype,
+  sharing no memory with an input or another output.
 
 The raw layer (`flatquat.codegen.bindings.load`, cffi) stays available and is unchecked: a short buffer is
 overrun and `ffi.NULL` as an output crashes the process.
@@ -189,7 +190,7 @@ class Function:
                             _describe(x))
         try:
             a = np.asarray(x)
-        except Exception:                 # noqa: BLE001 (ragged lists and the like: named, not swallowed)
+        except (TypeError, ValueError):   # ragged lists and the like
             raise self._err(p.name, want, _describe(x)) from None
         if a.dtype.kind not in "fiu":
             raise self._err(p.name, want, f"dtype {a.dtype} (shape {a.shape})")
@@ -254,6 +255,11 @@ class Function:
             shape = lead + p.shape()
             outs.append(self._output(p, outs_given[p.name], shape, dtype) if p.name in outs_given
                         else np.zeros(shape, dtype=dtype))
+        given = [(p.name, o) for p, o in zip(sig.outputs, outs) if p.name in outs_given]
+        for i, (name, o) in enumerate(given):
+            for other, x in [(q.name, a) for q, a, _ in arrays] + given[:i]:
+                if np.may_share_memory(o, x):
+                    raise self._err(name, "an array of its own", f"memory shared with {other}")
         flags = np.zeros(lead, dtype=np.int32)
         self._run(precision, arrays, outs, flags, N)
         res = [o if (o.ndim or p.name in outs_given) else o[()] for p, o in zip(sig.outputs, outs)]

@@ -132,6 +132,11 @@ def test_refuses_null_and_pointers_as_outputs():
     ro.flags.writeable = False
     _refused(api.rotation, r"R: .*read-only", [1, 0, 0, 0], R=ro)
     _refused(api.rotation, r"R: .*non-contiguous", [1, 0, 0, 0], R=np.zeros(18, np.float32)[::2])
+    p = np.array([1, 0, 0, 0], np.float32)
+    _refused(api.quat_mul, r"quat_mul: pq: expected an array of its own, got memory shared with p", p, p, pq=p)
+    buf = np.zeros(4, np.float64)
+    _refused(api.flat_map, r"thrust: .*memory shared with q", [0, 0, 1], 0.0, 0.03, 9.81, precision="double",
+             q=buf, thrust=buf[1:2].reshape(()))
 
 
 def test_refuses_wrong_dtypes_and_calls():
