@@ -219,13 +219,17 @@ class SchedulerError(RuntimeError):
     """The Dask scheduler cannot be used (dask.distributed missing, nothing at the address)."""
 
 
-def connect(address: str, timeout_s: float = 10.0):
+SCHEDULER_TIMEOUT_S = 10.0     # s: for the scheduler to answer, and for its first worker
+
+
+def connect(address: str, timeout_s: float | None = None):
     """A dask.distributed Client of the scheduler at `address` (e.g. tcp://127.0.0.1:8786)."""
     try:
         from dask.distributed import Client
     except ImportError as e:
         raise SchedulerError("--scheduler needs dask.distributed: pip install 'flatquat[distributed]' "
                              f"({e})") from None
+    timeout_s = SCHEDULER_TIMEOUT_S if timeout_s is None else timeout_s
     try:
         return Client(address, timeout=f"{timeout_s:g}s")
     except (OSError, TimeoutError) as e:
@@ -238,6 +242,13 @@ def _run_dask(chunks, address: str, progress) -> tuple[list[list[dict]], int]:
     from dask.distributed import as_completed
     try:
         workers = len(client.scheduler_info().get("workers", {}))
+        if not workers:
+            try:
+                client.wait_for_workers(1, timeout=SCHEDULER_TIMEOUT_S)
+            except TimeoutError:
+                raise SchedulerError(f"the Dask scheduler at {address!r} has no worker (waited "
+                                     f"{SCHEDULER_TIMEOUT_S:g} s)") from None
+            workers = len(client.scheduler_info().get("workers", {}))
         futs = client.map(_worker, chunks, pure=False)
         size = {f.key: c[2] - c[1] for f, c in zip(futs, chunks)}
         for f in as_completed(futs):

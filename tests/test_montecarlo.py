@@ -201,6 +201,14 @@ def test_no_scheduler_at_the_address():
         montecarlo.connect("tcp://127.0.0.1:9", timeout_s=1.0)
 
 
+def test_a_scheduler_without_workers_is_an_error(monkeypatch):
+    distributed = need_module("dask.distributed")
+    monkeypatch.setattr(montecarlo, "SCHEDULER_TIMEOUT_S", 1.0)
+    with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=None) as cluster:
+        with pytest.raises(montecarlo.SchedulerError, match="has no worker"):
+            run_montecarlo(MCConfig(n=2, vehicle=None), scheduler=cluster.scheduler_address)
+
+
 @pytest.mark.slow
 def test_dask_cluster_gives_the_local_results(tmp_path, capsys):
     """The same flights on a one-worker LocalCluster (in this process) as in the local pool: every flight's
