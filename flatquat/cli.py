@@ -74,10 +74,12 @@ def bench_main(argv: list[str]) -> int:
     return rc
 
 def _simulate_parser() -> argparse.ArgumentParser:
+    from .sim.trajectory import SCENARIOS
     ap = argparse.ArgumentParser(prog="flatquat simulate",
                                  description="Closed-loop flight of the controller (the generated C core by default).")
-    ap.add_argument("--scenario", choices=["paper", "figure8", "hover"], default="paper",
-                    help="paper: Section 4.2; figure8: --period; hover: 10 s at (0, 0, 1) m, scored from 2 s")
+    ap.add_argument("--scenario", choices=list(SCENARIOS), default="paper",
+                    help="paper: Section 4.2; figure8: --period; hover: 10 s at (0, 0, 1) m, scored from 2 s; step: a "
+                         "raw 2 m step down from (0, 0, 2.3) m at 3 s (no feed-forward), scored from the step")
     ap.add_argument("--period", type=float, default=6.0, help="figure-eight period T in s (default 6)")
     ap.add_argument("--trajectory", metavar="FILE.csv",
                     help="Crazyflie high-level-commander polynomials (33 columns); overrides --scenario")

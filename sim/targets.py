@@ -41,12 +41,17 @@ class Case:
     limits: dict = field(default_factory=dict)   # figure -> upper bound (see LIMIT_KEYS); the row says met / missed
     mc: bool = True               # also flown as a Monte Carlo over the draws
     extra: tuple = field(default=())   # names of the figures beyond RMS / attitude error (see _extra)
+    compare_off: bool = False     # also fly it with the disturbance estimate off (rms_off_m; not_worse_than_off)
 
 
 # The figures a Case's limits may bound (row keys, SI units) and how the report names them. "rms_ratio_of" bounds
 # the row's RMS norm by the multiple of another case's (limits["rms_ratio_of"] = (case name, factor)).
 LIMIT_KEYS = {"rms_pos_err_norm_m": "RMS", "rms_att_err_deg": "attitude RMS", "altitude_loss_m": "altitude loss",
-              "lateral_m": "lateral", "recover_s": "recovery", "settle_s": "settle"}
+              "lateral_m": "lateral", "recover_s": "recovery", "settle_s": "settle", "undershoot_m": "undershoot",
+              "step_settle_s": "settle to 20 mm", "min_z_m": "lowest altitude"}
+# "not_worse_than_off": the row's RMS against the same flight with the disturbance estimate off (the app's PARAM
+# dobBw = 0), with the slack of tests/test_dob_noise.py (1 % + 0.05 mm: the same seed, the same noise).
+OFF_SLACK = (1.01, 5e-5)
 
 
 def cases() -> list[Case]:
@@ -64,10 +69,11 @@ def cases() -> list[Case]:
              dict(**F4, vehicle_overrides={**CG5, **WEAK}), f"{f4} --cg-offset 5 0 0 --motor-fault 0 0.85 0 1e9",
              limits={"rms_pos_err_norm_m": 0.020, "rms_att_err_deg": 1.0}),
         Case("figure-8 T=4 s, accelerometer noise 1.0, bias 0.5 m/s^2", "<= 20 mm; never worse than estimate off",
-             dict(**F4, vehicle_overrides=NOISY), f"{f4} --acc-noise 1.0 --acc-bias 0.5",
-             limits={"rms_pos_err_norm_m": 0.020}),
+             dict(**F4, vehicle_overrides=NOISY), f"{f4} --acc-noise 1.0 --acc-bias 0.5", compare_off=True,
+             limits={"rms_pos_err_norm_m": 0.020, "not_worse_than_off": True}),
         Case("hover, accelerometer noise 1.0, bias 0.5 m/s^2", "never worse than estimate off",
-             dict(**HOVER, vehicle_overrides=NOISY), f"{hv} --acc-noise 1.0 --acc-bias 0.5"),
+             dict(**HOVER, vehicle_overrides=NOISY), f"{hv} --acc-noise 1.0 --acc-bias 0.5", compare_off=True,
+             limits={"not_worse_than_off": True}),
         Case("hover at 1 m, m1 at 50 % for 0.5 s from 4 s", "altitude loss <= 0.15 m, lateral <= 0.3 m, "
              "back within 20 mm in <= 2 s", dict(**HOVER, vehicle_overrides=FAULT),
              f"{hv} --motor-fault 0 0.5 4 0.5", extra=("fault",),
@@ -82,6 +88,9 @@ def cases() -> list[Case]:
         Case("hover, mass -25 %", "within 5 mm in <= 1 s", dict(**HOVER, mass_scale=0.75),
              f"{hv} --mass-scale 0.75", mc=False, extra=("settle",),
              limits={"settle_s": 1.0}),
+        Case("2 m raw step down (no feed-forward)", "undershoot <= 50 mm, no ground contact, settle to 20 mm in <= 3 s",
+             dict(scenario="step"), "--scenario step", mc=False, extra=("step",),
+             limits={"undershoot_m": 0.050, "min_z_m": None, "step_settle_s": 3.0}),
         Case("figure-8 T=3 s", "<= 2x the T=4 s error", dict(scenario="figure8", period=3.0),
              "--scenario figure8 --period 3",
              limits={"rms_ratio_of": ("figure-8 T=4 s, 20 ms lag", 2.0)}),
@@ -116,7 +125,22 @@ def _extra(case: Case, run: Run) -> dict:
         out.update(fault_figures(run, case.kw["vehicle_overrides"]["motor_fault"][2]))
     if "settle" in case.extra:
         out["settle_s"] = time_in_band(run, 0.0, SETTLE_BAND_M)
+    if "step" in case.extra:
+        out.update(step_figures(run, STEP_T))
     return out
+
+
+STEP_T = 3.0   # s: when RawStep's default steps
+
+
+def step_figures(run: Run, t_step: float) -> dict:
+    """After a raw step at t_step: the undershoot (m) below the new target (in the step's direction, 0 when none),
+    the lowest altitude (m; <= 0 is ground contact) and the time (s) from the step until the error stays within
+    RECOVER_BAND_M (20 mm)."""
+    sel = run.t >= t_step - 1e-9
+    past = run.ref.pos[sel, 2] - run.pos[sel, 2]          # > 0: below the target
+    return {"undershoot_m": max(float(np.max(past)), 0.0), "min_z_m": float(np.min(run.pos[:, 2])),
+            "step_settle_s": time_in_band(run, t_step, RECOVER_BAND_M)}
 
 
 def _mc(case: Case, n: int) -> dict:
@@ -145,6 +169,9 @@ def targets(mc_flights: int = MC_FLIGHTS) -> dict:
                "rms_pos_err_norm_m": m["rms_pos_err_norm_m"], "max_pos_err_m": float(max(m["max_pos_err_m"])),
                "rms_att_err_deg": m["rms_att_err_deg"], "max_tilt_deg": m["max_tilt_deg"],
                "finite": m["finite"], **_extra(c, run)}
+        if c.compare_off:
+            off = simulate(SimOptions(**{**BASE, **c.kw, "app_params": (("dobBw", 0.0),)}))[1]
+            row["rms_off_m"] = off["rms_pos_err_norm_m"]
         if c.mc and mc_flights:
             row["montecarlo"] = _mc(c, mc_flights)
         rows[c.name] = row
@@ -164,6 +191,15 @@ def missed(case: Case, rows: dict) -> list[str]:
             bound = factor * rows[other]["rms_pos_err_norm_m"]
             if not r["rms_pos_err_norm_m"] <= bound:
                 out.append(f"RMS {r['rms_pos_err_norm_m']:.4g} m > {factor:g} x {other}'s = {bound:.4g} m")
+            continue
+        if key == "not_worse_than_off":
+            bound = OFF_SLACK[0] * r["rms_off_m"] + OFF_SLACK[1]
+            if not r["rms_pos_err_norm_m"] <= bound:
+                out.append(f"RMS {r['rms_pos_err_norm_m']:.4g} m > estimate off {r['rms_off_m']:.4g} m")
+            continue
+        if key == "min_z_m":
+            if not r["min_z_m"] > 0.0:
+                out.append(f"ground contact (lowest altitude {r['min_z_m']:.3g} m)")
             continue
         v = r[key]
         if v is None:
@@ -194,6 +230,12 @@ def report(rows: dict) -> list[str]:
                          + (f"{rec:.2f} s" if rec is not None else "never"))
         if "settle_s" in r:
             other.append("settle " + (f"{r['settle_s']:.2f} s" if r["settle_s"] is not None else "never"))
+        if "undershoot_m" in r:
+            st = r["step_settle_s"]
+            other.append(f"undershoot {mm(r['undershoot_m'])} mm, lowest {r['min_z_m']:.3f} m, settle "
+                         + (f"{st:.2f} s" if st is not None else "never"))
+        if "rms_off_m" in r:
+            other.append(f"estimate off {mm(r['rms_off_m'])} mm")
         mc = r.get("montecarlo")
         mct = (f"{mm(mc['rms_pos_err_norm_m']['mean'])} / {mm(mc['rms_pos_err_norm_m']['p95'])}"
                + ("" if mc["all_finite"] else " (non-finite flights)")) if mc else "-"

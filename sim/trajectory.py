@@ -312,6 +312,28 @@ class Hover(Trajectory):
         return out
 
 
+class RawStep(Trajectory):
+    """A raw position step (no feed-forward: velocity, acceleration and their rates stay 0): hold `start` (m) until
+    `t_step` s, then `start + step` (m) to `duration` s; scored from the step. The default, 2 m down from 2.3 m to
+    0.3 m above the floor, is issue 11's "2 m raw position step"."""
+
+    def __init__(self, start=(0.0, 0.0, 2.3), step=(0.0, 0.0, -2.0), t_step: float = 3.0, duration: float = 9.0):
+        self.start = np.asarray(start, dtype=float)
+        self.step = np.asarray(step, dtype=float)
+        self.t_step = float(t_step)
+        self.duration = float(duration)
+        self.score_window = (self.t_step, self.duration)
+        self.name = "step"
+
+    def _derivs(self, t):
+        out = np.zeros((N_DERIV, t.size, 3))
+        out[0] = self.start + np.where(np.asarray(t)[:, None] >= self.t_step, 1.0, 0.0) * self.step
+        return out
+
+
+SCENARIOS = ("paper", "figure8", "hover", "step")   # the named scenarios of make_trajectory
+
+
 def make_trajectory(scenario: str = "paper", period: float = 6.0, csv_path: str | None = None) -> Trajectory:
     if csv_path:
         return Poly7Trajectory.read_csv(csv_path)
@@ -321,4 +343,6 @@ def make_trajectory(scenario: str = "paper", period: float = 6.0, csv_path: str 
         return paper_scenario()
     if scenario == "figure8":
         return FigureEight(period=period)
+    if scenario == "step":
+        return RawStep()
     raise ValueError(f"unknown scenario {scenario!r}")
