@@ -5,7 +5,6 @@ Deterministic: no timestamps, no paths, fixed iteration order; a rerun is byte-i
 """
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from importlib.metadata import version
 from pathlib import Path
@@ -13,6 +12,7 @@ from pathlib import Path
 import casadi as ca
 import sympy as sp
 
+from ..paths import code_digest
 from . import emit_c
 from .registry import CONSTANTS, FLAGS, REGISTRY, Spec
 from .sympy2casadi import to_casadi
@@ -234,7 +234,5 @@ def write(out_dir: Path) -> dict[str, str]:
 
 
 def digest(files: dict[str, str]) -> str:
-    h = hashlib.sha256()
-    for k, v in files.items():
-        h.update(k.encode() + b"\0" + v.encode() + b"\0")
-    return h.hexdigest()
+    """sha256 of the generated files (flatquat.paths.code_digest: the one definition `flatquat --version` uses)."""
+    return code_digest(files)

@@ -20,11 +20,13 @@ import time
 from pathlib import Path
 
 from . import __version__
+from .validate import (InputError, Parser, finite, integer, make_output_dir, nonnegative, nonnegative_int,
+                       output_dir, output_file, positive, positive_int, real)
 
 
 def codegen_main(argv: list[str]) -> int:
-    p = argparse.ArgumentParser(prog="flatquat codegen", description="write generated_c/ from symbolic/")
-    p.add_argument("--out", type=Path, default=Path("generated_c"), help="output folder (default generated_c)")
+    p = Parser(prog="flatquat codegen", description="write generated_c/ from symbolic/")
+    p.add_argument("--out", type=output_dir, default=Path("generated_c"), help="output folder (default generated_c)")
     p.add_argument("--check", action="store_true",
                    help="write nothing; compare with --out, print a unified diff and exit 1 when they differ")
     a = p.parse_args(argv)
@@ -46,19 +48,18 @@ def codegen_main(argv: list[str]) -> int:
 
 
 def figures_main(argv: list[str]) -> int:
-    p = argparse.ArgumentParser(prog="flatquat figures",
-                                description="the paper's Fig. 2/3/5 redrawn and docs/figures/results.md")
-    p.add_argument("--out", default="docs/figures", help="output folder (default docs/figures)")
-    p.add_argument("--mc", type=int, default=1000, help="Monte Carlo flights (0: none)")
+    p = Parser(prog="flatquat figures", description="the paper's Fig. 2/3/5 redrawn and docs/figures/results.md")
+    p.add_argument("--out", type=output_dir, default="docs/figures", help="output folder (default docs/figures)")
+    p.add_argument("--mc", type=nonnegative_int, default=1000, help="Monte Carlo flights (0: none)")
     p.add_argument("--no-figures", action="store_true", help="the tables only, no PNG")
     a = p.parse_args(argv)
     if not a.no_figures:
         for extra in ([], ["--profile", "crazyflie"]):
-            rc = simulate_main(["--scenario", "paper", *extra, "--plot", a.out])
+            rc = simulate_main(["--scenario", "paper", *extra, "--plot", str(a.out)])
             if rc:
                 return rc
     from .sim import studies
-    rc = studies.main(["--out", a.out, "--mc", str(a.mc)] + (["--no-figures"] if a.no_figures else []))
+    rc = studies.main(["--out", str(a.out), "--mc", str(a.mc)] + (["--no-figures"] if a.no_figures else []))
     if not rc:
         from . import readme
         readme.update_checkout()             # the README's figures block from the committed results files
@@ -74,14 +75,21 @@ def bench_main(argv: list[str]) -> int:
     return rc
 
 def _simulate_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="flatquat simulate",
-                                 description="Closed-loop flight of the controller (the generated C core by default).")
-    ap.add_argument("--scenario", choices=["paper", "figure8", "hover"], default="paper",
-                    help="paper: Section 4.2; figure8: --period; hover: 10 s at (0, 0, 1) m, scored from 2 s")
-    ap.add_argument("--period", type=float, default=6.0, help="figure-eight period T in s (default 6)")
-    ap.add_argument("--trajectory", metavar="FILE.csv",
-                    help="Crazyflie high-level-commander polynomials (33 columns); overrides --scenario")
-    ap.add_argument("--profile", choices=["paper", "crazyflie"], default="paper")
+    ap = Parser(prog="flatquat simulate",
+                description="Closed-loop flight of the controller (the generated C core by default). The trajectory "
+                            "is checked before the flight (feasibility, continuity, the Crazyflie's trajectory memory, "
+                            "yaw in degrees): one warning line per problem.")
+    src = ap.add_mutually_exclusive_group()
+    src.add_argument("--scenario", choices=["paper", "figure8", "hover"], default=None,
+                     help="paper (the default): Section 4.2; figure8: --period; hover: 10 s at (0, 0, 1) m, scored "
+                          "from 2 s")
+    src.add_argument("--trajectory", metavar="FILE.csv",
+                     help="Crazyflie high-level-commander polynomials (33 columns: duration, 8 coefficients each of "
+                          "x, y, z, yaw), flown relative to the hover point by default (--absolute: as written)")
+    ap.add_argument("--period", type=positive, default=None, metavar="S",
+                    help="figure-eight period T in s (default 6; --scenario figure8 only)")
+    ap.add_argument("--profile", choices=["paper", "crazyflie"], default="paper",
+                    help="the controller's profile and the plant: paper (Table 1, the default) or crazyflie")
     ap.add_argument("--mode", choices=["continuous", "firmware"],
                     help="default: continuous for the paper profile, firmware for crazyflie")
     ap.add_argument("--precision", choices=["float", "double"], default="float", help="C core build")
@@ -89,54 +97,119 @@ def _simulate_parser() -> argparse.ArgumentParser:
                     help="the C core through cffi, or the Python reference controller from symbolic/")
     ap.add_argument("--engine", choices=["python", "c"], default=None,
                     help="firmware mode: the whole loop in C (fast; the default with a vehicle) or in Python")
-    ap.add_argument("--motor-lag", type=float, default=None, metavar="S", help="first-order motor lag in s")
+    lag = ap.add_mutually_exclusive_group()
+    lag.add_argument("--motor-lag", type=nonnegative, default=None, metavar="S",
+                     help="first-order motor lag in s (>= 0)")
     ap.add_argument("--no-motors", action="store_true", help="no per-motor limits (crazyflie profile)")
     ap.add_argument("--no-drag", action="store_true", help="drop the drag (29)-(30) from the plant")
     ap.add_argument("--drag-feedforward", action="store_true", help="controller adds the reference's drag")
-    ap.add_argument("--no-pushes", action="store_true", help="no pushes at 8.11, 8.57, 14.19 s")
-    ap.add_argument("--pushes", action="store_true", help="pushes also on other scenarios")
-    ap.add_argument("--rate-source", choices=["analytic", "jerksnap", "numeric"], default="analytic")
-    ap.add_argument("--att-rate", type=float, default=500.0, metavar="HZ", help="attitude rate (firmware mode)")
-    ap.add_argument("--noise", action="store_true", help="typical sensor noise (firmware mode)")
-    ap.add_argument("--seed", type=int, default=0, help="seed of the noise and the vehicle's draws")
+    push = ap.add_mutually_exclusive_group()
+    push.add_argument("--no-pushes", action="store_true", help="no pushes at 8.11, 8.57, 14.19 s")
+    push.add_argument("--pushes", action="store_true", help="pushes also on other scenarios")
+    ap.add_argument("--rate-source", choices=["analytic", "jerksnap", "numeric"], default="analytic",
+                    help="the reference-attitude rates: analytic (exact), jerksnap (from the reference's jerk and "
+                         "snap), numeric (differentiated q_r, as the paper)")
+    ap.add_argument("--att-rate", type=real(0.0, 1000.0, lo_open=True, unit="Hz"), default=500.0, metavar="HZ",
+                    help="attitude rate in Hz, in (0, 1000] (firmware mode; default 500)")
+    ap.add_argument("--noise", action="store_true", help="typical sensor noise (core-level loop, firmware mode)")
+    ap.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the noise and the vehicle's draws")
+    c = ap.add_argument_group("the Crazyflie's conventions (crtp_commander_high_level.c)")
+    rel = c.add_mutually_exclusive_group()
+    rel.add_argument("--relative", action="store_true", default=None,
+                     help="shift the trajectory to start at the hover point, as start_trajectory(relative=True) "
+                          "(the default for --trajectory files)")
+    rel.add_argument("--absolute", action="store_false", dest="relative",
+                     help="fly the trajectory's own coordinates (the default for the built-in scenarios)")
+    c.add_argument("--takeoff", type=positive, metavar="HEIGHT",
+                   help="start on the ground and take off to HEIGHT m first, as the high-level commander's takeoff "
+                        "(degree-7 rise, --takeoff-duration, then 1 s of hover); the hover point becomes (0, 0, "
+                        "HEIGHT) with --relative")
+    c.add_argument("--takeoff-duration", type=positive, default=2.0, metavar="S",
+                   help="duration of the take-off in s (default 2, as cflib's examples)")
+    c.add_argument("--timescale", type=positive, default=1.0, metavar="F",
+                   help="time scale of the trajectory as start_trajectory's: > 1 slower, < 1 faster (default 1)")
+    c.add_argument("--strict", action="store_true",
+                   help="a warning about the trajectory is an error: exit 1 before flying")
     v = ap.add_argument_group("the firmware path: the Crazyflie app on a vehicle (crazyflie profile, firmware mode)")
     v.add_argument("--vehicle", choices=["crazyflie21", "ideal", "none"], default=None,
                    help="crazyflie21 (default with --profile crazyflie): the app fed only what the firmware gives "
                         "it, on a realistic Crazyflie 2.1 (sim.params.VehicleParams); ideal: the same path, no "
                         "sensor noise, bias, delay, CG offset, spread or sag; none: the core-level loop")
-    v.add_argument("--acc-noise", type=float, metavar="M/S2", help="accelerometer noise RMS after the 30 Hz filter")
-    v.add_argument("--acc-bias", type=float, metavar="M/S2", help="accelerometer bias per axis (sign drawn)")
-    v.add_argument("--gyro-noise", type=float, metavar="DEG/S", help="gyro noise per axis")
-    v.add_argument("--gyro-bias", type=float, metavar="DEG/S", help="gyro bias per axis (sign drawn)")
-    v.add_argument("--est-delay", type=int, metavar="MS", help="state-estimate delay")
-    v.add_argument("--cg-offset", type=float, nargs=3, metavar=("X", "Y", "Z"), help="centre of mass offset, mm")
-    v.add_argument("--motor-spread", type=float, metavar="FRAC", help="per-motor thrust factor 1 +- FRAC (drawn)")
-    v.add_argument("--sag", type=float, metavar="FRAC", help="battery: max thrust falls by FRAC over 5 min")
-    v.add_argument("--rotor-tau", type=float, metavar="S",
-                   help="rotor-speed motor model (thrust ~ speed^2, speed time constant S) instead of --motor-lag")
-    v.add_argument("--motor-fault", type=float, nargs=4, metavar=("MOTOR", "GAIN", "T0", "DUR"),
-                   help="motor 0-3 at GAIN of its thrust from T0 s for DUR s")
-    v.add_argument("--pos-jump", type=float, nargs=4, metavar=("T", "DX", "DY", "DZ"),
+    v.add_argument("--acc-noise", type=nonnegative, metavar="M/S2",
+                   help="accelerometer noise RMS after the 30 Hz filter")
+    v.add_argument("--acc-bias", type=nonnegative, metavar="M/S2", help="accelerometer bias per axis (sign drawn)")
+    v.add_argument("--gyro-noise", type=nonnegative, metavar="DEG/S", help="gyro noise per axis")
+    v.add_argument("--gyro-bias", type=nonnegative, metavar="DEG/S", help="gyro bias per axis (sign drawn)")
+    v.add_argument("--est-delay", type=integer(0, 1000), metavar="MS", help="state-estimate delay in ms, 0-1000")
+    v.add_argument("--cg-offset", type=real(-100.0, 100.0, unit="mm"), nargs=3, metavar=("X", "Y", "Z"),
+                   help="centre of mass offset, mm (each within +-100)")
+    v.add_argument("--motor-spread", type=real(0.0, 1.0, hi_open=True), metavar="FRAC",
+                   help="per-motor thrust factor 1 +- FRAC (drawn), FRAC in [0, 1)")
+    v.add_argument("--sag", type=real(0.0, 1.0, hi_open=True), metavar="FRAC",
+                   help="battery: max thrust falls by FRAC over 5 min, FRAC in [0, 1)")
+    lag.add_argument("--rotor-tau", type=positive, metavar="S",
+                     help="rotor-speed motor model (thrust ~ speed^2, speed time constant S) instead of --motor-lag")
+    v.add_argument("--motor-fault", type=finite, nargs=4, metavar=("MOTOR", "GAIN", "T0", "DUR"),
+                   help="motor 0-3 at GAIN (0-1) of its thrust from T0 s for DUR s")
+    v.add_argument("--pos-jump", type=finite, nargs=4, metavar=("T", "DX", "DY", "DZ"),
                    help="the position estimate jumps by (DX, DY, DZ) m at T s (a re-acquisition)")
-    v.add_argument("--bad-quat", type=float, nargs=3, metavar=("T", "TICKS", "KIND"),
+    v.add_argument("--bad-quat", type=finite, nargs=3, metavar=("T", "TICKS", "KIND"),
                    help="a bad attitude estimate from T s for TICKS ticks: KIND 0 NaN, 1 norm 2")
     v.add_argument("--app-param", action="append", default=[], metavar="NAME=VALUE",
                    help="set a PARAM of the app's group ctrlFq after its init, as cfclient does (repeatable), "
                         "e.g. dobBw=0 turns the disturbance estimate off")
-    v.add_argument("--duration", type=float, metavar="S", help="fly this long (default: the trajectory's duration)")
-    v.add_argument("--log-every", type=int, default=None, metavar="TICKS",
+    v.add_argument("--duration", type=positive, metavar="S", help="fly this long (default: the trajectory's duration)")
+    v.add_argument("--log-every", type=nonnegative_int, default=None, metavar="TICKS",
                    help="log every this many ticks (default 1, coarser beyond 100 s of flight so that the log "
                         "stays under 100000 rows); 0: figures only, no plots")
-    ap.add_argument("--mass-scale", type=float, default=1.0, help="plant mass / controller's model mass")
-    ap.add_argument("--inertia-scale", type=float, default=1.0, help="plant inertia / controller's model")
-    ap.add_argument("--plot", metavar="DIR", help="write the figures (PNG) into DIR")
-    ap.add_argument("--json", metavar="FILE", help="write the metrics as JSON")
-    ap.add_argument("--write-trajectory", metavar="FILE.csv",
+    ap.add_argument("--mass-scale", type=positive, default=1.0, help="plant mass / controller's model mass (> 0)")
+    ap.add_argument("--inertia-scale", type=positive, default=1.0, help="plant inertia / controller's model (> 0)")
+    ap.add_argument("--plot", type=output_dir, metavar="DIR", help="write the figures (PNG) into DIR")
+    ap.add_argument("--json", type=output_file, metavar="FILE", help="write the metrics as JSON")
+    ap.add_argument("--write-trajectory", type=output_file, metavar="FILE.csv",
                     help="write the reference as Crazyflie degree-7 pieces continuous through snap (the piece "
-                         "options below; flatquat trajectory does the same without a flight)")
+                         "options below; flatquat trajectory does the same without a flight): the trajectory as "
+                         "flown (after --relative, --timescale, --takeoff), absolute coordinates")
     _add_piece_options(ap)
-    ap.add_argument("--feasibility", action="store_true", help="print the feasibility report of the trajectory")
+    ap.add_argument("--feasibility", action="store_true",
+                    help="print the whole feasibility report of the trajectory (JSON)")
     return ap
+
+
+# vehicle options that only the firmware path (a --vehicle other than none) reads
+_VEHICLE_ONLY = ("acc_noise", "acc_bias", "gyro_noise", "gyro_bias", "est_delay", "cg_offset", "motor_spread", "sag",
+                 "rotor_tau", "motor_fault", "pos_jump", "bad_quat")
+
+
+def check_simulate_args(a) -> None:
+    """What argparse cannot see alone: values inside an option with several numbers, options that only mean
+    something together. Raises InputError naming the option."""
+    if a.period is not None and a.scenario != "figure8":
+        raise InputError("only with --scenario figure8", "--period")
+    if a.motor_fault is not None:
+        m, g, t0, d = a.motor_fault
+        if m not in (0, 1, 2, 3):
+            raise InputError(f"MOTOR must be 0, 1, 2 or 3, got {m:g}", "--motor-fault")
+        if not 0.0 <= g <= 1.0:
+            raise InputError(f"GAIN must be in [0, 1], got {g:g}", "--motor-fault")
+        if t0 < 0.0 or d < 0.0:
+            raise InputError("T0 and DUR must be >= 0 s", "--motor-fault")
+    if a.pos_jump is not None and a.pos_jump[0] < 0.0:
+        raise InputError("T must be >= 0 s", "--pos-jump")
+    if a.bad_quat is not None:
+        t0, ticks, kind = a.bad_quat
+        if t0 < 0.0 or ticks < 0 or ticks != int(ticks):
+            raise InputError("T must be >= 0 s and TICKS a whole number >= 0", "--bad-quat")
+        if kind not in (0, 1):
+            raise InputError(f"KIND must be 0 (NaN) or 1 (norm 2), got {kind:g}", "--bad-quat")
+    vehicle, _ = vehicle_from_args(a)
+    if vehicle is None:
+        given = [f"--{k.replace('_', '-')}" for k in _VEHICLE_ONLY if getattr(a, k) is not None]
+        if given:
+            raise InputError("only on the firmware path (--profile crazyflie in firmware mode, --vehicle "
+                             "crazyflie21 or ideal)", given[0])
+    if a.takeoff is None and a.takeoff_duration != 2.0:
+        raise InputError("only with --takeoff", "--takeoff-duration")
 
 
 def vehicle_from_args(a) -> tuple[str | None, dict]:
@@ -548,19 +621,58 @@ COMMANDS = {"codegen": (codegen_main, "derive with SymPy and write the generated
             "trajectory": (trajectory_main, "waypoints or a scenario -> the Crazyflie's degree-7 pieces (CSV)")}
 
 
-def main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    ap = argparse.ArgumentParser(prog="flatquat", description=__doc__.splitlines()[0],
-                                 epilog="flatquat CMD --help: the options of one command")
-    ap.add_argument("--version", action="version", version=f"flatquat {__version__}")
-    sub = ap.add_subparsers(dest="command", metavar="CMD")
+def version_text() -> str:
+    """`flatquat --version`: the package version and the sha256 of the generated C it carries (as `flatquat codegen`
+    prints it), so that a report names the exact generated code."""
+    from .paths import GENERATED_C, generated_c_digest
+    try:
+        h = generated_c_digest()[:16]
+    except OSError:
+        h = f"unavailable ({GENERATED_C} not readable)"
+    return f"flatquat {__version__} (generated C sha256 {h})"
+
+
+def _top_parser() -> argparse.ArgumentParser:
+    ap = Parser(prog="flatquat", description=__doc__.splitlines()[0],
+                formatter_class=argparse.RawDescriptionHelpFormatter,
+                epilog="flatquat CMD --help: the options of one command. A bad option or input file is refused "
+                       "with one line `flatquat: error: <where>: <what>` and exit status 2.")
+    ap.add_argument("--version", action="version", version=version_text(),
+                    help="print the version and the generated C's sha256, and exit")
+    ap.add_argument("--debug", action="store_true",
+                    help="on an error, print the Python traceback as well as the one-line message")
+    sub = ap.add_subparsers(dest="command", metavar="CMD", title="commands")
     for name, (_, text) in COMMANDS.items():
         sub.add_parser(name, help=text, add_help=False)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The `flatquat` command: `flatquat [--debug] CMD [options]`. An InputError (a bad option value found after
+    parsing, a bad file) is one line on stderr and exit 2; with --debug the traceback too."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    argv = [x for x in argv if x != "--debug"]
     if not argv or argv[0] not in COMMANDS:
-        ap.parse_args(argv)          # --version, --help, or an error naming the command (exit 2)
-        ap.print_help(sys.stderr)
+        ap = _top_parser()
+        if not argv:
+            ap.print_help(sys.stderr)
+            return 2
+        try:
+            ap.parse_args(argv)      # --version, --help (exit 0), or an error naming the command (exit 2)
+        except SystemExit as e:
+            return e.code if isinstance(e.code, int) else 2
         return 2
-    return COMMANDS[argv[0]][0](argv[1:])
+    try:
+        return COMMANDS[argv[0]][0](argv[1:])
+    except SystemExit as e:               # a parser's refusal (2) or --help (0)
+        return e.code if isinstance(e.code, int) else 2
+    except InputError as e:
+        if debug:
+            import traceback
+            traceback.print_exc()
+        print(f"flatquat: error: {e}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -35,6 +35,21 @@ SIM_CSRC = _data("sim/csrc")                    # the simulation's C plant and l
 BENCH_TARGET = _data("bench/target")            # the bare-metal harness of the emulated STM32F405
 
 
+def code_digest(files: dict[str, str]) -> str:
+    """sha256 of generated files {name: text}: name, NUL, text, NUL, in name order (`flatquat codegen` prints it
+    for what it wrote, `flatquat --version` for GENERATED_C)."""
+    import hashlib
+    h = hashlib.sha256()
+    for k in sorted(files):
+        h.update(k.encode() + b"\0" + files[k].encode() + b"\0")
+    return h.hexdigest()
+
+
+def generated_c_digest() -> str:
+    """code_digest of the files in GENERATED_C (the committed generated C, or the installed copy)."""
+    return code_digest({p.name: p.read_text() for p in sorted(GENERATED_C.iterdir()) if p.is_file()})
+
+
 def cache_dir(*parts: str) -> Path:
     """A build folder flatquat owns: $FLATQUAT_CACHE, else $XDG_CACHE_HOME/flatquat, else ~/.cache/flatquat."""
     base = os.environ.get("FLATQUAT_CACHE")

@@ -248,23 +248,15 @@ class Poly7Trajectory(Trajectory):
     # -- CSV -------------------------------------------------------------------------------------------------
     @classmethod
     def read_csv(cls, path, name: str | None = None) -> "Poly7Trajectory":
-        rows = []
-        with open(path, newline="") as fh:
-            for rec in csv.reader(fh):
-                rec = [r.strip() for r in rec if r.strip() != ""]
-                if not rec:
-                    continue
-                try:
-                    vals = [float(r) for r in rec]
-                except ValueError:
-                    continue          # header line
-                if len(vals) != 33:
-                    raise ValueError(f"{path}: expected 33 columns, got {len(vals)}")
-                rows.append(vals)
-        if not rows:
-            raise ValueError(f"{path}: no pieces")
+        """Read the 33-column CSV, checking every cell: fields separated by ',' (a ';', tab or space separator is
+        named), 33 numbers a row (a trailing ',' is allowed), all finite, durations > 0 s. Only the first row may be
+        a header (no number in it); '#' lines are comments (numpy.savetxt's header). Every refusal is a
+        flatquat.validate.InputError naming `file:row:column`."""
+        rows = _read_piece_rows(path)
         arr = np.array(rows)
-        return cls(arr[:, 0], arr[:, 1:].reshape(-1, 4, 8), name=name or "csv")
+        traj = cls(arr[:, 0], arr[:, 1:].reshape(-1, 4, 8), name=name or "csv")
+        traj.source = str(path)
+        return traj
 
     def write_csv(self, path) -> None:
         with open(path, "w", newline="") as fh:
@@ -310,6 +302,72 @@ class Hover(Trajectory):
         out = np.zeros((N_DERIV, t.size, 3))
         out[0] = self.position
         return out
+
+
+CSV_COLUMNS = 33
+
+
+def _read_piece_rows(path) -> list[list[float]]:
+    """The rows of numbers of a trajectory CSV (see Poly7Trajectory.read_csv)."""
+    from pathlib import Path
+
+    from ..validate import InputError
+    p = Path(path)
+    if not p.exists():
+        raise InputError("no such file", path)
+    if p.is_dir():
+        raise InputError("is a directory, not a trajectory file", path)
+    try:
+        text = p.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError:
+        raise InputError("not a text file (cannot be read as UTF-8)", path) from None
+    except OSError as e:
+        raise InputError(e.strerror or str(e), path) from None
+    rows, header_seen, first = [], False, True
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        stripped = line.strip()
+        if not stripped or stripped.startswith("#"):
+            continue
+        if "," not in stripped:
+            for sep, what in ((";", "';' (semicolons)"), ("\t", "tabs"), (" ", "spaces")):
+                if sep in stripped:
+                    raise InputError(f"fields separated by {what}: a Crazyflie trajectory CSV separates them "
+                                     "by ','", path, lineno)
+        elif ";" in stripped:
+            raise InputError("';' in a row: a Crazyflie trajectory CSV separates fields by ',' and writes "
+                             "decimals with '.'", path, lineno)
+        cells = [c.strip() for c in stripped.split(",")]
+        while cells and cells[-1] == "":
+            cells.pop()                                       # a trailing ',' (crazyswarm's files have one)
+        values = []
+        for col, c in enumerate(cells, start=1):
+            try:
+                values.append(float(c))
+            except ValueError:
+                values.append(None)
+        if first and all(v is None for v in values):          # the header: the first row, no number in it
+            first, header_seen = False, True
+            continue
+        first = False
+        for col, (c, v) in enumerate(zip(cells, values), start=1):
+            if v is None:
+                raise InputError("empty cell" if c == "" else f"{c!r} is not a number"
+                                 + ("" if rows or header_seen else " (only a header without numbers may "
+                                    "precede the pieces)"), path, lineno, col)
+        if len(values) != CSV_COLUMNS:
+            hint = (" (t,x,y,z[,yaw] waypoints? `flatquat trajectory` makes pieces of them)"
+                    if 3 <= len(values) <= 5 else "")
+            raise InputError(f"{len(values)} columns, a piece has {CSV_COLUMNS}: the duration, then 8 ascending "
+                             f"coefficients each of x, y, z and yaw{hint}", path, lineno)
+        for col, (c, v) in enumerate(zip(cells, values), start=1):
+            if not math.isfinite(v):
+                raise InputError(f"{c!r} is not finite", path, lineno, col)
+        if values[0] <= 0.0:
+            raise InputError(f"piece duration {cells[0]} s: must be > 0", path, lineno, 1)
+        rows.append(values)
+    if not rows:
+        raise InputError("a header and no pieces" if header_seen else "empty file: no pieces", path)
+    return rows
 
 
 def make_trajectory(scenario: str = "paper", period: float = 6.0, csv_path: str | None = None) -> Trajectory:
