@@ -210,6 +210,12 @@ def check_simulate_args(a) -> None:
                              "crazyflie21 or ideal)", given[0])
     if a.takeoff is None and a.takeoff_duration != 2.0:
         raise InputError("only with --takeoff", "--takeoff-duration")
+    mode = a.mode or ("continuous" if a.profile == "paper" else "firmware")
+    if a.engine == "c" and mode != "firmware":
+        raise InputError(f"the C engine runs the firmware-mode loop: not with --mode {mode}"
+                         + ("" if a.mode else " (the paper profile's default)"), "--engine")
+    if a.engine is not None and mode != "firmware":
+        raise InputError("only in firmware mode (--mode firmware)", "--engine")
 
 
 def vehicle_from_args(a) -> tuple[str | None, dict]:
@@ -253,7 +259,8 @@ def _log_every(a) -> int | None:
 
 
 def app_params_from_args(a) -> tuple:
-    """--app-param NAME=VALUE ... -> ((name, value), ...); ValueError naming the option for a malformed one."""
+    """--app-param NAME=VALUE ... -> ((name, value), ...); InputError naming the option for a malformed one."""
+    import math
     out = []
     for item in a.app_param:
         name, sep, value = item.partition("=")
@@ -261,8 +268,8 @@ def app_params_from_args(a) -> tuple:
             x = float(value)
         except ValueError:
             x = None
-        if not sep or not name or x is None:
-            raise ValueError(f"--app-param {item!r}: expected NAME=VALUE with a number, e.g. dobBw=0")
+        if not sep or not name or x is None or not math.isfinite(x):
+            raise InputError(f"{item!r}: expected NAME=VALUE with a finite number, e.g. dobBw=0", "--app-param")
         out.append((name, x))
     return tuple(out)
 
@@ -285,13 +292,18 @@ def options_from_args(a):
 def simulate_main(argv: list[str]) -> int:
     a = _simulate_parser().parse_args(argv)
     from .sim.metrics import feasibility, format_table
-    from .sim.run import build_plant, build_trajectory, simulate
+    from .sim.run import build_plant, build_trajectory, check_options, simulate
+    check_simulate_args(a)                  # InputError naming the option: one line, exit 2 (main)
     try:
         o = options_from_args(a)
+        check_options(o)
+    except InputError:
+        raise
     except ValueError as e:
-        print(f"flatquat simulate: error: {e}", file=sys.stderr)
-        return 2
-    traj = build_trajectory(o)
+        raise InputError(str(e)) from None
+    if a.plot:
+        make_output_dir(a.plot, "--plot")   # before the flight: a folder that cannot be made costs no flight
+    traj = build_trajectory(o)              # a bad file: InputError naming file:row:column
     if a.write_trajectory:
         rc = _write_pieces(a, traj, a.write_trajectory, build_plant(o), "flatquat simulate")
         if rc:
@@ -301,8 +313,8 @@ def simulate_main(argv: list[str]) -> int:
     t0 = time.perf_counter()
     try:
         run, m = simulate(o)
-    except (ImportError, ValueError) as e:
-        print(f"flatquat simulate: error: {e}", file=sys.stderr)
+    except ImportError as e:
+        print(f"flatquat: error: {e}", file=sys.stderr)
         return 2
     wall = time.perf_counter() - t0
     label = f"{m['scenario']}, {o.profile}, {m['mode']}, " + (f"app on {m['vehicle']}" if o.vehicle else o.controller)
@@ -343,26 +355,33 @@ def _jsonable(m: dict) -> dict:
 
 
 def montecarlo_main(argv: list[str]) -> int:
-    ap = argparse.ArgumentParser(prog="flatquat montecarlo",
-                                 description="Seeded Monte Carlo over mass, inertia, initial error and noise.")
-    ap.add_argument("-n", type=int, default=100, help="number of flights")
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--scenario", choices=["paper", "figure8"], default="paper")
-    ap.add_argument("--period", type=float, default=6.0)
-    ap.add_argument("--profile", choices=["paper", "crazyflie"], default="crazyflie")
-    ap.add_argument("--motor-lag", type=float, default=None, metavar="S")
-    ap.add_argument("--precision", choices=["float", "double"], default="float")
-    ap.add_argument("--mass-spread", type=float, default=0.2, help="uniform +-fraction of the mass (0.2)")
-    ap.add_argument("--inertia-spread", type=float, default=0.2, help="uniform +-fraction of the inertia")
-    ap.add_argument("--pos-err", type=float, default=0.05, help="initial position error std, m")
-    ap.add_argument("--att-err", type=float, default=0.05, help="initial attitude error std, rad")
+    ap = Parser(prog="flatquat montecarlo",
+                description="Seeded Monte Carlo over mass, inertia, initial error and noise.")
+    ap.add_argument("-n", type=positive_int, default=100, help="number of flights (>= 1)")
+    ap.add_argument("--seed", type=nonnegative_int, default=1, help="seed of the draws (flight k uses seed + k)")
+    ap.add_argument("--scenario", choices=["paper", "figure8"], default="paper", help="the trajectory flown")
+    ap.add_argument("--period", type=positive, default=6.0, metavar="S",
+                    help="figure-eight period T in s (default 6)")
+    ap.add_argument("--profile", choices=["paper", "crazyflie"], default="crazyflie",
+                    help="the controller's profile and the plant (default crazyflie)")
+    ap.add_argument("--motor-lag", type=nonnegative, default=None, metavar="S",
+                    help="first-order motor lag in s (>= 0; default the profile's)")
+    ap.add_argument("--precision", choices=["float", "double"], default="float", help="C core build")
+    ap.add_argument("--mass-spread", type=real(0.0, 1.0, hi_open=True), default=0.2, metavar="FRAC",
+                    help="uniform +-fraction of the mass, in [0, 1) (default 0.2)")
+    ap.add_argument("--inertia-spread", type=real(0.0, 1.0, hi_open=True), default=0.2, metavar="FRAC",
+                    help="uniform +-fraction of the inertia, in [0, 1) (default 0.2)")
+    ap.add_argument("--pos-err", type=nonnegative, default=0.05, metavar="M",
+                    help="initial position error std, m (default 0.05)")
+    ap.add_argument("--att-err", type=nonnegative, default=0.05, metavar="RAD",
+                    help="initial attitude error std, rad (default 0.05)")
     ap.add_argument("--no-noise", action="store_true", help="core-level loop: no sensor noise")
     ap.add_argument("--vehicle", choices=["crazyflie21", "ideal", "none"], default=None,
                     help="the firmware path: the app on this vehicle, its draws per flight (default crazyflie21 "
                          "with the crazyflie profile); none: the core-level loop with the typical noise")
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--plot", metavar="DIR", help="write the histogram PNG into DIR")
-    ap.add_argument("--json", metavar="FILE")
+    ap.add_argument("--workers", type=positive_int, default=2, help="flights in parallel (processes, >= 1)")
+    ap.add_argument("--plot", type=output_dir, metavar="DIR", help="write the histogram PNG into DIR")
+    ap.add_argument("--json", type=output_file, metavar="FILE", help="write the summary as JSON")
     a = ap.parse_args(argv)
     from .sim.params import TYPICAL_NOISE, Noise
     from .sim.montecarlo import MCConfig, run_montecarlo, summary_text
@@ -373,9 +392,9 @@ def montecarlo_main(argv: list[str]) -> int:
                    noise=Noise() if a.no_noise else TYPICAL_NOISE, workers=a.workers,
                    vehicle=None if vehicle == "none" else vehicle)
     if cfg.vehicle is not None and cfg.profile != "crazyflie":
-        print("flatquat montecarlo: error: --vehicle flies the Crazyflie app: it needs --profile crazyflie",
-              file=sys.stderr)
-        return 2
+        raise InputError("flies the Crazyflie app: it needs --profile crazyflie", "--vehicle")
+    if a.plot:
+        make_output_dir(a.plot, "--plot")
     res = run_montecarlo(cfg)
     print(summary_text(res))
     if a.json:
@@ -394,7 +413,7 @@ _COMPARE_FROM_SIMULATE = ("vehicle", "acc_noise", "acc_bias", "gyro_noise", "gyr
 
 def compare_main(argv: list[str]) -> int:
     from .sim import compare
-    ap = argparse.ArgumentParser(prog="flatquat compare",
+    ap = Parser(prog="flatquat compare",
                                  description="PID, Mellinger, Brescianini, Lee and this app, each through the "
                                              "firmware's own bindings (cffirmware with the app compiled in), on "
                                              "the same vehicle, trajectory and draws: one table (sim/compare.py)")
@@ -402,13 +421,14 @@ def compare_main(argv: list[str]) -> int:
                     help=f"the build folder of `{compare.MAKE_HINT}` (build/sil-firmware; default ${compare.ENV})")
     ap.add_argument("--scenario", nargs="+", choices=["figure8", "hover", "paper"], default=["figure8", "hover"],
                     help="one or more (default figure8 hover): as flatquat simulate")
-    ap.add_argument("--period", type=float, default=4.0, help="figure-eight period T in s (default 4)")
+    ap.add_argument("--period", type=positive, default=4.0, help="figure-eight period T in s (default 4)")
     ap.add_argument("--trajectory", metavar="FILE.csv", help="a Crazyflie 33-column CSV instead of --scenario")
-    ap.add_argument("--controllers", nargs="+", choices=compare.CONTROLLERS, default=list(compare.CONTROLLERS))
-    ap.add_argument("--seed", type=int, default=0, help="seed of the noise and the vehicle's draws")
+    ap.add_argument("--controllers", nargs="+", choices=compare.CONTROLLERS, default=list(compare.CONTROLLERS),
+                    help="the controllers to fly (default all: " + ", ".join(compare.CONTROLLERS) + ")")
+    ap.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the noise and the vehicle's draws")
     ap.add_argument("--no-pushes", action="store_true", help="no pushes on the paper scenario")
-    ap.add_argument("--workers", type=int, default=2, help="flights in parallel (each in its own process)")
-    ap.add_argument("--json", metavar="FILE", help="write the rows as JSON")
+    ap.add_argument("--workers", type=positive_int, default=2, help="flights in parallel (each in its own process)")
+    ap.add_argument("--json", type=output_file, metavar="FILE", help="write the rows as JSON")
     group = ap.add_argument_group("the vehicle (as flatquat simulate; default crazyflie21)")
     for act in _simulate_parser()._actions:      # the same options, help and defaults (argparse's `parents` way)
         if act.dest in _COMPARE_FROM_SIMULATE:
@@ -426,6 +446,9 @@ def compare_main(argv: list[str]) -> int:
     except compare.BindingsMissing as e:
         print(f"flatquat compare: error: {e}", file=sys.stderr)
         return 2
+    if a.trajectory:                             # checked here: the flights run in child processes
+        from .sim.trajectory import Poly7Trajectory
+        Poly7Trajectory.read_csv(a.trajectory)   # InputError naming file:row:column
     scenarios = ["csv"] if a.trajectory else a.scenario
     jobs = [compare.Job(c, scenario=sc, period=a.period, trajectory=a.trajectory, t_end=a.duration,
                         pushes=False if a.no_pushes else None, seed=a.seed, vehicle=vehicle, vehicle_overrides=vkw)
