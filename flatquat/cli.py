@@ -278,7 +278,8 @@ def options_from_args(a):
     from .sim.params import TYPICAL_NOISE
     from .sim.run import SimOptions
     vehicle, vkw = vehicle_from_args(a)
-    return SimOptions(scenario=a.scenario, period=a.period, trajectory=a.trajectory, profile=a.profile,
+    return SimOptions(scenario=a.scenario or "paper", period=6.0 if a.period is None else a.period,
+                      trajectory=a.trajectory, profile=a.profile,
                       mode=a.mode, precision=a.precision, controller=a.controller, engine=a.engine,
                       motor_lag=a.motor_lag, motors=False if a.no_motors else None, drag=not a.no_drag,
                       drag_feedforward=a.drag_feedforward,
@@ -286,12 +287,13 @@ def options_from_args(a):
                       att_rate_hz=a.att_rate, noise=TYPICAL_NOISE if a.noise else None, seed=a.seed,
                       mass_scale=a.mass_scale, inertia_scale=a.inertia_scale, vehicle=vehicle,
                       vehicle_overrides=vkw, log_every=_log_every(a), t_end=a.duration,
-                      app_params=app_params_from_args(a))
+                      app_params=app_params_from_args(a), relative=a.relative, timescale=a.timescale,
+                      takeoff=a.takeoff, takeoff_duration=a.takeoff_duration)
 
 
 def simulate_main(argv: list[str]) -> int:
     a = _simulate_parser().parse_args(argv)
-    from .sim.metrics import feasibility, format_table
+    from .sim.metrics import format_table
     from .sim.run import build_plant, build_trajectory, check_options, simulate
     check_simulate_args(a)                  # InputError naming the option: one line, exit 2 (main)
     try:
@@ -304,12 +306,20 @@ def simulate_main(argv: list[str]) -> int:
     if a.plot:
         make_output_dir(a.plot, "--plot")   # before the flight: a folder that cannot be made costs no flight
     traj = build_trajectory(o)              # a bad file: InputError naming file:row:column
+    from .sim.checks import check_trajectory, gross_error
+    chk = check_trajectory(traj, build_plant(o))
+    for w in chk.warnings:                   # every flight: one line per problem of the trajectory as flown
+        print(f"flatquat: warning: {w}", file=sys.stderr)
+    if chk.warnings and a.strict:
+        print(f"flatquat: {len(chk.warnings)} warning{'s' if len(chk.warnings) > 1 else ''} about the trajectory "
+              "and --strict: not flown", file=sys.stderr)
+        return 1
     if a.write_trajectory:
         rc = _write_pieces(a, traj, a.write_trajectory, build_plant(o), "flatquat simulate")
         if rc:
             return rc
     if a.feasibility:
-        print(json.dumps(feasibility(traj, build_plant(o)), indent=1))
+        print(json.dumps(_jsonable(chk.report), indent=1))
     t0 = time.perf_counter()
     try:
         run, m = simulate(o)
@@ -320,6 +330,16 @@ def simulate_main(argv: list[str]) -> int:
     label = f"{m['scenario']}, {o.profile}, {m['mode']}, " + (f"app on {m['vehicle']}" if o.vehicle else o.controller)
     if run is not None:
         print(format_table({label: m}))
+    if run is not None and m.get("motors"):
+        if o.vehicle:                    # the firmware path counts every tick (sim.firmware.FlightResult)
+            where, ref_s = "over the whole flight", chk.report["time_saturated_s"]
+        else:
+            where = f"in the scored window {m['window_s'][0]:.3g}-{m['window_s'][1]:.3g} s"
+            ref_s = chk.report["time_saturated_scored_s"]
+        print(f"sat (s): time a commanded motor was outside [0, THRUST_MAX] (before clipping) {where}; the "
+              f"reference's exact demand is outside for {ref_s:.3g} s of it")
+    m["trajectory_warnings"] = list(chk.warnings)
+    m["convention"] = _convention(traj)
     if o.vehicle:
         print(f"{label}: {m['duration_s']:.1f} s flown, RMS position error {1e3 * m['rms_pos_err_norm_m']:.2f} mm, "
               f"attitude error RMS {m['rms_att_err_deg']:.2f} deg, max tilt {m['max_tilt_deg']:.1f} deg, "
@@ -337,7 +357,32 @@ def simulate_main(argv: list[str]) -> int:
         prefix = f"{m['scenario']}_{o.profile}"
         paths = all_figures(run, a.plot, prefix, pushes=run.info["pushes"], label=f"{o.profile} profile")
         print("wrote " + ", ".join(paths))
-    return 0 if m["finite"] else 1
+    fail = gross_error(m) if m["finite"] else "the flight diverged (non-finite state)"
+    if fail:
+        print(f"flatquat: flight failed: {fail}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _convention(traj) -> str:
+    """How the flight placed the trajectory (printed, and written to the JSON as "convention")."""
+    from .sim.trajectory import Flown
+    if not isinstance(traj, Flown):
+        return "absolute: the trajectory's own coordinates, the vehicle hovering at its first point at t = 0"
+    parts = []
+    if traj.takeoff:
+        g = traj.takeoff["ground"]
+        parts.append(f"take-off from the ground at ({g[0]:.3g}, {g[1]:.3g}, 0) m to {traj.takeoff['height']:.3g} m "
+                     f"in {traj.takeoff['duration']:.3g} s, {traj.t0 - traj.takeoff['duration']:.3g} s of hover")
+    if traj.relative:
+        p = traj.sample(traj.t0).pos[0]
+        parts.append(f"relative: shifted by ({traj.shift[0]:.4g}, {traj.shift[1]:.4g}, {traj.shift[2]:.4g}) m to "
+                     f"start at the hover point ({p[0]:.3g}, {p[1]:.3g}, {p[2]:.3g}) m")
+    else:
+        parts.append("absolute: the trajectory's own coordinates")
+    if traj.timescale != 1.0:
+        parts.append(f"time scale {traj.timescale:g}")
+    return "; ".join(parts)
 
 
 def _jsonable(m: dict) -> dict:

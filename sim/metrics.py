@@ -103,7 +103,8 @@ def feasibility(traj: Trajectory, plant: PlantParams, dt: float = 0.002, drag: b
     thrust T = m |a| with a = xi_dd + g e_z - F_D/m ((17), (29)), attitude from (16), body rate omega = Q qv_dot (5)
     and torque (18) from the exact reference rates, then per-motor thrusts through the Crazyflie allocation.
     Reports max per-motor thrust vs the limit, max tilt, max body rate, and the time any motor is outside
-    [0, THRUST_MAX]."""
+    [0, THRUST_MAX] (or the flat map is outside its domain) over the whole trajectory and over its score window:
+    the condition and the window of the flight's "sat (s)" (metrics()), here on the reference's exact demand."""
     from .reference import lambdified, yaw_to_q3
     f = lambdified()
     t = np.arange(0.0, traj.duration + 0.5 * dt, dt)
@@ -114,6 +115,7 @@ def feasibility(traj: Trajectory, plant: PlantParams, dt: float = 0.002, drag: b
     J = np.asarray(plant.J)
     Tmax_total = 4 * plant.thrust_max if plant.motors else None     # N
     out_T, tilt, rate, mot_max, mot_min, sat = [], [], [], [], [], 0
+    sat_at = np.zeros(t.size, dtype=bool)      # the samples counted in time_saturated_s
     for i in range(t.size):
         v, a, j, s = r.vel[i], r.acc[i], r.jerk[i], r.snap[i]
         sp = float(np.linalg.norm(v))
@@ -127,6 +129,7 @@ def feasibility(traj: Trajectory, plant: PlantParams, dt: float = 0.002, drag: b
         q3, q3d, q3dd = yaw_to_q3(*r.yaw[i])
         if f["flags"](*a_fm, q3, g):
             sat += 1
+            sat_at[i] = True
             continue
         q0, q1, q2, T = f["flat"](*a_fm, q3, m, g)
         rr = f["rates"](*a_fm, *ad, *add, q3, q3d, q3dd, g)
@@ -144,6 +147,7 @@ def feasibility(traj: Trajectory, plant: PlantParams, dt: float = 0.002, drag: b
         mot_min.append(min(mot))
         if plant.motors and (max(mot) > plant.thrust_max or min(mot) < 0.0):
             sat += 1
+            sat_at[i] = True
     rep = {
         "trajectory": traj.name, "profile": plant.name, "drag": bool(use_drag),
         "max_thrust_N": float(max(out_T)), "max_total_thrust_N": Tmax_total,
@@ -151,6 +155,9 @@ def feasibility(traj: Trajectory, plant: PlantParams, dt: float = 0.002, drag: b
         "max_motor_thrust_N": float(max(mot_max)), "min_motor_thrust_N": float(min(mot_min)),
         "motor_limit_N": plant.thrust_max if plant.motors else None,
         "time_saturated_s": float(sat * dt),
+        # the same over the scored window, the window of the flight's metrics ("sat (s)" of format_table)
+        "time_saturated_scored_s": float(np.count_nonzero(sat_at & (t >= traj.score_window[0] - 1e-9)
+                                                          & (t <= traj.score_window[1] + 1e-9)) * dt),
     }
     rep["feasible"] = rep["time_saturated_s"] == 0.0
     return rep

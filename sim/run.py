@@ -53,16 +53,29 @@ class SimOptions:
     app_params: tuple = ()               # firmware path: ((PARAM name, value), ...) of the app's group ctrlFq,
                                          # written after its init (sim.firmware.set_app_params), e.g. (("dobBw", 0),)
     score_from_s: float | None = None    # firmware path: score from this time (default: the trajectory's window)
+    # The Crazyflie's conventions (sim.trajectory.fly_as_crazyflie): relative None = True for a --trajectory file
+    # (start_trajectory(relative=True): shifted to start at the hover point), False for the built-in scenarios
+    relative: bool | None = None
+    timescale: float = 1.0               # start_trajectory's time scale (> 1 slower)
+    takeoff: float | None = None         # m: start on the ground, take off to this height first
+    takeoff_duration: float = 2.0        # s
 
     def resolved_mode(self) -> str:
         return self.mode or ("continuous" if self.profile == "paper" else "firmware")
+
+    def resolved_relative(self) -> bool:
+        return (self.trajectory is not None) if self.relative is None else bool(self.relative)
 
     def resolved_engine(self) -> str:
         return self.engine or ("c" if self.vehicle is not None else "python")
 
 
 def build_trajectory(o: SimOptions) -> Trajectory:
-    return make_trajectory(o.scenario, o.period, o.trajectory)
+    """The reference as flown: the scenario or file, then the Crazyflie's conventions (relative, time scale,
+    take-off)."""
+    from .trajectory import fly_as_crazyflie
+    return fly_as_crazyflie(make_trajectory(o.scenario, o.period, o.trajectory), o.resolved_relative(),
+                            o.timescale, o.takeoff, o.takeoff_duration)
 
 
 def build_plant(o: SimOptions) -> PlantParams:
@@ -101,10 +114,17 @@ def build_controller(o: SimOptions):
 
 
 def initial_state(o: SimOptions, plant: Plant, traj: Trajectory):
-    from .plant import quat_exp
+    """At the reference's first point and velocity, level, at the reference's start yaw (a vehicle that took off
+    facing where the trajectory starts), then the initial errors."""
+    import math
+
+    from .plant import quat_exp, quat_mul
     r = traj.sample(0.0)
     pos = r.pos[0] + np.asarray(o.init_pos_err)
-    z, q = plant.initial_state(pos, vel=r.vel[0], q=quat_exp(tuple(o.init_att_err)), omega=o.init_rate)
+    yaw0 = float(r.yaw[0, 0])
+    q_yaw = (math.cos(0.5 * yaw0), 0.0, 0.0, math.sin(0.5 * yaw0))
+    q0 = quat_mul(q_yaw, quat_exp(tuple(o.init_att_err)))
+    z, q = plant.initial_state(pos, vel=r.vel[0], q=q0, omega=o.init_rate)
     return z, q
 
 

@@ -370,6 +370,108 @@ def _read_piece_rows(path) -> list[list[float]]:
     return rows
 
 
+# ----------------------------------------------------------------------------------------------------------------
+# The Crazyflie's conventions (crtp_commander_high_level.c, pptraj.c): take-off, relative start, time scale
+# ----------------------------------------------------------------------------------------------------------------
+# s(tau) = 35 tau^4 - 84 tau^5 + 70 tau^6 - 20 tau^7: the degree-7 rest-to-rest step of the commander's takeoff and
+# go_to (piecewise_plan_7th_order_no_jerk: zero velocity, acceleration and jerk at both ends).
+SMOOTHSTEP7 = np.array([0, 0, 0, 0, 35, -84, 70, -20], dtype=float)
+HOVER_POINT = (0.0, 0.0, 1.0)     # m: where a relative trajectory starts without --takeoff (cflib's and crazyswarm2's
+                                  # examples take off to 1 m, then start_trajectory(relative=True))
+TAKEOFF_HOLD = 1.0                # s of hover between the end of the take-off and the trajectory's start
+
+
+class Flown(Trajectory):
+    """A trajectory as the high-level commander flies it: `base` time-scaled by `timescale` (start_trajectory's
+    time scale: piece durations times the factor, so > 1 is slower; x(t) = base(t / timescale)), shifted by `shift`
+    (m; relative=True: the start moved onto the hover point), after an optional take-off: from `ground` (m) straight
+    up to `ground + (0, 0, height)` in `takeoff_duration` s by SMOOTHSTEP7, then TAKEOFF_HOLD s of hover, at the
+    base's start yaw. Scored over the base's score window, time-scaled and shifted by the take-off."""
+
+    def __init__(self, base: Trajectory, shift=(0.0, 0.0, 0.0), timescale: float = 1.0, takeoff: dict | None = None,
+                 relative: bool = False):
+        self.base = base
+        self.shift = np.asarray(shift, dtype=float)
+        self.timescale = float(timescale)
+        self.relative = bool(relative)
+        self.takeoff = dict(takeoff) if takeoff else None     # {"ground": (3,), "height": m, "duration": s}
+        self.t0 = (self.takeoff["duration"] + TAKEOFF_HOLD) if self.takeoff else 0.0
+        self.duration = self.t0 + self.timescale * base.duration
+        w0, w1 = base.score_window
+        self.score_window = (self.t0 + self.timescale * w0, self.t0 + self.timescale * w1)
+        self.name = base.name
+        self.source = getattr(base, "source", None)
+
+    def knots(self) -> np.ndarray:
+        """Times where a piece ends and the next begins (s): the take-off's end, the trajectory's start, the base's
+        own knots."""
+        inner = self.t0 + self.timescale * np.asarray(_knots(self.base), dtype=float)
+        pre = [self.takeoff["duration"], self.t0] if self.takeoff else []
+        return np.concatenate([pre, inner])
+
+    def _split(self, t):
+        return t < self.t0, (t - self.t0) / self.timescale
+
+    def _derivs(self, t):
+        pre, tb = self._split(t)
+        out = np.zeros((N_DERIV, t.size, 3))
+        post = ~pre
+        if post.any():
+            d = self.base.sample(tb[post]).derivs()
+            for k in range(N_DERIV):
+                out[k][post] = d[k] / self.timescale ** k
+            out[0][post] += self.shift
+        if pre.any():
+            g = np.asarray(self.takeoff["ground"], dtype=float)
+            D, h = self.takeoff["duration"], self.takeoff["height"]
+            s = _poly_derivs(SMOOTHSTEP7, np.clip(t[pre] / D, 0.0, 1.0), N_DERIV)
+            s[1:, t[pre] >= D] = 0.0
+            out[0][pre] = g
+            for k in range(N_DERIV):
+                out[k][pre, 2] += h * s[k] / D ** k
+        return out
+
+    def _yaw(self, t):
+        pre, tb = self._split(t)
+        out = np.zeros((t.size, 3))
+        if (~pre).any():
+            y = self.base.sample(tb[~pre]).yaw
+            out[~pre] = y / self.timescale ** np.arange(3)
+        if pre.any():
+            out[pre, 0] = self.base.sample(0.0).yaw[0, 0]
+        return out
+
+
+def _knots(traj: Trajectory):
+    if isinstance(traj, Flown):
+        return traj.knots()
+    if isinstance(traj, Poly7Trajectory):
+        return traj.starts[1:]
+    return []
+
+
+def fly_as_crazyflie(base: Trajectory, relative: bool, timescale: float = 1.0, takeoff: float | None = None,
+                     takeoff_duration: float = 2.0, hover_point=HOVER_POINT) -> Trajectory:
+    """`base` as the high-level commander flies it (Flown); `base` itself when nothing changes it.
+
+    relative (start_trajectory(relative=True)): shifted to start at the hover point, `hover_point` or, after a
+    take-off, (x, y, takeoff) of the ground point below it. absolute: as written; a take-off then starts on the
+    ground below the trajectory's first point and rises to `takeoff` m (a different height than the trajectory's
+    start is a jump, as on the vehicle: the checks name it)."""
+    if not relative and timescale == 1.0 and takeoff is None:
+        return base
+    start = base.start_position()
+    if relative:
+        hp = np.array(hover_point, dtype=float)
+        if takeoff is not None:
+            hp[2] = takeoff
+        shift, ground = hp - start, np.array([hp[0], hp[1], 0.0])
+    else:
+        shift, ground = np.zeros(3), np.array([start[0], start[1], 0.0])
+    to = None if takeoff is None else {"ground": ground, "height": float(takeoff), "duration": float(takeoff_duration)}
+    return Flown(base, shift=shift, timescale=timescale, takeoff=to, relative=relative)
+
+
 def make_trajectory(scenario: str = "paper", period: float = 6.0, csv_path: str | None = None) -> Trajectory:
     if csv_path:
         return Poly7Trajectory.read_csv(csv_path)
