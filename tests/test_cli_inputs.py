@@ -232,3 +232,203 @@ def test_every_option_has_help_text(monkeypatch):
             if not (act.help or "").strip() or act.help == argparse.SUPPRESS:
                 missing.append(f"{name} {'/'.join(act.option_strings) or act.dest}")
     assert not missing, "options without help text: " + ", ".join(missing)
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# item 2: the trajectory checked before every flight
+# ----------------------------------------------------------------------------------------------------------------
+def _pieces_file(path, n=5, duration=1.0, start=(0.0, 0.0, 0.0), yaw=0.0, jump_at=None, jump=(0.0, 0.0, 0.0),
+                 vel_jump_at=None):
+    """n pieces holding `start` (a jump of `jump` m from piece `jump_at` on; a 0.5 m/s x ramp in piece
+    `vel_jump_at`, which then ends where the next starts: a velocity jump, no position jump)."""
+    rows = []
+    p = np.array(start, dtype=float)
+    for k in range(n):
+        if jump_at is not None and k == jump_at:
+            p = p + np.asarray(jump)
+        c = np.zeros((4, 8))
+        c[:3, 0] = p
+        c[3, 0] = yaw
+        if vel_jump_at is not None and k == vel_jump_at:
+            c[0, 1] = 0.5
+            p = p + np.array([0.5 * duration, 0.0, 0.0])
+        rows.append([repr(duration)] + [repr(float(v)) for v in c.reshape(-1)])
+    return _csv(path, rows)
+
+
+def _check(path, **kw):
+    from flatquat.sim.checks import check_trajectory
+    from flatquat.sim.params import plant_profile
+    from flatquat.sim.run import SimOptions, build_trajectory
+    o = SimOptions(trajectory=str(path), profile="crazyflie", **kw)
+    return check_trajectory(build_trajectory(o), plant_profile("crazyflie")).warnings
+
+
+def test_a_good_file_gets_no_warning(tmp_path):
+    assert _check(_pieces_file(tmp_path / "ok.csv")) == []
+
+
+def test_position_jump_between_pieces(tmp_path):
+    w = _check(_pieces_file(tmp_path / "j.csv", jump_at=3, jump=(0.294, 0.0, 0.0)))
+    assert len(w) == 1 and w[0].startswith("discontinuous: position jumps at 1 knot, the largest 0.294 m at "
+                                           "t = 3.000 s"), w
+
+
+def test_velocity_jump_between_pieces(tmp_path):
+    w = _check(_pieces_file(tmp_path / "v.csv", vel_jump_at=2))
+    assert any(x.startswith("discontinuous: velocity jumps at 2 knots, the largest 0.5 m/s") for x in w), w
+    assert not any("position jumps" in x for x in w), w
+
+
+def test_more_pieces_than_the_trajectory_memory(tmp_path):
+    assert _check(_pieces_file(tmp_path / "31.csv", n=31, duration=0.2)) == []
+    w = _check(_pieces_file(tmp_path / "32.csv", n=32, duration=0.2))
+    assert w == [w[0]] and w[0].startswith("32 pieces: the Crazyflie's trajectory memory holds 31"), w
+
+
+def test_yaw_in_degrees(tmp_path):
+    assert _check(_pieces_file(tmp_path / "rad.csv", yaw=1.26)) == []
+    w = _check(_pieces_file(tmp_path / "deg.csv", yaw=90.0))
+    assert len(w) == 1 and "looks like degrees" in w[0] and "1.571 rad" in w[0], w
+
+
+def test_below_ground_only_when_flown_absolute(tmp_path):
+    f = _pieces_file(tmp_path / "low.csv", start=(0.44, 0.27, -0.325))
+    assert _check(f) == []                                     # relative (the default for files): from 1 m
+    w = _check(f, relative=False)
+    assert len(w) == 1 and w[0].startswith("below the ground: z = -0.325 m"), w
+
+
+def test_infeasible_figure_eight_uses_the_tables_saturation_window():
+    """4x faster figure-eight: every limit broken; the motor time is given over the whole reference and over the
+    scored window (the window of the results table's sat (s))."""
+    from flatquat.sim.checks import check_trajectory
+    from flatquat.sim.params import plant_profile
+    from flatquat.sim.trajectory import FigureEight
+    tr = FigureEight(period=1.5)
+    c = check_trajectory(tr, plant_profile("crazyflie"))
+    kinds = [w.split(":")[0] + ":" + w.split(":")[1][:12] for w in c.warnings]
+    assert len(c.warnings) == 3 and all(w.startswith("infeasible: ") for w in c.warnings), c.warnings
+    rep = c.report
+    assert 0 < rep["time_saturated_scored_s"] < rep["time_saturated_s"] <= tr.duration, kinds
+    assert f"for {rep['time_saturated_s']:.3g} s, {rep['time_saturated_scored_s']:.3g} s of it in the scored " \
+           "window" in c.warnings[0]
+    assert check_trajectory(FigureEight(period=6.0), plant_profile("crazyflie")).warnings == []
+
+
+def test_strict_refuses_to_fly(tmp_path, capsys):
+    f = _pieces_file(tmp_path / "j.csv", jump_at=2, jump=(0.0, 0.3, 0.0))
+    rc, out, err = _run(["simulate", "--trajectory", str(f), "--profile", "crazyflie", "--strict"], capsys)
+    assert rc == 1 and out == ""
+    lines = err.splitlines()
+    assert lines[0].startswith("flatquat: warning: discontinuous: position jumps") and len(lines) == 2
+    assert "--strict: not flown" in lines[1]
+
+
+def test_warnings_without_strict_still_fly(tmp_path, capsys):
+    f = _pieces_file(tmp_path / "deg.csv", yaw=90.0)
+    rc, out, err = _run(["simulate", "--trajectory", str(f), "--profile", "crazyflie", "--vehicle", "none",
+                         "--json", str(tmp_path / "m.json")], capsys)
+    assert rc == 0, err
+    assert err.count("flatquat: warning: ") == 1 and "looks like degrees" in err
+    import json
+    m = json.loads((tmp_path / "m.json").read_text())
+    assert len(m["trajectory_warnings"]) == 1 and "RMS" in out
+
+
+def test_gross_tracking_error_exits_1(capsys):
+    rc, out, err = _run(["simulate", "--scenario", "figure8", "--period", "1.5", "--profile", "crazyflie",
+                         "--vehicle", "none"], capsys)
+    assert rc == 1
+    assert err.count("flatquat: warning: infeasible") == 3
+    last = err.splitlines()[-1]
+    assert re.fullmatch(r"flatquat: flight failed: gross tracking error: RMS position error [0-9.]+ m > 0\.2 m .*",
+                        last), last
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# item 3: the Crazyflie's conventions
+# ----------------------------------------------------------------------------------------------------------------
+def _figure_pieces(path):
+    """The figure-eight as pieces starting at (0.3, -0.2, 0.1), yaw 1.26 rad."""
+    from flatquat.sim import mintraj
+    from flatquat.sim.trajectory import FigureEight
+    p7 = mintraj.fit_pieces(FigureEight(period=6.0, laps=1, center=(0.3, -0.2, 0.1)), 24)
+    p7.coef[:, 3, :] = 0.0
+    p7.coef[:, 3, 0] = 1.26
+    p7.write_csv(path)
+    return p7
+
+
+def test_relative_timescale_takeoff(tmp_path):
+    from flatquat.sim.trajectory import HOVER_POINT, fly_as_crazyflie
+    base = _figure_pieces(tmp_path / "f.csv")
+    t = np.linspace(0.0, base.duration, 301)
+    b = base.sample(t)
+    rel = fly_as_crazyflie(base, relative=True)
+    r = rel.sample(t)
+    np.testing.assert_allclose(r.pos[0], HOVER_POINT, atol=1e-12)              # starts at the hover point
+    np.testing.assert_allclose(r.pos - r.pos[0], b.pos - b.pos[0], atol=1e-12)
+    np.testing.assert_allclose(r.vel, b.vel, atol=1e-12)
+    assert fly_as_crazyflie(base, relative=False) is base
+    F = 2.0                                                                     # start_trajectory's: slower
+    slow = fly_as_crazyflie(base, relative=False, timescale=F)
+    s = slow.sample(F * t)
+    assert slow.duration == pytest.approx(F * base.duration)
+    np.testing.assert_allclose(s.pos, b.pos, atol=1e-12)
+    for k, (x, y) in enumerate(zip(s.derivs(), b.derivs())):
+        np.testing.assert_allclose(x, y / F**k, atol=1e-9)
+    np.testing.assert_allclose(s.yaw[:, 0], b.yaw[:, 0], atol=1e-12)
+    H, D = 0.6, 2.0
+    up = fly_as_crazyflie(base, relative=True, takeoff=H, takeoff_duration=D)
+    u0 = up.sample([0.0, D, up.t0])
+    np.testing.assert_allclose(u0.pos[0], (0.0, 0.0, 0.0), atol=1e-12)          # on the ground, at rest
+    np.testing.assert_allclose(u0.pos[1:], [(0.0, 0.0, H)] * 2, atol=1e-12)    # up at D, hover, then start
+    np.testing.assert_allclose(np.stack([u0.vel, u0.acc, u0.jerk])[:, :2], 0.0, atol=1e-12)
+    assert np.all(np.diff(up.sample(np.linspace(0, D, 50)).pos[:, 2]) >= 0)      # straight up, never down
+    np.testing.assert_allclose(up.sample(up.t0 + t).pos - (0, 0, H - 1.0), r.pos, atol=1e-12)
+    assert up.sample(0.5).yaw[0, 0] == pytest.approx(1.26)                     # the take-off faces the start
+    assert up.score_window == pytest.approx((up.t0, up.t0 + base.duration))
+
+
+def test_takeoff_checks_join_the_trajectory(tmp_path):
+    f = tmp_path / "f.csv"
+    _figure_pieces(f)
+    assert _check(f, takeoff=0.6) == []                                        # relative: seamless
+    w = _check(f, takeoff=0.6, relative=False)                                 # absolute: up to 0.6, start at 0.1
+    assert any(x.startswith("discontinuous: position jumps at 1 knot, the largest 0.5 m at t = 3.000 s")
+               for x in w), w
+
+
+def test_start_yaw_is_the_references(tmp_path):
+    from flatquat.sim.plant import Plant
+    from flatquat.sim.run import SimOptions, build_plant, build_trajectory, initial_state, simulate
+    f = _pieces_file(tmp_path / "yaw.csv", n=4, duration=1.5, yaw=1.26)
+    o = SimOptions(trajectory=str(f), profile="crazyflie", vehicle=None, noise=None)
+    traj = build_trajectory(o)
+    z, q = initial_state(o, Plant(build_plant(o)), traj)
+    assert 2 * np.arctan2(q[3], q[0]) == pytest.approx(1.26) and q[1] == q[2] == 0.0
+    _, m = simulate(o)
+    assert m["max_att_err_deg"] < 0.5, m["max_att_err_deg"]                    # no yaw transient at the start
+
+
+def test_cli_files_fly_relative_by_default_and_write_as_flown(tmp_path, capsys):
+    import json
+    f = _pieces_file(tmp_path / "f.csv", n=3, start=(0.3, -0.2, 0.1), yaw=1.26)
+    out = tmp_path / "flown.csv"
+    rc, so, err = _run(["simulate", "--trajectory", str(f), "--profile", "crazyflie", "--vehicle", "none",
+                        "--takeoff", "0.8", "--timescale", "1.5", "--write-trajectory", str(out),
+                        "--json", str(tmp_path / "m.json")], capsys)
+    assert rc == 0, err
+    m = json.loads((tmp_path / "m.json").read_text())
+    assert m["convention"].startswith("take-off from the ground at (0, 0, 0) m to 0.8 m in 2 s, 1 s of hover; "
+                                      "relative: shifted by (-0.3, 0.2, 0.7) m"), m["convention"]
+    assert m["convention"].endswith("time scale 1.5")
+    from flatquat.sim.trajectory import Poly7Trajectory
+    w = Poly7Trajectory.read_csv(out)
+    assert w.duration == pytest.approx(3.0 + 1.5 * 3.0)                       # 2 s up, 1 s hover, 3 s x 1.5
+    np.testing.assert_allclose(w.sample(0.0).pos[0], (0, 0, 0), atol=1e-6)
+    np.testing.assert_allclose(w.sample(3.0).pos[0], (0, 0, 0.8), atol=2e-3)
+    rc, so, err = _run(["simulate", "--trajectory", str(f), "--absolute", "--profile", "crazyflie", "--vehicle",
+                        "none", "--json", str(tmp_path / "a.json")], capsys)
+    assert rc == 0 and json.loads((tmp_path / "a.json").read_text())["convention"].startswith("absolute")
