@@ -7,6 +7,7 @@
   flatquat bench                                   cost figures on the emulated STM32F405 (bench/RESULTS.md)
   flatquat compare --bindings build/sil-firmware   PID, Mellinger, Brescianini, Lee and the app: one table
   flatquat trajectory waypoints.csv -o traj.csv    minimum-snap degree-7 pieces for the Crazyflie (33 columns)
+  flatquat app-params [--update | --check]          the app's ctrlFq parameter table (firmware_shim/README.md)
   flatquat --version
 
 The Makefile targets call these. This module is the top layer: it imports every other one, none imports it.
@@ -680,13 +681,54 @@ def trajectory_main(argv: list[str]) -> int:
     return 1 if (viol and a.strict) else 0
 
 
+def app_params_main(argv: list[str]) -> int:
+    ap = Parser(prog="flatquat app-params",
+                description="The Crazyflie app's ctrlFq parameter table (name, type, default, unit, range), "
+                            "generated from the code: the PARAM declarations of firmware_shim/app/src/*.c, the "
+                            "fqc_params_t comments, fqc_params_valid and the app's values after its init "
+                            "(sim/paramtable.py). Prints it; --update writes it into firmware_shim/README.md.")
+    g = ap.add_mutually_exclusive_group()
+    g.add_argument("--update", action="store_true", help="rewrite the table block of --readme")
+    g.add_argument("--check", action="store_true",
+                   help="write nothing; exit 1 with a unified diff when the block of --readme differs")
+    ap.add_argument("--readme", type=output_file, default=None, metavar="FILE",
+                    help="the README holding the block (default firmware_shim/README.md)")
+    a = ap.parse_args(argv)
+    import difflib
+    from .sim import paramtable
+    table = paramtable.markdown()
+    if not (a.update or a.check):
+        print(table)
+        return 0
+    path = a.readme or paramtable.readme_path()
+    try:
+        old = path.read_text()
+        new = paramtable.replace_block(old, table)
+    except (OSError, ValueError) as e:
+        raise InputError(str(e), path) from None
+    if a.check:
+        if new != old:
+            sys.stdout.writelines(difflib.unified_diff(old.splitlines(True), new.splitlines(True), str(path),
+                                                       "generated"))
+            print(f"flatquat app-params: {path} is stale; update it with `flatquat app-params --update`",
+                  file=sys.stderr)
+            return 1
+        print(f"flatquat app-params: {path} is up to date")
+        return 0
+    if new != old:
+        path.write_text(new)
+    print(f"flatquat app-params: {path} {'updated' if new != old else 'already up to date'}")
+    return 0
+
+
 COMMANDS = {"codegen": (codegen_main, "derive with SymPy and write the generated C"),
             "simulate": (simulate_main, "closed-loop flight of the controller"),
             "montecarlo": (montecarlo_main, "seeded Monte Carlo over the vehicle and the initial state"),
             "figures": (figures_main, "the paper's figures and the studies (docs/figures)"),
             "bench": (bench_main, "cost figures on the emulated STM32F405 and the host"),
             "compare": (compare_main, "the firmware's own controllers and this app side by side (its bindings)"),
-            "trajectory": (trajectory_main, "waypoints or a scenario -> the Crazyflie's degree-7 pieces (CSV)")}
+            "trajectory": (trajectory_main, "waypoints or a scenario -> the Crazyflie's degree-7 pieces (CSV)"),
+            "app-params": (app_params_main, "the app's ctrlFq parameter table from the code (firmware_shim/README.md)")}
 
 
 def version_text() -> str:

@@ -432,3 +432,41 @@ def test_cli_files_fly_relative_by_default_and_write_as_flown(tmp_path, capsys):
     rc, so, err = _run(["simulate", "--trajectory", str(f), "--absolute", "--profile", "crazyflie", "--vehicle",
                         "none", "--json", str(tmp_path / "a.json")], capsys)
     assert rc == 0 and json.loads((tmp_path / "a.json").read_text())["convention"].startswith("absolute")
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# item 8: the ctrlFq parameter table of firmware_shim/README.md, generated from the code
+# ----------------------------------------------------------------------------------------------------------------
+def test_parameter_table_in_the_readme_is_the_generated_one(capsys):
+    from flatquat.sim import paramtable
+    readme = paramtable.readme_path().read_text()
+    assert paramtable.replace_block(readme, paramtable.markdown()) == readme, \
+        "firmware_shim/README.md's ctrlFq table is stale: run `flatquat app-params --update`"
+    rc, out, err = _run(["app-params", "--check"], capsys)
+    assert rc == 0, out + err
+
+
+def test_parameter_table_follows_the_declarations(tmp_path):
+    """Every PARAM of the group, in order, with the app's own default; a declaration removed from the source is
+    gone from the table."""
+    import shutil
+
+    from flatquat import paths
+    from flatquat.sim import firmware, paramtable
+    src = (paths.APP / "fq_oot_controller.c").read_text()
+    group = src.split("PARAM_GROUP_START(ctrlFq)")[1].split("PARAM_GROUP_STOP(ctrlFq)")[0]
+    declared = re.findall(r"PARAM_ADD\w*\(\s*PARAM_\w+,\s*(\w+),", group)
+    rows, joint = paramtable.rows()
+    assert [r["name"] for r in rows] == declared and len(declared) > 40
+    assert joint == "acc_z_min * mass < thrust_max"
+    by = {r["name"]: r for r in rows}
+    p = firmware.app_params()                                   # the struct, read by address: a second reading
+    assert by["KpXi_x"]["default"] == p.kp_xi[0] and by["tiltMax"]["default"] == pytest.approx(p.tilt_max)
+    assert by["mass"]["default"] == pytest.approx(0.029) and by["mass"]["unit"] == "kg"
+    assert by["tiltMax"]["range"] == "> 0, <= 1.5" and by["KpXi_x"]["range"] == ">= 0"
+    assert by["rateSrc"]["range"] == "0 to 2" and "2 FQC_RATES_NUMERICAL" in by["rateSrc"]["what"]
+    shutil.copytree(paths.APP, tmp_path / "src")
+    f = tmp_path / "src" / "fq_oot_controller.c"
+    f.write_text("\n".join(x for x in f.read_text().splitlines() if ", dobMax," not in x))
+    names = [n for _, n, _ in paramtable.declarations(sorted((tmp_path / "src").glob("*.c")))]
+    assert "dobMax" not in names and len(names) == len(declared) - 1
