@@ -169,8 +169,9 @@ def test_help_lists_the_commands(capsys):
     assert rc == 0
     for name in cli.COMMANDS:
         assert re.search(rf"^\s+{name}\s+\S", out, re.M), name
-    rc, out, err = _run(["simulate", "--help"], capsys)
-    assert rc == 0 and "--trajectory" in out
+    for name in cli.COMMANDS:                                  # every command's help renders, exit 0
+        rc, out, err = _run([name, "--help"], capsys)
+        assert rc == 0 and out.startswith(f"usage: flatquat {name}") and err == "", (name, err)
 
 
 def test_unknown_command_is_one_line(capsys):
