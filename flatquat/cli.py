@@ -324,9 +324,10 @@ def simulate_main(argv: list[str]) -> int:
     t0 = time.perf_counter()
     try:
         run, m = simulate(o)
-    except ImportError as e:
-        print(f"flatquat: error: {e}", file=sys.stderr)
-        return 2
+    except InputError:
+        raise
+    except (ImportError, ValueError) as e:    # e.g. an --app-param the app rejects (known only once it runs)
+        raise InputError(str(e)) from e
     wall = time.perf_counter() - t0
     label = f"{m['scenario']}, {o.profile}, {m['mode']}, " + (f"app on {m['vehicle']}" if o.vehicle else o.controller)
     if run is not None:
