@@ -322,6 +322,9 @@ def simulate_main(argv: list[str]) -> int:
         print(f"flatquat: {len(chk.warnings)} warning{'s' if len(chk.warnings) > 1 else ''} about the trajectory "
               "and --strict: not flown", file=sys.stderr)
         return 1
+    from .sim.trajectory import Flown
+    if isinstance(traj, Flown):             # say how a file (or a moved scenario) is placed before flying it
+        print(f"{getattr(traj, 'source', None) or traj.name}: {_convention(traj)}")
     if a.write_trajectory:
         rc = _write_pieces(a, traj, a.write_trajectory, build_plant(o), "flatquat simulate")
         if rc:
