@@ -105,7 +105,7 @@ def ranges(header_text: str, core_text: str) -> tuple[dict[str, str], str]:
 
 def defaults(names) -> dict[str, float]:
     """name -> the value of ctrlFq.name in the app after controllerOutOfTreeInit (the simulator's build)."""
-    from .firmware import _var_table, load
+    from .firmware import load
     ffi, lib = load()
     lib.controllerOutOfTreeInit()
     table = {}
