@@ -48,17 +48,25 @@ def _struct_comments(text: str, struct: str) -> dict[str, str]:
     m = re.search(r"typedef struct \w+ \{(.*?)\}\s*" + struct + r"\s*;", text, re.S)
     if not m:
         raise ValueError(f"struct {struct} not found")
-    out = {}
+    out, last = {}, None
     for line in m.group(1).splitlines():
-        f = re.match(r"\s*(?:volatile\s+)?\w+\s+(\w+)(?:\[\d+\])?\s*;\s*/\*\s*(.*?)\s*(?:\*/)?$", line)
+        f = re.match(r"\s*(?:volatile\s+)?\w+\s+(\w+)(?:\[\d+\])?\s*;\s*/\*\s*(.*?)\s*(\*/)?$", line)
         if f:
             out[f.group(1)] = f.group(2)
+            last = None if f.group(3) else f.group(1)        # the comment goes on below
+            continue
+        c = re.match(r"\s*\*\s*(.*?)\s*(\*/)?$", line)
+        if last and c:
+            out[last] += " " + c.group(1)
+            last = None if c.group(2) else last
+        else:
+            last = None
     return out
 
 
 def _unit_and_text(comment: str) -> tuple[str, str]:
     u = re.search(r"\[([^\]]*)\]", comment)
-    unit = u.group(1) if u else ""
+    unit = u.group(1) if u and u.group(1) != "-" else ""
     text = re.sub(r"\s*\[[^\]]*\]", "", comment).strip(" ,:")
     return unit, text
 

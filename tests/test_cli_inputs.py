@@ -467,6 +467,9 @@ def test_parameter_table_follows_the_declarations(tmp_path):
     assert [r["name"] for r in rows] == declared and len(declared) > 40
     assert joint == "acc_z_min * mass < thrust_max"
     by = {r["name"]: r for r in rows}
+    for r in rows:                                              # whole comments (those that go on a second line)
+        w = r["what"]
+        assert w.count("(") + w.count("[") == w.count(")") + w.count("]") and not w.endswith((";", ",")), r
     p = firmware.app_params()                                   # the struct, read by address: a second reading
     assert by["KpXi_x"]["default"] == p.kp_xi[0] and by["tiltMax"]["default"] == pytest.approx(p.tilt_max)
     assert by["mass"]["default"] == pytest.approx(0.029) and by["mass"]["unit"] == "kg"
