@@ -88,9 +88,15 @@ def build_plant(o: SimOptions) -> PlantParams:
     return p.replace(mass=p.mass * o.mass_scale, J=tuple(np.asarray(p.J) * o.inertia_scale))
 
 
-def build_pushes(o: SimOptions, p: PlantParams) -> list[Push]:
+def build_pushes(o: SimOptions, p: PlantParams, traj: Trajectory | None = None) -> list[Push]:
+    """The paper's pushes (Section 4.3), at their times on the trajectory: after a take-off and with a time scale
+    (sim.trajectory.Flown) at t0 + timescale * t, so that they still fall where the paper puts them (the hover)."""
     on = (o.scenario == "paper" and not o.trajectory) if o.pushes is None else o.pushes
-    return paper_pushes(plant_profile(o.profile).mass) if on else []
+    pushes = paper_pushes(plant_profile(o.profile).mass) if on else []
+    from .trajectory import Flown
+    if isinstance(traj, Flown):
+        pushes = [Push(traj.t0 + traj.timescale * q.t0, q.force, q.duration) for q in pushes]
+    return pushes
 
 
 def build_controller(o: SimOptions):
@@ -201,7 +207,7 @@ def simulate(o: SimOptions) -> tuple[Run, dict]:
     check_options(o)
     traj = build_trajectory(o)
     pp = build_plant(o)
-    pushes = build_pushes(o, pp)
+    pushes = build_pushes(o, pp, traj)
     plant = Plant(pp, pushes)
     z0, q0 = initial_state(o, plant, traj)
     mode = o.resolved_mode()

@@ -480,3 +480,14 @@ def test_parameter_table_follows_the_declarations(tmp_path):
     f.write_text("\n".join(x for x in f.read_text().splitlines() if ", dobMax," not in x))
     names = [n for _, n, _ in paramtable.declarations(sorted((tmp_path / "src").glob("*.c")))]
     assert "dobMax" not in names and len(names) == len(declared) - 1
+
+
+def test_pushes_follow_the_take_off_and_the_time_scale():
+    from flatquat.sim.trajectory import PAPER_PUSH_TIMES
+    from flatquat.sim.run import SimOptions, build_plant, build_pushes, build_trajectory
+    o = SimOptions(scenario="paper", takeoff=0.6, timescale=1.5)
+    traj = build_trajectory(o)
+    got = [p.t0 for p in build_pushes(o, build_plant(o), traj)]
+    assert got == pytest.approx([traj.t0 + 1.5 * t for t in PAPER_PUSH_TIMES])
+    o = SimOptions(scenario="paper")
+    assert [p.t0 for p in build_pushes(o, build_plant(o), build_trajectory(o))] == list(PAPER_PUSH_TIMES)
