@@ -415,14 +415,14 @@ def montecarlo_main(argv: list[str]) -> int:
     ap = Parser(prog="flatquat montecarlo",
                 description="Seeded Monte Carlo over mass, inertia, initial error and noise.")
     ap.add_argument("-n", type=positive_int, default=100, help="number of flights (>= 1)")
-    ap.add_argument("--seed", type=nonnegative_int, default=1, help="seed of the draws (flight k uses seed + k)")
+    ap.add_argument("--seed", type=nonnegative_int, default=1, help="seed of the draws (flight i draws from numpy's Generator seeded with (seed, i))")
     ap.add_argument("--scenario", choices=["paper", "figure8"], default="paper", help="the trajectory flown")
     ap.add_argument("--period", type=positive, default=6.0, metavar="S",
                     help="figure-eight period T in s (default 6)")
     ap.add_argument("--profile", choices=["paper", "crazyflie"], default="crazyflie",
                     help="the controller's profile and the plant (default crazyflie)")
     ap.add_argument("--motor-lag", type=nonnegative, default=None, metavar="S",
-                    help="first-order motor lag in s (>= 0; default the profile's)")
+                    help="first-order motor lag in s (>= 0; default: the profile's, or the vehicle's)")
     ap.add_argument("--precision", choices=["float", "double"], default="float", help="C core build")
     ap.add_argument("--mass-spread", type=real(0.0, 1.0, hi_open=True), default=0.2, metavar="FRAC",
                     help="uniform +-fraction of the mass, in [0, 1) (default 0.2)")
@@ -471,9 +471,10 @@ _COMPARE_FROM_SIMULATE = ("vehicle", "acc_noise", "acc_bias", "gyro_noise", "gyr
 def compare_main(argv: list[str]) -> int:
     from .sim import compare
     ap = Parser(prog="flatquat compare",
-                                 description="PID, Mellinger, Brescianini, Lee and this app, each through the "
-                                             "firmware's own bindings (cffirmware with the app compiled in), on "
-                                             "the same vehicle, trajectory and draws: one table (sim/compare.py)")
+                description="PID, Mellinger, Brescianini, Lee and this app, each through the firmware's own "
+                            "bindings (cffirmware with the app compiled in), on the same vehicle, trajectory and "
+                            "draws: one table (sim/compare.py). A --trajectory file is flown relative to the hover "
+                            "point, as flatquat simulate's default.")
     ap.add_argument("--bindings", metavar="DIR",
                     help=f"the build folder of `{compare.MAKE_HINT}` (build/sil-firmware; default ${compare.ENV})")
     ap.add_argument("--scenario", nargs="+", choices=["figure8", "hover", "paper"], default=["figure8", "hover"],
