@@ -130,7 +130,8 @@ def _simulate_parser() -> argparse.ArgumentParser:
     c.add_argument("--timescale", type=positive, default=1.0, metavar="F",
                    help="time scale of the trajectory as start_trajectory's: > 1 slower, < 1 faster (default 1)")
     c.add_argument("--strict", action="store_true",
-                   help="a warning about the trajectory is an error: exit 1 before flying")
+                   help="a warning about the trajectory is an error: exit 1 before flying (--feasibility and "
+                        "--write-trajectory are still written)")
     v = ap.add_argument_group("the firmware path: the Crazyflie app on a vehicle (crazyflie profile, firmware mode)")
     v.add_argument("--vehicle", choices=["crazyflie21", "ideal", "none"], default=None,
                    help="crazyflie21 (default with --profile crazyflie): the app fed only what the firmware gives "
@@ -318,19 +319,19 @@ def simulate_main(argv: list[str]) -> int:
     chk = check_trajectory(traj, build_plant(o))
     for w in chk.warnings:                   # every flight: one line per problem of the trajectory as flown
         print(f"flatquat: warning: {w}", file=sys.stderr)
+    from .sim.trajectory import Flown
+    if isinstance(traj, Flown):             # say how a file (or a moved scenario) is placed before flying it
+        print(f"{getattr(traj, 'source', None) or traj.name}: {_convention(traj)}")
+    if a.feasibility:
+        print(json.dumps(_jsonable(chk.report), indent=1))
+    if a.write_trajectory:                  # written also under --strict (e.g. to refit a file with too many pieces)
+        rc = _write_pieces(a, traj, a.write_trajectory, build_plant(o), "flatquat simulate")
+        if rc:
+            return rc
     if chk.warnings and a.strict:
         print(f"flatquat: {len(chk.warnings)} warning{'s' if len(chk.warnings) > 1 else ''} about the trajectory "
               "and --strict: not flown", file=sys.stderr)
         return 1
-    from .sim.trajectory import Flown
-    if isinstance(traj, Flown):             # say how a file (or a moved scenario) is placed before flying it
-        print(f"{getattr(traj, 'source', None) or traj.name}: {_convention(traj)}")
-    if a.write_trajectory:
-        rc = _write_pieces(a, traj, a.write_trajectory, build_plant(o), "flatquat simulate")
-        if rc:
-            return rc
-    if a.feasibility:
-        print(json.dumps(_jsonable(chk.report), indent=1))
     t0 = time.perf_counter()
     try:
         run, m = simulate(o)
