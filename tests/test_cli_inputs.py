@@ -326,7 +326,7 @@ def test_infeasible_figure_eight_uses_the_tables_saturation_window():
 def test_strict_refuses_to_fly(tmp_path, capsys):
     f = _pieces_file(tmp_path / "j.csv", jump_at=2, jump=(0.0, 0.3, 0.0))
     rc, out, err = _run(["simulate", "--trajectory", str(f), "--profile", "crazyflie", "--strict"], capsys)
-    assert rc == 1 and out == ""
+    assert rc == 1 and out == f"{f}: relative: shifted by (0, 0, 1) m to start at the hover point (0, 0, 1) m\n"
     lines = err.splitlines()
     assert lines[0].startswith("flatquat: warning: discontinuous: position jumps") and len(lines) == 2
     assert "--strict: not flown" in lines[1]
