@@ -7,7 +7,7 @@ import numpy as np
 
 from .loop import Run
 from .params import PlantParams, Push
-from .plant import motors_from_wrench
+from .plant import motors_from_wrench, motors_saturated
 from .trajectory import Trajectory
 
 RECOVERY_BAND_M = 5e-3    # a push is recovered when |xi_r - xi| stays below 5 mm
@@ -145,7 +145,7 @@ def feasibility(traj: Trajectory, plant: PlantParams, dt: float = 0.002, drag: b
         rate.append(float(np.linalg.norm(w)))
         mot_max.append(max(mot))
         mot_min.append(min(mot))
-        if plant.motors and (max(mot) > plant.thrust_max or min(mot) < 0.0):
+        if plant.motors and motors_saturated(mot, plant):        # the measure of the flight's "sat (s)"
             sat += 1
             sat_at[i] = True
     rep = {

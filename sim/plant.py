@@ -114,6 +114,13 @@ def wrench_from_motors(m, p: PlantParams):
             p.thrust2torque * (-m1 + m2 - m3 + m4))
 
 
+def motors_saturated(raw, p: PlantParams) -> bool:
+    """The one saturation measure: a motor thrust (N, before clipping) outside [0, THRUST_MAX]. The flight's
+    "sat (s)" counts it on the commanded motors (saturate_wrench; sim/csrc and the firmware path do the same test),
+    metrics.feasibility on the reference's exact demand."""
+    return max(raw) > p.thrust_max or min(raw) < 0.0
+
+
 def clip_motors(m, p: PlantParams):
     """Each motor floored at 0; then, when one exceeds THRUST_MAX, all are lowered together by the excess
     (the firmware's cap: attitude over altitude); floored at 0 again. Returns (motors, saturated?)."""
@@ -132,9 +139,8 @@ def saturate_wrench(w, p: PlantParams):
     if not p.motors:
         return tuple(w), False
     raw = motors_from_wrench(w[0], w[1], w[2], w[3], p)
-    m, sat = clip_motors(raw, p)
-    sat = sat or min(raw) < 0.0
-    return wrench_from_motors(m, p), sat
+    m, _ = clip_motors(raw, p)
+    return wrench_from_motors(m, p), motors_saturated(raw, p)
 
 
 class Plant:
