@@ -499,19 +499,22 @@ def compare_main(argv: list[str]) -> int:
         print("flatquat compare: error: --vehicle none is the core-level loop; compare flies the firmware path "
               "(crazyflie21 or ideal)", file=sys.stderr)
         return 2
+    scenarios = ["csv"] if a.trajectory else a.scenario
+    jobs = [compare.Job(c, scenario=sc, period=a.period, trajectory=a.trajectory, t_end=a.duration,
+                        pushes=False if a.no_pushes else None, seed=a.seed, vehicle=vehicle, vehicle_overrides=vkw)
+            for sc in scenarios for c in a.controllers]
+    from .sim.checks import check_trajectory
+    from .sim.run import build_plant, build_trajectory
+    for job in jobs[::len(a.controllers)]:      # each trajectory as flown, checked here (the flights run in child
+        o = job.options()                        # processes): a bad file is an InputError naming file:row:column
+        for w in check_trajectory(build_trajectory(o), build_plant(o)).warnings:
+            print(f"flatquat: warning: {w}", file=sys.stderr)
     try:
         d = compare.bindings_dir(a.bindings)
         compare.load_bindings(d)                 # controllerOutOfTree present (the flights run in child processes)
     except compare.BindingsMissing as e:
         print(f"flatquat compare: error: {e}", file=sys.stderr)
         return 2
-    if a.trajectory:                             # checked here: the flights run in child processes
-        from .sim.trajectory import Poly7Trajectory
-        Poly7Trajectory.read_csv(a.trajectory)   # InputError naming file:row:column
-    scenarios = ["csv"] if a.trajectory else a.scenario
-    jobs = [compare.Job(c, scenario=sc, period=a.period, trajectory=a.trajectory, t_end=a.duration,
-                        pushes=False if a.no_pushes else None, seed=a.seed, vehicle=vehicle, vehicle_overrides=vkw)
-            for sc in scenarios for c in a.controllers]
     t0 = time.perf_counter()
     try:
         results = compare.run_flights(jobs, d, workers=a.workers)

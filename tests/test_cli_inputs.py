@@ -494,3 +494,18 @@ def test_pushes_follow_the_take_off_and_the_time_scale():
     assert got == pytest.approx([traj.t0 + 1.5 * t for t in PAPER_PUSH_TIMES])
     o = SimOptions(scenario="paper")
     assert [p.t0 for p in build_pushes(o, build_plant(o), build_trajectory(o))] == list(PAPER_PUSH_TIMES)
+
+
+def test_compare_checks_its_trajectory_too(tmp_path, capsys, monkeypatch):
+    """flatquat compare: a bad file is refused with its place, a defective one warned about, before the bindings
+    are looked for (here there are none: the one error line that follows says so)."""
+    from flatquat.sim import compare
+    monkeypatch.delenv(compare.ENV, raising=False)
+    typo = _bad_files(tmp_path)[-1][1]
+    rc, out, err = _run(["compare", "--bindings", str(tmp_path), "--trajectory", str(typo)], capsys)
+    assert rc == 2 and _one_line_error(err) == f"{typo}:4:7: 'abc' is not a number"
+    f = _pieces_file(tmp_path / "j.csv", jump_at=2, jump=(0.0, 0.3, 0.0))
+    rc, out, err = _run(["compare", "--bindings", str(tmp_path), "--trajectory", str(f)], capsys)
+    lines = err.splitlines()
+    assert rc == 2 and len(lines) == 2 and lines[0].startswith("flatquat: warning: discontinuous: position jumps")
+    assert lines[1].startswith("flatquat compare: error:")
