@@ -416,7 +416,8 @@ def montecarlo_main(argv: list[str]) -> int:
     ap = Parser(prog="flatquat montecarlo",
                 description="Seeded Monte Carlo over mass, inertia, initial error and noise.")
     ap.add_argument("-n", type=positive_int, default=100, help="number of flights (>= 1)")
-    ap.add_argument("--seed", type=nonnegative_int, default=1, help="seed of the draws (flight i draws from numpy's Generator seeded with (seed, i))")
+    ap.add_argument("--seed", type=nonnegative_int, default=1,
+                    help="seed of the draws (flight i draws from numpy's Generator seeded with (seed, i))")
     ap.add_argument("--scenario", choices=["paper", "figure8"], default="paper", help="the trajectory flown")
     ap.add_argument("--period", type=positive, default=6.0, metavar="S",
                     help="figure-eight period T in s (default 6)")
