@@ -48,7 +48,8 @@ class Case:
 # the row's RMS norm by the multiple of another case's (limits["rms_ratio_of"] = (case name, factor)).
 LIMIT_KEYS = {"rms_pos_err_norm_m": "RMS", "rms_att_err_deg": "attitude RMS", "altitude_loss_m": "altitude loss",
               "lateral_m": "lateral", "recover_s": "recovery", "settle_s": "settle", "undershoot_m": "undershoot",
-              "step_settle_s": "settle to 20 mm", "min_z_m": "lowest altitude"}
+              "step_settle_s": "settle to 20 mm", "min_z_m": "lowest altitude",
+              "not_worse_than_off": "RMS against the estimate off"}
 # "not_worse_than_off": the row's RMS against the same flight with the disturbance estimate off (the app's PARAM
 # dobBw = 0), with the slack of tests/test_dob_noise.py (1 % + 0.05 mm: the same seed, the same noise).
 OFF_SLACK = (1.01, 5e-5)

@@ -91,6 +91,32 @@ def test_every_case_bounds_known_figures():
                 assert key in tg.LIMIT_KEYS, (c.name, key)
                 assert key not in ("altitude_loss_m", "lateral_m", "recover_s") or "fault" in c.extra
                 assert key != "settle_s" or "settle" in c.extra
+                assert key not in ("undershoot_m", "min_z_m", "step_settle_s") or "step" in c.extra
+                assert key != "not_worse_than_off" or c.compare_off
+
+
+def test_step_figures_measure_undershoot_ground_and_settling():
+    t = np.arange(0.0, 9.0, 0.001)
+    ref = np.zeros((len(t), 3))
+    ref[:, 2] = np.where(t >= 3.0, 0.3, 2.3)
+    pos = ref.copy()
+    after = t >= 3.0
+    pos[after, 2] = 0.3 + 2.0 * np.exp(-(t[after] - 3.0) / 0.3) - 0.1 * np.sin(np.pi * (t[after] - 3.0) / 2.0) \
+        * (t[after] < 5.0)
+    f = tg.step_figures(_run(t, pos, ref), 3.0)
+    assert f["undershoot_m"] == pytest.approx(-(pos[after, 2] - 0.3).min(), rel=1e-9) and f["undershoot_m"] > 0.05
+    assert f["min_z_m"] == pytest.approx(pos[:, 2].min())
+    err = np.abs(pos[after, 2] - 0.3)
+    assert f["step_settle_s"] == pytest.approx(t[after][np.nonzero(err >= 0.02)[0][-1] + 1] - 3.0) and \
+        f["step_settle_s"] > 1.0
+    r = {"s": {"undershoot_m": 0.06, "min_z_m": -0.01, "step_settle_s": None}}
+    case = tg.Case("s", "", {}, "", limits={"undershoot_m": 0.05, "min_z_m": None, "step_settle_s": 3.0}, extra=("step",))
+    assert tg.missed(case, r) == ["undershoot 0.06 m > 0.05 m", "ground contact (lowest altitude -0.01 m)",
+                                  "settle to 20 mm never (limit 3 s)"]
+    off = tg.Case("o", "", {}, "", limits={"not_worse_than_off": True}, compare_off=True)
+    assert tg.missed(off, {"o": {"rms_pos_err_norm_m": 0.0102, "rms_off_m": 0.0100}}) == \
+        ["RMS 0.0102 m > estimate off 0.01 m"]
+    assert tg.missed(off, {"o": {"rms_pos_err_norm_m": 0.01005, "rms_off_m": 0.0100}}) == []
 
 
 @pytest.mark.slow
