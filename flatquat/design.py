@@ -202,7 +202,12 @@ ATT_POLES = (30.0, 1.0, 4.0)  # w [rad/s], zeta, p [rad/s]: (s^2 + 2 zeta w s + 
 YAW_POLES = (10.0, 1.0, 3.0)  # the same for yaw
 INT_XI_BAND = 0.05            # m
 # TILT_MAX and THRUST_LIMIT: from the vehicle's capacity (issue 11 item 3), below worst_torque.
-POS_ERR_MAX = 0.25            # m
+# The position error's clamp: a raw step (no feed-forward) is flown at the clamp's terminal speed K_p e_max / K_d
+# and enters the linear loop there; from that state the closed loop (23) with POS_POLES overshoots by
+# step_overshoot_ratio() = 0.30 of e_max (the integrator frozen while at the clamp). Issue 11's step target (an
+# undershoot <= 50 mm) gives e_max <= 0.17 m; 0.15 m (45 mm predicted). It was 0.25 m (75 mm predicted).
+POS_ERR_MAX = 0.15            # m
+STEP_UNDERSHOOT_MAX = 0.05    # m
 
 # Acceleration feedback (disturbance observer, fq_controller.c 10.).
 DOB_BW = 20.0                 # rad/s: bandwidth of the disturbance estimate (0 = off, the paper's laws)
@@ -303,6 +308,19 @@ def worst_torque(thrust: float = CF_MASS * G, cg: float = CG_WORST, weak: float 
     lack = (1.0 - weak) / weak * f
     rp = cg * thrust + (lack + 4.0 * spread * f) * ARM_XY
     return (rp, rp, (lack + 4.0 * spread * f) * THRUST2TORQUE)
+
+
+def step_overshoot_ratio(pos=None) -> float:
+    """The overshoot of the closed loop (23), e''' + K_d e'' + K_p e' + K_i e = 0 in the integral's form, entered
+    from the clamp's terminal state (e, e') = (1, -K_p / K_d) with the integral 0, as a fraction of e (z axis;
+    POS_POLES by default)."""
+    from scipy.integrate import solve_ivp
+    kp, kd, ki = pos if pos is not None else pid_from_poles(*POS_POLES)
+
+    def f(_t, x):
+        return [x[1], -(kp * x[0] + kd * x[1] + ki * x[2]), x[0]]
+    sol = solve_ivp(f, (0.0, 10.0), [1.0, -kp / kd, 0.0], max_step=1e-3, rtol=1e-9, atol=1e-12)
+    return float(-sol.y[0].min())
 
 
 MOTOR_THRUST_MAX = 0.12                             # N per motor (the firmware's THRUST_MAX, full battery)

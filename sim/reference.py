@@ -307,7 +307,8 @@ class ReferenceController:
             ad, add = _add_drag_rates(ad, add, vr, ar, jr, c.k_drag)
         ad = [_clamp(x, c.jerk_ref_max) for x in ad]
         add = [_clamp(x, c.snap_ref_max) for x in add]
-        int_rate = (0.0, 0.0, 0.0) if (ground or lim) else tuple(_clamp(x, c.int_xi_band) for x in e)
+        int_rate = (0.0, 0.0, 0.0) if (ground or lim) else \
+            tuple(_clamp(x, c.int_xi_band) if abs(x) < c.pos_err_max else 0.0 for x in e)   # not at the clamp
         if c.q3_from_yaw:
             y, yd, ydd = ref["yaw"]
             q3, q3d, q3dd = q3_rates(acc, ad, add, c.g, _wrap_pi(y), _clamp(yd, c.omega_max),

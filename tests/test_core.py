@@ -810,14 +810,24 @@ def test_torque_saturation_and_attitude_anti_windup(precision):
 
 @pytest.mark.parametrize("precision", PRECISIONS)
 def test_position_integrator_is_clamped_and_banded(precision):
+    """It integrates the error clamped to int_xi_band, up to int_xi_max, and not at all on an axis whose error is
+    at its clamp pos_err_max (the law is saturated there: no windup on the way to a far setpoint)."""
     c = Core(precision, **MECHANICS_GAINS)
-    c.set_ref(pos=(0.3, 0, 1))
+    e = 0.5 * (c.p.int_xi_band + c.p.pos_err_max)                # beyond the band, inside the clamp
+    assert c.p.int_xi_band < e < c.p.pos_err_max
+    c.set_ref(pos=(e, 0, 1))
     c.set_meas(pos=(0, 0, 1))
     c.pos_step()
     assert math.isclose(c.s.int_xi[0], c.p.int_xi_band * c.p.dt_pos, rel_tol=1e-5)
     for _ in range(5000):
         c.pos_step()
     assert math.isclose(c.s.int_xi[0], c.p.int_xi_max[0], rel_tol=1e-5)
+    far = Core(precision, **MECHANICS_GAINS)
+    far.set_ref(pos=(2.0, -3.0, 1))
+    far.set_meas(pos=(0, 0, 1))
+    for _ in range(100):
+        far.pos_step()
+    assert far.s.int_xi[0] == 0.0 and far.s.int_xi[1] == 0.0
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)

@@ -50,3 +50,16 @@ def test_altitude_first_when_the_thrust_runs_out():
     ez = np.abs(run.pos_err[:, 2])
     assert ez[run.t >= 2.0].max() <= 0.1, ez[run.t >= 2.0].max()
     assert np.hypot(run.pos_err[:, 0], run.pos_err[:, 1]).max() > 0.3    # what gives way
+
+
+def test_a_raw_two_metre_step_down_neither_undershoots_nor_touches_the_ground():
+    """Scenario step (2 m down to 0.3 m, no feed-forward): the position error's clamp sets the approach speed and
+    the overshoot the linear loop adds to it (design.step_overshoot_ratio: 0.30 of POS_ERR_MAX, <= 50 mm), and the
+    integrator does not wind up while the error is at its clamp. Measured: 40 mm, lowest 0.26 m, within 20 mm
+    after 2.8 s (the issue saw 0.21 m; 160 mm with the integrator winding up, 70 mm with POS_ERR_MAX 0.25 m)."""
+    from flatquat.sim.targets import step_figures
+    assert design.step_overshoot_ratio() * design.POS_ERR_MAX <= design.STEP_UNDERSHOOT_MAX
+    run, m = simulate(SimOptions(**BASE, scenario="step"))
+    f = step_figures(run, 3.0)
+    assert m["finite"] and f["min_z_m"] > 0.2
+    assert f["undershoot_m"] <= 0.05 and f["step_settle_s"] is not None and f["step_settle_s"] <= 3.0, f

@@ -506,7 +506,8 @@ void fqc_params_crazyflie(fqc_params_t *p)
    * a 20 % mass error is absorbed in ~2.5 s). */
   fill3(p->int_xi_max, FQ_C(0.13625), FQ_C(0.13625), FQ_C(0.13625)); /* m s: 0.5 g / Ki */
   p->int_xi_band = FQ_C(0.05);                            /* m */
-  p->pos_err_max = FQ_C(0.25);         /* m: a far setpoint is approached at ~Kp 0.25 m / Kd = 1.5 m/s */
+  p->pos_err_max = FQ_C(0.15);         /* m: a far setpoint is approached at ~Kp 0.15 m / Kd = 0.9 m/s and
+                                        * overshot by 0.30 of it (design.py POS_ERR_MAX: a raw step <= 50 mm) */
   p->vel_err_max = FQ_C(2.0);          /* m/s */
   p->vel_ref_max = FQ_C(5.0);          /* m/s */
   p->acc_ref_max = FQ_C(20.0);         /* m/s^2 */
@@ -1091,7 +1092,9 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
     st |= clamp_rates(s);
   }
 
-  /* integrator of (20): anti-windup (not while the guard acts), band, clamp, ground reset */
+  /* integrator of (20): anti-windup (not while the guard acts, nor on an axis whose error is at its clamp
+   * pos_err_max: a raw 2 m step otherwise wound it up on the way, 160 instead of 40 mm of undershoot), band,
+   * clamp, ground reset */
   if (ground) {
     fqc_reset_integrators(s);
     st |= FQC_ST_INT_RESET;
@@ -1100,6 +1103,9 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
     const fq_real dt = p->dt_pos;
     for (int i = 0; i < 3; i++) {
       fq_real ei = e[i];
+      if (!(FQ_FABS(ei) < p->pos_err_max)) {
+        continue; /* the law is saturated on this axis (the error at its clamp): no windup while it closes in */
+      }
       if (!(FQ_FABS(ei) <= band)) {
         ei = ei > FQ_C(0.0) ? band : -band;
       }
