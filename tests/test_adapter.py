@@ -285,10 +285,10 @@ def test_legacy_attitude_is_not_used(app):
 def test_high_level_commander_position_mode(app):
     sim = Sim(app)
     sim.set_state(pos=(1, 2, 0.5), vel=(0.1, 0, 0))
-    sim.position_mode(pos=(1.2, 1.9, 0.6), vel=(0.3, 0, 0), acc=(0.5, 0, 0), jerk=(1.0, 0, 0), yaw_deg=45.0)
+    sim.position_mode(pos=(1.12, 1.9, 0.6), vel=(0.3, 0, 0), acc=(0.5, 0, 0), jerk=(1.0, 0, 0), yaw_deg=45.0)
     sim.sp.attitudeRate.yaw = 10.0
     sim.step(12)
-    assert np.allclose([app.log("errX"), app.log("errY"), app.log("errZ")], [0.2, -0.1, 0.1], atol=1e-6)
+    assert np.allclose([app.log("errX"), app.log("errY"), app.log("errZ")], [0.12, -0.1, 0.1], atol=1e-6)
     assert np.allclose([app.log("verrX"), app.log("verrY")], [0.2, 0.0], atol=1e-6)
     # heading 45 deg: the twist yaw of the world reference
     q = sim.q_ref()
@@ -445,14 +445,14 @@ def test_altitude_hold_packets_hold_x_y(app):
     sim.set_state(pos=(0.5, -0.5, 0.8))
     sp = sim.sp
     sp.mode.z = app.lib.modeAbs
-    sp.position.z = 1.0
+    sp.position.z = 0.92
     sp.mode.roll = sp.mode.pitch = app.lib.modeAbs
     sp.attitude.roll = 20.0
     sim.step(1)
     sim.set_state(pos=(0.6, -0.5, 0.8))
     sim.step(10)
     assert math.isclose(app.log("errX"), -0.1, rel_tol=1e-5)
-    assert math.isclose(app.log("errZ"), 0.2, rel_tol=1e-5)
+    assert math.isclose(app.log("errZ"), 0.12, rel_tol=1e-5)
 
 
 def test_closed_loop_through_the_adapter(app):

@@ -95,6 +95,15 @@ def test_every_case_bounds_known_figures():
                 assert key != "not_worse_than_off" or c.compare_off
 
 
+def test_tilt_jitter_is_the_rms_tilt():
+    t = np.arange(0.0, 10.0, 0.001)
+    ang = np.radians(0.4) * np.sin(2 * np.pi * 3 * t)             # a roll of 0.4 deg amplitude
+    pos = np.zeros((len(t), 3))
+    run = _run(t, pos, pos)
+    run.q[:] = np.stack([np.cos(ang / 2), np.sin(ang / 2), 0 * t, 0 * t], axis=1)
+    assert tg.tilt_jitter_deg(run, 2.0) == pytest.approx(0.4 / np.sqrt(2), rel=1e-3)
+
+
 def test_step_figures_measure_undershoot_ground_and_settling():
     t = np.arange(0.0, 9.0, 0.001)
     ref = np.zeros((len(t), 3))
