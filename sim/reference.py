@@ -141,7 +141,7 @@ class PosOut:
     limited: bool = False
     ground: bool = False
     flags: int = 0
-    dist: tuple = (0.0,) * 12               # core 10.'s state after this step: d, variance, used, slow part
+    dist: tuple = (0.0,) * 13               # core 10.'s state after this step: d, variance, used, slow part, n
 
 
 def _clamp(x, lim):
@@ -236,8 +236,8 @@ class ReferenceController:
 
     def dist0(self) -> tuple:
         """Core addition 10's state after a reset: (d (3), innovation variance (3), the part used (3), the slow
-        part (3))."""
-        return (0.0,) * 3 + (self.cfg.dob_var0,) * 3 + (0.0,) * 6
+        part (3), the samples of the running means (1))."""
+        return (0.0,) * 3 + (self.cfg.dob_var0,) * 3 + (0.0,) * 7
 
     def dist_update(self, meas, dist, drag=(0.0, 0.0, 0.0)):
         """Core addition 10: (new state (d, variance, used), the rate of the used part); `drag`: the drag
@@ -252,8 +252,14 @@ class ReferenceController:
         alpha = c.dob_bw * c.dt_pos / (1.0 + c.dob_bw * c.dt_pos)
         cvar = alpha / (2.0 - alpha)                 # variance of the filter's output per unit white input
         beta = c.dt_pos / (c.dt_pos + c.dob_var_tau)
-        wdt = 0.0 if self.out.limited else c.dob_washout * c.dt_pos      # not while the guard held the last command
+        wdt = c.dob_washout * c.dt_pos
         gamma = wdt / (1.0 + wdt)
+        n = dist[12]
+        w1 = 1.0 / (n + 1.0)
+        if w1 > beta or w1 > gamma:                  # running means over the first samples
+            beta, gamma, n = max(beta, w1), max(gamma, w1), n + 1.0
+        if self.out.limited:
+            gamma = 0.0                              # not while the guard held the last command
         d, v, u, sl, rate = list(dist[0:3]), list(dist[3:6]), list(dist[6:9]), list(dist[9:12]), []
         for i in range(3):
             raw = _clamp(meas["acc"][i] - k * ez[i] + (c.g if i == 2 else 0.0) - drag[i], c.dob_max)
@@ -266,7 +272,7 @@ class ReferenceController:
             un = h - thr if h > thr else h + thr if h < -thr else 0.0
             rate.append((un - u[i]) / c.dt_pos)
             u[i] = un
-        return tuple(d + v + u + sl), tuple(rate)
+        return tuple(d + v + u + sl + [n]), tuple(rate)
 
     # -- pure laws -----------------------------------------------------------------------------------------
     def position_law(self, ref, meas, int_pos, hist=(), dist=None) -> PosOut:

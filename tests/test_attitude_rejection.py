@@ -9,13 +9,12 @@ attitude error RMS and 0.17-7 m of position error RMS on crazyflie21 (35 deg, 1.
 lost the figure-eight (2-25 m).
 
 Bounds: on the ideal vehicle (no sensor noise, bias, delay, spread or sag: what the attitude layer does by itself)
-the issue's targets, attitude error RMS <= 1 deg and hover <= 3 mm (measured 0.04 deg, 0.5 mm), and no
-oscillation left after 6 s. On crazyflie21 the attitude error RMS in hover is 1.5 deg and the position error 4 mm
-(4.2-4.4 mm over the CG directions and motors): most of it is the accelerometer noise the position loop's
-disturbance estimate passes into the reference (issue 11 item 2; with that estimate off the same hovers give
-0.7 deg and 1.2 mm), so the bound there is "no limit cycle": attitude error RMS below 2.5 deg, no tilt beyond
-8 deg, position error RMS below 6 mm. The figure-eight's bound is the issue's 20 mm (measured 11-15 mm), except
-where the weak motor is nearly at its limit (test_figure_eight_with_a_cg_offset_and_a_weak_motor).
+the issue's targets, attitude error RMS <= 1 deg and hover <= 3 mm (measured 0.04 deg, 0.7-0.8 mm), and no
+oscillation left after 6 s. On crazyflie21 the attitude error RMS in hover is 0.7 deg and the position error
+1.1 mm (since issue 11 item 2; 1.5 deg and 4 mm before, when the position loop's disturbance estimate passed the
+accelerometer noise into the reference); most of what is left is the state estimate's noise through (20) into
+the reference. The bound there is "no limit cycle": attitude error RMS below 2.5 deg, no tilt beyond 8 deg,
+position error RMS below 6 mm. The figure-eight's bound is the issue's 20 mm (measured 6.8-8.7 mm).
 """
 from __future__ import annotations
 
@@ -54,12 +53,14 @@ def within_after(run, bound):
 @pytest.mark.parametrize("cg, motor", CASES, ids=IDS)
 def test_hover_on_the_ideal_vehicle_meets_the_targets(cg, motor):
     """Ideal vehicle, CG 5 mm + one motor at 85 %: attitude error RMS <= 1 deg, hover <= 3 mm RMS (scored from
-    2 s), back within 3 mm of the setpoint 1.5 s after the take-off transient, no oscillation after 6 s."""
+    2 s), back within 3 mm of the setpoint 2.5 s after the take-off transient (1.96-2.04 s measured: the weak
+    motor's thrust deficit, constant from the start, is the integral term's since issue 11 item 2; with the
+    position-level estimate subtracting it whole, 1.2-1.4 s), no oscillation after 6 s."""
     run, m = fly("hover", "ideal", cg, motor)
     assert m["finite"] and np.all(np.isfinite(run.wrench_cmd))
     assert m["rms_att_err_deg"] <= 1.0, m["rms_att_err_deg"]
     assert m["rms_pos_err_norm_m"] <= 0.003, m["rms_pos_err_norm_m"]
-    assert within_after(run, 0.003) < 1.5
+    assert within_after(run, 0.003) < 2.5
     late = run.t >= 6.0
     att = attitude_error_deg(run.q[late], run.q_ref[late])
     assert np.ptp(att) < 0.1 and np.ptp(error_norm(run)[late]) < 1e-3      # settled: no limit cycle
@@ -112,22 +113,18 @@ ALL_CASES = [(cg, motor) for cg in ((0.005, 0.0, 0.0), (-0.005, 0.0, 0.0), (0.0,
 def test_figure_eight_with_a_cg_offset_and_a_weak_motor():
     """Figure-eight T = 4 s, CG 5 mm along each body axis and diagonal, each motor at 85 % in turn (32 flights):
     crazyflie21 within the issue's 20 mm RMS (scored over the full-speed laps) and attitude error below 3 deg, the
-    ideal vehicle below 6 mm, wherever the weak motor has 5 % of its thrust left at the reference's peak thrust
-    with the CG offset's torque cancelled (30 of the 32; measured 11-15 mm and 4-6 mm). Where it has not (CG
-    towards the weak motor: 97 % and 98.5 % of its thrust before any manoeuvring torque) crazyflie21 loses the
-    track (measured 0.3-0.4 m): the accelerometer noise that the position loop's disturbance estimate passes into
-    the reference (issue 11 item 2), through K_d,q into the torque, saturates that motor; without that noise the
-    same flights give 12-14 mm (with the estimate off 19-23 mm), on the ideal vehicle 5.5 mm. There only
-    finiteness is checked."""
+    ideal vehicle below 6 mm (measured 6.8-8.7 mm, 1.6-2.9 deg; 4.0-5.0 mm), also where the weak motor has less
+    than 5 % of its thrust left at the reference's peak thrust with the CG offset's torque cancelled (CG towards
+    the weak motor: 97 % and 98.5 % of its thrust before any manoeuvring torque: 8.7 and 8.0 mm). Before issue 11
+    item 2 crazyflie21 lost those two (0.3-0.4 m): the accelerometer noise the position loop's disturbance
+    estimate passed into the reference, through K_d,q into the torque, saturated that motor."""
     loads = [weak_motor_load(cg, motor) for cg, motor in ALL_CASES]
     assert sum(x > 0.95 for x in loads) == 2 and max(loads) < 0.99
-    for (cg, motor), load in zip(ALL_CASES, loads):
+    for cg, motor in ALL_CASES:
         _, m = fly("figure8", "crazyflie21", cg, motor)
         assert m["finite"], (cg, motor)
-        if load <= 0.95:
-            assert m["rms_pos_err_norm_m"] <= 0.020, (cg, motor, m["rms_pos_err_norm_m"])
-            assert m["rms_att_err_deg"] < 3.0, (cg, motor, m["rms_att_err_deg"])
+        assert m["rms_pos_err_norm_m"] <= 0.020, (cg, motor, m["rms_pos_err_norm_m"])
+        assert m["rms_att_err_deg"] < 3.0, (cg, motor, m["rms_att_err_deg"])
         _, m = fly("figure8", "ideal", cg, motor)
         assert m["finite"], (cg, motor)
-        if load <= 0.95:
-            assert m["rms_pos_err_norm_m"] < 0.006, (cg, motor, m["rms_pos_err_norm_m"])
+        assert m["rms_pos_err_norm_m"] < 0.006, (cg, motor, m["rms_pos_err_norm_m"])

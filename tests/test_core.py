@@ -315,15 +315,17 @@ def set_acc(c, a):
         c.m.acc[i] = float(a[i])
 
 
-def estimator_model(p, d, v, slow, used, raw):
+def estimator_model(p, d, v, slow, used, raw, n):
     """Core addition 10 written from its description: first-order filter d, innovation variance v (backward Euler,
-    dob_var_tau, from and bounded by dob_var0), slow part s (left to the integral term), soft
+    dob_var_tau, from and bounded by dob_var0), slow part (both running means over the first samples) s (left to the integral term), soft
     threshold of the fast part d - s at dob_k sigma_d with sigma_d^2 = alpha/(2-alpha) v;
     returns the new (d, v, slow, used) and the rate of the used part."""
     dt = p.dob_bw * p.dt_pos
     alpha = dt / (1 + dt)
     beta = p.dt_pos / (p.dt_pos + p.dob_var_tau)
     gamma = p.dob_washout * p.dt_pos / (1 + p.dob_washout * p.dt_pos)
+    if 1.0 / (n + 1) > min(beta, gamma):                          # running means over the first samples
+        beta, gamma, n = max(beta, 1.0 / (n + 1)), max(gamma, 1.0 / (n + 1)), n + 1
     r = raw - d
     d = d + alpha * r
     v = np.minimum(v + beta * (r * r - v), p.dob_var0)
@@ -331,7 +333,7 @@ def estimator_model(p, d, v, slow, used, raw):
     h = d - slow
     thr = p.dob_k * np.sqrt(alpha / (2 - alpha) * v)
     new = np.sign(h) * np.maximum(np.abs(h) - thr, 0.0)
-    return d, v, slow, new, (new - used) / p.dt_pos
+    return d, v, slow, new, (new - used) / p.dt_pos, n
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)
@@ -345,7 +347,7 @@ def test_acceleration_feedback_estimates_a_disturbance(precision):
     p = c.p
     assert p.dob_bw == 20.0 and off.p.dob_bw == 0.0 and p.dob_k > 0 and p.dob_washout > 0
     q = axis_angle_quat([1.0, -0.5, 0.0], 0.2)                    # tilted: the thrust axis matters
-    d, v, slow, used = np.zeros(3), np.full(3, p.dob_var0), np.zeros(3), np.zeros(3)
+    d, v, slow, used, n = np.zeros(3), np.full(3, p.dob_var0), np.zeros(3), np.zeros(3), 0
     seen_used = False
     for k in range(1100):                                         # no disturbance for 8 s (the noise is learnt)
         dk = d0 if k >= 800 else np.zeros(3)
@@ -361,7 +363,7 @@ def test_acceleration_feedback_estimates_a_disturbance(precision):
         off.pos_step()
         rate = np.zeros(3)
         if not first:
-            d, v, slow, used, rate = estimator_model(p, d, v, slow, used, dk)
+            d, v, slow, used, rate, n = estimator_model(p, d, v, slow, used, dk, n)
         tl = 10 * tol(precision)
         assert np.allclose(c.vec("dist"), d, atol=tl), k
         assert np.allclose(c.vec("dist_var"), v, rtol=1e-4, atol=tl), k

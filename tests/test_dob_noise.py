@@ -35,7 +35,7 @@ def test_the_estimate_never_hurts_at_any_accelerometer_noise(scenario, noise, bi
 
 def test_the_estimate_helps_where_it_can():
     """At the vehicle's own accelerometer (0.3 m/s^2) the figure-eight's error is at most 3/4 of the estimate's
-    off (7.9 of 12.6 mm measured): the estimate is not simply off."""
+    off (7.2 of 12.6 mm measured): the estimate is not simply off."""
     on, off = _pair(scenario="figure8", period=4.0)
     assert on["rms_pos_err_norm_m"] <= 0.75 * off["rms_pos_err_norm_m"]
 
@@ -43,7 +43,7 @@ def test_the_estimate_helps_where_it_can():
 def test_the_estimate_keeps_its_hand_over_while_the_thrust_runs_out():
     """Mass +25 % on the figure-eight saturates the thrust for ~1.6 s: the estimate's slow part is handed to the
     integral term only while that integrates (not while the guard holds the command), else the hand-over
-    diverged (0.57 m RMS against 45 mm off); 22 mm measured."""
+    diverged (0.57 m RMS against 45 mm off); 11.5 mm measured."""
     on, off = _pair(scenario="figure8", period=4.0, mass_scale=1.25)
     assert on["time_saturated_s"] > 0.5
     assert _not_worse(on, off), (on["rms_pos_err_norm_m"], off["rms_pos_err_norm_m"])

@@ -5,7 +5,7 @@ to give up thrust: the weak motor's diagonal pair balances roll and pitch at the
 pair carries the rest, and the difference turns the vehicle about z until the motor recovers.
 
 Targets (the issue's): altitude loss <= 0.15 m, lateral excursion <= 0.3 m, back within 20 mm in <= 2 s of the
-fault's start. Measured (seed 1, motor 1): 25 mm, 62 mm, 1.24 s; without the yaw yield 310 mm, 118 mm, 1.74 s.
+fault's start. Measured (seed 1, motor 1): 21 mm, 63 mm, 1.25 s; without the yaw yield 310 mm, 118 mm, 1.74 s.
 The heading swings by up to ~110 deg during the fault and is back within 5 deg 2 s after it ends."""
 from __future__ import annotations
 

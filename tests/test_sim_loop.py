@@ -144,10 +144,10 @@ def test_crazyflie_figure_eight_gains_alone():
 def test_crazyflie_benchmark_with_the_acceleration_feedback():
     """Issue 4's benchmark: figure-eight T = 4 s, crazyflie profile (acceleration feedback on), motor limits, the
     paper's drag, no drag coefficient known to the controller: RMS position error (norm over x, y, z, the
-    full-speed laps) <= 10 mm with 20 and 50 ms of motor lag (6.7 / 7.3 mm measured), nothing saturated or
-    flagged, and once the estimate trusts itself (its noise measured: from 6 s) the error stays below 15 mm (11.6 /
-    13.4 mm; before, 24 mm: the first seconds fly on the paper's laws alone); the estimate takes the RMS error to
-    below 40 % of the PID's alone (6.7 of 19 mm)."""
+    full-speed laps) <= 10 mm with 20 and 50 ms of motor lag (3.9 / 4.4 mm measured), nothing saturated or
+    flagged, the error below 15 mm from 6 s on (6.0 / 6.4 mm, as over the whole flight: the estimate's noise is
+    a running mean from the first sample); the estimate takes the RMS error to below 40 % of the PID's alone (3.9
+    of 19 mm)."""
     kw = dict(scenario="figure8", period=4.0, profile="crazyflie")
     out = {}
     for lag in (0.02, 0.05):
@@ -177,9 +177,9 @@ def test_c_core_double_equals_python_reference_with_the_acceleration_feedback(mo
 def test_crazyflie_absorbs_a_mass_error_within_seconds(mass_scale):
     """Paper scenario, crazyflie profile, 20 ms lag, plant mass +-20 % off the controller's from t = 0: the
     altitude error stays below 8 cm and is back within 5 mm after 4 s (49 / 52 mm, 2.5 / 2.6 s measured), with
-    the acceleration feedback exactly as with the PID alone: the estimate trusts nothing before it has measured
-    its noise (~5 s, fq_controller.c 10.) and a constant disturbance is the integral term's (before issue 11 item 2
-    the estimate took it: 10 mm, 0.4 s); the former gains took the whole flight."""
+    the acceleration feedback as with the PID alone: a disturbance constant from the start is the estimate's slow
+    part, which is the integral term's (fq_controller.c 10.; before issue 11 item 2 the estimate took it: 10 mm,
+    0.4 s); the former gains took the whole flight."""
     kw = dict(profile="crazyflie", engine="c", motor_lag=0.02, mass_scale=mass_scale, pushes=False)
     peaks = []
     for params, bound in (({}, 4.0), ({"dob_bw": 0.0}, 4.0), ({**FORMER_CF_GAINS, "dob_bw": 0.0}, None)):

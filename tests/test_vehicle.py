@@ -274,22 +274,20 @@ def test_state_acc_lags_the_specific_force_by_the_filter_group_delay(monkeypatch
 @pytest.mark.parametrize("seed", [3, 4])
 def test_accelerometer_bias_seen_by_the_disturbance_estimate(monkeypatch, seed):
     """Accelerometer bias 0.2 m/s^2 per axis, sign drawn per seed: the app's disturbance estimate settles on the
-    drawn bias (sign and magnitude; body = world in hover), and the hover is displaced against it (the estimate is
-    subtracted from the command: the vehicle accelerates by -b until the integrator of (20) takes it over), then
-    comes back."""
+    drawn bias (sign and magnitude; body = world in hover), but, being constant from the start, it is the
+    estimate's slow part, which the command leaves to the integral term of (20) (fq_controller.c 10.): the hover is
+    not displaced by it (before issue 11 item 2 the estimate subtracted it, and the vehicle accelerated by -b, a
+    peak of ~0.2 / K_p m, until the integrator took it over)."""
     pl = crazyflie_plant()
     v = vehicle("ideal", acc_bias=0.2)
     r, P = _probe(monkeypatch, DIST, hover(3.0), pl, v, seed=seed)
     b = np.array(r.draws.acc_bias)
     assert np.all(np.abs(b) == 0.2)
     np.testing.assert_allclose(P[1000:, 0:3].mean(0), b, rtol=0.01)
-    disp = r.log[:, 1:4] - HOVER_P
-    k = np.argmax(np.abs(disp), axis=0)
-    peak = disp[k, [0, 1, 2]]
+    r0, _ = _probe(monkeypatch, DIST, hover(3.0), pl, vehicle("ideal", acc_bias=0.0), seed=seed)
+    disp = r.log[:, 1:4] - r0.log[:, 1:4]                         # what the bias moves, against no bias
     kp = design.design()["kp_xi"][0]
-    assert np.all(np.sign(peak) == -np.sign(b)), (peak, b)
-    assert np.all(np.abs(peak) > 0.5 * 0.2 / kp) and np.all(np.abs(peak) < 8 * 0.2 / kp), peak
-    assert np.all(np.abs(disp[-1]) < 0.5 * np.abs(peak))
+    assert np.abs(disp).max() < 0.1 * 0.2 / kp, np.abs(disp).max(axis=0)
 
 
 @pytest.mark.slow

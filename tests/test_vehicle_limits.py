@@ -28,7 +28,7 @@ def test_the_limits_are_derived_from_the_motors_and_the_worst_torque():
 
 def test_a_feasible_faster_figure_eight_is_flown_within_twice_its_clean_error():
     """Figure-eight T = 3 s: feasible by the report (44 deg of tilt, 0.396 N at most; the motors never leave
-    [0, 0.12 N]); flown within 2x the T = 4 s error (15.0 of 2 x 7.9 mm measured; 0.33 m with the former 34 deg /
+    [0, 0.12 N]); flown within 2x the T = 4 s error (13.3 of 2 x 7.2 mm measured; 0.33 m with the former 34 deg /
     0.40 N limits)."""
     o = SimOptions(**BASE, scenario="figure8", period=3.0)
     rep = feasibility(build_trajectory(o), build_plant(o))

@@ -82,9 +82,10 @@
  *     firmware's 30 Hz filter the whole estimate doubled the hover error (1.0 -> 4.1 mm, 0.74 -> 1.5 deg) while it
  *     helped the figure-eight only by 1.4 mm. So the command subtracts only the part of d that stands out of its
  *     own noise, measured in flight: v, the variance of the innovation raw - d (backward Euler, time constant
- *     dob_var_tau, starting at and bounded by dob_var0: ~5 s of flight before it is trusted), gives d's noise sigma_d = sqrt(alpha / (2 - alpha) v)
+ *     dob_var_tau, bounded by dob_var0; a running mean over the first samples after a reset), gives d's noise sigma_d = sqrt(alpha / (2 - alpha) v)
  *     (a first-order filter's output variance for white input). The slow part s of d (d low-passed at
- *     dob_washout) is left to the integral term of (20), which has the position to tell a bias from a real
+ *     dob_washout; a running mean over the first samples, so that an offset present from the start is slow at
+ *     once) is left to the integral term of (20), which has the position to tell a bias from a real
  *     disturbance; the fast part is used beyond dob_k sigma_d:
  *         s <- s + gamma (d - s),  h = d - s
  *         d_used = h - clamp(h, -dob_k sigma_d, dob_k sigma_d)        (soft threshold of the fast part)
@@ -651,6 +652,7 @@ void fqc_reset_integrators(fqc_state_t *s)
     s->dist_slow[i] = FQ_C(0.0);
     s->dist_var[i] = s->p.dob_var0; /* nothing measured yet: trusted only beyond a large noise */
   }
+  s->dist_n = FQ_C(0.0);
 }
 
 static void set_chart(fqc_state_t *s, fq_real yaw)
@@ -921,15 +923,26 @@ static void dist_update(fqc_state_t *s, const fqc_measurement_t *m, fq_real n2, 
                           a[2] - k * (q[0] * q[0] - q[1] * q[1] - q[2] * q[2] + q[3] * q[3]) + p->g - drag[2]};
   /* the estimate's noise: for white raw of variance v the filter's output has variance alpha / (2 - alpha) v */
   const fq_real cvar = alpha / (FQ_C(2.0) - alpha);
-  /* backward Euler, time constant dob_var_tau, from dob_var0: nothing is trusted before the noise is measured
-   * (a running mean of the first samples instead let the take-off's bias transient through) */
-  const fq_real beta = p->dt_pos / (p->dt_pos + p->dob_var_tau);
+  /* backward Euler, time constants dob_var_tau (the variance) and 1 / dob_washout (the slow part); over the first
+   * samples after a reset both are running means instead (weight 1 / n until the filter's own is larger), so that
+   * the noise is known within a few samples and an offset present from the start (an accelerometer bias, a mass
+   * error) is the slow part at once, not a transient of the fast one */
+  fq_real beta = p->dt_pos / (p->dt_pos + p->dob_var_tau);
+  const fq_real wdt = p->dob_washout * p->dt_pos;
+  fq_real gamma = wdt / (FQ_C(1.0) + wdt);
+  const fq_real n1 = s->dist_n + FQ_C(1.0);
+  const fq_real w1 = FQ_C(1.0) / n1;
+  if (w1 > beta || w1 > gamma) {
+    beta = (w1 > beta) ? w1 : beta;
+    gamma = (w1 > gamma) ? w1 : gamma;
+    s->dist_n = n1;
+  }
+  if (s->limited) {
+    gamma = FQ_C(0.0); /* the slow part moves only while the integral term integrates (not while the guard held
+                        * the last command: its anti-windup), so that what leaves the estimate can be taken up */
+  }
   const fq_real k2 = p->dob_k * p->dob_k;
   const fq_real inv_dt = FQ_C(1.0) / p->dt_pos;
-  /* the slow part moves only while the integral term integrates (not while the guard held the last command: its
-   * anti-windup), so that what leaves the estimate can be taken up */
-  const fq_real wdt = s->limited ? FQ_C(0.0) : p->dob_washout * p->dt_pos;
-  const fq_real gamma = wdt / (FQ_C(1.0) + wdt); /* backward Euler of the slow part's low pass */
   for (int i = 0; i < 3; i++) {
     fq_real x = raw[i];
     if (!(FQ_FABS(x) <= lim)) { /* clamped to the estimate's range */

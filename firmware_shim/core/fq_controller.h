@@ -205,6 +205,7 @@ typedef struct fqc_state_s {
                             * body frame */
   fq_real dist[3];         /* [m/s^2] disturbance estimate (measured minus explained acceleration), world */
   fq_real dist_var[3];     /* [(m/s^2)^2] variance of the estimate's innovation raw - dist, measured in flight */
+  fq_real dist_n;          /* samples since the reset while dist_var and dist_slow are running means (10.) */
   fq_real dist_slow[3];    /* [m/s^2] dist low-passed at dob_washout (left to the integral term; 0 without it) */
   fq_real dist_used[3];    /* [m/s^2] the part of dist - dist_slow the command subtracts (beyond dob_k of its noise) */
   fq_real lead_y[3];       /* [N m] the lead's low-passed feedback torque, body frame (lead_tau > 0) */
