@@ -189,8 +189,10 @@ def test_imports_from_the_new_venv_not_the_checkout(installed):
 
 
 def test_version(installed):
+    """The installed package's version and the hash of the generated C it ships: the checkout's."""
+    from flatquat.paths import generated_c_digest
     r = run([installed["venv"] / "bin" / "flatquat", "--version"], cwd=installed["tmp"], env=installed["env"])
-    assert r.stdout.strip() == f"flatquat {flatquat.__version__}"
+    assert r.stdout.strip() == f"flatquat {flatquat.__version__} (generated C sha256 {generated_c_digest()[:16]})"
 
 
 def test_simulate_from_another_folder(installed):

@@ -415,13 +415,13 @@ FQA_TICK static void position_rate_tick(control_t *control, const setpoint_t *se
  * pairs) and the firmware's cap does the rest. A weak motor, a heavy vehicle, a sagging battery: the thrust and
  * the attitude are kept and the heading drifts until the motors have room again (flatquat/design.py,
  * motor_fault_budget). Float, as the power distribution computes it. */
-FQA_NOINLINE static float yaw_yield(float thrust, const float torque[3])
+FQA_NOINLINE static float yaw_yield(float thrust, float tau_x, float tau_y, float tau_z)
 {
   const float arm = 0.707106781f * ARM_LENGTH;
-  const float r = 0.25f / arm * torque[0];
-  const float p = 0.25f / arm * torque[1];
+  const float r = 0.25f / arm * tau_x;
+  const float p = 0.25f / arm * tau_y;
   const float t = 0.25f * thrust;
-  const float y = 0.25f * torque[2] / THRUST2TORQUE;
+  const float y = 0.25f * tau_z / THRUST2TORQUE;
   const float u0 = t - r - p; /* the motors without yaw: y enters f0, f2 with -1 and f1, f3 with +1 */
   const float u1 = t - r + p;
   const float u2 = t + r + p;
@@ -443,7 +443,7 @@ FQA_NOINLINE static float yaw_yield(float thrust, const float torque[3])
   } else if (y > hi) {
     yy = hi;
   }
-  return (yy == y) ? torque[2] : 4.0f * THRUST2TORQUE * yy;
+  return (yy == y) ? tau_z : 4.0f * THRUST2TORQUE * yy;
 }
 
 /* An ATTITUDE_RATE tick: the attitude step and the control output. */
@@ -465,7 +465,8 @@ FQA_TICK static void attitude_rate_tick(control_t *control, const setpoint_t *se
   control->thrustSi = (float)g_app.out.thrust;     /* N */
   control->torque[0] = (float)g_app.out.torque[0]; /* N m */
   control->torque[1] = (float)g_app.out.torque[1];
-  control->torque[2] = yaw_yield(g_app.out.thrust, g_app.out.torque); /* altitude first at the motors */
+  control->torque[2] = yaw_yield((float)g_app.out.thrust, (float)g_app.out.torque[0], (float)g_app.out.torque[1],
+                                 (float)g_app.out.torque[2]); /* altitude first at the motors */
   g_app.status = g_app.out.status;
 }
 
