@@ -244,7 +244,7 @@ class ReferenceController:
         acceleration the feed-forward compensates."""
         c = self.cfg
         T = self.out.thrust
-        if not (self.have_ref and T >= c.thrust_ground):
+        if not (self.have_ref and T >= c.thrust_ground) or meas.get("motors_limited", False):
             return tuple(dist), (0.0, 0.0, 0.0)
         q0, q1, q2, q3 = meas["q"]
         k = T / (c.mass * (q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3))

@@ -379,6 +379,31 @@ def test_acceleration_feedback_estimates_a_disturbance(precision):
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)
+def test_acceleration_feedback_holds_while_the_motors_are_limited(precision):
+    """The caller's motors_limited (the app: a motor at its limit, the firmware's cap acting): the estimate, its
+    noise, its slow part and the part used hold (the shortfall is not a disturbance: no windup); it goes on when
+    the flag clears."""
+    c = Core(precision)
+    q = (1.0, 0.0, 0.0, 0.0)
+    for k in range(300):
+        c.set_ref(pos=(0, 0, 1))
+        c.set_meas(pos=(0, 0, 1), q=q)
+        set_acc(c, explained_acc(c, q) + np.array([0.4, -0.3, 0.2]) * (k >= 100))
+        c.pos_step()
+    held = [c.vec(n) for n in ("dist", "dist_var", "dist_slow", "dist_used")]
+    c.s.motors_limited = 1
+    for _ in range(50):
+        set_acc(c, explained_acc(c, q) + np.array([-2.0, 2.0, -2.0]))
+        assert c.pos_step() & c.lib.FQC_ST_BAD_INPUT == 0
+        for n, v in zip(("dist", "dist_var", "dist_slow", "dist_used"), held):
+            assert np.array_equal(c.vec(n), v), n
+    c.s.motors_limited = 0
+    set_acc(c, explained_acc(c, q) + np.array([-2.0, 2.0, -2.0]))
+    c.pos_step()
+    assert not np.array_equal(c.vec("dist"), held[0])
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
 def test_acceleration_feedback_ignores_noise_alone(precision):
     """Issue 11 item 2: an accelerometer with white noise (0.3 and 2 m/s^2) and no disturbance: after the variance
     has been measured, the used part stays zero in nearly every step, so the command is the paper's law's; the

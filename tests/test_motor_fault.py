@@ -58,3 +58,21 @@ def test_the_fault_budget_of_the_design():
     assert b["f_other_pair"] == pytest.approx(design.CF_MASS * design.G / 2 - 0.06)
     assert b["yaw_torque_nm"] == pytest.approx(4 * design.THRUST2TORQUE * (b["f_other_pair"] - 0.06))
     assert not design.motor_fault_budget(0.1)["thrust_kept"]
+
+
+def test_a_vehicle_short_of_thrust_for_good_does_not_spin_up_and_flip():
+    """Monte Carlo draw 153 of the hover with the CG 5 mm off and one motor at 85 % (targets table, seed 1): mass
+    +16 %, the weak motor on the loaded side: the motors lack the thrust for the whole flight. The yaw yield stops
+    at FQA_YAW_YIELD_RATE (12 rad/s), so the heading does not spin up without bound (it reached 36 rad/s and the
+    vehicle flipped, 91 deg of tilt, before that bound); the vehicle keeps level and sinks (the altitude is what
+    there is no thrust for)."""
+    from flatquat.sim import montecarlo as mc
+    from flatquat.sim import targets as tg
+    case = next(c for c in tg.cases() if c.name.startswith("hover, CG"))
+    cfg = mc.MCConfig(n=200, seed=tg.SEED, vehicle="crazyflie21", scenario="hover", motor_lag=0.02,
+                      vehicle_overrides=case.kw["vehicle_overrides"])
+    run, m = mc.replay(cfg, 153)
+    assert mc.draw(cfg, 153)["mass_scale"] > 1.15
+    assert m["finite"] and m["time_saturated_s"] > 5.0
+    assert np.abs(run.omega[:, 2]).max() < 20.0
+    assert m["max_tilt_deg"] < 30.0, m["max_tilt_deg"]

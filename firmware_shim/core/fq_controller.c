@@ -904,8 +904,10 @@ static void dist_update(fqc_state_t *s, const fqc_measurement_t *m, fq_real n2, 
 {
   const fqc_params_t *p = &s->p;
   fq_real *rate = s->w.acc_dot;
-  if (!s->have_ref || !(s->thrust >= p->thrust_ground)) {
-    rate[0] = FQ_C(0.0); /* no thrust commanded yet, or motors idle: nothing to compare with (d stays) */
+  if (!s->have_ref || !(s->thrust >= p->thrust_ground) || s->motors_limited) {
+    /* no thrust commanded yet, motors idle, or motors at their limit (the command is not what acts: the
+     * shortfall is not a disturbance to cancel, and cancelling it would wind the estimate up): d stays */
+    rate[0] = FQ_C(0.0);
     rate[1] = FQ_C(0.0);
     rate[2] = FQ_C(0.0);
     return;

@@ -233,6 +233,8 @@ typedef struct fqc_state_s {
   uint8_t have_ref;        /* a valid reference exists */
   uint8_t mode;            /* last reference mode tag */
   uint8_t limited;         /* the guard was active in the last position step */
+  uint8_t motors_limited;  /* set by the caller: the motors could not give the last command (a motor at its
+                            * limit); the disturbance estimate then holds (10.: no windup on the shortfall) */
   fqc_work_t w;
 } fqc_state_t;
 

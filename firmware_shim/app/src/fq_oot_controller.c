@@ -100,6 +100,9 @@
                                         * torque at hover over the arms (flatquat/design.py THRUST_RESERVE) */
 #define FQA_TORQUE_SHARE 0.25f        /* share of THRUST_MAX per motor for each torque axis */
 #define FQA_CARROT_MAX 1.0f           /* [m] velocity-mode position reference kept this close to the vehicle */
+#define FQA_YAW_YIELD_RATE 12.0f      /* [rad/s] the yaw yields up to this yaw rate: a 0.5 s fault of one motor at 50 %
+                                       * turns the heading at 21 rad/s^2 (design.py motor_fault_budget), 10.6 rad/s
+                                       * at its end */
 
 enum { FQA_OFF = 0, FQA_POSITION = 1, FQA_MANUAL = 2 };
 
@@ -414,8 +417,12 @@ FQA_TICK static void position_rate_tick(control_t *control, const setpoint_t *se
  * fits (t, r, p alone exceed a motor), y takes the middle of the two pairs' bounds (the excess is shared by both
  * pairs) and the firmware's cap does the rest. A weak motor, a heavy vehicle, a sagging battery: the thrust and
  * the attitude are kept and the heading drifts until the motors have room again (flatquat/design.py,
- * motor_fault_budget). Float, as the power distribution computes it. */
-FQA_NOINLINE static float yaw_yield(float thrust, float tau_x, float tau_y, float tau_z)
+ * motor_fault_budget). Not beyond a yaw rate of FQA_YAW_YIELD_RATE (wz, rad/s, the gyro): a vehicle that lacks
+ * the thrust for good (too heavy for a weak motor) would otherwise spin up without bound (36 rad/s after 4 s in
+ * a Monte Carlo draw, then flip); past it the yaw torque is commanded as it is and the firmware's cap gives up
+ * thrust. *limited tells the core whether the cap will act (the motors cannot give this command): its
+ * disturbance estimate holds meanwhile (fq_controller.c 10.). Float, as the power distribution computes it. */
+FQA_NOINLINE static float yaw_yield(float thrust, float tau_x, float tau_y, float tau_z, float wz, uint8_t *limited)
 {
   const float arm = 0.707106781f * ARM_LENGTH;
   const float r = 0.25f / arm * tau_x;
@@ -436,7 +443,14 @@ FQA_NOINLINE static float yaw_yield(float thrust, float tau_x, float tau_y, floa
   hi = (u0 < hi) ? u0 : hi;
   hi = (u2 < hi) ? u2 : hi;
   float yy = y;
-  if (!(lo <= hi)) {
+  const int room = (lo <= hi) ? 1 : 0;        /* some yaw keeps every motor in [0, THRUST_MAX] */
+  const int fits = room && y >= lo && y <= hi; /* the commanded one does */
+  const int yield = (wz <= FQA_YAW_YIELD_RATE && wz >= -FQA_YAW_YIELD_RATE) ? 1 : 0;
+  *limited = (uint8_t)((!room || (!fits && !yield)) ? 1 : 0); /* the firmware's cap will act */
+  if (!yield) {
+    return tau_z;
+  }
+  if (!room) {
     yy = 0.5f * (lo + hi);
   } else if (y < lo) {
     yy = lo;
@@ -466,7 +480,8 @@ FQA_TICK static void attitude_rate_tick(control_t *control, const setpoint_t *se
   control->torque[0] = (float)g_app.out.torque[0]; /* N m */
   control->torque[1] = (float)g_app.out.torque[1];
   control->torque[2] = yaw_yield((float)g_app.out.thrust, (float)g_app.out.torque[0], (float)g_app.out.torque[1],
-                                 (float)g_app.out.torque[2]); /* altitude first at the motors */
+                                 (float)g_app.out.torque[2], (float)g_app.meas.omega[2],
+                                 &g_app.core.motors_limited); /* altitude first; the estimate holds if capped */
   g_app.status = g_app.out.status;
 }
 
