@@ -42,7 +42,7 @@ def cdef() -> str:
     standin = "".join(bb.header_cdef(STANDIN / h) for h in STANDIN_HEADERS)
     accessors = (f"const fq_standin_var_t *fq_standin_param_group_{LOG_GROUP}(void);\n"
                  f"const fq_standin_var_t *fq_standin_log_group_{LOG_GROUP}(void);\n")
-    return "".join(bb.header_cdef(h) for h in headers()) + standin + accessors
+    return standin + "".join(bb.header_cdef(h) for h in headers()) + accessors   # fqs_fw.h uses the firmware types
 
 
 def make_ffi(precision: str = "float") -> FFI:

@@ -166,6 +166,7 @@ int fqs_run_adapter(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_
     memset(&sensors, 0, sizeof(sensors));
     memset(&state, 0, sizeof(state));
     sp.mode.x = sp.mode.y = sp.mode.z = sp.mode.yaw = modeAbs;   /* the high-level commander's full state */
+    if (run->setpoint) sp = *run->setpoint;                      /* or a held setpoint (sim-server) */
     if (!c->started) {
         /* the app from boot; the sensors at rest under the initial state (the filters run since boot) */
         controllerOutOfTreeInit();
@@ -191,7 +192,7 @@ int fqs_run_adapter(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_
     for (int i = 0; i < run->n_ticks; i++) {
         const int k = run->k0 + i;
         const double t = k * dt;
-        const double *r = run->ref + (size_t)i * FQS_FW_REF_COLS;
+        const double *r = run->ref ? run->ref + (size_t)i * FQS_FW_REF_COLS : NULL;
         const double *nz = run->noise ? run->noise + (size_t)i * FQS_FW_NOISE_COLS : NULL;
         /* the true state into the estimate's history */
         double *h = c->hist[k % NH];
@@ -242,12 +243,14 @@ int fqs_run_adapter(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_
         state.velocity.x = (float)ve[0]; state.velocity.y = (float)ve[1]; state.velocity.z = (float)ve[2];
         /* the setpoint: no snap, yaw in degrees */
         sp.timestamp = (uint32_t)(k + 1);
-        sp.position.x = (float)r[0]; sp.position.y = (float)r[1]; sp.position.z = (float)r[2];
-        sp.velocity.x = (float)r[3]; sp.velocity.y = (float)r[4]; sp.velocity.z = (float)r[5];
-        sp.acceleration.x = (float)r[6]; sp.acceleration.y = (float)r[7]; sp.acceleration.z = (float)r[8];
-        sp.jerk.x = (float)r[9]; sp.jerk.y = (float)r[10]; sp.jerk.z = (float)r[11];
-        sp.attitude.yaw = (float)(FQS_RAD2DEG * r[12]);
-        sp.attitudeRate.yaw = (float)(FQS_RAD2DEG * r[13]);
+        if (!run->setpoint) {
+            sp.position.x = (float)r[0]; sp.position.y = (float)r[1]; sp.position.z = (float)r[2];
+            sp.velocity.x = (float)r[3]; sp.velocity.y = (float)r[4]; sp.velocity.z = (float)r[5];
+            sp.acceleration.x = (float)r[6]; sp.acceleration.y = (float)r[7]; sp.acceleration.z = (float)r[8];
+            sp.jerk.x = (float)r[9]; sp.jerk.y = (float)r[10]; sp.jerk.z = (float)r[11];
+            sp.attitude.yaw = (float)(FQS_RAD2DEG * r[12]);
+            sp.attitudeRate.yaw = (float)(FQS_RAD2DEG * r[13]);
+        }
         controllerOutOfTree(&control, &sp, &sensors, &state, (stabilizerStep_t)(k + 1));
         /* the firmware's motor path, then the vehicle */
         int sat = 0;
@@ -271,7 +274,7 @@ int fqs_run_adapter(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_
         const uint32_t st = app_status ? *app_status : 0u;
         for (int b = 0; b < 16; b++) c->status_ticks[b] += (st >> b) & 1u;
         c->n_ticks++;
-        if (k >= c->score_from) {
+        if (r && k >= c->score_from) {
             for (int j = 0; j < 3; j++) {
                 const double err = r[j] - s->z[j];
                 c->sq_err[j] += err * err;
@@ -313,6 +316,8 @@ int fqs_run_adapter(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_
             break;
         }
     }
+    c->state = state;
+    c->sensors = sensors;
     c->control_mode = (int)control.controlMode;
     c->control[0] = control.thrustSi;
     for (int j = 0; j < 3; j++) c->control[1 + j] = control.torque[j];

@@ -24,6 +24,7 @@
 #define FQS_FW_H
 
 #include "fqs_plant.h"
+#include "stabilizer_types.h"
 
 /* CDEF-BEGIN */
 #define FQS_FW_NOISE_COLS 15 /* acc[3] m/s^2 (body, before the filter), gyro[3] rad/s, pos[3] m, vel[3] m/s,
@@ -72,6 +73,9 @@ typedef struct {
     double dt;            /* s (0.001) */
     const double *ref;    /* n_ticks x FQS_FW_REF_COLS, row i for tick k0 + i */
     const double *noise;  /* n_ticks x FQS_FW_NOISE_COLS or NULL */
+    const setpoint_t *setpoint;  /* NULL: the high-level commander's setpoint from ref (above); else this setpoint
+                             held over the call, as the commander holds a setpoint received over the radio (ref
+                             may then be NULL, and the call scores nothing) */
     int log_every;        /* log the ticks k % log_every == 0 (>= 1) */
     double *log;          /* room for the logged ticks of this call x FQS_FW_LOG_COLS, or NULL */
     int n_log;            /* out: rows written by this call */
@@ -100,6 +104,8 @@ typedef struct {
     long n_motor_cap[4];   /* out: ticks each motor sat at the cap (full PWM or the battery's limit; all ticks) */
     long status_ticks[16]; /* out: ticks with status bit i set (all ticks) */
     long n_ticks;          /* out: ticks run */
+    state_t state;         /* out: the estimate the app read on the last tick run */
+    sensorData_t sensors;  /* out: the filtered sensors of that tick */
 } fqs_fw_ctx_t;
 
 void fqs_lpf2p_init(fqs_lpf2p_t *f, double sample_hz, double cutoff_hz);
