@@ -7,6 +7,7 @@
   flatquat bench                                   cost figures on the emulated STM32F405 (bench/RESULTS.md)
   flatquat compare --bindings build/sil-firmware   PID, Mellinger, Brescianini, Lee and the app: one table
   flatquat trajectory waypoints.csv -o traj.csv    minimum-snap degree-7 pieces for the Crazyflie (33 columns)
+  flatquat sim-server [--speed 4]                  a simulated Crazyflie for cflib (udp://127.0.0.1:19850)
   flatquat --version
 
 The Makefile targets call these. This module is the top layer: it imports every other one, none imports it.
@@ -539,13 +540,19 @@ def trajectory_main(argv: list[str]) -> int:
     return 1 if (viol and a.strict) else 0
 
 
+def sim_server_main(argv: list[str]) -> int:
+    from .sim import simserver
+    return simserver.main(argv)
+
+
 COMMANDS = {"codegen": (codegen_main, "derive with SymPy and write the generated C"),
             "simulate": (simulate_main, "closed-loop flight of the controller"),
             "montecarlo": (montecarlo_main, "seeded Monte Carlo over the vehicle and the initial state"),
             "figures": (figures_main, "the paper's figures and the studies (docs/figures)"),
             "bench": (bench_main, "cost figures on the emulated STM32F405 and the host"),
             "compare": (compare_main, "the firmware's own controllers and this app side by side (its bindings)"),
-            "trajectory": (trajectory_main, "waypoints or a scenario -> the Crazyflie's degree-7 pieces (CSV)")}
+            "trajectory": (trajectory_main, "waypoints or a scenario -> the Crazyflie's degree-7 pieces (CSV)"),
+            "sim-server": (sim_server_main, "a simulated Crazyflie for cflib over UDP (udp://127.0.0.1:19850)")}
 
 
 def main(argv: list[str] | None = None) -> int:
