@@ -1,0 +1,431 @@
+"""The simulated Crazyflie (flatquat sim-server, sim/simserver.py).
+
+Protocol tests: every message the server handles, built with cflib's own CRTPPacket, sent over loopback UDP to a
+server in this process (stepped by hand), and the answer read back as cflib reads it. Then the malformed and
+unknown packets (ignored, the server still answers). The flights with real cflib against a server process are in
+tests/test_cflib_flights.py.
+"""
+from __future__ import annotations
+
+import errno
+import math
+import random
+import socket
+import struct
+
+import pytest
+
+from cflib.crtp.crtpstack import CRTPPacket, CRTPPort   # the dev extra pins cflib
+
+from flatquat.sim import simserver
+
+
+class Wire:
+    """A server on a loopback socket and a client socket connected to it, as cflib's UDP driver connects."""
+
+    def __init__(self, **kw):
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        s.bind(("127.0.0.1", 0))
+        self.srv = simserver.SimServer(sock=s, **kw)
+        self.c = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.c.connect(s.getsockname())
+        self.c.settimeout(0.3)
+
+    def send(self, port, channel, data=b"") -> None:
+        pk = CRTPPacket()
+        pk.set_header(port, channel)
+        pk.data = bytes(data)
+        self.c.send(bytes([pk.get_header()]) + bytes(pk.data))
+
+    def recv(self, timeout=0.3):
+        self.c.settimeout(timeout)
+        try:
+            raw = self.c.recv(64)
+        except socket.timeout:
+            return None
+        return CRTPPacket(header=raw[0], data=raw[1:])
+
+    def ask(self, port, channel, data=b"", timeout=0.3):
+        self.send(port, channel, data)
+        self.srv._wait(0.02)
+        return self.recv(timeout)
+
+    def close(self):
+        self.c.close()
+        self.srv.sock.close()
+
+
+@pytest.fixture
+def wire():
+    w = Wire(vehicle="ideal")
+    yield w
+    w.close()
+
+
+def _toc_index(w, port, group, name):
+    n = struct.unpack("<H", bytes(w.ask(port, 0, [3]).data[1:3]))[0]
+    for i in range(n):
+        d = bytes(w.ask(port, 0, [2, i & 0xFF, i >> 8]).data)
+        g, nm = d[4:].split(b"\0")[:2]
+        if (g.decode(), nm.decode()) == (group, name):
+            return i, d[3]
+    raise AssertionError(f"{group}.{name} not in the TOC of port {port}")
+
+
+# -- link and platform -------------------------------------------------------------------------------------------
+def test_link_echo_source_sink_and_null_probe(wire):
+    r = wire.ask(CRTPPort.LINKCTRL, 0, b"ping42")
+    assert (r.port, r.channel, bytes(r.data)) == (CRTPPort.LINKCTRL, 0, b"ping42")
+    r = wire.ask(CRTPPort.LINKCTRL, 1, [0])
+    assert bytes(r.data[:18]) == b"Bitcraze Crazyflie" and len(r.data) == 30
+    assert wire.ask(CRTPPort.LINKCTRL, 2, b"x", timeout=0.1) is None      # sink: no answer
+    wire.c.send(b"\xff")                                                   # cflib's scan probe
+    wire.srv._wait(0.02)
+    assert wire.c.recv(8) == b"\xff"
+
+
+def test_platform_protocol_version_firmware_and_device_type(wire):
+    r = wire.ask(CRTPPort.PLATFORM, 1, [0])
+    assert r.data[0] == 0 and struct.unpack("<i", bytes(r.data[1:5]))[0] == 12
+    assert bytes(wire.ask(CRTPPort.PLATFORM, 1, [1]).data[1:]).startswith(b"flatquat-sim")
+    assert bytes(wire.ask(CRTPPort.PLATFORM, 1, [2]).data[1:]).startswith(b"CF21")
+    r = wire.ask(CRTPPort.PLATFORM, 0, [1, 1])                             # deprecated arming path
+    assert list(r.data) == [1, 1, 1]
+
+
+# -- parameters ------------------------------------------------------------------------------------------------
+def test_param_toc_info_items_and_crc(wire):
+    r = wire.ask(CRTPPort.PARAM, 0, [3])
+    n, crc = struct.unpack("<HI", bytes(r.data[1:7]))
+    assert n == len(wire.srv.params) and n > 40
+    names = []
+    for i in range(n):
+        d = bytes(wire.ask(CRTPPort.PARAM, 0, [2, i & 0xFF, i >> 8]).data)
+        assert struct.unpack("<H", d[1:3])[0] == i
+        g, nm = d[4:].split(b"\0")[:2]
+        names.append(f"{g.decode()}.{nm.decode()}")
+        assert len(d) <= 30
+    assert {"ctrlFq.KpXi_x", "ctrlFq.dobBw", "stabilizer.controller", "commander.enHighLevel"} <= set(names)
+    assert list(wire.ask(CRTPPort.PARAM, 0, [2, n & 0xFF, n >> 8]).data) == [2]      # past the end
+    # the CRC is a digest of the TOC: another TOC, another CRC
+    other = list(wire.srv.params)
+    other[0] = simserver.Var("ctrlFq", "renamed", other[0].type, other[0].get)
+    assert simserver.toc_crc(other, False) != crc == simserver.toc_crc(wire.srv.params, False)
+
+
+def test_param_read_write_and_the_app_sees_it(wire):
+    i, t = _toc_index(wire, CRTPPort.PARAM, "ctrlFq", "dobBw")
+    assert t == 0x06
+    r = wire.ask(CRTPPort.PARAM, 1, struct.pack("<H", i))
+    assert r.data[2] == 0
+    old = struct.unpack("<f", bytes(r.data[3:7]))[0]
+    assert old > 0
+    r = wire.ask(CRTPPort.PARAM, 2, struct.pack("<Hf", i, 7.5))
+    assert bytes(r.data) == struct.pack("<Hf", i, 7.5)                        # the write echoed
+    r = wire.ask(CRTPPort.PARAM, 1, struct.pack("<H", i))
+    assert struct.unpack("<f", bytes(r.data[3:7]))[0] == 7.5
+    # the app's own variable changed (the app reads it)
+    ffi = wire.srv.veh.ffi
+    e = next(e for e in wire.srv.veh.app_params if ffi.string(e.name) == b"dobBw")
+    assert ffi.cast("float *", e.address)[0] == 7.5
+    # an unknown id: ENOENT, read and write
+    assert wire.ask(CRTPPort.PARAM, 1, struct.pack("<H", 9999)).data[2] == errno.ENOENT
+    assert wire.ask(CRTPPort.PARAM, 2, struct.pack("<HB", 9999, 1)).data[2] == errno.ENOENT
+
+
+def test_param_read_only_write_is_not_answered(wire):
+    i, t = _toc_index(wire, CRTPPort.PARAM, "stabilizer", "estimator")
+    assert t & 0x40
+    assert wire.ask(CRTPPort.PARAM, 2, struct.pack("<HB", i, 1), timeout=0.1) is None
+    assert wire.ask(CRTPPort.PARAM, 1, struct.pack("<H", i)).data[3] == 2
+
+
+def test_param_set_by_name_and_extended_type(wire):
+    r = wire.ask(CRTPPort.PARAM, 3, b"\0stabilizer\0controller\0" + bytes([0x08, 6]))
+    assert r.data[-1] == 0 and wire.srv.controller == 6
+    assert wire.ask(CRTPPort.PARAM, 3, b"\0nosuch\0thing\0" + bytes([0x08, 1])).data[-1] == errno.ENOENT
+    assert wire.ask(CRTPPort.PARAM, 3, b"\0stabilizer\0controller\0" + bytes([0x06]) +
+                    struct.pack("<f", 6)).data[-1] == errno.EINVAL
+    r = wire.ask(CRTPPort.PARAM, 3, struct.pack("<BH", 7, 0))
+    assert r.data[3] == errno.ENOENT                                      # no extended types here
+
+
+# -- log ---------------------------------------------------------------------------------------------------------
+def test_log_toc_info_and_items(wire):
+    r = wire.ask(CRTPPort.LOGGING, 0, [3])
+    n, crc, blocks, ops = struct.unpack("<HIBB", bytes(r.data[1:9]))
+    assert (n, blocks, ops) == (len(wire.srv.logs), 16, 128)
+    for g, nm in (("stateEstimate", "x"), ("pm", "vbat"), ("ctrlFq", "errX"), ("ctrlFq", "status"),
+                  ("stabilizer", "roll"), ("sim", "z")):
+        _toc_index(wire, CRTPPort.LOGGING, g, nm)
+    assert list(wire.ask(CRTPPort.LOGGING, 0, [2, n & 0xFF, n >> 8]).data) == [2]
+
+
+def test_log_block_create_start_period_stop_delete(wire):
+    iz, _ = _toc_index(wire, CRTPPort.LOGGING, "sim", "z")
+    iv, _ = _toc_index(wire, CRTPPort.LOGGING, "pm", "vbat")
+    r = wire.ask(CRTPPort.LOGGING, 1, [6, 3, 7, iz & 0xFF, iz >> 8])
+    assert list(r.data) == [6, 3, 0]
+    assert list(wire.ask(CRTPPort.LOGGING, 1, [6, 3, 7, iz & 0xFF, iz >> 8]).data) == [6, 3, errno.EEXIST]
+    assert list(wire.ask(CRTPPort.LOGGING, 1, [7, 3, 8, iv & 0xFF, iv >> 8]).data) == [7, 3, 0]   # FP16
+    assert list(wire.ask(CRTPPort.LOGGING, 1, [8, 3, 20, 0]).data) == [8, 3, 0]                 # v2: 20 ms
+    for _ in range(10):
+        wire.srv.tick10()                                                  # 100 ms of the vehicle
+    stamps = []
+    while (r := wire.recv(0.05)) is not None:
+        assert (r.port, r.channel, r.data[0]) == (CRTPPort.LOGGING, 2, 3)
+        stamps.append(int.from_bytes(bytes(r.data[1:4]), "little"))
+        z, vbat = struct.unpack("<fe", bytes(r.data[4:10]))
+        assert z == 0.0 and abs(vbat - 4.0) < 0.01
+    assert len(stamps) == 5 and all(b - a == 20 for a, b in zip(stamps, stamps[1:]))
+    assert list(wire.ask(CRTPPort.LOGGING, 1, [3, 3, 5]).data) == [3, 3, 0]                     # v1: x10 ms
+    assert wire.srv.log_blocks[3].period_ms == 50
+    assert list(wire.ask(CRTPPort.LOGGING, 1, [4, 3]).data) == [4, 3, 0]
+    for _ in range(10):
+        wire.srv.tick10()
+    assert wire.recv(0.05) is None                                         # stopped
+    assert list(wire.ask(CRTPPort.LOGGING, 1, [2, 3]).data) == [2, 3, 0]
+    assert list(wire.ask(CRTPPort.LOGGING, 1, [8, 3, 20, 0]).data) == [8, 3, errno.ENOENT]
+    assert list(wire.ask(CRTPPort.LOGGING, 1, [4, 9]).data) == [4, 9, errno.ENOENT]
+    assert list(wire.ask(CRTPPort.LOGGING, 1, [5]).data)[0] == 5 and not wire.srv.log_blocks
+
+
+def test_log_block_too_large_and_unknown_variable(wire):
+    ix, _ = _toc_index(wire, CRTPPort.LOGGING, "stateEstimate", "x")
+    seven = b"".join(bytes([7, ix & 0xFF, ix >> 8]) for _ in range(7))        # 28 bytes > LOG_MAX_LEN 26
+    assert list(wire.ask(CRTPPort.LOGGING, 1, b"\x06\x01" + seven).data) == [6, 1, errno.E2BIG]
+    assert list(wire.ask(CRTPPort.LOGGING, 1, [6, 2, 7, 0xFF, 0x0F]).data) == [6, 2, errno.ENOENT]
+
+
+# -- setpoints and the watchdog ------------------------------------------------------------------------------------
+def _run(w, seconds):
+    for _ in range(int(round(seconds / 0.01))):
+        w.srv.tick10()
+
+
+def test_legacy_setpoint_thrust_lock_signs_and_watchdog(wire):
+    srv = wire.srv
+    wire.send(CRTPPort.COMMANDER, 0, struct.pack("<fffH", 0.0, 0.0, 0.0, 40000))
+    wire.srv._wait(0.02)
+    assert srv.setpoint["thrust"] == 0.0                                   # locked until a thrust of 0
+    wire.send(CRTPPort.COMMANDER, 0, struct.pack("<fffH", 0.0, 0.0, 0.0, 0))
+    wire.send(CRTPPort.COMMANDER, 0, struct.pack("<fffH", 2.0, -3.0, 10.0, 40000))
+    wire.srv._wait(0.02)
+    sp = srv.setpoint
+    assert sp["thrust"] == 40000.0 and sp["attitude"][:2] == (2.0, -3.0) and sp["attitudeRate"][2] == -10.0
+    assert sp["mode"] == {"roll": "abs", "pitch": "abs", "yaw": "velocity"}
+    wire.send(CRTPPort.COMMANDER, 0, struct.pack("<fffH", 0.0, 0.0, 0.0, 65000))
+    wire.srv._wait(0.02)
+    assert srv.setpoint["thrust"] == 60000.0                               # MAX_THRUST
+    _run(wire, 0.3)
+    assert srv.effective_setpoint()[1] == "ok"
+    _run(wire, 0.3)                                                        # > 500 ms: level
+    sp, why = srv.effective_setpoint()
+    assert why == "watchdog-level" and sp["attitude"][:2] == (0.0, 0.0) and sp["thrust"] == 60000.0
+    _run(wire, 1.5)                                                        # > 2000 ms: motors off
+    sp, why = srv.effective_setpoint()
+    assert why == "watchdog-shutdown" and sp["mode"] == {} and sp["thrust"] == 0.0
+
+
+@pytest.mark.parametrize("kind,body,mode", [
+    (0, b"", {}),
+    (8, struct.pack("<ffff", 0.1, 0.2, 0.3, 5.0), {"x": "velocity", "y": "velocity", "z": "velocity",
+                                                   "yaw": "velocity"}),
+    (9, struct.pack("<ffff", 1.0, 2.0, 5.0, 0.7), {"z": "abs", "yaw": "velocity", "roll": "abs", "pitch": "abs"}),
+    (10, struct.pack("<ffff", 0.1, 0.0, 5.0, 0.7), {"z": "abs", "yaw": "velocity", "x": "velocity",
+                                                    "y": "velocity"}),
+    (7, struct.pack("<ffff", 1.0, 2.0, 0.5, 30.0), {"x": "abs", "y": "abs", "z": "abs", "yaw": "abs"}),
+    (11, struct.pack("<fffHB", 1.0, 2.0, 3.0, 30000, 0), {"roll": "abs", "pitch": "abs", "yaw": "velocity"}),
+])
+def test_generic_setpoints(wire, kind, body, mode):
+    wire.send(CRTPPort.COMMANDER_GENERIC, 0, bytes([kind]) + body)
+    wire.srv._wait(0.02)
+    assert wire.srv.setpoint["mode"] == mode and wire.srv.priority == simserver.PRIORITY_CRTP
+    if kind == 7:
+        assert wire.srv.setpoint["position"] == (1.0, 2.0, 0.5) and wire.srv.setpoint["attitude"][2] == 30.0
+    if kind == 10:
+        assert wire.srv.setpoint["velocity_body"]
+
+
+def test_notify_setpoint_stop_hands_back_to_the_high_level_commander(wire):
+    wire.send(CRTPPort.COMMANDER_GENERIC, 0, bytes([7]) + struct.pack("<ffff", 0, 0, 1, 0))
+    wire.srv._wait(0.02)
+    r = wire.ask(CRTPPort.SETPOINT_HL, 0, struct.pack("<BBff?f", 7, 0, 1.0, 0.0, False, 2.0))
+    assert r.data[3] == 0 and wire.srv.planner.state == "flying"
+    _run(wire, 0.1)
+    assert wire.srv.setpoint["position"] == (0.0, 0.0, 1.0)     # the planner's setpoints lose to CRTP's
+    wire.send(CRTPPort.COMMANDER_GENERIC, 1, struct.pack("<BI", 0, 0))
+    wire.srv._wait(0.02)
+    assert wire.srv.priority == simserver.PRIORITY_HIGHLEVEL
+    _run(wire, 0.02)
+    z = wire.srv.setpoint["position"][2]
+    assert wire.srv.setpoint["mode"] == {"x": "abs", "y": "abs", "z": "abs", "yaw": "abs"} and 0.0 < z < 0.1
+    wire.send(CRTPPort.COMMANDER_GENERIC, 0, bytes([7]) + struct.pack("<ffff", 0, 0, 1, 0))
+    wire.srv._wait(0.02)
+    assert wire.srv.planner.state == "idle"                      # a CRTP setpoint stops the planner
+
+
+# -- high-level commander and the trajectory memory ---------------------------------------------------------------
+def test_takeoff_goto_land_stop(wire):
+    srv = wire.srv
+    cmd = struct.pack("<BBff?f", 7, 0, 0.8, 0.0, False, 1.5)
+    r = wire.ask(CRTPPort.SETPOINT_HL, 0, cmd)
+    assert bytes(r.data) == cmd[:3] + b"\0"                # crtpCommanderHighLevelTask: data[3] = ret, size 4
+    _run(wire, 3.0)
+    z = srv.veh.truth()[2]
+    assert abs(z - 0.8) < 0.02, z
+    assert srv.setpoint["position"][2] == pytest.approx(0.8)
+    r = wire.ask(CRTPPort.SETPOINT_HL, 0, struct.pack("<BBBBfffff", 12, 0, 0, 0, 0.5, 0.0, 0.8, 0.0, 1.5))
+    assert r.data[3] == 0
+    _run(wire, 2.5)
+    x = srv.veh.truth()[0]
+    assert abs(x - 0.5) < 0.02, x
+    r = wire.ask(CRTPPort.SETPOINT_HL, 0, struct.pack("<BBff?f", 8, 0, 0.0, 0.0, False, 1.5))
+    assert r.data[3] == 0
+    _run(wire, 2.5)
+    assert srv.planner.state == "idle" and srv.veh.truth()[2] < 0.01
+    assert srv.veh.ctx.control[0] == 0.0                                    # landed: the null setpoint, motors off
+    r = wire.ask(CRTPPort.SETPOINT_HL, 0, struct.pack("<BB", 3, 0))
+    assert r.data[3] == 0
+
+
+def test_trajectory_memory_info_write_read_and_refusal(wire):
+    r = wire.ask(CRTPPort.MEM, 0, [1])
+    assert list(r.data) == [1, 1]
+    r = wire.ask(CRTPPort.MEM, 0, [2, 0])
+    assert r.data[2] == 0x12 and struct.unpack("<I", bytes(r.data[3:7]))[0] == 4096
+    r = wire.ask(CRTPPort.MEM, 2, struct.pack("<BI", 0, 100) + bytes(range(24)))
+    assert bytes(r.data) == struct.pack("<BIB", 0, 100, 0)
+    r = wire.ask(CRTPPort.MEM, 1, struct.pack("<BIB", 0, 100, 24))
+    assert r.data[5] == 0 and bytes(r.data[6:]) == bytes(range(24))
+    r = wire.ask(CRTPPort.MEM, 2, struct.pack("<BI", 0, 4090) + bytes(10))      # past the end
+    assert r.data[5] == errno.EIO
+    r = wire.ask(CRTPPort.MEM, 1, struct.pack("<BIB", 0, 4090, 10))
+    assert r.data[5] == errno.EIO
+    # define: 31 pieces of 132 bytes fit 4096 bytes, 32 do not
+    r = wire.ask(CRTPPort.SETPOINT_HL, 0, struct.pack("<BBBBIB", 6, 1, 1, 0, 0, 31))
+    assert r.data[3] == 0
+    r = wire.ask(CRTPPort.SETPOINT_HL, 0, struct.pack("<BBBBIB", 6, 2, 1, 0, 0, 32))
+    assert r.data[3] == errno.ENOMEM
+    r = wire.ask(CRTPPort.SETPOINT_HL, 0, struct.pack("<BBBBBf", 5, 0, 0, 0, 7, 1.0))   # undefined id
+    assert r.data[3] == errno.ENOEXEC
+
+
+def test_uploaded_trajectory_is_flown_with_timescale_and_relative(wire):
+    """A one-piece trajectory x(t) = 0.1 t^... written byte for byte as cflib's Poly4D.pack does, then started
+    relative and at half speed: the setpoint follows the shifted, slowed polynomial."""
+    from cflib.crazyflie.mem import Poly4D
+    x = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    x[1] = 0.2                                                             # x = 0.2 tau
+    piece = Poly4D(2.0, Poly4D.Poly(x), Poly4D.Poly([1.0] + [0.0] * 7), Poly4D.Poly([0.5] + [0.0] * 7),
+                   Poly4D.Poly([0.0] * 8))
+    data = piece.pack()
+    assert len(data) == simserver.POLY4D_BYTES
+    for a in range(0, len(data), 24):
+        r = wire.ask(CRTPPort.MEM, 2, struct.pack("<BI", 0, a) + data[a:a + 24])
+        assert r.data[5] == 0
+    assert wire.ask(CRTPPort.SETPOINT_HL, 0, struct.pack("<BBBBIB", 6, 1, 1, 0, 0, 1)).data[3] == 0
+    wire.ask(CRTPPort.SETPOINT_HL, 0, struct.pack("<BBff?f", 7, 0, 0.5, 0.0, False, 1.0))
+    _run(wire, 2.0)
+    r = wire.ask(CRTPPort.SETPOINT_HL, 0, struct.pack("<BBBBBBf", 13, 0, 1, 0, 0, 1, 2.0))
+    assert r.data[3] == 0
+    t0 = wire.srv.veh.t
+    _run(wire, 1.0)
+    dt = wire.srv.veh.t - t0
+    sp = wire.srv.setpoint
+    hover = wire.srv.planner.shift[:3] + [0.0, 1.0, 0.5]
+    assert sp["position"][0] == pytest.approx(hover[0] + 0.2 * dt / 2.0, abs=2e-3)     # relative, time scale 2
+    assert sp["velocity"][0] == pytest.approx(0.1, abs=1e-6)
+    assert abs(sp["position"][2] - 0.5) < 0.02                                        # shifted to the hover
+
+
+# -- supervisor and localization ---------------------------------------------------------------------------------
+def test_supervisor_bitfield_arming_and_emergency_stop(wire):
+    r = wire.ask(CRTPPort.SUPERVISOR, 0, [0x0C])
+    bits = struct.unpack("<H", bytes(r.data[1:3]))[0]
+    assert r.data[0] == 0x8C and bits & 0b1011 == 0b1011                    # can be armed, armed, can fly
+    assert list(wire.ask(CRTPPort.SUPERVISOR, 0, [0x02]).data) == [0x82, 1]
+    assert list(wire.ask(CRTPPort.SUPERVISOR, 1, [1, 0]).data) == [0x81, 1, 0]      # disarm
+    assert wire.srv.effective_setpoint()[1] == "disarmed"
+    assert list(wire.ask(CRTPPort.SUPERVISOR, 1, [1, 1]).data) == [0x81, 1, 1]
+    wire.send(CRTPPort.SUPERVISOR, 1, [3])
+    wire.srv._wait(0.02)
+    assert wire.srv.effective_setpoint()[1] == "locked"
+    assert list(wire.ask(CRTPPort.SUPERVISOR, 1, [1, 1]).data) == [0x81, 0, 1]      # locked: no arming
+    bits = struct.unpack("<H", bytes(wire.ask(CRTPPort.SUPERVISOR, 0, [0x0C]).data[1:3]))[0]
+    assert bits & (1 << 6)
+
+
+def test_emergency_stop_watchdog_via_supervisor_and_localization():
+    for port, data in ((CRTPPort.SUPERVISOR, [4]), (CRTPPort.LOCALIZATION, [4])):
+        w = Wire(vehicle="ideal")
+        try:
+            w.send(port, 1, data)
+            w.srv._wait(0.02)
+            _run(w, 0.9)
+            assert w.srv.effective_setpoint()[1] != "locked"
+            w.send(port, 1, data)
+            w.srv._wait(0.02)
+            _run(w, 0.9)
+            assert w.srv.effective_setpoint()[1] != "locked"
+            _run(w, 0.2)                                                   # 1.1 s since the last notification
+            assert w.srv.effective_setpoint()[1] == "locked"
+        finally:
+            w.close()
+    w = Wire(vehicle="ideal")
+    try:
+        w.send(CRTPPort.LOCALIZATION, 1, [3])
+        w.srv._wait(0.02)
+        assert w.srv.effective_setpoint()[1] == "locked"
+    finally:
+        w.close()
+
+
+# -- malformed and unknown ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("port,channel,data", [
+    (CRTPPort.PARAM, 1, b"\x01"),                      # truncated id
+    (CRTPPort.PARAM, 2, b"\x00"),
+    (CRTPPort.PARAM, 0, b"\x00"),                      # v1 TOC
+    (CRTPPort.PARAM, 3, b"\x00nogroup"),
+    (CRTPPort.LOGGING, 1, b"\x06\x01\x07\x00"),        # an op of 2 bytes
+    (CRTPPort.LOGGING, 0, b""),
+    (CRTPPort.COMMANDER, 0, b"\x00" * 13),
+    (CRTPPort.COMMANDER_GENERIC, 0, b"\x06" + b"\x00" * 4),   # full state: not served
+    (CRTPPort.COMMANDER_GENERIC, 0, b"\x07\x00"),
+    (CRTPPort.SETPOINT_HL, 0, b"\x07\x00\x00"),
+    (CRTPPort.SETPOINT_HL, 0, struct.pack("<BBff?f", 7, 0, 1.0, 0.0, False, float("nan"))),
+    (CRTPPort.SETPOINT_HL, 0, struct.pack("<BBff?f", 7, 0, 1.0, 0.0, False, -1.0)),
+    (CRTPPort.MEM, 2, b"\x00\x00"),
+    (CRTPPort.SUPERVISOR, 1, b""),
+    (CRTPPort.LOCALIZATION, 0, b"\x00" * 12),
+    (CRTPPort.CONSOLE, 0, b"hello"),                   # a port without a service here
+    (CRTPPort.PLATFORM, 2, b"app"),
+])
+def test_malformed_or_unknown_packet_is_ignored(wire, port, channel, data):
+    n = wire.srv.n_ignored
+    sp = wire.srv.setpoint
+    wire.send(port, channel, data)
+    wire.srv._wait(0.02)
+    assert wire.srv.n_ignored == n + 1 and wire.srv.setpoint is sp
+    r = wire.ask(CRTPPort.LINKCTRL, 0, b"alive")                             # still answering
+    while r is not None and bytes(r.data) != b"alive":
+        r = wire.recv()
+    assert r is not None
+
+
+def test_random_datagrams_never_crash_the_server(wire):
+    rng = random.Random(13)
+    for _ in range(3000):
+        n = rng.randrange(0, 40)
+        wire.c.send(bytes(rng.randrange(256) for _ in range(n)) if n else b"")
+        if rng.random() < 0.05:
+            wire.srv._wait(0.001)
+            wire.srv.tick10()
+    wire.srv._wait(0.05)
+    while wire.recv(0.01) is not None:
+        pass
+    r = wire.ask(CRTPPort.LINKCTRL, 0, b"alive")
+    while r is not None and bytes(r.data) != b"alive":
+        r = wire.recv()
+    assert r is not None and wire.srv.veh.finite
+    assert all(math.isfinite(x) for x in wire.srv.veh.truth())
