@@ -12,6 +12,7 @@ import math
 import random
 import socket
 import struct
+import time
 
 import pytest
 
@@ -46,9 +47,15 @@ class Wire:
         return CRTPPacket(header=raw[0], data=raw[1:])
 
     def ask(self, port, channel, data=b"", timeout=0.3):
+        """Send, let the server answer, return the answer (None after `timeout` s)."""
         self.send(port, channel, data)
-        self.srv._wait(0.02)
-        return self.recv(timeout)
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            self.srv.poll()
+            r = self.recv(0.002)
+            if r is not None:
+                return r
+        return None
 
     def close(self):
         self.c.close()
