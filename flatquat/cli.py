@@ -8,6 +8,7 @@
   flatquat compare --bindings build/sil-firmware   PID, Mellinger, Brescianini, Lee and the app: one table
   flatquat trajectory waypoints.csv -o traj.csv    minimum-snap degree-7 pieces for the Crazyflie (33 columns)
   flatquat sim-server [--speed 4]                  a simulated Crazyflie for cflib (udp://127.0.0.1:19850)
+  flatquat fly --onboard --trajectory traj.csv     fly it (or a real Crazyflie: --uri radio://0/80/2M/E7E7E7E7E7)
   flatquat --version
 
 The Makefile targets call these. This module is the top layer: it imports every other one, none imports it.
@@ -545,6 +546,11 @@ def sim_server_main(argv: list[str]) -> int:
     return simserver.main(argv)
 
 
+def fly_main(argv: list[str]) -> int:
+    from .sim import cfly
+    return cfly.main(argv)
+
+
 COMMANDS = {"codegen": (codegen_main, "derive with SymPy and write the generated C"),
             "simulate": (simulate_main, "closed-loop flight of the controller"),
             "montecarlo": (montecarlo_main, "seeded Monte Carlo over the vehicle and the initial state"),
@@ -552,7 +558,8 @@ COMMANDS = {"codegen": (codegen_main, "derive with SymPy and write the generated
             "bench": (bench_main, "cost figures on the emulated STM32F405 and the host"),
             "compare": (compare_main, "the firmware's own controllers and this app side by side (its bindings)"),
             "trajectory": (trajectory_main, "waypoints or a scenario -> the Crazyflie's degree-7 pieces (CSV)"),
-            "sim-server": (sim_server_main, "a simulated Crazyflie for cflib over UDP (udp://127.0.0.1:19850)")}
+            "sim-server": (sim_server_main, "a simulated Crazyflie for cflib over UDP (udp://127.0.0.1:19850)"),
+            "fly": (fly_main, "fly a Crazyflie or the sim-server with cflib (--onboard, --offboard)")}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -999,11 +999,14 @@ class SimServer:
         c.velocity_body = bool(sp["velocity_body"])
 
     def tick10(self) -> None:
-        """10 ms of the vehicle: the high-level commander, the supervisor, the app on the vehicle, the logs."""
-        self.hl_tick()
+        """10 ms of the vehicle: the supervisor's setpoint, the app on the vehicle; then, at the new time, the
+        high-level commander's setpoint (what the next 10 ms fly, as the firmware's 100 Hz tick computes it) and
+        the log blocks that are due (their state and their ctrltarget of one instant)."""
         sp, self.sp_status = self.effective_setpoint()
         self._load_setpoint(sp)
         self.veh.step(HL_PERIOD_MS)
+        self.hl_tick()
+        self._load_setpoint(self.effective_setpoint()[0])
         for bid, b in list(self.log_blocks.items()):
             while b.running and self.ms >= b.next_ms:
                 self._send_block(bid, b)
