@@ -338,11 +338,22 @@ class Vehicle:
 class SimServer:
     def __init__(self, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, vehicle: str = "crazyflie21",
                  seed: int = 0, speed: float = 1.0, start=(0.0, 0.0), vbat: float = 4.0,
-                 duration: float | None = None, sock: socket.socket | None = None):
+                 duration: float | None = None, sock: socket.socket | None = None, latency_ms: int = 0,
+                 loss: float = 0.0):
         if not (speed > 0 and math.isfinite(speed)):
             raise ValueError(f"--speed {speed}: must be a finite number > 0")
+        if latency_ms < 0 or not 0.0 <= loss < 1.0:
+            raise ValueError("latency >= 0 ms and loss in [0, 1)")
         self.speed = speed
         self.duration = duration
+        # the link's latency (each way, vehicle ms; served on the 10 ms step) and packet loss (each way)
+        self.latency_ms, self.loss = int(latency_ms), float(loss)
+        self.link_rng = np.random.default_rng([seed, 2])
+        self.inq: list = []
+        self.outq: list = []
+        self.n_lost = 0
+        self.last_rx_ms = None
+        self.motors_on = False
         self.vbat0 = vbat
         self.veh = Vehicle(vehicle, seed, start)
         self.sock = sock or socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -472,10 +483,20 @@ class SimServer:
             return
         if len(data) > CRTP_MAX_DATA:
             raise AssertionError(f"reply of {len(data)} bytes on port {port}")     # a bug of this server
+        raw = bytes([(port << 4) | 0x0C | channel]) + data
+        if self.loss and self.link_rng.random() < self.loss:
+            self.n_lost += 1
+            return
+        if self.latency_ms:
+            self.outq.append((self.ms + self.latency_ms, raw, self.client))
+            return
+        self._sendto(raw, self.client)
+
+    def _sendto(self, raw: bytes, addr) -> None:
         try:
-            self.sock.sendto(bytes([(port << 4) | 0x0C | channel]) + data, self.client)
+            self.sock.sendto(raw, addr)
         except OSError as e:
-            log.warning("send to %s failed: %s", self.client, e)
+            log.warning("send to %s failed: %s", addr, e)
 
     def handle(self, datagram: bytes, addr) -> None:
         """One datagram: one CRTP packet. Malformed or unknown: logged and ignored."""
@@ -483,6 +504,7 @@ class SimServer:
             self._ignore("empty datagram")
             return
         self.client = addr
+        self.last_rx_ms = self.ms
         header, data = datagram[0], bytes(datagram[1:])
         if header == 0xFF:                      # the null packet (scan probe, radio keep-alive)
             self.sock.sendto(b"\xff", addr)
@@ -1002,15 +1024,25 @@ class SimServer:
         """10 ms of the vehicle: the supervisor's setpoint, the app on the vehicle; then, at the new time, the
         high-level commander's setpoint (what the next 10 ms fly, as the firmware's 100 Hz tick computes it) and
         the log blocks that are due (their state and their ctrltarget of one instant)."""
+        while self.inq and self.inq[0][0] <= self.ms:                   # the link's latency, uplink
+            self.handle(*self.inq.pop(0)[1:])
         sp, self.sp_status = self.effective_setpoint()
         self._load_setpoint(sp)
         self.veh.step(HL_PERIOD_MS)
+        on = self.veh.ctx.control[0] > 0.0
+        if on != self.motors_on:
+            log.info("t=%.3f s: motors %s (%s; last packet from the client at t=%s s)", self.veh.t,
+                     "on" if on else "off", self.sp_status,
+                     "-" if self.last_rx_ms is None else f"{self.last_rx_ms / 1000:.3f}")
+            self.motors_on = on
         self.hl_tick()
         self._load_setpoint(self.effective_setpoint()[0])
         for bid, b in list(self.log_blocks.items()):
             while b.running and self.ms >= b.next_ms:
                 self._send_block(bid, b)
                 b.next_ms += b.period_ms
+        while self.outq and self.outq[0][0] <= self.ms:                 # the link's latency, downlink
+            self._sendto(*self.outq.pop(0)[1:])
 
     def poll(self) -> None:
         while True:
@@ -1020,6 +1052,13 @@ class SimServer:
                 return
             except ConnectionResetError:
                 continue
+            if datagram[:1] != b"\xff":
+                if self.loss and self.link_rng.random() < self.loss:
+                    self.n_lost += 1
+                    continue
+                if self.latency_ms:
+                    self.inq.append((self.ms + self.latency_ms, datagram, addr))
+                    continue
             self.handle(datagram, addr)
 
     def serve(self) -> int:
@@ -1064,7 +1103,11 @@ def parser():
     ap.add_argument("--vbat", type=positive, default=4.0, help="battery voltage at start, V (default 4.0)")
     ap.add_argument("--duration", type=positive, default=None, metavar="S",
                     help="stop after S seconds of the vehicle's clock (default: run until Ctrl-C)")
-    ap.add_argument("-v", "--verbose", action="store_true", help="log every ignored packet and event")
+    ap.add_argument("--latency-ms", type=int, default=0, metavar="MS",
+                    help="the link's latency each way, ms of the vehicle's clock (served on its 10 ms step)")
+    ap.add_argument("--loss", type=float, default=0.0, metavar="P", help="packet loss each way, 0 <= P < 1")
+    ap.add_argument("-v", "--verbose", action="store_true",
+                    help="log every ignored packet and event (motors on/off with the vehicle's time)")
     return ap
 
 
@@ -1075,19 +1118,28 @@ def main(argv=None) -> int:
     if not 0 < a.port < 65536:
         print(f"flatquat: error: --port: {a.port} is not a UDP port", file=sys.stderr)
         return 2
+    if a.latency_ms < 0 or not 0.0 <= a.loss < 1.0:
+        print("flatquat: error: --latency-ms must be >= 0 and --loss in [0, 1)", file=sys.stderr)
+        return 2
     try:
-        srv = SimServer(a.host, a.port, a.vehicle, a.seed, a.speed, tuple(a.start), a.vbat, a.duration)
+        srv = SimServer(a.host, a.port, a.vehicle, a.seed, a.speed, tuple(a.start), a.vbat, a.duration,
+                        latency_ms=a.latency_ms, loss=a.loss)
     except OSError as e:
         print(f"flatquat: error: --port: cannot listen on {a.host}:{a.port}: {e.strerror}", file=sys.stderr)
         return 2
-    print(f"flatquat sim-server: udp://{a.host}:{a.port} ({a.vehicle}, seed {a.seed}, {a.speed:g} x real time); "
-          "Ctrl-C stops", flush=True)
+    print(f"flatquat sim-server: udp://{a.host}:{a.port} ({a.vehicle}, seed {a.seed}, {a.speed:g} x real time"
+          + (f", latency {a.latency_ms} ms" if a.latency_ms else "") + (f", loss {a.loss:g}" if a.loss else "")
+          + "); Ctrl-C stops", flush=True)
+    import signal
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))           # kill: the summary line still printed
     try:
         return srv.serve()
     except KeyboardInterrupt:
         return 0
     finally:
         srv.sock.close()
+        print(f"flatquat sim-server: {srv.veh.t:.2f} s flown, {srv.n_ignored} packets ignored, {srv.n_lost} lost",
+              flush=True)
 
 
 if __name__ == "__main__":

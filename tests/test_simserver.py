@@ -436,3 +436,25 @@ def test_random_datagrams_never_crash_the_server(wire):
         r = wire.recv()
     assert r is not None and wire.srv.veh.finite
     assert all(math.isfinite(x) for x in wire.srv.veh.truth())
+
+
+def test_link_latency_and_loss():
+    """--latency-ms holds each packet that long (vehicle ms) each way; --loss drops that share."""
+    w = Wire(vehicle="ideal", latency_ms=20)
+    try:
+        assert w.ask(CRTPPort.LINKCTRL, 0, b"late", timeout=0.05) is None      # queued, not yet handled
+        w.srv.tick10()
+        w.srv.tick10()                                                         # 20 ms: handled, reply queued
+        assert w.recv(0.05) is None
+        w.srv.tick10()
+        w.srv.tick10()                                                         # 20 ms more: sent
+        assert bytes(w.recv(0.2).data) == b"late"
+    finally:
+        w.close()
+    w = Wire(vehicle="ideal", loss=0.5)
+    try:
+        got = sum(w.ask(CRTPPort.LINKCTRL, 0, b"x", timeout=0.02) is not None for _ in range(200))
+        assert 25 < got < 75                                                   # 1/4 survive both ways
+        assert w.srv.n_lost > 100
+    finally:
+        w.close()
