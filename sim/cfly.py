@@ -146,9 +146,16 @@ class Recorder:
             self._check(check_fence)
             return self.last_ms
 
+    def start(self) -> None:
+        """The log blocks were just started: the first state may take FIRST_STATE_S to come."""
+        self.last_wall = time.monotonic() + max(0.0, self.FIRST_STATE_S - self.state_timeout)
+
+    FIRST_STATE_S = 5.0
+
     def _check(self, check_fence: bool) -> None:
         if time.monotonic() - self.last_wall > self.state_timeout:
-            raise LinkLost(f"no state for {self.state_timeout:g} s")
+            raise LinkLost(f"no state for {self.state_timeout:g} s" if self.last_ms is not None else
+                           f"no state within {self.FIRST_STATE_S:g} s of starting the logs")
         if check_fence and self.breach is not None:
             raise FenceBreach(f"the estimate {np.round(self.breach, 3).tolist()} left the geofence")
 
@@ -385,6 +392,7 @@ def fly(o: FlyOptions, out=print) -> FlyResult:
 
 
 def _start_logs(cf, rec, period_ms, offboard):
+    rec.start()
     blocks = _log_blocks(cf, period_ms, offboard)
     for b in blocks:
         cf.log.add_config(b)
@@ -429,7 +437,7 @@ def _fly_onboard(o, cf, scf, rec, traj, period_ms, out) -> FlyResult:
             rec.wait_ms(rec.last_ms + int(1000 * (o.takeoff_time + o.hover_time)))
         hl.start_trajectory(TRAJECTORY_ID, o.time_scale, relative_position=o.relative)
         ts = rec.next_state(rec.last_ms)
-        window = (ts, ts + int(1000 * traj.duration * o.time_scale))
+        window = (ts, ts + int(round(1000 * traj.duration * o.time_scale)))
         rec.wait_ms(window[1] + int(1000 * o.hover_time))
     except KeyboardInterrupt:
         aborted = "keyboard stop"

@@ -989,7 +989,7 @@ class SimServer:
     def effective_setpoint(self) -> tuple[dict, str]:
         """The setpoint the stabilizer uses after the supervisor (supervisorOverrideSetpoint)."""
         age = self.ms - self.sp_time_ms
-        if self.estop_wdt_ms is not None and self.ms > self.estop_wdt_ms + ESTOP_WATCHDOG_MS:
+        if self.estop_wdt_ms is not None and self.ms >= self.estop_wdt_ms + ESTOP_WATCHDOG_MS:
             self._emergency_stop("emergency-stop watchdog expired")
         if self.estop or not self.armed:
             return self._null(), "locked" if self.estop else "disarmed"
@@ -1031,8 +1031,8 @@ class SimServer:
         self.veh.step(HL_PERIOD_MS)
         on = self.veh.ctx.control[0] > 0.0
         if on != self.motors_on:
-            log.info("t=%.3f s: motors %s (%s; last packet from the client at t=%s s)", self.veh.t,
-                     "on" if on else "off", self.sp_status,
+            log.info("t=%.3f s: motors %s (%s, z=%.3f m; last packet from the client at t=%s s)", self.veh.t,
+                     "on" if on else "off", self.sp_status, self.veh.st.z[2],
                      "-" if self.last_rx_ms is None else f"{self.last_rx_ms / 1000:.3f}")
             self.motors_on = on
         self.hl_tick()

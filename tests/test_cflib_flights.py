@@ -1,0 +1,209 @@
+"""Real cflib against `flatquat sim-server` (a server process on a free loopback port, faster than real time):
+connect, both TOCs and cflib's TOC cache, a parameter set and read back, the figure-eight uploaded and flown
+onboard (RMS within 10 % of `flatquat simulate` on the same vehicle and seed), the paper scenario flown offboard
+with 10 ms of link latency, a trajectory that does not fit refused, and the client disappearing mid-flight
+(motors off within the watchdog's time)."""
+from __future__ import annotations
+
+import contextlib
+import logging
+import re
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+import cflib.crtp
+from cflib.crazyflie import Crazyflie
+from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
+
+from flatquat.sim import cfly
+
+pytestmark = pytest.mark.slow
+
+
+def _free_port() -> int:
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+class Server:
+    """`python -m flatquat.sim.simserver` on a free port, its stderr collected line by line."""
+
+    def __init__(self, *args):
+        self.port = _free_port()
+        self.uri = f"udp://127.0.0.1:{self.port}"
+        self.proc = subprocess.Popen([sys.executable, "-m", "flatquat.sim.simserver", "--port", str(self.port),
+                                      "-v", *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.lines: list = []
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+        probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        probe.settimeout(0.2)
+        t0 = time.monotonic()
+        while True:
+            try:
+                probe.sendto(b"\xff", ("127.0.0.1", self.port))
+                if probe.recv(8) == b"\xff":
+                    break
+            except (socket.timeout, ConnectionRefusedError):
+                pass
+            assert self.proc.poll() is None, "".join(self.lines)
+            assert time.monotonic() - t0 < 60, "the server did not answer"
+        probe.close()
+
+    def _read(self):
+        for line in self.proc.stdout:
+            self.lines.append(line)
+
+    def wait_line(self, pattern, timeout=30.0):
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < timeout:
+            for line in list(self.lines):
+                m = re.search(pattern, line)
+                if m:
+                    return m
+            time.sleep(0.02)
+        raise AssertionError(f"no line /{pattern}/ in {''.join(self.lines)}")
+
+    def close(self):
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+        self.proc.wait(10)
+        self._reader.join(2)
+
+
+@contextlib.contextmanager
+def server(*args):
+    s = Server(*args)
+    try:
+        yield s
+    finally:
+        s.close()
+
+
+@pytest.fixture(scope="module")
+def figure8_csv(tmp_path_factory):
+    """The figure-eight T = 4 s as the Crazyflie's 31 degree-7 pieces (flatquat simulate --write-trajectory)."""
+    from flatquat.cli import simulate_main
+    path = tmp_path_factory.mktemp("traj") / "figure8.csv"
+    assert simulate_main(["--scenario", "figure8", "--period", "4", "--profile", "crazyflie",
+                          "--write-trajectory", str(path)]) == 0
+    return path
+
+
+def test_connect_both_tocs_cache_and_a_parameter_read_back(tmp_path, caplog):
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    cflib.crtp.init_drivers()
+    with server("--speed", "2") as srv:
+        with SyncCrazyflie(srv.uri, cf=Crazyflie(rw_cache=str(cache))) as scf:
+            cf = scf.cf
+            ptoc, ltoc = cf.param.toc.toc, cf.log.toc.toc
+            assert {"KpXi_x", "dobBw", "mass"} <= set(ptoc["ctrlFq"])
+            assert {"controller"} <= set(ptoc["stabilizer"]) and "enHighLevel" in ptoc["commander"]
+            assert {"x", "y", "z", "qw"} <= set(ltoc["stateEstimate"]) and "vbat" in ltoc["pm"]
+            assert {"errX", "thrust", "status", "qr0"} <= set(ltoc["ctrlFq"])
+            n_par, n_log = (sum(len(g) for g in t.values()) for t in (ptoc, ltoc))
+            assert cf.platform.get_protocol_version() == 12
+            cf.param.set_value("ctrlFq.dobBw", 12.5)
+            time.sleep(0.2)
+            got = threading.Event()
+            vals = []
+            cf.param.add_update_callback(group="ctrlFq", name="dobBw",
+                                         cb=lambda name, value: (vals.append(float(value)), got.set()))
+            cf.param.request_param_update("ctrlFq.dobBw")                # read from the vehicle again
+            assert got.wait(2.0) and vals[-1] == 12.5
+        assert len(list(cache.glob("*.json"))) == 2                       # one per TOC, named by its CRC
+        caplog.set_level(logging.INFO, logger="cflib.crazyflie.toc")
+        with SyncCrazyflie(srv.uri, cf=Crazyflie(rw_cache=str(cache))) as scf:
+            cf = scf.cf
+            assert sum("found in cache" in r.getMessage() for r in caplog.records) == 2
+            assert sum(len(g) for g in cf.param.toc.toc.values()) == n_par
+            assert sum(len(g) for g in cf.log.toc.toc.values()) == n_log
+            assert float(cf.param.get_value("ctrlFq.dobBw")) == 12.5           # still set on the vehicle
+
+
+def test_fly_onboard_figure_eight_within_10_percent_of_simulate(tmp_path, figure8_csv):
+    from flatquat.sim.run import SimOptions, simulate
+    _, m = simulate(SimOptions(trajectory=str(figure8_csv), profile="crazyflie", vehicle="crazyflie21", seed=0,
+                               log_every=None))
+    ref = m["rms_pos_err_norm_m"]
+    with server("--speed", "4", "--seed", "0") as srv:
+        r = cfly.fly(cfly.FlyOptions(uri=srv.uri, trajectory=str(figure8_csv), cache=str(tmp_path),
+                                     csv_path=str(tmp_path / "on.csv")), out=lambda s: None)
+        srv.wait_line(r"motors off \(ok")                                  # landed, then the null setpoint
+    assert r.source == "simulator truth" and r.window_ms[1] - r.window_ms[0] == 16000
+    print(f"onboard figure-eight: {1e3 * r.rms_pos_err_norm_m:.2f} mm, flatquat simulate {1e3 * ref:.2f} mm")
+    assert abs(r.rms_pos_err_norm_m - ref) <= 0.10 * ref
+    rows = (tmp_path / "on.csv").read_text().splitlines()
+    assert rows[0].startswith("t_ms,") and len(rows) > 1500                  # 100 Hz over the ~22 s flight
+
+
+def test_fly_offboard_paper_scenario_with_10_ms_latency(tmp_path):
+    with server("--speed", "3", "--start", "1.8", "2.27", "--latency-ms", "10") as srv:
+        r = cfly.fly(cfly.FlyOptions(uri=srv.uri, onboard=False, scenario="paper", cache=str(tmp_path),
+                                     csv_path=str(tmp_path / "off.csv")), out=lambda s: None)
+        srv.wait_line(r"motors off")
+    print(f"offboard paper scenario, 100 Hz, 10 ms latency each way: {1e3 * r.rms_pos_err_norm_m:.2f} mm")
+    assert r.source == "simulator truth" and r.window_ms[1] - r.window_ms[0] >= 19990
+    assert r.rms_pos_err_norm_m < 0.02 and max(r.max_pos_err_m) < 0.05
+    z = [row.get("sim.z") for row in r.rows if row.get("sim.z") is not None]
+    assert max(z) > 1.1 and z[-1] < 0.02                                     # flew the 1.2 m hover, landed
+
+
+def test_a_trajectory_that_does_not_fit_is_refused(tmp_path, figure8_csv):
+    lines = figure8_csv.read_text().splitlines()
+    big = tmp_path / "big.csv"
+    big.write_text("\n".join(lines + lines[-1:]) + "\n")                   # 32 pieces: 4224 bytes > 4096
+    with server("--speed", "2") as srv:
+        with pytest.raises(cfly.FlyError, match=r"32 pieces \(4224 bytes\).*4096 bytes \(31 pieces\)"):
+            cfly.fly(cfly.FlyOptions(uri=srv.uri, trajectory=str(big), cache=str(tmp_path)), out=lambda s: None)
+        assert not any("motors on" in line for line in srv.lines)           # nothing flown
+        # the vehicle itself refuses the write past its memory (cflib's write-failed callback)
+        from cflib.crazyflie.mem import Poly4D
+        with SyncCrazyflie(srv.uri, cf=Crazyflie(rw_cache=str(tmp_path))) as scf:
+            mem = scf.cf.mem.get_mems(cfly.MEM_TYPE_TRAJ)[0]
+            mem.trajectory = [Poly4D(1.0, *(Poly4D.Poly([0.0] * 8) for _ in range(4))) for _ in range(32)]
+            done, result = threading.Event(), []
+            mem.write_data(lambda *a: (result.append("ok"), done.set()),
+                           write_failed_cb=lambda *a: (result.append("failed"), done.set()))
+            assert done.wait(10.0) and result == ["failed"]
+
+
+@pytest.mark.parametrize("mode,watchdog_s,reason", [("onboard", 1.0, "locked"),
+                                                     ("offboard", 2.0, "watchdog-shutdown")])
+def test_client_disappears_mid_flight_motors_off_within_the_watchdog(tmp_path, figure8_csv, mode, watchdog_s,
+                                                                     reason):
+    """The flying client is killed (SIGKILL) in the air: onboard the supervisor's emergency-stop watchdog (1000
+    ms since its last notification), offboard the commander watchdog (level after 500 ms, motors off after 2000
+    ms since the last setpoint) stop the motors."""
+    args = ["--onboard", "--trajectory", str(figure8_csv)] if mode == "onboard" else ["--offboard", "--scenario",
+                                                                                    "figure8"]
+    with server("--speed", "2") as srv:
+        child = subprocess.Popen([sys.executable, "-m", "flatquat.sim.cfly", "--uri", srv.uri, "--cache",
+                                  str(tmp_path), *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        try:
+            m = srv.wait_line(r"t=([0-9.]+) s: motors on", timeout=60)
+            t_on = float(m.group(1))
+            time.sleep(3.0)                                                 # ~6 s of the vehicle: in the air
+            assert child.poll() is None
+            child.send_signal(signal.SIGKILL)
+            child.wait(5)
+        finally:
+            if child.poll() is None:
+                child.kill()
+        m = srv.wait_line(r"t=([0-9.]+) s: motors off \(([a-z-]+), z=([-0-9.]+) m; last packet from the client at "
+                          r"t=([0-9.]+) s\)", timeout=30)
+        t_off, why, z, t_last = float(m.group(1)), m.group(2), float(m.group(3)), float(m.group(4))
+    print(f"{mode}: client gone at t={t_last:.3f} s, motors off at t={t_off:.3f} s ({why}, z {z:.2f} m)")
+    assert t_last > t_on + 3.0 and z > 0.3                                  # killed in the air
+    assert why == reason
+    assert 0.0 < t_off - t_last <= watchdog_s + 0.0205     # within the watchdog (+ the 10 ms steps it is seen on)
