@@ -16,8 +16,10 @@ Safety: the battery (pm.vbat) is checked before take-off (`--min-vbat`); the veh
 Ctrl-C or any exception lands (onboard: the high-level commander's land; offboard: a descent by the same law) and
 then cuts the motors; a state that stops arriving (`--state-timeout` s of wall clock: a lost link) stops all
 sending: the firmware's commander watchdog then levels and stops the vehicle (offboard), and the onboard flight
-keeps the supervisor's emergency-stop watchdog fed only while the state arrives, so the vehicle stops within its
-1000 ms when the client disappears; `--geofence` refuses a trajectory that leaves the box and lands when the
+feeds the supervisor's emergency-stop watchdog only while the state arrives, so the vehicle stops within its
+1000 ms when the client disappears (the firmware's price: once fed, the vehicle locks when the feeding stops, so
+after each onboard flight it must be restarted; `--no-deadman` leaves the watchdog alone); a locked vehicle is
+refused before take-off; `--geofence` refuses a trajectory that leaves the box and lands when the
 estimate does.
 
 Times are the vehicle's: the waits count the log timestamps (ms) it sends, so the same flight runs against a
@@ -194,6 +196,10 @@ class FlyOptions:
     thrust_max_per_motor: float = THRUST_MAX_PER_MOTOR
     cache: str | None = None             # cflib TOC cache folder
     arm: bool = True
+    deadman: bool = True                 # onboard: feed the supervisor's emergency-stop watchdog while the state
+                                         # arrives (the vehicle stops within 1 s of a vanished client, and locks
+                                         # after the flight: restart it before the next)
+    connect_timeout: float = 10.0        # s
 
 
 @dataclass
@@ -205,7 +211,7 @@ class FlyResult:
     source: str                           # "simulator truth" | "estimate"
     window_ms: tuple
     rows: list = field(default_factory=list)
-    aborted: str | None = None
+    ref_of: object = None                 # row -> the reference position it was scored against
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -261,6 +267,9 @@ def _check_app(cf) -> None:
 def _arm(cf) -> None:
     sup = cf.supervisor
     if cf.platform.get_protocol_version() >= 12:
+        if sup.is_locked:
+            raise FlyError("the vehicle is locked (an emergency stop, e.g. its watchdog after the last flight): "
+                           "restart it (or the sim-server)")
         sup.send_arming_request(True)
         t0 = time.monotonic()
         while time.monotonic() - t0 < 2.0:
@@ -350,7 +359,7 @@ def _metrics(rows, window, ref_of, mode) -> FlyResult:
     E = np.array(E)
     return FlyResult(mode, np.sqrt(np.mean(E ** 2, axis=0)).tolist(), float(np.sqrt(np.mean(np.sum(E ** 2, 1)))),
                      np.max(np.abs(E), axis=0).tolist(), "simulator truth" if truth else "estimate",
-                     tuple(window), rows)
+                     tuple(window), rows, ref_of)
 
 
 def fly(o: FlyOptions, out=print) -> FlyResult:
@@ -371,13 +380,26 @@ def fly(o: FlyOptions, out=print) -> FlyResult:
         fence = Geofence(tuple(o.geofence[:3]), tuple(o.geofence[3:]))
     cflib.crtp.init_drivers()
     rec = Recorder(o.state_timeout, fence)
+    if o.cache is None:
+        from .. import paths
+        o.cache = str(paths.cache_dir("cflib"))
     cf = Crazyflie(rw_cache=o.cache)
     period_ms = max(10, int(round(1000.0 / o.rate_hz)))
-    try:
-        scf = SyncCrazyflie(o.uri, cf=cf)
-        scf.open_link()
-    except Exception as e:                       # cflib raises bare Exception for a link it cannot open
-        raise FlyError(f"{o.uri}: cannot connect: {e}".splitlines()[0])
+    scf = SyncCrazyflie(o.uri, cf=cf)
+    failure = []
+
+    def _open():
+        try:
+            scf.open_link()
+        except Exception as e:                   # cflib raises a bare Exception for a link it cannot open
+            failure.append(e)
+    opener = threading.Thread(target=_open, daemon=True)
+    opener.start()
+    opener.join(o.connect_timeout)               # cflib's open_link waits without a timeout
+    if opener.is_alive() or failure or not scf.is_link_open():
+        cf.close_link()
+        why = str(failure[0]).splitlines()[0] if failure else f"no answer within {o.connect_timeout:g} s"
+        raise FlyError(f"{o.uri}: cannot connect: {why}")
     try:
         _check_app(cf)
         vbat = _read_vbat(cf)
@@ -415,7 +437,7 @@ def _fly_onboard(o, cf, scf, rec, traj, period_ms, out) -> FlyResult:
     if o.arm:
         _arm(cf)
     blocks = _start_logs(cf, rec, period_ms, False)
-    feeder = _Feeder(cf, rec)
+    feeder = _Feeder(cf, rec) if o.deadman else None
     airborne = False
     aborted = None
     window = (0, 0)
@@ -427,7 +449,8 @@ def _fly_onboard(o, cf, scf, rec, traj, period_ms, out) -> FlyResult:
             z0 = o.takeoff_height if o.takeoff_height is not None else start[2]
             if not all(rec.fence.inside(p + [here[0], here[1], z0]) for p in P):
                 raise FlyError("the trajectory, started here, leaves the --geofence")
-        feeder.start()
+        if feeder:
+            feeder.start()
         height = o.takeoff_height if o.takeoff_height is not None else float(start[2])
         hl.takeoff(height, o.takeoff_time)
         airborne = True
@@ -446,7 +469,6 @@ def _fly_onboard(o, cf, scf, rec, traj, period_ms, out) -> FlyResult:
     except LinkLost as e:
         aborted = f"link lost ({e}): nothing more sent; the vehicle's watchdogs stop it"
         airborne = False
-        feeder.stop_ev.set()
         raise
     finally:
         if airborne:
@@ -456,7 +478,8 @@ def _fly_onboard(o, cf, scf, rec, traj, period_ms, out) -> FlyResult:
             except (LinkLost, KeyboardInterrupt):
                 pass
             hl.stop()
-        feeder.stop_ev.set()
+        if feeder:
+            feeder.stop_ev.set()
         for b in blocks:
             b.stop()
     rows = _rows_csv(rec, o.csv_path)
@@ -617,6 +640,40 @@ def _offboard_descend(o, rec, law, com):
         com.send_setpoint(roll, pitch, yr, thrust)
 
 
+def flight_run(r: FlyResult):
+    """The flight as a sim.loop.Run over the trajectory's window (the logged state, the reference it was scored
+    against, the logged attitude and the app's reference attitude held between their samples), for the figures of
+    `flatquat simulate` (sim.plots)."""
+    from .loop import Run
+    from .trajectory import RefSample
+    src = "sim" if r.source == "simulator truth" else "stateEstimate"
+    held = {}
+    t, pos, ref, q, qr = [], [], [], [], []
+    for row in r.rows:
+        held.update({k: v for k, v in row.items() if v is not None})
+        if not (r.window_ms[0] <= row["t_ms"] <= r.window_ms[1]) or f"{src}.x" not in row:
+            continue
+        rp = r.ref_of(row) if r.ref_of else None
+        if rp is None:
+            continue
+        t.append((row["t_ms"] - r.window_ms[0]) / 1000.0)
+        pos.append([row[f"{src}.{c}"] for c in "xyz"])
+        ref.append(list(rp))
+        q.append([held.get("stateEstimate.qw", 1.0)] + [held.get(f"stateEstimate.q{c}", 0.0) for c in "xyz"])
+        qr.append([held.get(f"ctrlFq.qr{i}", np.nan) for i in range(4)])
+    t, pos, ref = np.array(t), np.array(pos), np.array(ref)
+    q = np.array(q) * np.where(np.array(q)[:, :1] < 0, -1.0, 1.0)
+    z3, z4 = np.zeros((len(t), 3)), np.zeros((len(t), 4))
+    rs = RefSample(t, ref, z3, z3, z3, z3, z3)
+    return Run(t=t, pos=pos, vel=z3, q=q, omega=z3, ref=rs, q_ref=np.array(qr), wrench_cmd=z4, wrench=z4,
+               saturated=np.zeros(len(t), bool), flags=np.zeros(len(t), int), info={"mode": r.mode})
+
+
+def plot_flight(r: FlyResult, outdir) -> list:
+    from .plots import all_figures
+    return all_figures(flight_run(r), outdir, f"fly_{r.mode}", label=f"{r.mode}, {r.source}")
+
+
 # ---------------------------------------------------------------------------------------------------------------
 def parser():
     from ..validate import Parser, nonnegative, positive
@@ -649,6 +706,12 @@ def parser():
     ap.add_argument("--csv", metavar="FILE.csv", help="the flight's log")
     ap.add_argument("--cache", metavar="DIR", help="cflib's TOC cache folder")
     ap.add_argument("--no-arm", action="store_true", help="do not send the arming request")
+    ap.add_argument("--no-deadman", action="store_true",
+                    help="onboard: do not feed the emergency-stop watchdog (a vanished client then leaves the "
+                         "vehicle flying its trajectory and hovering, as the firmware does; with it the vehicle "
+                         "stops within 1 s and locks after the flight until restarted)")
+    ap.add_argument("--connect-timeout", type=positive, default=10.0, help="s to connect (default 10)")
+    ap.add_argument("--plot", metavar="DIR", help="the flight against the reference: flatquat simulate's figures")
     return ap
 
 
@@ -663,7 +726,7 @@ def main(argv=None) -> int:
                    takeoff_time=a.takeoff_time, hover_time=a.hover_time, land_time=a.land_time,
                    min_vbat=a.min_vbat, geofence=tuple(a.geofence) if a.geofence else None, csv_path=a.csv,
                    rate_hz=a.rate, state_timeout=a.state_timeout, thrust_max_per_motor=a.thrust_max,
-                   cache=a.cache, arm=not a.no_arm)
+                   cache=a.cache, arm=not a.no_arm, deadman=not a.no_deadman, connect_timeout=a.connect_timeout, plot=a.plot)
     try:
         r = fly(o)
     except FlyError as e:
@@ -676,6 +739,8 @@ def main(argv=None) -> int:
           f"{1e3 * r.rms_pos_err_m[2]:.1f} mm (x/y/z; norm {1e3 * r.rms_pos_err_norm_m:.1f} mm, max "
           f"{1e3 * max(r.max_pos_err_m):.1f} mm) of the {r.source}, over "
           f"{(r.window_ms[1] - r.window_ms[0]) / 1000:.2f} s" + (f"; log {a.csv}" if a.csv else ""))
+    if a.plot:
+        print("wrote " + ", ".join(plot_flight(r, a.plot)))
     return 0
 
 
