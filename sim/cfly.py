@@ -116,6 +116,7 @@ class Recorder:
         self.state_timeout = state_timeout
         self.fence = fence
         self.breach = None
+        self.fence_active = False          # in the air (not on the ground, taking off or landing)
         self.n_state = 0
 
     def on_data(self, ts, data, conf):
@@ -126,7 +127,7 @@ class Recorder:
                 self.last_ms = ts if self.last_ms is None else max(self.last_ms, ts)
                 self.last_wall = time.monotonic()
                 self.n_state += 1
-                if self.fence is not None and self.breach is None:
+                if self.fence is not None and self.fence_active and self.breach is None:
                     p = [data.get(f"stateEstimate.{c}") for c in "xyz"]
                     if None not in p and not self.fence.inside(p):
                         self.breach = p
@@ -454,6 +455,8 @@ def _fly_onboard(o, cf, scf, rec, traj, period_ms, out) -> FlyResult:
         height = o.takeoff_height if o.takeoff_height is not None else float(start[2])
         hl.takeoff(height, o.takeoff_time)
         airborne = True
+        rec.wait_ms(t0 + int(1000 * o.takeoff_time))
+        rec.fence_active = True                                        # from the end of the climb to the landing
         rec.wait_ms(t0 + int(1000 * (o.takeoff_time + o.hover_time)))
         if not o.relative:
             hl.go_to(*start, 0.0, o.takeoff_time)
@@ -471,6 +474,7 @@ def _fly_onboard(o, cf, scf, rec, traj, period_ms, out) -> FlyResult:
         airborne = False
         raise
     finally:
+        rec.fence_active = False
         if airborne:
             try:
                 hl.land(0.0, o.land_time)
@@ -583,6 +587,7 @@ def _fly_offboard(o, cf, scf, rec, period_ms, out) -> FlyResult:
             t = (ts - t0) / 1000.0
             if t > total:
                 break
+            rec.fence_active = o.takeoff_time <= t <= t_end + o.hover_time
             with rec.cond:
                 st = dict(rec.latest)
             pos = [st[f"stateEstimate.{c}"] for c in "xyz"]
@@ -601,6 +606,7 @@ def _fly_offboard(o, cf, scf, rec, period_ms, out) -> FlyResult:
         sending = False
         raise
     finally:
+        rec.fence_active = False
         if sending and aborted:
             try:
                 _offboard_descend(o, rec, law, com)

@@ -207,3 +207,71 @@ def test_client_disappears_mid_flight_motors_off_within_the_watchdog(tmp_path, f
     assert t_last > t_on + 3.0 and z > 0.3                                  # killed in the air
     assert why == reason
     assert 0.0 < t_off - t_last <= watchdog_s + 0.0205     # within the watchdog (+ the 10 ms steps it is seen on)
+
+
+def _fly_cli(capsys, *argv):
+    rc = cfly.main(list(argv))
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+def test_fly_refusals_are_one_line_and_fly_nothing(tmp_path, capsys, figure8_csv):
+    rc, _, err = _fly_cli(capsys, "--onboard")
+    assert rc == 2 and err.strip() == "flatquat: error: --onboard needs --trajectory FILE.csv (the pieces to upload)"
+    rc, _, err = _fly_cli(capsys, "--trajectory", str(tmp_path / "none.csv"))
+    assert rc == 2 and err.startswith("flatquat: error: ") and "none.csv" in err and err.count("\n") == 1
+    rc, _, err = _fly_cli(capsys, "--geofence", "0", "0", "0", "0", "1", "1", "--trajectory", str(figure8_csv))
+    assert rc == 2 and "--geofence" in err
+    port = _free_port()
+    rc, _, err = _fly_cli(capsys, "--uri", f"udp://127.0.0.1:{port}", "--trajectory", str(figure8_csv),
+                          "--connect-timeout", "1", "--cache", str(tmp_path))
+    assert rc == 2 and err.startswith(f"flatquat: error: udp://127.0.0.1:{port}: cannot connect")
+    with server("--speed", "2", "--vbat", "3.3") as srv:
+        rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache",
+                                str(tmp_path))
+        assert rc == 2 and "battery 3.30 V is below --min-vbat 3.6 V: not taking off" in err
+    assert not any("motors on" in line for line in srv.lines)
+    with server("--speed", "3") as srv:
+        rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache",
+                                str(tmp_path), "--geofence", "-0.5", "-0.5", "0", "0.5", "0.5", "2")
+        assert rc == 2 and "leaves the --geofence" in err
+        assert not any("motors on" in line for line in srv.lines)
+        # fly once (the emergency-stop watchdog locks the vehicle after it), then the next flight is refused
+        rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache",
+                                str(tmp_path), "--time-scale", "0.5", "--csv", str(tmp_path / "f.csv"))
+        assert rc == 0 and "onboard: RMS position error" in out
+        srv.wait_line(r"emergency stop \(emergency-stop watchdog expired\)")
+        rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache",
+                                str(tmp_path))
+        assert rc == 2 and "the vehicle is locked" in err
+
+
+@pytest.mark.parametrize("mode", ["onboard", "offboard"])
+def test_keyboard_stop_lands_then_cuts_the_motors(tmp_path, figure8_csv, mode):
+    args = ["--onboard", "--trajectory", str(figure8_csv)] if mode == "onboard" else ["--offboard", "--scenario",
+                                                                                    "figure8"]
+    with server("--speed", "2") as srv:
+        child = subprocess.Popen([sys.executable, "-m", "flatquat.sim.cfly", "--uri", srv.uri, "--cache",
+                                  str(tmp_path), *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                 text=True)
+        try:
+            srv.wait_line(r"t=([0-9.]+) s: motors on", timeout=60)
+            time.sleep(3.0)                                                 # in the air
+            child.send_signal(signal.SIGINT)
+            out, _ = child.communicate(timeout=30)
+        finally:
+            if child.poll() is None:
+                child.kill()
+        m = srv.wait_line(r"t=([0-9.]+) s: motors off \(([a-z-]+), z=([-0-9.]+) m", timeout=30)
+    assert child.returncode == 2 and "flight aborted (keyboard stop): landed" in out
+    assert m.group(2) == "ok" and float(m.group(3)) < 0.03, m.group(0)     # on the ground when they stop
+
+
+def test_leaving_the_geofence_in_flight_lands(tmp_path, capsys, figure8_csv):
+    """The plan fits the box with 5 mm to spare; the flown figure-eight leaves it by its tracking error."""
+    with server("--speed", "3") as srv:
+        rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache",
+                                str(tmp_path), "--geofence", "-1.005", "-0.505", "0", "1.005", "0.505", "1.1")
+        m = srv.wait_line(r"t=([0-9.]+) s: motors off \(([a-z-]+), z=([-0-9.]+) m", timeout=30)
+    assert rc == 2 and re.search(r"flight aborted \(the estimate \[.*\] left the geofence\): landed", err), err
+    assert m.group(2) == "ok" and float(m.group(3)) < 0.03
