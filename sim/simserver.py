@@ -1103,6 +1103,10 @@ def parser():
     ap.add_argument("--vbat", type=positive, default=4.0, help="battery voltage at start, V (default 4.0)")
     ap.add_argument("--duration", type=positive, default=None, metavar="S",
                     help="stop after S seconds of the vehicle's clock (default: run until Ctrl-C)")
+    ap.add_argument("--count", type=int, default=1, metavar="N",
+                    help="N vehicles, one process each, on ports PORT..PORT+N-1 (cflib scans 19850-19859), seeds "
+                         "SEED+i, resting --spacing m apart along x")
+    ap.add_argument("--spacing", type=float, default=0.5, metavar="M", help="between vehicles, m (default 0.5)")
     ap.add_argument("--latency-ms", type=int, default=0, metavar="MS",
                     help="the link's latency each way, ms of the vehicle's clock (served on its 10 ms step)")
     ap.add_argument("--loss", type=float, default=0.0, metavar="P", help="packet loss each way, 0 <= P < 1")
@@ -1118,6 +1122,9 @@ def main(argv=None) -> int:
     if not 0 < a.port < 65536:
         print(f"flatquat: error: --port: {a.port} is not a UDP port", file=sys.stderr)
         return 2
+    if not 1 <= a.count or a.port + a.count - 1 > 65535:
+        print("flatquat: error: --count: at least 1, and the ports must stay below 65536", file=sys.stderr)
+        return 2
     if a.latency_ms < 0 or not 0.0 <= a.loss < 1.0:
         print("flatquat: error: --latency-ms must be >= 0 and --loss in [0, 1)", file=sys.stderr)
         return 2
@@ -1132,12 +1139,27 @@ def main(argv=None) -> int:
           + "); Ctrl-C stops", flush=True)
     import signal
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))           # kill: the summary line still printed
+    others = []
+    for i in range(1, a.count):                                       # the other vehicles: one process each
+        import subprocess
+        argv_i = [sys.executable, "-m", "flatquat.sim.simserver", "--host", a.host, "--port", str(a.port + i),
+                  "--vehicle", a.vehicle, "--seed", str(a.seed + i), "--speed", repr(a.speed), "--start",
+                  repr(a.start[0] + i * a.spacing), repr(a.start[1]), "--vbat", repr(a.vbat),
+                  "--latency-ms", str(a.latency_ms), "--loss", repr(a.loss)]
+        if a.duration is not None:
+            argv_i += ["--duration", repr(a.duration)]
+        if a.verbose:
+            argv_i.append("-v")
+        others.append(subprocess.Popen(argv_i))
     try:
         return srv.serve()
     except KeyboardInterrupt:
         return 0
     finally:
         srv.sock.close()
+        for p in others:
+            p.terminate()
+            p.wait(10)
         print(f"flatquat sim-server: {srv.veh.t:.2f} s flown, {srv.n_ignored} packets ignored, {srv.n_lost} lost",
               flush=True)
 

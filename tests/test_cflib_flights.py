@@ -275,3 +275,45 @@ def test_leaving_the_geofence_in_flight_lands(tmp_path, capsys, figure8_csv):
         m = srv.wait_line(r"t=([0-9.]+) s: motors off \(([a-z-]+), z=([-0-9.]+) m", timeout=30)
     assert rc == 2 and re.search(r"flight aborted \(the estimate \[.*\] left the geofence\): landed", err), err
     assert m.group(2) == "ok" and float(m.group(3)) < 0.03
+
+
+def test_scan_interfaces_finds_two_vehicles_on_consecutive_ports():
+    """cflib's UDP scan probes 127.0.0.1:19850-19859 with the null packet; --count 2 serves two vehicles."""
+    free = []
+    for p in range(19850, 19859):
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            s.bind(("127.0.0.1", p))
+            s2 = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            try:
+                s2.bind(("127.0.0.1", p + 1))
+                free.append(p)
+            except OSError:
+                pass
+            finally:
+                s2.close()
+        except OSError:
+            pass
+        finally:
+            s.close()
+        if free:
+            break
+    if not free:
+        pytest.fail("no two consecutive free ports in 19850-19859 for cflib's scan")
+    port = free[0]
+    proc = subprocess.Popen([sys.executable, "-m", "flatquat.sim.simserver", "--port", str(port), "--count", "2",
+                             "--speed", "2"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        cflib.crtp.init_drivers()
+        found = []
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 60:
+            found = [u for u, _ in cflib.crtp.scan_interfaces() if u.startswith("udp://")]
+            if {f"udp://127.0.0.1:{port}", f"udp://127.0.0.1:{port + 1}"} <= set(found):
+                break
+            time.sleep(0.5)
+        assert {f"udp://127.0.0.1:{port}", f"udp://127.0.0.1:{port + 1}"} <= set(found), found
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        out, _ = proc.communicate(timeout=20)
+    assert out.count("s flown") == 2                                         # both vehicles stopped cleanly
