@@ -458,3 +458,73 @@ def test_link_latency_and_loss():
         assert w.srv.n_lost > 100
     finally:
         w.close()
+
+
+# -- the rest of the messages served, one by one -------------------------------------------------------------------
+def test_platform_recover_and_echoed_commands(wire):
+    assert list(wire.ask(CRTPPort.PLATFORM, 0, [2]).data) == [2, 1, 1]          # recover: nothing to recover
+    assert list(wire.ask(CRTPPort.PLATFORM, 0, [0, 1]).data) == [0]             # continuous wave: echoed
+    assert list(wire.ask(CRTPPort.PLATFORM, 0, [3, 1]).data) == [3]             # user notification: echoed
+    assert list(wire.ask(CRTPPort.SUPERVISOR, 1, [2]).data) == [0x82, 1, 1]     # supervisor recover
+
+
+def test_param_extended_type_v1_and_log_single_shot(wire):
+    r = wire.ask(CRTPPort.PARAM, 3, struct.pack("<BH", 2, 3))
+    assert bytes(r.data) == struct.pack("<BH", 2, 3) + b"\0"
+    iz, _ = _toc_index(wire, CRTPPort.LOGGING, "pm", "vbat")
+    assert list(wire.ask(CRTPPort.LOGGING, 1, [6, 4, 7, iz & 0xFF, iz >> 8]).data) == [6, 4, 0]
+    wire.send(CRTPPort.LOGGING, 1, [8, 4, 0, 0])                                # period 0: one sample now
+    wire.srv._wait(0.02)
+    got = [wire.recv(0.1), wire.recv(0.1)]
+    data = [r for r in got if r is not None and r.channel == 2]
+    assert len(data) == 1 and data[0].data[0] == 4
+    assert [bytes(r.data) for r in got if r is not None and r.channel == 1] == [bytes([8, 4, 0])]
+    for _ in range(5):
+        wire.srv.tick10()
+    assert wire.recv(0.05) is None                                              # no period: no more
+
+
+@pytest.mark.parametrize("kind,body,yaw_rate", [
+    (1, struct.pack("<ffff", 0.1, 0.2, 0.3, 5.0), -5.0),      # legacy velocity world: yaw rate inverted
+    (2, struct.pack("<ffff", 1.0, 2.0, 5.0, 0.7), -5.0),      # legacy z distance
+    (5, struct.pack("<ffff", 0.1, 0.0, 5.0, 0.7), -5.0),      # legacy hover
+    (8, struct.pack("<ffff", 0.1, 0.2, 0.3, 5.0), 5.0),
+])
+def test_generic_legacy_types_invert_the_yaw_rate(wire, kind, body, yaw_rate):
+    wire.send(CRTPPort.COMMANDER_GENERIC, 0, bytes([kind]) + body)
+    wire.srv._wait(0.02)
+    assert wire.srv.setpoint["attitudeRate"][2] == yaw_rate and wire.srv.setpoint["mode"]["yaw"] == "velocity"
+
+
+def test_manual_rate_mode(wire):
+    wire.send(CRTPPort.COMMANDER_GENERIC, 0, bytes([11]) + struct.pack("<fffHB", 10.0, 20.0, 30.0, 30000, 1))
+    wire.srv._wait(0.02)
+    sp = wire.srv.setpoint
+    assert sp["mode"] == {"roll": "velocity", "pitch": "velocity", "yaw": "velocity"}
+    assert sp["attitudeRate"] == (10.0, 20.0, 30.0) and sp["thrust"] == 30000.0
+
+
+def test_high_level_v1_commands_group_mask_goto_start(wire):
+    r = wire.ask(CRTPPort.SETPOINT_HL, 0, struct.pack("<BB", 0, 0))
+    assert r.data[0] == 0 and r.data[3] == 0
+    wire.ask(CRTPPort.SETPOINT_HL, 0, struct.pack("<BBff?f", 7, 0, 0.5, 0.0, False, 1.0))
+    _run(wire, 1.5)
+    r = wire.ask(CRTPPort.SETPOINT_HL, 0, struct.pack("<BBBfffff", 4, 0, 1, 0.3, 0.0, 0.0, 0.0, 1.0))  # relative
+    assert r.data[3] == 0
+    _run(wire, 1.2)
+    assert wire.srv.setpoint["position"][0] == pytest.approx(0.3, abs=1e-6)
+    from cflib.crazyflie.mem import Poly4D
+    data = Poly4D(1.0, Poly4D.Poly([0.0] * 8), Poly4D.Poly([0.0, 0.1] + [0.0] * 6), Poly4D.Poly([0.5] + [0.0] * 7),
+                  Poly4D.Poly([0.0] * 8)).pack()
+    for a in range(0, len(data), 24):
+        wire.ask(CRTPPort.MEM, 2, struct.pack("<BI", 0, a) + data[a:a + 24])
+    wire.ask(CRTPPort.SETPOINT_HL, 0, struct.pack("<BBBBIB", 6, 2, 1, 0, 0, 1))
+    r = wire.ask(CRTPPort.SETPOINT_HL, 0, struct.pack("<BBBBBf", 5, 0, 0, 1, 2, 1.0))   # v1, reversed
+    assert r.data[3] == 0
+    _run(wire, 0.5)
+    sp = wire.srv.setpoint
+    assert sp["position"][1] == pytest.approx(0.1 * 0.5, abs=2e-3) and sp["velocity"][1] == pytest.approx(-0.1)
+
+
+def test_memory_info_of_a_memory_that_does_not_exist(wire):
+    assert list(wire.ask(CRTPPort.MEM, 0, [2, 5]).data) == [2, 5]               # id only: cflib stops there
