@@ -214,6 +214,18 @@ class FlyResult:
     rows: list = field(default_factory=list)
     ref_of: object = None                 # row -> the reference position it was scored against
 
+    def attitude(self) -> dict:
+        """flatquat simulate's attitude figures of the flight over the window: the angle between the vehicle's
+        estimated attitude and the app's reference attitude (ctrlFq.qr, RMS and max, deg), the largest tilt."""
+        from .metrics import attitude_error_deg, tilt_deg
+        run = flight_run(self)
+        ok = np.all(np.isfinite(run.q_ref), axis=1)
+        out = {"max_tilt_deg": float(np.max(tilt_deg(run.q))) if len(run.t) else float("nan")}
+        if ok.any():
+            e = attitude_error_deg(run.q[ok], run.q_ref[ok])
+            out.update(rms_att_err_deg=float(np.sqrt(np.mean(e ** 2))), max_att_err_deg=float(np.max(e)))
+        return out
+
 
 # ---------------------------------------------------------------------------------------------------------------
 def _log_config(name, period_ms, variables):
@@ -239,6 +251,9 @@ def _log_blocks(cf, period_ms: int, offboard: bool) -> list:
     blocks.append(_log_config("attitude", 2 * period_ms, att))
     if have("ctrlFq", "qr0"):
         blocks.append(_log_config("reference", 2 * period_ms, [(f"ctrlFq.qr{i}", "float") for i in range(4)]))
+    if have("ctrlFq", "errX"):
+        blocks.append(_log_config("app", 2 * period_ms, [(f"ctrlFq.err{c}", "float") for c in "XYZ"] +
+                                  [(f"ctrlFq.dist{c}", "float") for c in "XYZ"]))
     if have("sim", "x"):
         blocks.append(_log_config("truth", period_ms, [(f"sim.{c}", "float") for c in "xyz"]))
     return blocks
@@ -343,12 +358,12 @@ def _rows_csv(rec: Recorder, path) -> list:
 
 
 def _metrics(rows, window, ref_of, mode) -> FlyResult:
-    """RMS / max position error over the window (ms) of the truth (sim.*) or the estimate against ref_of(row)."""
+    """RMS / max position error over the window [start, end) (ms) of the truth (sim.*) or the estimate against ref_of(row)."""
     truth = any("sim.x" in r for r in rows)
     src = "sim" if truth else "stateEstimate"
     E = []
     for r in rows:
-        if not (window[0] <= r["t_ms"] <= window[1]):
+        if not (window[0] <= r["t_ms"] < window[1]):
             continue
         p = [r.get(f"{src}.{c}") for c in "xyz"]
         ref = ref_of(r)
@@ -657,7 +672,7 @@ def flight_run(r: FlyResult):
     t, pos, ref, q, qr = [], [], [], [], []
     for row in r.rows:
         held.update({k: v for k, v in row.items() if v is not None})
-        if not (r.window_ms[0] <= row["t_ms"] <= r.window_ms[1]) or f"{src}.x" not in row:
+        if not (r.window_ms[0] <= row["t_ms"] < r.window_ms[1]) or f"{src}.x" not in row:
             continue
         rp = r.ref_of(row) if r.ref_of else None
         if rp is None:
@@ -675,9 +690,50 @@ def flight_run(r: FlyResult):
                saturated=np.zeros(len(t), bool), flags=np.zeros(len(t), int), info={"mode": r.mode})
 
 
-def plot_flight(r: FlyResult, outdir) -> list:
+def simulate_reference(o: FlyOptions):
+    """`flatquat simulate` of the flight's reference on the realistic vehicle (crazyflie21, seed 0): the
+    simulation the flight is drawn against (the app onboard; the trajectory CSV, or the offboard scenario without
+    its pushes)."""
+    from .run import SimOptions, simulate
+    so = SimOptions(trajectory=o.trajectory, scenario=o.scenario, period=o.period, profile="crazyflie",
+                    vehicle="crazyflie21", seed=0, pushes=False)
+    return simulate(so)
+
+
+def fig_flight_vs_simulation(r: FlyResult, sim_run, sim_m, path) -> None:
+    """x, y, z against time: the reference, `flatquat simulate` and the flight (cf. the paper's Fig. 3, simulation
+    and experiment), with both RMS errors in the legend."""
+    from .plots import _plt, _save
+    run = flight_run(r)
+    plt = _plt()
+    fig, axs = plt.subplots(3, 1, figsize=(6, 4.8), sharex=True)
+    for i, (ax, lab) in enumerate(zip(axs, "xyz")):
+        ax.plot(sim_run.t, sim_run.ref.pos[:, i], "r--", lw=1.2, label="reference")
+        ax.plot(sim_run.t, sim_run.pos[:, i], "b-", lw=0.8,
+                label=f"flatquat simulate ({1e3 * sim_m['rms_pos_err_norm_m']:.1f} mm RMS)")
+        ax.plot(run.t, run.pos[:, i], "g-", lw=0.8,
+                label=f"flown {r.mode}, {r.source} ({1e3 * r.rms_pos_err_norm_m:.1f} mm RMS)")
+        ax.set_ylabel(f"{lab} (m)")
+        ax.grid(alpha=0.3)
+    axs[0].legend(loc="lower right", fontsize=6)
+    axs[-1].set_xlabel("t (s), from the trajectory's start")
+    fig.suptitle(f"Simulation and flight ({r.mode}), cf. Fig. 3", fontsize=10)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
+def plot_flight(r: FlyResult, outdir, o: FlyOptions | None = None) -> list:
+    """flatquat simulate's figures of the flight, and (with its options o) the flight drawn against
+    `flatquat simulate` of the same reference."""
     from .plots import all_figures
-    return all_figures(flight_run(r), outdir, f"fly_{r.mode}", label=f"{r.mode}, {r.source}")
+    paths = all_figures(flight_run(r), outdir, f"fly_{r.mode}", label=f"{r.mode}, {r.source}")
+    if o is not None:
+        sim_run, sim_m = simulate_reference(o)
+        p = Path(outdir) / f"fly_{r.mode}_vs_simulate.png"
+        fig_flight_vs_simulation(r, sim_run, sim_m, p)
+        paths.append(str(p))
+    return paths
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -745,8 +801,12 @@ def main(argv=None) -> int:
           f"{1e3 * r.rms_pos_err_m[2]:.1f} mm (x/y/z; norm {1e3 * r.rms_pos_err_norm_m:.1f} mm, max "
           f"{1e3 * max(r.max_pos_err_m):.1f} mm) of the {r.source}, over "
           f"{(r.window_ms[1] - r.window_ms[0]) / 1000:.2f} s" + (f"; log {a.csv}" if a.csv else ""))
+    att = r.attitude()
+    print(f"flatquat fly: {r.mode}: max tilt {att['max_tilt_deg']:.1f} deg" +
+          (f", attitude error against the app's reference RMS {att['rms_att_err_deg']:.2f} deg, max "
+           f"{att['max_att_err_deg']:.2f} deg" if "rms_att_err_deg" in att else ""))
     if a.plot:
-        print("wrote " + ", ".join(plot_flight(r, a.plot)))
+        print("wrote " + ", ".join(plot_flight(r, a.plot, o)))
     return 0
 
 
