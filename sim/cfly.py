@@ -468,9 +468,15 @@ def _fly_onboard(o, cf, scf, rec, traj, period_ms, out) -> FlyResult:
         if feeder:
             feeder.start()
         height = o.takeoff_height if o.takeoff_height is not None else float(start[2])
+        # low-level setpoints (cflib's close_link sends one) outrank the high-level commander until this
+        cf.commander.send_notify_setpoint_stop()
         hl.takeoff(height, o.takeoff_time)
         airborne = True
         rec.wait_ms(t0 + int(1000 * o.takeoff_time))
+        z = rec.latest.get("stateEstimate.z", 0.0)
+        if z < 0.5 * height:
+            raise FlyError(f"the vehicle did not take off (estimate z {z:.2f} m after {o.takeoff_time:g} s, "
+                           f"asked {height:g} m)")
         rec.fence_active = True                                        # from the end of the climb to the landing
         rec.wait_ms(t0 + int(1000 * (o.takeoff_time + o.hover_time)))
         if not o.relative:

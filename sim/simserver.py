@@ -40,8 +40,9 @@ its callbacks run after a write, as the param task does) plus the standard ones 
 app's ctrlFq logs plus stateEstimate, stabilizer, ctrltarget, pm, kalman, supervisor, gyro, acc, and the group
 `sim` (the simulator's true state: no real Crazyflie has it).
 
-What the simulation adds that a firmware does not have: the ground (z = 0; below it with less thrust than weight
-the vehicle rests there, level, at rest: applied between the 10 ms chunks), the battery voltage pm.vbat (a stand-in:
+What the simulation adds that a firmware does not have: the ground (z = 0: resting there, the ground's reaction,
+the weight less the thrust's vertical part, acts on the body over each 10 ms chunk, so the accelerometer reads
+1 G as on a table; a vehicle below it is put back on it, level, at rest), the battery voltage pm.vbat (a stand-in:
 `--vbat` volts lowered by the vehicle's thrust-sag fraction over its sag time, VehicleParams.sag_frac/sag_time; not
 a battery model), and time: the vehicle's clock runs `--speed` times the wall clock (1: real time), and every
 period, timeout and log timestamp is in the vehicle's clock. An unknown or malformed packet is logged and
@@ -289,6 +290,7 @@ class Vehicle:
         self.k = 0
         self.finite = True
         self.run.k0, self.run.n_ticks = 0, 0
+        self._ground(HL_PERIOD_MS)
         lib.fqs_run_adapter(self.ps, self.vs, self.st, self.ctx, self.run)   # the app's init, sensors at rest
         self.app_params = self._table(lib.fq_standin_param_group_ctrlFq())
         self.app_logs = self._table(lib.fq_standin_log_group_ctrlFq())
@@ -304,9 +306,24 @@ class Vehicle:
     def t(self) -> float:
         return self.k * self.dt
 
+    def _ground(self, n: int) -> None:
+        """On the ground (z <= 0): the ground's reaction for the next n ticks, the weight less the thrust's vertical
+        part (never pulling), as a force on the body (the plant's push slot 0): the vehicle rests, and the
+        accelerometer reads what a resting one does (1 G up), not free fall."""
+        z, q, ps = self.st.z, self.st.q, self.ps
+        if z[2] > 1e-9:
+            ps.n_push = 0
+            return
+        r33 = q[0] * q[0] - q[1] * q[1] - q[2] * q[2] + q[3] * q[3]
+        thrust = z[9] if self.pp.motor_lag > 0.0 else self.ctx.w_cmd[0]
+        ps.n_push = 1
+        ps.push_t0[0], ps.push_dur[0] = self.k * self.dt, n * self.dt
+        ps.push_f[0] = [0.0, 0.0, max(0.0, self.pp.mass * self.pp.g - thrust * r33)]
+
     def step(self, n: int) -> None:
-        """n ticks under self.sp, then the ground."""
+        """n ticks under self.sp (resting on the ground's reaction when there), then the ground's clamp."""
         ffi = self.ffi
+        self._ground(n)
         nz = None
         if np.any(self.sd > 0):
             nz = np.ascontiguousarray(self.rng.standard_normal((n, len(self.sd))) * self.sd)

@@ -132,18 +132,28 @@ def test_connect_both_tocs_cache_and_a_parameter_read_back(tmp_path, caplog):
 
 
 def test_fly_onboard_figure_eight_within_10_percent_of_simulate(tmp_path, figure8_csv):
+    """Two flights on one vehicle (the emergency-stop watchdog left alone, so it does not lock between them; the
+    second also shows the high-level commander taking over again after the zero setpoint cflib's close_link
+    sends): each starts at another tick of the vehicle's noise, which moves a flight's RMS by about 5 %; their
+    mean is held within 10 % of `flatquat simulate` of the same file on the same vehicle and seed."""
     from flatquat.sim.run import SimOptions, simulate
     _, m = simulate(SimOptions(trajectory=str(figure8_csv), profile="crazyflie", vehicle="crazyflie21", seed=0,
                                log_every=None))
     ref = m["rms_pos_err_norm_m"]
+    flights = []
     with server("--speed", "4", "--seed", "0") as srv:
-        r = cfly.fly(cfly.FlyOptions(uri=srv.uri, trajectory=str(figure8_csv), cache=str(tmp_path),
-                                     csv_path=str(tmp_path / "on.csv")), out=lambda s: None)
+        for i in range(2):
+            r = cfly.fly(cfly.FlyOptions(uri=srv.uri, trajectory=str(figure8_csv), cache=str(tmp_path),
+                                         deadman=False, csv_path=str(tmp_path / f"on{i}.csv")), out=lambda s: None)
+            assert r.source == "simulator truth" and r.window_ms[1] - r.window_ms[0] == 16000
+            flights.append(r.rms_pos_err_norm_m)
         srv.wait_line(r"motors off \(ok")                                  # landed, then the null setpoint
-    assert r.source == "simulator truth" and r.window_ms[1] - r.window_ms[0] == 16000
-    print(f"onboard figure-eight: {1e3 * r.rms_pos_err_norm_m:.2f} mm, flatquat simulate {1e3 * ref:.2f} mm")
-    assert abs(r.rms_pos_err_norm_m - ref) <= 0.10 * ref
-    rows = (tmp_path / "on.csv").read_text().splitlines()
+    mean = sum(flights) / 2
+    print(f"onboard figure-eight: {', '.join(f'{1e3 * x:.2f}' for x in flights)} mm (mean {1e3 * mean:.2f}), "
+          f"flatquat simulate {1e3 * ref:.2f} mm")
+    assert abs(mean - ref) <= 0.10 * ref
+    assert all(abs(x - ref) <= 0.2 * ref for x in flights)
+    rows = (tmp_path / "on0.csv").read_text().splitlines()
     assert rows[0].startswith("t_ms,") and len(rows) > 1500                  # 100 Hz over the ~22 s flight
 
 
@@ -317,3 +327,17 @@ def test_scan_interfaces_finds_two_vehicles_on_consecutive_ports():
         proc.send_signal(signal.SIGTERM)
         out, _ = proc.communicate(timeout=20)
     assert out.count("s flown") == 2                                         # both vehicles stopped cleanly
+
+
+def test_a_vehicle_that_does_not_take_off_is_landed_and_reported(tmp_path, capsys, figure8_csv):
+    """Disarmed (and fly told not to arm): the take-off does not happen, fly says so and lands (stops)."""
+    with server("--speed", "3") as srv:
+        cflib.crtp.init_drivers()
+        with SyncCrazyflie(srv.uri, cf=Crazyflie(rw_cache=str(tmp_path))) as scf:
+            scf.cf.supervisor.send_arming_request(False)
+            time.sleep(0.2)
+            assert not scf.cf.supervisor.is_armed
+        rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache",
+                                str(tmp_path), "--no-arm")
+    assert rc == 2 and "the vehicle did not take off (estimate z" in err
+    assert not any("motors on" in line for line in srv.lines)
