@@ -29,7 +29,6 @@ simulator's true state (log group `sim`) when the vehicle has it, else of the ve
 """
 from __future__ import annotations
 
-import argparse
 import csv
 import logging
 import math
@@ -358,7 +357,8 @@ def _rows_csv(rec: Recorder, path) -> list:
 
 
 def _metrics(rows, window, ref_of, mode) -> FlyResult:
-    """RMS / max position error over the window [start, end) (ms) of the truth (sim.*) or the estimate against ref_of(row)."""
+    """RMS / max position error over the window [start, end) (ms) of the truth (sim.*), or else of the estimate,
+    against ref_of(row)."""
     truth = any("sim.x" in r for r in rows)
     src = "sim" if truth else "stateEstimate"
     E = []
@@ -794,7 +794,8 @@ def main(argv=None) -> int:
                    takeoff_time=a.takeoff_time, hover_time=a.hover_time, land_time=a.land_time,
                    min_vbat=a.min_vbat, geofence=tuple(a.geofence) if a.geofence else None, csv_path=a.csv,
                    rate_hz=a.rate, state_timeout=a.state_timeout, thrust_max_per_motor=a.thrust_max,
-                   cache=a.cache, arm=not a.no_arm, deadman=not a.no_deadman, connect_timeout=a.connect_timeout, plot=a.plot)
+                   cache=a.cache, arm=not a.no_arm, deadman=not a.no_deadman,
+                   connect_timeout=a.connect_timeout, plot=a.plot)
     try:
         r = fly(o)
     except FlyError as e:

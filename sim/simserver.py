@@ -50,7 +50,6 @@ ignored. One vehicle per process (the app is one global instance, as on the Craz
 """
 from __future__ import annotations
 
-import argparse
 import errno
 import logging
 import math
