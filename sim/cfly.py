@@ -200,6 +200,7 @@ class FlyOptions:
                                          # arrives (the vehicle stops within 1 s of a vanished client, and locks
                                          # after the flight: restart it before the next)
     connect_timeout: float = 10.0        # s
+    app_params: tuple = ()               # ((name, value), ...) of the app's group ctrlFq, set before the flight
 
 
 @dataclass
@@ -277,6 +278,34 @@ def _check_app(cf) -> None:
     if "ctrlFq" not in toc:
         raise FlyError(f"{cf.link_uri}: the firmware has no parameter group ctrlFq: flash the out-of-tree "
                        "controller (make firmware; make -C firmware_shim/app cload)")
+
+
+def _set_app_params(cf, values) -> None:
+    """ctrlFq parameters written (as cfclient does) and read back from the vehicle."""
+    group = cf.param.toc.toc["ctrlFq"]
+    for name, value in values:
+        if name not in group:
+            raise FlyError(f"--app-param {name}: the vehicle's ctrlFq group has no such parameter (one of "
+                           f"{', '.join(sorted(group))})")
+        ev, vals = threading.Event(), []
+
+        def cb(_name, v):
+            vals.append(float(v))
+            ev.set()
+        cf.param.add_update_callback(group="ctrlFq", name=name, cb=cb)
+        try:
+            cf.param.set_value(f"ctrlFq.{name}", value)
+            if not ev.wait(2.0):                                        # the write's answer
+                raise FlyError(f"--app-param {name}: the vehicle did not answer the write")
+            ev.clear()
+            cf.param.request_param_update(f"ctrlFq.{name}")             # read back from the vehicle
+            if not ev.wait(2.0):
+                raise FlyError(f"--app-param {name}: the vehicle did not answer the read")
+        finally:
+            cf.param.remove_update_callback(group="ctrlFq", name=name, cb=cb)
+        got = vals[-1]
+        if not math.isclose(got, value, rel_tol=1e-6, abs_tol=1e-9):
+            raise FlyError(f"--app-param {name}={value:g}: the vehicle holds {got:g}")
 
 
 def _arm(cf) -> None:
@@ -418,6 +447,7 @@ def fly(o: FlyOptions, out=print) -> FlyResult:
         raise FlyError(f"{o.uri}: cannot connect: {why}")
     try:
         _check_app(cf)
+        _set_app_params(cf, o.app_params)
         vbat = _read_vbat(cf)
         out(f"flatquat fly: {o.uri}: connected, battery {vbat:.2f} V")
         if vbat < o.min_vbat:
@@ -778,6 +808,8 @@ def parser():
                     help="onboard: do not feed the emergency-stop watchdog (a vanished client then leaves the "
                          "vehicle flying its trajectory and hovering, as the firmware does; with it the vehicle "
                          "stops within 1 s and locks after the flight until restarted)")
+    ap.add_argument("--app-param", action="append", default=[], metavar="NAME=VALUE",
+                    help="set a parameter of the app's group ctrlFq before the flight (repeatable), e.g. dobBw=0")
     ap.add_argument("--connect-timeout", type=positive, default=10.0, help="s to connect (default 10)")
     ap.add_argument("--plot", metavar="DIR", help="the flight against the reference: flatquat simulate's figures")
     return ap
@@ -789,13 +821,25 @@ def main(argv=None) -> int:
     if a.geofence is not None and not all(a.geofence[i] < a.geofence[i + 3] for i in range(3)):
         print("flatquat: error: --geofence: each minimum must be below its maximum", file=sys.stderr)
         return 2
+    app_params = []
+    for item in a.app_param:
+        name, sep, value = item.partition("=")
+        try:
+            x = float(value)
+        except ValueError:
+            x = float("nan")
+        if not sep or not name or not math.isfinite(x):
+            print(f"flatquat: error: --app-param {item!r}: expected NAME=VALUE with a finite number, e.g. dobBw=0",
+                  file=sys.stderr)
+            return 2
+        app_params.append((name, x))
     o = FlyOptions(uri=a.uri, onboard=a.onboard, trajectory=a.trajectory, scenario=a.scenario, period=a.period,
                    time_scale=a.time_scale, relative=not a.absolute, takeoff_height=a.height,
                    takeoff_time=a.takeoff_time, hover_time=a.hover_time, land_time=a.land_time,
                    min_vbat=a.min_vbat, geofence=tuple(a.geofence) if a.geofence else None, csv_path=a.csv,
                    rate_hz=a.rate, state_timeout=a.state_timeout, thrust_max_per_motor=a.thrust_max,
                    cache=a.cache, arm=not a.no_arm, deadman=not a.no_deadman,
-                   connect_timeout=a.connect_timeout, plot=a.plot)
+                   connect_timeout=a.connect_timeout, plot=a.plot, app_params=tuple(app_params))
     try:
         r = fly(o)
     except FlyError as e:

@@ -341,3 +341,21 @@ def test_a_vehicle_that_does_not_take_off_is_landed_and_reported(tmp_path, capsy
                                 str(tmp_path), "--no-arm")
     assert rc == 2 and "the vehicle did not take off (estimate z" in err
     assert not any("motors on" in line for line in srv.lines)
+
+
+def test_app_params_set_before_the_flight(tmp_path, capsys, figure8_csv):
+    """--app-param dobBw=0: written and read back; the flight then flies without the acceleration feedback (its
+    disturbance estimate stays 0 in the log)."""
+    rc, _, err = _fly_cli(capsys, "--app-param", "dobBw", "--trajectory", str(figure8_csv))
+    assert rc == 2 and err.startswith("flatquat: error: --app-param 'dobBw'")
+    with server("--speed", "4") as srv:
+        rc, _, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache", str(tmp_path),
+                              "--app-param", "noSuch=1")
+        assert rc == 2 and "--app-param noSuch: the vehicle's ctrlFq group has no such parameter" in err
+        rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache", str(tmp_path),
+                                "--app-param", "dobBw=0", "--csv", str(tmp_path / "f.csv"))
+        assert rc == 0, err
+    import csv
+    rows = list(csv.DictReader(open(tmp_path / "f.csv")))
+    dist = [float(r["ctrlFq.distX"]) for r in rows if r["ctrlFq.distX"]]
+    assert len(dist) > 500 and all(d == 0.0 for d in dist)

@@ -528,3 +528,14 @@ def test_high_level_v1_commands_group_mask_goto_start(wire):
 
 def test_memory_info_of_a_memory_that_does_not_exist(wire):
     assert list(wire.ask(CRTPPort.MEM, 0, [2, 5]).data) == [2, 5]               # id only: cflib stops there
+
+
+def test_a_port_in_use_is_one_error_line(capsys):
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    try:
+        assert simserver.main(["--port", str(s.getsockname()[1])]) == 2
+    finally:
+        s.close()
+    err = capsys.readouterr().err
+    assert err.startswith("flatquat: error: --port: cannot listen on 127.0.0.1:") and err.count("\n") == 1
