@@ -242,6 +242,20 @@ def toc_crc(entries, log_toc: bool) -> int:
     return crc & 0xFFFFFFFF
 
 
+def log_bytes(x, ltype: int) -> bytes:
+    """A log variable's value in the fetch type the client asked for, as logRunBlock converts it: float or FP16
+    from the value (FP16 saturating to +-inf, as single2half), an integer type as the low bytes (little-endian)
+    of the value converted to int (0 for a non-finite one)."""
+    fmt = LOG_TYPES[ltype]
+    if fmt in ("<f", "<e"):
+        try:
+            return struct.pack(fmt, float(x))
+        except (OverflowError, struct.error):
+            return struct.pack(fmt, math.copysign(math.inf, float(x)))
+    v = int(x) if math.isfinite(float(x)) else 0
+    return (v & 0xFFFFFFFF).to_bytes(4, "little")[:struct.calcsize(fmt)]
+
+
 @dataclass
 class LogBlock:
     ops: list = field(default_factory=list)     # [(Var, log type)]
@@ -735,12 +749,7 @@ class SimServer:
     def _send_block(self, bid: int, b: LogBlock) -> None:
         out = bytearray([bid]) + struct.pack("<I", self.ms & 0xFFFFFF)[:3]
         for v, ltype in b.ops:
-            x = v.get()
-            fmt = LOG_TYPES[ltype]
-            if fmt in ("<f", "<e"):
-                out += struct.pack(fmt, float(x))
-            else:
-                out += struct.pack(fmt, int(x))
+            out += log_bytes(v.get(), ltype)
         self.send(PORT_LOG, 2, bytes(out))
 
     # commander

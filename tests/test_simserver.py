@@ -539,3 +539,25 @@ def test_a_port_in_use_is_one_error_line(capsys):
         s.close()
     err = capsys.readouterr().err
     assert err.startswith("flatquat: error: --port: cannot listen on 127.0.0.1:") and err.count("\n") == 1
+
+
+def test_log_fetch_types_convert_as_the_firmware_does(wire):
+    """Any TOC variable in any fetch type: a negative float as uint8 wraps as the C conversion's low byte, a float
+    beyond FP16 saturates to inf; the block is still sent (no crash)."""
+    assert simserver.log_bytes(-1.7, 1) == b"\xff"                      # (int)-1.7 = -1 -> 0xFF
+    assert simserver.log_bytes(300.2, 2) == struct.pack("<H", 300)
+    assert simserver.log_bytes(-2.0, 6) == struct.pack("<i", -2)
+    assert simserver.log_bytes(1e6, 8) == struct.pack("<e", float("inf"))
+    assert simserver.log_bytes(float("nan"), 3) == b"\0\0\0\0"
+    ix, _ = _toc_index(wire, CRTPPort.LOGGING, "stateEstimate", "roll")
+    srv = wire.srv
+    v = srv.logs[ix]
+    srv.logs[ix] = simserver.Var(v.group, v.name, v.type, lambda: -1e9)   # a value no fetch type holds
+    assert list(wire.ask(CRTPPort.LOGGING, 1, [6, 9, 1, ix & 0xFF, ix >> 8, 8, ix & 0xFF, ix >> 8]).data) == \
+        [6, 9, 0]
+    assert list(wire.ask(CRTPPort.LOGGING, 1, [8, 9, 10, 0]).data) == [8, 9, 0]
+    srv.tick10()
+    srv.tick10()
+    r = wire.recv(0.2)
+    assert r is not None and r.channel == 2 and len(r.data) == 4 + 1 + 2
+    assert struct.unpack("<e", bytes(r.data[5:7]))[0] == float("-inf")
