@@ -414,7 +414,7 @@ def fly(o: FlyOptions, out=print) -> FlyResult:
         from cflib.crazyflie import Crazyflie
         from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
     except ImportError:
-        raise FlyError("flatquat fly needs cflib (pip install cflib==0.1.34, the dev extra)")
+        raise FlyError("flatquat fly needs cflib: pip install cflib (the dev extra pins the version tested)")
     traj = None
     if o.onboard:
         if not o.trajectory:

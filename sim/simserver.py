@@ -272,8 +272,8 @@ class LogBlock:
 # ---------------------------------------------------------------------------------------------------------------
 class Vehicle:
     """The firmware path (sim.firmware.fly's C engine) stepped chunk by chunk under a held setpoint_t, from rest on
-    the ground at `start` (x, y) m. Same plant, vehicle, draws (seed) and per-tick noise table as `flatquat
-    simulate` on that vehicle."""
+    the ground at `start` (x, y) m. Same plant, vehicle, draws and per-tick noise stream (seed) as `flatquat
+    simulate` on that vehicle (the trajectory, flown when the client says, meets that stream at another tick)."""
 
     def __init__(self, vehicle: str = "crazyflie21", seed: int = 0, start=(0.0, 0.0), dt: float = 1e-3):
         from . import firmware
