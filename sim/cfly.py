@@ -367,7 +367,7 @@ class _Feeder(threading.Thread):
         self.cf, self.rec, self.stop_ev = cf, rec, threading.Event()
 
     def run(self):
-        while not self.stop_ev.wait(0.05):
+        while not self.stop_ev.wait(0.02):
             if self.rec.fresh():
                 self.cf.supervisor.send_emergency_stop_watchdog()
 

@@ -143,8 +143,9 @@ def test_fly_onboard_figure_eight_within_10_percent_of_simulate(tmp_path, figure
     flights = []
     with server("--speed", "4", "--seed", "0") as srv:
         for i in range(2):
-            r = cfly.fly(cfly.FlyOptions(uri=srv.uri, trajectory=str(figure8_csv), cache=str(tmp_path),
-                                         deadman=False, csv_path=str(tmp_path / f"on{i}.csv")), out=lambda s: None)
+            o = cfly.FlyOptions(uri=srv.uri, trajectory=str(figure8_csv), cache=str(tmp_path), deadman=False,
+                                state_timeout=2.0, csv_path=str(tmp_path / f"on{i}.csv"))
+            r = cfly.fly(o, out=lambda s: None)
             assert r.source == "simulator truth" and r.window_ms[1] - r.window_ms[0] == 16000
             flights.append(r.rms_pos_err_norm_m)
         srv.wait_line(r"motors off \(ok")                                  # landed, then the null setpoint
@@ -160,7 +161,7 @@ def test_fly_onboard_figure_eight_within_10_percent_of_simulate(tmp_path, figure
 def test_fly_offboard_paper_scenario_with_10_ms_latency(tmp_path):
     with server("--speed", "3", "--start", "1.8", "2.27", "--latency-ms", "10") as srv:
         r = cfly.fly(cfly.FlyOptions(uri=srv.uri, onboard=False, scenario="paper", cache=str(tmp_path),
-                                     csv_path=str(tmp_path / "off.csv")), out=lambda s: None)
+                                     state_timeout=2.0, csv_path=str(tmp_path / "off.csv")), out=lambda s: None)
         srv.wait_line(r"motors off")
     print(f"offboard paper scenario, 100 Hz, 10 ms latency each way: {1e3 * r.rms_pos_err_norm_m:.2f} mm")
     assert r.source == "simulator truth" and r.window_ms[1] - r.window_ms[0] >= 19990
@@ -199,7 +200,8 @@ def test_client_disappears_mid_flight_motors_off_within_the_watchdog(tmp_path, f
                                                                                     "figure8"]
     with server("--speed", "2") as srv:
         child = subprocess.Popen([sys.executable, "-m", "flatquat.sim.cfly", "--uri", srv.uri, "--cache",
-                                  str(tmp_path), *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+                                  str(tmp_path), "--state-timeout", "2", *args],
+                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
         try:
             m = srv.wait_line(r"t=([0-9.]+) s: motors on", timeout=60)
             t_on = float(m.group(1))
@@ -220,7 +222,9 @@ def test_client_disappears_mid_flight_motors_off_within_the_watchdog(tmp_path, f
 
 
 def _fly_cli(capsys, *argv):
-    rc = cfly.main(list(argv))
+    """flatquat fly in this process; a 2 s state timeout (the default 0.5 s is for a radio link, not for a test
+    process sharing a loaded CPU with the server)."""
+    rc = cfly.main(list(argv) + ["--state-timeout", "2"])
     out = capsys.readouterr()
     return rc, out.out, out.err
 
@@ -262,7 +266,8 @@ def test_keyboard_stop_lands_then_cuts_the_motors(tmp_path, figure8_csv, mode):
                                                                                     "figure8"]
     with server("--speed", "2") as srv:
         child = subprocess.Popen([sys.executable, "-m", "flatquat.sim.cfly", "--uri", srv.uri, "--cache",
-                                  str(tmp_path), *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                  str(tmp_path), "--state-timeout", "2", *args],
+                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                  text=True)
         try:
             srv.wait_line(r"t=([0-9.]+) s: motors on", timeout=60)
@@ -348,7 +353,7 @@ def test_app_params_set_before_the_flight(tmp_path, capsys, figure8_csv):
     disturbance estimate stays 0 in the log)."""
     rc, _, err = _fly_cli(capsys, "--app-param", "dobBw", "--trajectory", str(figure8_csv))
     assert rc == 2 and err.startswith("flatquat: error: --app-param 'dobBw'")
-    with server("--speed", "4") as srv:
+    with server("--speed", "3") as srv:
         rc, _, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache", str(tmp_path),
                               "--app-param", "noSuch=1")
         assert rc == 2 and "--app-param noSuch: the vehicle's ctrlFq group has no such parameter" in err
