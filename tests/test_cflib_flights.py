@@ -358,8 +358,11 @@ def test_app_params_set_before_the_flight(tmp_path, capsys, figure8_csv):
                               "--app-param", "noSuch=1")
         assert rc == 2 and "--app-param noSuch: the vehicle's ctrlFq group has no such parameter" in err
         rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache", str(tmp_path),
-                                "--app-param", "dobBw=0", "--csv", str(tmp_path / "f.csv"))
+                                "--app-param", "dobBw=0", "--csv", str(tmp_path / "f.csv"), "--plot",
+                                str(tmp_path / "plots"))
         assert rc == 0, err
+    names = sorted(p.name for p in (tmp_path / "plots").glob("*.png"))      # simulate's figures, and against it
+    assert names == [f"fly_onboard_{n}.png" for n in ("3d", "error", "position", "quaternion", "vs_simulate")]
     import csv
     rows = list(csv.DictReader(open(tmp_path / "f.csv")))
     dist = [float(r["ctrlFq.distX"]) for r in rows if r["ctrlFq.distX"]]
