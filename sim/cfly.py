@@ -763,7 +763,8 @@ def plot_flight(r: FlyResult, outdir, o: FlyOptions | None = None) -> list:
     """flatquat simulate's figures of the flight, and (with its options o) the flight drawn against
     `flatquat simulate` of the same reference."""
     from .plots import all_figures
-    paths = all_figures(flight_run(r), outdir, f"fly_{r.mode}", label=f"{r.mode}, {r.source}")
+    paths = all_figures(flight_run(r), outdir, f"fly_{r.mode}",
+                        label=f"{r.mode}; position: {r.source}, attitude: the estimate")
     if o is not None:
         sim_run, sim_m = simulate_reference(o)
         p = Path(outdir) / f"fly_{r.mode}_vs_simulate.png"
