@@ -158,15 +158,27 @@ def test_fly_onboard_figure_eight_within_10_percent_of_simulate(tmp_path, figure
     assert rows[0].startswith("t_ms,") and len(rows) > 1500                  # 100 Hz over the ~22 s flight
 
 
-def test_fly_offboard_paper_scenario_with_10_ms_latency(tmp_path):
+def test_fly_offboard_paper_scenario_with_10_ms_latency_beside_onboard(tmp_path):
+    """The paper's Section 4.3 set-up on the simulated vehicle: the paper scenario (no pushes) flown offboard at
+    100 Hz with 10 ms of link latency each way, and the same scenario's pieces flown onboard; both errors
+    reported side by side."""
+    from flatquat.cli import simulate_main
+    pieces = tmp_path / "paper.csv"
+    assert simulate_main(["--scenario", "paper", "--profile", "crazyflie", "--no-pushes", "--write-trajectory",
+                          str(pieces)]) == 0
     with server("--speed", "3", "--start", "1.8", "2.27", "--latency-ms", "10") as srv:
-        r = cfly.fly(cfly.FlyOptions(uri=srv.uri, onboard=False, scenario="paper", cache=str(tmp_path),
-                                     state_timeout=2.0, csv_path=str(tmp_path / "off.csv")), out=lambda s: None)
+        off = cfly.fly(cfly.FlyOptions(uri=srv.uri, onboard=False, scenario="paper", cache=str(tmp_path),
+                                       state_timeout=2.0, csv_path=str(tmp_path / "off.csv")), out=lambda s: None)
         srv.wait_line(r"motors off")
-    print(f"offboard paper scenario, 100 Hz, 10 ms latency each way: {1e3 * r.rms_pos_err_norm_m:.2f} mm")
-    assert r.source == "simulator truth" and r.window_ms[1] - r.window_ms[0] >= 19990
-    assert r.rms_pos_err_norm_m < 0.02 and max(r.max_pos_err_m) < 0.05
-    z = [row.get("sim.z") for row in r.rows if row.get("sim.z") is not None]
+    with server("--speed", "3", "--start", "1.8", "2.27") as srv:
+        on = cfly.fly(cfly.FlyOptions(uri=srv.uri, trajectory=str(pieces), cache=str(tmp_path), state_timeout=2.0),
+                      out=lambda s: None)
+    print(f"paper scenario: onboard {1e3 * on.rms_pos_err_norm_m:.2f} mm; offboard, 100 Hz, 10 ms latency each "
+          f"way, {1e3 * off.rms_pos_err_norm_m:.2f} mm")
+    for r in (on, off):
+        assert r.source == "simulator truth" and r.window_ms[1] - r.window_ms[0] == 20000
+        assert r.rms_pos_err_norm_m < 0.02 and max(r.max_pos_err_m) < 0.05
+    z = [row.get("sim.z") for row in off.rows if row.get("sim.z") is not None]
     assert max(z) > 1.1 and z[-1] < 0.02                                     # flew the 1.2 m hover, landed
 
 
