@@ -849,6 +849,9 @@ def main(argv=None) -> int:
     except LinkLost as e:
         print(f"flatquat fly: link lost ({e}): stopped sending; the vehicle's watchdog stops it", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:                    # before the take-off (in the air the flight lands: FlyError)
+        print("flatquat: error: interrupted before the take-off: nothing flown", file=sys.stderr)
+        return 2
     print(f"flatquat fly: {r.mode}: RMS position error {1e3 * r.rms_pos_err_m[0]:.1f}/{1e3 * r.rms_pos_err_m[1]:.1f}/"
           f"{1e3 * r.rms_pos_err_m[2]:.1f} mm (x/y/z; norm {1e3 * r.rms_pos_err_norm_m:.1f} mm, max "
           f"{1e3 * max(r.max_pos_err_m):.1f} mm) of the {r.source}, over "
