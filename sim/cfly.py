@@ -619,6 +619,8 @@ def _fly_offboard(o, cf, scf, rec, period_ms, out) -> FlyResult:
     blocks = _start_logs(cf, rec, period_ms, True)
     aborted = None
     sending = False
+    completed = False
+    checked_up = False
     plan = []
     try:
         t0 = rec.next_state(-1)
@@ -642,6 +644,12 @@ def _fly_offboard(o, cf, scf, rec, period_ms, out) -> FlyResult:
             with rec.cond:
                 st = dict(rec.latest)
             pos = [st[f"stateEstimate.{c}"] for c in "xyz"]
+            if not checked_up and t >= o.takeoff_time:
+                checked_up = True
+                height = ref(o.takeoff_time)[0][2]
+                if pos[2] < p0[2] + 0.5 * (height - p0[2]):
+                    raise FlyError(f"the vehicle did not take off (estimate z {pos[2]:.2f} m after "
+                                   f"{o.takeoff_time:g} s, asked {height:.2f} m)")
             vel = [st[f"stateEstimate.v{c}"] for c in "xyz"]
             yaw = math.radians(st["stateEstimate.yaw"])
             rp, rv, ra, ryaw = ref(t)
@@ -649,6 +657,7 @@ def _fly_offboard(o, cf, scf, rec, period_ms, out) -> FlyResult:
             prev = ts
             com.send_setpoint(roll, pitch, yawrate, thrust)
             plan.append((ts, *rp))
+        completed = True
     except KeyboardInterrupt:
         aborted = "keyboard stop"
     except FenceBreach as e:
@@ -658,7 +667,7 @@ def _fly_offboard(o, cf, scf, rec, period_ms, out) -> FlyResult:
         raise
     finally:
         rec.fence_active = False
-        if sending and aborted:
+        if sending and not completed:                                  # Ctrl-C, the fence, any exception
             try:
                 _offboard_descend(o, rec, law, com)
             except (LinkLost, KeyboardInterrupt):

@@ -346,7 +346,8 @@ def test_scan_interfaces_finds_two_vehicles_on_consecutive_ports():
     assert out.count("s flown") == 2                                         # both vehicles stopped cleanly
 
 
-def test_a_vehicle_that_does_not_take_off_is_landed_and_reported(tmp_path, capsys, figure8_csv):
+@pytest.mark.parametrize("mode", ["--onboard", "--offboard"])
+def test_a_vehicle_that_does_not_take_off_is_landed_and_reported(tmp_path, capsys, figure8_csv, mode):
     """Disarmed (and fly told not to arm): the take-off does not happen, fly says so and lands (stops)."""
     with server("--speed", "3") as srv:
         cflib.crtp.init_drivers()
@@ -354,7 +355,7 @@ def test_a_vehicle_that_does_not_take_off_is_landed_and_reported(tmp_path, capsy
             scf.cf.supervisor.send_arming_request(False)
             time.sleep(0.2)
             assert not scf.cf.supervisor.is_armed
-        rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache",
+        rc, out, err = _fly_cli(capsys, mode, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache",
                                 str(tmp_path), "--no-arm")
     assert rc == 2 and "the vehicle did not take off (estimate z" in err
     assert not any("motors on" in line for line in srv.lines)
