@@ -801,11 +801,16 @@ def parser():
     ap.add_argument("--absolute", action="store_true",
                     help="onboard: fly the trajectory where it is (go to its start) instead of from the hover")
     ap.add_argument("--height", type=positive, default=None, help="take-off height, m (default: the start's)")
-    ap.add_argument("--takeoff-time", type=positive, default=2.0)
-    ap.add_argument("--hover-time", type=nonnegative, default=1.0)
-    ap.add_argument("--land-time", type=positive, default=2.0)
+    ap.add_argument("--takeoff-time", type=positive, default=2.0, metavar="S",
+                    help="duration of the high-level commander's take-off, s (default 2)")
+    ap.add_argument("--hover-time", type=nonnegative, default=1.0, metavar="S",
+                    help="hover after the take-off before the trajectory starts, s (default 1)")
+    ap.add_argument("--land-time", type=positive, default=2.0, metavar="S",
+                    help="duration of the high-level commander's landing, s (default 2)")
     ap.add_argument("--min-vbat", type=nonnegative, default=3.6, help="no take-off below this battery voltage")
-    ap.add_argument("--geofence", type=float, nargs=6, metavar=("XMIN", "YMIN", "ZMIN", "XMAX", "YMAX", "ZMAX"))
+    ap.add_argument("--geofence", type=float, nargs=6, metavar=("XMIN", "YMIN", "ZMIN", "XMAX", "YMAX", "ZMAX"),
+                    help="a box in m (the estimate's frame): a plan that leaves it is refused, leaving it in flight "
+                         "lands")
     ap.add_argument("--rate", type=positive, default=100.0, help="state log rate, Hz (offboard: the loop's)")
     ap.add_argument("--state-timeout", type=positive, default=0.5,
                     help="s without state: the link is lost, stop sending")

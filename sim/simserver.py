@@ -1119,7 +1119,8 @@ def parser():
                             "in the loop on the simulated vehicle.")
     ap.add_argument("--host", default=DEFAULT_HOST, help=f"address to listen on (default {DEFAULT_HOST})")
     ap.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"UDP port (default {DEFAULT_PORT})")
-    ap.add_argument("--vehicle", choices=["crazyflie21", "ideal"], default="crazyflie21")
+    ap.add_argument("--vehicle", choices=["crazyflie21", "ideal"], default="crazyflie21",
+                    help="the simulated vehicle: the realistic Crazyflie 2.1 (default) or the ideal comparison one")
     ap.add_argument("--seed", type=int, default=0, help="seed of the vehicle's draws and noise (default 0)")
     ap.add_argument("--speed", type=positive, default=1.0,
                     help="the vehicle's clock over the wall clock (default 1: real time; 4: four times faster)")

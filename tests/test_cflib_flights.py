@@ -295,10 +295,10 @@ def test_keyboard_stop_lands_then_cuts_the_motors(tmp_path, figure8_csv, mode):
 
 
 def test_leaving_the_geofence_in_flight_lands(tmp_path, capsys, figure8_csv):
-    """The plan fits the box with 5 mm to spare; the flown figure-eight leaves it by its tracking error."""
+    """The plan fits the box with 0.5 mm to spare; the flown figure-eight leaves it by its tracking error."""
     with server("--speed", "3") as srv:
         rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache",
-                                str(tmp_path), "--geofence", "-1.005", "-0.505", "0", "1.005", "0.505", "1.1")
+                                str(tmp_path), "--geofence", "-1.0005", "-0.5005", "0", "1.0005", "0.5005", "1.1")
         m = srv.wait_line(r"t=([0-9.]+) s: motors off \(([a-z-]+), z=([-0-9.]+) m", timeout=30)
     assert rc == 2 and re.search(r"flight aborted \(the estimate \[.*\] left the geofence\): landed", err), err
     assert m.group(2) == "ok" and float(m.group(3)) < 0.03
@@ -375,7 +375,8 @@ def test_app_params_set_before_the_flight(tmp_path, capsys, figure8_csv):
                                 str(tmp_path / "plots"))
         assert rc == 0, err
     names = sorted(p.name for p in (tmp_path / "plots").glob("*.png"))      # simulate's figures, and against it
-    assert names == [f"fly_onboard_{n}.png" for n in ("3d", "error", "position", "quaternion", "vs_simulate")]
+    assert names == [f"fly_onboard_{n}.png" for n in ("3d", "attitude", "commands", "error", "position", "quaternion",
+                                                      "vs_simulate")]
     import csv
     rows = list(csv.DictReader(open(tmp_path / "f.csv")))
     dist = [float(r["ctrlFq.distX"]) for r in rows if r["ctrlFq.distX"]]

@@ -1,14 +1,19 @@
-"""The README's command examples run as written (issue 14): every `flatquat ...` line of its ```sh blocks is run
-through the CLI in a scratch folder and must exit 0. A command's own input files are made here: `my_trajectory.csv`
-is the figure-eight written by `flatquat trajectory --scenario figure8`. Two departures, both in the flight count
-only: a Monte Carlo's -n is capped at MC_CAP flights (the README's 1000 and 100000 are what a user runs; the
-figures do not matter here), and `--rerun K` then replays flight K mod MC_CAP. The Dask line runs against a
-LocalCluster this test starts at the README's address; `compare` needs the firmware's bindings
-(`make sil-firmware`), so it runs only with FLATQUAT_CRAZYFLIE_BASE (tests/tooling.py)."""
+"""The README's command examples run as written (issue 14): every ```sh block that holds `flatquat` commands is run
+in order in a scratch folder (a block is one session: a file one line writes, the next reads), each command
+through the CLI, and each must exit 0. `flatquat sim-server` lines start the server in the background for the rest
+of the block (stopped at its end). A command's own input files are made here: `my_trajectory.csv` is the
+figure-eight written by `flatquat trajectory --scenario figure8`. Two departures, both in the flight count only: a
+Monte Carlo's -n is capped at MC_CAP flights (the README's 1000 and 100000 are what a user runs; the figures do not
+matter here), and `--rerun K` then replays flight K mod MC_CAP. The Dask line runs against a LocalCluster this test
+starts at the README's address; `compare` needs the firmware's bindings (`make sil-firmware`), so that block runs
+only with FLATQUAT_CRAZYFLIE_BASE (tests/tooling.py)."""
 from __future__ import annotations
 
 import re
 import shlex
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -17,23 +22,29 @@ import tooling
 from flatquat.cli import main
 
 pytestmark = pytest.mark.slow
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
 MC_CAP = 6
 
 
-def readme_commands() -> list[str]:
+def readme_blocks() -> list[list[str]]:
     out = []
     for block in re.findall(r"^```sh\n(.*?)^```", README.read_text(), re.S | re.M):
+        cmds = []
         for line in block.splitlines():
             cmd = line.split("#", 1)[0].strip()
             if cmd.startswith((".venv/bin/flatquat ", "flatquat ")):
-                out.append(cmd)
+                cmds.append(cmd)
+        if cmds:
+            out.append(cmds)
     return out
 
 
 def test_the_readme_has_examples():
-    cmds = readme_commands()
-    assert len(cmds) >= 8 and any(" simulate " in c for c in cmds) and any(" montecarlo " in c for c in cmds)
+    cmds = [c for b in readme_blocks() for c in b]
+    assert len(cmds) >= 8
+    for sub in ("simulate", "montecarlo", "trajectory", "sim-server", "fly", "compare"):
+        assert any(shlex.split(c)[1] == sub for c in cmds), sub
 
 
 def _argv(cmd: str) -> list[str]:
@@ -47,24 +58,50 @@ def _argv(cmd: str) -> list[str]:
     return argv
 
 
-@pytest.mark.parametrize("cmd", readme_commands())
-def test_a_readme_command_runs(cmd, tmp_path, monkeypatch):
+def _wait_udp_server(proc, seconds=30.0):
+    """Until the sim-server answers cflib's scan (or fail with its output)."""
+    import cflib.crtp
+    cflib.crtp.init_drivers()
+    t_end = time.monotonic() + seconds
+    while time.monotonic() < t_end:
+        if proc.poll() is not None:
+            pytest.fail(f"sim-server exited: {proc.stdout.read()}")
+        if any("udp://127.0.0.1:19850" in i[0] for i in cflib.crtp.scan_interfaces()):
+            return
+        time.sleep(0.3)
+    pytest.fail("sim-server did not answer within 30 s")
+
+
+@pytest.mark.parametrize("cmds", readme_blocks(), ids=lambda b: shlex.split(b[0])[1])
+def test_a_readme_block_runs(cmds, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    if "my_trajectory.csv" in cmd:
-        assert main(["trajectory", "--scenario", "figure8", "--out", "my_trajectory.csv"]) == 0
-    argv = _argv(cmd)
-    if argv[0] == "compare":
+    if any(shlex.split(c)[1] == "compare" for c in cmds):
         tooling.need_firmware_tree()
-        build = Path(__file__).resolve().parents[1] / "build" / "sil-firmware"
-        if not build.is_dir():
+        if not (ROOT / "build" / "sil-firmware").is_dir():
             pytest.fail("FLATQUAT_CRAZYFLIE_BASE is set but build/sil-firmware is missing: make sil-firmware")
-        argv[argv.index("build/sil-firmware")] = str(build)
-    if "--scheduler" in argv:
-        distributed = tooling.need_module("dask.distributed")
-        addr = argv[argv.index("--scheduler") + 1]
-        port = int(addr.rsplit(":", 1)[1])
-        with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, scheduler_port=port,
-                                      host="127.0.0.1", dashboard_address=None):
+    if any("my_trajectory.csv" in c for c in cmds):
+        assert main(["trajectory", "--scenario", "figure8", "--out", "my_trajectory.csv"]) == 0
+    servers = []
+    try:
+        for cmd in cmds:
+            argv = _argv(cmd)
+            if argv[0] == "sim-server":
+                exe = Path(sys.executable).with_name("flatquat")
+                p = subprocess.Popen([str(exe), *argv], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                servers.append(p)
+                _wait_udp_server(p)
+                continue
+            if argv[0] == "compare":
+                argv[argv.index("build/sil-firmware")] = str(ROOT / "build" / "sil-firmware")
+            if "--scheduler" in argv:
+                distributed = tooling.need_module("dask.distributed")
+                port = int(argv[argv.index("--scheduler") + 1].rsplit(":", 1)[1])
+                with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                              scheduler_port=port, host="127.0.0.1", dashboard_address=None):
+                    assert main(argv) == 0, cmd
+                continue
             assert main(argv) == 0, cmd
-        return
-    assert main(argv) == 0, cmd
+    finally:
+        for p in servers:
+            p.terminate()
+            p.wait(timeout=20)

@@ -129,7 +129,7 @@ def test_render_copes_with_partial_runs():
 # Keys ending in _s that are simulated times (not wall times); a new one must be added here on purpose.
 SIMULATED_TIME_KEYS = {"disturbed_50ms_saturated_s", "duration_s", "end_s", "motor_lag_s", "motor_time_at_cap_s",
                        "push_times_s", "recovery_s", "time_saturated_s", "time_saturated_s_mean", "window_s",
-                       "within_5mm_after_s"}
+                       "within_5mm_after_s", "time_saturated_scored_s", "recover_s", "settle_s", "step_settle_s"}
 HOST_KEYS = {"date", "commit", "meta", "host", "python", "machine", "platform", "qemu", "cpu_count", "workers",
              "hostname", "time", "timestamp"}
 DATE = re.compile(r"\b20\d\d-[01]\d-[0-3]\d\b")
