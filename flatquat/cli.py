@@ -270,25 +270,11 @@ def _log_every(a) -> int | None:
 
 def app_params_from_args(a) -> tuple:
     """--app-param NAME=VALUE ... -> ((name, value), ...); InputError naming the option for a malformed one."""
-    import math
-    out = []
-    for item in a.app_param:
-        name, sep, value = item.partition("=")
-        try:
-            x = float(value)
-        except ValueError:
-            x = None
-        if not sep or not name or x is None or not math.isfinite(x):
-            raise InputError(f"{item!r}: expected NAME=VALUE with a finite number, e.g. dobBw=0", "--app-param")
-        from .sim.paramtable import declarations
-        known = [n for _, n, _ in declarations()]        # the app's PARAM group ctrlFq, from its source
-        if name not in known:
-            near = [k for k in known if k.lower() == name.lower()]
-            raise InputError(f"{name!r} is not a parameter of the app's group ctrlFq"
-                             + (f" (did you mean {near[0]}?)" if near else f" (one of {', '.join(known)})"),
-                             "--app-param")
-        out.append((name, x))
-    return tuple(out)
+    from .sim.paramtable import parse_app_params
+    try:
+        return tuple(parse_app_params(a.app_param))
+    except ValueError as e:
+        raise InputError(str(e), "--app-param") from None
 
 
 def options_from_args(a):

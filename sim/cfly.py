@@ -836,18 +836,12 @@ def main(argv=None) -> int:
     if a.geofence is not None and not all(a.geofence[i] < a.geofence[i + 3] for i in range(3)):
         print("flatquat: error: --geofence: each minimum must be below its maximum", file=sys.stderr)
         return 2
-    app_params = []
-    for item in a.app_param:
-        name, sep, value = item.partition("=")
-        try:
-            x = float(value)
-        except ValueError:
-            x = float("nan")
-        if not sep or not name or not math.isfinite(x):
-            print(f"flatquat: error: --app-param {item!r}: expected NAME=VALUE with a finite number, e.g. dobBw=0",
-                  file=sys.stderr)
-            return 2
-        app_params.append((name, x))
+    from .paramtable import parse_app_params
+    try:
+        app_params = parse_app_params(a.app_param, check_names=False)   # the vehicle's TOC decides
+    except ValueError as e:
+        print(f"flatquat: error: --app-param {e}", file=sys.stderr)
+        return 2
     o = FlyOptions(uri=a.uri, onboard=a.onboard, trajectory=a.trajectory, scenario=a.scenario, period=a.period,
                    time_scale=a.time_scale, relative=not a.absolute, takeoff_height=a.height,
                    takeoff_time=a.takeoff_time, hover_time=a.hover_time, land_time=a.land_time,

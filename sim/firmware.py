@@ -422,12 +422,7 @@ def set_app_params(ffi, lib, values) -> None:
     runs it after a write; the app hands the set to the core on its next position tick). Call after
     controllerOutOfTreeInit (which restores the defaults). ValueError names an unknown parameter, a value that is not
     finite or not a whole number for an integer parameter, or a set the app rejects (controllerOutOfTreeTest)."""
-    table = {}
-    t = lib.fq_standin_param_group_ctrlFq()
-    i = 0
-    while t[i].name != ffi.NULL:
-        table[ffi.string(t[i].name).decode()] = t[i]
-        i += 1
+    table = param_table(ffi, lib)
     for name, value in values:
         if name not in table:
             raise ValueError(f"unknown app parameter ctrlFq.{name} (one of {', '.join(sorted(table))})")
@@ -447,6 +442,18 @@ def set_app_params(ffi, lib, values) -> None:
     if values and not lib.controllerOutOfTreeTest():
         raise ValueError("app parameters " + ", ".join(f"ctrlFq.{n}={v:g}" for n, v in values) +
                          ": the app rejects the set (fqc_params_valid)")
+
+
+def param_table(ffi, lib) -> dict:
+    """name -> the PARAM entry (name, type, address, callback) of the app's group ctrlFq, as the stand-in's
+    PARAM_GROUP table holds it."""
+    table = {}
+    t = lib.fq_standin_param_group_ctrlFq()
+    i = 0
+    while t[i].name != ffi.NULL:
+        table[ffi.string(t[i].name).decode()] = t[i]
+        i += 1
+    return table
 
 
 def app_params():

@@ -113,15 +113,10 @@ def ranges(header_text: str, core_text: str) -> tuple[dict[str, str], str]:
 
 def defaults(names) -> dict[str, float]:
     """name -> the value of ctrlFq.name in the app after controllerOutOfTreeInit (the simulator's build)."""
-    from .firmware import load
+    from .firmware import load, param_table
     ffi, lib = load()
     lib.controllerOutOfTreeInit()
-    table = {}
-    t = lib.fq_standin_param_group_ctrlFq()
-    i = 0
-    while t[i].name != ffi.NULL:
-        table[ffi.string(t[i].name).decode()] = t[i]
-        i += 1
+    table = param_table(ffi, lib)
     out = {}
     for n in names:
         e = table[n]
@@ -196,3 +191,27 @@ def replace_block(text: str, table: str) -> str:
 def readme_path() -> Path:
     from flatquat import paths
     return paths.FIRMWARE_SHIM / "README.md"
+
+
+def parse_app_params(items, check_names: bool = True) -> list[tuple[str, float]]:
+    """`--app-param NAME=VALUE` items -> [(name, value), ...] for the app's group ctrlFq (flatquat simulate, fly).
+    ValueError with one line naming the item: not NAME=VALUE with a finite number, or (check_names) not a
+    parameter of the group as this app's source declares it, with the closest spelling. `fly` checks the names
+    against the vehicle's own TOC instead (check_names=False): a vehicle may run another build of the app."""
+    import math
+    known = [n for _, n, _ in declarations()] if check_names else None
+    out = []
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            x = float(value)
+        except ValueError:
+            x = math.nan
+        if not sep or not name or not math.isfinite(x):
+            raise ValueError(f"{item!r}: expected NAME=VALUE with a finite number, e.g. dobBw=0")
+        if known is not None and name not in known:
+            near = [k for k in known if k.lower() == name.lower()]
+            raise ValueError(f"{name!r} is not a parameter of the app's group ctrlFq"
+                             + (f" (did you mean {near[0]}?)" if near else f" (one of {', '.join(known)})"))
+        out.append((name, x))
+    return out
