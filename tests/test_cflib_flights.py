@@ -295,10 +295,12 @@ def test_keyboard_stop_lands_then_cuts_the_motors(tmp_path, figure8_csv, mode):
 
 
 def test_leaving_the_geofence_in_flight_lands(tmp_path, capsys, figure8_csv):
-    """The plan fits the box with 0.5 mm to spare; the flown figure-eight leaves it by its tracking error."""
+    """The plan fits the box with 3 mm to spare (the resting place's estimate is off by ~1 mm, which the relative
+    start carries into the plan); the flown figure-eight leaves it by its tracking error (it overshoots the x
+    extreme by ~5 mm)."""
     with server("--speed", "3") as srv:
         rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache",
-                                str(tmp_path), "--geofence", "-1.0005", "-0.5005", "0", "1.0005", "0.5005", "1.1")
+                                str(tmp_path), "--geofence", "-1.003", "-0.503", "0", "1.003", "0.503", "1.1")
         m = srv.wait_line(r"t=([0-9.]+) s: motors off \(([a-z-]+), z=([-0-9.]+) m", timeout=30)
     assert rc == 2 and re.search(r"flight aborted \(the estimate \[.*\] left the geofence\): landed", err), err
     assert m.group(2) == "ok" and float(m.group(3)) < 0.03
