@@ -100,15 +100,18 @@ Choice.
   most K_i * 5 cm = 1.8 m/s^2 of correction per second (no windup from a large initial error), and its
   correction K_i * int is clamped to 0.5 g (int_xi_max = 0.5 g / K_i = 0.13625 m s: a 50 % mass or thrust
   error). A 20 % mass error is then back within 5 mm after ~2.5 s (it was ~21 s with K_i = 1.875).
-  Tilt limit: tilt_max = 0.6 rad (34 deg; the figure-eight T = 4 s needs 29 deg). With 40 deg, the guard let the
-  recovery from the disturbed start (0.2 m off: K_p 0.2 m = 8.4 m/s^2 asked) climb to 0.37 N of thrust, leaving
-  the motors no headroom for the torque of stopping the spin, and with 50 ms of lag the firmware's motor cap
-  acted for ~0.1 s; at 34 deg the guard's thrust at the tilt limit is m g / cos(34 deg) = 0.34 N and the cap
-  acts for 0.06 s.
-  Error clamp: pos_err_max = 0.25 m. With the error unclamped, a far setpoint (0.8 m) saturated the guard and
-  the proportional term, the velocity built up past what the limited tilt can brake before K_d e' takes over
-  (braking starts at e ~ (K_d / K_p) e' = e'/6 s), and the vehicle overshot by 0.8 m; with the clamp it
-  approaches at ~K_p 0.25 m / K_d = 1.5 m/s and overshoots by < 0.1 m. Errors of normal flight stay far below.
+  Tilt and thrust limits (issue 11 item 3; THRUST_RESERVE, THRUST_LIMIT, TILT_MAX below): from the vehicle,
+  thrust_max = 4 (0.12 N - the worst steady torque's share per motor) = 0.409 N and tilt_max = acos(m g /
+  thrust_max) = 46 deg. They were 0.40 N and 0.6 rad (34 deg), chosen when, with 40 deg, the recovery from the
+  disturbed start (0.2 m off) climbed to 0.37 N and left the motors no headroom for stopping the spin (the cap
+  acted ~0.1 s at 50 ms of lag); with the app's yaw yield and the estimate's hold while the motors are limited,
+  the same start stays within the closed-loop tests' bounds at 46 deg, and feasible flights as the figure-eight
+  T = 3 s (44 deg) are flown (13 mm instead of 0.47 m).
+  Error clamp: pos_err_max = 0.15 m (POS_ERR_MAX below, from a raw step's overshoot). With the error unclamped,
+  a far setpoint (0.8 m) saturated the guard and the proportional term, the velocity built up past what the
+  limited tilt can brake before K_d e' takes over (braking starts at e ~ (K_d / K_p) e' = e'/6 s), and the
+  vehicle overshot by 0.8 m; with the clamp it approaches at ~K_p 0.15 m / K_d = 0.9 m/s and overshoots by
+  0.30 of the clamp (45 mm). Errors of normal flight stay far below.
   Disturbance estimate: dob_bw = 20 rad/s, dob_max = 0.5 g (as the integrator's clamp: a 50 % mass or thrust
   error, gusts). The bandwidth is bounded from below by the benchmark and from above by the vertical margins
   and the noise (dob_table, the core's e''; chosen with the attitude layer before issue 11, whose figures are
