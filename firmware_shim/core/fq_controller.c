@@ -78,36 +78,36 @@
  *     state->acc, world frame, gravity removed), as the incremental (INDI-type) controllers do:
  *         raw = xi_ddot_meas - ((T/m) R(q_meas) e_z - g e_z)         (9) with T the thrust commanded last
  *         d  <- d + alpha (raw - d),  alpha = dob_bw dt / (1 + dob_bw dt)   (first-order filter, backward Euler)
+ *     (with the drag feed-forward on, raw also subtracts the drag it compensates: d is the rest), each component
+ *     clamped to +-dob_max; d is reset with the integrators and not updated before the first reference, "on the
+ *     ground", or while the caller says the motors are limited (motors_limited: the app, when the firmware's cap
+ *     will act; the shortfall is not a disturbance, and cancelling it winds the estimate up).
  *     What it trusts (issue 11 item 2): raw carries the accelerometer's noise, and at 0.3 m/s^2 after the
  *     firmware's 30 Hz filter the whole estimate doubled the hover error (1.0 -> 4.1 mm, 0.74 -> 1.5 deg) while it
  *     helped the figure-eight only by 1.4 mm. So the command subtracts only the part of d that stands out of its
  *     own noise, measured in flight: v, the variance of the innovation raw - d (backward Euler, time constant
- *     dob_var_tau, bounded by dob_var0; a running mean over the first samples after a reset), gives d's noise sigma_d = sqrt(alpha / (2 - alpha) v)
- *     (a first-order filter's output variance for white input). The slow part s of d (d low-passed at
- *     dob_washout; a running mean over the first samples, so that an offset present from the start is slow at
- *     once) is left to the integral term of (20), which has the position to tell a bias from a real
- *     disturbance; the fast part is used beyond dob_k sigma_d:
+ *     dob_var_tau, bounded by dob_var0; a running mean over the first samples after a reset), gives d's noise
+ *     sigma_d = sqrt(alpha / (2 - alpha) v) (a first-order filter's output variance for white input). The slow
+ *     part s of d (d low-passed at dob_washout; a running mean over the first samples, so that an offset present
+ *     from the start is slow at once; not moved while the guard holds the command) is left to the integral term
+ *     of (20), which has the position to tell a bias from a real disturbance; the fast part is used beyond
+ *     dob_k sigma_d:
  *         s <- s + gamma (d - s),  h = d - s
  *         d_used = h - clamp(h, -dob_k sigma_d, dob_k sigma_d)        (soft threshold of the fast part)
  *         d_dot  = (d_used - d_used_before) / dt                     (the rate of what is subtracted)
- *     With no disturbance the fast part stays within its noise and the law is the paper's; a fast disturbance
- *     (a push, a fault, drag on the figure-eight) is used less dob_k sigma_d. An accelerometer bias or a constant
- *     disturbance ends up in s and is not subtracted (with the threshold on d itself a 0.5 m/s^2 bias sat above
- *     it and let all the noise through: 3.7 instead of 1.0 mm in hover; using s whole, or handing it to the
- *     integrator's state, let its low-frequency noise through: up to 2.5x the hover error at 2 m/s^2). The cost:
- *     a mass error is the integrator's again after ~1 / dob_washout (sim/studies.py mass_absorption). The
- *     threshold rises with the noise, so the estimate switches itself off on a noisy accelerometer
- *     (sim/studies.py dob_noise_sweep: on / off over noise 0.1-2 m/s^2 and bias 0-0.5 m/s^2).
- *     (with the drag feed-forward on, raw also subtracts the drag it compensates: d is the rest), each component
- *     clamped to +-dob_max; d is reset with the integrators and not updated before the first
- *     reference or "on the ground". The command becomes xi_ddot* = (20) - d and the analytic rates subtract
- *     d_used's rate (its second derivative is taken as zero). With d cancelling the disturbance, the model (23) of the
- *     analytic rates holds again (eps_ddot = -(K_p eps + K_d eps_dot + K_i int eps) + d - d_true). Using the
- *     measured eps_ddot = xi_r_ddot - xi_ddot_meas there instead was tried: 2.5 instead of 6 mm on the
- *     benchmark, but it feeds the attitude loop's own lag back through the feed-forward and left a 3 Hz mode
- *     with almost no damping at 50 ms of motor lag. A non-finite acceleration or a non-unit quaternion is a
- *     bad input while dob_bw > 0. On the Crazyflie benchmark d takes the error from 64 to ~6 mm RMS without any
- *     drag coefficient (gain_design.py models it).
+ *     The command becomes xi_ddot* = (20) - d_used and the analytic rates subtract d_dot (its own derivative is
+ *     taken as zero). With no disturbance the fast part stays within its noise and the law is the paper's; a
+ *     fast disturbance (a push, a fault, drag on the figure-eight) is used less dob_k sigma_d. An accelerometer
+ *     bias or a constant disturbance ends up in s and is not subtracted (with the threshold on d itself a
+ *     0.5 m/s^2 bias sat above it and let all the noise through: 3.7 instead of 1.0 mm in hover; using s whole, or
+ *     handing it to the integrator's state, let its low-frequency noise through: up to 2.5x the hover error at
+ *     2 m/s^2). The cost: a constant disturbance is the integrator's (a mass error from the start settles as with
+ *     the estimate off). The threshold rises with the noise, so the estimate switches itself off on a noisy
+ *     accelerometer (sim/studies.py dob_noise_sweep: on / off over noise 0.1-2 m/s^2 and bias 0-0.5 m/s^2;
+ *     tests/test_dob_noise.py: never worse than off). Using the measured eps_ddot = xi_r_ddot - xi_ddot_meas in
+ *     the analytic rates instead of the model (23) was tried: it feeds the attitude loop's own lag back through
+ *     the feed-forward and left a 3 Hz mode with almost no damping at 50 ms of motor lag. A non-finite
+ *     acceleration or a non-unit quaternion is a bad input while dob_bw > 0.
  * 11. Attitude layer for steady torques, beyond the paper (crazyflie profile; the paper profile keeps (26)-(27) as
  *     they are: int_q_frame = FQC_INT_Q_CHART, lead_tau = 0). A centre of gravity off the rotors' centre
  *     (c x T e_z) and unequal motors are constant torques in the body frame. (27) integrates eps_q = qv_r - qv in
