@@ -87,7 +87,7 @@ def _simulate_parser() -> argparse.ArgumentParser:
     src.add_argument("--scenario", choices=list(SCENARIOS), default=None,
                      help="paper (the default): Section 4.2; figure8: --period; hover: 10 s at (0, 0, 1) m, scored "
                           "from 2 s; step: a raw 2 m step down from (0, 0, 2.3) m at 3 s (no feed-forward), scored "
-                          "from the step")
+                          "from 3 s after it")
     src.add_argument("--trajectory", metavar="FILE.csv",
                      help="Crazyflie high-level-commander polynomials (33 columns: duration, 8 coefficients each of "
                           "x, y, z, yaw), flown relative to the hover point by default (--absolute: as written)")

@@ -306,15 +306,18 @@ class Hover(Trajectory):
 
 class RawStep(Trajectory):
     """A raw position step (no feed-forward: velocity, acceleration and their rates stay 0): hold `start` (m) until
-    `t_step` s, then `start + step` (m) to `duration` s; scored from the step. The default, 2 m down from 2.3 m to
-    0.3 m above the floor, is issue 11's "2 m raw position step"."""
+    `t_step` s, then `start + step` (m) to `duration` s; scored from `settle` s after the step (the RMS figures are
+    of the settled flight; the step itself is measured by sim.targets.step_figures: undershoot, lowest altitude,
+    settling time). The default, 2 m down from 2.3 m to 0.3 m above the floor, settled after 3 s, is issue 11's
+    "2 m raw position step"."""
 
-    def __init__(self, start=(0.0, 0.0, 2.3), step=(0.0, 0.0, -2.0), t_step: float = 3.0, duration: float = 9.0):
+    def __init__(self, start=(0.0, 0.0, 2.3), step=(0.0, 0.0, -2.0), t_step: float = 3.0, duration: float = 9.0,
+                 settle: float = 3.0):
         self.start = np.asarray(start, dtype=float)
         self.step = np.asarray(step, dtype=float)
         self.t_step = float(t_step)
         self.duration = float(duration)
-        self.score_window = (self.t_step, self.duration)
+        self.score_window = (self.t_step + float(settle), self.duration)
         self.name = "step"
 
     def _derivs(self, t):

@@ -63,3 +63,14 @@ def test_a_raw_two_metre_step_down_neither_undershoots_nor_touches_the_ground():
     f = step_figures(run, 3.0)
     assert m["finite"] and f["min_z_m"] > 0.2
     assert f["undershoot_m"] <= 0.05 and f["step_settle_s"] is not None and f["step_settle_s"] <= 3.0, f
+
+
+def test_the_step_rows_command_runs_as_a_user_would(tmp_path):
+    """The targets table's command for the step: exit 0 (scored from 3 s after the step, the settled flight: the
+    step is no gross tracking error), and its JSON holds the settled RMS."""
+    import json
+    from flatquat.cli import simulate_main
+    out = tmp_path / "m.json"
+    assert simulate_main(["--profile", "crazyflie", "--seed", "1", "--vehicle", "crazyflie21", "--motor-lag", "0.02",
+                          "--scenario", "step", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["rms_pos_err_norm_m"] < 0.02
