@@ -17,6 +17,7 @@ from __future__ import annotations
 import csv
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -254,7 +255,7 @@ class Poly7Trajectory(Trajectory):
         flatquat.validate.InputError naming `file:row:column`."""
         rows = _read_piece_rows(path)
         arr = np.array(rows)
-        traj = cls(arr[:, 0], arr[:, 1:].reshape(-1, 4, 8), name=name or "csv")
+        traj = cls(arr[:, 0], arr[:, 1:].reshape(-1, 4, 8), name=name or Path(path).stem)   # the file's stem
         traj.source = str(path)
         return traj
 
