@@ -166,9 +166,12 @@ def test_no_skip_outside_the_tooling_helper():
         "\n  ".join(bad)
 
 
-def test_no_exception_is_turned_into_a_skip():
+def test_no_broad_handler_hides_a_failure():
+    """The guard itself (it skips nothing): no test source has a broad exception handler whose body skips, so a
+    broken build cannot pass as a skip; optional tools go through tests/tooling.py, which FLATQUAT_REQUIRE_TOOLS=1
+    turns into failures."""
     bad = [f"{p.relative_to(ROOT)}:{n}" for p in _test_sources() for n in broad_excepts_that_skip(p.read_text())]
-    assert not bad, "a broad except followed by a skip hides a failure:\n  " + "\n  ".join(bad)
+    assert not bad, "a broad handler whose body skips hides a failure:\n  " + "\n  ".join(bad)
 
 
 def test_the_source_checks_catch_a_planted_skip():
