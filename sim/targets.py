@@ -51,7 +51,7 @@ LIMIT_KEYS = {"rms_pos_err_norm_m": "RMS", "rms_att_err_deg": "attitude RMS", "a
               "step_settle_s": "settle to 20 mm", "min_z_m": "lowest altitude",
               "not_worse_than_off": "RMS against the estimate off", "rms_tilt_deg": "tilt jitter RMS"}
 # "not_worse_than_off": the row's RMS against the same flight with the disturbance estimate off (the app's PARAM
-# dobBw = 0), with the slack of tests/test_dob_noise.py (1 % + 0.05 mm: the same seed, the same noise).
+# dobBw = 0), with a slack of 1 % + 0.05 mm (the same seed, the same noise; tests/test_dob_noise.py uses it too).
 OFF_SLACK = (1.01, 5e-5)
 
 

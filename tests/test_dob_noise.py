@@ -9,6 +9,7 @@ from __future__ import annotations
 import pytest
 
 from flatquat.sim.run import SimOptions, simulate
+from flatquat.sim.targets import OFF_SLACK
 
 BASE = dict(profile="crazyflie", engine="c", vehicle="crazyflie21", motor_lag=0.02, seed=1)
 OFF = (("dobBw", 0.0),)
@@ -22,7 +23,7 @@ def _pair(**kw):
 
 
 def _not_worse(on, off):
-    return on["rms_pos_err_norm_m"] <= 1.01 * off["rms_pos_err_norm_m"] + 5e-5
+    return on["rms_pos_err_norm_m"] <= OFF_SLACK[0] * off["rms_pos_err_norm_m"] + OFF_SLACK[1]
 
 
 @pytest.mark.parametrize("scenario", ["hover", "figure8"])
