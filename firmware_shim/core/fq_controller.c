@@ -955,10 +955,10 @@ static void dist_update(fqc_state_t *s, const fqc_measurement_t *m, fq_real n2, 
     fq_real v = s->dist_var[i] + beta * (r * r - s->dist_var[i]); /* innovation variance */
     v = (v <= p->dob_var0) ? v : p->dob_var0; /* a push is not noise: the threshold stays bounded */
     s->dist_var[i] = v;
-    /* soft threshold: d_used = d - clamp(d, -thr, thr), thr = dob_k sqrt(cvar v); compared squared (no sqrt
-     * unless it acts) */
     s->dist_slow[i] += gamma * (s->dist[i] - s->dist_slow[i]); /* the slow part: left to the integral term */
-    const fq_real d = s->dist[i] - s->dist_slow[i];             /* the fast part: used beyond its noise */
+    const fq_real d = s->dist[i] - s->dist_slow[i];             /* the fast part h: used beyond its noise */
+    /* soft threshold: d_used = h - clamp(h, -thr, thr), thr = dob_k sqrt(cvar v); compared squared (no sqrt
+     * unless it acts) */
     const fq_real t2 = k2 * cvar * v;
     fq_real u = FQ_C(0.0);
     if (d * d > t2) {
