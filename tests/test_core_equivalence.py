@@ -1,0 +1,55 @@
+"""The core computes what the hand-written core of issue 11 computed (issue 12: its math moved into generated
+steps): tests/data/core_trace.npz, recorded from that core's double build (tests/core_trace.py), replayed on the
+double build of the core as it is. Every output and every piece of state a later step reads, on flight inputs and
+on the edge cases (bad inputs, clamps, guard, ground, re-centring, manual mode), equal to 1e-12 of that field's
+largest value in the case; the status words equal exactly."""
+import numpy as np
+import pytest
+
+import core_trace as ct
+
+RTOL = 1e-12
+
+
+@pytest.fixture(scope="module")
+def trace():
+    return ct.load()
+
+
+@pytest.fixture(scope="module")
+def double_core():
+    from flatquat.codegen import bindings
+    return bindings.load("double")
+
+
+@pytest.mark.parametrize("case", ct.CASES)
+def test_core_equals_the_recorded_core(trace, double_core, case):
+    ffi, lib = double_core
+    rec = trace[case]
+    new = ct.replay(ffi, lib, case, rec)
+    old = rec["out"]
+    assert new.shape == old.shape
+    np.testing.assert_array_equal(new[:, 0], old[:, 0], err_msg=f"{case}: status words")
+    col = 1
+    for name, n in ct.OUT_FIELDS[1:]:
+        a, b = new[:, col:col + n], old[:, col:col + n]
+        scale = max(float(np.abs(b).max()), 1e-300)
+        err = float(np.abs(a - b).max())
+        assert err <= RTOL * scale, f"{case}: {name} differs by {err:.3e} (scale {scale:.3e})"
+        col += n
+
+
+def test_the_trace_exercises_every_path(trace):
+    """The recorded cases reach the rare paths they are meant to (else equality there would prove nothing)."""
+    import flatquat.codegen.bindings as b
+    _, lib = b.load("double")
+    st = np.concatenate([trace[c]["out"][:, 0] for c in ct.CASES]).astype(np.int64)
+    for bit in ("FQC_ST_BAD_INPUT", "FQC_ST_ACC_LIMITED", "FQC_ST_TORQUE_SAT", "FQC_ST_CLAMPED_INPUT",
+                "FQC_ST_RECENTRED", "FQC_ST_INT_RESET"):
+        assert (st & getattr(lib, bit)).any(), bit
+    kinds = np.concatenate([trace[c]["kind"] for c in ct.CASES])
+    assert {ct.POS, ct.ATT, ct.MANUAL} <= set(kinds.tolist())
+    # most attitude steps of the flight case are inside the torque limits (the law itself is compared)
+    fl = trace["flight"]
+    att = fl["out"][fl["kind"] == ct.ATT]
+    assert ((att[:, 0].astype(np.int64) & lib.FQC_ST_TORQUE_SAT) == 0).mean() > 0.9
