@@ -59,10 +59,12 @@ def operation_count(f: ca.Function) -> int:
     return sum(1 for k in range(f.n_instructions()) if f.instruction_id(k) not in _NOT_ARITHMETIC)
 
 
-def body(f: ca.Function, in_names: list[str], in_scalar: list[bool]) -> tuple[list[str], dict]:
+def body(f: ca.Function, in_names: list, in_scalar: list[bool]) -> tuple[list[str], dict]:
     """C statements computing every output of `f` into temporaries.
 
-    Returns (lines, outputs) with outputs[i][nz] = the C expression (a temporary or a literal) of that element.
+    in_names[i]: an input's name (element nz is `name[nz]`), or a function nz -> its C expression (a struct
+    argument's field). Returns (lines, outputs) with outputs[i][nz] = the C expression (a temporary or a literal)
+    of that element.
     Shared reciprocals: CasADi folds x * (1/y) into x / y, so a jet-heavy graph divides by the same y many
     times; on a Cortex-M4 VDIV.F32 takes 14 cycles against 1 for VMUL.F32. Where a denominator is used twice or
     more, its reciprocal is computed once and the divisions become multiplications (one more instruction,
@@ -103,7 +105,8 @@ def _walk(f, in_names, in_scalar, count, shared):
             if in_scalar[i]:
                 work[outs[0]] = in_names[i]
             else:
-                work[outs[0]] = _new(lines, f"{in_names[i]}[{nz}]", tmp)
+                name = in_names[i]
+                work[outs[0]] = _new(lines, name(nz) if callable(name) else f"{name}[{nz}]", tmp)
                 tmp += 1
             continue
         if op == ca.OP_CONST:

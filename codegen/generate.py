@@ -14,7 +14,8 @@ import sympy as sp
 
 from ..paths import code_digest
 from . import emit_c
-from .registry import CONSTANTS, FLAGS, REGISTRY, Spec
+from . import types
+from .registry import CONSTANTS, FLAGS, REGISTRY, STEPS, Spec
 from .sympy2casadi import to_casadi
 
 
@@ -56,7 +57,10 @@ def c_signature(spec: Spec, name: str | None = None, real: str = "fq_real") -> s
     """The C prototype of a registry entry (by default its own name and fq_real)."""
     params = []
     for a in spec.inputs:
-        params.append(f"{real} {a.name}" if a.scalar else f"const {real} {a.name}[{a.size}]")
+        if a.struct:
+            params.append(f"const {a.struct} *{a.name}")
+        else:
+            params.append(f"{real} {a.name}" if a.scalar else f"const {real} {a.name}[{a.size}]")
     for a in spec.outputs:
         params.append(f"{real} *{a.name}" if a.scalar else f"{real} {a.name}[{a.size}]")
     ret = "int" if spec.has_flag else "void"
@@ -69,7 +73,8 @@ def _store(a, i: int, value: str) -> str:
 
 def c_source(spec: Spec, f: ca.Function) -> tuple[str, int]:
     ops = emit_c.operation_count(f)
-    lines, outputs = emit_c.body(f, [a.name for a in spec.inputs], [a.scalar for a in spec.inputs])
+    lines, outputs = emit_c.body(f, [a.access if a.struct else a.name for a in spec.inputs],
+                                 [a.scalar for a in spec.inputs])
     out = [banner(f"Implements {spec.equations} from {spec.source}. Operations: {ops}."),
            '#include "flatquat.h"', "", f"/* {spec.doc} */", c_signature(spec), "{"]
     out += lines
@@ -82,7 +87,7 @@ def c_source(spec: Spec, f: ca.Function) -> tuple[str, int]:
         ex, _ = spec.program()
         bits = dict(FLAG_NAMES)
         every = " + ".join(v for o in spec.outputs for v in vals[o.name])
-        fallback = [_store(o, i, emit_c.literal(v)) for o in spec.outputs for i, v in enumerate(spec.fallback[o.name])]
+        fallback = [_store(o, i, _fallback_value(spec, o, i)) for o in spec.outputs for i in range(o.size)]
         conds = []
         for k, (b, _, _) in enumerate(ex["flag"]):
             cond = outputs[len(spec.outputs) + k]
@@ -109,6 +114,15 @@ def c_source(spec: Spec, f: ca.Function) -> tuple[str, int]:
     return "\n".join(out), ops
 
 
+def _fallback_value(spec: Spec, o, i: int) -> str:
+    """The C value output o[i] takes on a flag: a number, or "=input" (that input's element: left unchanged)."""
+    v = spec.fallback[o.name]
+    if isinstance(v, str):
+        src = next(a for a in spec.inputs if a.name == v[1:])
+        return src.access(i)
+    return emit_c.literal(v[i])
+
+
 def _literal_c(v) -> str:
     return emit_c.literal(float(sp.Rational(v)))
 
@@ -127,7 +141,7 @@ def header(generated: list[Generated]) -> str:
            " * the float build uses only single-precision arithmetic and float libm functions.",
            " * Outputs may alias inputs: every input is read before any output is written.",
            " * No heap, no static state, no stdio. */", "",
-           "#include <math.h>", "",
+           "#include <math.h>", "#include <stdint.h>", "",
            "#ifdef FQ_DOUBLE",
            "typedef double fq_real;",
            "#define FQ_C(x) x",
@@ -147,7 +161,10 @@ def header(generated: list[Generated]) -> str:
     for name, val, doc in CONSTANTS:
         out.append(f"#define {name} {_literal_c(val)}  /* {doc} */")
     out.append("")
-    out += ["#ifdef __cplusplus", 'extern "C" {', "#endif", "", CDEF_BEGIN]
+    out += ["#ifdef __cplusplus", 'extern "C" {', "#endif", "", CDEF_BEGIN, "",
+            "/* The structs the generated steps read (codegen/types.py; the controller core names them fqc_*). */"]
+    for st in types.STRUCTS:
+        out += st.declaration() + [""]
     for g in generated:
         s = g.spec
         out.append(f"/* {s.name}: {s.doc}")
@@ -186,7 +203,7 @@ Needs only `<math.h>` (sqrtf, fabsf; atan2f and asinf for fq_euler). No heap, no
 
 def generate_all() -> list[Generated]:
     gens = []
-    for s in REGISTRY:
+    for s in REGISTRY + STEPS:
         f = casadi_function(s)
         src, ops = c_source(s, f)
         gens.append(Generated(s, f, ops, src))

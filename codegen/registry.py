@@ -7,12 +7,15 @@ header documentation and the test references are all derived from this list.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 from typing import Callable
 
 import sympy as sp
 
-from flatquat.symbolic import control, dynamics, flat, quaternion
+from flatquat.symbolic import control, dynamics, flat, quaternion, steps
 from flatquat.symbolic.program import Program, recording
+
+from . import types
 
 
 @dataclass(frozen=True)
@@ -21,11 +24,38 @@ class Arg:
     size: int               # 1 with scalar=True is a by-value scalar (input) or a pointer to one (output)
     doc: str
     scalar: bool = False
+    struct: str | None = None   # an input: a pointer to this struct of codegen/types.py (size: its real fields)
+
+    def fields(self) -> list[tuple[str, int, str]]:
+        """(field, index or -1 for a scalar field, C access) of each real element of a struct argument."""
+        st = types.by_name(self.struct)
+        return [(f.name, i if f.size > 1 else -1, f"{self.name}->{f.name}" + (f"[{i}]" if f.size > 1 else ""))
+                for f in st.fields if f.real for i in range(f.size)]
 
     def symbols(self) -> list[sp.Symbol]:
+        if self.struct:
+            return [sp.Symbol(f"{self.name}_{f}" + (f"_{i}" if i >= 0 else ""), real=True) for f, i, _ in self.fields()]
         if self.scalar:
             return [sp.Symbol(self.name, real=True)]
         return [sp.Symbol(f"{self.name}_{i}", real=True) for i in range(self.size)]
+
+    def value(self, syms: list[sp.Symbol]):
+        """What a builder receives: a Symbol, a Matrix, or for a struct a namespace of its fields."""
+        if self.struct:
+            ns, k = {}, 0
+            for f in types.by_name(self.struct).fields:
+                if not f.real:
+                    continue
+                ns[f.name] = syms[k] if f.size == 1 else sp.Matrix(syms[k:k + f.size])
+                k += f.size
+            return SimpleNamespace(**ns)
+        return syms[0] if self.scalar else sp.Matrix(syms)
+
+    def access(self, nz: int) -> str:
+        """The C expression of element nz of this input."""
+        if self.struct:
+            return self.fields()[nz][2]
+        return self.name if self.scalar else f"{self.name}[{nz}]"
 
 
 @dataclass(frozen=True)
@@ -37,7 +67,8 @@ class Spec:
     inputs: tuple[Arg, ...]
     outputs: tuple[Arg, ...]
     build: Callable[..., dict]  # build(**{arg name: symbols}) -> {output name: [exprs], "flag": [(bit, lhs, rhs)]}
-    fallback: dict = field(default_factory=dict)   # output name -> values written when flag != 0
+    fallback: dict = field(default_factory=dict)   # output name -> values written when flag != 0 (numbers, or
+                                                   # "=input" for a copy of that input: state left unchanged)
     flag_doc: str = ""
 
     @property
@@ -52,7 +83,7 @@ class Spec:
         syms = self.symbols()
         prog = Program(f"_{self.name[3:]}_")
         with recording(prog):
-            ex = self.build(**{k: (v[0] if a.scalar else sp.Matrix(v)) for (k, v), a in zip(syms.items(), self.inputs)})
+            ex = self.build(**{a.name: a.value(syms[a.name]) for a in self.inputs})
         return ex, prog
 
     def expressions(self) -> dict:
@@ -197,8 +228,105 @@ REGISTRY: tuple[Spec, ...] = (
 )
 
 
+# The controller's steps (symbolic/steps.py): the arithmetic of fqc_position_step and fqc_attitude_step, generated
+# whole so that common subexpressions are shared across each; the core keeps state, modes, validation and the rare
+# paths. Written into generated_c/ like the functions above, with the structs of codegen/types.py as arguments.
+
+def _law_step(drag):
+    def build(p, e, ed, a_r, j_r, s_r, m, int_xi, thrust, dist, dist_var, dist_slow, dist_used, dist_n, dob_on,
+              slow_hold, analytic, v_r=None):
+        r = steps.position_law_step(p, e, ed, a_r, j_r, s_r, v_r, m.q, m.acc, int_xi, thrust, dist, dist_var,
+                                    dist_slow, dist_used, dist_n, dob_on, slow_hold, analytic, drag)
+        return {("dist_" + k[5:] + "_out" if k.startswith("dist_") else k + "_out" if k == "dist" else k): v
+                for k, v in r.items()}
+    return build
+
+
+def _flat_step(acc, acc_dot, acc_ddot, chart_c, chart_s, sh, ch, psi_dot, psi_ddot, mass, g):
+    fm, d1, d2 = steps.position_flat_step(acc, acc_dot, acc_ddot, chart_c, chart_s, sh, ch, psi_dot, psi_ddot,
+                                          mass, g)
+    return {"q": list(fm.q), "thrust": [fm.thrust], "qv_dot": d1, "qv_ddot": d2, "flag": list(fm.conditions)}
+
+
+def _att_step(body):
+    def build(p, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max, int_q, lead_y,
+              integrate, lead_on):
+        r = steps.attitude_step(p, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max, int_q,
+                                lead_y, integrate, lead_on, body)
+        one = 1 - (r["qv"][0] ** 2 + r["qv"][1] ** 2 + r["qv"][2] ** 2)
+        out = {k: r[k] for k in ("torque", "sat", "qv_err", "e_int")}
+        out["int_q_out"], out["lead_y_out"] = r["int_q"], r["lead_y"]
+        out["flag"] = [(flat.FLAG_QV_NORM, one, flat.Q0_MIN_SQ)]
+        return out
+    return build
+
+
+P_ARG = Arg("p", 0, "the parameter set", struct="fq_params_t")
+_LAW_IN = (P_ARG, Arg("e", 3, "eps = xi_r - xi [m] (clamped)"), Arg("ed", 3, "eps_dot [m/s] (clamped)"),
+           Arg("a_r", 3, "xi_r_ddot [m/s^2]"), Arg("j_r", 3, "[m/s^3]"), Arg("s_r", 3, "[m/s^4]"),
+           Arg("m", 0, "measurement: q and acc are read (only when dob_on)", struct="fq_measurement_t"),
+           Arg("int_xi", 3, "int eps dt [m s]"), Arg("thrust", 1, "T of the last command [N]", True),
+           Arg("dist", 3, "disturbance estimate [m/s^2]"), Arg("dist_var", 3, "its innovation variance [(m/s^2)^2]"),
+           Arg("dist_slow", 3, "its slow part [m/s^2]"), Arg("dist_used", 3, "the part the command subtracts [m/s^2]"),
+           Arg("dist_n", 1, "samples of the running means", True),
+           Arg("dob_on", 1, "1: the estimate steps (else it holds)", True),
+           Arg("slow_hold", 1, "1: the slow part holds (the guard held the last command)", True),
+           Arg("analytic", 1, "1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap", True))
+_LAW_IN_DRAG = _LAW_IN + (Arg("v_r", 3, "xi_r_dot [m/s] (the drag feed-forward)"),)
+_LAW_OUT = (Arg("acc_cmd", 3, "xi_ddot* of (20), before the guard [m/s^2]"), Arg("acc_dot", 3, "[m/s^3]"),
+            Arg("acc_ddot", 3, "[m/s^4]"), Arg("int_new", 3, "the integrator's candidate value [m s]"),
+            Arg("dist_out", 3, "[m/s^2]"), Arg("dist_var_out", 3, ""), Arg("dist_slow_out", 3, ""),
+            Arg("dist_used_out", 3, ""), Arg("dist_n_out", 1, "", True))
+_ATT_IN = (P_ARG, Arg("q", 4, "measured attitude (world, any hemisphere, |q| within the core's tolerance)"),
+           Arg("omega", 3, "body rate [rad/s] (clamped)"),
+           Arg("chart_c", 1, "chart_q[0] = cos(chart_yaw / 2)", True), Arg("chart_s", 1, "chart_q[3]", True),
+           Arg("q_ref", 4, "q_r of the last position step (chart frame)"), Arg("qv_ref_dot", 3, "[1/s]"),
+           Arg("qv_ref_ddot", 3, "[1/s^2]"), Arg("t_since", 1, "time since that step [s]", True),
+           Arg("t_max", 1, "extrapolation horizon [s] (0: hold)", True), Arg("int_q", 3, "the integrator of (27) [s]"),
+           Arg("lead_y", 3, "the lead's state [N m]"), Arg("integrate", 1, "1: the integrator may step", True),
+           Arg("lead_on", 1, "1: the lead acts (lead_tau > 0)", True))
+_ATT_OUT = (Arg("torque", 3, "tau [N m], limited"), Arg("sat", 1, "number of axes at their limit", True),
+            Arg("int_q_out", 3, "[s]"), Arg("lead_y_out", 3, "[N m]"), Arg("qv_err", 3, "qv_r - qv (chart)"),
+            Arg("e_int", 3, "the integrand of the integrator"))
+_ATT_FALLBACK = {"torque": [0, 0, 0], "sat": [0], "int_q_out": "=int_q", "lead_y_out": "=lead_y",
+                 "qv_err": [0, 0, 0], "e_int": [0, 0, 0]}
+_ATT_FLAGS = "FQ_FLAG_QV_NORM (the measurement upside down), FQ_FLAG_NONFINITE"
+
+STEPS: tuple[Spec, ...] = (
+    Spec("fq_position_law_step",
+         "The position step up to the domain guard: disturbance estimate, (20), derivatives of the command, the "
+         "integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).",
+         "(9), (20), (23); core items 4, 6, 10", "symbolic.steps.position_law_step", _LAW_IN, _LAW_OUT, _law_step(False)),
+    Spec("fq_position_law_step_drag",
+         "fq_position_law_step with the drag feed-forward -(30)/m at the reference velocity and its derivatives.",
+         "(9), (20), (23), (30); core items 4, 5, 6, 10", "symbolic.steps.position_law_step", _LAW_IN_DRAG, _LAW_OUT,
+         _law_step(True)),
+    Spec("fq_position_flat_step",
+         "Chart rotation, yaw -> q3 (swing-twist) and the flat map with its exact rates, one program of jets.",
+         "(16)-(17), (A.3)-(A.8) and their time derivatives; core items 1, 2", "symbolic.steps.position_flat_step",
+         (Arg("acc", 3, "guarded command, world [m/s^2]"), Arg("acc_dot", 3, "[m/s^3]"), Arg("acc_ddot", 3, "[m/s^4]"),
+          Arg("chart_c", 1, "chart_q[0]", True), Arg("chart_s", 1, "chart_q[3]", True),
+          Arg("sh", 1, "sin(psi/2), psi the chart-relative heading", True), Arg("ch", 1, "cos(psi/2)", True),
+          Arg("psi_dot", 1, "[rad/s]", True), Arg("psi_ddot", 1, "[rad/s^2]", True),
+          Arg("mass", 1, "kg", True), Arg("g", 1, "m/s^2", True)),
+         (Arg("q", 4, "q_r (chart frame), q0 >= 0"), Arg("thrust", 1, "N", True), Arg("qv_dot", 3, "1/s"),
+          Arg("qv_ddot", 3, "1/s^2")),
+         _flat_step, fallback={"q": [1, 0, 0, 0], "thrust": [0], "qv_dot": [0, 0, 0], "qv_ddot": [0, 0, 0]},
+         flag_doc=FLAT_FLAGS),
+    Spec("fq_attitude_step_body",
+         "The attitude step, integrator in the body frame: measurement in the chart, the reference extrapolated, "
+         "(26)-(27), the integral and the lead, the torque limit and the integrator update.",
+         "(1), (6), (26)-(27); core items 1, 6, 8, 11", "symbolic.steps.attitude_step", _ATT_IN, _ATT_OUT,
+         _att_step(True), fallback=_ATT_FALLBACK, flag_doc=_ATT_FLAGS),
+    Spec("fq_attitude_step_chart",
+         "fq_attitude_step_body with the integrator of (27) in the chart frame's qv coordinates (the paper's).",
+         "(1), (6), (26)-(27); core items 1, 6, 8, 11", "symbolic.steps.attitude_step", _ATT_IN, _ATT_OUT,
+         _att_step(False), fallback=_ATT_FALLBACK, flag_doc=_ATT_FLAGS),
+)
+
+
 def by_name(name: str) -> Spec:
-    for s in REGISTRY:
+    for s in REGISTRY + STEPS:
         if s.name == name:
             return s
     raise KeyError(name)

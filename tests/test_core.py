@@ -902,10 +902,11 @@ def test_extrapolation_between_position_steps(precision):
     d = c.s.qv_ref_dot[1]
     dd = c.s.qv_ref_ddot[1]
     assert abs(d) > 0.01
+    assert tuple(c.m.q) == (1, 0, 0, 0) and c.s.chart_yaw == 0   # level: qv = 0, so qv_err = qv_r - qv = qv_r
     for k in range(5):
         c.att_step()
         t = k * c.p.dt_att
-        assert math.isclose(c.s.w.qv_r[1], q2 + t * d + 0.5 * t * t * dd, rel_tol=1e-5, abs_tol=1e-7)
+        assert math.isclose(c.s.qv_err[1], q2 + t * d + 0.5 * t * t * dd, rel_tol=1e-5, abs_tol=1e-7)
 
 
 # ---------------------------------------------------------------------------------------------------------------

@@ -2,7 +2,10 @@
 steps): tests/data/core_trace.npz, recorded from that core's double build (tests/core_trace.py), replayed on the
 double build of the core as it is. Every output and every piece of state a later step reads, on flight inputs and
 on the edge cases (bad inputs, clamps, guard, ground, re-centring, manual mode), equal to 1e-12 of that field's
-largest value in the case; the status words equal exactly."""
+largest value in the case; the status words equal exactly. The one exception is stated with its reason: the
+paper profile's numerical rates are backward differences of q_r over dt = 1 ms, which turn q_r's rounding into
+rounding of qv_r_dot, qv_r_ddot amplified by 2/dt and 4/dt^2; those two are compared at what 1e-12 on q_r
+allows."""
 import numpy as np
 import pytest
 
@@ -31,11 +34,13 @@ def test_core_equals_the_recorded_core(trace, double_core, case):
     assert new.shape == old.shape
     np.testing.assert_array_equal(new[:, 0], old[:, 0], err_msg=f"{case}: status words")
     col = 1
+    amplified = {"qv_ref_dot": 2 / 1e-3, "qv_ref_ddot": 4 / 1e-6} if case == "paper" else {}
     for name, n in ct.OUT_FIELDS[1:]:
         a, b = new[:, col:col + n], old[:, col:col + n]
         scale = max(float(np.abs(b).max()), 1e-300)
+        tol = RTOL * (amplified[name] if name in amplified else scale)   # q_r: |q_r| <= 1
         err = float(np.abs(a - b).max())
-        assert err <= RTOL * scale, f"{case}: {name} differs by {err:.3e} (scale {scale:.3e})"
+        assert err <= tol, f"{case}: {name} differs by {err:.3e} (scale {scale:.3e}, allowed {tol:.3e})"
         col += n
 
 

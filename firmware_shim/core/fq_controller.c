@@ -211,8 +211,6 @@ static fq_real clampf_(fq_real x, fq_real lo, fq_real hi)
 
 static FQC_INLINE fq_real sq3(const fq_real *v) { return v[0] * v[0] + v[1] * v[1] + v[2] * v[2]; }
 
-static fq_real dot3(const fq_real *a, const fq_real *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-
 /* Angle wrapped into [-pi, pi] when it is not already there; 0 for a non-finite angle (no libm call). */
 FQC_NOINLINE static fq_real wrap_pi_slow(fq_real a)
 {
@@ -383,15 +381,6 @@ static void zrot_mul(fq_real c, fq_real s, const fq_real *q, fq_real *out)
   hemisphere(out);
 }
 
-/* v_chart = Rz(-chart_yaw) v_world, with cy, sy = cos, sin(chart_yaw) (chart_cs). */
-static FQC_INLINE void to_chart(fq_real cy, fq_real sy, const fq_real *v, fq_real *out)
-{
-  const fq_real x = v[0];
-  const fq_real y = v[1];
-  out[0] = cy * x + sy * y;
-  out[1] = cy * y - sy * x;
-  out[2] = v[2];
-}
 
 /* ------------------------------------------------------------------------------------------------------------ */
 /* parameters                                                                                                    */
@@ -554,6 +543,19 @@ int fqc_params_valid(const fqc_params_t *p)
   if (p->rate_source > FQC_RATES_NUMERICAL || p->q3_source > FQC_Q3_DIRECT) return 0;
   if (p->int_q_frame > FQC_INT_Q_BODY || !(p->lead_tau <= FQC_LEAD_TAU_MAX)) return 0;
   if (!(p->dob_bw <= FQ_C(1e4)) || !(p->dob_washout <= FQ_C(1e4))) return 0; /* rad/s: keeps dob_bw dt_pos finite */
+  /* features this build does not have (fq_controller.h, compile-time options) */
+#ifndef FQC_OPT_DRAG
+  if (p->k_drag > FQ_C(0.0)) return 0;
+#endif
+#ifndef FQC_OPT_NUMERICAL
+  if (p->rate_source == FQC_RATES_NUMERICAL) return 0;
+#endif
+#ifndef FQC_OPT_Q3_DIRECT
+  if (p->q3_source == FQC_Q3_DIRECT) return 0;
+#endif
+#ifndef FQC_OPT_CHART_INT
+  if (p->int_q_frame != FQC_INT_Q_BODY) return 0;
+#endif
   /* the guard needs room between its vertical bounds */
   return (p->acc_z_min * p->mass < p->thrust_max) ? 1 : 0;
 }
@@ -667,14 +669,6 @@ static void set_chart(fqc_state_t *s, fq_real yaw)
   s->chart_q[3] = -sh;
 }
 
-/* cos and sin of chart_yaw from the half angle of chart_q (double-angle formulas; not stored: static RAM). */
-static FQC_INLINE void chart_cs(const fqc_state_t *s, fq_real *cy, fq_real *sy)
-{
-  const fq_real ch = s->chart_q[0];
-  const fq_real sh = -s->chart_q[3];
-  *cy = ch * ch - sh * sh;
-  *sy = FQ_C(2.0) * sh * ch;
-}
 
 void fqc_reset(fqc_state_t *s)
 {
@@ -773,34 +767,6 @@ fq_real fqc_yaw_to_q3(fq_real yaw, const fq_real acc[3], fq_real g)
   return FQ_SQRT(c2 > FQ_C(0.0) ? c2 : FQ_C(0.0)) * sh;
 }
 
-/* q3 = c(a) sin(psi/2), c = sqrt((1 + w/n)/2), w = a_z + g, n = |a|; derivatives by the chain rule; sh, ch are
- * sin(psi/2), cos(psi/2). Needs w > 0 (guaranteed by the guard), then c >= 1/sqrt(2). */
-static void q3_rates(fqc_work_t *wk, fq_real g, fq_real sh, fq_real ch, fq_real psid, fq_real psidd)
-{
-  const fq_real *a = wk->ac;
-  const fq_real *ad = wk->ac_dot;
-  const fq_real *add = wk->ac_ddot;
-  const fq_real w = a[2] + g;
-  const fq_real n2 = a[0] * a[0] + a[1] * a[1] + w * w;
-  const fq_real in = FQ_C(1.0) / FQ_SQRT(n2);
-  const fq_real av_ad = a[0] * ad[0] + a[1] * ad[1] + w * ad[2];
-  const fq_real av_add = a[0] * add[0] + a[1] * add[1] + w * add[2];
-  const fq_real nd = av_ad * in;                                 /* d|a|/dt */
-  const fq_real ndd = (dot3(ad, ad) + av_add - nd * nd) * in;    /* d2|a|/dt2 */
-  const fq_real u = w * in;
-  const fq_real ud = (ad[2] - u * nd) * in;
-  const fq_real udd = (add[2] - FQ_C(2.0) * ud * nd - u * ndd) * in;
-  const fq_real c = FQ_SQRT(FQ_C(0.5) * (FQ_C(1.0) + u));
-  const fq_real ic = FQ_C(1.0) / c;
-  const fq_real cd = FQ_C(0.25) * ud * ic;
-  const fq_real cdd = (FQ_C(0.25) * udd - cd * cd) * ic;
-  const fq_real sd = FQ_C(0.5) * ch * psid;
-  const fq_real sdd = FQ_C(0.5) * ch * psidd - FQ_C(0.25) * sh * psid * psid;
-  wk->q3 = c * sh;
-  wk->q3_dot = cd * sh + c * sd;
-  wk->q3_ddot = cdd * sh + FQ_C(2.0) * cd * sd + c * sdd;
-}
-
 /* ------------------------------------------------------------------------------------------------------------ */
 /* position step                                                                                                 */
 
@@ -836,21 +802,6 @@ FQC_NOINLINE static int guard(const fqc_state_t *s, fq_real *acc)
   }
   acc[2] = az - p->g;
   return lim;
-}
-
-/* d/dt and d2/dt2 of the drag feed-forward k |v| v (v = v_r, a = a_r, j = j_r), added to ad, add. */
-static void drag_rates(fq_real k, const fq_real *v, const fq_real *a, const fq_real *j, fq_real *ad, fq_real *add)
-{
-  const fq_real sp = FQ_SQRT(dot3(v, v));
-  if (!(k > FQ_C(0.0)) || !(sp > FQ_C(1e-6))) {
-    return;
-  }
-  const fq_real va = dot3(v, a) / sp;
-  const fq_real cv = (dot3(a, a) + dot3(v, j)) / sp - va * va / sp;
-  for (int i = 0; i < 3; i++) {
-    ad[i] += k * (sp * a[i] + va * v[i]);
-    add[i] += k * (sp * j[i] + FQ_C(2.0) * va * a[i] + cv * v[i]);
-  }
 }
 
 _Static_assert(offsetof(fqc_reference_t, q3_ddot) == 20 * sizeof(fq_real) &&
@@ -897,81 +848,10 @@ FQC_NOINLINE static uint32_t clamp_rates(fqc_state_t *s)
   return c ? FQC_ST_CLAMPED_INPUT : 0u;
 }
 
-/* 10.: the disturbance estimate d (world frame) and its rate (into w->acc_dot, where the rates take it), from the
- * measured acceleration (validated by the caller: finite, unit quaternion). `drag`: the drag acceleration the
- * feed-forward (5.) compensates (0 without it), so that d is what is left. */
-static void dist_update(fqc_state_t *s, const fqc_measurement_t *m, fq_real n2, const fq_real *drag)
-{
-  const fqc_params_t *p = &s->p;
-  fq_real *rate = s->w.acc_dot;
-  if (!s->have_ref || !(s->thrust >= p->thrust_ground) || s->motors_limited) {
-    /* no thrust commanded yet, motors idle, or motors at their limit (the command is not what acts: the
-     * shortfall is not a disturbance to cancel, and cancelling it would wind the estimate up): d stays */
-    rate[0] = FQ_C(0.0);
-    rate[1] = FQ_C(0.0);
-    rate[2] = FQ_C(0.0);
-    return;
-  }
-  const fq_real *q = m->q;
-  const fq_real *a = m->acc;
-  /* R(q) e_z of (2), the thrust axis, times T/m of the last command; for |q|^2 = n2 != 1 it scales by n2 */
-  const fq_real k = s->thrust / (p->mass * n2); /* [m/s^2] */
-  const fq_real bdt = p->dob_bw * p->dt_pos;
-  const fq_real alpha = bdt / (FQ_C(1.0) + bdt); /* backward Euler of d' = dob_bw (raw - d) */
-  const fq_real lim = p->dob_max;
-  /* raw = xi_ddot_meas - ((T/m) R e_z - g e_z + drag) */
-  const fq_real raw[3] = {a[0] - k * FQ_C(2.0) * (q[0] * q[2] + q[1] * q[3]) - drag[0],
-                          a[1] - k * FQ_C(2.0) * (q[2] * q[3] - q[0] * q[1]) - drag[1],
-                          a[2] - k * (q[0] * q[0] - q[1] * q[1] - q[2] * q[2] + q[3] * q[3]) + p->g - drag[2]};
-  /* the estimate's noise: for white raw of variance v the filter's output has variance alpha / (2 - alpha) v */
-  const fq_real cvar = alpha / (FQ_C(2.0) - alpha);
-  /* backward Euler, time constants dob_var_tau (the variance) and 1 / dob_washout (the slow part); over the first
-   * samples after a reset both are running means instead (weight 1 / n until the filter's own is larger), so that
-   * the noise is known within a few samples and an offset present from the start (an accelerometer bias, a mass
-   * error) is the slow part at once, not a transient of the fast one */
-  fq_real beta = p->dt_pos / (p->dt_pos + p->dob_var_tau);
-  const fq_real wdt = p->dob_washout * p->dt_pos;
-  fq_real gamma = wdt / (FQ_C(1.0) + wdt);
-  const fq_real n1 = s->dist_n + FQ_C(1.0);
-  const fq_real w1 = FQ_C(1.0) / n1;
-  if (w1 > beta || w1 > gamma) {
-    beta = (w1 > beta) ? w1 : beta;
-    gamma = (w1 > gamma) ? w1 : gamma;
-    s->dist_n = n1;
-  }
-  if (s->limited) {
-    gamma = FQ_C(0.0); /* the slow part moves only while the integral term integrates (not while the guard held
-                        * the last command: its anti-windup), so that what leaves the estimate can be taken up */
-  }
-  const fq_real k2 = p->dob_k * p->dob_k;
-  const fq_real inv_dt = FQ_C(1.0) / p->dt_pos;
-  for (int i = 0; i < 3; i++) {
-    fq_real x = raw[i];
-    if (!(FQ_FABS(x) <= lim)) { /* clamped to the estimate's range */
-      x = (x > FQ_C(0.0)) ? lim : -lim;
-    }
-    const fq_real r = x - s->dist[i];
-    s->dist[i] += alpha * r; /* a convex combination of two values in [-lim, lim] (fqc_set_params keeps d there) */
-    fq_real v = s->dist_var[i] + beta * (r * r - s->dist_var[i]); /* innovation variance */
-    v = (v <= p->dob_var0) ? v : p->dob_var0; /* a push is not noise: the threshold stays bounded */
-    s->dist_var[i] = v;
-    s->dist_slow[i] += gamma * (s->dist[i] - s->dist_slow[i]); /* the slow part: left to the integral term */
-    const fq_real d = s->dist[i] - s->dist_slow[i];             /* the fast part h: used beyond its noise */
-    /* soft threshold: d_used = h - clamp(h, -thr, thr), thr = dob_k sqrt(cvar v); compared squared (no sqrt
-     * unless it acts) */
-    const fq_real t2 = k2 * cvar * v;
-    fq_real u = FQ_C(0.0);
-    if (d * d > t2) {
-      const fq_real thr = FQ_SQRT(t2);
-      u = (d > FQ_C(0.0)) ? d - thr : d + thr;
-    }
-    rate[i] = (u - s->dist_used[i]) * inv_dt; /* d/dt of what the command subtracts [m/s^3] */
-    s->dist_used[i] = u;
-  }
-}
-
-/* Input check, errors, (20) with the drag feed-forward, the ground rule, the domain guard, the derivatives of
- * the command and the integrator of (20). Returns the status bits (BAD_INPUT: nothing changed but the mode). */
+/* Input check, errors, then the generated law step (the disturbance estimate 10., (20) with the drag feed-forward,
+ * the derivatives of the command, the integrator's candidate), then what is not arithmetic: the ground rule, the
+ * domain guard, the rate clamp and whether the integrator takes its step. Returns the status bits (BAD_INPUT:
+ * nothing changed but the mode). */
 FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
 {
   const fqc_params_t *p = &s->p;
@@ -1006,7 +886,7 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
       s->vel_err[0] = ed0;
       s->vel_err[1] = ed1;
       s->vel_err[2] = ed2;
-      w->q3_dot = yr;  /* psi_dot, psi_ddot for stage_chart_q3 */
+      w->q3_dot = yr;  /* psi_dot, psi_ddot for stage_chart */
       w->q3_ddot = ya;
     } else {
       st = inputs_slow(s, ref, m);
@@ -1020,11 +900,10 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
     }
   }
   const int dob = (p->dob_bw > FQ_C(0.0)) ? 1 : 0;
-  fq_real n2 = FQ_C(1.0);
   if (dob) { /* 10. reads the acceleration and the attitude: both must be valid (x * 0 is NaN for NaN, Inf) */
     const fq_real *q = m->q;
     const fq_real *a = m->acc;
-    n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+    const fq_real n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
     if (!(FQ_FABS(n2 - FQ_C(1.0)) <= FQC_QUAT_NORM_TOL) ||
         !((a[0] * FQ_C(0.0) + a[1] * FQ_C(0.0) + a[2] * FQ_C(0.0)) == FQ_C(0.0))) {
       return st | FQC_ST_BAD_INPUT;
@@ -1035,28 +914,26 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
     s->mode = ref->mode;
     st |= FQC_ST_INT_RESET;
   }
-  fq_real drag[3] = {FQ_C(0.0), FQ_C(0.0), FQ_C(0.0)};
-  if (p->k_drag > FQ_C(0.0)) {
-    fq_drag_accel(v_r, p->k_drag, drag); /* -k |v_r| v_r: the drag acceleration (30)/m at the reference velocity */
-  }
-  if (dob) {
-    dist_update(s, m, n2, drag);
-  }
-  const fq_real *e = s->pos_err;
-  const fq_real *ed = s->vel_err;
-
-  /* (20): xi_ddot* = xi_r_ddot + Kp eps + Kd eps_dot + Ki int eps */
+  /* 10.: the estimate steps only with a thrust commanded, off the ground, and while the motors give the command
+   * (the shortfall at a motor's limit is not a disturbance: cancelling it would wind the estimate up) */
+  const fq_real dob_on = (dob && s->have_ref && s->thrust >= p->thrust_ground && !s->motors_limited) ? FQ_C(1.0)
+                                                                                                      : FQ_C(0.0);
+  const fq_real slow_hold = s->limited ? FQ_C(1.0) : FQ_C(0.0); /* the guard held the last command (10.) */
+  const fq_real analytic = (p->rate_source == FQC_RATES_ANALYTIC) ? FQ_C(1.0) : FQ_C(0.0);
   fq_real *acc = s->acc_cmd;
-  fq_position_law(e, ed, s->int_xi, a_r, p->kp_xi, p->kd_xi, p->ki_xi, acc);
-  if (p->k_drag > FQ_C(0.0)) { /* drag feed-forward: minus the modelled drag acceleration */
-    for (int i = 0; i < 3; i++) {
-      acc[i] -= drag[i];
-    }
-  }
-  if (dob) { /* 10.: minus the estimated disturbance (its part beyond the noise) */
-    for (int i = 0; i < 3; i++) {
-      acc[i] -= s->dist_used[i];
-    }
+#ifdef FQC_OPT_DRAG
+  if (p->k_drag > FQ_C(0.0)) {
+    fq_position_law_step_drag(p, s->pos_err, s->vel_err, a_r, j_r, s_r, m, s->int_xi, s->thrust, s->dist,
+                              s->dist_var, s->dist_slow, s->dist_used, s->dist_n, dob_on, slow_hold, analytic, v_r, acc,
+                              w->acc_dot, w->acc_ddot, w->int_new, s->dist, s->dist_var, s->dist_slow, s->dist_used,
+                              &s->dist_n);
+  } else
+#endif
+  {
+    fq_position_law_step(p, s->pos_err, s->vel_err, a_r, j_r, s_r, m, s->int_xi, s->thrust, s->dist,
+                         s->dist_var, s->dist_slow, s->dist_used, s->dist_n, dob_on, slow_hold, analytic, acc,
+                         w->acc_dot, w->acc_ddot, w->int_new, s->dist, s->dist_var, s->dist_slow, s->dist_used,
+                         &s->dist_n);
   }
   const fq_real sa = acc[0] + acc[1] + acc[2];
   if (!(sa - sa == FQ_C(0.0)) && !fin_n(acc, 3)) { /* only with extreme finite gains */
@@ -1082,123 +959,105 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
   if (lim) {
     st |= FQC_ST_ACC_LIMITED;
   }
-
-  /* Time derivatives of the command for the analytic rate sources, with the integrator value the law used. */
-  fq_real *ad = w->acc_dot;
-  fq_real *add = w->acc_ddot;
-  if (p->rate_source == FQC_RATES_ANALYTIC) {
-    for (int i = 0; i < 3; i++) {
-      const fq_real kp = p->kp_xi[i];
-      const fq_real kd = p->kd_xi[i];
-      const fq_real ki = p->ki_xi[i];
-      const fq_real edd = -(kp * e[i] + kd * ed[i] + ki * s->int_xi[i]); /* model (23): xi_ddot = xi_ddot* */
-      const fq_real ad_fb = kp * ed[i] + kd * edd + ki * e[i];           /* d/dt of the feedback part of (20) */
-      ad[i] = dob ? j_r[i] + ad_fb - ad[i] : j_r[i] + ad_fb; /* ad[i]: d_dot of dist_update */
-      add[i] = s_r[i] + kp * edd - kd * ad_fb + ki * ed[i];             /* eps_dddot = -ad_fb */
-    }
-  } else {
-    for (int i = 0; i < 3; i++) {
-      ad[i] = j_r[i];
-      add[i] = s_r[i];
-    }
-  }
-  drag_rates(p->k_drag, v_r, a_r, j_r, ad, add);
-  if (!(d->k_j * sq3(ad) + d->k_s * sq3(add) <= d->fast_max)) {
+  if (!(d->k_j * sq3(w->acc_dot) + d->k_s * sq3(w->acc_ddot) <= d->fast_max)) {
     st |= clamp_rates(s);
   }
-
-  /* integrator of (20): anti-windup (not while the guard acts, nor on an axis whose error is at its clamp
-   * pos_err_max: a raw 2 m step otherwise wound it up on the way, 160 instead of 40 mm of undershoot), band,
-   * clamp, ground reset */
+  /* the integrator of (20) takes its step unless the guard acts (anti-windup) or the vehicle is on the ground (the
+   * per-axis rules, error at its clamp, band and clamp, are in the generated candidate) */
   if (ground) {
     fqc_reset_integrators(s);
     st |= FQC_ST_INT_RESET;
   } else if (!lim) {
-    const fq_real band = p->int_xi_band;
-    const fq_real dt = p->dt_pos;
     for (int i = 0; i < 3; i++) {
-      fq_real ei = e[i];
-      if (!(FQ_FABS(ei) < p->pos_err_max)) {
-        continue; /* the law is saturated on this axis (the error at its clamp): no windup while it closes in */
-      }
-      if (!(FQ_FABS(ei) <= band)) {
-        ei = ei > FQ_C(0.0) ? band : -band;
-      }
-      fq_real v = s->int_xi[i] + ei * dt;
-      const fq_real vmax = p->int_xi_max[i];
-      if (!(FQ_FABS(v) <= vmax)) {
-        v = v > FQ_C(0.0) ? vmax : -vmax;
-      }
-      s->int_xi[i] = v;
+      s->int_xi[i] = w->int_new[i];
     }
   }
   return st;
 }
 
-/* Chart update, rotation into the chart, q3_r and its derivatives (into s->w). */
-FQC_NOINLINE static uint32_t stage_chart_q3(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
+#ifdef FQC_OPT_Q3_DIRECT
+/* The paper's flat output q3 given directly (FQC_Q3_DIRECT; the chart stays at yaw 0, so the chart frame is the
+ * world frame), kept feasible: q3^2 <= (1 + a_z/|a|)/2 - margin, (A.4)-(A.5). Into s->w: ac, ac_dot, ac_ddot and
+ * q3 with its rates. */
+FQC_NOINLINE static uint32_t q3_direct(fqc_state_t *s, const fqc_reference_t *ref)
+{
+  const fqc_params_t *p = &s->p;
+  fqc_work_t *w = &s->w;
+  for (int i = 0; i < 3; i++) {
+    w->ac[i] = s->acc_cmd[i];
+    w->ac_dot[i] = w->acc_dot[i];
+    w->ac_ddot[i] = w->acc_ddot[i];
+  }
+  const fq_real az = w->ac[2] + p->g;
+  const fq_real n = FQ_SQRT(w->ac[0] * w->ac[0] + w->ac[1] * w->ac[1] + az * az);
+  const fq_real c2 = FQ_C(0.5) * (FQ_C(1.0) + az / n) - FQC_Q3_MARGIN;
+  const fq_real q3max = FQ_SQRT(c2 > FQ_C(0.0) ? c2 : FQ_C(0.0));
+  w->q3 = clampf_(ref->q3, -q3max, q3max);
+  w->q3_dot = clampf_(ref->q3_dot, -p->omega_max, p->omega_max);
+  w->q3_ddot = clampf_(ref->q3_ddot, -p->yaw_acc_max, p->yaw_acc_max);
+  if (w->q3 != ref->q3 || w->q3_dot != ref->q3_dot || w->q3_ddot != ref->q3_ddot) {
+    return FQC_ST_CLAMPED_INPUT;
+  }
+  return 0;
+}
+#endif
+
+/* Chart update (the rare re-centring), then the generated flat step: rotation into the chart, q3_r from the yaw
+ * with its rates, (16)-(17) with their rates, into s->w (q, thrust) and s->qv_ref_dot, s->qv_ref_ddot. Returns
+ * status bits; the flags of the flat step in *ff. */
+FQC_NOINLINE static uint32_t stage_chart_flat(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m,
+                                              int *ff)
 {
   const fqc_params_t *p = &s->p;
   fqc_work_t *w = &s->w;
   uint32_t st = 0;
-  fq_real sh = FQ_C(0.0);
-  fq_real ch = FQ_C(1.0);
-  if (p->q3_source == FQC_Q3_FROM_YAW) {
-    const fq_real yaw_ref = wrap_pi(ref->yaw);
-    fq_real psi = wrap_pi(yaw_ref - s->chart_yaw); /* chart-relative heading */
-    sincos_half(FQ_C(0.5) * psi, &sh, &ch);
-    /* Does the chart move? When |psi| > chart_band, or when the measured heading is more than 90 deg from the
-     * reference: |cos(half their difference)| < cos(45 deg), from the twists [q0, q3] (chart frame) of the
-     * measured attitude and [ch, sh] of the reference, without an angle. An invalid quaternion (norm test of
-     * quat_ok) is ignored. */
-    const fq_real *q = m->q;
-    fq_real q0 = q[0];
-    const fq_real q3 = q[3];
-    const fq_real tw2 = q0 * q0 + q3 * q3;
-    const fq_real n2 = tw2 + q[1] * q[1] + q[2] * q[2];
-    const int qm_ok = (FQ_FABS(n2 - FQ_C(1.0)) <= FQC_QUAT_NORM_TOL) ? 1 : 0;
-    if (!(tw2 > FQ_C(0.0))) {
-      q0 = FQ_C(1.0); /* no twist (atan2(0, 0) = 0) */
+#ifdef FQC_OPT_Q3_DIRECT
+  if (p->q3_source == FQC_Q3_DIRECT) {
+    if (s->chart_yaw != FQ_C(0.0)) {
+      recentre(s, FQ_C(0.0));
+      st |= FQC_ST_RECENTRED;
     }
-    const fq_real c0 = s->chart_q[0] * q0 - s->chart_q[3] * q3;
-    const fq_real c3 = s->chart_q[0] * q3 + s->chart_q[3] * q0;
-    const fq_real x = c0 * ch + c3 * sh;
-    const int away = (qm_ok && x * x < FQ_C(0.5) * (c0 * c0 + c3 * c3)) ? 1 : 0;
-    if (away || FQ_FABS(psi) > p->chart_band) {
-      const uint32_t rc = chart_update(s, yaw_ref, qm_ok ? q : 0);
-      if (rc) {
-        st |= rc;
-        psi = wrap_pi(yaw_ref - s->chart_yaw);
-        fqc_sincos(FQ_C(0.5) * psi, &sh, &ch); /* (out of line: a rare path) */
-      }
-    }
-  } else if (s->chart_yaw != FQ_C(0.0)) {
-    recentre(s, FQ_C(0.0));
-    st |= FQC_ST_RECENTRED;
+    st |= q3_direct(s, ref);
+    *ff = fq_flat_map_full(w->ac, w->ac_dot, w->ac_ddot, w->q3, w->q3_dot, w->q3_ddot, p->mass, p->g, w->q,
+                           &w->thrust, s->qv_ref_dot, s->qv_ref_ddot);
+    return st;
   }
-  {
-    fq_real cy;
-    fq_real sy;
-    chart_cs(s, &cy, &sy);
-    to_chart(cy, sy, s->acc_cmd, w->ac);
-    to_chart(cy, sy, w->acc_dot, w->ac_dot);
-    to_chart(cy, sy, w->acc_ddot, w->ac_ddot);
+#endif
+  fq_real sh;
+  fq_real ch;
+  const fq_real yaw_ref = wrap_pi(ref->yaw);
+  fq_real psi = wrap_pi(yaw_ref - s->chart_yaw); /* chart-relative heading */
+  sincos_half(FQ_C(0.5) * psi, &sh, &ch);
+  /* Does the chart move? When |psi| > chart_band, or when the measured heading is more than 90 deg from the
+   * reference: |cos(half their difference)| < cos(45 deg), from the twists [q0, q3] (chart frame) of the
+   * measured attitude and [ch, sh] of the reference, without an angle. An invalid quaternion (norm test of
+   * quat_ok) is ignored. */
+  const fq_real *q = m->q;
+  fq_real q0 = q[0];
+  const fq_real q3 = q[3];
+  const fq_real tw2 = q0 * q0 + q3 * q3;
+  const fq_real n2 = tw2 + q[1] * q[1] + q[2] * q[2];
+  const int qm_ok = (FQ_FABS(n2 - FQ_C(1.0)) <= FQC_QUAT_NORM_TOL) ? 1 : 0;
+  if (!(tw2 > FQ_C(0.0))) {
+    q0 = FQ_C(1.0); /* no twist (atan2(0, 0) = 0) */
   }
-  if (p->q3_source == FQC_Q3_FROM_YAW) {
-    q3_rates(w, p->g, sh, ch, w->q3_dot, w->q3_ddot); /* psi_dot, psi_ddot from stage_law */
-  } else {
-    /* the paper's flat output, kept feasible: q3^2 <= (1 + a_z/|a|)/2 - margin, (A.4)-(A.5) */
-    const fq_real az = w->ac[2] + p->g;
-    const fq_real n = FQ_SQRT(w->ac[0] * w->ac[0] + w->ac[1] * w->ac[1] + az * az);
-    const fq_real c2 = FQ_C(0.5) * (FQ_C(1.0) + az / n) - FQC_Q3_MARGIN;
-    const fq_real q3max = FQ_SQRT(c2 > FQ_C(0.0) ? c2 : FQ_C(0.0));
-    w->q3 = clampf_(ref->q3, -q3max, q3max);
-    w->q3_dot = clampf_(ref->q3_dot, -p->omega_max, p->omega_max);
-    w->q3_ddot = clampf_(ref->q3_ddot, -p->yaw_acc_max, p->yaw_acc_max);
-    if (w->q3 != ref->q3 || w->q3_dot != ref->q3_dot || w->q3_ddot != ref->q3_ddot) {
-      st |= FQC_ST_CLAMPED_INPUT;
+  const fq_real c0 = s->chart_q[0] * q0 - s->chart_q[3] * q3;
+  const fq_real c3 = s->chart_q[0] * q3 + s->chart_q[3] * q0;
+  const fq_real x = c0 * ch + c3 * sh;
+  const int away = (qm_ok && x * x < FQ_C(0.5) * (c0 * c0 + c3 * c3)) ? 1 : 0;
+  if (away || FQ_FABS(psi) > p->chart_band) {
+    const uint32_t rc = chart_update(s, yaw_ref, qm_ok ? q : 0);
+    if (rc) {
+      st |= rc;
+      psi = wrap_pi(yaw_ref - s->chart_yaw);
+      fqc_sincos(FQ_C(0.5) * psi, &sh, &ch); /* (out of line: a rare path) */
     }
   }
+  /* psi_dot, psi_ddot: the (clamped) yaw rate and acceleration from stage_law */
+  *ff = fq_position_flat_step(s->acc_cmd, w->acc_dot, w->acc_ddot, s->chart_q[0], s->chart_q[3], sh, ch, w->q3_dot,
+                              w->q3_ddot, p->mass, p->g, w->q, &w->thrust, s->qv_ref_dot, s->qv_ref_ddot);
+  w->sh = sh;
+  w->ch = ch;
   return st;
 }
 
@@ -1212,6 +1071,7 @@ static uint32_t hold_reference(fqc_state_t *s, uint32_t st)
   return st;
 }
 
+#ifdef FQC_OPT_NUMERICAL
 /* qv_r_dot, qv_r_ddot by backward differences over dt_pos (the paper's method, Section 4.2). */
 FQC_NOINLINE static uint32_t numerical_rates(fqc_state_t *s)
 {
@@ -1236,20 +1096,27 @@ FQC_NOINLINE static uint32_t numerical_rates(fqc_state_t *s)
   }
   return 0;
 }
+#endif
 
-/* fq_flat_map_full flagged: its fallback zeroed q_r, T and the rates. Are q_r and T themselves usable? The same
- * call without rates gives the flags of the flat map (16)-(17) alone. Returns BAD_INPUT when they are not (the
+/* The flat step flagged: its fallback zeroed q_r, T and the rates. Are q_r and T themselves usable? The same
+ * step without rates gives the flags of the flat map (16)-(17) alone. Returns BAD_INPUT when they are not (the
  * caller keeps the last reference), else DOMAIN when the rates were what failed (no feed-forward), or 0. */
 FQC_NOINLINE static uint32_t flat_map_alone(fqc_state_t *s)
 {
   const fqc_params_t *p = &s->p;
   fqc_work_t *w = &s->w;
-  for (int i = 0; i < 3; i++) {
-    w->ac_dot[i] = FQ_C(0.0);
-    w->ac_ddot[i] = FQ_C(0.0);
+  static const fq_real zero3[3] = {FQ_C(0.0), FQ_C(0.0), FQ_C(0.0)};
+  int ff;
+#ifdef FQC_OPT_Q3_DIRECT
+  if (p->q3_source == FQC_Q3_DIRECT) {
+    ff = fq_flat_map_full(w->ac, zero3, zero3, w->q3, FQ_C(0.0), FQ_C(0.0), p->mass, p->g, w->q, &w->thrust,
+                          s->qv_ref_dot, s->qv_ref_ddot);
+  } else
+#endif
+  {
+    ff = fq_position_flat_step(s->acc_cmd, zero3, zero3, s->chart_q[0], s->chart_q[3], w->sh, w->ch, FQ_C(0.0),
+                               FQ_C(0.0), p->mass, p->g, w->q, &w->thrust, s->qv_ref_dot, s->qv_ref_ddot);
   }
-  const int ff = fq_flat_map_full(w->ac, w->ac_dot, w->ac_ddot, w->q3, FQ_C(0.0), FQ_C(0.0), p->mass, p->g, w->q,
-                                  &w->thrust, s->qv_ref_dot, s->qv_ref_ddot);
   s->flags_flat = (int8_t)ff;
   if (ff != 0) {
     return FQC_ST_BAD_INPUT;
@@ -1268,13 +1135,11 @@ uint32_t fqc_position_step(fqc_state_t *s, const fqc_reference_t *ref, const fqc
   if (st & FQC_ST_BAD_INPUT) {
     return hold_reference(s, st);
   }
-  st |= stage_chart_q3(s, ref, m);
-
-  /* (16)-(17) and their time derivatives: q_r, T, qv_r_dot, qv_r_ddot in one call */
+  /* (16)-(17) and their time derivatives: q_r, T, qv_r_dot, qv_r_ddot in one generated step */
+  int ff = 0;
+  st |= stage_chart_flat(s, ref, m, &ff);
   const fqc_params_t *p = &s->p;
   fqc_work_t *w = &s->w;
-  const int ff = fq_flat_map_full(w->ac, w->ac_dot, w->ac_ddot, w->q3, w->q3_dot, w->q3_ddot, p->mass, p->g,
-                                  w->q, &w->thrust, s->qv_ref_dot, s->qv_ref_ddot);
   s->flags_rates = (int8_t)ff;
   s->flags_flat = (int8_t)ff;
   if (ff != 0) {
@@ -1289,9 +1154,12 @@ uint32_t fqc_position_step(fqc_state_t *s, const fqc_reference_t *ref, const fqc
   }
   s->thrust = clampf_(w->thrust, FQ_C(0.0), p->thrust_max);
   s->have_ref = 1;
+#ifdef FQC_OPT_NUMERICAL
   if (p->rate_source == FQC_RATES_NUMERICAL) {
     st |= numerical_rates(s);
-  } else if (s->limited) {
+  } else
+#endif
+  if (s->limited) {
     zero_rates(s); /* the guard acts: the command is not the reference's, no feed-forward */
   }
   s->t_since_pos = p->att_phase;
@@ -1304,6 +1172,7 @@ uint32_t fqc_position_step(fqc_state_t *s, const fqc_reference_t *ref, const fqc
 
 #define FQC_MODE_MANUAL 255u
 
+#ifdef FQC_OPT_MANUAL
 uint32_t fqc_set_attitude_reference(fqc_state_t *s, const fq_real q_world[4], fq_real thrust,
                                     const fqc_measurement_t *m)
 {
@@ -1367,6 +1236,7 @@ uint32_t fqc_set_attitude_reference(fqc_state_t *s, const fq_real q_world[4], fq
   s->status_pos = st;
   return st;
 }
+#endif /* FQC_OPT_MANUAL */
 
 /* ------------------------------------------------------------------------------------------------------------ */
 /* attitude step                                                                                                 */
@@ -1395,58 +1265,6 @@ FQC_NOINLINE static uint32_t attitude_inputs_slow(fqc_state_t *s, const fqc_meas
   return c ? FQC_ST_CLAMPED_INPUT : 0;
 }
 
-/* out = Q(qv) v / 2 = c0 v - qv x v + qv (qv . v) / c0: the closed form of the inverse of Q^-1 = (q0 I + [qv]x) / 2
- * (3)-(6) for a unit quaternion, c0 = q0 >= 0 (floored at 0.1 by the caller, where the attitude is within 11.5 deg
- * of upside down, only to stay finite), inv_c0 = 1 / c0. Maps a rate of qv to the body rate it corresponds to,
- * halved: the identity at q0 = 1. */
-static FQC_INLINE void half_q(fq_real c0, fq_real inv_c0, const fq_real *qv, const fq_real *v, fq_real *out)
-{
-  const fq_real v0 = v[0]; /* out may be v */
-  const fq_real v1 = v[1];
-  const fq_real v2 = v[2];
-  const fq_real k = (qv[0] * v0 + qv[1] * v1 + qv[2] * v2) * inv_c0;
-  out[0] = c0 * v0 - (qv[1] * v2 - qv[2] * v1) + k * qv[0];
-  out[1] = c0 * v1 - (qv[2] * v0 - qv[0] * v2) + k * qv[1];
-  out[2] = c0 * v2 - (qv[0] * v1 - qv[1] * v0) + k * qv[2];
-}
-
-/* Item 11, the steady-torque rejection, on the torque of (26)-(27) in w->tau: the body-frame integral term
- * 2 J K_i,q int (body), the integrand Q(qv) (qv_r - qv) / 2 into w->e_int (body), and the lead on the feedback
- * torque (lead_tau > 0). */
-FQC_NOINLINE static void attitude_torque_rejection(fqc_state_t *s, const fq_real *qv, int body, int fc)
-{
-  const fqc_params_t *p = &s->p;
-  fqc_work_t *w = &s->w;
-  const fq_real c0 = (w->qc[0] > FQ_C(0.1)) ? w->qc[0] : FQ_C(0.1);
-  const fq_real inv_c0 = FQ_C(1.0) / c0;
-  if (body) {
-    if (fc == 0) { /* (a flagged law's fallback torque is 0: left so) */
-      for (int i = 0; i < 3; i++) {
-        w->tau[i] += FQ_C(2.0) * p->J[i] * p->ki_q[i] * s->int_q[i];
-      }
-    }
-    half_q(c0, inv_c0, qv, s->qv_err, w->e_int);
-  }
-  if (p->lead_tau > FQ_C(0.0) && fc == 0) {
-    /* the reference part of (26)'s J Q(qv) tau': J Q(qv) (qv_r'' + K_p,q qv_r + K_d,q qv_r_dot); the rest of the
-     * torque (the feedback on qv and omega, the D_q and gyroscopic terms, the integral) goes through the lead
-     * (lead_tau s + 1) / (FQC_LEAD_ALPHA lead_tau s + 1), its low pass y by backward Euler */
-    for (int i = 0; i < 3; i++) {
-      w->tau_ref[i] = s->qv_ref_ddot[i] + p->kp_q[i] * w->qv_r[i] + p->kd_q[i] * w->qv_r_dot[i];
-    }
-    half_q(c0, inv_c0, qv, w->tau_ref, w->tau_ref);
-    /* y <- (y + c fb) / (1 + c) with c = dt / (alpha lead_tau), i.e. y + a (fb - y), a = dt / (alpha lead_tau + dt) */
-    const fq_real a = p->dt_att / (FQC_LEAD_ALPHA * p->lead_tau + p->dt_att);
-    for (int i = 0; i < 3; i++) {
-      const fq_real ref = FQ_C(2.0) * p->J[i] * w->tau_ref[i];
-      const fq_real fb = w->tau[i] - ref;
-      const fq_real y = s->lead_y[i] + a * (fb - s->lead_y[i]);
-      s->lead_y[i] = fin(y) ? y : FQ_C(0.0); /* (only with extreme finite gains; the torque limit then acts) */
-      w->tau[i] = ref + y + (fb - y) * (FQ_C(1.0) / FQC_LEAD_ALPHA);
-    }
-  }
-}
-
 uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_output_t *out)
 {
   const fqc_params_t *p = &s->p;
@@ -1457,11 +1275,8 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
     return s->status_att;
   }
   const fq_real thrust = s->thrust; /* in [0, thrust_max], 0 before the first reference */
-  const fq_real q0 = m->q[0];
-  const fq_real q1 = m->q[1];
-  const fq_real q2 = m->q[2];
-  const fq_real q3 = m->q[3];
-  const fq_real n2 = q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3;
+  const fq_real *q = m->q;
+  const fq_real n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
   const fq_real *omega = m->omega;
   uint32_t st = 0;
   /* quick test: a unit quaternion and |omega| <= omega_max (NaN and Inf fail both) */
@@ -1479,95 +1294,44 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
     zero_out(out, FQ_C(0.0), s->status_att | s->status_pos);
     return s->status_att;
   }
-  /* chart frame of the normalised measurement, chart_q (x) q / |q|, and the hemisphere q0 >= 0 of (1), (6) */
-  {
-    const fq_real k = FQ_C(1.0) / FQ_SQRT(n2);
-    const fq_real c = s->chart_q[0] * k;
-    const fq_real sz = s->chart_q[3] * k;
-    fq_real r0 = c * q0 - sz * q3;
-    fq_real r1 = c * q1 - sz * q2;
-    fq_real r2 = c * q2 + sz * q1;
-    fq_real r3 = c * q3 + sz * q0;
-    if (r0 < FQ_C(0.0)) {
-      r0 = -r0;
-      r1 = -r1;
-      r2 = -r2;
-      r3 = -r3;
-    }
-    w->qc[0] = r0;
-    w->qc[1] = r1;
-    w->qc[2] = r2;
-    w->qc[3] = r3;
-  }
-  const fq_real *qv = &w->qc[1];
-
-  /* the reference at this instant: extrapolated from the last position step (second order), or held */
-  const fq_real t_max = p->extrapolate ? FQ_C(2.0) * p->dt_pos : FQ_C(0.0); /* [s] extrapolation horizon */
-  const fq_real t = (s->t_since_pos < t_max) ? s->t_since_pos : t_max;
+  /* the reference at this instant is extrapolated over at most t_max since the last position step (8.) */
+  const fq_real t_max = p->extrapolate ? FQ_C(2.0) * p->dt_pos : FQ_C(0.0); /* [s] */
+  const fq_real t_since = s->t_since_pos;
   s->t_since_pos += p->dt_att;
-  const fq_real h = FQ_C(0.5) * t * t;
-#pragma GCC unroll 3
-  for (int i = 0; i < 3; i++) {
-    const fq_real dq = s->qv_ref_dot[i];
-    const fq_real ddq = s->qv_ref_ddot[i];
-    w->qv_r[i] = s->q_ref[i + 1] + t * dq + h * ddq;
-    w->qv_r_dot[i] = dq + t * ddq;
-  }
-  if (!(sq3(w->qv_r) + (w->qv_r_dot[0] + w->qv_r_dot[1] + w->qv_r_dot[2]) * FQ_C(0.0) < FQC_QV_EXTRAP_MAX)) {
-    for (int i = 0; i < 3; i++) {
-      w->qv_r[i] = s->q_ref[i + 1];
-      w->qv_r_dot[i] = s->qv_ref_dot[i];
+  /* "on the ground" (motors idle): the integrator of (27) is reset and does not step */
+  const int ground = (thrust < p->thrust_ground) ? 1 : 0;
+  const fq_real integrate = ground ? FQ_C(0.0) : FQ_C(1.0);
+  const fq_real lead_on = (p->lead_tau > FQ_C(0.0)) ? FQ_C(1.0) : FQ_C(0.0);
+  fq_real sat;
+  int fc;
+#ifdef FQC_OPT_CHART_INT
+  if (p->int_q_frame != FQC_INT_Q_BODY) {
+    /* (27) as printed: its integral term is part of (26) (through J Q(qv)), evaluated before the reset */
+    fc = fq_attitude_step_chart(p, q, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot, s->qv_ref_ddot,
+                                t_since, t_max, s->int_q, s->lead_y, integrate, lead_on, out->torque, &sat, s->int_q,
+                                s->lead_y, s->qv_err, w->e_int);
+    if (ground) {
+      s->int_q[0] = s->int_q[1] = s->int_q[2] = FQ_C(0.0);
     }
+  } else
+#endif
+  {
+    if (ground) { /* item 11: the body-frame term is a torque of its own, after the reset */
+      s->int_q[0] = s->int_q[1] = s->int_q[2] = FQ_C(0.0);
+    }
+    fc = fq_attitude_step_body(p, q, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot, s->qv_ref_ddot,
+                               t_since, t_max, s->int_q, s->lead_y, integrate, lead_on, out->torque, &sat, s->int_q,
+                               s->lead_y, s->qv_err, w->e_int);
   }
-
-  /* (26)-(27); with the body-frame integrator (item 11) its term is added below as a body torque instead */
-  const int body = (p->int_q_frame == FQC_INT_Q_BODY) ? 1 : 0;
-  static const fq_real zero3[3] = {FQ_C(0.0), FQ_C(0.0), FQ_C(0.0)};
-  const int fc = fq_ctc_torque(qv, omega, w->qv_r, w->qv_r_dot, s->qv_ref_ddot, body ? zero3 : s->int_q, p->kp_q,
-                               p->kd_q, p->ki_q, p->J, w->tau);
   s->flags_ctc = (int8_t)fc;
-  /* torque limit; the attitude integrator of (27) with anti-windup and the ground reset */
-  int integrate = 1;
   if (fc != 0) {
-    st |= FQC_ST_DOMAIN;
-    integrate = 0;
+    st |= FQC_ST_DOMAIN; /* the step's fallback: zero torque, integrator and lead unchanged */
   }
-  if (thrust < p->thrust_ground) {
-    for (int i = 0; i < 3; i++) {
-      s->int_q[i] = FQ_C(0.0);
-    }
+  if (ground) {
     st |= FQC_ST_INT_RESET;
-    integrate = 0;
   }
-  for (int i = 0; i < 3; i++) {
-    s->qv_err[i] = w->qv_r[i] - qv[i];
-  }
-  if (body || p->lead_tau > FQ_C(0.0)) {
-    attitude_torque_rejection(s, qv, body, fc); /* w->tau and w->e_int */
-  }
-  const fq_real *e_int = body ? w->e_int : s->qv_err;
-  const fq_real dt = p->dt_att;
-#pragma GCC unroll 3
-  for (int i = 0; i < 3; i++) {
-    const fq_real lim = p->torque_max[i];
-    fq_real v = w->tau[i]; /* finite: fq_ctc_torque's fallback is 0, item 11 adds finite terms */
-    int free_axis = integrate;
-    if (!(FQ_FABS(v) <= lim)) {
-      v = (v > lim) ? lim : ((v < -lim) ? -lim : FQ_C(0.0));
-      if (v != FQ_C(0.0)) {
-        st |= FQC_ST_TORQUE_SAT;
-        free_axis = 0; /* no integration on a saturated axis */
-      }
-    }
-    if (free_axis) {
-      fq_real nv = s->int_q[i] + e_int[i] * dt;
-      const fq_real imax = p->int_q_max[i];
-      if (!(FQ_FABS(nv) <= imax)) {
-        nv = nv > FQ_C(0.0) ? imax : -imax;
-      }
-      s->int_q[i] = nv;
-    }
-    out->torque[i] = v;
+  if (sat > FQ_C(0.0)) {
+    st |= FQC_ST_TORQUE_SAT;
   }
   out->thrust = thrust;
   s->status_att = st;

@@ -47,6 +47,18 @@
 extern "C" {
 #endif
 
+/* Compile-time options: the rarely used features. Every host build (the bindings, the tests, the simulation) has
+ * them all; a firmware build defines FQC_LEAN and then the FQC_OPT_* it keeps (the Crazyflie app's choice and its
+ * reasons: firmware_shim/app/src/fq_core_unity.c). A parameter set that asks for a feature not compiled in is
+ * invalid (fqc_params_valid: FQC_ST_BAD_PARAMS from every step), never silently changed. */
+#ifndef FQC_LEAN
+#define FQC_OPT_DRAG      /* the drag feed-forward, k_drag > 0 (core item 5) */
+#define FQC_OPT_NUMERICAL /* FQC_RATES_NUMERICAL, the paper's backward differences */
+#define FQC_OPT_Q3_DIRECT /* FQC_Q3_DIRECT, q3_ref given directly (the paper's flat output) */
+#define FQC_OPT_CHART_INT /* FQC_INT_Q_CHART, the integrator of (27) as printed */
+#define FQC_OPT_MANUAL    /* fqc_set_attitude_reference, the manual attitude mode */
+#endif
+
 /* The cffi bindings read their declarations from here to CDEF-END (codegen/build_bindings.py). */
 /* CDEF-BEGIN */
 
@@ -74,77 +86,11 @@ extern "C" {
 #define FQC_ST_NO_REFERENCE 128  /* attitude step before any valid reference: level attitude, hover thrust */
 #define FQC_ST_BAD_PARAMS 256    /* the parameter set is invalid (fqc_params_valid): zero thrust and torque */
 
-/* Parameters. Gains are the diagonals of the paper's gain matrices, named after its symbols. */
-typedef struct fqc_params_s {
-  fq_real mass;           /* m [kg], (7) */
-  fq_real g;              /* g [m/s^2], > 0, (7) */
-  fq_real J[3];           /* diag(Jx, Jy, Jz) [kg m^2], (8) */
-  fq_real kp_xi[3];       /* K_p,xi [1/s^2], (20) */
-  fq_real kd_xi[3];       /* K_d,xi [1/s], (20) */
-  fq_real ki_xi[3];       /* K_i,xi [1/s^3], (20) */
-  fq_real kp_q[3];        /* K_p,q [1/s^2], (27) */
-  fq_real kd_q[3];        /* K_d,q [1/s], (27) */
-  fq_real ki_q[3];        /* K_i,q [1/s^3], (27) */
-  fq_real k_drag;         /* rho C_D A / (2 m) [1/m]: drag feed-forward of (29)-(30); 0 = off */
-  fq_real dob_bw;         /* [rad/s] bandwidth of the disturbance estimate from the measured acceleration; 0 = off */
-  fq_real dob_max;        /* [m/s^2] clamp of each component of that estimate */
-  fq_real dob_k;          /* [-] the estimate acts only beyond dob_k standard deviations of its own noise (a soft
-                           * threshold on the noise measured in flight); 0 = it acts whole */
-  fq_real dob_var0;       /* [(m/s^2)^2] the innovation variance assumed before any is measured, and its bound */
-  fq_real dob_var_tau;    /* [s] time constant of the innovation variance measured in flight, > 0 */
-  fq_real dob_washout;    /* [rad/s] the estimate's slow part (below this) is left to the integral term of (20);
-                           * 0 = none */
-  fq_real lead_tau;       /* [s] motor time constant the attitude feedback's lead compensates (item 11); 0 = off */
-  fq_real thrust_max;     /* [N] largest total thrust the position loop may command */
-  fq_real acc_z_min;      /* [m/s^2] smallest vertical specific thrust zdd + g the guard allows, > 0 */
-  fq_real tilt_max;       /* [rad] largest tilt of the thrust axis from +z, in (0, 1.5] */
-  fq_real torque_max[3];  /* [N m] per-axis torque limit */
-  fq_real int_xi_max[3];  /* [m s] clamp of the position integrator */
-  fq_real int_xi_band;    /* [m] the position integrator integrates eps clamped to +-int_xi_band */
-  fq_real int_q_max[3];   /* [s] clamp of the attitude integrator (its torque is at most 2 J K_i,q int_q_max) */
-  fq_real pos_err_max;    /* [m] clamp of each position error component */
-  fq_real vel_err_max;    /* [m/s] clamp of each velocity error component */
-  fq_real vel_ref_max;    /* [m/s] clamp of the reference velocity used by the drag feed-forward */
-  fq_real acc_ref_max;    /* [m/s^2] clamp of each reference acceleration component */
-  fq_real jerk_ref_max;   /* [m/s^3] clamp of each reference jerk component */
-  fq_real snap_ref_max;   /* [m/s^4] clamp of each reference snap component */
-  fq_real omega_max;      /* [rad/s] clamp of each measured body rate and of the reference yaw rate */
-  fq_real yaw_acc_max;    /* [rad/s^2] clamp of the reference yaw acceleration */
-  fq_real thrust_ground;  /* [N] commanded vertical thrust below this means "on the ground": integrators reset */
-  fq_real chart_band;     /* [rad] the chart yaw is re-centred when the target leaves +-chart_band */
-  fq_real dt_pos;         /* [s] position step period (0.01) */
-  fq_real dt_att;         /* [s] attitude step period (0.002) */
-  fq_real att_phase;      /* [s] time from a position step to the next attitude step (extrapolation) */
-  uint8_t rate_source;    /* FQC_RATES_* */
-  uint8_t q3_source;      /* FQC_Q3_* */
-  uint8_t extrapolate;    /* 1: extrapolate q_ref between position steps (second order), 0: hold */
-  uint8_t int_q_frame;    /* FQC_INT_Q_*: the frame of the attitude integrator */
-} fqc_params_t;
-
-/* The reference (setpoint) of the position step, world frame. */
-typedef struct fqc_reference_s {
-  fq_real pos[3];   /* xi_r [m] */
-  fq_real vel[3];   /* xi_r_dot [m/s] */
-  fq_real acc[3];   /* xi_r_ddot [m/s^2], gravity not included */
-  fq_real jerk[3];  /* [m/s^3] */
-  fq_real snap[3];  /* [m/s^4] */
-  fq_real yaw;      /* [rad] heading: twist angle about world z (FQC_Q3_FROM_YAW) */
-  fq_real yaw_rate; /* [rad/s] */
-  fq_real yaw_acc;  /* [rad/s^2] */
-  fq_real q3;       /* flat output q3_r (15) for FQC_Q3_DIRECT [1] */
-  fq_real q3_dot;   /* [1/s] */
-  fq_real q3_ddot;  /* [1/s^2] */
-  uint8_t mode;     /* caller's setpoint-mode tag; a change resets the integrators */
-} fqc_reference_t;
-
-/* The measurement (state estimate and gyro). */
-typedef struct fqc_measurement_s {
-  fq_real pos[3];   /* xi [m], world */
-  fq_real vel[3];   /* xi_dot [m/s], world */
-  fq_real q[4];     /* attitude, body to world, scalar first, any hemisphere, unit norm */
-  fq_real omega[3]; /* body rate [rad/s] */
-  fq_real acc[3];   /* xi_ddot [m/s^2], world, gravity not included (read only when dob_bw > 0) */
-} fqc_measurement_t;
+/* Parameters, reference and measurement: the structs the generated steps read, defined with their units in
+ * generated_c/flatquat.h (codegen/types.py). */
+typedef fq_params_t fqc_params_t;
+typedef fq_reference_t fqc_reference_t;
+typedef fq_measurement_t fqc_measurement_t;
 
 /* The command, held between steps. */
 typedef struct fqc_output_s {
@@ -167,18 +113,17 @@ typedef struct fqc_work_s {
           fq_real ac[3], ac_dot[3], ac_ddot[3];
         };
       };
-      fq_real acc_dot[3], acc_ddot[3];        /* [m/s^3], [m/s^4] d/dt of the command, world frame (acc_dot
-                                               * holds the disturbance estimate's rate until the rates) */
+      fq_real acc_dot[3], acc_ddot[3];        /* [m/s^3], [m/s^4] d/dt of the command, world frame (with the
+                                               * disturbance estimate's rate subtracted) */
+      fq_real int_new[3];                     /* [m s] the position integrator's candidate of the law step */
       fq_real q[4];                           /* q_r of the flat map (chart frame) */
-      fq_real q3, q3_dot, q3_ddot, thrust;    /* flat output q3 and its rates [1, 1/s, 1/s^2]; T [N] */
+      fq_real q3, q3_dot, q3_ddot, thrust;    /* flat output q3 and its rates [1, 1/s, 1/s^2]; T [N] (q3_dot,
+                                               * q3_ddot: the yaw rate and acceleration with FQC_Q3_FROM_YAW) */
+      fq_real sh, ch;                         /* sin, cos of half the chart-relative heading */
     };
     struct { /* fqc_attitude_step */
-      fq_real qc[4];                          /* measured attitude, chart frame, q0 >= 0 */
       fq_real omega[3];                       /* [rad/s] clamped body rate (only when one is out of range) */
-      fq_real qv_r[3], qv_r_dot[3];           /* reference at this instant (extrapolated) [1, 1/s] */
-      fq_real tau[3];                         /* [N m] torque of (26) before the limit */
-      fq_real e_int[3];                       /* integrand of the body-frame integrator (item 11) */
-      fq_real tau_ref[3];                     /* Q(qv) y / 2 of the lead's reference part (item 11) */
+      fq_real e_int[3];                       /* integrand of the attitude integrator (item 11: body frame) */
     };
   };
 } fqc_work_t;

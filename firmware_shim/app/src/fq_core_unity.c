@@ -2,10 +2,21 @@
  *
  * The firmware's Kbuild compiles only files inside the app folder, so this file includes the repository's C
  * (firmware_shim/core and generated_c; the Makefile puts both folders on the include path for their headers).
- * Only the generated functions the core calls are included; a missing one is a link error. */
+ * Only the generated functions the core calls are included; a missing one is a link error.
+ *
+ * The app's choice of the core's compile-time options (fq_controller.h): FQC_LEAN, then
+ *   FQC_OPT_MANUAL     kept: the adapter flies the firmware's attitude setpoints (cfclient's manual mode, a
+ *                      setpoint with absolute roll and pitch) through fqc_set_attitude_reference.
+ * and without, as the crazyflie profile uses none of them (a parameter set that asks for one is refused):
+ *   FQC_OPT_DRAG       no drag coefficient has been identified for the Crazyflie (k_drag = 0);
+ *   FQC_OPT_NUMERICAL  the analytic rates (FQC_RATES_ANALYTIC) are what flies; the numerical ones chatter;
+ *   FQC_OPT_Q3_DIRECT  the heading comes as a yaw (FQC_Q3_FROM_YAW); q3 is the paper's simulation's input;
+ *   FQC_OPT_CHART_INT  the integrator of (27) runs in the body frame (FQC_INT_Q_BODY, core item 11).
+ * The host build (bindings, tests, simulation) keeps them all. */
+#define FQC_LEAN
+#define FQC_OPT_MANUAL
 #include "../../core/fq_controller.c"
-#include "../../../generated_c/fq_ctc_torque.c"
-#include "../../../generated_c/fq_drag_accel.c"
-#include "../../../generated_c/fq_flat_map_full.c"
-#include "../../../generated_c/fq_position_law.c"
+#include "../../../generated_c/fq_attitude_step_body.c"
+#include "../../../generated_c/fq_position_flat_step.c"
+#include "../../../generated_c/fq_position_law_step.c"
 #include "../../../generated_c/fq_quat_mul.c"

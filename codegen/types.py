@@ -1,0 +1,132 @@
+"""The C structs the generated steps read: the parameter set, the reference and the measurement.
+
+They are defined here, once, and written into generated_c/flatquat.h; the controller core names them
+(fq_controller.h: `typedef fq_params_t fqc_params_t;` ...), the cffi bindings read them from that header. A
+generated step takes a pointer to such a struct and reads the fields it needs (`p->kp_xi[0]`): one argument
+instead of one per array. Units and paper symbols for every field.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Field:
+    name: str
+    size: int          # 1: a scalar
+    doc: str
+    ctype: str = "fq_real"
+
+    @property
+    def real(self) -> bool:
+        return self.ctype == "fq_real"
+
+
+@dataclass(frozen=True)
+class Struct:
+    name: str          # the typedef, e.g. fq_params_t
+    tag: str           # the struct tag, e.g. fq_params_s
+    doc: str
+    fields: tuple[Field, ...]
+
+    def field(self, name: str) -> Field:
+        for f in self.fields:
+            if f.name == name:
+                return f
+        raise KeyError(name)
+
+    def declaration(self) -> list[str]:
+        out = [f"/* {self.doc} */", f"typedef struct {self.tag} {{"]
+        width = max(len(self._member(f)) for f in self.fields) + 1
+        for f in self.fields:
+            m = self._member(f)
+            out.append(f"  {m:<{width}} /* {f.doc} */")
+        out.append(f"}} {self.name};")
+        return out
+
+    @staticmethod
+    def _member(f: Field) -> str:
+        return f"{f.ctype} {f.name};" if f.size == 1 else f"{f.ctype} {f.name}[{f.size}];"
+
+
+F, U8 = Field, "uint8_t"
+
+PARAMS = Struct("fq_params_t", "fq_params_s",
+                "Parameters of the controller. Gains are the diagonals of the paper's gain matrices, named after "
+                "its symbols.", (
+    F("mass", 1, "m [kg], (7)"),
+    F("g", 1, "g [m/s^2], > 0, (7)"),
+    F("J", 3, "diag(Jx, Jy, Jz) [kg m^2], (8)"),
+    F("kp_xi", 3, "K_p,xi [1/s^2], (20)"),
+    F("kd_xi", 3, "K_d,xi [1/s], (20)"),
+    F("ki_xi", 3, "K_i,xi [1/s^3], (20)"),
+    F("kp_q", 3, "K_p,q [1/s^2], (27)"),
+    F("kd_q", 3, "K_d,q [1/s], (27)"),
+    F("ki_q", 3, "K_i,q [1/s^3], (27)"),
+    F("k_drag", 1, "rho C_D A / (2 m) [1/m]: drag feed-forward of (29)-(30); 0 = off"),
+    F("dob_bw", 1, "[rad/s] bandwidth of the disturbance estimate from the measured acceleration; 0 = off"),
+    F("dob_max", 1, "[m/s^2] clamp of each component of that estimate"),
+    F("dob_k", 1, "[-] the estimate acts only beyond dob_k standard deviations of its own noise (a soft threshold "
+                  "on the noise measured in flight); 0 = it acts whole"),
+    F("dob_var0", 1, "[(m/s^2)^2] the innovation variance assumed before any is measured, and its bound"),
+    F("dob_var_tau", 1, "[s] time constant of the innovation variance measured in flight, > 0"),
+    F("dob_washout", 1, "[rad/s] the estimate's slow part (below this) is left to the integral term of (20); "
+                        "0 = none"),
+    F("lead_tau", 1, "[s] motor time constant the attitude feedback's lead compensates (core item 11); 0 = off"),
+    F("thrust_max", 1, "[N] largest total thrust the position loop may command"),
+    F("acc_z_min", 1, "[m/s^2] smallest vertical specific thrust zdd + g the guard allows, > 0"),
+    F("tilt_max", 1, "[rad] largest tilt of the thrust axis from +z, in (0, 1.5]"),
+    F("torque_max", 3, "[N m] per-axis torque limit"),
+    F("int_xi_max", 3, "[m s] clamp of the position integrator"),
+    F("int_xi_band", 1, "[m] the position integrator integrates eps clamped to +-int_xi_band"),
+    F("int_q_max", 3, "[s] clamp of the attitude integrator (its torque is at most 2 J K_i,q int_q_max)"),
+    F("pos_err_max", 1, "[m] clamp of each position error component"),
+    F("vel_err_max", 1, "[m/s] clamp of each velocity error component"),
+    F("vel_ref_max", 1, "[m/s] clamp of the reference velocity used by the drag feed-forward"),
+    F("acc_ref_max", 1, "[m/s^2] clamp of each reference acceleration component"),
+    F("jerk_ref_max", 1, "[m/s^3] clamp of each reference jerk component"),
+    F("snap_ref_max", 1, "[m/s^4] clamp of each reference snap component"),
+    F("omega_max", 1, "[rad/s] clamp of each measured body rate and of the reference yaw rate"),
+    F("yaw_acc_max", 1, "[rad/s^2] clamp of the reference yaw acceleration"),
+    F("thrust_ground", 1, "[N] commanded vertical thrust below this means \"on the ground\": integrators reset"),
+    F("chart_band", 1, "[rad] the chart yaw is re-centred when the target leaves +-chart_band"),
+    F("dt_pos", 1, "[s] position step period (0.01)"),
+    F("dt_att", 1, "[s] attitude step period (0.002)"),
+    F("att_phase", 1, "[s] time from a position step to the next attitude step (extrapolation)"),
+    F("rate_source", 1, "FQC_RATES_*", U8),
+    F("q3_source", 1, "FQC_Q3_*", U8),
+    F("extrapolate", 1, "1: extrapolate q_ref between position steps (second order), 0: hold", U8),
+    F("int_q_frame", 1, "FQC_INT_Q_*: the frame of the attitude integrator", U8),
+))
+
+REFERENCE = Struct("fq_reference_t", "fq_reference_s", "The reference (setpoint) of the position step, world frame.", (
+    F("pos", 3, "xi_r [m]"),
+    F("vel", 3, "xi_r_dot [m/s]"),
+    F("acc", 3, "xi_r_ddot [m/s^2], gravity not included"),
+    F("jerk", 3, "[m/s^3]"),
+    F("snap", 3, "[m/s^4]"),
+    F("yaw", 1, "[rad] heading: twist angle about world z (FQC_Q3_FROM_YAW)"),
+    F("yaw_rate", 1, "[rad/s]"),
+    F("yaw_acc", 1, "[rad/s^2]"),
+    F("q3", 1, "flat output q3_r (15) for FQC_Q3_DIRECT [1]"),
+    F("q3_dot", 1, "[1/s]"),
+    F("q3_ddot", 1, "[1/s^2]"),
+    F("mode", 1, "caller's setpoint-mode tag; a change resets the integrators", U8),
+))
+
+MEASUREMENT = Struct("fq_measurement_t", "fq_measurement_s", "The measurement (state estimate and gyro).", (
+    F("pos", 3, "xi [m], world"),
+    F("vel", 3, "xi_dot [m/s], world"),
+    F("q", 4, "attitude, body to world, scalar first, any hemisphere, unit norm"),
+    F("omega", 3, "body rate [rad/s]"),
+    F("acc", 3, "xi_ddot [m/s^2], world, gravity not included (read only when dob_bw > 0)"),
+))
+
+STRUCTS = (PARAMS, REFERENCE, MEASUREMENT)
+
+
+def by_name(name: str) -> Struct:
+    for s in STRUCTS:
+        if s.name == name:
+            return s
+    raise KeyError(name)

@@ -1,0 +1,236 @@
+"""The controller's steps as symbolic programs: everything arithmetic between a step's inputs and its outputs.
+
+The controller core (firmware_shim/core) keeps what is not arithmetic: state, modes and resets, input validation,
+the rare paths (bad input, clamps of out-of-range inputs, the domain guard, chart re-centring, manual mode). Each
+function here is one straight-line program (branches are selects), so that codegen shares every common
+subexpression across all of it, and is the exact transcription of what the hand-written core of issue 11
+computed (tests/test_core_equivalence.py replays that core's recorded steps; tests/test_steps.py checks the
+generated C against these expressions). Paper numbering; err = reference - actual; SI units.
+
+  position_law_step   the disturbance estimate (core item 10), (20) with the drag feed-forward (item 5), the
+                      analytic time derivatives of the command (item 4), the candidate integrator update of (20)
+                      (item 6)
+  position_flat_step  the rotation into the chart frame (item 1), yaw -> q3 with its rates (item 2), the flat map
+                      (16)-(17), (A.3)-(A.8) with its exact rates, as second-order jets through one program
+  attitude_step       chart frame and hemisphere of the measurement (1), (6), the second-order extrapolation of
+                      the reference (item 8), (26)-(27), the body-frame integrator and the lead (item 11), the
+                      torque limit and the integrator update of (27) (item 6)
+
+Selects: a 0/1 input `on` is used as `Piecewise((new, on > 1/2), (old, True))`, never as a product with a
+possibly non-finite operand, so a value not selected (a NaN acceleration while the estimate is off) cannot leak.
+"""
+from __future__ import annotations
+
+import sympy as sp
+
+from . import control, dynamics, flat
+from .flat import Jet
+from .program import let
+
+HALF = sp.Rational(1, 2)
+LEAD_ALPHA = sp.Rational(3, 10)     # the lead's pole at lead_tau * 0.3 (fq_controller.c 11.: FQC_LEAD_ALPHA)
+QV_EXTRAP_MAX = sp.Rational(9999, 10000)   # |qv_r|^2 above which the extrapolation is not used (item 8)
+C0_FLOOR = sp.Rational(1, 10)       # q0 floor of Q(qv)/2 in the body-frame integrator and the lead (item 11)
+DRAG_SPEED_MIN = sp.Rational(1, 10**6)     # [m/s] below this speed the drag's derivatives are taken as zero
+
+
+def select(on, new, old):
+    """new where the 0/1 input `on` is 1, else old (a select, not a product)."""
+    return sp.Piecewise((new, on > HALF), (old, True))
+
+
+def clamp(x, lim):
+    """x clamped to [-lim, lim] (lim >= 0)."""
+    return sp.Max(-lim, sp.Min(lim, x))
+
+
+def _v(x):
+    return sp.Matrix(x)
+
+
+def disturbance_update(p, q, acc_meas, drag, thrust, dist, dist_var, dist_slow, dist_used, dist_n, on, slow_hold):
+    """Core item 10: one step of the disturbance estimate. Returns (dist, dist_var, dist_slow, dist_used, dist_n,
+    rate) after the step; everything but `rate` is unchanged (and rate = 0) unless on = 1.
+
+    raw = xi_dd_meas - ((T/m) R(q) e_z - g e_z + drag)      (9), R(q) e_z of (2) scaled by |q|^2 = n2
+    d  <- d + alpha (clamp(raw) - d),  alpha = b dt / (1 + b dt)   (backward Euler of d' = b (raw - d))
+    v  <- min(v + beta ((raw - d_before)^2 - v), var0)       (the innovation variance)
+    s  <- s + gamma (d - s)                                  (the slow part, left to the integral term)
+    u  =  h - clamp(h, +-dob_k sqrt(alpha / (2 - alpha) v)),  h = d - s
+    rate = (u - u_before) / dt
+    beta = max(dt / (dt + var_tau), 1 / (n + 1)), gamma = max(w dt / (1 + w dt), 1 / (n + 1)) (running means over
+    the first samples; n counts them while one of those is the larger), gamma = 0 while slow_hold.
+    """
+    dt = p.dt_pos
+    n2 = let(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+    k = let(thrust / (p.mass * n2))                                  # [m/s^2]
+    bdt = let(p.dob_bw * dt)
+    alpha = let(bdt / (1 + bdt))
+    cvar = let(alpha / (2 - alpha))
+    axis = [2 * (q[0] * q[2] + q[1] * q[3]), 2 * (q[2] * q[3] - q[0] * q[1]),
+            q[0] ** 2 - q[1] ** 2 - q[2] ** 2 + q[3] ** 2]           # |q|^2 R(q) e_z
+    beta0 = let(dt / (dt + p.dob_var_tau))
+    wdt = let(p.dob_washout * dt)
+    gamma0 = let(wdt / (1 + wdt))
+    n1 = let(dist_n + 1)
+    w1 = let(1 / n1)
+    beta = let(sp.Max(w1, beta0))
+    gamma = let(select(slow_hold, 0, sp.Max(w1, gamma0)))
+    n_new = select(on, sp.Piecewise((n1, sp.Or(w1 > beta0, w1 > gamma0)), (dist_n, True)), dist_n)
+    k2 = let(p.dob_k ** 2)
+    inv_dt = let(1 / dt)
+    out = {"dist": [], "dist_var": [], "dist_slow": [], "dist_used": [], "rate": []}
+    for i in range(3):
+        raw = acc_meas[i] - k * axis[i] - drag[i] + (p.g if i == 2 else 0)
+        x = let(clamp(let(raw), p.dob_max))
+        r = let(x - dist[i])
+        d = let(dist[i] + alpha * r)
+        v = let(sp.Min(let(dist_var[i] + beta * (r * r - dist_var[i])), p.dob_var0))
+        s = let(dist_slow[i] + gamma * (d - dist_slow[i]))
+        h = let(d - s)
+        t2 = let(k2 * cvar * v)
+        thr = let(sp.sqrt(t2))
+        u = let(sp.Piecewise((sp.Piecewise((h - thr, h > 0), (h + thr, True)), h * h > t2), (0, True)))
+        out["dist"].append(select(on, d, dist[i]))
+        out["dist_var"].append(select(on, v, dist_var[i]))
+        out["dist_slow"].append(select(on, s, dist_slow[i]))
+        out["dist_used"].append(select(on, u, dist_used[i]))
+        out["rate"].append(select(on, let((u - dist_used[i]) * inv_dt), 0))
+    out["dist_n"] = [n_new]
+    return out
+
+
+def drag_rates(k, v, a, j):
+    """d/dt and d2/dt2 of the drag feed-forward k |v| v (v = v_r, a = a_r, j = j_r; core item 5), zero below
+    DRAG_SPEED_MIN or with k = 0."""
+    sp_ = let(sp.sqrt(let(v.dot(v))))
+    isp = let(1 / sp_)
+    va = let(v.dot(a) * isp)
+    cv = let((a.dot(a) + v.dot(j)) * isp - va * va * isp)
+    on = sp.And(k > 0, sp_ > DRAG_SPEED_MIN)
+    ad = [sp.Piecewise((k * (sp_ * a[i] + va * v[i]), on), (0, True)) for i in range(3)]
+    add = [sp.Piecewise((k * (sp_ * j[i] + 2 * va * a[i] + cv * v[i]), on), (0, True)) for i in range(3)]
+    return ad, add
+
+
+def position_law_step(p, e, ed, a_r, j_r, s_r, v_r, q, acc_meas, int_xi, thrust, dist, dist_var, dist_slow,
+                      dist_used, dist_n, dob_on, slow_hold, analytic, drag: bool):
+    """The position step up to the domain guard (core items 10, (20), 5, 4, 6): the command (before the guard),
+    its time derivatives, the disturbance estimate's step and the integrator's candidate value (the core keeps it
+    unless the guard acted or the vehicle is on the ground)."""
+    e, ed, a_r, j_r, s_r, int_xi = map(_v, (e, ed, a_r, j_r, s_r, int_xi))
+    zero = sp.Matrix([0, 0, 0])
+    v_r = _v(v_r) if drag else None
+    dr = dynamics.drag_acceleration(v_r, p.k_drag) if drag else zero        # -(30)/m at the reference velocity
+    dr = _v([let(x) for x in dr])
+    est = disturbance_update(p, q, acc_meas, dr, thrust, dist, dist_var, dist_slow, dist_used, dist_n, dob_on,
+                             slow_hold)
+    acc = control.position_law(e, ed, int_xi, a_r, p.kp_xi, p.kd_xi, p.ki_xi)   # (20)
+    acc_cmd = [let(acc[i] - dr[i] - est["dist_used"][i]) for i in range(3)]  # minus drag and the estimate
+    # derivatives of the command, the error's from the linearised model (23): eps_dd = -(Kp e + Kd ed + Ki int)
+    ad, add = [], []
+    d_ad, d_add = drag_rates(p.k_drag, v_r, a_r, j_r) if drag else ([0] * 3, [0] * 3)
+    for i in range(3):
+        kp, kd, ki = p.kp_xi[i], p.kd_xi[i], p.ki_xi[i]
+        edd = let(-(kp * e[i] + kd * ed[i] + ki * int_xi[i]))
+        ad_fb = let(kp * ed[i] + kd * edd + ki * e[i])                     # d/dt of the feedback part of (20)
+        ad.append(let(select(analytic, j_r[i] + ad_fb - est["rate"][i], j_r[i]) + d_ad[i]))
+        add.append(let(select(analytic, s_r[i] + kp * edd - kd * ad_fb + ki * ed[i], s_r[i]) + d_add[i]))
+    # the integrator of (20): not on an axis whose error is at its clamp, the error clamped to the band, the
+    # value clamped to int_xi_max
+    int_new = []
+    for i in range(3):
+        v = clamp(int_xi[i] + clamp(e[i], p.int_xi_band) * p.dt_pos, p.int_xi_max[i])
+        int_new.append(sp.Piecewise((v, sp.Abs(e[i]) < p.pos_err_max), (int_xi[i], True)))
+    return {"acc_cmd": acc_cmd, "acc_dot": ad, "acc_ddot": add, "int_new": int_new, "dist": est["dist"],
+            "dist_var": est["dist_var"], "dist_slow": est["dist_slow"], "dist_used": est["dist_used"],
+            "dist_n": est["dist_n"]}
+
+
+def position_flat_step(acc, acc_dot, acc_ddot, chart_c, chart_s, sh, ch, psi_dot, psi_ddot, mass, g):
+    """The chart rotation (core item 1: v_c = Rz(-chart_yaw) v_w, chart_q = [chart_c, 0, 0, chart_s] =
+    qz(-chart_yaw)), q3 = sqrt((1 + a_z/|a|) / 2) sin(psi/2) (item 2; sh, ch = sin, cos(psi/2), psi the
+    chart-relative heading) with its rates, and the flat map (16)-(17), (A.3)-(A.8) with its exact rates: all
+    second-order jets of one program. Returns the FlatMap and qv_dot, qv_ddot."""
+    c = let(chart_c * chart_c - chart_s * chart_s)          # cos(chart_yaw)
+    s = let(-2 * chart_s * chart_c)                          # sin(chart_yaw)
+
+    def rot(v):
+        return [let(c * v[0] + s * v[1]), let(c * v[1] - s * v[0]), v[2]]
+
+    a, ad, add = rot(acc), rot(acc_dot), rot(acc_ddot)
+    jets = [Jet(a[i], ad[i], add[i]) for i in range(3)]
+    w = jets[2] + g
+    n = (jets[0] * jets[0] + jets[1] * jets[1] + w * w).sqrt()
+    cq = ((1 + w / n) * HALF).sqrt()                         # sqrt(q0_r^2 + q3_r^2), (A.4)
+    twist = Jet(sh, HALF * ch * psi_dot, HALF * ch * psi_ddot - sp.Rational(1, 4) * sh * psi_dot ** 2)
+    jq3 = cq * twist
+    core = flat._flat_core(jets[0], jets[1], jets[2], jq3, g, flat.jet_sqrt)
+    fm = flat.FlatMap(q0=core["q0"].v, q1=core["q1"].v, q2=core["q2"].v, q3=jq3.v, thrust=let(mass * core["n"].v),
+                      norm_a=core["n"].v, conditions=flat._conditions(core))
+    return fm, [core["q1"].d, core["q2"].d, jq3.d], [core["q1"].dd, core["q2"].dd, jq3.dd]
+
+
+def half_q(c0, inv_c0, qv, v):
+    """Q(qv) v / 2 = c0 v - qv x v + qv (qv . v) / c0, the closed form of (4)-(6) for a unit quaternion with
+    q0 = c0 (core item 11): a rate of qv as the body rate it is, halved."""
+    v = _v(v)
+    k = let(qv.dot(v) * inv_c0)
+    cr = qv.cross(v)
+    return [let(c0 * v[i] - cr[i] + k * qv[i]) for i in range(3)]
+
+
+def attitude_step(p, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max, int_q, lead_y,
+                  integrate, lead_on, body: bool):
+    """The attitude step (core items 1, 8, 11, 6 around (26)-(27)). body: the integrator of (27) in the body
+    frame (crazyflie profile) or in the chart frame's qv coordinates (the paper's). Returns the torque after the
+    limit, the number of saturated axes, the integrator and lead states after the step, qv_r - qv and the
+    integrand (the body-frame one, or qv_r - qv)."""
+    # the measurement in the chart frame, chart_q (x) q / |q|, hemisphere q0 >= 0, (1), (6)
+    kq = let(1 / sp.sqrt(let(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)))
+    cc, cs = let(chart_c * kq), let(chart_s * kq)
+    r = [cc * q[0] - cs * q[3], cc * q[1] - cs * q[2], cc * q[2] + cs * q[1], cc * q[3] + cs * q[0]]
+    r0 = let(r[0])
+    sgn = let(sp.Piecewise((-1, r0 < 0), (1, True)))
+    qc0 = let(sgn * r0)
+    qv = sp.Matrix([let(sgn * r[i]) for i in (1, 2, 3)])
+    # the reference at this instant: extrapolated to second order since the position step, or held (item 8)
+    t = let(sp.Min(t_since, t_max))
+    h = let(t * t * HALF)
+    ex = [let(q_ref[i + 1] + t * qv_ref_dot[i] + h * qv_ref_ddot[i]) for i in range(3)]
+    exd = [let(qv_ref_dot[i] + t * qv_ref_ddot[i]) for i in range(3)]
+    ok = sum(x * x for x in ex) + sum(exd) * 0 < QV_EXTRAP_MAX
+    qv_r = sp.Matrix([let(sp.Piecewise((ex[i], ok), (q_ref[i + 1], True))) for i in range(3)])
+    qv_r_dot = sp.Matrix([let(sp.Piecewise((exd[i], ok), (qv_ref_dot[i], True))) for i in range(3)])
+    # (26)-(27); the body-frame integrator's term is added as a body torque instead (item 11)
+    zero = sp.Matrix([0, 0, 0])
+    tau = control.ctc_torque(qv, omega, qv_r, qv_r_dot, _v(qv_ref_ddot), zero if body else _v(int_q),
+                             p.kp_q, p.kd_q, p.ki_q, p.J)
+    tau = [let(x) for x in tau]
+    c0 = let(sp.Max(qc0, C0_FLOOR))
+    inv_c0 = let(1 / c0)
+    qv_err = [let(qv_r[i] - qv[i]) for i in range(3)]
+    if body:
+        tau = [let(tau[i] + 2 * p.J[i] * p.ki_q[i] * int_q[i]) for i in range(3)]
+        e_int = half_q(c0, inv_c0, qv, qv_err)
+    else:
+        e_int = qv_err
+    # the lead on the feedback torque: the reference part J Q(qv) (qv_r'' + Kp qv_r + Kd qv_r_dot) is not led
+    tref = half_q(c0, inv_c0, qv, [qv_ref_ddot[i] + p.kp_q[i] * qv_r[i] + p.kd_q[i] * qv_r_dot[i] for i in range(3)])
+    a = let(p.dt_att / (LEAD_ALPHA * p.lead_tau + p.dt_att))
+    torque, lead_new, int_new, sat = [], [], [], []
+    for i in range(3):
+        ref = let(2 * p.J[i] * tref[i])
+        fb = let(tau[i] - ref)
+        y = let(lead_y[i] + a * (fb - lead_y[i]))
+        led = ref + y + (fb - y) * (1 / LEAD_ALPHA)
+        v = let(select(lead_on, led, tau[i]))
+        lead_new.append(select(lead_on, y, lead_y[i]))
+        lim = p.torque_max[i]
+        over = sp.Abs(v) > lim
+        sat.append(sp.Piecewise((1, over), (0, True)))
+        torque.append(clamp(v, lim))
+        nv = clamp(int_q[i] + e_int[i] * p.dt_att, p.int_q_max[i])
+        int_new.append(sp.Piecewise((int_q[i], over), (select(integrate, nv, int_q[i]), True)))
+    return {"torque": torque, "sat": [sum(sat)], "int_q": int_new, "lead_y": lead_new, "qv_err": qv_err,
+            "e_int": list(e_int), "qv": list(qv)}
