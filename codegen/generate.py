@@ -62,12 +62,17 @@ def c_signature(spec: Spec, name: str | None = None, real: str = "fq_real") -> s
         else:
             params.append(f"{real} {a.name}" if a.scalar else f"const {real} {a.name}[{a.size}]")
     for a in spec.outputs:
-        params.append(f"{real} *{a.name}" if a.scalar else f"{real} {a.name}[{a.size}]")
+        if a.struct:
+            params.append(f"{a.struct} *{a.name}")
+        else:
+            params.append(f"{real} *{a.name}" if a.scalar else f"{real} {a.name}[{a.size}]")
     ret = "int" if spec.has_flag else "void"
     return f"{ret} {name or spec.name}({', '.join(params)})"
 
 
 def _store(a, i: int, value: str) -> str:
+    if a.struct:
+        return f"{a.access(i)} = {value};"
     return f"*{a.name} = {value};" if a.scalar else f"{a.name}[{i}] = {value};"
 
 
@@ -78,7 +83,7 @@ def c_source(spec: Spec, f: ca.Function) -> tuple[str, int]:
     out = [banner(f"Implements {spec.equations} from {spec.source}. Operations: {ops}."),
            '#include "flatquat.h"', "", f"/* {spec.doc} */", c_signature(spec), "{"]
     out += lines
-    vals = {o.name: [outputs.get(k, {}).get(i, "FQ_C(0.0)") for i in range(o.size)]
+    vals = {o.name: [outputs.get(k, {}).get(i, "FQ_C(0.0)") for i in range(o.n)]
             for k, o in enumerate(spec.outputs)}
     stores = [_store(o, i, v) for o in spec.outputs for i, v in enumerate(vals[o.name])]
     if not spec.has_flag:
@@ -87,7 +92,7 @@ def c_source(spec: Spec, f: ca.Function) -> tuple[str, int]:
         ex, _ = spec.program()
         bits = dict(FLAG_NAMES)
         every = " + ".join(v for o in spec.outputs for v in vals[o.name])
-        fallback = [_store(o, i, _fallback_value(spec, o, i)) for o in spec.outputs for i in range(o.size)]
+        fallback = [_store(o, i, _fallback_value(spec, o, i)) for o in spec.outputs for i in range(o.n)]
         conds = []
         for k, (b, _, _) in enumerate(ex["flag"]):
             cond = outputs[len(spec.outputs) + k]

@@ -51,8 +51,13 @@ class Arg:
             return SimpleNamespace(**ns)
         return syms[0] if self.scalar else sp.Matrix(syms)
 
+    @property
+    def n(self) -> int:
+        """The number of real elements (a struct's real fields)."""
+        return len(self.fields()) if self.struct else self.size
+
     def access(self, nz: int) -> str:
-        """The C expression of element nz of this input."""
+        """The C expression of element nz of this argument."""
         if self.struct:
             return self.fields()[nz][2]
         return self.name if self.scalar else f"{self.name}[{nz}]"
@@ -232,13 +237,13 @@ REGISTRY: tuple[Spec, ...] = (
 # whole so that common subexpressions are shared across each; the core keeps state, modes, validation and the rare
 # paths. Written into generated_c/ like the functions above, with the structs of codegen/types.py as arguments.
 
-def _law_step(drag):
-    def build(p, e, ed, a_r, j_r, s_r, m, int_xi, thrust, dist, dist_var, dist_slow, dist_used, dist_n, dob_on,
-              slow_hold, analytic, v_r=None):
-        r = steps.position_law_step(p, e, ed, a_r, j_r, s_r, v_r, m.q, m.acc, int_xi, thrust, dist, dist_var,
-                                    dist_slow, dist_used, dist_n, dob_on, slow_hold, analytic, drag)
-        return {("dist_" + k[5:] + "_out" if k.startswith("dist_") else k + "_out" if k == "dist" else k): v
-                for k, v in r.items()}
+def _law_step(drag: bool, estimate: bool):
+    def build(p, e, ed, a_r, j_r, s_r, int_xi, analytic, k=None, m=None, thrust=None, dist=None, dist_var=None,
+              dist_slow=None, dist_used=None, dist_n=None, slow_hold=None, v_r=None):
+        r = steps.position_law_step(p, k, e, ed, a_r, j_r, s_r, v_r, m.q if m else None, m.acc if m else None,
+                                    int_xi, thrust, dist, dist_var, dist_slow, dist_used, dist_n, slow_hold, analytic,
+                                    drag, estimate)
+        return {(key + "_out" if key.startswith("dist") else key): v for key, v in r.items()}
     return build
 
 
@@ -249,12 +254,12 @@ def _flat_step(acc, acc_dot, acc_ddot, chart_c, chart_s, sh, ch, psi_dot, psi_dd
 
 
 def _att_step(body):
-    def build(p, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max, int_q, lead_y,
+    def build(p, k, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max, int_q, lead_y,
               integrate, lead_on):
-        r = steps.attitude_step(p, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max, int_q,
-                                lead_y, integrate, lead_on, body)
+        r = steps.attitude_step(p, k, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max,
+                                int_q, lead_y, integrate, lead_on, body)
         one = 1 - (r["qv"][0] ** 2 + r["qv"][1] ** 2 + r["qv"][2] ** 2)
-        out = {k: r[k] for k in ("torque", "sat", "qv_err", "e_int")}
+        out = {key: r[key] for key in ("torque", "sat", "qv_err", "e_int")}
         out["int_q_out"], out["lead_y_out"] = r["int_q"], r["lead_y"]
         out["flag"] = [(flat.FLAG_QV_NORM, one, flat.Q0_MIN_SQ)]
         return out
@@ -262,22 +267,27 @@ def _att_step(body):
 
 
 P_ARG = Arg("p", 0, "the parameter set", struct="fq_params_t")
-_LAW_IN = (P_ARG, Arg("e", 3, "eps = xi_r - xi [m] (clamped)"), Arg("ed", 3, "eps_dot [m/s] (clamped)"),
-           Arg("a_r", 3, "xi_r_ddot [m/s^2]"), Arg("j_r", 3, "[m/s^3]"), Arg("s_r", 3, "[m/s^4]"),
-           Arg("m", 0, "measurement: q and acc are read (only when dob_on)", struct="fq_measurement_t"),
-           Arg("int_xi", 3, "int eps dt [m s]"), Arg("thrust", 1, "T of the last command [N]", True),
-           Arg("dist", 3, "disturbance estimate [m/s^2]"), Arg("dist_var", 3, "its innovation variance [(m/s^2)^2]"),
-           Arg("dist_slow", 3, "its slow part [m/s^2]"), Arg("dist_used", 3, "the part the command subtracts [m/s^2]"),
-           Arg("dist_n", 1, "samples of the running means", True),
-           Arg("dob_on", 1, "1: the estimate steps (else it holds)", True),
-           Arg("slow_hold", 1, "1: the slow part holds (the guard held the last command)", True),
-           Arg("analytic", 1, "1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap", True))
-_LAW_IN_DRAG = _LAW_IN + (Arg("v_r", 3, "xi_r_dot [m/s] (the drag feed-forward)"),)
+K_ARG = Arg("k", 0, "the step constants (fq_step_constants)", struct="fq_step_constants_t")
+_LAW_COMMON = (P_ARG, Arg("e", 3, "eps = xi_r - xi [m] (clamped)"), Arg("ed", 3, "eps_dot [m/s] (clamped)"),
+               Arg("a_r", 3, "xi_r_ddot [m/s^2]"), Arg("j_r", 3, "[m/s^3]"), Arg("s_r", 3, "[m/s^4]"),
+               Arg("int_xi", 3, "int eps dt [m s]"),
+               Arg("analytic", 1, "1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap", True))
+_LAW_ESTIMATE = (K_ARG, Arg("m", 0, "measurement: q and acc are read", struct="fq_measurement_t"),
+                 Arg("thrust", 1, "T of the last command [N]", True),
+                 Arg("dist", 3, "disturbance estimate [m/s^2]"),
+                 Arg("dist_var", 3, "its innovation variance [(m/s^2)^2]"),
+                 Arg("dist_slow", 3, "its slow part [m/s^2]"),
+                 Arg("dist_used", 3, "the part the command subtracts [m/s^2]"),
+                 Arg("dist_n", 1, "samples of the running means", True),
+                 Arg("slow_hold", 1, "1: the slow part holds (the guard held the last command)", True))
+_LAW_HOLD = (Arg("dist_used", 3, "the part of the (held) estimate the command subtracts [m/s^2]"),)
+_V_R = (Arg("v_r", 3, "xi_r_dot [m/s] (the drag feed-forward)"),)
 _LAW_OUT = (Arg("acc_cmd", 3, "xi_ddot* of (20), before the guard [m/s^2]"), Arg("acc_dot", 3, "[m/s^3]"),
-            Arg("acc_ddot", 3, "[m/s^4]"), Arg("int_new", 3, "the integrator's candidate value [m s]"),
-            Arg("dist_out", 3, "[m/s^2]"), Arg("dist_var_out", 3, ""), Arg("dist_slow_out", 3, ""),
-            Arg("dist_used_out", 3, ""), Arg("dist_n_out", 1, "", True))
-_ATT_IN = (P_ARG, Arg("q", 4, "measured attitude (world, any hemisphere, |q| within the core's tolerance)"),
+            Arg("acc_ddot", 3, "[m/s^4]"), Arg("int_new", 3, "the integrator's candidate value [m s]"))
+_LAW_OUT_ESTIMATE = (Arg("dist_out", 3, "[m/s^2]"), Arg("dist_var_out", 3, "[(m/s^2)^2]"),
+                     Arg("dist_slow_out", 3, "[m/s^2]"), Arg("dist_used_out", 3, "[m/s^2]"),
+                     Arg("dist_n_out", 1, "", True))
+_ATT_IN = (P_ARG, K_ARG, Arg("q", 4, "measured attitude (world, any hemisphere, |q| within the core's tolerance)"),
            Arg("omega", 3, "body rate [rad/s] (clamped)"),
            Arg("chart_c", 1, "chart_q[0] = cos(chart_yaw / 2)", True), Arg("chart_s", 1, "chart_q[3]", True),
            Arg("q_ref", 4, "q_r of the last position step (chart frame)"), Arg("qv_ref_dot", 3, "[1/s]"),
@@ -292,15 +302,26 @@ _ATT_FALLBACK = {"torque": [0, 0, 0], "sat": [0], "int_q_out": "=int_q", "lead_y
                  "qv_err": [0, 0, 0], "e_int": [0, 0, 0]}
 _ATT_FLAGS = "FQ_FLAG_QV_NORM (the measurement upside down), FQ_FLAG_NONFINITE"
 
+
+def _law_spec(drag: bool, estimate: bool) -> Spec:
+    name = "fq_position_law_step" + ("_drag" if drag else "") + ("" if estimate else "_hold")
+    what = ("the disturbance estimate's step" if estimate else "the disturbance estimate held (its rate zero)")
+    return Spec(name,
+                f"The position step up to the domain guard: {what}, (20)" + (" with the drag feed-forward" if drag
+                else "") + ", the derivatives of the command, the integrator's candidate (the core keeps it unless "
+                "the guard acted or the vehicle is on the ground).",
+                "(9), (20), (23)" + (", (30)" if drag else "") + "; core items 4, 6" + (", 5" if drag else "") +
+                ", 10", "symbolic.steps.position_law_step",
+                _LAW_COMMON + (_LAW_ESTIMATE if estimate else _LAW_HOLD) + (_V_R if drag else ()),
+                _LAW_OUT + (_LAW_OUT_ESTIMATE if estimate else ()), _law_step(drag, estimate))
+
+
 STEPS: tuple[Spec, ...] = (
-    Spec("fq_position_law_step",
-         "The position step up to the domain guard: disturbance estimate, (20), derivatives of the command, the "
-         "integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).",
-         "(9), (20), (23); core items 4, 6, 10", "symbolic.steps.position_law_step", _LAW_IN, _LAW_OUT, _law_step(False)),
-    Spec("fq_position_law_step_drag",
-         "fq_position_law_step with the drag feed-forward -(30)/m at the reference velocity and its derivatives.",
-         "(9), (20), (23), (30); core items 4, 5, 6, 10", "symbolic.steps.position_law_step", _LAW_IN_DRAG, _LAW_OUT,
-         _law_step(True)),
+    Spec("fq_step_constants", "The constants of the steps, from a parameter set (once, not per step).",
+         "core items 10, 11", "symbolic.steps.step_constants", (P_ARG,),
+         (Arg("k", 0, "the step constants", struct="fq_step_constants_t"),),
+         lambda p: {"k": [e for v in steps.step_constants(p).values() for e in v]}),
+    _law_spec(False, True), _law_spec(False, False), _law_spec(True, True), _law_spec(True, False),
     Spec("fq_position_flat_step",
          "Chart rotation, yaw -> q3 (swing-twist) and the flat map with its exact rates, one program of jets.",
          "(16)-(17), (A.3)-(A.8) and their time derivatives; core items 1, 2", "symbolic.steps.position_flat_step",

@@ -122,7 +122,21 @@ MEASUREMENT = Struct("fq_measurement_t", "fq_measurement_s", "The measurement (s
     F("acc", 3, "xi_ddot [m/s^2], world, gravity not included (read only when dob_bw > 0)"),
 ))
 
-STRUCTS = (PARAMS, REFERENCE, MEASUREMENT)
+CONSTANTS = Struct("fq_step_constants_t", "fq_step_constants_s",
+                   "Constants of the steps, derived from the parameters once (fq_step_constants, when the core takes "
+                   "a parameter set).", (
+    F("inv_mass", 1, "1 / m [1/kg]"),
+    F("dob_alpha", 1, "b dt / (1 + b dt): the estimate's filter gain per position step, b = dob_bw [-]"),
+    F("dob_thr2", 1, "dob_k^2 alpha / (2 - alpha): the squared threshold per unit of innovation variance [-]"),
+    F("dob_beta", 1, "dt / (dt + dob_var_tau): the variance's filter gain [-]"),
+    F("dob_gamma", 1, "w dt / (1 + w dt), w = dob_washout: the slow part's filter gain [-]"),
+    F("inv_dt_pos", 1, "1 / dt_pos [1/s]"),
+    F("lead_a", 1, "dt_att / (0.3 lead_tau + dt_att): the lead's low-pass gain per attitude step [-]"),
+    F("two_j", 3, "2 J [kg m^2]"),
+    F("two_j_ki", 3, "2 J K_i,q: the body-frame integrator's torque per unit of its state [kg m^2 / s^3]"),
+))
+
+STRUCTS = (PARAMS, REFERENCE, MEASUREMENT, CONSTANTS)
 
 
 def by_name(name: str) -> Struct:

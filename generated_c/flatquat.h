@@ -123,6 +123,19 @@ typedef struct fq_measurement_s {
   fq_real acc[3];    /* xi_ddot [m/s^2], world, gravity not included (read only when dob_bw > 0) */
 } fq_measurement_t;
 
+/* Constants of the steps, derived from the parameters once (fq_step_constants, when the core takes a parameter set). */
+typedef struct fq_step_constants_s {
+  fq_real inv_mass;     /* 1 / m [1/kg] */
+  fq_real dob_alpha;    /* b dt / (1 + b dt): the estimate's filter gain per position step, b = dob_bw [-] */
+  fq_real dob_thr2;     /* dob_k^2 alpha / (2 - alpha): the squared threshold per unit of innovation variance [-] */
+  fq_real dob_beta;     /* dt / (dt + dob_var_tau): the variance's filter gain [-] */
+  fq_real dob_gamma;    /* w dt / (1 + w dt), w = dob_washout: the slow part's filter gain [-] */
+  fq_real inv_dt_pos;   /* 1 / dt_pos [1/s] */
+  fq_real lead_a;       /* dt_att / (0.3 lead_tau + dt_att): the lead's low-pass gain per attitude step [-] */
+  fq_real two_j[3];     /* 2 J [kg m^2] */
+  fq_real two_j_ki[3];  /* 2 J K_i,q: the body-frame integrator's torque per unit of its state [kg m^2 / s^3] */
+} fq_step_constants_t;
+
 /* fq_rotation: Rotation matrix R(q), body to world, row-major.
  *   Paper: (2). Source: symbolic.quaternion.rotation. Operations: 32.
  *   in  q: unit quaternion [q0, q1, q2, q3]
@@ -250,68 +263,112 @@ void fq_drag_accel(const fq_real vel[3], fq_real k_drag, fq_real acc[3]);
  */
 int fq_ctc_torque(const fq_real qv[3], const fq_real omega[3], const fq_real qv_ref[3], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], const fq_real int_err[3], const fq_real kp[3], const fq_real kd[3], const fq_real ki[3], const fq_real J[3], fq_real tau[3]);
 
-/* fq_position_law_step: The position step up to the domain guard: disturbance estimate, (20), derivatives of the command, the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
- *   Paper: (9), (20), (23); core items 4, 6, 10. Source: symbolic.steps.position_law_step. Operations: 314.
+/* fq_step_constants: The constants of the steps, from a parameter set (once, not per step).
+ *   Paper: core items 10, 11. Source: symbolic.steps.step_constants. Operations: 23.
+ *   in  p: the parameter set
+ *   out k: the step constants
+ */
+void fq_step_constants(const fq_params_t *p, fq_step_constants_t *k);
+
+/* fq_position_law_step: The position step up to the domain guard: the disturbance estimate's step, (20), the derivatives of the command, the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
+ *   Paper: (9), (20), (23); core items 4, 6, 10. Source: symbolic.steps.position_law_step. Operations: 256.
  *   in  p: the parameter set
  *   in  e: eps = xi_r - xi [m] (clamped)
  *   in  ed: eps_dot [m/s] (clamped)
  *   in  a_r: xi_r_ddot [m/s^2]
  *   in  j_r: [m/s^3]
  *   in  s_r: [m/s^4]
- *   in  m: measurement: q and acc are read (only when dob_on)
  *   in  int_xi: int eps dt [m s]
+ *   in  analytic: 1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap
+ *   in  k: the step constants (fq_step_constants)
+ *   in  m: measurement: q and acc are read
  *   in  thrust: T of the last command [N]
  *   in  dist: disturbance estimate [m/s^2]
  *   in  dist_var: its innovation variance [(m/s^2)^2]
  *   in  dist_slow: its slow part [m/s^2]
  *   in  dist_used: the part the command subtracts [m/s^2]
  *   in  dist_n: samples of the running means
- *   in  dob_on: 1: the estimate steps (else it holds)
  *   in  slow_hold: 1: the slow part holds (the guard held the last command)
- *   in  analytic: 1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap
  *   out acc_cmd: xi_ddot* of (20), before the guard [m/s^2]
  *   out acc_dot: [m/s^3]
  *   out acc_ddot: [m/s^4]
  *   out int_new: the integrator's candidate value [m s]
  *   out dist_out: [m/s^2]
- *   out dist_var_out: dimensionless
- *   out dist_slow_out: dimensionless
- *   out dist_used_out: dimensionless
+ *   out dist_var_out: [(m/s^2)^2]
+ *   out dist_slow_out: [m/s^2]
+ *   out dist_used_out: [m/s^2]
  *   out dist_n_out: dimensionless
  */
-void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_measurement_t *m, const fq_real int_xi[3], fq_real thrust, const fq_real dist[3], const fq_real dist_var[3], const fq_real dist_slow[3], const fq_real dist_used[3], fq_real dist_n, fq_real dob_on, fq_real slow_hold, fq_real analytic, fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3], fq_real dist_out[3], fq_real dist_var_out[3], fq_real dist_slow_out[3], fq_real dist_used_out[3], fq_real *dist_n_out);
+void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], fq_real analytic, const fq_step_constants_t *k, const fq_measurement_t *m, fq_real thrust, const fq_real dist[3], const fq_real dist_var[3], const fq_real dist_slow[3], const fq_real dist_used[3], fq_real dist_n, fq_real slow_hold, fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3], fq_real dist_out[3], fq_real dist_var_out[3], fq_real dist_slow_out[3], fq_real dist_used_out[3], fq_real *dist_n_out);
 
-/* fq_position_law_step_drag: fq_position_law_step with the drag feed-forward -(30)/m at the reference velocity and its derivatives.
- *   Paper: (9), (20), (23), (30); core items 4, 5, 6, 10. Source: symbolic.steps.position_law_step. Operations: 401.
+/* fq_position_law_step_hold: The position step up to the domain guard: the disturbance estimate held (its rate zero), (20), the derivatives of the command, the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
+ *   Paper: (9), (20), (23); core items 4, 6, 10. Source: symbolic.steps.position_law_step. Operations: 123.
  *   in  p: the parameter set
  *   in  e: eps = xi_r - xi [m] (clamped)
  *   in  ed: eps_dot [m/s] (clamped)
  *   in  a_r: xi_r_ddot [m/s^2]
  *   in  j_r: [m/s^3]
  *   in  s_r: [m/s^4]
- *   in  m: measurement: q and acc are read (only when dob_on)
  *   in  int_xi: int eps dt [m s]
+ *   in  analytic: 1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap
+ *   in  dist_used: the part of the (held) estimate the command subtracts [m/s^2]
+ *   out acc_cmd: xi_ddot* of (20), before the guard [m/s^2]
+ *   out acc_dot: [m/s^3]
+ *   out acc_ddot: [m/s^4]
+ *   out int_new: the integrator's candidate value [m s]
+ */
+void fq_position_law_step_hold(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], fq_real analytic, const fq_real dist_used[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
+
+/* fq_position_law_step_drag: The position step up to the domain guard: the disturbance estimate's step, (20) with the drag feed-forward, the derivatives of the command, the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
+ *   Paper: (9), (20), (23), (30); core items 4, 6, 5, 10. Source: symbolic.steps.position_law_step. Operations: 343.
+ *   in  p: the parameter set
+ *   in  e: eps = xi_r - xi [m] (clamped)
+ *   in  ed: eps_dot [m/s] (clamped)
+ *   in  a_r: xi_r_ddot [m/s^2]
+ *   in  j_r: [m/s^3]
+ *   in  s_r: [m/s^4]
+ *   in  int_xi: int eps dt [m s]
+ *   in  analytic: 1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap
+ *   in  k: the step constants (fq_step_constants)
+ *   in  m: measurement: q and acc are read
  *   in  thrust: T of the last command [N]
  *   in  dist: disturbance estimate [m/s^2]
  *   in  dist_var: its innovation variance [(m/s^2)^2]
  *   in  dist_slow: its slow part [m/s^2]
  *   in  dist_used: the part the command subtracts [m/s^2]
  *   in  dist_n: samples of the running means
- *   in  dob_on: 1: the estimate steps (else it holds)
  *   in  slow_hold: 1: the slow part holds (the guard held the last command)
- *   in  analytic: 1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap
  *   in  v_r: xi_r_dot [m/s] (the drag feed-forward)
  *   out acc_cmd: xi_ddot* of (20), before the guard [m/s^2]
  *   out acc_dot: [m/s^3]
  *   out acc_ddot: [m/s^4]
  *   out int_new: the integrator's candidate value [m s]
  *   out dist_out: [m/s^2]
- *   out dist_var_out: dimensionless
- *   out dist_slow_out: dimensionless
- *   out dist_used_out: dimensionless
+ *   out dist_var_out: [(m/s^2)^2]
+ *   out dist_slow_out: [m/s^2]
+ *   out dist_used_out: [m/s^2]
  *   out dist_n_out: dimensionless
  */
-void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_measurement_t *m, const fq_real int_xi[3], fq_real thrust, const fq_real dist[3], const fq_real dist_var[3], const fq_real dist_slow[3], const fq_real dist_used[3], fq_real dist_n, fq_real dob_on, fq_real slow_hold, fq_real analytic, const fq_real v_r[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3], fq_real dist_out[3], fq_real dist_var_out[3], fq_real dist_slow_out[3], fq_real dist_used_out[3], fq_real *dist_n_out);
+void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], fq_real analytic, const fq_step_constants_t *k, const fq_measurement_t *m, fq_real thrust, const fq_real dist[3], const fq_real dist_var[3], const fq_real dist_slow[3], const fq_real dist_used[3], fq_real dist_n, fq_real slow_hold, const fq_real v_r[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3], fq_real dist_out[3], fq_real dist_var_out[3], fq_real dist_slow_out[3], fq_real dist_used_out[3], fq_real *dist_n_out);
+
+/* fq_position_law_step_drag_hold: The position step up to the domain guard: the disturbance estimate held (its rate zero), (20) with the drag feed-forward, the derivatives of the command, the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
+ *   Paper: (9), (20), (23), (30); core items 4, 6, 5, 10. Source: symbolic.steps.position_law_step. Operations: 207.
+ *   in  p: the parameter set
+ *   in  e: eps = xi_r - xi [m] (clamped)
+ *   in  ed: eps_dot [m/s] (clamped)
+ *   in  a_r: xi_r_ddot [m/s^2]
+ *   in  j_r: [m/s^3]
+ *   in  s_r: [m/s^4]
+ *   in  int_xi: int eps dt [m s]
+ *   in  analytic: 1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap
+ *   in  dist_used: the part of the (held) estimate the command subtracts [m/s^2]
+ *   in  v_r: xi_r_dot [m/s] (the drag feed-forward)
+ *   out acc_cmd: xi_ddot* of (20), before the guard [m/s^2]
+ *   out acc_dot: [m/s^3]
+ *   out acc_ddot: [m/s^4]
+ *   out int_new: the integrator's candidate value [m s]
+ */
+void fq_position_law_step_drag_hold(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], fq_real analytic, const fq_real dist_used[3], const fq_real v_r[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
 
 /* fq_position_flat_step: Chart rotation, yaw -> q3 (swing-twist) and the flat map with its exact rates, one program of jets.
  *   Paper: (16)-(17), (A.3)-(A.8) and their time derivatives; core items 1, 2. Source: symbolic.steps.position_flat_step. Operations: 245.
@@ -335,8 +392,9 @@ void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const f
 int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const fq_real acc_ddot[3], fq_real chart_c, fq_real chart_s, fq_real sh, fq_real ch, fq_real psi_dot, fq_real psi_ddot, fq_real mass, fq_real g, fq_real q[4], fq_real *thrust, fq_real qv_dot[3], fq_real qv_ddot[3]);
 
 /* fq_attitude_step_body: The attitude step, integrator in the body frame: measurement in the chart, the reference extrapolated, (26)-(27), the integral and the lead, the torque limit and the integrator update.
- *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 365.
+ *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 353.
  *   in  p: the parameter set
+ *   in  k: the step constants (fq_step_constants)
  *   in  q: measured attitude (world, any hemisphere, |q| within the core's tolerance)
  *   in  omega: body rate [rad/s] (clamped)
  *   in  chart_c: chart_q[0] = cos(chart_yaw / 2)
@@ -358,11 +416,12 @@ int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const 
  *   out e_int: the integrand of the integrator
  *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down), FQ_FLAG_NONFINITE; then outputs: torque = [0, 0, 0]; sat = [0]; int_q_out = =int_q; lead_y_out = =lead_y; qv_err = [0, 0, 0]; e_int = [0, 0, 0].
  */
-int fq_attitude_step_body(const fq_params_t *p, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real integrate, fq_real lead_on, fq_real torque[3], fq_real *sat, fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_real e_int[3]);
+int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real integrate, fq_real lead_on, fq_real torque[3], fq_real *sat, fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_real e_int[3]);
 
 /* fq_attitude_step_chart: fq_attitude_step_body with the integrator of (27) in the chart frame's qv coordinates (the paper's).
- *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 332.
+ *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 326.
  *   in  p: the parameter set
+ *   in  k: the step constants (fq_step_constants)
  *   in  q: measured attitude (world, any hemisphere, |q| within the core's tolerance)
  *   in  omega: body rate [rad/s] (clamped)
  *   in  chart_c: chart_q[0] = cos(chart_yaw / 2)
@@ -384,7 +443,7 @@ int fq_attitude_step_body(const fq_params_t *p, const fq_real q[4], const fq_rea
  *   out e_int: the integrand of the integrator
  *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down), FQ_FLAG_NONFINITE; then outputs: torque = [0, 0, 0]; sat = [0]; int_q_out = =int_q; lead_y_out = =lead_y; qv_err = [0, 0, 0]; e_int = [0, 0, 0].
  */
-int fq_attitude_step_chart(const fq_params_t *p, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real integrate, fq_real lead_on, fq_real torque[3], fq_real *sat, fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_real e_int[3]);
+int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real integrate, fq_real lead_on, fq_real torque[3], fq_real *sat, fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_real e_int[3]);
 
 /* CDEF-END */
 

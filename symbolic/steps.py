@@ -48,7 +48,18 @@ def _v(x):
     return sp.Matrix(x)
 
 
-def disturbance_update(p, q, acc_meas, drag, thrust, dist, dist_var, dist_slow, dist_used, dist_n, on, slow_hold):
+def step_constants(p) -> dict:
+    """The constants of the steps (codegen/types.py fq_step_constants_t), from the parameters once."""
+    bdt = p.dob_bw * p.dt_pos
+    alpha = bdt / (1 + bdt)
+    wdt = p.dob_washout * p.dt_pos
+    return {"inv_mass": [1 / p.mass], "dob_alpha": [alpha], "dob_thr2": [p.dob_k ** 2 * (alpha / (2 - alpha))],
+            "dob_beta": [p.dt_pos / (p.dt_pos + p.dob_var_tau)], "dob_gamma": [wdt / (1 + wdt)],
+            "inv_dt_pos": [1 / p.dt_pos], "lead_a": [p.dt_att / (LEAD_ALPHA * p.lead_tau + p.dt_att)],
+            "two_j": [2 * p.J[i] for i in range(3)], "two_j_ki": [2 * p.J[i] * p.ki_q[i] for i in range(3)]}
+
+
+def disturbance_update(p, k, q, acc_meas, drag, thrust, dist, dist_var, dist_slow, dist_used, dist_n, slow_hold):
     """Core item 10: one step of the disturbance estimate. Returns (dist, dist_var, dist_slow, dist_used, dist_n,
     rate) after the step; everything but `rate` is unchanged (and rate = 0) unless on = 1.
 
@@ -61,41 +72,34 @@ def disturbance_update(p, q, acc_meas, drag, thrust, dist, dist_var, dist_slow, 
     beta = max(dt / (dt + var_tau), 1 / (n + 1)), gamma = max(w dt / (1 + w dt), 1 / (n + 1)) (running means over
     the first samples; n counts them while one of those is the larger), gamma = 0 while slow_hold.
     """
-    dt = p.dt_pos
     n2 = let(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
-    k = let(thrust / (p.mass * n2))                                  # [m/s^2]
-    bdt = let(p.dob_bw * dt)
-    alpha = let(bdt / (1 + bdt))
-    cvar = let(alpha / (2 - alpha))
+    kt = let(thrust * k.inv_mass / n2)                                # T / (m |q|^2) [m/s^2]
+    alpha = k.dob_alpha
     axis = [2 * (q[0] * q[2] + q[1] * q[3]), 2 * (q[2] * q[3] - q[0] * q[1]),
             q[0] ** 2 - q[1] ** 2 - q[2] ** 2 + q[3] ** 2]           # |q|^2 R(q) e_z
-    beta0 = let(dt / (dt + p.dob_var_tau))
-    wdt = let(p.dob_washout * dt)
-    gamma0 = let(wdt / (1 + wdt))
+    beta0, gamma0 = k.dob_beta, k.dob_gamma
     n1 = let(dist_n + 1)
     w1 = let(1 / n1)
     beta = let(sp.Max(w1, beta0))
     gamma = let(select(slow_hold, 0, sp.Max(w1, gamma0)))
-    n_new = select(on, sp.Piecewise((n1, sp.Or(w1 > beta0, w1 > gamma0)), (dist_n, True)), dist_n)
-    k2 = let(p.dob_k ** 2)
-    inv_dt = let(1 / dt)
+    n_new = sp.Piecewise((n1, sp.Or(w1 > beta0, w1 > gamma0)), (dist_n, True))
     out = {"dist": [], "dist_var": [], "dist_slow": [], "dist_used": [], "rate": []}
     for i in range(3):
-        raw = acc_meas[i] - k * axis[i] - drag[i] + (p.g if i == 2 else 0)
+        raw = acc_meas[i] - kt * axis[i] - drag[i] + (p.g if i == 2 else 0)
         x = let(clamp(let(raw), p.dob_max))
         r = let(x - dist[i])
         d = let(dist[i] + alpha * r)
         v = let(sp.Min(let(dist_var[i] + beta * (r * r - dist_var[i])), p.dob_var0))
         s = let(dist_slow[i] + gamma * (d - dist_slow[i]))
         h = let(d - s)
-        t2 = let(k2 * cvar * v)
+        t2 = let(k.dob_thr2 * v)
         thr = let(sp.sqrt(t2))
         u = let(sp.Piecewise((sp.Piecewise((h - thr, h > 0), (h + thr, True)), h * h > t2), (0, True)))
-        out["dist"].append(select(on, d, dist[i]))
-        out["dist_var"].append(select(on, v, dist_var[i]))
-        out["dist_slow"].append(select(on, s, dist_slow[i]))
-        out["dist_used"].append(select(on, u, dist_used[i]))
-        out["rate"].append(select(on, let((u - dist_used[i]) * inv_dt), 0))
+        out["dist"].append(d)
+        out["dist_var"].append(v)
+        out["dist_slow"].append(s)
+        out["dist_used"].append(u)
+        out["rate"].append(let((u - dist_used[i]) * k.inv_dt_pos))
     out["dist_n"] = [n_new]
     return out
 
@@ -113,18 +117,22 @@ def drag_rates(k, v, a, j):
     return ad, add
 
 
-def position_law_step(p, e, ed, a_r, j_r, s_r, v_r, q, acc_meas, int_xi, thrust, dist, dist_var, dist_slow,
-                      dist_used, dist_n, dob_on, slow_hold, analytic, drag: bool):
+def position_law_step(p, k, e, ed, a_r, j_r, s_r, v_r, q, acc_meas, int_xi, thrust, dist, dist_var, dist_slow,
+                      dist_used, dist_n, slow_hold, analytic, drag: bool, estimate: bool):
     """The position step up to the domain guard (core items 10, (20), 5, 4, 6): the command (before the guard),
-    its time derivatives, the disturbance estimate's step and the integrator's candidate value (the core keeps it
-    unless the guard acted or the vehicle is on the ground)."""
+    its time derivatives, the disturbance estimate's step (estimate; else it holds: the command subtracts the
+    dist_used it has, and its rate is zero) and the integrator's candidate value (the core keeps it unless the
+    guard acted or the vehicle is on the ground)."""
     e, ed, a_r, j_r, s_r, int_xi = map(_v, (e, ed, a_r, j_r, s_r, int_xi))
     zero = sp.Matrix([0, 0, 0])
     v_r = _v(v_r) if drag else None
     dr = dynamics.drag_acceleration(v_r, p.k_drag) if drag else zero        # -(30)/m at the reference velocity
     dr = _v([let(x) for x in dr])
-    est = disturbance_update(p, q, acc_meas, dr, thrust, dist, dist_var, dist_slow, dist_used, dist_n, dob_on,
-                             slow_hold)
+    if estimate:
+        est = disturbance_update(p, k, q, acc_meas, dr, thrust, dist, dist_var, dist_slow, dist_used, dist_n,
+                                 slow_hold)
+    else:
+        est = {"dist_used": list(dist_used), "rate": [0, 0, 0]}
     acc = control.position_law(e, ed, int_xi, a_r, p.kp_xi, p.kd_xi, p.ki_xi)   # (20)
     acc_cmd = [let(acc[i] - dr[i] - est["dist_used"][i]) for i in range(3)]  # minus drag and the estimate
     # derivatives of the command, the error's from the linearised model (23): eps_dd = -(Kp e + Kd ed + Ki int)
@@ -142,9 +150,10 @@ def position_law_step(p, e, ed, a_r, j_r, s_r, v_r, q, acc_meas, int_xi, thrust,
     for i in range(3):
         v = clamp(int_xi[i] + clamp(e[i], p.int_xi_band) * p.dt_pos, p.int_xi_max[i])
         int_new.append(sp.Piecewise((v, sp.Abs(e[i]) < p.pos_err_max), (int_xi[i], True)))
-    return {"acc_cmd": acc_cmd, "acc_dot": ad, "acc_ddot": add, "int_new": int_new, "dist": est["dist"],
-            "dist_var": est["dist_var"], "dist_slow": est["dist_slow"], "dist_used": est["dist_used"],
-            "dist_n": est["dist_n"]}
+    out = {"acc_cmd": acc_cmd, "acc_dot": ad, "acc_ddot": add, "int_new": int_new}
+    if estimate:
+        out.update({key: est[key] for key in ("dist", "dist_var", "dist_slow", "dist_used", "dist_n")})
+    return out
 
 
 def position_flat_step(acc, acc_dot, acc_ddot, chart_c, chart_s, sh, ch, psi_dot, psi_ddot, mass, g):
@@ -180,7 +189,7 @@ def half_q(c0, inv_c0, qv, v):
     return [let(c0 * v[i] - cr[i] + k * qv[i]) for i in range(3)]
 
 
-def attitude_step(p, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max, int_q, lead_y,
+def attitude_step(p, k, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max, int_q, lead_y,
                   integrate, lead_on, body: bool):
     """The attitude step (core items 1, 8, 11, 6 around (26)-(27)). body: the integrator of (27) in the body
     frame (crazyflie profile) or in the chart frame's qv coordinates (the paper's). Returns the torque after the
@@ -211,16 +220,16 @@ def attitude_step(p, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot,
     inv_c0 = let(1 / c0)
     qv_err = [let(qv_r[i] - qv[i]) for i in range(3)]
     if body:
-        tau = [let(tau[i] + 2 * p.J[i] * p.ki_q[i] * int_q[i]) for i in range(3)]
+        tau = [let(tau[i] + k.two_j_ki[i] * int_q[i]) for i in range(3)]
         e_int = half_q(c0, inv_c0, qv, qv_err)
     else:
         e_int = qv_err
     # the lead on the feedback torque: the reference part J Q(qv) (qv_r'' + Kp qv_r + Kd qv_r_dot) is not led
     tref = half_q(c0, inv_c0, qv, [qv_ref_ddot[i] + p.kp_q[i] * qv_r[i] + p.kd_q[i] * qv_r_dot[i] for i in range(3)])
-    a = let(p.dt_att / (LEAD_ALPHA * p.lead_tau + p.dt_att))
+    a = k.lead_a
     torque, lead_new, int_new, sat = [], [], [], []
     for i in range(3):
-        ref = let(2 * p.J[i] * tref[i])
+        ref = let(k.two_j[i] * tref[i])
         fb = let(tau[i] - ref)
         y = let(lead_y[i] + a * (fb - lead_y[i]))
         led = ref + y + (fb - y) * (1 / LEAD_ALPHA)

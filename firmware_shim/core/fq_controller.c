@@ -619,6 +619,7 @@ uint32_t fqc_set_params(fqc_state_t *s, const fqc_params_t *p)
       memcpy(k + (size_t)i * sizeof(fq_real), &x, sizeof(x));
     }
   }
+  fq_step_constants(p, &d->k);
   const fq_real om2 = p->omega_max * p->omega_max;
   d->omega_max_sq = fin(om2) ? om2 : FQC_REAL_MAX; /* Inf must fail the test w^2 <= omega_max^2 */
   if (s->thrust > p->thrust_max) {
@@ -915,25 +916,34 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
     st |= FQC_ST_INT_RESET;
   }
   /* 10.: the estimate steps only with a thrust commanded, off the ground, and while the motors give the command
-   * (the shortfall at a motor's limit is not a disturbance: cancelling it would wind the estimate up) */
-  const fq_real dob_on = (dob && s->have_ref && s->thrust >= p->thrust_ground && !s->motors_limited) ? FQ_C(1.0)
-                                                                                                      : FQ_C(0.0);
+   * (the shortfall at a motor's limit is not a disturbance: cancelling it would wind the estimate up); else it
+   * holds, and the command subtracts what it has */
+  const int estimate = (dob && s->have_ref && s->thrust >= p->thrust_ground && !s->motors_limited) ? 1 : 0;
   const fq_real slow_hold = s->limited ? FQ_C(1.0) : FQ_C(0.0); /* the guard held the last command (10.) */
   const fq_real analytic = (p->rate_source == FQC_RATES_ANALYTIC) ? FQ_C(1.0) : FQ_C(0.0);
+  const fq_step_constants_t *k = &d->k;
   fq_real *acc = s->acc_cmd;
+  const fq_real *e = s->pos_err;
+  const fq_real *ed = s->vel_err;
 #ifdef FQC_OPT_DRAG
   if (p->k_drag > FQ_C(0.0)) {
-    fq_position_law_step_drag(p, s->pos_err, s->vel_err, a_r, j_r, s_r, m, s->int_xi, s->thrust, s->dist,
-                              s->dist_var, s->dist_slow, s->dist_used, s->dist_n, dob_on, slow_hold, analytic, v_r, acc,
-                              w->acc_dot, w->acc_ddot, w->int_new, s->dist, s->dist_var, s->dist_slow, s->dist_used,
-                              &s->dist_n);
+    if (estimate) {
+      fq_position_law_step_drag(p, e, ed, a_r, j_r, s_r, s->int_xi, analytic, k, m, s->thrust, s->dist, s->dist_var,
+                                s->dist_slow, s->dist_used, s->dist_n, slow_hold, v_r, acc, w->acc_dot, w->acc_ddot,
+                                w->int_new, s->dist, s->dist_var, s->dist_slow, s->dist_used, &s->dist_n);
+    } else {
+      fq_position_law_step_drag_hold(p, e, ed, a_r, j_r, s_r, s->int_xi, analytic, s->dist_used, v_r, acc,
+                                     w->acc_dot, w->acc_ddot, w->int_new);
+    }
   } else
 #endif
-  {
-    fq_position_law_step(p, s->pos_err, s->vel_err, a_r, j_r, s_r, m, s->int_xi, s->thrust, s->dist,
-                         s->dist_var, s->dist_slow, s->dist_used, s->dist_n, dob_on, slow_hold, analytic, acc,
-                         w->acc_dot, w->acc_ddot, w->int_new, s->dist, s->dist_var, s->dist_slow, s->dist_used,
-                         &s->dist_n);
+  if (estimate) {
+    fq_position_law_step(p, e, ed, a_r, j_r, s_r, s->int_xi, analytic, k, m, s->thrust, s->dist, s->dist_var,
+                         s->dist_slow, s->dist_used, s->dist_n, slow_hold, acc, w->acc_dot, w->acc_ddot, w->int_new,
+                         s->dist, s->dist_var, s->dist_slow, s->dist_used, &s->dist_n);
+  } else {
+    fq_position_law_step_hold(p, e, ed, a_r, j_r, s_r, s->int_xi, analytic, s->dist_used, acc, w->acc_dot,
+                              w->acc_ddot, w->int_new);
   }
   const fq_real sa = acc[0] + acc[1] + acc[2];
   if (!(sa - sa == FQ_C(0.0)) && !fin_n(acc, 3)) { /* only with extreme finite gains */
@@ -1307,7 +1317,7 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
 #ifdef FQC_OPT_CHART_INT
   if (p->int_q_frame != FQC_INT_Q_BODY) {
     /* (27) as printed: its integral term is part of (26) (through J Q(qv)), evaluated before the reset */
-    fc = fq_attitude_step_chart(p, q, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot, s->qv_ref_ddot,
+    fc = fq_attitude_step_chart(p, &s->d.k, q, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot, s->qv_ref_ddot,
                                 t_since, t_max, s->int_q, s->lead_y, integrate, lead_on, out->torque, &sat, s->int_q,
                                 s->lead_y, s->qv_err, w->e_int);
     if (ground) {
@@ -1319,7 +1329,7 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
     if (ground) { /* item 11: the body-frame term is a torque of its own, after the reset */
       s->int_q[0] = s->int_q[1] = s->int_q[2] = FQ_C(0.0);
     }
-    fc = fq_attitude_step_body(p, q, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot, s->qv_ref_ddot,
+    fc = fq_attitude_step_body(p, &s->d.k, q, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot, s->qv_ref_ddot,
                                t_since, t_max, s->int_q, s->lead_y, integrate, lead_on, out->torque, &sat, s->int_q,
                                s->lead_y, s->qv_err, w->e_int);
   }

@@ -137,6 +137,7 @@ typedef struct fqc_derived_s {
   fq_real k_e, k_ed, k_v, k_a, k_j, k_s, k_om, k_ya;
   fq_real fast_max;       /* bound of that test (0.99), or -1 when some limit is 0 (the test is not used) */
   fq_real omega_max_sq;   /* [rad^2/s^2] */
+  fq_step_constants_t k;  /* the generated steps' constants (fq_step_constants) */
   uint8_t rate_source;    /* the rate source the history of q_ref was kept for */
   uint8_t params_ok;      /* p passed fqc_params_valid: the steps run (else FQC_ST_BAD_PARAMS) */
 } fqc_derived_t;
