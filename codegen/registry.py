@@ -238,7 +238,7 @@ REGISTRY: tuple[Spec, ...] = (
 # paths. Written into generated_c/ like the functions above, with the structs of codegen/types.py as arguments.
 
 def _law_step(drag: bool, estimate: bool):
-    def build(p, e, ed, a_r, j_r, s_r, int_xi, analytic, k=None, m=None, thrust=None, dist=None, dist_var=None,
+    def build(p, e, ed, a_r, j_r, s_r, int_xi, analytic=None, k=None, m=None, thrust=None, dist=None, dist_var=None,
               dist_slow=None, dist_used=None, dist_n=None, slow_hold=None, v_r=None):
         r = steps.position_law_step(p, k, e, ed, a_r, j_r, s_r, v_r, m.q if m else None, m.acc if m else None,
                                     int_xi, thrust, dist, dist_var, dist_slow, dist_used, dist_n, slow_hold, analytic,
@@ -255,9 +255,9 @@ def _flat_step(acc, acc_dot, acc_ddot, chart_c, chart_s, sh, ch, psi_dot, psi_dd
 
 def _att_step(body):
     def build(p, k, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max, int_q, lead_y,
-              integrate, lead_on):
+              lead_on=None):
         r = steps.attitude_step(p, k, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max,
-                                int_q, lead_y, integrate, lead_on, body)
+                                int_q, lead_y, lead_on, body)
         one = 1 - (r["qv"][0] ** 2 + r["qv"][1] ** 2 + r["qv"][2] ** 2)
         out = {key: r[key] for key in ("torque", "sat", "qv_err", "e_int")}
         out["int_q_out"], out["lead_y_out"] = r["int_q"], r["lead_y"]
@@ -270,8 +270,8 @@ P_ARG = Arg("p", 0, "the parameter set", struct="fq_params_t")
 K_ARG = Arg("k", 0, "the step constants (fq_step_constants)", struct="fq_step_constants_t")
 _LAW_COMMON = (P_ARG, Arg("e", 3, "eps = xi_r - xi [m] (clamped)"), Arg("ed", 3, "eps_dot [m/s] (clamped)"),
                Arg("a_r", 3, "xi_r_ddot [m/s^2]"), Arg("j_r", 3, "[m/s^3]"), Arg("s_r", 3, "[m/s^4]"),
-               Arg("int_xi", 3, "int eps dt [m s]"),
-               Arg("analytic", 1, "1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap", True))
+               Arg("int_xi", 3, "int eps dt [m s]"))
+_ANALYTIC = (Arg("analytic", 1, "1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap", True),)
 _LAW_ESTIMATE = (K_ARG, Arg("m", 0, "measurement: q and acc are read", struct="fq_measurement_t"),
                  Arg("thrust", 1, "T of the last command [N]", True),
                  Arg("dist", 3, "disturbance estimate [m/s^2]"),
@@ -293,8 +293,8 @@ _ATT_IN = (P_ARG, K_ARG, Arg("q", 4, "measured attitude (world, any hemisphere, 
            Arg("q_ref", 4, "q_r of the last position step (chart frame)"), Arg("qv_ref_dot", 3, "[1/s]"),
            Arg("qv_ref_ddot", 3, "[1/s^2]"), Arg("t_since", 1, "time since that step [s]", True),
            Arg("t_max", 1, "extrapolation horizon [s] (0: hold)", True), Arg("int_q", 3, "the integrator of (27) [s]"),
-           Arg("lead_y", 3, "the lead's state [N m]"), Arg("integrate", 1, "1: the integrator may step", True),
-           Arg("lead_on", 1, "1: the lead acts (lead_tau > 0)", True))
+           Arg("lead_y", 3, "the lead's state [N m]"))
+_LEAD_ON = (Arg("lead_on", 1, "1: the lead acts (lead_tau > 0)", True),)
 _ATT_OUT = (Arg("torque", 3, "tau [N m], limited"), Arg("sat", 1, "number of axes at their limit", True),
             Arg("int_q_out", 3, "[s]"), Arg("lead_y_out", 3, "[N m]"), Arg("qv_err", 3, "qv_r - qv (chart)"),
             Arg("e_int", 3, "the integrand of the integrator"))
@@ -308,11 +308,14 @@ def _law_spec(drag: bool, estimate: bool) -> Spec:
     what = ("the disturbance estimate's step" if estimate else "the disturbance estimate held (its rate zero)")
     return Spec(name,
                 f"The position step up to the domain guard: {what}, (20)" + (" with the drag feed-forward" if drag
-                else "") + ", the derivatives of the command, the integrator's candidate (the core keeps it unless "
+                else "") + ", the derivatives of the command (" + ("analytic or the reference's" if drag else "analytic; the "
+                "core takes the reference's jerk and snap itself for FQC_RATES_REFERENCE") + "), the integrator's "
+                "candidate (the core keeps it unless "
                 "the guard acted or the vehicle is on the ground).",
                 "(9), (20), (23)" + (", (30)" if drag else "") + "; core items 4, 6" + (", 5" if drag else "") +
                 ", 10", "symbolic.steps.position_law_step",
-                _LAW_COMMON + (_LAW_ESTIMATE if estimate else _LAW_HOLD) + (_V_R if drag else ()),
+                _LAW_COMMON + (_ANALYTIC if drag else ()) + (_LAW_ESTIMATE if estimate else _LAW_HOLD) +
+                (_V_R if drag else ()),
                 _LAW_OUT + (_LAW_OUT_ESTIMATE if estimate else ()), _law_step(drag, estimate))
 
 
@@ -336,12 +339,13 @@ STEPS: tuple[Spec, ...] = (
          flag_doc=FLAT_FLAGS),
     Spec("fq_attitude_step_body",
          "The attitude step, integrator in the body frame: measurement in the chart, the reference extrapolated, "
-         "(26)-(27), the integral and the lead, the torque limit and the integrator update.",
+         "(26)-(27), the integral and the lead (always on: lead_tau = 0 makes it the identity to rounding), the torque "
+         "limit and the integrator update.",
          "(1), (6), (26)-(27); core items 1, 6, 8, 11", "symbolic.steps.attitude_step", _ATT_IN, _ATT_OUT,
          _att_step(True), fallback=_ATT_FALLBACK, flag_doc=_ATT_FLAGS),
     Spec("fq_attitude_step_chart",
          "fq_attitude_step_body with the integrator of (27) in the chart frame's qv coordinates (the paper's).",
-         "(1), (6), (26)-(27); core items 1, 6, 8, 11", "symbolic.steps.attitude_step", _ATT_IN, _ATT_OUT,
+         "(1), (6), (26)-(27); core items 1, 6, 8, 11", "symbolic.steps.attitude_step", _ATT_IN + _LEAD_ON, _ATT_OUT,
          _att_step(False), fallback=_ATT_FALLBACK, flag_doc=_ATT_FLAGS),
 )
 

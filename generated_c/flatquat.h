@@ -270,8 +270,8 @@ int fq_ctc_torque(const fq_real qv[3], const fq_real omega[3], const fq_real qv_
  */
 void fq_step_constants(const fq_params_t *p, fq_step_constants_t *k);
 
-/* fq_position_law_step: The position step up to the domain guard: the disturbance estimate's step, (20), the derivatives of the command, the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
- *   Paper: (9), (20), (23); core items 4, 6, 10. Source: symbolic.steps.position_law_step. Operations: 256.
+/* fq_position_law_step: The position step up to the domain guard: the disturbance estimate's step, (20), the derivatives of the command (analytic; the core takes the reference's jerk and snap itself for FQC_RATES_REFERENCE), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
+ *   Paper: (9), (20), (23); core items 4, 6, 10. Source: symbolic.steps.position_law_step. Operations: 236.
  *   in  p: the parameter set
  *   in  e: eps = xi_r - xi [m] (clamped)
  *   in  ed: eps_dot [m/s] (clamped)
@@ -279,7 +279,6 @@ void fq_step_constants(const fq_params_t *p, fq_step_constants_t *k);
  *   in  j_r: [m/s^3]
  *   in  s_r: [m/s^4]
  *   in  int_xi: int eps dt [m s]
- *   in  analytic: 1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap
  *   in  k: the step constants (fq_step_constants)
  *   in  m: measurement: q and acc are read
  *   in  thrust: T of the last command [N]
@@ -299,10 +298,10 @@ void fq_step_constants(const fq_params_t *p, fq_step_constants_t *k);
  *   out dist_used_out: [m/s^2]
  *   out dist_n_out: dimensionless
  */
-void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], fq_real analytic, const fq_step_constants_t *k, const fq_measurement_t *m, fq_real thrust, const fq_real dist[3], const fq_real dist_var[3], const fq_real dist_slow[3], const fq_real dist_used[3], fq_real dist_n, fq_real slow_hold, fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3], fq_real dist_out[3], fq_real dist_var_out[3], fq_real dist_slow_out[3], fq_real dist_used_out[3], fq_real *dist_n_out);
+void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_step_constants_t *k, const fq_measurement_t *m, fq_real thrust, const fq_real dist[3], const fq_real dist_var[3], const fq_real dist_slow[3], const fq_real dist_used[3], fq_real dist_n, fq_real slow_hold, fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3], fq_real dist_out[3], fq_real dist_var_out[3], fq_real dist_slow_out[3], fq_real dist_used_out[3], fq_real *dist_n_out);
 
-/* fq_position_law_step_hold: The position step up to the domain guard: the disturbance estimate held (its rate zero), (20), the derivatives of the command, the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
- *   Paper: (9), (20), (23); core items 4, 6, 10. Source: symbolic.steps.position_law_step. Operations: 123.
+/* fq_position_law_step_hold: The position step up to the domain guard: the disturbance estimate held (its rate zero), (20), the derivatives of the command (analytic; the core takes the reference's jerk and snap itself for FQC_RATES_REFERENCE), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
+ *   Paper: (9), (20), (23); core items 4, 6, 10. Source: symbolic.steps.position_law_step. Operations: 103.
  *   in  p: the parameter set
  *   in  e: eps = xi_r - xi [m] (clamped)
  *   in  ed: eps_dot [m/s] (clamped)
@@ -310,16 +309,15 @@ void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_rea
  *   in  j_r: [m/s^3]
  *   in  s_r: [m/s^4]
  *   in  int_xi: int eps dt [m s]
- *   in  analytic: 1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap
  *   in  dist_used: the part of the (held) estimate the command subtracts [m/s^2]
  *   out acc_cmd: xi_ddot* of (20), before the guard [m/s^2]
  *   out acc_dot: [m/s^3]
  *   out acc_ddot: [m/s^4]
  *   out int_new: the integrator's candidate value [m s]
  */
-void fq_position_law_step_hold(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], fq_real analytic, const fq_real dist_used[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
+void fq_position_law_step_hold(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_real dist_used[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
 
-/* fq_position_law_step_drag: The position step up to the domain guard: the disturbance estimate's step, (20) with the drag feed-forward, the derivatives of the command, the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
+/* fq_position_law_step_drag: The position step up to the domain guard: the disturbance estimate's step, (20) with the drag feed-forward, the derivatives of the command (analytic or the reference's), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
  *   Paper: (9), (20), (23), (30); core items 4, 6, 5, 10. Source: symbolic.steps.position_law_step. Operations: 343.
  *   in  p: the parameter set
  *   in  e: eps = xi_r - xi [m] (clamped)
@@ -351,7 +349,7 @@ void fq_position_law_step_hold(const fq_params_t *p, const fq_real e[3], const f
  */
 void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], fq_real analytic, const fq_step_constants_t *k, const fq_measurement_t *m, fq_real thrust, const fq_real dist[3], const fq_real dist_var[3], const fq_real dist_slow[3], const fq_real dist_used[3], fq_real dist_n, fq_real slow_hold, const fq_real v_r[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3], fq_real dist_out[3], fq_real dist_var_out[3], fq_real dist_slow_out[3], fq_real dist_used_out[3], fq_real *dist_n_out);
 
-/* fq_position_law_step_drag_hold: The position step up to the domain guard: the disturbance estimate held (its rate zero), (20) with the drag feed-forward, the derivatives of the command, the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
+/* fq_position_law_step_drag_hold: The position step up to the domain guard: the disturbance estimate held (its rate zero), (20) with the drag feed-forward, the derivatives of the command (analytic or the reference's), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
  *   Paper: (9), (20), (23), (30); core items 4, 6, 5, 10. Source: symbolic.steps.position_law_step. Operations: 207.
  *   in  p: the parameter set
  *   in  e: eps = xi_r - xi [m] (clamped)
@@ -391,8 +389,8 @@ void fq_position_law_step_drag_hold(const fq_params_t *p, const fq_real e[3], co
  */
 int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const fq_real acc_ddot[3], fq_real chart_c, fq_real chart_s, fq_real sh, fq_real ch, fq_real psi_dot, fq_real psi_ddot, fq_real mass, fq_real g, fq_real q[4], fq_real *thrust, fq_real qv_dot[3], fq_real qv_ddot[3]);
 
-/* fq_attitude_step_body: The attitude step, integrator in the body frame: measurement in the chart, the reference extrapolated, (26)-(27), the integral and the lead, the torque limit and the integrator update.
- *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 353.
+/* fq_attitude_step_body: The attitude step, integrator in the body frame: measurement in the chart, the reference extrapolated, (26)-(27), the integral and the lead (always on: lead_tau = 0 makes it the identity to rounding), the torque limit and the integrator update.
+ *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 322.
  *   in  p: the parameter set
  *   in  k: the step constants (fq_step_constants)
  *   in  q: measured attitude (world, any hemisphere, |q| within the core's tolerance)
@@ -406,8 +404,6 @@ int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const 
  *   in  t_max: extrapolation horizon [s] (0: hold)
  *   in  int_q: the integrator of (27) [s]
  *   in  lead_y: the lead's state [N m]
- *   in  integrate: 1: the integrator may step
- *   in  lead_on: 1: the lead acts (lead_tau > 0)
  *   out torque: tau [N m], limited
  *   out sat: number of axes at their limit
  *   out int_q_out: [s]
@@ -416,10 +412,10 @@ int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const 
  *   out e_int: the integrand of the integrator
  *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down), FQ_FLAG_NONFINITE; then outputs: torque = [0, 0, 0]; sat = [0]; int_q_out = =int_q; lead_y_out = =lead_y; qv_err = [0, 0, 0]; e_int = [0, 0, 0].
  */
-int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real integrate, fq_real lead_on, fq_real torque[3], fq_real *sat, fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_real e_int[3]);
+int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real torque[3], fq_real *sat, fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_real e_int[3]);
 
 /* fq_attitude_step_chart: fq_attitude_step_body with the integrator of (27) in the chart frame's qv coordinates (the paper's).
- *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 326.
+ *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 315.
  *   in  p: the parameter set
  *   in  k: the step constants (fq_step_constants)
  *   in  q: measured attitude (world, any hemisphere, |q| within the core's tolerance)
@@ -433,7 +429,6 @@ int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, co
  *   in  t_max: extrapolation horizon [s] (0: hold)
  *   in  int_q: the integrator of (27) [s]
  *   in  lead_y: the lead's state [N m]
- *   in  integrate: 1: the integrator may step
  *   in  lead_on: 1: the lead acts (lead_tau > 0)
  *   out torque: tau [N m], limited
  *   out sat: number of axes at their limit
@@ -443,7 +438,7 @@ int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, co
  *   out e_int: the integrand of the integrator
  *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down), FQ_FLAG_NONFINITE; then outputs: torque = [0, 0, 0]; sat = [0]; int_q_out = =int_q; lead_y_out = =lead_y; qv_err = [0, 0, 0]; e_int = [0, 0, 0].
  */
-int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real integrate, fq_real lead_on, fq_real torque[3], fq_real *sat, fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_real e_int[3]);
+int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_real torque[3], fq_real *sat, fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_real e_int[3]);
 
 /* CDEF-END */
 

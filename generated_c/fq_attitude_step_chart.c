@@ -1,12 +1,12 @@
 /* GENERATED FILE - DO NOT EDIT. Regenerate with `make codegen`.
  * Generator: flatquat codegen (codegen/generate.py), sympy 1.14.0, casadi 3.8.2, cffi 2.1.1.
- * Implements (1), (6), (26)-(27); core items 1, 6, 8, 11 from symbolic.steps.attitude_step. Operations: 326.
+ * Implements (1), (6), (26)-(27); core items 1, 6, 8, 11 from symbolic.steps.attitude_step. Operations: 315.
  */
 
 #include "flatquat.h"
 
 /* fq_attitude_step_body with the integrator of (27) in the chart frame's qv coordinates (the paper's). */
-int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real integrate, fq_real lead_on, fq_real torque[3], fq_real *sat, fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_real e_int[3])
+int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_real torque[3], fq_real *sat, fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_real e_int[3])
 {
   const fq_real t0 = p->torque_max[0];
   const fq_real t1 = (-t0);
@@ -303,44 +303,40 @@ int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, c
   const int t291 = (t247 < t290);
   const fq_real t292 = (t291 ? FQ_C(1.0) : FQ_C(0.0));
   const fq_real t293 = (t289 + t292);
-  const int t294 = (FQ_C(0.5) < integrate);
-  const fq_real t295 = p->int_q_max[0];
-  const fq_real t296 = (-t295);
-  const fq_real t297 = p->dt_att;
-  const fq_real t298 = (t136 * t297);
-  const fq_real t299 = (t120 + t298);
-  const fq_real t300 = ((t295 < t299) ? t295 : t299);
-  const fq_real t301 = ((t296 > t300) ? t296 : t300);
-  const fq_real t302 = (t294 ? t301 : t120);
-  const fq_real t303 = (t284 ? t120 : t302);
-  const fq_real t304 = p->int_q_max[1];
-  const fq_real t305 = (-t304);
-  const fq_real t306 = (t153 * t297);
-  const fq_real t307 = (t140 + t306);
-  const fq_real t308 = ((t304 < t307) ? t304 : t307);
-  const fq_real t309 = ((t305 > t308) ? t305 : t308);
-  const fq_real t310 = (t294 ? t309 : t140);
-  const fq_real t311 = (t287 ? t140 : t310);
-  const fq_real t312 = p->int_q_max[2];
-  const fq_real t313 = (-t312);
-  const fq_real t314 = (t174 * t297);
-  const fq_real t315 = (t161 + t314);
-  const fq_real t316 = ((t312 < t315) ? t312 : t315);
-  const fq_real t317 = ((t313 > t316) ? t313 : t316);
-  const fq_real t318 = (t294 ? t317 : t161);
-  const fq_real t319 = (t291 ? t161 : t318);
-  const fq_real t320 = (t2 ? t203 : t111);
-  const fq_real t321 = (t2 ? t239 : t222);
-  const fq_real t322 = (t2 ? t275 : t258);
-  const fq_real t323 = (FQ_C(1.0) - t113);
-  const fq_real t324 = (t323 - t114);
-  const fq_real t325 = (t324 - t116);
+  const fq_real t294 = p->int_q_max[0];
+  const fq_real t295 = (-t294);
+  const fq_real t296 = p->dt_att;
+  const fq_real t297 = (t136 * t296);
+  const fq_real t298 = (t120 + t297);
+  const fq_real t299 = ((t294 < t298) ? t294 : t298);
+  const fq_real t300 = ((t295 > t299) ? t295 : t299);
+  const fq_real t301 = (t284 ? t120 : t300);
+  const fq_real t302 = p->int_q_max[1];
+  const fq_real t303 = (-t302);
+  const fq_real t304 = (t153 * t296);
+  const fq_real t305 = (t140 + t304);
+  const fq_real t306 = ((t302 < t305) ? t302 : t305);
+  const fq_real t307 = ((t303 > t306) ? t303 : t306);
+  const fq_real t308 = (t287 ? t140 : t307);
+  const fq_real t309 = p->int_q_max[2];
+  const fq_real t310 = (-t309);
+  const fq_real t311 = (t174 * t296);
+  const fq_real t312 = (t161 + t311);
+  const fq_real t313 = ((t309 < t312) ? t309 : t312);
+  const fq_real t314 = ((t310 > t313) ? t310 : t313);
+  const fq_real t315 = (t291 ? t161 : t314);
+  const fq_real t316 = (t2 ? t203 : t111);
+  const fq_real t317 = (t2 ? t239 : t222);
+  const fq_real t318 = (t2 ? t275 : t258);
+  const fq_real t319 = (FQ_C(1.0) - t113);
+  const fq_real t320 = (t319 - t114);
+  const fq_real t321 = (t320 - t116);
   /* NaN or Inf in any output makes this sum times zero NaN (no -ffast-math: the compiler keeps it);
      inside the domain that can only come from a non-finite input. */
-  const fq_real finite_probe = (t210 + t246 + t282 + t293 + t303 + t311 + t319 + t320 + t321 + t322 + t136 + t153 + t174 + t136 + t153 + t174) * FQ_C(0.0);
-  if (!((t325 + finite_probe) >= FQ_C(1e-06))) {
+  const fq_real finite_probe = (t210 + t246 + t282 + t293 + t301 + t308 + t315 + t316 + t317 + t318 + t136 + t153 + t174 + t136 + t153 + t174) * FQ_C(0.0);
+  if (!((t321 + finite_probe) >= FQ_C(1e-06))) {
     int flag = 0;
-    if (t325 < FQ_C(1e-06)) {
+    if (t321 < FQ_C(1e-06)) {
       flag |= FQ_FLAG_QV_NORM;
     }
     if (flag == 0) {
@@ -368,12 +364,12 @@ int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, c
   torque[1] = t246;
   torque[2] = t282;
   *sat = t293;
-  int_q_out[0] = t303;
-  int_q_out[1] = t311;
-  int_q_out[2] = t319;
-  lead_y_out[0] = t320;
-  lead_y_out[1] = t321;
-  lead_y_out[2] = t322;
+  int_q_out[0] = t301;
+  int_q_out[1] = t308;
+  int_q_out[2] = t315;
+  lead_y_out[0] = t316;
+  lead_y_out[1] = t317;
+  lead_y_out[2] = t318;
   qv_err[0] = t136;
   qv_err[1] = t153;
   qv_err[2] = t174;

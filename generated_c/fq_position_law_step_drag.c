@@ -5,7 +5,7 @@
 
 #include "flatquat.h"
 
-/* The position step up to the domain guard: the disturbance estimate's step, (20) with the drag feed-forward, the derivatives of the command, the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground). */
+/* The position step up to the domain guard: the disturbance estimate's step, (20) with the drag feed-forward, the derivatives of the command (analytic or the reference's), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground). */
 void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], fq_real analytic, const fq_step_constants_t *k, const fq_measurement_t *m, fq_real thrust, const fq_real dist[3], const fq_real dist_var[3], const fq_real dist_slow[3], const fq_real dist_used[3], fq_real dist_n, fq_real slow_hold, const fq_real v_r[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3], fq_real dist_out[3], fq_real dist_var_out[3], fq_real dist_slow_out[3], fq_real dist_used_out[3], fq_real *dist_n_out)
 {
   const fq_real t0 = a_r[0];

@@ -120,7 +120,8 @@ def drag_rates(k, v, a, j):
 def position_law_step(p, k, e, ed, a_r, j_r, s_r, v_r, q, acc_meas, int_xi, thrust, dist, dist_var, dist_slow,
                       dist_used, dist_n, slow_hold, analytic, drag: bool, estimate: bool):
     """The position step up to the domain guard (core items 10, (20), 5, 4, 6): the command (before the guard),
-    its time derivatives, the disturbance estimate's step (estimate; else it holds: the command subtracts the
+    its time derivatives (analytic: a 0/1 input choosing FQC_RATES_ANALYTIC or the reference's jerk and snap, or
+    None for the analytic ones only), the disturbance estimate's step (estimate; else it holds: the command subtracts the
     dist_used it has, and its rate is zero) and the integrator's candidate value (the core keeps it unless the
     guard acted or the vehicle is on the ground)."""
     e, ed, a_r, j_r, s_r, int_xi = map(_v, (e, ed, a_r, j_r, s_r, int_xi))
@@ -142,8 +143,10 @@ def position_law_step(p, k, e, ed, a_r, j_r, s_r, v_r, q, acc_meas, int_xi, thru
         kp, kd, ki = p.kp_xi[i], p.kd_xi[i], p.ki_xi[i]
         edd = let(-(kp * e[i] + kd * ed[i] + ki * int_xi[i]))
         ad_fb = let(kp * ed[i] + kd * edd + ki * e[i])                     # d/dt of the feedback part of (20)
-        ad.append(let(select(analytic, j_r[i] + ad_fb - est["rate"][i], j_r[i]) + d_ad[i]))
-        add.append(let(select(analytic, s_r[i] + kp * edd - kd * ad_fb + ki * ed[i], s_r[i]) + d_add[i]))
+        fb_ad = j_r[i] + ad_fb - est["rate"][i]
+        fb_add = s_r[i] + kp * edd - kd * ad_fb + ki * ed[i]
+        ad.append(let((fb_ad if analytic is None else select(analytic, fb_ad, j_r[i])) + d_ad[i]))
+        add.append(let((fb_add if analytic is None else select(analytic, fb_add, s_r[i])) + d_add[i]))
     # the integrator of (20): not on an axis whose error is at its clamp, the error clamped to the band, the
     # value clamped to int_xi_max
     int_new = []
@@ -190,11 +193,13 @@ def half_q(c0, inv_c0, qv, v):
 
 
 def attitude_step(p, k, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max, int_q, lead_y,
-                  integrate, lead_on, body: bool):
+                  lead_on, body: bool):
     """The attitude step (core items 1, 8, 11, 6 around (26)-(27)). body: the integrator of (27) in the body
-    frame (crazyflie profile) or in the chart frame's qv coordinates (the paper's). Returns the torque after the
-    limit, the number of saturated axes, the integrator and lead states after the step, qv_r - qv and the
-    integrand (the body-frame one, or qv_r - qv)."""
+    frame (crazyflie profile) or in the chart frame's qv coordinates (the paper's). lead_on: a 0/1 input, or None
+    for the lead always on (the body variant: with lead_tau = 0 its gain is 1 and it is the identity to rounding).
+    Returns the torque after the limit, the number of saturated axes, the integrator and lead states after the
+    step (the integrator steps on every axis not at its torque limit; on the ground the core resets it), qv_r - qv
+    and the integrand (the body-frame one, or qv_r - qv)."""
     # the measurement in the chart frame, chart_q (x) q / |q|, hemisphere q0 >= 0, (1), (6)
     kq = let(1 / sp.sqrt(let(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)))
     cc, cs = let(chart_c * kq), let(chart_s * kq)
@@ -233,13 +238,13 @@ def attitude_step(p, k, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_dd
         fb = let(tau[i] - ref)
         y = let(lead_y[i] + a * (fb - lead_y[i]))
         led = ref + y + (fb - y) * (1 / LEAD_ALPHA)
-        v = let(select(lead_on, led, tau[i]))
-        lead_new.append(select(lead_on, y, lead_y[i]))
+        v = let(led if lead_on is None else select(lead_on, led, tau[i]))
+        lead_new.append(y if lead_on is None else select(lead_on, y, lead_y[i]))
         lim = p.torque_max[i]
         over = sp.Abs(v) > lim
         sat.append(sp.Piecewise((1, over), (0, True)))
         torque.append(clamp(v, lim))
         nv = clamp(int_q[i] + e_int[i] * p.dt_att, p.int_q_max[i])
-        int_new.append(sp.Piecewise((int_q[i], over), (select(integrate, nv, int_q[i]), True)))
+        int_new.append(sp.Piecewise((int_q[i], over), (nv, True)))
     return {"torque": torque, "sat": [sum(sat)], "int_q": int_new, "lead_y": lead_new, "qv_err": qv_err,
             "e_int": list(e_int), "qv": list(qv)}

@@ -920,13 +920,13 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
    * holds, and the command subtracts what it has */
   const int estimate = (dob && s->have_ref && s->thrust >= p->thrust_ground && !s->motors_limited) ? 1 : 0;
   const fq_real slow_hold = s->limited ? FQ_C(1.0) : FQ_C(0.0); /* the guard held the last command (10.) */
-  const fq_real analytic = (p->rate_source == FQC_RATES_ANALYTIC) ? FQ_C(1.0) : FQ_C(0.0);
   const fq_step_constants_t *k = &d->k;
   fq_real *acc = s->acc_cmd;
   const fq_real *e = s->pos_err;
   const fq_real *ed = s->vel_err;
 #ifdef FQC_OPT_DRAG
   if (p->k_drag > FQ_C(0.0)) {
+    const fq_real analytic = (p->rate_source == FQC_RATES_ANALYTIC) ? FQ_C(1.0) : FQ_C(0.0);
     if (estimate) {
       fq_position_law_step_drag(p, e, ed, a_r, j_r, s_r, s->int_xi, analytic, k, m, s->thrust, s->dist, s->dist_var,
                                 s->dist_slow, s->dist_used, s->dist_n, slow_hold, v_r, acc, w->acc_dot, w->acc_ddot,
@@ -937,13 +937,21 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
     }
   } else
 #endif
-  if (estimate) {
-    fq_position_law_step(p, e, ed, a_r, j_r, s_r, s->int_xi, analytic, k, m, s->thrust, s->dist, s->dist_var,
-                         s->dist_slow, s->dist_used, s->dist_n, slow_hold, acc, w->acc_dot, w->acc_ddot, w->int_new,
-                         s->dist, s->dist_var, s->dist_slow, s->dist_used, &s->dist_n);
-  } else {
-    fq_position_law_step_hold(p, e, ed, a_r, j_r, s_r, s->int_xi, analytic, s->dist_used, acc, w->acc_dot,
-                              w->acc_ddot, w->int_new);
+  {
+    if (estimate) {
+      fq_position_law_step(p, e, ed, a_r, j_r, s_r, s->int_xi, k, m, s->thrust, s->dist, s->dist_var,
+                           s->dist_slow, s->dist_used, s->dist_n, slow_hold, acc, w->acc_dot, w->acc_ddot,
+                           w->int_new, s->dist, s->dist_var, s->dist_slow, s->dist_used, &s->dist_n);
+    } else {
+      fq_position_law_step_hold(p, e, ed, a_r, j_r, s_r, s->int_xi, s->dist_used, acc, w->acc_dot, w->acc_ddot,
+                                w->int_new);
+    }
+    if (p->rate_source != FQC_RATES_ANALYTIC) { /* FQC_RATES_REFERENCE (and NUMERICAL, whose rates do not use them): jerk and snap */
+      for (int i = 0; i < 3; i++) {
+        w->acc_dot[i] = j_r[i];
+        w->acc_ddot[i] = s_r[i];
+      }
+    }
   }
   const fq_real sa = acc[0] + acc[1] + acc[2];
   if (!(sa - sa == FQ_C(0.0)) && !fin_n(acc, 3)) { /* only with extreme finite gains */
@@ -1308,30 +1316,29 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
   const fq_real t_max = p->extrapolate ? FQ_C(2.0) * p->dt_pos : FQ_C(0.0); /* [s] */
   const fq_real t_since = s->t_since_pos;
   s->t_since_pos += p->dt_att;
-  /* "on the ground" (motors idle): the integrator of (27) is reset and does not step */
+  /* "on the ground" (motors idle): the integrator of (27) is reset (after the step, which moved it) */
   const int ground = (thrust < p->thrust_ground) ? 1 : 0;
-  const fq_real integrate = ground ? FQ_C(0.0) : FQ_C(1.0);
-  const fq_real lead_on = (p->lead_tau > FQ_C(0.0)) ? FQ_C(1.0) : FQ_C(0.0);
   fq_real sat;
   int fc;
 #ifdef FQC_OPT_CHART_INT
   if (p->int_q_frame != FQC_INT_Q_BODY) {
     /* (27) as printed: its integral term is part of (26) (through J Q(qv)), evaluated before the reset */
-    fc = fq_attitude_step_chart(p, &s->d.k, q, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot, s->qv_ref_ddot,
-                                t_since, t_max, s->int_q, s->lead_y, integrate, lead_on, out->torque, &sat, s->int_q,
-                                s->lead_y, s->qv_err, w->e_int);
-    if (ground) {
-      s->int_q[0] = s->int_q[1] = s->int_q[2] = FQ_C(0.0);
-    }
+    const fq_real lead_on = (p->lead_tau > FQ_C(0.0)) ? FQ_C(1.0) : FQ_C(0.0);
+    fc = fq_attitude_step_chart(p, &s->d.k, q, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot,
+                                s->qv_ref_ddot, t_since, t_max, s->int_q, s->lead_y, lead_on, out->torque, &sat,
+                                s->int_q, s->lead_y, s->qv_err, w->e_int);
   } else
 #endif
   {
     if (ground) { /* item 11: the body-frame term is a torque of its own, after the reset */
       s->int_q[0] = s->int_q[1] = s->int_q[2] = FQ_C(0.0);
     }
-    fc = fq_attitude_step_body(p, &s->d.k, q, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot, s->qv_ref_ddot,
-                               t_since, t_max, s->int_q, s->lead_y, integrate, lead_on, out->torque, &sat, s->int_q,
+    fc = fq_attitude_step_body(p, &s->d.k, q, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot,
+                               s->qv_ref_ddot, t_since, t_max, s->int_q, s->lead_y, out->torque, &sat, s->int_q,
                                s->lead_y, s->qv_err, w->e_int);
+  }
+  if (ground) {
+    s->int_q[0] = s->int_q[1] = s->int_q[2] = FQ_C(0.0);
   }
   s->flags_ctc = (int8_t)fc;
   if (fc != 0) {
