@@ -120,8 +120,19 @@ def c_source(spec: Spec, f: ca.Function) -> tuple[str, int]:
 
 
 def _fallback_value(spec: Spec, o, i: int) -> str:
-    """The C value output o[i] takes on a flag: a number, or "=input" (that input's element: left unchanged)."""
+    """The C value output o[i] takes on a flag: a number, or "=input" (that input's element: left unchanged); for
+    a struct output a list of "field=number" or "field==input" by field."""
     v = spec.fallback[o.name]
+    if o.struct:
+        field, idx, _ = o.fields()[i]
+        for rule in v:
+            name, val = rule.split("=", 1)
+            if name == field:
+                if val.startswith("="):
+                    src = next(a for a in spec.inputs if a.name == val[1:])
+                    return src.access(max(idx, 0))
+                return emit_c.literal(float(val))
+        raise KeyError(f"{spec.name}: no fallback for {o.name}.{field}")
     if isinstance(v, str):
         src = next(a for a in spec.inputs if a.name == v[1:])
         return src.access(i)

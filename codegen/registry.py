@@ -237,14 +237,18 @@ REGISTRY: tuple[Spec, ...] = (
 # whole so that common subexpressions are shared across each; the core keeps state, modes, validation and the rare
 # paths. Written into generated_c/ like the functions above, with the structs of codegen/types.py as arguments.
 
-def _law_step(drag: bool, estimate: bool):
-    def build(p, e, ed, a_r, j_r, s_r, int_xi, analytic=None, k=None, m=None, thrust=None, dist=None, dist_var=None,
-              dist_slow=None, dist_used=None, dist_n=None, slow_hold=None, v_r=None):
-        r = steps.position_law_step(p, k, e, ed, a_r, j_r, s_r, v_r, m.q if m else None, m.acc if m else None,
-                                    int_xi, thrust, dist, dist_var, dist_slow, dist_used, dist_n, slow_hold, analytic,
-                                    drag, estimate)
-        return {(key + "_out" if key.startswith("dist") else key): v for key, v in r.items()}
+def _law_step(drag: bool):
+    def build(p, e, ed, a_r, j_r, s_r, int_xi, dist_used, dist_rate, analytic=None, v_r=None):
+        return steps.position_law_step(p, e, ed, a_r, j_r, s_r, v_r, int_xi, dist_used, dist_rate, analytic, drag)
     return build
+
+
+def _estimate_step(p, k, m, drag, thrust, dist, dist_var, dist_slow, dist_used, dist_n, slow_hold):
+    r = steps.disturbance_update(p, k, m.q, m.acc, drag, thrust, dist, dist_var, dist_slow, dist_used, dist_n,
+                                 slow_hold)
+    out = {key + "_out": r[key] for key in ("dist", "dist_var", "dist_slow", "dist_used", "dist_n")}
+    out["dist_rate"] = r["rate"]
+    return out
 
 
 def _flat_step(acc, acc_dot, acc_ddot, chart_c, chart_s, sh, ch, psi_dot, psi_ddot, mass, g):
@@ -259,34 +263,34 @@ def _att_step(body):
         r = steps.attitude_step(p, k, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max,
                                 int_q, lead_y, lead_on, body)
         one = 1 - (r["qv"][0] ** 2 + r["qv"][1] ** 2 + r["qv"][2] ** 2)
-        out = {key: r[key] for key in ("torque", "sat", "qv_err", "e_int")}
-        out["int_q_out"], out["lead_y_out"] = r["int_q"], r["lead_y"]
-        out["flag"] = [(flat.FLAG_QV_NORM, one, flat.Q0_MIN_SQ)]
-        return out
+        return {"out": [e for key in ("torque", "sat", "int_q", "lead_y", "qv_err", "e_int") for e in r[key]],
+                "flag": [(flat.FLAG_QV_NORM, one, flat.Q0_MIN_SQ)]}
     return build
 
 
 P_ARG = Arg("p", 0, "the parameter set", struct="fq_params_t")
 K_ARG = Arg("k", 0, "the step constants (fq_step_constants)", struct="fq_step_constants_t")
-_LAW_COMMON = (P_ARG, Arg("e", 3, "eps = xi_r - xi [m] (clamped)"), Arg("ed", 3, "eps_dot [m/s] (clamped)"),
-               Arg("a_r", 3, "xi_r_ddot [m/s^2]"), Arg("j_r", 3, "[m/s^3]"), Arg("s_r", 3, "[m/s^4]"),
-               Arg("int_xi", 3, "int eps dt [m s]"))
-_ANALYTIC = (Arg("analytic", 1, "1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap", True),)
-_LAW_ESTIMATE = (K_ARG, Arg("m", 0, "measurement: q and acc are read", struct="fq_measurement_t"),
-                 Arg("thrust", 1, "T of the last command [N]", True),
-                 Arg("dist", 3, "disturbance estimate [m/s^2]"),
-                 Arg("dist_var", 3, "its innovation variance [(m/s^2)^2]"),
-                 Arg("dist_slow", 3, "its slow part [m/s^2]"),
-                 Arg("dist_used", 3, "the part the command subtracts [m/s^2]"),
-                 Arg("dist_n", 1, "samples of the running means", True),
-                 Arg("slow_hold", 1, "1: the slow part holds (the guard held the last command)", True))
-_LAW_HOLD = (Arg("dist_used", 3, "the part of the (held) estimate the command subtracts [m/s^2]"),)
-_V_R = (Arg("v_r", 3, "xi_r_dot [m/s] (the drag feed-forward)"),)
+_LAW_IN = (P_ARG, Arg("e", 3, "eps = xi_r - xi [m] (clamped)"), Arg("ed", 3, "eps_dot [m/s] (clamped)"),
+           Arg("a_r", 3, "xi_r_ddot [m/s^2]"), Arg("j_r", 3, "[m/s^3]"), Arg("s_r", 3, "[m/s^4]"),
+           Arg("int_xi", 3, "int eps dt [m s]"),
+           Arg("dist_used", 3, "the part of the disturbance estimate the command subtracts [m/s^2]"),
+           Arg("dist_rate", 3, "its rate [m/s^3]"))
+_LAW_DRAG = (Arg("analytic", 1, "1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap", True),
+             Arg("v_r", 3, "xi_r_dot [m/s] (the drag feed-forward)"))
 _LAW_OUT = (Arg("acc_cmd", 3, "xi_ddot* of (20), before the guard [m/s^2]"), Arg("acc_dot", 3, "[m/s^3]"),
             Arg("acc_ddot", 3, "[m/s^4]"), Arg("int_new", 3, "the integrator's candidate value [m s]"))
-_LAW_OUT_ESTIMATE = (Arg("dist_out", 3, "[m/s^2]"), Arg("dist_var_out", 3, "[(m/s^2)^2]"),
-                     Arg("dist_slow_out", 3, "[m/s^2]"), Arg("dist_used_out", 3, "[m/s^2]"),
-                     Arg("dist_n_out", 1, "", True))
+_EST_IN = (P_ARG, K_ARG, Arg("m", 0, "measurement: q and acc are read", struct="fq_measurement_t"),
+           Arg("drag", 3, "the drag acceleration the feed-forward compensates (0 without it) [m/s^2]"),
+           Arg("thrust", 1, "T of the last command [N]", True),
+           Arg("dist", 3, "disturbance estimate [m/s^2]"),
+           Arg("dist_var", 3, "its innovation variance [(m/s^2)^2]"),
+           Arg("dist_slow", 3, "its slow part [m/s^2]"),
+           Arg("dist_used", 3, "the part the command subtracts [m/s^2]"),
+           Arg("dist_n", 1, "samples of the running means", True),
+           Arg("slow_hold", 1, "1: the slow part holds (the guard held the last command)", True))
+_EST_OUT = (Arg("dist_out", 3, "[m/s^2]"), Arg("dist_var_out", 3, "[(m/s^2)^2]"),
+            Arg("dist_slow_out", 3, "[m/s^2]"), Arg("dist_used_out", 3, "[m/s^2]"),
+            Arg("dist_n_out", 1, "", True), Arg("dist_rate", 3, "d/dt of dist_used [m/s^3]"))
 _ATT_IN = (P_ARG, K_ARG, Arg("q", 4, "measured attitude (world, any hemisphere, |q| within the core's tolerance)"),
            Arg("omega", 3, "body rate [rad/s] (clamped)"),
            Arg("chart_c", 1, "chart_q[0] = cos(chart_yaw / 2)", True), Arg("chart_s", 1, "chart_q[3]", True),
@@ -295,28 +299,20 @@ _ATT_IN = (P_ARG, K_ARG, Arg("q", 4, "measured attitude (world, any hemisphere, 
            Arg("t_max", 1, "extrapolation horizon [s] (0: hold)", True), Arg("int_q", 3, "the integrator of (27) [s]"),
            Arg("lead_y", 3, "the lead's state [N m]"))
 _LEAD_ON = (Arg("lead_on", 1, "1: the lead acts (lead_tau > 0)", True),)
-_ATT_OUT = (Arg("torque", 3, "tau [N m], limited"), Arg("sat", 1, "number of axes at their limit", True),
-            Arg("int_q_out", 3, "[s]"), Arg("lead_y_out", 3, "[N m]"), Arg("qv_err", 3, "qv_r - qv (chart)"),
-            Arg("e_int", 3, "the integrand of the integrator"))
-_ATT_FALLBACK = {"torque": [0, 0, 0], "sat": [0], "int_q_out": "=int_q", "lead_y_out": "=lead_y",
-                 "qv_err": [0, 0, 0], "e_int": [0, 0, 0]}
+_ATT_OUT = (Arg("out", 0, "the torque, the states after the step, the errors", struct="fq_attitude_out_t"),)
+_ATT_FALLBACK = {"out": ["torque=0", "sat=0", "int_q==int_q", "lead_y==lead_y", "qv_err=0", "e_int=0"]}
 _ATT_FLAGS = "FQ_FLAG_QV_NORM (the measurement upside down), FQ_FLAG_NONFINITE"
 
 
-def _law_spec(drag: bool, estimate: bool) -> Spec:
-    name = "fq_position_law_step" + ("_drag" if drag else "") + ("" if estimate else "_hold")
-    what = ("the disturbance estimate's step" if estimate else "the disturbance estimate held (its rate zero)")
-    return Spec(name,
-                f"The position step up to the domain guard: {what}, (20)" + (" with the drag feed-forward" if drag
-                else "") + ", the derivatives of the command (" + ("analytic or the reference's" if drag else "analytic; the "
-                "core takes the reference's jerk and snap itself for FQC_RATES_REFERENCE") + "), the integrator's "
-                "candidate (the core keeps it unless "
+def _law_spec(drag: bool) -> Spec:
+    return Spec("fq_position_law_step" + ("_drag" if drag else ""),
+                "The position step from the errors up to the domain guard: (20)" + (" with the drag feed-forward"
+                if drag else "") + " minus the disturbance estimate's used part, the derivatives of the command ("
+                + ("analytic or the reference's" if drag else "analytic; the core takes the reference's jerk and "
+                "snap itself for FQC_RATES_REFERENCE") + "), the integrator's candidate (the core keeps it unless "
                 "the guard acted or the vehicle is on the ground).",
-                "(9), (20), (23)" + (", (30)" if drag else "") + "; core items 4, 6" + (", 5" if drag else "") +
-                ", 10", "symbolic.steps.position_law_step",
-                _LAW_COMMON + (_ANALYTIC if drag else ()) + (_LAW_ESTIMATE if estimate else _LAW_HOLD) +
-                (_V_R if drag else ()),
-                _LAW_OUT + (_LAW_OUT_ESTIMATE if estimate else ()), _law_step(drag, estimate))
+                "(20), (23)" + (", (30)" if drag else "") + "; core items 4, 6" + (", 5" if drag else ""),
+                "symbolic.steps.position_law_step", _LAW_IN + (_LAW_DRAG if drag else ()), _LAW_OUT, _law_step(drag))
 
 
 STEPS: tuple[Spec, ...] = (
@@ -324,7 +320,11 @@ STEPS: tuple[Spec, ...] = (
          "core items 10, 11", "symbolic.steps.step_constants", (P_ARG,),
          (Arg("k", 0, "the step constants", struct="fq_step_constants_t"),),
          lambda p: {"k": [e for v in steps.step_constants(p).values() for e in v]}),
-    _law_spec(False, True), _law_spec(False, False), _law_spec(True, True), _law_spec(True, False),
+    Spec("fq_estimate_step",
+         "One step of the disturbance estimate from the measured acceleration: the estimate, its noise, its slow "
+         "part, the part the command subtracts and that part's rate.", "(2), (9); core item 10",
+         "symbolic.steps.disturbance_update", _EST_IN, _EST_OUT, _estimate_step),
+    _law_spec(False), _law_spec(True),
     Spec("fq_position_flat_step",
          "Chart rotation, yaw -> q3 (swing-twist) and the flat map with its exact rates, one program of jets.",
          "(16)-(17), (A.3)-(A.8) and their time derivatives; core items 1, 2", "symbolic.steps.position_flat_step",

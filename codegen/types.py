@@ -136,7 +136,16 @@ CONSTANTS = Struct("fq_step_constants_t", "fq_step_constants_s",
     F("two_j_ki", 3, "2 J K_i,q: the body-frame integrator's torque per unit of its state [kg m^2 / s^3]"),
 ))
 
-STRUCTS = (PARAMS, REFERENCE, MEASUREMENT, CONSTANTS)
+ATTITUDE_OUT = Struct("fq_attitude_out_t", "fq_attitude_out_s", "What the attitude step computes.", (
+    F("torque", 3, "tau [N m], body frame, limited to torque_max"),
+    F("sat", 1, "the number of axes at their torque limit"),
+    F("int_q", 3, "the integrator of (27) after the step [s]"),
+    F("lead_y", 3, "the lead's state after the step [N m]"),
+    F("qv_err", 3, "qv_r - qv, chart frame"),
+    F("e_int", 3, "the integrand of the integrator (core item 11: the body-frame one, Q(qv) (qv_r - qv) / 2)"),
+))
+
+STRUCTS = (PARAMS, REFERENCE, MEASUREMENT, CONSTANTS, ATTITUDE_OUT)
 
 
 def by_name(name: str) -> Struct:

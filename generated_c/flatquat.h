@@ -136,6 +136,16 @@ typedef struct fq_step_constants_s {
   fq_real two_j_ki[3];  /* 2 J K_i,q: the body-frame integrator's torque per unit of its state [kg m^2 / s^3] */
 } fq_step_constants_t;
 
+/* What the attitude step computes. */
+typedef struct fq_attitude_out_s {
+  fq_real torque[3];  /* tau [N m], body frame, limited to torque_max */
+  fq_real sat;        /* the number of axes at their torque limit */
+  fq_real int_q[3];   /* the integrator of (27) after the step [s] */
+  fq_real lead_y[3];  /* the lead's state after the step [N m] */
+  fq_real qv_err[3];  /* qv_r - qv, chart frame */
+  fq_real e_int[3];   /* the integrand of the integrator (core item 11: the body-frame one, Q(qv) (qv_r - qv) / 2) */
+} fq_attitude_out_t;
+
 /* fq_rotation: Rotation matrix R(q), body to world, row-major.
  *   Paper: (2). Source: symbolic.quaternion.rotation. Operations: 32.
  *   in  q: unit quaternion [q0, q1, q2, q3]
@@ -270,17 +280,12 @@ int fq_ctc_torque(const fq_real qv[3], const fq_real omega[3], const fq_real qv_
  */
 void fq_step_constants(const fq_params_t *p, fq_step_constants_t *k);
 
-/* fq_position_law_step: The position step up to the domain guard: the disturbance estimate's step, (20), the derivatives of the command (analytic; the core takes the reference's jerk and snap itself for FQC_RATES_REFERENCE), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
- *   Paper: (9), (20), (23); core items 4, 6, 10. Source: symbolic.steps.position_law_step. Operations: 236.
+/* fq_estimate_step: One step of the disturbance estimate from the measured acceleration: the estimate, its noise, its slow part, the part the command subtracts and that part's rate.
+ *   Paper: (2), (9); core item 10. Source: symbolic.steps.disturbance_update. Operations: 133.
  *   in  p: the parameter set
- *   in  e: eps = xi_r - xi [m] (clamped)
- *   in  ed: eps_dot [m/s] (clamped)
- *   in  a_r: xi_r_ddot [m/s^2]
- *   in  j_r: [m/s^3]
- *   in  s_r: [m/s^4]
- *   in  int_xi: int eps dt [m s]
  *   in  k: the step constants (fq_step_constants)
  *   in  m: measurement: q and acc are read
+ *   in  drag: the drag acceleration the feed-forward compensates (0 without it) [m/s^2]
  *   in  thrust: T of the last command [N]
  *   in  dist: disturbance estimate [m/s^2]
  *   in  dist_var: its innovation variance [(m/s^2)^2]
@@ -288,20 +293,17 @@ void fq_step_constants(const fq_params_t *p, fq_step_constants_t *k);
  *   in  dist_used: the part the command subtracts [m/s^2]
  *   in  dist_n: samples of the running means
  *   in  slow_hold: 1: the slow part holds (the guard held the last command)
- *   out acc_cmd: xi_ddot* of (20), before the guard [m/s^2]
- *   out acc_dot: [m/s^3]
- *   out acc_ddot: [m/s^4]
- *   out int_new: the integrator's candidate value [m s]
  *   out dist_out: [m/s^2]
  *   out dist_var_out: [(m/s^2)^2]
  *   out dist_slow_out: [m/s^2]
  *   out dist_used_out: [m/s^2]
  *   out dist_n_out: dimensionless
+ *   out dist_rate: d/dt of dist_used [m/s^3]
  */
-void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_step_constants_t *k, const fq_measurement_t *m, fq_real thrust, const fq_real dist[3], const fq_real dist_var[3], const fq_real dist_slow[3], const fq_real dist_used[3], fq_real dist_n, fq_real slow_hold, fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3], fq_real dist_out[3], fq_real dist_var_out[3], fq_real dist_slow_out[3], fq_real dist_used_out[3], fq_real *dist_n_out);
+void fq_estimate_step(const fq_params_t *p, const fq_step_constants_t *k, const fq_measurement_t *m, const fq_real drag[3], fq_real thrust, const fq_real dist[3], const fq_real dist_var[3], const fq_real dist_slow[3], const fq_real dist_used[3], fq_real dist_n, fq_real slow_hold, fq_real dist_out[3], fq_real dist_var_out[3], fq_real dist_slow_out[3], fq_real dist_used_out[3], fq_real *dist_n_out, fq_real dist_rate[3]);
 
-/* fq_position_law_step_hold: The position step up to the domain guard: the disturbance estimate held (its rate zero), (20), the derivatives of the command (analytic; the core takes the reference's jerk and snap itself for FQC_RATES_REFERENCE), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
- *   Paper: (9), (20), (23); core items 4, 6, 10. Source: symbolic.steps.position_law_step. Operations: 103.
+/* fq_position_law_step: The position step from the errors up to the domain guard: (20) minus the disturbance estimate's used part, the derivatives of the command (analytic; the core takes the reference's jerk and snap itself for FQC_RATES_REFERENCE), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
+ *   Paper: (20), (23); core items 4, 6. Source: symbolic.steps.position_law_step. Operations: 106.
  *   in  p: the parameter set
  *   in  e: eps = xi_r - xi [m] (clamped)
  *   in  ed: eps_dot [m/s] (clamped)
@@ -309,16 +311,17 @@ void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_rea
  *   in  j_r: [m/s^3]
  *   in  s_r: [m/s^4]
  *   in  int_xi: int eps dt [m s]
- *   in  dist_used: the part of the (held) estimate the command subtracts [m/s^2]
+ *   in  dist_used: the part of the disturbance estimate the command subtracts [m/s^2]
+ *   in  dist_rate: its rate [m/s^3]
  *   out acc_cmd: xi_ddot* of (20), before the guard [m/s^2]
  *   out acc_dot: [m/s^3]
  *   out acc_ddot: [m/s^4]
  *   out int_new: the integrator's candidate value [m s]
  */
-void fq_position_law_step_hold(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_real dist_used[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
+void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_real dist_used[3], const fq_real dist_rate[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
 
-/* fq_position_law_step_drag: The position step up to the domain guard: the disturbance estimate's step, (20) with the drag feed-forward, the derivatives of the command (analytic or the reference's), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
- *   Paper: (9), (20), (23), (30); core items 4, 6, 5, 10. Source: symbolic.steps.position_law_step. Operations: 343.
+/* fq_position_law_step_drag: The position step from the errors up to the domain guard: (20) with the drag feed-forward minus the disturbance estimate's used part, the derivatives of the command (analytic or the reference's), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
+ *   Paper: (20), (23), (30); core items 4, 6, 5. Source: symbolic.steps.position_law_step. Operations: 210.
  *   in  p: the parameter set
  *   in  e: eps = xi_r - xi [m] (clamped)
  *   in  ed: eps_dot [m/s] (clamped)
@@ -326,47 +329,16 @@ void fq_position_law_step_hold(const fq_params_t *p, const fq_real e[3], const f
  *   in  j_r: [m/s^3]
  *   in  s_r: [m/s^4]
  *   in  int_xi: int eps dt [m s]
+ *   in  dist_used: the part of the disturbance estimate the command subtracts [m/s^2]
+ *   in  dist_rate: its rate [m/s^3]
  *   in  analytic: 1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap
- *   in  k: the step constants (fq_step_constants)
- *   in  m: measurement: q and acc are read
- *   in  thrust: T of the last command [N]
- *   in  dist: disturbance estimate [m/s^2]
- *   in  dist_var: its innovation variance [(m/s^2)^2]
- *   in  dist_slow: its slow part [m/s^2]
- *   in  dist_used: the part the command subtracts [m/s^2]
- *   in  dist_n: samples of the running means
- *   in  slow_hold: 1: the slow part holds (the guard held the last command)
- *   in  v_r: xi_r_dot [m/s] (the drag feed-forward)
- *   out acc_cmd: xi_ddot* of (20), before the guard [m/s^2]
- *   out acc_dot: [m/s^3]
- *   out acc_ddot: [m/s^4]
- *   out int_new: the integrator's candidate value [m s]
- *   out dist_out: [m/s^2]
- *   out dist_var_out: [(m/s^2)^2]
- *   out dist_slow_out: [m/s^2]
- *   out dist_used_out: [m/s^2]
- *   out dist_n_out: dimensionless
- */
-void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], fq_real analytic, const fq_step_constants_t *k, const fq_measurement_t *m, fq_real thrust, const fq_real dist[3], const fq_real dist_var[3], const fq_real dist_slow[3], const fq_real dist_used[3], fq_real dist_n, fq_real slow_hold, const fq_real v_r[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3], fq_real dist_out[3], fq_real dist_var_out[3], fq_real dist_slow_out[3], fq_real dist_used_out[3], fq_real *dist_n_out);
-
-/* fq_position_law_step_drag_hold: The position step up to the domain guard: the disturbance estimate held (its rate zero), (20) with the drag feed-forward, the derivatives of the command (analytic or the reference's), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
- *   Paper: (9), (20), (23), (30); core items 4, 6, 5, 10. Source: symbolic.steps.position_law_step. Operations: 207.
- *   in  p: the parameter set
- *   in  e: eps = xi_r - xi [m] (clamped)
- *   in  ed: eps_dot [m/s] (clamped)
- *   in  a_r: xi_r_ddot [m/s^2]
- *   in  j_r: [m/s^3]
- *   in  s_r: [m/s^4]
- *   in  int_xi: int eps dt [m s]
- *   in  analytic: 1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap
- *   in  dist_used: the part of the (held) estimate the command subtracts [m/s^2]
  *   in  v_r: xi_r_dot [m/s] (the drag feed-forward)
  *   out acc_cmd: xi_ddot* of (20), before the guard [m/s^2]
  *   out acc_dot: [m/s^3]
  *   out acc_ddot: [m/s^4]
  *   out int_new: the integrator's candidate value [m s]
  */
-void fq_position_law_step_drag_hold(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], fq_real analytic, const fq_real dist_used[3], const fq_real v_r[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
+void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_real dist_used[3], const fq_real dist_rate[3], fq_real analytic, const fq_real v_r[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
 
 /* fq_position_flat_step: Chart rotation, yaw -> q3 (swing-twist) and the flat map with its exact rates, one program of jets.
  *   Paper: (16)-(17), (A.3)-(A.8) and their time derivatives; core items 1, 2. Source: symbolic.steps.position_flat_step. Operations: 245.
@@ -404,15 +376,10 @@ int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const 
  *   in  t_max: extrapolation horizon [s] (0: hold)
  *   in  int_q: the integrator of (27) [s]
  *   in  lead_y: the lead's state [N m]
- *   out torque: tau [N m], limited
- *   out sat: number of axes at their limit
- *   out int_q_out: [s]
- *   out lead_y_out: [N m]
- *   out qv_err: qv_r - qv (chart)
- *   out e_int: the integrand of the integrator
- *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down), FQ_FLAG_NONFINITE; then outputs: torque = [0, 0, 0]; sat = [0]; int_q_out = =int_q; lead_y_out = =lead_y; qv_err = [0, 0, 0]; e_int = [0, 0, 0].
+ *   out out: the torque, the states after the step, the errors
+ *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down), FQ_FLAG_NONFINITE; then outputs: out = ['torque=0', 'sat=0', 'int_q==int_q', 'lead_y==lead_y', 'qv_err=0', 'e_int=0'].
  */
-int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real torque[3], fq_real *sat, fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_real e_int[3]);
+int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_attitude_out_t *out);
 
 /* fq_attitude_step_chart: fq_attitude_step_body with the integrator of (27) in the chart frame's qv coordinates (the paper's).
  *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 315.
@@ -430,15 +397,10 @@ int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, co
  *   in  int_q: the integrator of (27) [s]
  *   in  lead_y: the lead's state [N m]
  *   in  lead_on: 1: the lead acts (lead_tau > 0)
- *   out torque: tau [N m], limited
- *   out sat: number of axes at their limit
- *   out int_q_out: [s]
- *   out lead_y_out: [N m]
- *   out qv_err: qv_r - qv (chart)
- *   out e_int: the integrand of the integrator
- *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down), FQ_FLAG_NONFINITE; then outputs: torque = [0, 0, 0]; sat = [0]; int_q_out = =int_q; lead_y_out = =lead_y; qv_err = [0, 0, 0]; e_int = [0, 0, 0].
+ *   out out: the torque, the states after the step, the errors
+ *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down), FQ_FLAG_NONFINITE; then outputs: out = ['torque=0', 'sat=0', 'int_q==int_q', 'lead_y==lead_y', 'qv_err=0', 'e_int=0'].
  */
-int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_real torque[3], fq_real *sat, fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_real e_int[3]);
+int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_attitude_out_t *out);
 
 /* CDEF-END */
 

@@ -6,7 +6,7 @@
 #include "flatquat.h"
 
 /* The attitude step, integrator in the body frame: measurement in the chart, the reference extrapolated, (26)-(27), the integral and the lead (always on: lead_tau = 0 makes it the identity to rounding), the torque limit and the integrator update. */
-int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real torque[3], fq_real *sat, fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_real e_int[3])
+int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_attitude_out_t *out)
 {
   const fq_real t0 = p->torque_max[0];
   const fq_real t1 = (-t0);
@@ -363,39 +363,39 @@ int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, co
     if (flag == 0) {
       flag = FQ_FLAG_NONFINITE;
     }
-    torque[0] = FQ_C(0.0);
-    torque[1] = FQ_C(0.0);
-    torque[2] = FQ_C(0.0);
-    *sat = FQ_C(0.0);
-    int_q_out[0] = int_q[0];
-    int_q_out[1] = int_q[1];
-    int_q_out[2] = int_q[2];
-    lead_y_out[0] = lead_y[0];
-    lead_y_out[1] = lead_y[1];
-    lead_y_out[2] = lead_y[2];
-    qv_err[0] = FQ_C(0.0);
-    qv_err[1] = FQ_C(0.0);
-    qv_err[2] = FQ_C(0.0);
-    e_int[0] = FQ_C(0.0);
-    e_int[1] = FQ_C(0.0);
-    e_int[2] = FQ_C(0.0);
+    out->torque[0] = FQ_C(0.0);
+    out->torque[1] = FQ_C(0.0);
+    out->torque[2] = FQ_C(0.0);
+    out->sat = FQ_C(0.0);
+    out->int_q[0] = int_q[0];
+    out->int_q[1] = int_q[1];
+    out->int_q[2] = int_q[2];
+    out->lead_y[0] = lead_y[0];
+    out->lead_y[1] = lead_y[1];
+    out->lead_y[2] = lead_y[2];
+    out->qv_err[0] = FQ_C(0.0);
+    out->qv_err[1] = FQ_C(0.0);
+    out->qv_err[2] = FQ_C(0.0);
+    out->e_int[0] = FQ_C(0.0);
+    out->e_int[1] = FQ_C(0.0);
+    out->e_int[2] = FQ_C(0.0);
     return flag;
   }
-  torque[0] = t200;
-  torque[1] = t239;
-  torque[2] = t278;
-  *sat = t289;
-  int_q_out[0] = t310;
-  int_q_out[1] = t324;
-  int_q_out[2] = t338;
-  lead_y_out[0] = t194;
-  lead_y_out[1] = t233;
-  lead_y_out[2] = t272;
-  qv_err[0] = t131;
-  qv_err[1] = t144;
-  qv_err[2] = t161;
-  e_int[0] = t304;
-  e_int[1] = t319;
-  e_int[2] = t333;
+  out->torque[0] = t200;
+  out->torque[1] = t239;
+  out->torque[2] = t278;
+  out->sat = t289;
+  out->int_q[0] = t310;
+  out->int_q[1] = t324;
+  out->int_q[2] = t338;
+  out->lead_y[0] = t194;
+  out->lead_y[1] = t233;
+  out->lead_y[2] = t272;
+  out->qv_err[0] = t131;
+  out->qv_err[1] = t144;
+  out->qv_err[2] = t161;
+  out->e_int[0] = t304;
+  out->e_int[1] = t319;
+  out->e_int[2] = t333;
   return FQ_OK;
 }

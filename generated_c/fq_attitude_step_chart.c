@@ -6,7 +6,7 @@
 #include "flatquat.h"
 
 /* fq_attitude_step_body with the integrator of (27) in the chart frame's qv coordinates (the paper's). */
-int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_real torque[3], fq_real *sat, fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_real e_int[3])
+int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_attitude_out_t *out)
 {
   const fq_real t0 = p->torque_max[0];
   const fq_real t1 = (-t0);
@@ -342,39 +342,39 @@ int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, c
     if (flag == 0) {
       flag = FQ_FLAG_NONFINITE;
     }
-    torque[0] = FQ_C(0.0);
-    torque[1] = FQ_C(0.0);
-    torque[2] = FQ_C(0.0);
-    *sat = FQ_C(0.0);
-    int_q_out[0] = int_q[0];
-    int_q_out[1] = int_q[1];
-    int_q_out[2] = int_q[2];
-    lead_y_out[0] = lead_y[0];
-    lead_y_out[1] = lead_y[1];
-    lead_y_out[2] = lead_y[2];
-    qv_err[0] = FQ_C(0.0);
-    qv_err[1] = FQ_C(0.0);
-    qv_err[2] = FQ_C(0.0);
-    e_int[0] = FQ_C(0.0);
-    e_int[1] = FQ_C(0.0);
-    e_int[2] = FQ_C(0.0);
+    out->torque[0] = FQ_C(0.0);
+    out->torque[1] = FQ_C(0.0);
+    out->torque[2] = FQ_C(0.0);
+    out->sat = FQ_C(0.0);
+    out->int_q[0] = int_q[0];
+    out->int_q[1] = int_q[1];
+    out->int_q[2] = int_q[2];
+    out->lead_y[0] = lead_y[0];
+    out->lead_y[1] = lead_y[1];
+    out->lead_y[2] = lead_y[2];
+    out->qv_err[0] = FQ_C(0.0);
+    out->qv_err[1] = FQ_C(0.0);
+    out->qv_err[2] = FQ_C(0.0);
+    out->e_int[0] = FQ_C(0.0);
+    out->e_int[1] = FQ_C(0.0);
+    out->e_int[2] = FQ_C(0.0);
     return flag;
   }
-  torque[0] = t210;
-  torque[1] = t246;
-  torque[2] = t282;
-  *sat = t293;
-  int_q_out[0] = t301;
-  int_q_out[1] = t308;
-  int_q_out[2] = t315;
-  lead_y_out[0] = t316;
-  lead_y_out[1] = t317;
-  lead_y_out[2] = t318;
-  qv_err[0] = t136;
-  qv_err[1] = t153;
-  qv_err[2] = t174;
-  e_int[0] = t136;
-  e_int[1] = t153;
-  e_int[2] = t174;
+  out->torque[0] = t210;
+  out->torque[1] = t246;
+  out->torque[2] = t282;
+  out->sat = t293;
+  out->int_q[0] = t301;
+  out->int_q[1] = t308;
+  out->int_q[2] = t315;
+  out->lead_y[0] = t316;
+  out->lead_y[1] = t317;
+  out->lead_y[2] = t318;
+  out->qv_err[0] = t136;
+  out->qv_err[1] = t153;
+  out->qv_err[2] = t174;
+  out->e_int[0] = t136;
+  out->e_int[1] = t153;
+  out->e_int[2] = t174;
   return FQ_OK;
 }

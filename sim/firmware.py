@@ -475,7 +475,7 @@ def app_params():
     p.torque_max[2] = float(_F32(4.0) * thrust2torque * df)
     p.dt_pos = float(_F32(1.0) / _F32(100.0))                                    # POSITION_RATE
     p.dt_att = float(_F32(1.0) / _F32(500.0))                                    # ATTITUDE_RATE
-    p.att_phase = float(_F32(1.0) / _F32(1000.0))                                # RATE_MAIN_LOOP
+    p.att_phase = float(_F32(5.0) / _F32(1000.0))                                # FQA_POS_END_TICK / RATE_MAIN_LOOP
     lib.controllerOutOfTreeInit()
     table = {k: int(ffi.cast("uintptr_t", a)) for k, a in _var_table(ffi, lib.fq_standin_param_group_ctrlFq()).items()}
     base = table["KpXi_x"] - cffi_.offsetof("fqc_params_t", "kp_xi")           # &g_app.user
@@ -505,8 +505,8 @@ class CoreLevelAdapter:
     conversions (attitudeQuaternion x,y,z,w -> scalar first, gyro deg/s -> rad/s, state->acc G -> m/s^2 with
     9.81, setpoint yaw and yaw rate deg -> rad; every product rounded to float as the adapter's float arithmetic),
     its snap from jerk differences ((jerk - jerk_prev) / dt_pos in float; 0 on a mode's first position tick and
-    when not finite), its parameters (`app_params`), its gating (attitude step on even stabilizer ticks, position
-    step on ticks 1 mod 10, control untouched otherwise), its mode start (position reference tag, integrators
+    when not finite), its parameters (`app_params`), its gating (attitude step on even stabilizer ticks, the position
+    step's three parts on ticks 1, 3 and 5 mod 10, control untouched otherwise), its mode start (position reference tag, integrators
     reset) and its control_t output (controlModeForceTorque). Same call as controllerOutOfTree.
 
     Covers the setpoints the firmware path sends (x, y, z modeAbs in the world frame, yaw modeAbs): any other
@@ -551,6 +551,11 @@ class CoreLevelAdapter:
             self._attitude_tick(control, sensors, state)
         elif (tick - 1) % 10 == 0:                                        # POSITION_RATE shifted by one
             self._position_tick(sp, state)
+        elif (tick - 3) % 10 == 0:                                        # FQA_POS_LAW_TICK
+            self._status = int(self.lib.fqc_position_law(self.s, self.ref, self.meas))
+        elif (tick - 5) % 10 == 0:                                        # FQA_POS_END_TICK
+            self._status = int(self.lib.fqc_position_end(self.s, self.ref, self.meas))
+            self.lib.fqc_reference_world(self.s, self.qw)
 
     def _position_tick(self, sp, state):
         lib, m, r = self.lib, self.meas, self.ref
@@ -585,8 +590,7 @@ class CoreLevelAdapter:
             r.snap[i] = snap if (self.snap and have_prev and math.isfinite(snap)) else 0.0
             r.jerk[i] = j
         self.jerk_tag = self.mode_tag
-        self._status = int(lib.fqc_position_step(self.s, r, m))
-        lib.fqc_reference_world(self.s, self.qw)
+        self._status = int(lib.fqc_position_begin(self.s, r, m))
 
     def _attitude_tick(self, control, sensors, state):
         if self.fresh:                                                    # before the first position tick

@@ -117,25 +117,19 @@ def drag_rates(k, v, a, j):
     return ad, add
 
 
-def position_law_step(p, k, e, ed, a_r, j_r, s_r, v_r, q, acc_meas, int_xi, thrust, dist, dist_var, dist_slow,
-                      dist_used, dist_n, slow_hold, analytic, drag: bool, estimate: bool):
-    """The position step up to the domain guard (core items 10, (20), 5, 4, 6): the command (before the guard),
-    its time derivatives (analytic: a 0/1 input choosing FQC_RATES_ANALYTIC or the reference's jerk and snap, or
-    None for the analytic ones only), the disturbance estimate's step (estimate; else it holds: the command subtracts the
-    dist_used it has, and its rate is zero) and the integrator's candidate value (the core keeps it unless the
-    guard acted or the vehicle is on the ground)."""
+def position_law_step(p, e, ed, a_r, j_r, s_r, v_r, int_xi, dist_used, dist_rate, analytic, drag: bool):
+    """The position step from the errors up to the domain guard (core items (20), 5, 4, 6): the command (before
+    the guard) minus the drag (drag: the feed-forward -(30)/m at the reference velocity v_r) and the disturbance
+    estimate's used part, its time derivatives (analytic: a 0/1 input choosing FQC_RATES_ANALYTIC or the
+    reference's jerk and snap, or None for the analytic ones only; dist_rate: the rate of dist_used), and the
+    integrator's candidate value (the core keeps it unless the guard acted or the vehicle is on the ground)."""
     e, ed, a_r, j_r, s_r, int_xi = map(_v, (e, ed, a_r, j_r, s_r, int_xi))
     zero = sp.Matrix([0, 0, 0])
     v_r = _v(v_r) if drag else None
     dr = dynamics.drag_acceleration(v_r, p.k_drag) if drag else zero        # -(30)/m at the reference velocity
     dr = _v([let(x) for x in dr])
-    if estimate:
-        est = disturbance_update(p, k, q, acc_meas, dr, thrust, dist, dist_var, dist_slow, dist_used, dist_n,
-                                 slow_hold)
-    else:
-        est = {"dist_used": list(dist_used), "rate": [0, 0, 0]}
     acc = control.position_law(e, ed, int_xi, a_r, p.kp_xi, p.kd_xi, p.ki_xi)   # (20)
-    acc_cmd = [let(acc[i] - dr[i] - est["dist_used"][i]) for i in range(3)]  # minus drag and the estimate
+    acc_cmd = [let(acc[i] - dr[i] - dist_used[i]) for i in range(3)]   # minus drag and the estimate
     # derivatives of the command, the error's from the linearised model (23): eps_dd = -(Kp e + Kd ed + Ki int)
     ad, add = [], []
     d_ad, d_add = drag_rates(p.k_drag, v_r, a_r, j_r) if drag else ([0] * 3, [0] * 3)
@@ -143,7 +137,7 @@ def position_law_step(p, k, e, ed, a_r, j_r, s_r, v_r, q, acc_meas, int_xi, thru
         kp, kd, ki = p.kp_xi[i], p.kd_xi[i], p.ki_xi[i]
         edd = let(-(kp * e[i] + kd * ed[i] + ki * int_xi[i]))
         ad_fb = let(kp * ed[i] + kd * edd + ki * e[i])                     # d/dt of the feedback part of (20)
-        fb_ad = j_r[i] + ad_fb - est["rate"][i]
+        fb_ad = j_r[i] + ad_fb - dist_rate[i]
         fb_add = s_r[i] + kp * edd - kd * ad_fb + ki * ed[i]
         ad.append(let((fb_ad if analytic is None else select(analytic, fb_ad, j_r[i])) + d_ad[i]))
         add.append(let((fb_add if analytic is None else select(analytic, fb_add, s_r[i])) + d_add[i]))
@@ -153,10 +147,7 @@ def position_law_step(p, k, e, ed, a_r, j_r, s_r, v_r, q, acc_meas, int_xi, thru
     for i in range(3):
         v = clamp(int_xi[i] + clamp(e[i], p.int_xi_band) * p.dt_pos, p.int_xi_max[i])
         int_new.append(sp.Piecewise((v, sp.Abs(e[i]) < p.pos_err_max), (int_xi[i], True)))
-    out = {"acc_cmd": acc_cmd, "acc_dot": ad, "acc_ddot": add, "int_new": int_new}
-    if estimate:
-        out.update({key: est[key] for key in ("dist", "dist_var", "dist_slow", "dist_used", "dist_n")})
-    return out
+    return {"acc_cmd": acc_cmd, "acc_dot": ad, "acc_ddot": add, "int_new": int_new}
 
 
 def position_flat_step(acc, acc_dot, acc_ddot, chart_c, chart_s, sh, ch, psi_dot, psi_ddot, mass, g):

@@ -317,7 +317,7 @@ def test_velocity_mode_integrates_the_position_reference(app):
     sp.mode.yaw = app.lib.modeVelocity
     sp.velocity.x, sp.velocity.y, sp.velocity.z = 0.5, 0.0, -0.2
     sp.attitudeRate.yaw = 90.0   # deg/s
-    sim.step(1 + 10 * 20)        # 21 position steps
+    sim.step(1 + 10 * 20 + 4)    # 21 position steps, the last one's end (4 ticks after its begin) included
     # the reference moved 20 position steps * 0.01 s * v from where the mode began (the vehicle stays put)
     assert math.isclose(app.log("errX"), 0.5 * 0.21, rel_tol=1e-3)
     assert math.isclose(app.log("errZ"), -0.2 * 0.21, rel_tol=1e-3)
@@ -400,7 +400,7 @@ def test_parameters_reach_the_core(app):
     app.set_param("KpXi_x", 0.0)
     app.set_param("KdXi_x", 0.0)
     app.set_param("KiXi_x", 0.0)
-    sim.step(10)
+    sim.step(12)   # through the next position step's begin (tick 11: the set handed over) and law (tick 13)
     assert abs(app.log("accX")) < 1e-9
 
 

@@ -199,7 +199,8 @@ def test_worst_stack_path_of_controllerOutOfTree(arm, record_property):
     for f in path:
         if f in su:
             assert funcs[f] == su[f], f"{f}: objdump {funcs[f]} B, -fstack-usage {su[f]} B"
-    for f in ("fqc_position_step", "fqc_attitude_step", "fq_flat_map_full", "fq_ctc_torque"):
+    for f in ("fqc_position_begin", "fqc_position_law", "fqc_position_end", "fqc_attitude_step", "fq_estimate_step",
+              "fq_position_law_step", "fq_position_flat_step", "fq_attitude_step_body"):
         assert f in funcs
     assert total <= STACK_LIMIT, detail
 

@@ -772,7 +772,7 @@ fq_real fqc_yaw_to_q3(fq_real yaw, const fq_real acc[3], fq_real g)
 /* position step                                                                                                 */
 
 /* Domain guard on the world-frame commanded acceleration (gravity not included), when the quick test in
- * stage_law found it acting (or on a boundary). Returns 1 when it acted. */
+ * position_law found it acting (or on a boundary). Returns 1 when it acted. */
 FQC_NOINLINE static int guard(const fqc_state_t *s, fq_real *acc)
 {
   const fqc_params_t *p = &s->p;
@@ -809,7 +809,7 @@ _Static_assert(offsetof(fqc_reference_t, q3_ddot) == 20 * sizeof(fq_real) &&
                    offsetof(fqc_measurement_t, vel) == 3 * sizeof(fq_real),
                "fqc_reference_t: 21 fq_real from pos; fqc_measurement_t: pos, vel consecutive");
 
-/* The exact input check and clamps, when the one-test check of stage_law failed (a value not finite, or near or
+/* The exact input check and clamps, when the one-test check of position_begin failed (a value not finite, or near or
  * beyond its limit): BAD_INPUT, or CLAMPED_INPUT / 0 with the clamped errors in s->pos_err, s->vel_err, the
  * clamped reference in s->w and (FQC_Q3_FROM_YAW) the clamped yaw rate and acceleration in w->q3_dot, q3_ddot. */
 FQC_NOINLINE static uint32_t inputs_slow(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
@@ -849,20 +849,25 @@ FQC_NOINLINE static uint32_t clamp_rates(fqc_state_t *s)
   return c ? FQC_ST_CLAMPED_INPUT : 0u;
 }
 
-/* Input check, errors, then the generated law step (the disturbance estimate 10., (20) with the drag feed-forward,
- * the derivatives of the command, the integrator's candidate), then what is not arithmetic: the ground rule, the
- * domain guard, the rate clamp and whether the integrator takes its step. Returns the status bits (BAD_INPUT:
- * nothing changed but the mode). */
-FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
+/* The references the law reads: the caller's, or the clamped copies inputs_slow made (s->ref_clamped). */
+static FQC_INLINE void law_refs(const fqc_state_t *s, const fqc_reference_t *ref, const fq_real **r)
+{
+  const fqc_work_t *w = &s->w;
+  r[0] = s->ref_clamped ? w->a_r : ref->acc;
+  r[1] = s->ref_clamped ? w->j_r : ref->jerk;
+  r[2] = s->ref_clamped ? w->s_r : ref->snap;
+  r[3] = s->ref_clamped ? w->v_r : ref->vel;
+}
+
+/* The first part of the position step: the input check (errors into s->pos_err, s->vel_err; out-of-range
+ * references clamped into s->w), the mode rule, then one step of the disturbance estimate (10.: generated
+ * fq_estimate_step). Returns the status bits (BAD_INPUT: nothing changed). */
+FQC_NOINLINE static uint32_t position_begin(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
 {
   const fqc_params_t *p = &s->p;
   const fqc_derived_t *d = &s->d;
   fqc_work_t *w = &s->w;
   uint32_t st = 0;
-  const fq_real *a_r = ref->acc;
-  const fq_real *j_r = ref->jerk;
-  const fq_real *s_r = ref->snap;
-  const fq_real *v_r = ref->vel;
   {
     /* One test for every input: finite and inside its clamp. NaN and Inf fail it; so does a value within 1 % of
      * its limit (then the exact check decides). */
@@ -877,8 +882,8 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
     const fq_real q3d = ref->q3_dot;
     const fq_real q3dd = ref->q3_ddot;
     const fq_real chk = d->k_e * (e0 * e0 + e1 * e1 + e2 * e2) + d->k_ed * (ed0 * ed0 + ed1 * ed1 + ed2 * ed2) +
-                        d->k_a * sq3(a_r) + d->k_j * sq3(j_r) + d->k_s * sq3(s_r) + d->k_v * sq3(v_r) +
-                        d->k_om * (yr * yr + q3d * q3d) + d->k_ya * (ya * ya + q3dd * q3dd) +
+                        d->k_a * sq3(ref->acc) + d->k_j * sq3(ref->jerk) + d->k_s * sq3(ref->snap) +
+                        d->k_v * sq3(ref->vel) + d->k_om * (yr * yr + q3d * q3d) + d->k_ya * (ya * ya + q3dd * q3dd) +
                         (ref->yaw + ref->q3) * FQ_C(0.0);
     if (chk <= d->fast_max) {
       s->pos_err[0] = e0;
@@ -887,17 +892,15 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
       s->vel_err[0] = ed0;
       s->vel_err[1] = ed1;
       s->vel_err[2] = ed2;
-      w->q3_dot = yr;  /* psi_dot, psi_ddot for stage_chart */
+      w->q3_dot = yr; /* psi_dot, psi_ddot for the flat step */
       w->q3_ddot = ya;
+      s->ref_clamped = 0;
     } else {
       st = inputs_slow(s, ref, m);
       if (st & FQC_ST_BAD_INPUT) {
         return st;
       }
-      a_r = w->a_r;
-      j_r = w->j_r;
-      s_r = w->s_r;
-      v_r = w->v_r;
+      s->ref_clamped = 1;
     }
   }
   const int dob = (p->dob_bw > FQ_C(0.0)) ? 1 : 0;
@@ -918,38 +921,54 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
   /* 10.: the estimate steps only with a thrust commanded, off the ground, and while the motors give the command
    * (the shortfall at a motor's limit is not a disturbance: cancelling it would wind the estimate up); else it
    * holds, and the command subtracts what it has */
-  const int estimate = (dob && s->have_ref && s->thrust >= p->thrust_ground && !s->motors_limited) ? 1 : 0;
-  const fq_real slow_hold = s->limited ? FQ_C(1.0) : FQ_C(0.0); /* the guard held the last command (10.) */
-  const fq_step_constants_t *k = &d->k;
+  if (dob && s->have_ref && s->thrust >= p->thrust_ground && !s->motors_limited) {
+    static const fq_real zero3[3] = {FQ_C(0.0), FQ_C(0.0), FQ_C(0.0)};
+    const fq_real *drag = zero3;
+#ifdef FQC_OPT_DRAG
+    fq_real dr[3];
+    if (p->k_drag > FQ_C(0.0)) { /* the drag the feed-forward compensates (5.): the estimate is the rest */
+      const fq_real *r[4];
+      law_refs(s, ref, r);
+      fq_drag_accel(r[3], p->k_drag, dr);
+      drag = dr;
+    }
+#endif
+    const fq_real slow_hold = s->limited ? FQ_C(1.0) : FQ_C(0.0); /* the guard held the last command (10.) */
+    fq_estimate_step(p, &d->k, m, drag, s->thrust, s->dist, s->dist_var, s->dist_slow, s->dist_used, s->dist_n,
+                     slow_hold, s->dist, s->dist_var, s->dist_slow, s->dist_used, &s->dist_n, s->dist_rate);
+  } else {
+    s->dist_rate[0] = s->dist_rate[1] = s->dist_rate[2] = FQ_C(0.0);
+  }
+  return st;
+}
+
+/* The second part: the generated law step ((20) minus the estimate's used part, with the drag feed-forward, the
+ * derivatives of the command, the integrator's candidate), then what is not arithmetic: the ground rule, the
+ * domain guard, the rate clamp and whether the integrator takes its step. Returns status bits (BAD_INPUT with
+ * DOMAIN: the command was not finite). */
+FQC_NOINLINE static uint32_t position_law(fqc_state_t *s, const fqc_reference_t *ref)
+{
+  const fqc_params_t *p = &s->p;
+  const fqc_derived_t *d = &s->d;
+  fqc_work_t *w = &s->w;
+  uint32_t st = 0;
+  const fq_real *r[4];
+  law_refs(s, ref, r);
   fq_real *acc = s->acc_cmd;
-  const fq_real *e = s->pos_err;
-  const fq_real *ed = s->vel_err;
 #ifdef FQC_OPT_DRAG
   if (p->k_drag > FQ_C(0.0)) {
     const fq_real analytic = (p->rate_source == FQC_RATES_ANALYTIC) ? FQ_C(1.0) : FQ_C(0.0);
-    if (estimate) {
-      fq_position_law_step_drag(p, e, ed, a_r, j_r, s_r, s->int_xi, analytic, k, m, s->thrust, s->dist, s->dist_var,
-                                s->dist_slow, s->dist_used, s->dist_n, slow_hold, v_r, acc, w->acc_dot, w->acc_ddot,
-                                w->int_new, s->dist, s->dist_var, s->dist_slow, s->dist_used, &s->dist_n);
-    } else {
-      fq_position_law_step_drag_hold(p, e, ed, a_r, j_r, s_r, s->int_xi, analytic, s->dist_used, v_r, acc,
-                                     w->acc_dot, w->acc_ddot, w->int_new);
-    }
+    fq_position_law_step_drag(p, s->pos_err, s->vel_err, r[0], r[1], r[2], s->int_xi, s->dist_used, s->dist_rate,
+                              analytic, r[3], acc, w->acc_dot, w->acc_ddot, w->int_new);
   } else
 #endif
   {
-    if (estimate) {
-      fq_position_law_step(p, e, ed, a_r, j_r, s_r, s->int_xi, k, m, s->thrust, s->dist, s->dist_var,
-                           s->dist_slow, s->dist_used, s->dist_n, slow_hold, acc, w->acc_dot, w->acc_ddot,
-                           w->int_new, s->dist, s->dist_var, s->dist_slow, s->dist_used, &s->dist_n);
-    } else {
-      fq_position_law_step_hold(p, e, ed, a_r, j_r, s_r, s->int_xi, s->dist_used, acc, w->acc_dot, w->acc_ddot,
-                                w->int_new);
-    }
-    if (p->rate_source != FQC_RATES_ANALYTIC) { /* FQC_RATES_REFERENCE (and NUMERICAL, whose rates do not use them): jerk and snap */
+    fq_position_law_step(p, s->pos_err, s->vel_err, r[0], r[1], r[2], s->int_xi, s->dist_used, s->dist_rate, acc,
+                         w->acc_dot, w->acc_ddot, w->int_new);
+    if (p->rate_source != FQC_RATES_ANALYTIC) { /* FQC_RATES_REFERENCE (NUMERICAL does not read them) */
       for (int i = 0; i < 3; i++) {
-        w->acc_dot[i] = j_r[i];
-        w->acc_ddot[i] = s_r[i];
+        w->acc_dot[i] = r[1][i];
+        w->acc_ddot[i] = r[2][i];
       }
     }
   }
@@ -958,7 +977,7 @@ FQC_NOINLINE static uint32_t stage_law(fqc_state_t *s, const fqc_reference_t *re
     for (int i = 0; i < 3; i++) {
       acc[i] = FQ_C(0.0);
     }
-    return st | FQC_ST_BAD_INPUT | FQC_ST_DOMAIN;
+    return FQC_ST_BAD_INPUT | FQC_ST_DOMAIN;
   }
 
   /* "on the ground": the law asks for (almost) no upward thrust, m (zdd* + g) < thrust_ground */
@@ -1071,7 +1090,7 @@ FQC_NOINLINE static uint32_t stage_chart_flat(fqc_state_t *s, const fqc_referenc
       fqc_sincos(FQ_C(0.5) * psi, &sh, &ch); /* (out of line: a rare path) */
     }
   }
-  /* psi_dot, psi_ddot: the (clamped) yaw rate and acceleration from stage_law */
+  /* psi_dot, psi_ddot: the (clamped) yaw rate and acceleration from position_begin */
   *ff = fq_position_flat_step(s->acc_cmd, w->acc_dot, w->acc_ddot, s->chart_q[0], s->chart_q[3], sh, ch, w->q3_dot,
                               w->q3_ddot, p->mass, p->g, w->q, &w->thrust, s->qv_ref_dot, s->qv_ref_ddot);
   w->sh = sh;
@@ -1143,16 +1162,10 @@ FQC_NOINLINE static uint32_t flat_map_alone(fqc_state_t *s)
   return (p->rate_source != FQC_RATES_NUMERICAL && !s->limited) ? FQC_ST_DOMAIN : 0u;
 }
 
-uint32_t fqc_position_step(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
+/* The last part: the chart and the generated flat step, then q_r, T and the rates into the state. */
+FQC_NOINLINE static uint32_t position_end(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m,
+                                          uint32_t st)
 {
-  if (!s->d.params_ok) {
-    s->status_pos = FQC_ST_BAD_PARAMS;
-    return s->status_pos;
-  }
-  uint32_t st = stage_law(s, ref, m);
-  if (st & FQC_ST_BAD_INPUT) {
-    return hold_reference(s, st);
-  }
   /* (16)-(17) and their time derivatives: q_r, T, qv_r_dot, qv_r_ddot in one generated step */
   int ff = 0;
   st |= stage_chart_flat(s, ref, m, &ff);
@@ -1183,6 +1196,65 @@ uint32_t fqc_position_step(fqc_state_t *s, const fqc_reference_t *ref, const fqc
   s->t_since_pos = p->att_phase;
   s->status_pos = st;
   return st;
+}
+
+uint32_t fqc_position_step(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
+{
+  s->pos_phase = 0;
+  if (!s->d.params_ok) {
+    s->status_pos = FQC_ST_BAD_PARAMS;
+    return s->status_pos;
+  }
+  uint32_t st = position_begin(s, ref, m);
+  if (!(st & FQC_ST_BAD_INPUT)) {
+    st |= position_law(s, ref);
+  }
+  if (st & FQC_ST_BAD_INPUT) {
+    return hold_reference(s, st);
+  }
+  return position_end(s, ref, m, st);
+}
+
+/* The same step in three calls on three ticks (12.: the app's schedule), the same ref and m passed to each. */
+uint32_t fqc_position_begin(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
+{
+  s->pos_phase = 0;
+  if (!s->d.params_ok) {
+    s->status_pos = FQC_ST_BAD_PARAMS;
+    return s->status_pos;
+  }
+  const uint32_t st = position_begin(s, ref, m);
+  if (st & FQC_ST_BAD_INPUT) {
+    return hold_reference(s, st);
+  }
+  s->pos_phase = 1;
+  s->status_partial = st;
+  return st;
+}
+
+uint32_t fqc_position_law(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
+{
+  (void)m;
+  if (s->pos_phase != 1) {
+    return s->status_pos; /* nothing due (no begin, or it failed) */
+  }
+  const uint32_t st = s->status_partial | position_law(s, ref);
+  if (st & FQC_ST_BAD_INPUT) {
+    s->pos_phase = 0;
+    return hold_reference(s, st);
+  }
+  s->pos_phase = 2;
+  s->status_partial = st;
+  return st;
+}
+
+uint32_t fqc_position_end(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
+{
+  if (s->pos_phase != 2) {
+    return s->status_pos;
+  }
+  s->pos_phase = 0;
+  return position_end(s, ref, m, s->status_partial);
 }
 
 /* ------------------------------------------------------------------------------------------------------------ */
@@ -1318,15 +1390,13 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
   s->t_since_pos += p->dt_att;
   /* "on the ground" (motors idle): the integrator of (27) is reset (after the step, which moved it) */
   const int ground = (thrust < p->thrust_ground) ? 1 : 0;
-  fq_real sat;
   int fc;
 #ifdef FQC_OPT_CHART_INT
   if (p->int_q_frame != FQC_INT_Q_BODY) {
     /* (27) as printed: its integral term is part of (26) (through J Q(qv)), evaluated before the reset */
     const fq_real lead_on = (p->lead_tau > FQ_C(0.0)) ? FQ_C(1.0) : FQ_C(0.0);
     fc = fq_attitude_step_chart(p, &s->d.k, q, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot,
-                                s->qv_ref_ddot, t_since, t_max, s->int_q, s->lead_y, lead_on, out->torque, &sat,
-                                s->int_q, s->lead_y, s->qv_err, w->e_int);
+                                s->qv_ref_ddot, t_since, t_max, s->int_q, s->lead_y, lead_on, &w->att);
   } else
 #endif
   {
@@ -1334,11 +1404,13 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
       s->int_q[0] = s->int_q[1] = s->int_q[2] = FQ_C(0.0);
     }
     fc = fq_attitude_step_body(p, &s->d.k, q, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot,
-                               s->qv_ref_ddot, t_since, t_max, s->int_q, s->lead_y, out->torque, &sat, s->int_q,
-                               s->lead_y, s->qv_err, w->e_int);
+                               s->qv_ref_ddot, t_since, t_max, s->int_q, s->lead_y, &w->att);
   }
-  if (ground) {
-    s->int_q[0] = s->int_q[1] = s->int_q[2] = FQ_C(0.0);
+  const fq_attitude_out_t *a = &w->att;
+  for (int i = 0; i < 3; i++) {
+    s->int_q[i] = ground ? FQ_C(0.0) : a->int_q[i];
+    s->lead_y[i] = a->lead_y[i];
+    out->torque[i] = a->torque[i];
   }
   s->flags_ctc = (int8_t)fc;
   if (fc != 0) {
@@ -1347,7 +1419,7 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
   if (ground) {
     st |= FQC_ST_INT_RESET;
   }
-  if (sat > FQ_C(0.0)) {
+  if (a->sat > FQ_C(0.0)) {
     st |= FQC_ST_TORQUE_SAT;
   }
   out->thrust = thrust;

@@ -103,27 +103,22 @@ typedef struct fqc_output_s {
  * it carries no information from one step to the next, so the position-rate and the attitude parts share
  * their memory. */
 typedef struct fqc_work_s {
+  /* the position step's, from fqc_position_begin to fqc_position_end (carried over the ticks between them) */
+  fq_real a_r[3], j_r[3], s_r[3], v_r[3]; /* clamped copies of the reference (only when one is out of range)
+                                           * [m/s^2], [m/s^3], [m/s^4], [m/s] */
+  fq_real acc_dot[3], acc_ddot[3];        /* [m/s^3], [m/s^4] d/dt of the command, world frame */
+  fq_real int_new[3];                     /* [m s] the position integrator's candidate of the law step */
+  fq_real q[4];                           /* q_r of the flat map (chart frame) */
+  fq_real q3, q3_dot, q3_ddot, thrust;    /* flat output q3 and its rates [1, 1/s, 1/s^2]; T [N] (q3_dot, q3_ddot:
+                                           * the yaw rate and acceleration with FQC_Q3_FROM_YAW) */
+  fq_real sh, ch;                         /* sin, cos of half the chart-relative heading */
   union {
-    struct { /* fqc_position_step, fqc_set_attitude_reference */
-      union {
-        struct { /* clamped copies of the reference (only when one is out of range), until the chart stage */
-          fq_real a_r[3], j_r[3], s_r[3], v_r[3]; /* [m/s^2], [m/s^3], [m/s^4], [m/s] */
-        };
-        struct { /* the command and its derivatives, chart frame, from the chart stage on */
-          fq_real ac[3], ac_dot[3], ac_ddot[3];
-        };
-      };
-      fq_real acc_dot[3], acc_ddot[3];        /* [m/s^3], [m/s^4] d/dt of the command, world frame (with the
-                                               * disturbance estimate's rate subtracted) */
-      fq_real int_new[3];                     /* [m s] the position integrator's candidate of the law step */
-      fq_real q[4];                           /* q_r of the flat map (chart frame) */
-      fq_real q3, q3_dot, q3_ddot, thrust;    /* flat output q3 and its rates [1, 1/s, 1/s^2]; T [N] (q3_dot,
-                                               * q3_ddot: the yaw rate and acceleration with FQC_Q3_FROM_YAW) */
-      fq_real sh, ch;                         /* sin, cos of half the chart-relative heading */
+    struct { /* FQC_Q3_DIRECT, within fqc_position_end: the command and its derivatives, chart frame */
+      fq_real ac[3], ac_dot[3], ac_ddot[3];
     };
     struct { /* fqc_attitude_step */
-      fq_real omega[3];                       /* [rad/s] clamped body rate (only when one is out of range) */
-      fq_real e_int[3];                       /* integrand of the attitude integrator (item 11: body frame) */
+      fq_real omega[3];                   /* [rad/s] clamped body rate (only when one is out of range) */
+      fq_attitude_out_t att;              /* what the generated step computed (qv_err, e_int: for logging) */
     };
   };
 } fqc_work_t;
@@ -154,6 +149,7 @@ typedef struct fqc_state_s {
   fq_real dist_n;          /* samples since the reset while dist_var and dist_slow are running means (10.) */
   fq_real dist_slow[3];    /* [m/s^2] dist low-passed at dob_washout (left to the integral term; 0 without it) */
   fq_real dist_used[3];    /* [m/s^2] the part of dist - dist_slow the command subtracts (beyond dob_k of its noise) */
+  fq_real dist_rate[3];    /* [m/s^3] its rate in the last estimate step (0 while the estimate holds) */
   fq_real lead_y[3];       /* [N m] the lead's low-passed feedback torque, body frame (lead_tau > 0) */
   /* chart: the laws run in the world frame rotated about z by chart_yaw */
   fq_real chart_yaw;       /* [rad] in (-pi, pi] */
@@ -169,9 +165,9 @@ typedef struct fqc_state_s {
   fq_real pos_err[3];      /* [m] */
   fq_real vel_err[3];      /* [m/s] */
   fq_real acc_cmd[3];      /* [m/s^2] guarded commanded acceleration, world */
-  fq_real qv_err[3];       /* qv_r - qv, chart frame */
   uint32_t status_pos;     /* FQC_ST_* of the last position step */
   uint32_t status_att;     /* FQC_ST_* of the last attitude step */
+  uint32_t status_partial; /* FQC_ST_* of the position step's parts done so far (fqc_position_begin, _law) */
   int8_t flags_flat;       /* FQ_FLAG_* of the flat map (16)-(17) in the last position step (all fit in 5 bits) */
   int8_t flags_rates;      /* FQ_FLAG_* of fq_flat_map_full (the flat map with its rates) in that step */
   int8_t flags_ctc;        /* FQ_FLAG_* of the last fq_ctc_torque */
@@ -179,6 +175,8 @@ typedef struct fqc_state_s {
   uint8_t have_ref;        /* a valid reference exists */
   uint8_t mode;            /* last reference mode tag */
   uint8_t limited;         /* the guard was active in the last position step */
+  uint8_t ref_clamped;     /* the law reads the clamped copies of the reference in w (a value was out of range) */
+  uint8_t pos_phase;       /* the part of a split position step due next: 0 none (begin), 1 law, 2 end */
   uint8_t motors_limited;  /* set by the caller: the motors could not give the last command (a motor at its
                             * limit); the disturbance estimate then holds (10.: no windup on the shortfall) */
   fqc_work_t w;
@@ -199,6 +197,14 @@ void fqc_reset_integrators(fqc_state_t *s);           /* integrators only (on re
 
 /* Steps. Both return the FQC_ST_* status of the step. */
 uint32_t fqc_position_step(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m);
+/* The position step in three parts, for a schedule that spreads it over three ticks (the Crazyflie app: the idle
+ * ticks between attitude steps); the same ref and m (unchanged) to each, in this order; together they are
+ * fqc_position_step. begin: the input check and the disturbance estimate's step; law: (20), the guard, the
+ * integrator; end: the chart, q_r, T and their rates. A part out of order does nothing and returns the last
+ * position status; begin after a BAD_INPUT holds the reference, as fqc_position_step does. */
+uint32_t fqc_position_begin(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m);
+uint32_t fqc_position_law(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m);
+uint32_t fqc_position_end(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m);
 uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_output_t *out);
 uint32_t fqc_set_attitude_reference(fqc_state_t *s, const fq_real q_world[4], fq_real thrust,
                                     const fqc_measurement_t *m);

@@ -14,8 +14,13 @@
  *   output: controlModeForceTorque, thrustSi in N, torque[3] in N m (body), every field set.
  *
  * Rates (stabilizer loop 1 kHz, RATE_DO_EXECUTE): attitude step on ATTITUDE_RATE ticks (even ticks, 500 Hz),
- * position step on POSITION_RATE ticks shifted by one (ticks 1 mod 10, 100 Hz), so no tick runs both; control
- * is written only by the attitude step and left untouched on every other tick.
+ * position step (100 Hz) in three parts on three of the odd ticks between them, so no tick runs two steps: its
+ * begin (parameters, setpoint, measurement, the input check and the disturbance estimate) on POSITION_RATE
+ * ticks shifted by one (ticks 1 mod 10), its law ((20), guard, integrator) on ticks 3 mod 10, its end (chart,
+ * q_r, T and their rates) on ticks 5 mod 10 (fqc_position_begin / _law / _end; issue 12: no tick above the
+ * firmware's Mellinger tick). The reference is that of the begin tick's inputs; the attitude ticks extrapolate
+ * it from there (att_phase = 5 ms to the first attitude tick after the end). The manual mode sets its reference
+ * on the begin tick. control is written only by the attitude step and left untouched on every other tick.
  *
  * Setpoint modes (setpoint->mode, per axis):
  *   position    x, y, z all enabled. Per axis: modeAbs takes position, velocity, acceleration, jerk (the
@@ -100,6 +105,8 @@
                                         * torque at hover over the arms (flatquat/design.py THRUST_RESERVE) */
 #define FQA_TORQUE_SHARE 0.25f        /* share of THRUST_MAX per motor for each torque axis */
 #define FQA_CARROT_MAX 1.0f           /* [m] velocity-mode position reference kept this close to the vehicle */
+#define FQA_POS_LAW_TICK 3u           /* the position step's law, this many ticks after POSITION_RATE's (see above) */
+#define FQA_POS_END_TICK 5u           /* its end */
 #define FQA_YAW_YIELD_RATE 12.0f      /* [rad/s] the yaw yields up to this yaw rate: a 0.5 s fault of one motor at 50 %
                                        * turns the heading at 21 rad/s^2 (design.py motor_fault_budget), 10.6 rad/s
                                        * at its end */
@@ -172,7 +179,8 @@ static void params_for_platform(fqc_params_t *p)
   p->torque_max[2] = 4.0f * THRUST2TORQUE * df;
   p->dt_pos = 1.0f / (float)POSITION_RATE;                              /* s */
   p->dt_att = 1.0f / (float)ATTITUDE_RATE;                              /* s */
-  p->att_phase = 1.0f / (float)RATE_MAIN_LOOP;                          /* s: attitude tick follows one later */
+  p->att_phase = (float)FQA_POS_END_TICK / (float)RATE_MAIN_LOOP; /* s: from the begin tick (1) to the first
+                                                                   * attitude tick after the end (6) */
 }
 
 /* PARAM callback (the param task, after a write): the stabilizer hands the copy to the core on its next position
@@ -328,7 +336,7 @@ FQA_NOINLINE static void position_tick(const setpoint_t *sp)
     }
   }
   jerk_and_snap(sp);
-  g_app.status = fqc_position_step(&g_app.core, r, &g_app.meas);
+  g_app.status = fqc_position_begin(&g_app.core, r, &g_app.meas); /* _law and _end follow on their ticks */
 }
 
 FQA_NOINLINE static void manual_tick(const setpoint_t *sp)
@@ -399,10 +407,26 @@ FQA_TICK static void position_rate_tick(control_t *control, const setpoint_t *se
     position_tick(setpoint);
   } else if (kind == FQA_MANUAL) {
     manual_tick(setpoint);
+    fqc_reference_world(&g_app.core, g_app.q_ref_world);
   } else {
     g_app.status = 0;
   }
-  fqc_reference_world(&g_app.core, g_app.q_ref_world);
+}
+
+/* The later parts of the position step (each does nothing unless its predecessor ran: manual mode, bad input). */
+FQA_NOINLINE static void position_law_tick(void)
+{
+  if (g_app.kind == FQA_POSITION) {
+    g_app.status = fqc_position_law(&g_app.core, &g_app.ref, &g_app.meas);
+  }
+}
+
+FQA_NOINLINE static void position_end_tick(void)
+{
+  if (g_app.kind == FQA_POSITION) {
+    g_app.status = fqc_position_end(&g_app.core, &g_app.ref, &g_app.meas);
+    fqc_reference_world(&g_app.core, g_app.q_ref_world);
+  }
 }
 
 /* Altitude first at the motors (issue 11 items 3 and 4): the yaw torque yields to the thrust and the roll and pitch
@@ -500,6 +524,10 @@ void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const s
   const stabilizerStep_t shifted = stabilizerStep - 1u; /* RATE_DO_EXECUTE does not parenthesise its TICK */
   if (RATE_DO_EXECUTE(POSITION_RATE, shifted)) {
     position_rate_tick(control, setpoint, sensors, state); /* the position step does not write control */
+  } else if (RATE_DO_EXECUTE(POSITION_RATE, (stabilizerStep - FQA_POS_LAW_TICK))) {
+    position_law_tick();
+  } else if (RATE_DO_EXECUTE(POSITION_RATE, (stabilizerStep - FQA_POS_END_TICK))) {
+    position_end_tick();
   } else if (do_attitude) {
     attitude_rate_tick(control, setpoint, sensors, state);
   }
@@ -573,9 +601,9 @@ LOG_ADD(LOG_FLOAT, qr0, &g_app.q_ref_world[0])
 LOG_ADD(LOG_FLOAT, qr1, &g_app.q_ref_world[1])
 LOG_ADD(LOG_FLOAT, qr2, &g_app.q_ref_world[2])
 LOG_ADD(LOG_FLOAT, qr3, &g_app.q_ref_world[3])
-LOG_ADD(LOG_FLOAT, qerrX, &g_app.core.qv_err[0])
-LOG_ADD(LOG_FLOAT, qerrY, &g_app.core.qv_err[1])
-LOG_ADD(LOG_FLOAT, qerrZ, &g_app.core.qv_err[2])
+LOG_ADD(LOG_FLOAT, qerrX, &g_app.core.w.att.qv_err[0])
+LOG_ADD(LOG_FLOAT, qerrY, &g_app.core.w.att.qv_err[1])
+LOG_ADD(LOG_FLOAT, qerrZ, &g_app.core.w.att.qv_err[2])
 LOG_ADD(LOG_FLOAT, intX, &g_app.core.int_xi[0])
 LOG_ADD(LOG_FLOAT, intY, &g_app.core.int_xi[1])
 LOG_ADD(LOG_FLOAT, intZ, &g_app.core.int_xi[2])
