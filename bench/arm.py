@@ -242,6 +242,14 @@ def defined_functions(objs: list[Path]) -> set[str]:
     return {p[2] for p in (line.split() for line in out.splitlines()) if len(p) == 3 and p[1] == "T"}
 
 
+def code_functions(objs: list[Path]) -> set[str]:
+    """Every function the objects define, local ones (static helpers, gcc's .constprop/.isra clones) included
+    (nm types t, T, w, W): what is not in this set and runs in a window is library code (libm, libc, libgcc)."""
+    out = _run([tool("nm"), "--defined-only", *map(str, objs)])
+    return {p[2] for p in (line.split() for line in out.splitlines()) if len(p) == 3 and p[1] in "tTwW"
+            and not p[2].startswith("$")}
+
+
 def largest_symbols(elf: Path, k: int = 8) -> list[tuple[str, int]]:
     """The k largest sized symbols (code and data) of an ELF."""
     out = _run([tool("nm"), "-S", "--size-sort", "--defined-only", str(elf)])

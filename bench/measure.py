@@ -38,6 +38,8 @@ class Call:
     by_function: Counter
     ints: list[int]
     floats: np.ndarray
+    by_owner: Counter = field(default_factory=Counter)  # (owner, function) -> instructions (trace.owners)
+    trees: dict = field(default_factory=dict)           # root function -> the same, inside its calls
 
 
 @dataclass
@@ -93,7 +95,8 @@ class Measurement:
 
 def measure(case_list: list[cases_mod.Case], module_sources: list[Path], include_dirs: list[Path],
             build_dir: Path, includes: list[str], name: str = "bench", extra_cflags: list[str] = (),
-            icount_run: bool = True, prelude: str = "") -> Measurement:
+            icount_run: bool = True, prelude: str = "", roots: tuple[str, ...] = ()) -> Measurement:
+    """roots: functions whose calls get their own per-owner breakdown (Call.trees)."""
     build_dir = Path(build_dir)
     build_dir.mkdir(parents=True, exist_ok=True)
     src = build_dir / f"{name}_cases.c"
@@ -102,7 +105,7 @@ def measure(case_list: list[cases_mod.Case], module_sources: list[Path], include
     syms = arm.symbols(prog.elf)
     log = build_dir / f"{name}.exec.log"
     run_x = arm.run_qemu(prog.elf, icount_shift=None, exec_log=log, trace_from=syms["__traced_start"])
-    windows = trace.analyse(arm.exec_log_pcs(log), prog.elf)
+    windows = trace.analyse(arm.exec_log_pcs(log), prog.elf, arm.code_functions(prog.module_objects), roots)
     res_x, high_water = arm.parse_results(run_x.stdout)
     if icount_run:
         run_i = arm.run_qemu(prog.elf, icount_shift=arm.ICOUNT_SHIFT)
@@ -120,5 +123,6 @@ def measure(case_list: list[cases_mod.Case], module_sources: list[Path], include
         ok &= (not icount_run) or sys_w == w.total
         results[rx.case].calls.append(Call(instr=w.counted, window=w.total, window_systick=sys_w, cycles=w.cycles,
                                            stack_bytes=rx.stack_bytes, soft_double=w.soft_double,
-                                           by_function=w.by_function, ints=ints, floats=floats))
+                                           by_function=w.by_function, ints=ints, floats=floats,
+                                           by_owner=w.by_owner, trees=w.trees))
     return Measurement(program=prog, cases_source=src, results=results, high_water=high_water, crosscheck_ok=bool(ok))

@@ -34,23 +34,29 @@ ROOT = Path(__file__).resolve().parent.parent
 BENCH = Path(__file__).resolve().parent
 GEN = ROOT / "generated_c"
 
-# Targets of issue 5 (instructions unless stated) and issue 12's flash target: (key, limit, description).
+# Targets of issue 5 (instructions unless stated) and issue 12's flash and generated-share targets:
+# (key, "<=" or ">=", limit, description).
 TARGETS = (
-    ("instr_per_ms", 150, "app schedule, averaged per ms over 10 ms, all glue included"),
-    ("worst_tick_instr", 559, "worst single 1 kHz tick (default rate source)"),
-    ("attitude_math_instr", 130, "generated math alone: attitude step (fq_ctc_torque)"),
-    ("position_math_instr", 260, "generated math alone: position step with jerk/snap rates "
-                                 "(fq_position_law + the flat map with its rates)"),
-    ("soft_double_instr", 0, "software-double instructions executed"),
-    ("heap_symbols", 0, "heap functions referenced (malloc, free, ...)"),
-    ("stack_bytes", 256, "worst-path stack in bytes (static analysis)"),
-    ("flash_added_bytes", 9216, "module flash in bytes added to the firmware image (issue 12): text + data of the "
-                                "stand-in firmware image with vs without the app"),
+    ("instr_per_ms", "<=", 150, "app schedule, averaged per ms over 10 ms, all glue included"),
+    ("worst_tick_instr", "<=", 559, "worst single 1 kHz tick (default rate source)"),
+    ("attitude_math_instr", "<=", 130, "generated math alone: attitude step (fq_ctc_torque)"),
+    ("position_math_instr", "<=", 260, "generated math alone: position step with jerk/snap rates "
+                                       "(fq_position_law + the flat map with its rates)"),
+    ("soft_double_instr", "<=", 0, "software-double instructions executed"),
+    ("heap_symbols", "<=", 0, "heap functions referenced (malloc, free, ...)"),
+    ("stack_bytes", "<=", 256, "worst-path stack in bytes (static analysis)"),
+    ("flash_added_bytes", "<=", 9216, "module flash in bytes added to the firmware image (issue 12): text + data "
+                                      "of the stand-in firmware image with vs without the app"),
+    ("generated_share_position", ">=", 60, "generated share of the position step in % (issue 12): instructions in "
+                                           "generated functions / all, fqc_position_step as the app calls it"),
 )
 FIRMWARE_CONTROLLERS = {"Lee": (2660, 1336), "PID": (3391, 847), "Mellinger": (559, 284), "Brescianini": (1739, 231)}
 HEAP_FUNCS = {"malloc", "free", "calloc", "realloc", "_sbrk", "_sbrk_r", "_malloc_r", "_free_r"}
 POSITION_MATH = ("fq_position_law", "fq_flat_map", "fq_flat_map_rates")
 POSITION_MATH_FULL = ("fq_position_law", "fq_flat_map_full")
+# The core's steps, as the app calls them on its position and attitude ticks (their generated share).
+STEP_ROOTS = ("fqc_position_step", "fqc_attitude_step")
+ROOT_OF_KIND = {"position": "fqc_position_step", "attitude": "fqc_attitude_step"}
 
 
 def _git_rev() -> str:
@@ -64,6 +70,35 @@ def _git_rev() -> str:
 def registry():
     from flatquat.codegen.registry import REGISTRY
     return REGISTRY
+
+
+def generated_functions() -> frozenset[str]:
+    """The generated functions: every spec of codegen/registry.py, the library functions (REGISTRY) and the
+    controller's steps (STEPS)."""
+    from flatquat.codegen.registry import REGISTRY, STEPS
+    return frozenset(s.name for s in REGISTRY + STEPS)
+
+
+def is_generated(function: str) -> bool:
+    """A function of the exec log is generated when its name, without gcc's clone suffixes (.constprop.0,
+    .isra.0, ...), is a spec of the registry."""
+    return function.split(".")[0] in generated_functions()
+
+
+def generated_share(by_owner) -> dict:
+    """The generated share of a call from its (owner, function) -> instructions breakdown (trace.owners): an
+    instruction is in generated code when its PC lies in a generated function, or in library code (libm, libc,
+    libgcc) called from one. {"generated": n, "all": n, "percent": 100 generated / all (None for no
+    instructions)}."""
+    gen = sum(n for (owner, _), n in by_owner.items() if is_generated(owner))
+    total = sum(by_owner.values())
+    return {"generated": gen, "all": total, "percent": 100.0 * gen / total if total else None}
+
+
+def _share_text(sh: dict | None) -> str:
+    if not sh or sh["percent"] is None:
+        return "-"
+    return f"{sh['percent']:.1f} % ({sh['generated']} / {sh['all']})"
 
 
 def generated_sources() -> list[Path]:
@@ -109,32 +144,38 @@ GROUPS = (
     ("generated math", None, "simplified attitude law, reuse q0 and shared terms across functions, "
                              "shared reciprocals, CSE settings; wrappers without pointer checks"),
 )
+CORE_LOGIC = "the core's own logic (errors, guard, chart, rates, integrators, copies)"
 
 
-def group_costs(by_function) -> list[tuple[str, int, str]]:
-    rows = []
-    seen = set()
-    for name, members, advice in GROUPS:
-        n = 0
-        for f, k in by_function.items():
-            base = f.split(".")[0]
-            if (members is None and base.startswith("fq_")) or (members is not None and base in members):
-                n += k
-                seen.add(f)
-        rows.append((name, n, advice))
-    rest = sum(k for f, k in by_function.items() if f not in seen)
-    rows.append(("the core's own logic (errors, guard, chart, rates, integrators, copies)", rest,
-                 "fewer copies (memcpy of work vectors), fewer helper calls"))
+def group_costs(by_owner) -> list[tuple[str, int, str]]:
+    """Instructions per group of GROUPS, then the rest (the core's own logic), from a call's (owner, function)
+    breakdown: "generated math" is what generated_share counts as generated (a generated function and the
+    library code it calls); the other groups take the functions they name outside generated code."""
+    n = {name: 0 for name, _, _ in GROUPS}
+    rest = 0
+    for (owner, f), k in by_owner.items():
+        base = f.split(".")[0]
+        if is_generated(owner):
+            n["generated math"] += k
+            continue
+        for name, members, _ in GROUPS:
+            if members is not None and base in members:
+                n[name] += k
+                break
+        else:
+            rest += k
+    rows = [(name, n[name], advice) for name, _, advice in GROUPS]
+    rows.append((CORE_LOGIC, rest, "fewer copies (memcpy of work vectors), fewer helper calls"))
     return rows
 
 
-def categorise(by_function) -> dict[str, int]:
-    cat = {"generated math (fq_*)": 0, "input/parameter validation and clamping": 0, "libm/libc": 0,
-           "controller core logic": 0}
-    for f, n in by_function.items():
+def categorise(by_owner) -> dict[str, int]:
+    cat = {"generated math (registry, with the library code it calls)": 0,
+           "input/parameter validation and clamping": 0, "libm/libc": 0, "controller core logic": 0}
+    for (owner, f), n in by_owner.items():
         base = f.split(".")[0]
-        if base.startswith("fq_"):
-            cat["generated math (fq_*)"] += n
+        if is_generated(owner):
+            cat["generated math (registry, with the library code it calls)"] += n
         elif base in VALIDATION_FUNCS or base.startswith(("clamp", "fin")):
             cat["input/parameter validation and clamping"] += n
         elif base in LIBM_FUNCS or base.startswith(("__kernel", "__ieee754", "__aeabi")):
@@ -198,9 +239,13 @@ def _num(x) -> str:
     return f"{x:.1f}" if isinstance(x, float) else str(x)
 
 
-def _status(value, limit) -> tuple[str, str]:
+def _status(value, limit, op: str = "<=") -> tuple[str, str]:
     if value is None:
         return "n/a", "not measured"
+    if op == ">=":
+        if value >= limit:
+            return "pass", f"{_num(value - limit)} over"
+        return "MISS", f"{_num(limit - value)} under ({100 * (limit - value) / limit:.0f}% short)"
     if value <= limit:
         return "pass", f"{_num(limit - value)} under" if limit else "-"
     over = value - limit
@@ -218,15 +263,23 @@ def render(res: dict) -> str:
              f"(`{' '.join(arm.ARM_CFLAGS)}`). Instruction counts are exact and repeatable "
              f"(see Method); cycles are an estimate.")
     L.append("")
-    L.append("## Targets (issue 5; flash: issue 12)")
+    L.append("## Targets (issue 5; flash and generated share: issue 12)")
     L.append("")
     L.append("| figure | measured | target | status | margin |")
     L.append("|---|---:|---:|---|---|")
-    for key, limit, desc in TARGETS:
+    for key, op, limit, desc in TARGETS:
         v = res["summary"].get(key)
-        st, margin = _status(v, limit)
-        L.append(f"| {desc} (`{key}`) | {'-' if v is None else _num(v)} | <= {limit} | {st} | {margin} |")
+        st, margin = _status(v, limit, op)
+        L.append(f"| {desc} (`{key}`) | {'-' if v is None else _num(v)} | {op} {limit} | {st} | {margin} |")
     L.append("")
+    if res["summary"].get("generated_share_source"):
+        s_ = res["summary"]
+        L.append(f"Generated share (`generated_share_position`) from: {s_['generated_share_source']}; the "
+                 f"attitude step's, measured the same way (no target): "
+                 f"{'-' if s_.get('generated_share_attitude') is None else _num(s_['generated_share_attitude'])} %. "
+                 f"Generated code: the functions named by codegen/registry.py (REGISTRY and STEPS) and the library "
+                 f"code they call.")
+        L.append("")
     if res["summary"].get("schedule_source"):
         L.append(f"Schedule figures (`instr_per_ms`, `worst_tick_instr`) from: {res['summary']['schedule_source']}.")
         L.append("")
@@ -238,12 +291,13 @@ def render(res: dict) -> str:
         L.append("## Controller core and schedule (Cortex-M4F)")
         L.append("")
         L.append("| step | instructions (max) | min | cycles (est.) | stack B (measured) | host x86-64 Ir "
-                 "| biggest contributors |")
-        L.append("|---|---:|---:|---:|---:|---:|---|")
+                 "| generated share (generated / all) | biggest contributors |")
+        L.append("|---|---:|---:|---:|---:|---:|---:|---|")
         for row in c["steps"]:
             hir = row.get("host_ir")
             L.append(f"| {row['name']} | {row['instr_max']} | {row['instr_min']} | {row['cycles_max']} | "
-                     f"{row['stack_bytes']} | {'-' if hir is None else f'{hir:.0f}'} | {row['top']} |")
+                     f"{row['stack_bytes']} | {'-' if hir is None else f'{hir:.0f}'} | "
+                     f"{_share_text(row.get('generated_share'))} | {row['top']} |")
         L.append("")
         for note in c.get("notes", []):
             L.append(f"- {note}")
@@ -359,7 +413,8 @@ def run_core(build: Path, res: dict, no_host: bool = False) -> dict:
         steps.append({"name": r.case.name, "instr_max": max(c.instr for c in calls),
                       "instr_min": min(c.instr for c in calls), "cycles_max": max(c.cycles for c in calls),
                       "stack_bytes": r.stack_max, "soft_double": r.soft_double,
-                      "top": top_functions([worst], 5), "categories": categorise(worst.by_function),
+                      "top": top_functions([worst], 5), "categories": categorise(worst.by_owner),
+                      "generated_share": generated_share(worst.by_owner),
                       "status_match": acc[r.case.name]["status_match"],
                       "max_rel_diff_double": acc[r.case.name]["max_rel_diff_double"],
                       "instr": [c.instr for c in r.calls]})
@@ -414,7 +469,7 @@ def run_core(build: Path, res: dict, no_host: bool = False) -> dict:
     where = []
     for s_, r in ((pos, m.by_name("fqc_position_step")), (att, m.by_name("fqc_attitude_step"))):
         worst = max(r.calls, key=lambda c: c.instr)
-        parts = [f"{name} {n} ({advice})" for name, n, advice in group_costs(worst.by_function) if n]
+        parts = [f"{name} {n} ({advice})" for name, n, advice in group_costs(worst.by_owner) if n]
         where.append(f"`{s_['name']}` {s_['instr_max']} instructions: " + "; ".join(parts) + ".")
     tops = arm.largest_symbols(build / "core" / "size_probe.elf", 8)
     where.append("Largest flash items of the linked module: " + ", ".join(f"{n} {b} B" for n, b in tops) + ".")
@@ -426,7 +481,11 @@ def run_core(build: Path, res: dict, no_host: bool = False) -> dict:
                "schedule_source": "core schedule (the app is not measured yet)",
                "stack_bytes": max(worst_stack.bytes, res["sizes"]["stack_worst"]["bytes"]),
                "flash_bytes": linked.flash, "static_ram_bytes": linked.ram,
-               "soft_double_instr_core": sum(s_["soft_double"] for s_ in steps)}
+               "soft_double_instr_core": sum(s_["soft_double"] for s_ in steps),
+               "generated_share_position": pos["generated_share"]["percent"],
+               "generated_share_attitude": att["generated_share"]["percent"],
+               "generated_share_source": "the core bench's fqc_position_step and fqc_attitude_step cases (the core "
+                                         "built with all its options, not the app's)"}
     return {"summary": summary, "where": where}
 
 
@@ -437,7 +496,7 @@ def run_app(build: Path, res: dict, no_host: bool = False) -> dict:
     case_list = [app.schedule_case()]
     srcs, incs = app.sources(), app.include_dirs()
     m = measure.measure(case_list, srcs, incs, build / "app", [], name="app", prelude=app.PRELUDE,
-                        extra_cflags=app.APP_CFLAGS)
+                        extra_cflags=app.APP_CFLAGS, roots=STEP_ROOTS)
     hf = host.host_outputs(m.cases_source, case_list, srcs, incs, build / "app" / "host")
     hd = host.host_outputs(m.cases_source, case_list, srcs, incs, build / "app" / "host", double=True)
     acc = core_accuracy(m, hf, hd)[0]
@@ -477,7 +536,8 @@ def run_app(build: Path, res: dict, no_host: bool = False) -> dict:
                          "instr_max": worst.instr, "instr_min": min(c.instr for c in cs),
                          "cycles_max": worst.cycles, "stack_bytes": max(c.stack_bytes for c in cs),
                          "soft_double": sum(c.soft_double for c in cs), "top": top_functions([worst], 5),
-                         "categories": categorise(worst.by_function)})
+                         "categories": categorise(worst.by_owner),
+                         "generated_share": generated_share(worst.by_owner)})
     if not no_host:
         ir = host.callgrind_host_program(m.cases_source, srcs, incs, build / "app" / "callgrind",
                                          ["controllerOutOfTree"])
@@ -508,13 +568,36 @@ def run_app(build: Path, res: dict, no_host: bool = False) -> dict:
         if plausible and r.get("kind") in ("position", "attitude"):
             worst_calls = [c for k, c in zip(kinds, calls) if k == r["kind"]]
             w = max(worst_calls, key=lambda c: c.instr)
-            parts = [f"{name} {n} ({advice})" for name, n, advice in group_costs(w.by_function) if n]
+            parts = [f"{name} {n} ({advice})" for name, n, advice in group_costs(w.by_owner) if n]
             where.append(f"{r['name']} ({r['instr_max']} instructions): " + "; ".join(parts) + ".")
+    # The steps inside the app's ticks: the instructions of fqc_position_step's (fqc_attitude_step's) call on the
+    # worst position (attitude) tick, the adapter around it excluded.
+    in_app = {}
+    for kind, root in ROOT_OF_KIND.items():
+        cs = by_kind.get(kind, [])
+        if cs:
+            w = max(cs, key=lambda c: c.instr)
+            if not w.trees.get(root):
+                raise RuntimeError(f"bench: the app's worst {kind} tick never entered {root}")
+            in_app[root] = generated_share(w.trees[root])
+    res["controller"]["app"]["step_generated_share"] = in_app
+    if in_app:
+        res["controller"]["notes"].insert(1, (
+            "Generated share of the core's steps as the app calls them (the call's instructions on the worst tick "
+            "of its kind, the adapter excluded; generated code: the functions named by codegen/registry.py, "
+            "REGISTRY and STEPS, and the library code they call): " +
+            ", ".join(f"{root} {_share_text(sh)}" for root, sh in in_app.items()) + "."))
     summ = {"app_worst_tick_instr": sched["worst_tick_instr"], "app_instr_per_ms": sched["instr_per_ms"],
             "app_outputs_plausible": plausible}
     if plausible:
         summ.update({"worst_tick_instr": sched["worst_tick_instr"], "instr_per_ms": sched["instr_per_ms"],
                      "schedule_source": "app (firmware_shim/app, controllerOutOfTree every tick)"})
+        if "fqc_position_step" in in_app and "fqc_attitude_step" in in_app:
+            summ.update({"generated_share_position": in_app["fqc_position_step"]["percent"],
+                         "generated_share_attitude": in_app["fqc_attitude_step"]["percent"],
+                         "generated_share_source": "the app (fqc_position_step / fqc_attitude_step as "
+                                                   "controllerOutOfTree calls them, crazyflie profile, default "
+                                                   "rate source)"})
     return {"summary": {**summ,
                         "flash_bytes": linked.flash, "static_ram_bytes": linked.ram, "stack_bytes": st.bytes,
                         "flash_added_bytes": img["delta"]["flash"], "static_ram_added_bytes": img["delta"]["ram"],
@@ -612,7 +695,7 @@ def run(args) -> dict:
         "heap_symbols": len(res["sizes"]["heap"]),
         "stack_bytes": worst_stack.bytes, "flash_bytes": linked.flash, "flash_added_bytes": None,
         "instr_per_ms": None, "worst_tick_instr": None,
-        "position_step_instr": None, "attitude_step_instr": None,
+        "position_step_instr": None, "attitude_step_instr": None, "generated_share_position": None,
     }
     if core is not None:
         summary.update(core["summary"])
@@ -623,6 +706,8 @@ def run(args) -> dict:
         if not app_res["summary"]["app_outputs_plausible"]:
             summary["schedule_source"] = ("the core schedule: the app was measured but commands zero thrust "
                                           "(a fallback path, see the warning below)")
+            summary["generated_share_source"] += (": the app was measured but commands zero thrust (a fallback "
+                                                  "path, see the warning below)")
         print(f"bench: app measured ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
     summary["soft_double_instr"] = (summary["soft_double_instr"] + summary.get("soft_double_instr_core", 0)
                                     + summary.get("soft_double_instr_app", 0))
@@ -704,8 +789,9 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     (out / "RESULTS.md").write_text(md)
     summary = dict(res["summary"])
-    payload = {**summary, "targets": {k: {"limit": lim, "value": summary.get(k),
-                                          "status": _status(summary.get(k), lim)[0]} for k, lim, _ in TARGETS},
+    payload = {**summary, "targets": {k: {"limit": lim, "op": op, "value": summary.get(k),
+                                          "status": _status(summary.get(k), lim, op)[0]}
+                                      for k, op, lim, _ in TARGETS},
                "details": res}
     (out / "results.json").write_text(json.dumps(payload, indent=1, default=str) + "\n")
     print(md)

@@ -4,6 +4,13 @@ function it belongs to, find software-double code, and estimate Cortex-M4 cycles
 A window runs from the instruction after the SysTick read in bench_mark_begin up to and including the read in
 bench_mark_end; that is exactly what the SysTick delta measures under -icount. Inside a window, instructions below
 __harness_end (main, the marks, the call thunk) are the harness; the rest is the call tree under test.
+
+Each counted instruction also has an owner: the function it lies in when that function belongs to the code under
+test, and for library code (a function the module objects do not define: libm, libc, libgcc) the function of the
+code under test that ran last before it, i.e. the one that called into the library (library code calls no code
+under test back). A shadow call stack (pushed by an executed BL/BLX, popped when a jump lands on the top return
+address) gives the instructions inside the dynamic extent of named root functions (e.g. fqc_position_step as the
+app calls it), tail calls included.
 """
 from __future__ import annotations
 
@@ -162,10 +169,57 @@ class Window:
     by_function: Counter = field(default_factory=Counter)
     soft_double: int = 0
     cycles: int = 0
+    by_owner: Counter = field(default_factory=Counter)     # (owner, function) -> instructions; sums to by_function
+    trees: dict = field(default_factory=dict)              # root -> Counter like by_owner, inside the root's calls
 
 
-def analyse(pcs: list[int], elf: Path) -> list[Window]:
-    """The measured windows of an exec log, in program order."""
+_CALL_RE = re.compile(r"^(bl|blx)" + r"(eq|ne|cs|hs|cc|lo|mi|pl|vs|vc|hi|ls|ge|lt|gt|le|al)?(\.w|\.n)?$")
+
+
+def owners(names: list[str], module_functions: set[str] | None) -> list[str]:
+    """The owner of each counted instruction, given the function of each (see the module docstring): library
+    code is charged to the code under test that ran last before it ("?" when none did). Without
+    module_functions every function is its own owner."""
+    if module_functions is None:
+        return list(names)
+    out, last = [], "?"
+    for n in names:
+        if n in module_functions:
+            last = n
+        out.append(last)
+    return out
+
+
+def call_extents(seg: list[int], nxt: list[int], insns: dict[int, Insn], entries: dict[int, str]) -> list[set[str]]:
+    """For each executed instruction of seg (next PCs in nxt), the roots (entry address -> name) whose call it
+    runs inside. Shadow stack: an executed BL/BLX that leaves pushes its return address; a jump that lands on
+    the top return address pops it. A root entered at stack depth d lasts until depth d - 1 is reached again (a
+    root entered by a tail call ends where its caller's frame ends)."""
+    stack: list[int] = []
+    active: dict[str, int] = {}
+    inside = []
+    prev_jumped = False
+    for pc, npc in zip(seg, nxt):
+        if prev_jumped and stack and pc == stack[-1]:
+            stack.pop()
+            for r in [r for r, d in active.items() if len(stack) < d]:
+                del active[r]
+        r = entries.get(pc)
+        if r is not None and r not in active:
+            active[r] = len(stack)
+        inside.append(set(active))
+        ins = insns.get(pc)
+        size = ins.size if ins is not None else 2
+        prev_jumped = npc != pc + size
+        if ins is not None and prev_jumped and _CALL_RE.match(ins.mnemonic.lower()):
+            stack.append(pc + size)
+    return inside
+
+
+def analyse(pcs: list[int], elf: Path, module_functions: set[str] | None = None,
+            roots: tuple[str, ...] = ()) -> list[Window]:
+    """The measured windows of an exec log, in program order. module_functions: the functions of the code under
+    test (for the owners); roots: functions whose calls get their own breakdown (Window.trees)."""
     syms = arm.symbols(elf)
     table = FunctionTable.from_elf(elf)
     insns = disassemble(elf)
@@ -186,6 +240,16 @@ def analyse(pcs: list[int], elf: Path) -> list[Window]:
         for k, n in zip(*np.unique(idx, return_counts=True)):
             by_func[table.names[k] if k >= 0 else "?"] += int(n)
         soft = sum(n for f, n in by_func.items() if is_soft_double(f))
+        names = [table.names[k] if k >= 0 else "?" for k in idx.tolist()]
+        own = owners(names, module_functions)
+        by_owner = Counter(zip(own, names))
+        trees = {}
+        if roots:
+            entries = {table.range_of(r)[0]: r for r in roots if r in table.names}
+            inside = call_extents(seg.tolist(), nxt.tolist(), insns, entries)
+            inside_counted = [x for x, m in zip(inside, mask.tolist()) if m]
+            for r in roots:
+                trees[r] = Counter(pair for pair, x in zip(zip(own, names), inside_counted) if r in x)
         cyc, prev = 0, False
         for pc, npc in zip(seg[mask].tolist(), nxt[mask].tolist()):
             ins = insns.get(pc)
@@ -196,5 +260,5 @@ def analyse(pcs: list[int], elf: Path) -> list[Window]:
             c, prev = insn_cycles(ins, taken=(npc != pc + ins.size), prev_ldst=prev)
             cyc += c
         windows.append(Window(total=int(e - b), counted=int(mask.sum()), by_function=by_func, soft_double=soft,
-                              cycles=cyc))
+                              cycles=cyc, by_owner=by_owner, trees=trees))
     return windows
