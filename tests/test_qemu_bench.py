@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import tooling
-from flatquat.bench import accuracy, arm, cases, measure, stack
+from flatquat.bench import accuracy, app, arm, cases, controller, measure, stack
+from flatquat.bench import run as bench_run
 
 pytestmark = [pytest.mark.qemu, pytest.mark.slow]
 GEN = tooling.GENERATED
@@ -97,3 +98,114 @@ def test_measured_stack_within_static_bound(generated):
     for n in names:
         measured = generated.by_name(n).stack_max
         assert measured <= static[n].bytes, f"{n}: measured {measured} B > static {static[n].bytes} B"
+
+
+# ---------------------------------------------------------------------------------------------- generated share
+
+def _step_names() -> set[str]:
+    from flatquat.codegen.registry import STEPS
+    return {s.name for s in STEPS}
+
+
+@pytest.fixture(scope="module")
+def core_steps(tools, tmp_path_factory):
+    """The core's position and attitude steps (crazyflie profile, analytic rates), two calls each."""
+    case_list = [controller.position_case(0, n=2), controller.attitude_case(n=2)]
+    srcs = sorted(GEN.glob("fq_*.c")) + controller.core_sources()
+    return measure.measure(case_list, srcs, [GEN, controller.CORE], tmp_path_factory.mktemp("core"), [],
+                           name="core", prelude=controller.PRELUDE, icount_run=False, roots=bench_run.STEP_ROOTS)
+
+
+@pytest.fixture(scope="module")
+def app_ticks(tools, tmp_path_factory):
+    """The app's first two measured ticks: tick 20 runs the attitude step, tick 21 the position step."""
+    case_list = [app.schedule_case(n_ticks=2)]
+    m = measure.measure(case_list, app.sources(), app.include_dirs(), tmp_path_factory.mktemp("app"), [],
+                        name="app", prelude=app.PRELUDE, extra_cflags=app.APP_CFLAGS, icount_run=False,
+                        roots=bench_run.STEP_ROOTS)
+    assert app.tick_kinds(2) == ["attitude", "position"]
+    return m.results[0].calls
+
+
+def test_generated_share_counts_the_registry_steps(core_steps):
+    """A function of STEPS is generated code, the core's stage_law is not, and the share is generated / all of
+    the per-function counts the bench reports (what group_costs calls generated math too)."""
+    steps = _step_names()
+    for case in ("fqc_position_step", "fqc_attitude_step"):
+        call = core_steps.by_name(case).worst_call()
+        ran = {f.split(".")[0] for f in call.by_function}
+        assert ran & steps, f"{case}: no STEPS function ran: {dict(call.by_function)}"
+        assert sum(call.by_owner.values()) == call.instr == sum(call.by_function.values())
+        # library code charged to its caller: the owner pairs sum to the per-function counts
+        per_f = {}
+        for (_, f), n in call.by_owner.items():
+            per_f[f] = per_f.get(f, 0) + n
+        assert per_f == dict(call.by_function)
+        sh = bench_run.generated_share(call.by_owner)
+        expected = sum(n for (owner, _), n in call.by_owner.items() if owner.split(".")[0] in
+                       {s.name for s in _specs()} | steps)
+        assert expected > 0 and sh["generated"] == expected and sh["all"] == call.instr, (case, sh)
+        assert sh["percent"] == pytest.approx(100.0 * expected / call.instr)
+        for f in ran & steps:
+            assert bench_run.is_generated(f)
+            assert sh["generated"] >= call.by_function[f]
+        groups = dict((name, n) for name, n, _ in bench_run.group_costs(call.by_owner))
+        assert groups["generated math"] == sh["generated"]
+        assert sum(groups.values()) == call.instr
+    pos = core_steps.by_name("fqc_position_step").worst_call()
+    assert "stage_law" in pos.by_function and not bench_run.is_generated("stage_law")
+    assert bench_run.generated_share(pos.by_owner)["generated"] <= pos.instr - pos.by_function["stage_law"]
+
+
+def test_library_code_is_charged_to_its_caller(generated, tools, tmp_path):
+    """libm called from a generated function is generated code (fq_euler's atan2f), from other code it is not."""
+    call = generated.by_name("fq_euler").worst_call()
+    lib = [f for f in call.by_function if f != "fq_euler"]
+    assert lib, dict(call.by_function)
+    assert {owner for owner, _ in call.by_owner} == {"fq_euler"}
+    assert bench_run.generated_share(call.by_owner) == {"generated": call.instr, "all": call.instr,
+                                                        "percent": 100.0}
+    src = tmp_path / "user.c"
+    src.write_text("#include <math.h>\nfloat user_fn(float x);\nfloat user_fn(float x) { return atan2f(x, 2.0f); }\n")
+    case = cases.Case(name="user_fn", vectors=np.array([[0.5]], dtype=np.float32), in_domain=[True],
+                      thunk="of[0] = user_fn(x[0]);", n_out_f=1, decls="float user_fn(float x);")
+    c = measure.measure([case], [src], [], tmp_path, [], name="user", icount_run=False).results[0].calls[0]
+    assert len(c.by_function) > 1 and {owner for owner, _ in c.by_owner} == {"user_fn"}, dict(c.by_owner)
+    assert bench_run.generated_share(c.by_owner)["generated"] == 0
+
+
+def test_step_extent_inside_the_app_tick(app_ticks):
+    """fqc_position_step as the app calls it: its call's instructions, the adapter around it excluded."""
+    att, pos = app_ticks
+    for call, root, other in ((pos, "fqc_position_step", "fqc_attitude_step"),
+                              (att, "fqc_attitude_step", "fqc_position_step")):
+        tree = call.trees[root]
+        assert not call.trees[other]
+        n = sum(tree.values())
+        assert 0 < n < call.instr
+        in_tree = {}
+        for (_, f), k in tree.items():
+            in_tree[f] = in_tree.get(f, 0) + k
+        assert in_tree[root] == call.by_function[root]      # the step's own code runs only inside its call
+        assert "controllerOutOfTree" not in in_tree          # the adapter is outside
+        # every generated instruction of the tick is inside the step's call
+        assert bench_run.generated_share(tree)["generated"] == bench_run.generated_share(call.by_owner)["generated"]
+        assert bench_run.generated_share(tree)["all"] == n
+
+
+def test_call_extents_shadow_stack():
+    """BL pushes, a jump to the top return address pops; a tail call (B) into the root ends with its caller."""
+    from flatquat.bench import trace
+    bl, b, ret = trace.Insn(4, "bl", ""), trace.Insn(2, "b.n", ""), trace.Insn(2, "bx", "lr")
+    nop = trace.Insn(2, "movs", "r0, #0")
+    # caller at 0x100: bl 0x200 (root) ; root: nop, bl 0x300 ; 0x300: bx lr -> 0x206 ; bx lr -> 0x104 ; nop
+    insns = {0x100: bl, 0x200: nop, 0x202: bl, 0x300: ret, 0x206: ret, 0x104: nop}
+    seg = [0x100, 0x200, 0x202, 0x300, 0x206, 0x104]
+    inside = trace.call_extents(seg, seg[1:] + [0x106], insns, {0x200: "root"})
+    assert inside == [set(), {"root"}, {"root"}, {"root"}, {"root"}, set()]
+    # tail call: 0x100 bl 0x400 ; 0x400: b 0x200 (root) ; 0x200: bx lr -> 0x104
+    insns = {0x100: bl, 0x400: b, 0x200: ret, 0x104: nop}
+    seg = [0x100, 0x400, 0x200, 0x104]
+    inside = trace.call_extents(seg, seg[1:] + [0x106], insns, {0x200: "root"})
+    assert inside == [set(), set(), {"root"}, set()]
+    assert trace.owners(["a", "libf", "libg", "b", "libf"], {"a", "b"}) == ["a", "a", "a", "b", "b"]
