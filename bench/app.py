@@ -102,9 +102,11 @@ def schedule_case(n_ticks: int = 20, t0: float = 0.5) -> Case:
 
 
 def tick_kinds(n_ticks: int = 20) -> list[str]:
-    """What the app runs on each measured tick (its gating: attitude on even ticks, position on ticks 1 mod 10)."""
+    """What the app runs on each measured tick (its gating, fq_oot_controller.c: attitude on even ticks, the position
+    step's begin, law and end on ticks 1, 3 and 5 mod 10)."""
     kinds = []
+    parts = {1: "position begin", 3: "position law", 5: "position end"}   # FQA_POS_LAW_TICK, FQA_POS_END_TICK
     for k in range(n_ticks):
         t = WARMUP_TICKS + k
-        kinds.append("position" if (t - 1) % 10 == 0 else ("attitude" if t % 2 == 0 else "none"))
+        kinds.append(parts.get(t % 10, "attitude" if t % 2 == 0 else "none"))
     return kinds

@@ -55,8 +55,11 @@ HEAP_FUNCS = {"malloc", "free", "calloc", "realloc", "_sbrk", "_sbrk_r", "_mallo
 POSITION_MATH = ("fq_position_law", "fq_flat_map", "fq_flat_map_rates")
 POSITION_MATH_FULL = ("fq_position_law", "fq_flat_map_full")
 # The core's steps, as the app calls them on its position and attitude ticks (their generated share).
-STEP_ROOTS = ("fqc_position_step", "fqc_attitude_step")
-ROOT_OF_KIND = {"position": "fqc_position_step", "attitude": "fqc_attitude_step"}
+STEP_ROOTS = ("fqc_position_step", "fqc_attitude_step", "fqc_position_begin", "fqc_position_law", "fqc_position_end")
+# the app's ticks (bench/app.py tick_kinds) and the core function each calls
+ROOT_OF_KIND = {"position begin": "fqc_position_begin", "position law": "fqc_position_law",
+                "position end": "fqc_position_end", "attitude": "fqc_attitude_step"}
+POSITION_PARTS = ("position begin", "position law", "position end")
 
 
 def _git_rev() -> str:
@@ -527,12 +530,14 @@ def run_app(build: Path, res: dict, no_host: bool = False) -> dict:
     res["sizes"]["stack_static"]["controllerOutOfTree"] = {"bytes": st.bytes, "path": st.path}
     res["sizes"]["stack_worst"] = {"bytes": st.bytes, "path": st.path}
     rows = []
-    for kind in ("position", "attitude", "none"):
+    for kind in POSITION_PARTS + ("attitude", "none"):
         cs = by_kind.get(kind, [])
         if cs:
             worst = max(cs, key=lambda c: c.instr)
             rows.append({"kind": kind,
-                         "name": f"app tick with {kind} step" if kind != "none" else "app tick without a step",
+                         "name": (f"app tick with the {kind.replace('position ', 'position step: ')}" if
+                                  kind in POSITION_PARTS else f"app tick with {kind} step" if kind != "none" else
+                                  "app tick without a step"),
                          "instr_max": worst.instr, "instr_min": min(c.instr for c in cs),
                          "cycles_max": worst.cycles, "stack_bytes": max(c.stack_bytes for c in cs),
                          "soft_double": sum(c.soft_double for c in cs), "top": top_functions([worst], 5),
@@ -565,7 +570,7 @@ def run_app(build: Path, res: dict, no_host: bool = False) -> dict:
             f"are not those of the flying controller; the schedule targets use the core schedule instead."))
     where = []
     for r in rows:
-        if plausible and r.get("kind") in ("position", "attitude"):
+        if plausible and r.get("kind") in POSITION_PARTS + ("attitude",):
             worst_calls = [c for k, c in zip(kinds, calls) if k == r["kind"]]
             w = max(worst_calls, key=lambda c: c.instr)
             parts = [f"{name} {n} ({advice})" for name, n, advice in group_costs(w.by_owner) if n]
@@ -580,6 +585,10 @@ def run_app(build: Path, res: dict, no_host: bool = False) -> dict:
             if not w.trees.get(root):
                 raise RuntimeError(f"bench: the app's worst {kind} tick never entered {root}")
             in_app[root] = generated_share(w.trees[root])
+    if all(ROOT_OF_KIND[k] in in_app for k in POSITION_PARTS):   # the position step: its three parts together
+        parts = [in_app[ROOT_OF_KIND[k]] for k in POSITION_PARTS]
+        gen, total = sum(x["generated"] for x in parts), sum(x["all"] for x in parts)
+        in_app["fqc_position_step"] = {"generated": gen, "all": total, "percent": 100.0 * gen / total}
     res["controller"]["app"]["step_generated_share"] = in_app
     if in_app:
         res["controller"]["notes"].insert(1, (
@@ -595,9 +604,9 @@ def run_app(build: Path, res: dict, no_host: bool = False) -> dict:
         if "fqc_position_step" in in_app and "fqc_attitude_step" in in_app:
             summ.update({"generated_share_position": in_app["fqc_position_step"]["percent"],
                          "generated_share_attitude": in_app["fqc_attitude_step"]["percent"],
-                         "generated_share_source": "the app (fqc_position_step / fqc_attitude_step as "
-                                                   "controllerOutOfTree calls them, crazyflie profile, default "
-                                                   "rate source)"})
+                         "generated_share_source": "the app (the position step's three parts, fqc_position_begin, "
+                                                   "_law and _end, and fqc_attitude_step as controllerOutOfTree "
+                                                   "calls them, crazyflie profile, default rate source)"})
     return {"summary": {**summ,
                         "flash_bytes": linked.flash, "static_ram_bytes": linked.ram, "stack_bytes": st.bytes,
                         "flash_added_bytes": img["delta"]["flash"], "static_ram_added_bytes": img["delta"]["ram"],

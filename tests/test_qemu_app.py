@@ -53,11 +53,11 @@ def test_app_commands_hover_thrust(app_run):
 def test_app_schedule_and_repeatability(app_run, tmp_path):
     m, _, _ = app_run
     calls = m.results[0].calls
+    parts = {"position begin": "fqc_position_begin", "position law": "fqc_position_law",
+             "position end": "fqc_position_end", "attitude": "fqc_attitude_step"}
     for kind, c in zip(app.tick_kinds(len(calls)), calls):
-        ran_pos = "fqc_position_step" in c.by_function
-        ran_att = "fqc_attitude_step" in c.by_function
-        assert not (ran_pos and ran_att), "a tick ran both steps"
-        assert ran_pos == (kind == "position") and ran_att == (kind == "attitude"), (kind, dict(c.by_function))
+        ran = {k for k, f in parts.items() if f in c.by_function}
+        assert ran == ({kind} if kind in parts else set()), (kind, dict(c.by_function))   # one part a tick at most
         assert c.soft_double == 0
     again = measure.measure([m.results[0].case], app.sources(), app.include_dirs(), tmp_path, [], name="again",
                             prelude=app.PRELUDE, extra_cflags=app.APP_CFLAGS, icount_run=False)

@@ -118,17 +118,17 @@ def core_steps(tools, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def app_ticks(tools, tmp_path_factory):
-    """The app's first two measured ticks: tick 20 runs the attitude step, tick 21 the position step."""
+    """The app's first two measured ticks: tick 20 runs the attitude step, tick 21 the position step's begin."""
     case_list = [app.schedule_case(n_ticks=2)]
     m = measure.measure(case_list, app.sources(), app.include_dirs(), tmp_path_factory.mktemp("app"), [],
                         name="app", prelude=app.PRELUDE, extra_cflags=app.APP_CFLAGS, icount_run=False,
                         roots=bench_run.STEP_ROOTS)
-    assert app.tick_kinds(2) == ["attitude", "position"]
+    assert app.tick_kinds(2) == ["attitude", "position begin"]
     return m.results[0].calls
 
 
 def test_generated_share_counts_the_registry_steps(core_steps):
-    """A function of STEPS is generated code, the core's stage_law is not, and the share is generated / all of
+    """A function of STEPS is generated code, the core's position_begin is not, and the share is generated / all of
     the per-function counts the bench reports (what group_costs calls generated math too)."""
     steps = _step_names()
     for case in ("fqc_position_step", "fqc_attitude_step"):
@@ -153,8 +153,8 @@ def test_generated_share_counts_the_registry_steps(core_steps):
         assert groups["generated math"] == sh["generated"]
         assert sum(groups.values()) == call.instr
     pos = core_steps.by_name("fqc_position_step").worst_call()
-    assert "stage_law" in pos.by_function and not bench_run.is_generated("stage_law")
-    assert bench_run.generated_share(pos.by_owner)["generated"] <= pos.instr - pos.by_function["stage_law"]
+    assert "position_begin" in pos.by_function and not bench_run.is_generated("position_begin")
+    assert bench_run.generated_share(pos.by_owner)["generated"] <= pos.instr - pos.by_function["position_begin"]
 
 
 def test_library_code_is_charged_to_its_caller(generated, tools, tmp_path):
@@ -175,10 +175,11 @@ def test_library_code_is_charged_to_its_caller(generated, tools, tmp_path):
 
 
 def test_step_extent_inside_the_app_tick(app_ticks):
-    """fqc_position_step as the app calls it: its call's instructions, the adapter around it excluded."""
+    """A core step as the app calls it (the position step's begin, the attitude step): its call's instructions, the
+    adapter around it excluded."""
     att, pos = app_ticks
-    for call, root, other in ((pos, "fqc_position_step", "fqc_attitude_step"),
-                              (att, "fqc_attitude_step", "fqc_position_step")):
+    for call, root, other in ((pos, "fqc_position_begin", "fqc_attitude_step"),
+                              (att, "fqc_attitude_step", "fqc_position_begin")):
         tree = call.trees[root]
         assert not call.trees[other]
         n = sum(tree.values())
