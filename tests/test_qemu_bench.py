@@ -153,8 +153,9 @@ def test_generated_share_counts_the_registry_steps(core_steps):
         assert groups["generated math"] == sh["generated"]
         assert sum(groups.values()) == call.instr
     pos = core_steps.by_name("fqc_position_step").worst_call()
-    assert "position_begin" in pos.by_function and not bench_run.is_generated("position_begin")
-    assert bench_run.generated_share(pos.by_owner)["generated"] <= pos.instr - pos.by_function["position_begin"]
+    own = next(f for f in pos.by_function if f.split(".")[0] == "position_begin")   # (a gcc clone's suffix)
+    assert not bench_run.is_generated(own)
+    assert bench_run.generated_share(pos.by_owner)["generated"] <= pos.instr - pos.by_function[own]
 
 
 def test_library_code_is_charged_to_its_caller(generated, tools, tmp_path):
