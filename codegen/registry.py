@@ -262,9 +262,8 @@ def _att_step(body):
               lead_on=None):
         r = steps.attitude_step(p, k, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max,
                                 int_q, lead_y, lead_on, body)
-        one = 1 - (r["qv"][0] ** 2 + r["qv"][1] ** 2 + r["qv"][2] ** 2)
         return {"out": [e for key in ("torque", "sat", "int_q", "lead_y", "qv_err", "e_int") for e in r[key]],
-                "flag": [(flat.FLAG_QV_NORM, one, flat.Q0_MIN_SQ)]}
+                "flag": [(flat.FLAG_QV_NORM, r["q0"] * r["q0"], flat.Q0_MIN_SQ)]}   # q0^2 = 1 - |qv|^2
     return build
 
 
@@ -301,7 +300,7 @@ _ATT_IN = (P_ARG, K_ARG, Arg("q", 4, "measured attitude (world, any hemisphere, 
 _LEAD_ON = (Arg("lead_on", 1, "1: the lead acts (lead_tau > 0)", True),)
 _ATT_OUT = (Arg("out", 0, "the torque, the states after the step, the errors", struct="fq_attitude_out_t"),)
 _ATT_FALLBACK = {"out": ["torque=0", "sat=0", "int_q==int_q", "lead_y==lead_y", "qv_err=0", "e_int=0"]}
-_ATT_FLAGS = "FQ_FLAG_QV_NORM (the measurement upside down), FQ_FLAG_NONFINITE"
+_ATT_FLAGS = "FQ_FLAG_QV_NORM (the measurement upside down: q0^2 < FQ_Q0_MIN_SQ in the chart), FQ_FLAG_NONFINITE"
 
 
 def _law_spec(drag: bool) -> Spec:
@@ -320,6 +319,15 @@ STEPS: tuple[Spec, ...] = (
          "core items 10, 11", "symbolic.steps.step_constants", (P_ARG,),
          (Arg("k", 0, "the step constants", struct="fq_step_constants_t"),),
          lambda p: {"k": [e for v in steps.step_constants(p).values() for e in v]}),
+    Spec("fq_position_check",
+         "The position errors and the one-test input check: the sum of (value / limit)^2 over the clamped inputs "
+         "(NaN when any input is not finite).", "core item 9", "symbolic.steps.position_check",
+         (Arg("ref", 0, "the reference", struct="fq_reference_t"),
+          Arg("m", 0, "the measurement: pos and vel are read", struct="fq_measurement_t"),
+          Arg("klim", 8, "1 / limit^2: pos_err, vel_err, vel_ref, acc_ref, jerk_ref, snap_ref, omega, yaw_acc")),
+         (Arg("e", 3, "eps = xi_r - xi [m]"), Arg("ed", 3, "eps_dot [m/s]"),
+          Arg("chk", 1, "the test's value: inside the clamps when <= 0.99", True)),
+         lambda ref, m, klim: steps.position_check(ref, m, klim)),
     Spec("fq_estimate_step",
          "One step of the disturbance estimate from the measured acceleration: the estimate, its noise, its slow "
          "part, the part the command subtracts and that part's rate.", "(2), (9); core item 10",

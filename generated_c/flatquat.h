@@ -280,6 +280,17 @@ int fq_ctc_torque(const fq_real qv[3], const fq_real omega[3], const fq_real qv_
  */
 void fq_step_constants(const fq_params_t *p, fq_step_constants_t *k);
 
+/* fq_position_check: The position errors and the one-test input check: the sum of (value / limit)^2 over the clamped inputs (NaN when any input is not finite).
+ *   Paper: core item 9. Source: symbolic.steps.position_check. Operations: 57.
+ *   in  ref: the reference
+ *   in  m: the measurement: pos and vel are read
+ *   in  klim: 1 / limit^2: pos_err, vel_err, vel_ref, acc_ref, jerk_ref, snap_ref, omega, yaw_acc
+ *   out e: eps = xi_r - xi [m]
+ *   out ed: eps_dot [m/s]
+ *   out chk: the test's value: inside the clamps when <= 0.99
+ */
+void fq_position_check(const fq_reference_t *ref, const fq_measurement_t *m, const fq_real klim[8], fq_real e[3], fq_real ed[3], fq_real *chk);
+
 /* fq_estimate_step: One step of the disturbance estimate from the measured acceleration: the estimate, its noise, its slow part, the part the command subtracts and that part's rate.
  *   Paper: (2), (9); core item 10. Source: symbolic.steps.disturbance_update. Operations: 133.
  *   in  p: the parameter set
@@ -362,7 +373,7 @@ void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const f
 int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const fq_real acc_ddot[3], fq_real chart_c, fq_real chart_s, fq_real sh, fq_real ch, fq_real psi_dot, fq_real psi_ddot, fq_real mass, fq_real g, fq_real q[4], fq_real *thrust, fq_real qv_dot[3], fq_real qv_ddot[3]);
 
 /* fq_attitude_step_body: The attitude step, integrator in the body frame: measurement in the chart, the reference extrapolated, (26)-(27), the integral and the lead (always on: lead_tau = 0 makes it the identity to rounding), the torque limit and the integrator update.
- *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 322.
+ *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 313.
  *   in  p: the parameter set
  *   in  k: the step constants (fq_step_constants)
  *   in  q: measured attitude (world, any hemisphere, |q| within the core's tolerance)
@@ -377,12 +388,12 @@ int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const 
  *   in  int_q: the integrator of (27) [s]
  *   in  lead_y: the lead's state [N m]
  *   out out: the torque, the states after the step, the errors
- *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down), FQ_FLAG_NONFINITE; then outputs: out = ['torque=0', 'sat=0', 'int_q==int_q', 'lead_y==lead_y', 'qv_err=0', 'e_int=0'].
+ *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down: q0^2 < FQ_Q0_MIN_SQ in the chart), FQ_FLAG_NONFINITE; then outputs: out = ['torque=0', 'sat=0', 'int_q==int_q', 'lead_y==lead_y', 'qv_err=0', 'e_int=0'].
  */
 int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_attitude_out_t *out);
 
 /* fq_attitude_step_chart: fq_attitude_step_body with the integrator of (27) in the chart frame's qv coordinates (the paper's).
- *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 315.
+ *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 306.
  *   in  p: the parameter set
  *   in  k: the step constants (fq_step_constants)
  *   in  q: measured attitude (world, any hemisphere, |q| within the core's tolerance)
@@ -398,7 +409,7 @@ int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, co
  *   in  lead_y: the lead's state [N m]
  *   in  lead_on: 1: the lead acts (lead_tau > 0)
  *   out out: the torque, the states after the step, the errors
- *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down), FQ_FLAG_NONFINITE; then outputs: out = ['torque=0', 'sat=0', 'int_q==int_q', 'lead_y==lead_y', 'qv_err=0', 'e_int=0'].
+ *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down: q0^2 < FQ_Q0_MIN_SQ in the chart), FQ_FLAG_NONFINITE; then outputs: out = ['torque=0', 'sat=0', 'int_q==int_q', 'lead_y==lead_y', 'qv_err=0', 'e_int=0'].
  */
 int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_attitude_out_t *out);
 

@@ -48,6 +48,21 @@ def _v(x):
     return sp.Matrix(x)
 
 
+def position_check(ref, m, klim) -> dict:
+    """The errors eps = xi_r - xi, eps_dot = xi_r_dot - xi_dot and the one-test input check of the position step
+    (core item 9): the sum of (value / limit)^2 over the clamped inputs (klim: 1 / limit^2 in the order pos_err,
+    vel_err, vel_ref, acc_ref, jerk_ref, snap_ref, omega (yaw rate, q3_dot), yaw_acc (yaw_acc, q3_ddot)); NaN or
+    Inf in any of them makes it NaN (the core compares it with 0.99, and adds 0 times the unclamped yaw and q3,
+    which a symbolic program would simplify away)."""
+    e = [let(ref.pos[i] - m.pos[i]) for i in range(3)]
+    ed = [let(ref.vel[i] - m.vel[i]) for i in range(3)]
+    sq = lambda v: sum(x * x for x in v)   # noqa: E731
+    chk = (klim[0] * sq(e) + klim[1] * sq(ed) + klim[3] * sq(ref.acc) + klim[4] * sq(ref.jerk) +
+           klim[5] * sq(ref.snap) + klim[2] * sq(ref.vel) + klim[6] * (ref.yaw_rate ** 2 + ref.q3_dot ** 2) +
+           klim[7] * (ref.yaw_acc ** 2 + ref.q3_ddot ** 2))
+    return {"e": e, "ed": ed, "chk": [chk]}
+
+
 def step_constants(p) -> dict:
     """The constants of the steps (codegen/types.py fq_step_constants_t), from the parameters once."""
     bdt = p.dob_bw * p.dt_pos
@@ -209,8 +224,9 @@ def attitude_step(p, k, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_dd
     qv_r_dot = sp.Matrix([let(sp.Piecewise((exd[i], ok), (qv_ref_dot[i], True))) for i in range(3)])
     # (26)-(27); the body-frame integrator's term is added as a body torque instead (item 11)
     zero = sp.Matrix([0, 0, 0])
+    # q0 of (6) is the measurement's own (normalised, hemisphere): sqrt(1 - |qv|^2) without the square root
     tau = control.ctc_torque(qv, omega, qv_r, qv_r_dot, _v(qv_ref_ddot), zero if body else _v(int_q),
-                             p.kp_q, p.kd_q, p.ki_q, p.J)
+                             p.kp_q, p.kd_q, p.ki_q, p.J, q0=qc0)
     tau = [let(x) for x in tau]
     c0 = let(sp.Max(qc0, C0_FLOOR))
     inv_c0 = let(1 / c0)
@@ -238,4 +254,4 @@ def attitude_step(p, k, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_dd
         nv = clamp(int_q[i] + e_int[i] * p.dt_att, p.int_q_max[i])
         int_new.append(sp.Piecewise((int_q[i], over), (nv, True)))
     return {"torque": torque, "sat": [sum(sat)], "int_q": int_new, "lead_y": lead_new, "qv_err": qv_err,
-            "e_int": list(e_int), "qv": list(qv)}
+            "e_int": list(e_int), "qv": list(qv), "q0": qc0}

@@ -574,8 +574,8 @@ static fq_real inv_sq(fq_real lim, fq_real *fast_max)
 
 _Static_assert(sizeof(fqc_params_t) % 4u == 0u, "fqc_params_t: whole words");
 _Static_assert(offsetof(fqc_params_t, yaw_acc_max) - offsetof(fqc_params_t, pos_err_max) == 7 * sizeof(fq_real) &&
-                   offsetof(fqc_derived_t, k_ya) - offsetof(fqc_derived_t, k_e) == 7 * sizeof(fq_real),
-               "the eight clamp limits and their 1/limit^2 are consecutive, in the same order");
+                   FQC_K_YA == 7,
+               "the eight clamp limits are consecutive, in the order of k_lim");
 
 FQC_NO_MEMCPY static void copy_params(fqc_params_t *dst, const fqc_params_t *src)
 {
@@ -611,12 +611,10 @@ uint32_t fqc_set_params(fqc_state_t *s, const fqc_params_t *p)
   d->fast_max = FQC_FAST_MAX;
   {
     const unsigned char *lim = (const unsigned char *)p + offsetof(fqc_params_t, pos_err_max);
-    unsigned char *k = (unsigned char *)d + offsetof(fqc_derived_t, k_e);
-    for (int i = 0; i < 8; i++) { /* k_e = 1/pos_err_max^2, ..., k_ya = 1/yaw_acc_max^2 */
+    for (int i = 0; i < 8; i++) { /* k_lim[FQC_K_E] = 1/pos_err_max^2, ..., k_lim[FQC_K_YA] = 1/yaw_acc_max^2 */
       fq_real x;
       memcpy(&x, lim + (size_t)i * sizeof(fq_real), sizeof(x));
-      x = inv_sq(x, &d->fast_max);
-      memcpy(k + (size_t)i * sizeof(fq_real), &x, sizeof(x));
+      d->k_lim[i] = inv_sq(x, &d->fast_max);
     }
   }
   fq_step_constants(p, &d->k);
@@ -869,31 +867,19 @@ FQC_NOINLINE static uint32_t position_begin(fqc_state_t *s, const fqc_reference_
   fqc_work_t *w = &s->w;
   uint32_t st = 0;
   {
-    /* One test for every input: finite and inside its clamp. NaN and Inf fail it; so does a value within 1 % of
-     * its limit (then the exact check decides). */
-    const fq_real e0 = ref->pos[0] - m->pos[0]; /* eps = xi_r - xi */
-    const fq_real e1 = ref->pos[1] - m->pos[1];
-    const fq_real e2 = ref->pos[2] - m->pos[2];
-    const fq_real ed0 = ref->vel[0] - m->vel[0];
-    const fq_real ed1 = ref->vel[1] - m->vel[1];
-    const fq_real ed2 = ref->vel[2] - m->vel[2];
-    const fq_real yr = ref->yaw_rate;
-    const fq_real ya = ref->yaw_acc;
-    const fq_real q3d = ref->q3_dot;
-    const fq_real q3dd = ref->q3_ddot;
-    const fq_real chk = d->k_e * (e0 * e0 + e1 * e1 + e2 * e2) + d->k_ed * (ed0 * ed0 + ed1 * ed1 + ed2 * ed2) +
-                        d->k_a * sq3(ref->acc) + d->k_j * sq3(ref->jerk) + d->k_s * sq3(ref->snap) +
-                        d->k_v * sq3(ref->vel) + d->k_om * (yr * yr + q3d * q3d) + d->k_ya * (ya * ya + q3dd * q3dd) +
-                        (ref->yaw + ref->q3) * FQ_C(0.0);
+    /* One test for every input: finite and inside its clamp (the generated sum of (value / limit)^2, with the
+     * errors eps = xi_r - xi, eps_dot into s->pos_err, s->vel_err). NaN and Inf fail it; so does a value within
+     * 1 % of its limit (then the exact check decides and writes the errors again). */
+    fq_real chk;
+    fq_position_check(ref, m, d->k_lim, w->e, w->ed, &chk);
+    chk += (ref->yaw + ref->q3) * FQ_C(0.0); /* NaN for a NaN or Inf yaw or q3 (not clamped, but read) */
     if (chk <= d->fast_max) {
-      s->pos_err[0] = e0;
-      s->pos_err[1] = e1;
-      s->pos_err[2] = e2;
-      s->vel_err[0] = ed0;
-      s->vel_err[1] = ed1;
-      s->vel_err[2] = ed2;
-      w->q3_dot = yr; /* psi_dot, psi_ddot for the flat step */
-      w->q3_ddot = ya;
+      for (int i = 0; i < 3; i++) { /* (a bad input leaves the last step's errors) */
+        s->pos_err[i] = w->e[i];
+        s->vel_err[i] = w->ed[i];
+      }
+      w->q3_dot = ref->yaw_rate; /* psi_dot, psi_ddot for the flat step */
+      w->q3_ddot = ref->yaw_acc;
       s->ref_clamped = 0;
     } else {
       st = inputs_slow(s, ref, m);
@@ -996,7 +982,7 @@ FQC_NOINLINE static uint32_t position_law(fqc_state_t *s, const fqc_reference_t 
   if (lim) {
     st |= FQC_ST_ACC_LIMITED;
   }
-  if (!(d->k_j * sq3(w->acc_dot) + d->k_s * sq3(w->acc_ddot) <= d->fast_max)) {
+  if (!(d->k_lim[FQC_K_J] * sq3(w->acc_dot) + d->k_lim[FQC_K_S] * sq3(w->acc_ddot) <= d->fast_max)) {
     st |= clamp_rates(s);
   }
   /* the integrator of (20) takes its step unless the guard acts (anti-windup) or the vehicle is on the ground (the
@@ -1408,9 +1394,12 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
   }
   const fq_attitude_out_t *a = &w->att;
   for (int i = 0; i < 3; i++) {
-    s->int_q[i] = ground ? FQ_C(0.0) : a->int_q[i];
+    s->int_q[i] = a->int_q[i];
     s->lead_y[i] = a->lead_y[i];
     out->torque[i] = a->torque[i];
+  }
+  if (ground) {
+    s->int_q[0] = s->int_q[1] = s->int_q[2] = FQ_C(0.0);
   }
   s->flags_ctc = (int8_t)fc;
   if (fc != 0) {

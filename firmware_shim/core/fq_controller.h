@@ -113,6 +113,9 @@ typedef struct fqc_work_s {
                                            * the yaw rate and acceleration with FQC_Q3_FROM_YAW) */
   fq_real sh, ch;                         /* sin, cos of half the chart-relative heading */
   union {
+    struct { /* within fqc_position_begin: the errors of the input check (the state keeps them when it passes) */
+      fq_real e[3], ed[3];                /* [m], [m/s] */
+    };
     struct { /* FQC_Q3_DIRECT, within fqc_position_end: the command and its derivatives, chart frame */
       fq_real ac[3], ac_dot[3], ac_ddot[3];
     };
@@ -123,13 +126,23 @@ typedef struct fqc_work_s {
   };
 } fqc_work_t;
 
+/* Indices of fqc_derived_t.k_lim: 1 / limit^2 of the input clamps, in the order of the limits in fqc_params_t. */
+#define FQC_K_E 0  /* pos_err_max */
+#define FQC_K_ED 1 /* vel_err_max */
+#define FQC_K_V 2  /* vel_ref_max */
+#define FQC_K_A 3  /* acc_ref_max */
+#define FQC_K_J 4  /* jerk_ref_max */
+#define FQC_K_S 5  /* snap_ref_max */
+#define FQC_K_OM 6 /* omega_max */
+#define FQC_K_YA 7 /* yaw_acc_max */
+
 /* Constants derived from the parameters by fqc_init / fqc_set_params (never set them directly). */
 typedef struct fqc_derived_s {
   fq_real a_max;          /* [m/s^2] thrust_max / mass */
   fq_real tan_tilt;       /* tan(tilt_max) */
   /* 1 / limit^2 of the input clamps (one fast test), in the order of the limits in fqc_params_t:
    * pos_err_max, vel_err_max, vel_ref_max, acc_ref_max, jerk_ref_max, snap_ref_max, omega_max, yaw_acc_max */
-  fq_real k_e, k_ed, k_v, k_a, k_j, k_s, k_om, k_ya;
+  fq_real k_lim[8];       /* (indices FQC_K_*) */
   fq_real fast_max;       /* bound of that test (0.99), or -1 when some limit is 0 (the test is not used) */
   fq_real omega_max_sq;   /* [rad^2/s^2] */
   fq_step_constants_t k;  /* the generated steps' constants (fq_step_constants) */

@@ -521,12 +521,13 @@ void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const s
     attitude_rate_tick(control, setpoint, sensors, state);
     return;
   }
-  const stabilizerStep_t shifted = stabilizerStep - 1u; /* RATE_DO_EXECUTE does not parenthesise its TICK */
-  if (RATE_DO_EXECUTE(POSITION_RATE, shifted)) {
+  /* the tick within the position period (RATE_DO_EXECUTE(POSITION_RATE, stabilizerStep - k) is phase == k) */
+  const uint32_t phase = (uint32_t)(stabilizerStep % (RATE_MAIN_LOOP / POSITION_RATE));
+  if (phase == 1u) {
     position_rate_tick(control, setpoint, sensors, state); /* the position step does not write control */
-  } else if (RATE_DO_EXECUTE(POSITION_RATE, (stabilizerStep - FQA_POS_LAW_TICK))) {
+  } else if (phase == FQA_POS_LAW_TICK) {
     position_law_tick();
-  } else if (RATE_DO_EXECUTE(POSITION_RATE, (stabilizerStep - FQA_POS_END_TICK))) {
+  } else if (phase == FQA_POS_END_TICK) {
     position_end_tick();
   } else if (do_attitude) {
     attitude_rate_tick(control, setpoint, sensors, state);
