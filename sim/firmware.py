@@ -529,7 +529,8 @@ class CoreLevelAdapter:
         self.s = ffi.new("fqc_state_t *")
         lib.fqc_init(self.s, self.p)
         self.ref = ffi.new("fqc_reference_t *")
-        self.meas = ffi.new("fqc_measurement_t *")
+        self.meas = ffi.new("fqc_measurement_t *")       # the position step's (g_app.meas)
+        self.meas_att = ffi.new("fqc_measurement_t *")   # the attitude step's (g_app.meas_att)
         self.out = ffi.new("fqc_output_t *")
         self.qw = ffi.new("float[4]", [1.0, 0.0, 0.0, 0.0])
         self.dt = self.s.p.dt_pos
@@ -542,8 +543,8 @@ class CoreLevelAdapter:
     def q_ref(self):
         return list(self.qw)
 
-    def _attitude(self, state):
-        m, aq = self.meas, state.attitudeQuaternion
+    def _attitude(self, state, m):
+        aq = state.attitudeQuaternion
         m.q[0], m.q[1], m.q[2], m.q[3] = aq.w, aq.x, aq.y, aq.z          # x, y, z, w -> scalar first
 
     def step(self, control, sp, sensors, state, tick):
@@ -564,7 +565,7 @@ class CoreLevelAdapter:
         A = self.mode_abs
         if not (md.x == md.y == md.z == md.yaw == A and not sp.velocity_body):
             raise ValueError("CoreLevelAdapter covers the high-level commander's setpoint (x, y, z, yaw modeAbs)")
-        self._attitude(state)
+        self._attitude(state, m)
         for i, c in enumerate("xyz"):
             m.pos[i] = getattr(state.position, c)
             m.vel[i] = getattr(state.velocity, c)
@@ -597,8 +598,8 @@ class CoreLevelAdapter:
             control.controlMode = self.force_torque
             control.thrustSi = control.torque[0] = control.torque[1] = control.torque[2] = 0.0
             return
-        m, out = self.meas, self.out
-        self._attitude(state)
+        m, out = self.meas_att, self.out
+        self._attitude(state, m)
         g = sensors.gyro
         m.omega[0], m.omega[1], m.omega[2] = (f32(self.deg2rad * g.x), f32(self.deg2rad * g.y),
                                               f32(self.deg2rad * g.z))  # deg/s -> rad/s, float

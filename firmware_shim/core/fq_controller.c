@@ -858,8 +858,7 @@ static FQC_INLINE void law_refs(const fqc_state_t *s, const fqc_reference_t *ref
 }
 
 /* The first part of the position step: the input check (errors into s->pos_err, s->vel_err; out-of-range
- * references clamped into s->w), the mode rule, then one step of the disturbance estimate (10.: generated
- * fq_estimate_step). Returns the status bits (BAD_INPUT: nothing changed). */
+ * references clamped into s->w) and the mode rule. Returns the status bits (BAD_INPUT: nothing changed). */
 FQC_NOINLINE static uint32_t position_begin(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
 {
   const fqc_params_t *p = &s->p;
@@ -904,6 +903,18 @@ FQC_NOINLINE static uint32_t position_begin(fqc_state_t *s, const fqc_reference_
     s->mode = ref->mode;
     st |= FQC_ST_INT_RESET;
   }
+  return st;
+}
+
+/* 10.: one step of the disturbance estimate (generated fq_estimate_step; m validated by position_begin). */
+static void estimate(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
+{
+  const fqc_params_t *p = &s->p;
+  const fqc_derived_t *d = &s->d;
+  const int dob = (p->dob_bw > FQ_C(0.0)) ? 1 : 0;
+#ifndef FQC_OPT_DRAG
+  (void)ref; /* the drag feed-forward's reference velocity */
+#endif
   /* 10.: the estimate steps only with a thrust commanded, off the ground, and while the motors give the command
    * (the shortfall at a motor's limit is not a disturbance: cancelling it would wind the estimate up); else it
    * holds, and the command subtracts what it has */
@@ -925,19 +936,19 @@ FQC_NOINLINE static uint32_t position_begin(fqc_state_t *s, const fqc_reference_
   } else {
     s->dist_rate[0] = s->dist_rate[1] = s->dist_rate[2] = FQ_C(0.0);
   }
-  return st;
 }
 
-/* The second part: the generated law step ((20) minus the estimate's used part, with the drag feed-forward, the
+/* The second part: one step of the disturbance estimate, then the generated law step ((20) minus the estimate's used part, with the drag feed-forward, the
  * derivatives of the command, the integrator's candidate), then what is not arithmetic: the ground rule, the
  * domain guard, the rate clamp and whether the integrator takes its step. Returns status bits (BAD_INPUT with
  * DOMAIN: the command was not finite). */
-FQC_NOINLINE static uint32_t position_law(fqc_state_t *s, const fqc_reference_t *ref)
+FQC_NOINLINE static uint32_t position_law(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
 {
   const fqc_params_t *p = &s->p;
   const fqc_derived_t *d = &s->d;
   fqc_work_t *w = &s->w;
   uint32_t st = 0;
+  estimate(s, ref, m);
   const fq_real *r[4];
   law_refs(s, ref, r);
   fq_real *acc = s->acc_cmd;
@@ -1193,7 +1204,7 @@ uint32_t fqc_position_step(fqc_state_t *s, const fqc_reference_t *ref, const fqc
   }
   uint32_t st = position_begin(s, ref, m);
   if (!(st & FQC_ST_BAD_INPUT)) {
-    st |= position_law(s, ref);
+    st |= position_law(s, ref, m);
   }
   if (st & FQC_ST_BAD_INPUT) {
     return hold_reference(s, st);
@@ -1214,23 +1225,22 @@ uint32_t fqc_position_begin(fqc_state_t *s, const fqc_reference_t *ref, const fq
     return hold_reference(s, st);
   }
   s->pos_phase = 1;
-  s->status_partial = st;
+  s->status_pos = st; /* the parts' bits so far (the attitude steps in between report them) */
   return st;
 }
 
 uint32_t fqc_position_law(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
 {
-  (void)m;
   if (s->pos_phase != 1) {
     return s->status_pos; /* nothing due (no begin, or it failed) */
   }
-  const uint32_t st = s->status_partial | position_law(s, ref);
+  const uint32_t st = s->status_pos | position_law(s, ref, m);
   if (st & FQC_ST_BAD_INPUT) {
     s->pos_phase = 0;
     return hold_reference(s, st);
   }
   s->pos_phase = 2;
-  s->status_partial = st;
+  s->status_pos = st;
   return st;
 }
 
@@ -1240,7 +1250,7 @@ uint32_t fqc_position_end(fqc_state_t *s, const fqc_reference_t *ref, const fqc_
     return s->status_pos;
   }
   s->pos_phase = 0;
-  return position_end(s, ref, m, s->status_partial);
+  return position_end(s, ref, m, s->status_pos);
 }
 
 /* ------------------------------------------------------------------------------------------------------------ */

@@ -103,21 +103,24 @@ typedef struct fqc_output_s {
  * it carries no information from one step to the next, so the position-rate and the attitude parts share
  * their memory. */
 typedef struct fqc_work_s {
-  /* the position step's, from fqc_position_begin to fqc_position_end (carried over the ticks between them) */
+  /* the position step's, carried from one of its parts to the next (over the ticks between them) */
   fq_real a_r[3], j_r[3], s_r[3], v_r[3]; /* clamped copies of the reference (only when one is out of range)
-                                           * [m/s^2], [m/s^3], [m/s^4], [m/s] */
-  fq_real acc_dot[3], acc_ddot[3];        /* [m/s^3], [m/s^4] d/dt of the command, world frame */
-  fq_real int_new[3];                     /* [m s] the position integrator's candidate of the law step */
-  fq_real q[4];                           /* q_r of the flat map (chart frame) */
-  fq_real q3, q3_dot, q3_ddot, thrust;    /* flat output q3 and its rates [1, 1/s, 1/s^2]; T [N] (q3_dot, q3_ddot:
-                                           * the yaw rate and acceleration with FQC_Q3_FROM_YAW) */
-  fq_real sh, ch;                         /* sin, cos of half the chart-relative heading */
-  union {
-    struct { /* within fqc_position_begin: the errors of the input check (the state keeps them when it passes) */
+                                           * [m/s^2], [m/s^3], [m/s^4], [m/s] (begin -> law) */
+  fq_real acc_dot[3], acc_ddot[3];        /* [m/s^3], [m/s^4] d/dt of the command, world frame (law -> end) */
+  fq_real q3_dot, q3_ddot;                /* the yaw rate and acceleration (clamped) [rad/s, rad/s^2] (begin -> end;
+                                           * FQC_Q3_DIRECT: q3's rates, within end) */
+  union { /* what lives within one part, or one attitude step, only */
+    struct { /* fqc_position_begin: the errors of the input check (the state keeps them when it passes) */
       fq_real e[3], ed[3];                /* [m], [m/s] */
     };
-    struct { /* FQC_Q3_DIRECT, within fqc_position_end: the command and its derivatives, chart frame */
-      fq_real ac[3], ac_dot[3], ac_ddot[3];
+    struct { /* fqc_position_law */
+      fq_real int_new[3];                 /* [m s] the position integrator's candidate of the law step */
+    };
+    struct { /* fqc_position_end */
+      fq_real ac[3], ac_dot[3], ac_ddot[3]; /* FQC_Q3_DIRECT: the command and its derivatives, chart frame */
+      fq_real q[4];                       /* q_r of the flat map (chart frame) */
+      fq_real q3, thrust;                 /* FQC_Q3_DIRECT: the flat output q3; T [N] */
+      fq_real sh, ch;                     /* sin, cos of half the chart-relative heading */
     };
     struct { /* fqc_attitude_step */
       fq_real omega[3];                   /* [rad/s] clamped body rate (only when one is out of range) */
@@ -180,7 +183,6 @@ typedef struct fqc_state_s {
   fq_real acc_cmd[3];      /* [m/s^2] guarded commanded acceleration, world */
   uint32_t status_pos;     /* FQC_ST_* of the last position step */
   uint32_t status_att;     /* FQC_ST_* of the last attitude step */
-  uint32_t status_partial; /* FQC_ST_* of the position step's parts done so far (fqc_position_begin, _law) */
   int8_t flags_flat;       /* FQ_FLAG_* of the flat map (16)-(17) in the last position step (all fit in 5 bits) */
   int8_t flags_rates;      /* FQ_FLAG_* of fq_flat_map_full (the flat map with its rates) in that step */
   int8_t flags_ctc;        /* FQ_FLAG_* of the last fq_ctc_torque */

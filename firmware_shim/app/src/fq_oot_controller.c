@@ -117,7 +117,9 @@ typedef struct fq_app_s {
   fqc_state_t core;
   fqc_params_t user;          /* the PARAM variables; validated into core.p by fqc_set_params after a change */
   fqc_reference_t ref;
-  fqc_measurement_t meas;
+  fqc_measurement_t meas;     /* the position step's (its three parts read it; filled on its begin tick) */
+  fqc_measurement_t meas_att; /* the attitude step's (q, omega): the attitude ticks between the position step's
+                               * parts do not touch the position step's measurement */
   fqc_output_t out;
   float carrot[3];            /* [m] position reference of velocity-mode / held axes */
   float yaw_des;              /* [rad] integrated or held heading */
@@ -362,10 +364,10 @@ static void motors_off(control_t *control)
 }
 
 /* state -> core measurement, the part both steps read: the firmware's quaternion is scalar last */
-static inline __attribute__((always_inline)) void read_attitude(const state_t *state)
+static inline __attribute__((always_inline)) void read_attitude(const state_t *state, fqc_measurement_t *m)
 {
-  g_app.meas.q[0] = state->attitudeQuaternion.w;
-  copy3(&g_app.meas.q[1], &state->attitudeQuaternion.x);
+  m->q[0] = state->attitudeQuaternion.w;
+  copy3(&m->q[1], &state->attitudeQuaternion.x);
 }
 
 /* The two kinds of tick take controllerOutOfTree's arguments unchanged (its calls are then plain jumps). */
@@ -383,7 +385,7 @@ FQA_TICK static void position_rate_tick(control_t *control, const setpoint_t *se
     g_app.param_seen = g_app.param_gen;
     (void)fqc_set_params(&g_app.core, &g_app.user); /* invalid: the steps return FQC_ST_BAD_PARAMS */
   }
-  read_attitude(state);
+  read_attitude(state, m);
   copy3(m->pos, &state->position.x); /* m, world */
   copy3(m->vel, &state->velocity.x); /* m/s, world */
   m->acc[0] = FQA_G_MPS2 * state->acc.x; /* G -> m/s^2, world, gravity removed (the Kalman estimator's) */
@@ -493,8 +495,8 @@ FQA_TICK static void attitude_rate_tick(control_t *control, const setpoint_t *se
     motors_off(control);
     return;
   }
-  fqc_measurement_t *m = &g_app.meas;
-  read_attitude(state);
+  fqc_measurement_t *m = &g_app.meas_att;
+  read_attitude(state, m);
   m->omega[0] = FQA_DEG2RAD * sensors->gyro.x; /* deg/s -> rad/s */
   m->omega[1] = FQA_DEG2RAD * sensors->gyro.y;
   m->omega[2] = FQA_DEG2RAD * sensors->gyro.z;
@@ -504,7 +506,7 @@ FQA_TICK static void attitude_rate_tick(control_t *control, const setpoint_t *se
   control->torque[0] = (float)g_app.out.torque[0]; /* N m */
   control->torque[1] = (float)g_app.out.torque[1];
   control->torque[2] = yaw_yield((float)g_app.out.thrust, (float)g_app.out.torque[0], (float)g_app.out.torque[1],
-                                 (float)g_app.out.torque[2], (float)g_app.meas.omega[2],
+                                 (float)g_app.out.torque[2], (float)m->omega[2],
                                  &g_app.core.motors_limited); /* altitude first; the estimate holds if capped */
   g_app.status = g_app.out.status;
 }
