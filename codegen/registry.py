@@ -238,17 +238,16 @@ REGISTRY: tuple[Spec, ...] = (
 # paths. Written into generated_c/ like the functions above, with the structs of codegen/types.py as arguments.
 
 def _law_step(drag: bool):
-    def build(p, e, ed, a_r, j_r, s_r, int_xi, dist_used, dist_rate, analytic=None, v_r=None):
-        return steps.position_law_step(p, e, ed, a_r, j_r, s_r, v_r, int_xi, dist_used, dist_rate, analytic, drag)
+    def build(p, e, ed, a_r, j_r, s_r, int_xi, est, analytic=None, v_r=None):
+        return steps.position_law_step(p, e, ed, a_r, j_r, s_r, v_r, int_xi, est.dist_used, est.dist_rate, analytic,
+                                       drag)
     return build
 
 
-def _estimate_step(p, k, m, drag, thrust, dist, dist_var, dist_slow, dist_used, dist_n, slow_hold):
-    r = steps.disturbance_update(p, k, m.q, m.acc, drag, thrust, dist, dist_var, dist_slow, dist_used, dist_n,
-                                 slow_hold)
-    out = {key + "_out": r[key] for key in ("dist", "dist_var", "dist_slow", "dist_used", "dist_n")}
-    out["dist_rate"] = r["rate"]
-    return out
+def _estimate_step(p, k, m, drag, thrust, slow_hold, est):
+    r = steps.disturbance_update(p, k, m.q, m.acc, drag, thrust, est.dist, est.dist_var, est.dist_slow,
+                                 est.dist_used, est.dist_n, slow_hold)
+    return {"est_out": [e for key in ("dist", "dist_var", "dist_slow", "dist_used", "rate", "dist_n") for e in r[key]]}
 
 
 def _flat_step(acc, acc_dot, acc_ddot, chart_c, chart_s, sh, ch, psi_dot, psi_ddot, mass, g):
@@ -272,8 +271,7 @@ K_ARG = Arg("k", 0, "the step constants (fq_step_constants)", struct="fq_step_co
 _LAW_IN = (P_ARG, Arg("e", 3, "eps = xi_r - xi [m] (clamped)"), Arg("ed", 3, "eps_dot [m/s] (clamped)"),
            Arg("a_r", 3, "xi_r_ddot [m/s^2]"), Arg("j_r", 3, "[m/s^3]"), Arg("s_r", 3, "[m/s^4]"),
            Arg("int_xi", 3, "int eps dt [m s]"),
-           Arg("dist_used", 3, "the part of the disturbance estimate the command subtracts [m/s^2]"),
-           Arg("dist_rate", 3, "its rate [m/s^3]"))
+           Arg("est", 0, "the disturbance estimate: dist_used and dist_rate are read", struct="fq_estimate_t"))
 _LAW_DRAG = (Arg("analytic", 1, "1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap", True),
              Arg("v_r", 3, "xi_r_dot [m/s] (the drag feed-forward)"))
 _LAW_OUT = (Arg("acc_cmd", 3, "xi_ddot* of (20), before the guard [m/s^2]"), Arg("acc_dot", 3, "[m/s^3]"),
@@ -281,15 +279,9 @@ _LAW_OUT = (Arg("acc_cmd", 3, "xi_ddot* of (20), before the guard [m/s^2]"), Arg
 _EST_IN = (P_ARG, K_ARG, Arg("m", 0, "measurement: q and acc are read", struct="fq_measurement_t"),
            Arg("drag", 3, "the drag acceleration the feed-forward compensates (0 without it) [m/s^2]"),
            Arg("thrust", 1, "T of the last command [N]", True),
-           Arg("dist", 3, "disturbance estimate [m/s^2]"),
-           Arg("dist_var", 3, "its innovation variance [(m/s^2)^2]"),
-           Arg("dist_slow", 3, "its slow part [m/s^2]"),
-           Arg("dist_used", 3, "the part the command subtracts [m/s^2]"),
-           Arg("dist_n", 1, "samples of the running means", True),
-           Arg("slow_hold", 1, "1: the slow part holds (the guard held the last command)", True))
-_EST_OUT = (Arg("dist_out", 3, "[m/s^2]"), Arg("dist_var_out", 3, "[(m/s^2)^2]"),
-            Arg("dist_slow_out", 3, "[m/s^2]"), Arg("dist_used_out", 3, "[m/s^2]"),
-            Arg("dist_n_out", 1, "", True), Arg("dist_rate", 3, "d/dt of dist_used [m/s^3]"))
+           Arg("slow_hold", 1, "1: the slow part holds (the guard held the last command)", True),
+           Arg("est", 0, "the estimate before the step", struct="fq_estimate_t"))
+_EST_OUT = (Arg("est_out", 0, "the estimate after the step (may be est)", struct="fq_estimate_t"),)
 _ATT_IN = (P_ARG, K_ARG, Arg("q", 4, "measured attitude (world, any hemisphere, |q| within the core's tolerance)"),
            Arg("omega", 3, "body rate [rad/s] (clamped)"),
            Arg("chart_c", 1, "chart_q[0] = cos(chart_yaw / 2)", True), Arg("chart_s", 1, "chart_q[3]", True),

@@ -136,6 +136,15 @@ CONSTANTS = Struct("fq_step_constants_t", "fq_step_constants_s",
     F("two_j_ki", 3, "2 J K_i,q: the body-frame integrator's torque per unit of its state [kg m^2 / s^3]"),
 ))
 
+ESTIMATE = Struct("fq_estimate_t", "fq_estimate_s", "The disturbance estimate's state (core item 10).", (
+    F("dist", 3, "[m/s^2] the estimate (measured minus explained acceleration), world"),
+    F("dist_var", 3, "[(m/s^2)^2] variance of its innovation raw - dist, measured in flight"),
+    F("dist_slow", 3, "[m/s^2] dist low-passed at dob_washout (left to the integral term; 0 without it)"),
+    F("dist_used", 3, "[m/s^2] the part of dist - dist_slow the command subtracts (beyond dob_k of its noise)"),
+    F("dist_rate", 3, "[m/s^3] its rate in the last step (0 while the estimate holds)"),
+    F("dist_n", 1, "samples since the reset while dist_var and dist_slow are running means"),
+))
+
 ATTITUDE_OUT = Struct("fq_attitude_out_t", "fq_attitude_out_s", "What the attitude step computes.", (
     F("torque", 3, "tau [N m], body frame, limited to torque_max"),
     F("sat", 1, "the number of axes at their torque limit"),
@@ -145,7 +154,7 @@ ATTITUDE_OUT = Struct("fq_attitude_out_t", "fq_attitude_out_s", "What the attitu
     F("e_int", 3, "the integrand of the integrator (core item 11: the body-frame one, Q(qv) (qv_r - qv) / 2)"),
 ))
 
-STRUCTS = (PARAMS, REFERENCE, MEASUREMENT, CONSTANTS, ATTITUDE_OUT)
+STRUCTS = (PARAMS, REFERENCE, MEASUREMENT, CONSTANTS, ESTIMATE, ATTITUDE_OUT)
 
 
 def by_name(name: str) -> Struct:

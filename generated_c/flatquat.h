@@ -136,6 +136,16 @@ typedef struct fq_step_constants_s {
   fq_real two_j_ki[3];  /* 2 J K_i,q: the body-frame integrator's torque per unit of its state [kg m^2 / s^3] */
 } fq_step_constants_t;
 
+/* The disturbance estimate's state (core item 10). */
+typedef struct fq_estimate_s {
+  fq_real dist[3];       /* [m/s^2] the estimate (measured minus explained acceleration), world */
+  fq_real dist_var[3];   /* [(m/s^2)^2] variance of its innovation raw - dist, measured in flight */
+  fq_real dist_slow[3];  /* [m/s^2] dist low-passed at dob_washout (left to the integral term; 0 without it) */
+  fq_real dist_used[3];  /* [m/s^2] the part of dist - dist_slow the command subtracts (beyond dob_k of its noise) */
+  fq_real dist_rate[3];  /* [m/s^3] its rate in the last step (0 while the estimate holds) */
+  fq_real dist_n;        /* samples since the reset while dist_var and dist_slow are running means */
+} fq_estimate_t;
+
 /* What the attitude step computes. */
 typedef struct fq_attitude_out_s {
   fq_real torque[3];  /* tau [N m], body frame, limited to torque_max */
@@ -298,20 +308,11 @@ void fq_position_check(const fq_reference_t *ref, const fq_measurement_t *m, con
  *   in  m: measurement: q and acc are read
  *   in  drag: the drag acceleration the feed-forward compensates (0 without it) [m/s^2]
  *   in  thrust: T of the last command [N]
- *   in  dist: disturbance estimate [m/s^2]
- *   in  dist_var: its innovation variance [(m/s^2)^2]
- *   in  dist_slow: its slow part [m/s^2]
- *   in  dist_used: the part the command subtracts [m/s^2]
- *   in  dist_n: samples of the running means
  *   in  slow_hold: 1: the slow part holds (the guard held the last command)
- *   out dist_out: [m/s^2]
- *   out dist_var_out: [(m/s^2)^2]
- *   out dist_slow_out: [m/s^2]
- *   out dist_used_out: [m/s^2]
- *   out dist_n_out: dimensionless
- *   out dist_rate: d/dt of dist_used [m/s^3]
+ *   in  est: the estimate before the step
+ *   out est_out: the estimate after the step (may be est)
  */
-void fq_estimate_step(const fq_params_t *p, const fq_step_constants_t *k, const fq_measurement_t *m, const fq_real drag[3], fq_real thrust, const fq_real dist[3], const fq_real dist_var[3], const fq_real dist_slow[3], const fq_real dist_used[3], fq_real dist_n, fq_real slow_hold, fq_real dist_out[3], fq_real dist_var_out[3], fq_real dist_slow_out[3], fq_real dist_used_out[3], fq_real *dist_n_out, fq_real dist_rate[3]);
+void fq_estimate_step(const fq_params_t *p, const fq_step_constants_t *k, const fq_measurement_t *m, const fq_real drag[3], fq_real thrust, fq_real slow_hold, const fq_estimate_t *est, fq_estimate_t *est_out);
 
 /* fq_position_law_step: The position step from the errors up to the domain guard: (20) minus the disturbance estimate's used part, the derivatives of the command (analytic; the core takes the reference's jerk and snap itself for FQC_RATES_REFERENCE), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
  *   Paper: (20), (23); core items 4, 6. Source: symbolic.steps.position_law_step. Operations: 106.
@@ -322,14 +323,13 @@ void fq_estimate_step(const fq_params_t *p, const fq_step_constants_t *k, const 
  *   in  j_r: [m/s^3]
  *   in  s_r: [m/s^4]
  *   in  int_xi: int eps dt [m s]
- *   in  dist_used: the part of the disturbance estimate the command subtracts [m/s^2]
- *   in  dist_rate: its rate [m/s^3]
+ *   in  est: the disturbance estimate: dist_used and dist_rate are read
  *   out acc_cmd: xi_ddot* of (20), before the guard [m/s^2]
  *   out acc_dot: [m/s^3]
  *   out acc_ddot: [m/s^4]
  *   out int_new: the integrator's candidate value [m s]
  */
-void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_real dist_used[3], const fq_real dist_rate[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
+void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_estimate_t *est, fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
 
 /* fq_position_law_step_drag: The position step from the errors up to the domain guard: (20) with the drag feed-forward minus the disturbance estimate's used part, the derivatives of the command (analytic or the reference's), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
  *   Paper: (20), (23), (30); core items 4, 6, 5. Source: symbolic.steps.position_law_step. Operations: 210.
@@ -340,8 +340,7 @@ void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_rea
  *   in  j_r: [m/s^3]
  *   in  s_r: [m/s^4]
  *   in  int_xi: int eps dt [m s]
- *   in  dist_used: the part of the disturbance estimate the command subtracts [m/s^2]
- *   in  dist_rate: its rate [m/s^3]
+ *   in  est: the disturbance estimate: dist_used and dist_rate are read
  *   in  analytic: 1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap
  *   in  v_r: xi_r_dot [m/s] (the drag feed-forward)
  *   out acc_cmd: xi_ddot* of (20), before the guard [m/s^2]
@@ -349,7 +348,7 @@ void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_rea
  *   out acc_ddot: [m/s^4]
  *   out int_new: the integrator's candidate value [m s]
  */
-void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_real dist_used[3], const fq_real dist_rate[3], fq_real analytic, const fq_real v_r[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
+void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_estimate_t *est, fq_real analytic, const fq_real v_r[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
 
 /* fq_position_flat_step: Chart rotation, yaw -> q3 (swing-twist) and the flat map with its exact rates, one program of jets.
  *   Paper: (16)-(17), (A.3)-(A.8) and their time derivatives; core items 1, 2. Source: symbolic.steps.position_flat_step. Operations: 245.

@@ -6,10 +6,10 @@
 #include "flatquat.h"
 
 /* The position step from the errors up to the domain guard: (20) minus the disturbance estimate's used part, the derivatives of the command (analytic; the core takes the reference's jerk and snap itself for FQC_RATES_REFERENCE), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground). */
-void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_real dist_used[3], const fq_real dist_rate[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3])
+void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_estimate_t *est, fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3])
 {
   const fq_real t0 = a_r[0];
-  const fq_real t1 = dist_used[0];
+  const fq_real t1 = est->dist_used[0];
   const fq_real t2 = (t0 - t1);
   const fq_real t3 = e[0];
   const fq_real t4 = p->kp_xi[0];
@@ -24,7 +24,7 @@ void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_rea
   const fq_real t13 = (t11 * t12);
   const fq_real t14 = (t10 + t13);
   const fq_real t15 = a_r[1];
-  const fq_real t16 = dist_used[1];
+  const fq_real t16 = est->dist_used[1];
   const fq_real t17 = (t15 - t16);
   const fq_real t18 = e[1];
   const fq_real t19 = p->kp_xi[1];
@@ -39,7 +39,7 @@ void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_rea
   const fq_real t28 = (t26 * t27);
   const fq_real t29 = (t25 + t28);
   const fq_real t30 = a_r[2];
-  const fq_real t31 = dist_used[2];
+  const fq_real t31 = est->dist_used[2];
   const fq_real t32 = (t30 - t31);
   const fq_real t33 = e[2];
   const fq_real t34 = p->kp_xi[2];
@@ -62,7 +62,7 @@ void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_rea
   const fq_real t51 = (t49 + t50);
   const fq_real t52 = j_r[0];
   const fq_real t53 = (t51 + t52);
-  const fq_real t54 = dist_rate[0];
+  const fq_real t54 = est->dist_rate[0];
   const fq_real t55 = (t53 - t54);
   const fq_real t56 = (t18 * t27);
   const fq_real t57 = (t20 + t24);
@@ -73,7 +73,7 @@ void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_rea
   const fq_real t62 = (t60 + t61);
   const fq_real t63 = j_r[1];
   const fq_real t64 = (t62 + t63);
-  const fq_real t65 = dist_rate[1];
+  const fq_real t65 = est->dist_rate[1];
   const fq_real t66 = (t64 - t65);
   const fq_real t67 = (t33 * t42);
   const fq_real t68 = (t35 + t39);
@@ -84,7 +84,7 @@ void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_rea
   const fq_real t73 = (t71 + t72);
   const fq_real t74 = j_r[2];
   const fq_real t75 = (t73 + t74);
-  const fq_real t76 = dist_rate[2];
+  const fq_real t76 = est->dist_rate[2];
   const fq_real t77 = (t75 - t76);
   const fq_real t78 = s_r[0];
   const fq_real t79 = (t47 * t4);

@@ -6,7 +6,7 @@
 #include "flatquat.h"
 
 /* The position step from the errors up to the domain guard: (20) with the drag feed-forward minus the disturbance estimate's used part, the derivatives of the command (analytic or the reference's), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground). */
-void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_real dist_used[3], const fq_real dist_rate[3], fq_real analytic, const fq_real v_r[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3])
+void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_estimate_t *est, fq_real analytic, const fq_real v_r[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3])
 {
   const fq_real t0 = a_r[0];
   const fq_real t1 = p->k_drag;
@@ -22,7 +22,7 @@ void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const f
   const fq_real t11 = FQ_SQRT(t10);
   const fq_real t12 = (t3 * t11);
   const fq_real t13 = (t0 + t12);
-  const fq_real t14 = dist_used[0];
+  const fq_real t14 = est->dist_used[0];
   const fq_real t15 = (t13 - t14);
   const fq_real t16 = e[0];
   const fq_real t17 = p->kp_xi[0];
@@ -40,7 +40,7 @@ void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const f
   const fq_real t29 = (t1 * t5);
   const fq_real t30 = (t29 * t11);
   const fq_real t31 = (t28 + t30);
-  const fq_real t32 = dist_used[1];
+  const fq_real t32 = est->dist_used[1];
   const fq_real t33 = (t31 - t32);
   const fq_real t34 = e[1];
   const fq_real t35 = p->kp_xi[1];
@@ -58,7 +58,7 @@ void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const f
   const fq_real t47 = (t1 * t8);
   const fq_real t48 = (t47 * t11);
   const fq_real t49 = (t46 + t48);
-  const fq_real t50 = dist_used[2];
+  const fq_real t50 = est->dist_used[2];
   const fq_real t51 = (t49 - t50);
   const fq_real t52 = e[2];
   const fq_real t53 = p->kp_xi[2];
@@ -97,7 +97,7 @@ void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const f
   const fq_real t85 = (t83 + t84);
   const fq_real t86 = j_r[0];
   const fq_real t87 = (t85 + t86);
-  const fq_real t88 = dist_rate[0];
+  const fq_real t88 = est->dist_rate[0];
   const fq_real t89 = (t87 - t88);
   const fq_real t90 = (t78 ? t89 : t86);
   const fq_real t91 = (t77 + t90);
@@ -115,7 +115,7 @@ void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const f
   const fq_real t103 = (t101 + t102);
   const fq_real t104 = j_r[1];
   const fq_real t105 = (t103 + t104);
-  const fq_real t106 = dist_rate[1];
+  const fq_real t106 = est->dist_rate[1];
   const fq_real t107 = (t105 - t106);
   const fq_real t108 = (t78 ? t107 : t104);
   const fq_real t109 = (t96 + t108);
@@ -133,7 +133,7 @@ void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const f
   const fq_real t121 = (t119 + t120);
   const fq_real t122 = j_r[2];
   const fq_real t123 = (t121 + t122);
-  const fq_real t124 = dist_rate[2];
+  const fq_real t124 = est->dist_rate[2];
   const fq_real t125 = (t123 - t124);
   const fq_real t126 = (t78 ? t125 : t122);
   const fq_real t127 = (t114 + t126);

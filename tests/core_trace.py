@@ -33,8 +33,8 @@ REF_FIELDS = (("pos", 3), ("vel", 3), ("acc", 3), ("jerk", 3), ("snap", 3), ("ya
 MEAS_FIELDS = (("pos", 3), ("vel", 3), ("q", 4), ("omega", 3), ("acc", 3))
 # what is compared after every call: the command, the status, and the state a later step reads
 OUT_FIELDS = (("status", 1), ("out_thrust", 1), ("torque", 3), ("q_ref", 4), ("qv_ref_dot", 3),
-              ("qv_ref_ddot", 3), ("thrust", 1), ("int_xi", 3), ("int_q", 3), ("dist", 3), ("dist_used", 3),
-              ("dist_slow", 3), ("dist_var", 3), ("acc_cmd", 3), ("chart_yaw", 1), ("lead_y", 3),
+              ("qv_ref_ddot", 3), ("thrust", 1), ("int_xi", 3), ("int_q", 3), ("est.dist", 3), ("est.dist_used", 3),
+              ("est.dist_slow", 3), ("est.dist_var", 3), ("acc_cmd", 3), ("chart_yaw", 1), ("lead_y", 3),
               ("pos_err", 3), ("vel_err", 3))
 N_REF = sum(n for _, n in REF_FIELDS)
 N_MEAS = sum(n for _, n in MEAS_FIELDS)
@@ -192,7 +192,9 @@ def _run(ffi, lib, case: str, calls):
             st = lib.fqc_attitude_step(s, m, out)
         row = [float(st), float(out.thrust), *out.torque]
         for name, n in OUT_FIELDS[3:]:
-            v = getattr(s, name)
+            v = s
+            for part in name.split("."):   # (issue 12 moved the estimate into s->est: the recorded values stay)
+                v = getattr(v, part)
             row += [float(v)] if n == 1 else [float(v[j]) for j in range(n)]
         yield row
 

@@ -84,7 +84,9 @@ class Core:
         return self.lib.fqc_attitude_step(self.s, self.m, self.out)
 
     def vec(self, name, n=3):
-        v = getattr(self.s, name)
+        v = self.s
+        for part in name.split("."):   # "est.dist": a member of a member
+            v = getattr(v, part)
         return np.array([v[i] for i in range(n)])
 
     def q_world(self):
@@ -365,10 +367,10 @@ def test_acceleration_feedback_estimates_a_disturbance(precision):
         if not first:
             d, v, slow, used, rate, n = estimator_model(p, d, v, slow, used, dk, n)
         tl = 10 * tol(precision)
-        assert np.allclose(c.vec("dist"), d, atol=tl), k
-        assert np.allclose(c.vec("dist_var"), v, rtol=1e-4, atol=tl), k
-        assert np.allclose(c.vec("dist_slow"), slow, atol=tl), k
-        assert np.allclose(c.vec("dist_used"), used, atol=tl), k
+        assert np.allclose(c.vec("est.dist"), d, atol=tl), k
+        assert np.allclose(c.vec("est.dist_var"), v, rtol=1e-4, atol=tl), k
+        assert np.allclose(c.vec("est.dist_slow"), slow, atol=tl), k
+        assert np.allclose(c.vec("est.dist_used"), used, atol=tl), k
         assert np.allclose(c.vec("acc_cmd"), off.vec("acc_cmd") - used, atol=tl)
         assert np.allclose(np.array([c.s.w.acc_dot[i] for i in range(3)]),
                            np.array([off.s.w.acc_dot[i] for i in range(3)]) - rate, atol=1000 * tol(precision))
@@ -390,17 +392,17 @@ def test_acceleration_feedback_holds_while_the_motors_are_limited(precision):
         c.set_meas(pos=(0, 0, 1), q=q)
         set_acc(c, explained_acc(c, q) + np.array([0.4, -0.3, 0.2]) * (k >= 100))
         c.pos_step()
-    held = [c.vec(n) for n in ("dist", "dist_var", "dist_slow", "dist_used")]
+    held = [c.vec(n) for n in ("est.dist", "est.dist_var", "est.dist_slow", "est.dist_used")]
     c.s.motors_limited = 1
     for _ in range(50):
         set_acc(c, explained_acc(c, q) + np.array([-2.0, 2.0, -2.0]))
         assert c.pos_step() & c.lib.FQC_ST_BAD_INPUT == 0
-        for n, v in zip(("dist", "dist_var", "dist_slow", "dist_used"), held):
+        for n, v in zip(("est.dist", "est.dist_var", "est.dist_slow", "est.dist_used"), held):
             assert np.array_equal(c.vec(n), v), n
     c.s.motors_limited = 0
     set_acc(c, explained_acc(c, q) + np.array([-2.0, 2.0, -2.0]))
     c.pos_step()
-    assert not np.array_equal(c.vec("dist"), held[0])
+    assert not np.array_equal(c.vec("est.dist"), held[0])
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)
@@ -423,10 +425,10 @@ def test_acceleration_feedback_ignores_noise_alone(precision):
                 set_acc(c, explained_acc(c, q) + rng.normal(0.0, sigma, 3))
                 assert c.pos_step() & c.lib.FQC_ST_BAD_INPUT == 0
                 if k >= 500:
-                    acting += bool(np.any(c.vec("dist_used") != 0.0))
+                    acting += bool(np.any(c.vec("est.dist_used") != 0.0))
             if k_sig is None:
                 assert acting <= 0.01 * 1000, (sigma, acting)
-                assert np.allclose(np.sqrt(c.vec("dist_var")), sigma, rtol=0.25)
+                assert np.allclose(np.sqrt(c.vec("est.dist_var")), sigma, rtol=0.25)
             else:
                 assert acting == 1000
 
@@ -441,26 +443,26 @@ def test_acceleration_feedback_limits_resets_and_bad_input(precision):
     for _ in range(100):                                          # a huge disturbance: clamped to dob_max
         set_acc(c, explained_acc(c, q) + np.array([1e30, -50.0, 0.0]))
         assert c.pos_step() & lib.FQC_ST_BAD_INPUT == 0
-    assert np.allclose(c.vec("dist"), [c.p.dob_max, -c.p.dob_max, 0.0], rtol=1e-6, atol=1e-6)
+    assert np.allclose(c.vec("est.dist"), [c.p.dob_max, -c.p.dob_max, 0.0], rtol=1e-6, atol=1e-6)
     assert np.all(np.isfinite([c.s.w.acc_dot[i] for i in range(3)] + list(c.vec("q_ref", 4)) + [c.s.thrust]))
     c.s.p.dob_max = 1.0                                           # a smaller range: the estimate follows at once
     assert lib.fqc_set_params(c.s, c.ffi.addressof(c.s.p)) == 0
-    assert np.allclose(c.vec("dist"), [1.0, -1.0, 0.0], atol=1e-6)
+    assert np.allclose(c.vec("est.dist"), [1.0, -1.0, 0.0], atol=1e-6)
     for _ in range(50):
         set_acc(c, explained_acc(c, q) + np.array([1e30, -50.0, 0.0]))
         c.pos_step()
-        assert np.all(np.abs(c.vec("dist")) <= 1.0)
+        assert np.all(np.abs(c.vec("est.dist")) <= 1.0)
     # bad input: a non-finite acceleration or a non-unit quaternion changes nothing
     for acc, qq in (((np.nan, 0, 0), q), ((0, np.inf, 0), q), ((0, 0, 0), (1.0, 0.5, 0.0, 0.0))):
-        before, dist = c.snapshot(), c.vec("dist")
+        before, dist = c.snapshot(), c.vec("est.dist")
         set_acc(c, acc)
         c.set_meas(pos=(0, 0, 1), q=qq)
         assert c.pos_step() & lib.FQC_ST_BAD_INPUT
-        assert c.snapshot() == before and np.array_equal(c.vec("dist"), dist)
+        assert c.snapshot() == before and np.array_equal(c.vec("est.dist"), dist)
     # reset with the integrators (here: on request)
     lib.fqc_reset_integrators(c.s)
-    assert np.all(c.vec("dist") == 0) and np.all(c.vec("dist_used") == 0) and np.all(c.vec("dist_slow") == 0)
-    assert np.all(c.vec("dist_var") == np.float32(c.p.dob_var0))
+    assert np.all(c.vec("est.dist") == 0) and np.all(c.vec("est.dist_used") == 0) and np.all(c.vec("est.dist_slow") == 0)
+    assert np.all(c.vec("est.dist_var") == np.float32(c.p.dob_var0))
     # with the acceleration feedback off the acceleration is not read at all
     o = Core(precision, **PAPER_LAWS)
     o.set_ref(pos=(0, 0, 1))
@@ -490,7 +492,7 @@ def test_acceleration_feedback_with_the_drag_feed_forward_estimates_the_rest(pre
             c.set_meas(pos=(0, 0, 1), vel=v, q=q)
             set_acc(c, explained_acc(c, q) + scale * drag)
             c.pos_step()
-        assert np.allclose(c.vec("dist"), (scale - 1.0) * drag, atol=1e-4)
+        assert np.allclose(c.vec("est.dist"), (scale - 1.0) * drag, atol=1e-4)
 
 
 def point_mass_run(c, steps=120, start=(0.15, -0.1, 1.05), ref_fn=None):

@@ -624,17 +624,17 @@ uint32_t fqc_set_params(fqc_state_t *s, const fqc_params_t *p)
     s->thrust = p->thrust_max; /* the held thrust stays inside the (new) limit */
   }
   for (int i = 0; i < 3; i++) { /* so does the disturbance estimate */
-    if (!(FQ_FABS(s->dist[i]) <= p->dob_max)) {
-      s->dist[i] = (s->dist[i] > FQ_C(0.0)) ? p->dob_max : -p->dob_max;
+    if (!(FQ_FABS(s->est.dist[i]) <= p->dob_max)) {
+      s->est.dist[i] = (s->est.dist[i] > FQ_C(0.0)) ? p->dob_max : -p->dob_max;
     }
-    if (!(FQ_FABS(s->dist_slow[i]) <= p->dob_max)) {
-      s->dist_slow[i] = (s->dist_slow[i] > FQ_C(0.0)) ? p->dob_max : -p->dob_max;
+    if (!(FQ_FABS(s->est.dist_slow[i]) <= p->dob_max)) {
+      s->est.dist_slow[i] = (s->est.dist_slow[i] > FQ_C(0.0)) ? p->dob_max : -p->dob_max;
     }
-    if (!(FQ_FABS(s->dist_used[i]) <= FQ_C(2.0) * p->dob_max)) { /* slow part + fast part */
-      s->dist_used[i] = s->dist[i];
+    if (!(FQ_FABS(s->est.dist_used[i]) <= FQ_C(2.0) * p->dob_max)) { /* slow part + fast part */
+      s->est.dist_used[i] = s->est.dist[i];
     }
-    if (!(s->dist_var[i] <= p->dob_var0)) {
-      s->dist_var[i] = p->dob_var0;
+    if (!(s->est.dist_var[i] <= p->dob_var0)) {
+      s->est.dist_var[i] = p->dob_var0;
     }
   }
   return 0;
@@ -648,12 +648,12 @@ void fqc_reset_integrators(fqc_state_t *s)
   for (int i = 0; i < 3; i++) {
     s->int_xi[i] = FQ_C(0.0);
     s->int_q[i] = FQ_C(0.0);
-    s->dist[i] = FQ_C(0.0);
-    s->dist_used[i] = FQ_C(0.0);
-    s->dist_slow[i] = FQ_C(0.0);
-    s->dist_var[i] = s->p.dob_var0; /* nothing measured yet: trusted only beyond a large noise */
+    s->est.dist[i] = FQ_C(0.0);
+    s->est.dist_used[i] = FQ_C(0.0);
+    s->est.dist_slow[i] = FQ_C(0.0);
+    s->est.dist_var[i] = s->p.dob_var0; /* nothing measured yet: trusted only beyond a large noise */
   }
-  s->dist_n = FQ_C(0.0);
+  s->est.dist_n = FQ_C(0.0);
 }
 
 static void set_chart(fqc_state_t *s, fq_real yaw)
@@ -931,16 +931,15 @@ static void estimate(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measu
     }
 #endif
     const fq_real slow_hold = s->limited ? FQ_C(1.0) : FQ_C(0.0); /* the guard held the last command (10.) */
-    fq_estimate_step(p, &d->k, m, drag, s->thrust, s->dist, s->dist_var, s->dist_slow, s->dist_used, s->dist_n,
-                     slow_hold, s->dist, s->dist_var, s->dist_slow, s->dist_used, &s->dist_n, s->dist_rate);
+    fq_estimate_step(p, &d->k, m, drag, s->thrust, slow_hold, &s->est, &s->est);
   } else {
-    s->dist_rate[0] = s->dist_rate[1] = s->dist_rate[2] = FQ_C(0.0);
+    s->est.dist_rate[0] = s->est.dist_rate[1] = s->est.dist_rate[2] = FQ_C(0.0);
   }
 }
 
-/* The second part: one step of the disturbance estimate, then the generated law step ((20) minus the estimate's used part, with the drag feed-forward, the
- * derivatives of the command, the integrator's candidate), then what is not arithmetic: the ground rule, the
- * domain guard, the rate clamp and whether the integrator takes its step. Returns status bits (BAD_INPUT with
+/* The second part: one step of the disturbance estimate, then the generated law step ((20) minus the estimate's
+ * used part, with the drag feed-forward, the derivatives of the command, the integrator's candidate), then what is
+ * not arithmetic: the ground rule, the domain guard and whether the integrator takes its step. Returns status bits (BAD_INPUT with
  * DOMAIN: the command was not finite). */
 FQC_NOINLINE static uint32_t position_law(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m)
 {
@@ -955,13 +954,13 @@ FQC_NOINLINE static uint32_t position_law(fqc_state_t *s, const fqc_reference_t 
 #ifdef FQC_OPT_DRAG
   if (p->k_drag > FQ_C(0.0)) {
     const fq_real analytic = (p->rate_source == FQC_RATES_ANALYTIC) ? FQ_C(1.0) : FQ_C(0.0);
-    fq_position_law_step_drag(p, s->pos_err, s->vel_err, r[0], r[1], r[2], s->int_xi, s->dist_used, s->dist_rate,
-                              analytic, r[3], acc, w->acc_dot, w->acc_ddot, w->int_new);
+    fq_position_law_step_drag(p, s->pos_err, s->vel_err, r[0], r[1], r[2], s->int_xi, &s->est, analytic, r[3], acc,
+                              w->acc_dot, w->acc_ddot, w->int_new);
   } else
 #endif
   {
-    fq_position_law_step(p, s->pos_err, s->vel_err, r[0], r[1], r[2], s->int_xi, s->dist_used, s->dist_rate, acc,
-                         w->acc_dot, w->acc_ddot, w->int_new);
+    fq_position_law_step(p, s->pos_err, s->vel_err, r[0], r[1], r[2], s->int_xi, &s->est, acc, w->acc_dot,
+                         w->acc_ddot, w->int_new);
     if (p->rate_source != FQC_RATES_ANALYTIC) { /* FQC_RATES_REFERENCE (NUMERICAL does not read them) */
       for (int i = 0; i < 3; i++) {
         w->acc_dot[i] = r[1][i];
@@ -992,9 +991,6 @@ FQC_NOINLINE static uint32_t position_law(fqc_state_t *s, const fqc_reference_t 
   s->limited = (uint8_t)lim;
   if (lim) {
     st |= FQC_ST_ACC_LIMITED;
-  }
-  if (!(d->k_lim[FQC_K_J] * sq3(w->acc_dot) + d->k_lim[FQC_K_S] * sq3(w->acc_ddot) <= d->fast_max)) {
-    st |= clamp_rates(s);
   }
   /* the integrator of (20) takes its step unless the guard acts (anti-windup) or the vehicle is on the ground (the
    * per-axis rules, error at its clamp, band and clamp, are in the generated candidate) */
@@ -1159,15 +1155,21 @@ FQC_NOINLINE static uint32_t flat_map_alone(fqc_state_t *s)
   return (p->rate_source != FQC_RATES_NUMERICAL && !s->limited) ? FQC_ST_DOMAIN : 0u;
 }
 
-/* The last part: the chart and the generated flat step, then q_r, T and the rates into the state. */
+/* The last part: the rate clamp, the chart and the generated flat step, then q_r, T and the rates into the
+ * state. */
 FQC_NOINLINE static uint32_t position_end(fqc_state_t *s, const fqc_reference_t *ref, const fqc_measurement_t *m,
                                           uint32_t st)
 {
+  const fqc_params_t *p = &s->p;
+  const fqc_derived_t *d = &s->d;
+  fqc_work_t *w = &s->w;
+  /* the command's derivatives inside their clamps (the one test, then the exact clamp) */
+  if (!(d->k_lim[FQC_K_J] * sq3(w->acc_dot) + d->k_lim[FQC_K_S] * sq3(w->acc_ddot) <= d->fast_max)) {
+    st |= clamp_rates(s);
+  }
   /* (16)-(17) and their time derivatives: q_r, T, qv_r_dot, qv_r_ddot in one generated step */
   int ff = 0;
   st |= stage_chart_flat(s, ref, m, &ff);
-  const fqc_params_t *p = &s->p;
-  fqc_work_t *w = &s->w;
   s->flags_rates = (int8_t)ff;
   s->flags_flat = (int8_t)ff;
   if (ff != 0) {

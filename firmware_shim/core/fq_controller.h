@@ -160,12 +160,8 @@ typedef struct fqc_state_s {
   fq_real int_xi[3];       /* int (xi_r - xi) dt [m s], world frame, (20) */
   fq_real int_q[3];        /* [s] int (qv_r - qv) dt, chart frame (27); FQC_INT_Q_BODY: int Q(qv) (qv_r - qv) / 2 dt,
                             * body frame */
-  fq_real dist[3];         /* [m/s^2] disturbance estimate (measured minus explained acceleration), world */
-  fq_real dist_var[3];     /* [(m/s^2)^2] variance of the estimate's innovation raw - dist, measured in flight */
-  fq_real dist_n;          /* samples since the reset while dist_var and dist_slow are running means (10.) */
-  fq_real dist_slow[3];    /* [m/s^2] dist low-passed at dob_washout (left to the integral term; 0 without it) */
-  fq_real dist_used[3];    /* [m/s^2] the part of dist - dist_slow the command subtracts (beyond dob_k of its noise) */
-  fq_real dist_rate[3];    /* [m/s^3] its rate in the last estimate step (0 while the estimate holds) */
+  fq_estimate_t est;       /* the disturbance estimate (10.): est.dist, .dist_var, .dist_slow, .dist_used, .dist_rate,
+                            * .dist_n */
   fq_real lead_y[3];       /* [N m] the lead's low-passed feedback torque, body frame (lead_tau > 0) */
   /* chart: the laws run in the world frame rotated about z by chart_yaw */
   fq_real chart_yaw;       /* [rad] in (-pi, pi] */

@@ -131,7 +131,7 @@ static int check_state(const fqc_state_t *s, unsigned long it)
          check_finite("q_ref", s->q_ref, 4, it) | check_finite("qv_ref_dot", s->qv_ref_dot, 3, it) |
          check_finite("qv_ref_ddot", s->qv_ref_ddot, 3, it) | check_finite("thrust", &s->thrust, 1, it) |
          check_finite("chart_q", s->chart_q, 4, it) | check_finite("chart_yaw", &s->chart_yaw, 1, it) |
-         check_finite("dist", s->dist, 3, it);
+         check_finite("dist", s->est.dist, 3, it);
 }
 
 /* Occasionally change one parameter (to a random, extreme or invalid value), or restore the profile. */
