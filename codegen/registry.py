@@ -257,9 +257,9 @@ def _flat_step(acc, acc_dot, acc_ddot, chart_c, chart_s, sh, ch, psi_dot, psi_dd
 
 
 def _att_step(body):
-    def build(p, k, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max, int_q, lead_y,
+    def build(p, k, q, n2, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max, int_q, lead_y,
               lead_on=None):
-        r = steps.attitude_step(p, k, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max,
+        r = steps.attitude_step(p, k, q, n2, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max,
                                 int_q, lead_y, lead_on, body)
         return {"out": [e for key in ("torque", "sat", "int_q", "lead_y", "qv_err", "e_int") for e in r[key]],
                 "flag": [(flat.FLAG_QV_NORM, r["q0"] * r["q0"], flat.Q0_MIN_SQ)]}   # q0^2 = 1 - |qv|^2
@@ -283,6 +283,7 @@ _EST_IN = (P_ARG, K_ARG, Arg("m", 0, "measurement: q and acc are read", struct="
            Arg("est", 0, "the estimate before the step", struct="fq_estimate_t"))
 _EST_OUT = (Arg("est_out", 0, "the estimate after the step (may be est)", struct="fq_estimate_t"),)
 _ATT_IN = (P_ARG, K_ARG, Arg("q", 4, "measured attitude (world, any hemisphere, |q| within the core's tolerance)"),
+           Arg("n2", 1, "|q|^2", True),
            Arg("omega", 3, "body rate [rad/s] (clamped)"),
            Arg("chart_c", 1, "chart_q[0] = cos(chart_yaw / 2)", True), Arg("chart_s", 1, "chart_q[3]", True),
            Arg("q_ref", 4, "q_r of the last position step (chart frame)"), Arg("qv_ref_dot", 3, "[1/s]"),

@@ -372,10 +372,11 @@ void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const f
 int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const fq_real acc_ddot[3], fq_real chart_c, fq_real chart_s, fq_real sh, fq_real ch, fq_real psi_dot, fq_real psi_ddot, fq_real mass, fq_real g, fq_real q[4], fq_real *thrust, fq_real qv_dot[3], fq_real qv_ddot[3]);
 
 /* fq_attitude_step_body: The attitude step, integrator in the body frame: measurement in the chart, the reference extrapolated, (26)-(27), the integral and the lead (always on: lead_tau = 0 makes it the identity to rounding), the torque limit and the integrator update.
- *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 313.
+ *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 306.
  *   in  p: the parameter set
  *   in  k: the step constants (fq_step_constants)
  *   in  q: measured attitude (world, any hemisphere, |q| within the core's tolerance)
+ *   in  n2: |q|^2
  *   in  omega: body rate [rad/s] (clamped)
  *   in  chart_c: chart_q[0] = cos(chart_yaw / 2)
  *   in  chart_s: chart_q[3]
@@ -389,13 +390,14 @@ int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const 
  *   out out: the torque, the states after the step, the errors
  *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down: q0^2 < FQ_Q0_MIN_SQ in the chart), FQ_FLAG_NONFINITE; then outputs: out = ['torque=0', 'sat=0', 'int_q==int_q', 'lead_y==lead_y', 'qv_err=0', 'e_int=0'].
  */
-int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_attitude_out_t *out);
+int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_attitude_out_t *out);
 
 /* fq_attitude_step_chart: fq_attitude_step_body with the integrator of (27) in the chart frame's qv coordinates (the paper's).
- *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 306.
+ *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 299.
  *   in  p: the parameter set
  *   in  k: the step constants (fq_step_constants)
  *   in  q: measured attitude (world, any hemisphere, |q| within the core's tolerance)
+ *   in  n2: |q|^2
  *   in  omega: body rate [rad/s] (clamped)
  *   in  chart_c: chart_q[0] = cos(chart_yaw / 2)
  *   in  chart_s: chart_q[3]
@@ -410,7 +412,7 @@ int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, co
  *   out out: the torque, the states after the step, the errors
  *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down: q0^2 < FQ_Q0_MIN_SQ in the chart), FQ_FLAG_NONFINITE; then outputs: out = ['torque=0', 'sat=0', 'int_q==int_q', 'lead_y==lead_y', 'qv_err=0', 'e_int=0'].
  */
-int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_attitude_out_t *out);
+int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_attitude_out_t *out);
 
 /* CDEF-END */
 

@@ -198,16 +198,16 @@ def half_q(c0, inv_c0, qv, v):
     return [let(c0 * v[i] - cr[i] + k * qv[i]) for i in range(3)]
 
 
-def attitude_step(p, k, q, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max, int_q, lead_y,
-                  lead_on, body: bool):
+def attitude_step(p, k, q, n2, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max, int_q,
+                  lead_y, lead_on, body: bool):
     """The attitude step (core items 1, 8, 11, 6 around (26)-(27)). body: the integrator of (27) in the body
-    frame (crazyflie profile) or in the chart frame's qv coordinates (the paper's). lead_on: a 0/1 input, or None
+    frame (crazyflie profile) or in the chart frame's qv coordinates (the paper's). n2 = |q|^2. lead_on: a 0/1 input, or None
     for the lead always on (the body variant: with lead_tau = 0 its gain is 1 and it is the identity to rounding).
     Returns the torque after the limit, the number of saturated axes, the integrator and lead states after the
     step (the integrator steps on every axis not at its torque limit; on the ground the core resets it), qv_r - qv
     and the integrand (the body-frame one, or qv_r - qv)."""
     # the measurement in the chart frame, chart_q (x) q / |q|, hemisphere q0 >= 0, (1), (6)
-    kq = let(1 / sp.sqrt(let(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)))
+    kq = let(1 / sp.sqrt(n2))                                # n2 = |q|^2 (the core's input check has it)
     cc, cs = let(chart_c * kq), let(chart_s * kq)
     r = [cc * q[0] - cs * q[3], cc * q[1] - cs * q[2], cc * q[2] + cs * q[1], cc * q[3] + cs * q[0]]
     r0 = let(r[0])

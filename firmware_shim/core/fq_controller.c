@@ -1393,7 +1393,7 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
   if (p->int_q_frame != FQC_INT_Q_BODY) {
     /* (27) as printed: its integral term is part of (26) (through J Q(qv)), evaluated before the reset */
     const fq_real lead_on = (p->lead_tau > FQ_C(0.0)) ? FQ_C(1.0) : FQ_C(0.0);
-    fc = fq_attitude_step_chart(p, &s->d.k, q, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot,
+    fc = fq_attitude_step_chart(p, &s->d.k, q, n2, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot,
                                 s->qv_ref_ddot, t_since, t_max, s->int_q, s->lead_y, lead_on, &w->att);
   } else
 #endif
@@ -1401,7 +1401,7 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
     if (ground) { /* item 11: the body-frame term is a torque of its own, after the reset */
       s->int_q[0] = s->int_q[1] = s->int_q[2] = FQ_C(0.0);
     }
-    fc = fq_attitude_step_body(p, &s->d.k, q, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot,
+    fc = fq_attitude_step_body(p, &s->d.k, q, n2, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot,
                                s->qv_ref_ddot, t_since, t_max, s->int_q, s->lead_y, &w->att);
   }
   const fq_attitude_out_t *a = &w->att;
