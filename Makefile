@@ -67,7 +67,7 @@ sil-firmware: $(BINDINGS)
 export:
 	@test -n "$(DEST)" || { echo "usage: make export DEST=<folder>" >&2; exit 1; }
 	mkdir -p "$(DEST)"
-	cp generated_c/flatquat.h generated_c/fq_*.c firmware_shim/core/fq_controller.h firmware_shim/core/fq_controller.c "$(DEST)/"
+	cp generated_c/flatquat.h generated_c/fq_*.c firmware_shim/core/*.h firmware_shim/core/*.c "$(DEST)/"
 
 ## fuzz: the long ASan/UBSan campaign of the controller core and adapter (FUZZ_ITERATIONS, FUZZ_SEED)
 fuzz: $(BINDINGS)

@@ -157,9 +157,10 @@ def _params(ffi, lib, case: str):
     return p
 
 
-def _run(ffi, lib, case: str, calls):
+def _run(ffi, lib, case: str, calls, split: bool = False):
     """Run (kind, ref, meas, limited, mode) calls through a fresh core (ffi, lib) of the case; yields each call's
-    row of OUT_FIELDS. `calls` may read the core's reference attitude (q_ref_world) between calls."""
+    row of OUT_FIELDS. `calls` may read the core's reference attitude (q_ref_world) between calls. split: each
+    position step as its three parts, fqc_position_begin, _law, _end, in a row."""
     s = ffi.new("fqc_state_t *")
     lib.fqc_init(s, _params(ffi, lib, case))
     s.mode = 1
@@ -184,7 +185,12 @@ def _run(ffi, lib, case: str, calls):
                 setattr(ref, name, list(r[i:i + n]) if n > 1 else float(r[i]))
                 i += n
             ref.mode = int(mode)
-            st = lib.fqc_position_step(s, ref, m)
+            if split:
+                st = lib.fqc_position_begin(s, ref, m)
+                st = lib.fqc_position_law(s, ref, m)
+                st = lib.fqc_position_end(s, ref, m)
+            else:
+                st = lib.fqc_position_step(s, ref, m)
         elif kind == MANUAL:
             qw[0:4] = list(r[0:4])
             st = lib.fqc_set_attitude_reference(s, qw, float(r[4]), m)
@@ -199,10 +205,10 @@ def _run(ffi, lib, case: str, calls):
         yield row
 
 
-def replay(ffi, lib, case: str, inp: dict) -> np.ndarray:
-    """The rows of OUT_FIELDS the core (ffi, lib) computes for a recorded case's calls."""
+def replay(ffi, lib, case: str, inp: dict, split: bool = False) -> np.ndarray:
+    """The rows of OUT_FIELDS the core (ffi, lib) computes for a recorded case's calls (split: see _run)."""
     calls = lambda _q: zip(inp["kind"], inp["ref"], inp["meas"], inp["limited"], inp["mode"])  # noqa: E731
-    return np.array(list(_run(ffi, lib, case, calls)))
+    return np.array(list(_run(ffi, lib, case, calls, split)))
 
 
 def load(path: Path = TRACE) -> dict:

@@ -58,3 +58,39 @@ def test_the_trace_exercises_every_path(trace):
     fl = trace["flight"]
     att = fl["out"][fl["kind"] == ct.ATT]
     assert ((att[:, 0].astype(np.int64) & lib.FQC_ST_TORQUE_SAT) == 0).mean() > 0.9
+
+
+@pytest.mark.parametrize("precision", ["float", "double"])
+@pytest.mark.parametrize("case", ct.CASES)
+def test_the_three_parts_are_the_step(trace, case, precision):
+    """fqc_position_begin, _law, _end in a row compute exactly what fqc_position_step does (the app runs them on
+    three ticks; fq_controller.c 12.): every output and state field bit for bit, bad inputs and clamps included."""
+    from flatquat.codegen import bindings
+    ffi, lib = bindings.load(precision)
+    whole = ct.replay(ffi, lib, case, trace[case])
+    parts = ct.replay(ffi, lib, case, trace[case], split=True)
+    np.testing.assert_array_equal(parts, whole)
+
+
+def test_a_part_out_of_order_does_nothing():
+    """_law or _end without their predecessor change nothing and return the last position status; a bad input
+    in _begin holds the reference and leaves nothing due."""
+    from flatquat.codegen import bindings
+    ffi, lib = bindings.load("double")
+    s = ffi.new("fqc_state_t *")
+    lib.fqc_init(s, ct._params(ffi, lib, "flight"))
+    ref = ffi.new("fqc_reference_t *")
+    m = ffi.new("fqc_measurement_t *")
+    m.q = [1.0, 0.0, 0.0, 0.0]
+    ref.pos = [0.0, 0.0, 1.0]
+    m.pos = [0.0, 0.0, 1.0]
+    before = bytes(ffi.buffer(s))
+    assert lib.fqc_position_law(s, ref, m) == s.status_pos and bytes(ffi.buffer(s)) == before
+    assert lib.fqc_position_end(s, ref, m) == s.status_pos and bytes(ffi.buffer(s)) == before
+    ref.pos = [float("nan"), 0.0, 1.0]
+    st = lib.fqc_position_begin(s, ref, m)
+    assert st & lib.FQC_ST_BAD_INPUT and s.pos_phase == 0
+    after_bad = bytes(ffi.buffer(s))
+    lib.fqc_position_law(s, ref, m)
+    lib.fqc_position_end(s, ref, m)
+    assert bytes(ffi.buffer(s)) == after_bad

@@ -43,8 +43,8 @@ def fuzzers(tmp_path_factory):
     d = tmp_path_factory.mktemp("fuzz")
     gen = sorted(str(p) for p in GEN.glob("fq_*.c"))
     builds = {
-        "float": [FUZZ, CORE / "fq_controller.c", *gen],
-        "double": ["-DFQ_DOUBLE", FUZZ, CORE / "fq_controller.c", *gen],
+        "float": [FUZZ, *sorted(CORE.glob("*.c")), *gen],
+        "double": ["-DFQ_DOUBLE", FUZZ, *sorted(CORE.glob("*.c")), *gen],
         "adapter": ["-DFQ_FUZZ_ADAPTER", f"-I{STANDIN}", FUZZ, APP / "fq_oot_controller.c", APP / "fq_core_unity.c"],
     }
     out = {}

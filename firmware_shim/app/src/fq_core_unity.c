@@ -1,7 +1,8 @@
 /* fq_core_unity.c - compiles the controller core and the generated functions it calls into this app.
  *
  * The firmware's Kbuild compiles only files inside the app folder, so this file includes the repository's C
- * (firmware_shim/core and generated_c; the Makefile puts both folders on the include path for their headers).
+ * (firmware_shim/core, all its files, and generated_c; the Makefile puts both folders on the include path for their
+ * headers).
  * Only the generated functions the core calls are included; a missing one is a link error.
  *
  * The app's choice of the core's compile-time options (fq_controller.h): FQC_LEAN, then
@@ -15,7 +16,12 @@
  * The host build (bindings, tests, simulation) keeps them all. */
 #define FQC_LEAN
 #define FQC_OPT_MANUAL
+#define FQC_UNITY /* one translation unit: the core's internal functions are static */
 #include "../../core/fq_controller.c"
+#include "../../core/fq_core_attitude.c"
+#include "../../core/fq_core_chart.c"
+#include "../../core/fq_core_math.c"
+#include "../../core/fq_core_position.c"
 #include "../../../generated_c/fq_attitude_step_body.c"
 #include "../../../generated_c/fq_position_flat_step.c"
 #include "../../../generated_c/fq_estimate_step.c"
