@@ -81,7 +81,8 @@ def c_source(spec: Spec, f: ca.Function) -> tuple[str, int]:
     lines, outputs = emit_c.body(f, [a.access if a.struct else a.name for a in spec.inputs],
                                  [a.scalar for a in spec.inputs])
     out = [banner(f"Implements {spec.equations} from {spec.source}. Operations: {ops}."),
-           '#include "flatquat.h"', "", f"/* {spec.doc} */", c_signature(spec), "{"]
+           '#include "fq_steps.h"' if spec in STEPS else '#include "flatquat.h"', "", f"/* {spec.doc} */",
+           c_signature(spec), "{"]
     out += lines
     vals = {o.name: [outputs.get(k, {}).get(i, "FQ_C(0.0)") for i in range(o.n)]
             for k, o in enumerate(spec.outputs)}
@@ -177,10 +178,27 @@ def header(generated: list[Generated]) -> str:
     for name, val, doc in CONSTANTS:
         out.append(f"#define {name} {_literal_c(val)}  /* {doc} */")
     out.append("")
-    out += ["#ifdef __cplusplus", 'extern "C" {', "#endif", "", CDEF_BEGIN, "",
-            "/* The structs the generated steps read (codegen/types.py; the controller core names them fqc_*). */"]
+    out += ["#ifdef __cplusplus", 'extern "C" {', "#endif", "", CDEF_BEGIN]
+    out += _prototypes([g for g in generated if g.spec in REGISTRY])
+    out += [CDEF_END, "", "#ifdef __cplusplus", "}", "#endif", "", "#endif /* FLATQUAT_H */", ""]
+    return "\n".join(out)
+
+
+def steps_header(generated: list[Generated]) -> str:
+    """fq_steps.h: the controller's steps (STEPS) and the structs they read, for the controller core."""
+    out = [banner("The controller's steps: the arithmetic of the core's position and attitude steps."),
+           "#ifndef FQ_STEPS_H", "#define FQ_STEPS_H", "", '#include "flatquat.h"', "",
+           "#ifdef __cplusplus", 'extern "C" {', "#endif", "", CDEF_BEGIN, "",
+           "/* The structs the generated steps read (codegen/types.py; the controller core names them fqc_*). */"]
     for st in types.STRUCTS:
         out += st.declaration() + [""]
+    out += _prototypes([g for g in generated if g.spec in STEPS])
+    out += [CDEF_END, "", "#ifdef __cplusplus", "}", "#endif", "", "#endif /* FQ_STEPS_H */", ""]
+    return "\n".join(out)
+
+
+def _prototypes(generated: list[Generated]) -> list[str]:
+    out = []
     for g in generated:
         s = g.spec
         out.append(f"/* {s.name}: {s.doc}")
@@ -195,8 +213,7 @@ def header(generated: list[Generated]) -> str:
         out.append(" */")
         out.append(c_signature(s) + ";")
         out.append("")
-    out += [CDEF_END, "", "#ifdef __cplusplus", "}", "#endif", "", "#endif /* FLATQUAT_H */", ""]
-    return "\n".join(out)
+    return out
 
 
 def readme(generated: list[Generated]) -> str:
@@ -210,6 +227,8 @@ derivation in symbolic/ ({versions()}). Edit symbolic/ or codegen/ and regenerat
 
 Use: add `flatquat.h` and the `fq_*.c` files to your build. Single precision by default; `-DFQ_DOUBLE` for double.
 Needs only `<math.h>` (sqrtf, fabsf; atan2f and asinf for fq_euler). No heap, no static data, no stdio.
+`fq_steps.h` declares the controller's steps (the arithmetic of the core's position and attitude steps,
+symbolic/steps.py) and the structs they read; firmware_shim/core includes it.
 
 | function | paper | operations | file |
 |---|---|---|---|
@@ -231,6 +250,7 @@ def render() -> dict[str, str]:
     gens = generate_all()
     files = {f"fq_{g.spec.name[3:]}.c": g.source for g in gens}
     files["flatquat.h"] = header(gens)
+    files["fq_steps.h"] = steps_header(gens)
     files["README.md"] = readme(gens)
     return dict(sorted(files.items()))
 

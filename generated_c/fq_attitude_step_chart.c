@@ -3,7 +3,7 @@
  * Implements (1), (6), (26)-(27); core items 1, 6, 8, 11 from symbolic.steps.attitude_step. Operations: 299.
  */
 
-#include "flatquat.h"
+#include "fq_steps.h"
 
 /* fq_attitude_step_body with the integrator of (27) in the chart frame's qv coordinates (the paper's). */
 int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_attitude_out_t *out)

@@ -3,7 +3,7 @@
  * Implements (2), (9); core item 10 from symbolic.steps.disturbance_update. Operations: 133.
  */
 
-#include "flatquat.h"
+#include "fq_steps.h"
 
 /* One step of the disturbance estimate from the measured acceleration: the estimate, its noise, its slow part, the part the command subtracts and that part's rate. */
 void fq_estimate_step(const fq_params_t *p, const fq_step_constants_t *k, const fq_measurement_t *m, const fq_real drag[3], fq_real thrust, fq_real slow_hold, const fq_estimate_t *est, fq_estimate_t *est_out)

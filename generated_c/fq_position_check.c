@@ -3,7 +3,7 @@
  * Implements core item 9 from symbolic.steps.position_check. Operations: 57.
  */
 
-#include "flatquat.h"
+#include "fq_steps.h"
 
 /* The position errors and the one-test input check: the sum of (value / limit)^2 over the clamped inputs (NaN when any input is not finite). */
 void fq_position_check(const fq_reference_t *ref, const fq_measurement_t *m, const fq_real klim[8], fq_real e[3], fq_real ed[3], fq_real *chk)

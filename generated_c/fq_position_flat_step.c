@@ -3,7 +3,7 @@
  * Implements (16)-(17), (A.3)-(A.8) and their time derivatives; core items 1, 2 from symbolic.steps.position_flat_step. Operations: 245.
  */
 
-#include "flatquat.h"
+#include "fq_steps.h"
 
 /* Chart rotation, yaw -> q3 (swing-twist) and the flat map with its exact rates, one program of jets. */
 int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const fq_real acc_ddot[3], fq_real chart_c, fq_real chart_s, fq_real sh, fq_real ch, fq_real psi_dot, fq_real psi_ddot, fq_real mass, fq_real g, fq_real q[4], fq_real *thrust, fq_real qv_dot[3], fq_real qv_ddot[3])

@@ -3,7 +3,7 @@
  * Implements core items 10, 11 from symbolic.steps.step_constants. Operations: 23.
  */
 
-#include "flatquat.h"
+#include "fq_steps.h"
 
 /* The constants of the steps, from a parameter set (once, not per step). */
 void fq_step_constants(const fq_params_t *p, fq_step_constants_t *k)

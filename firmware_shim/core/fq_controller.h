@@ -41,7 +41,7 @@
 
 #include <stdint.h>
 
-#include "flatquat.h"
+#include "fq_steps.h" /* generated: the steps and the structs they read (includes flatquat.h) */
 
 #ifdef __cplusplus
 extern "C" {

@@ -1,0 +1,258 @@
+/* GENERATED FILE - DO NOT EDIT. Regenerate with `make codegen`.
+ * Generator: flatquat codegen (codegen/generate.py), sympy 1.14.0, casadi 3.8.2, cffi 2.1.1.
+ * The controller's steps: the arithmetic of the core's position and attitude steps.
+ */
+
+#ifndef FQ_STEPS_H
+#define FQ_STEPS_H
+
+#include "flatquat.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* CDEF-BEGIN */
+
+/* The structs the generated steps read (codegen/types.py; the controller core names them fqc_*). */
+/* Parameters of the controller. Gains are the diagonals of the paper's gain matrices, named after its symbols. */
+typedef struct fq_params_s {
+  fq_real mass;           /* m [kg], (7) */
+  fq_real g;              /* g [m/s^2], > 0, (7) */
+  fq_real J[3];           /* diag(Jx, Jy, Jz) [kg m^2], (8) */
+  fq_real kp_xi[3];       /* K_p,xi [1/s^2], (20) */
+  fq_real kd_xi[3];       /* K_d,xi [1/s], (20) */
+  fq_real ki_xi[3];       /* K_i,xi [1/s^3], (20) */
+  fq_real kp_q[3];        /* K_p,q [1/s^2], (27) */
+  fq_real kd_q[3];        /* K_d,q [1/s], (27) */
+  fq_real ki_q[3];        /* K_i,q [1/s^3], (27) */
+  fq_real k_drag;         /* rho C_D A / (2 m) [1/m]: drag feed-forward of (29)-(30); 0 = off */
+  fq_real dob_bw;         /* [rad/s] bandwidth of the disturbance estimate from the measured acceleration; 0 = off */
+  fq_real dob_max;        /* [m/s^2] clamp of each component of that estimate */
+  fq_real dob_k;          /* [-] the estimate acts only beyond dob_k standard deviations of its own noise (a soft threshold on the noise measured in flight); 0 = it acts whole */
+  fq_real dob_var0;       /* [(m/s^2)^2] the innovation variance assumed before any is measured, and its bound */
+  fq_real dob_var_tau;    /* [s] time constant of the innovation variance measured in flight, > 0 */
+  fq_real dob_washout;    /* [rad/s] the estimate's slow part (below this) is left to the integral term of (20); 0 = none */
+  fq_real lead_tau;       /* [s] motor time constant the attitude feedback's lead compensates (core item 11); 0 = off */
+  fq_real thrust_max;     /* [N] largest total thrust the position loop may command */
+  fq_real acc_z_min;      /* [m/s^2] smallest vertical specific thrust zdd + g the guard allows, > 0 */
+  fq_real tilt_max;       /* [rad] largest tilt of the thrust axis from +z, in (0, 1.5] */
+  fq_real torque_max[3];  /* [N m] per-axis torque limit */
+  fq_real int_xi_max[3];  /* [m s] clamp of the position integrator */
+  fq_real int_xi_band;    /* [m] the position integrator integrates eps clamped to +-int_xi_band */
+  fq_real int_q_max[3];   /* [s] clamp of the attitude integrator (its torque is at most 2 J K_i,q int_q_max) */
+  fq_real pos_err_max;    /* [m] clamp of each position error component */
+  fq_real vel_err_max;    /* [m/s] clamp of each velocity error component */
+  fq_real vel_ref_max;    /* [m/s] clamp of the reference velocity used by the drag feed-forward */
+  fq_real acc_ref_max;    /* [m/s^2] clamp of each reference acceleration component */
+  fq_real jerk_ref_max;   /* [m/s^3] clamp of each reference jerk component */
+  fq_real snap_ref_max;   /* [m/s^4] clamp of each reference snap component */
+  fq_real omega_max;      /* [rad/s] clamp of each measured body rate and of the reference yaw rate */
+  fq_real yaw_acc_max;    /* [rad/s^2] clamp of the reference yaw acceleration */
+  fq_real thrust_ground;  /* [N] commanded vertical thrust below this means "on the ground": integrators reset */
+  fq_real chart_band;     /* [rad] the chart yaw is re-centred when the target leaves +-chart_band */
+  fq_real dt_pos;         /* [s] position step period (0.01) */
+  fq_real dt_att;         /* [s] attitude step period (0.002) */
+  fq_real att_phase;      /* [s] time from a position step to the next attitude step (extrapolation) */
+  uint8_t rate_source;    /* FQC_RATES_* */
+  uint8_t q3_source;      /* FQC_Q3_* */
+  uint8_t extrapolate;    /* 1: extrapolate q_ref between position steps (second order), 0: hold */
+  uint8_t int_q_frame;    /* FQC_INT_Q_*: the frame of the attitude integrator */
+} fq_params_t;
+
+/* The reference (setpoint) of the position step, world frame. */
+typedef struct fq_reference_s {
+  fq_real pos[3];    /* xi_r [m] */
+  fq_real vel[3];    /* xi_r_dot [m/s] */
+  fq_real acc[3];    /* xi_r_ddot [m/s^2], gravity not included */
+  fq_real jerk[3];   /* [m/s^3] */
+  fq_real snap[3];   /* [m/s^4] */
+  fq_real yaw;       /* [rad] heading: twist angle about world z (FQC_Q3_FROM_YAW) */
+  fq_real yaw_rate;  /* [rad/s] */
+  fq_real yaw_acc;   /* [rad/s^2] */
+  fq_real q3;        /* flat output q3_r (15) for FQC_Q3_DIRECT [1] */
+  fq_real q3_dot;    /* [1/s] */
+  fq_real q3_ddot;   /* [1/s^2] */
+  uint8_t mode;      /* caller's setpoint-mode tag; a change resets the integrators */
+} fq_reference_t;
+
+/* The measurement (state estimate and gyro). */
+typedef struct fq_measurement_s {
+  fq_real pos[3];    /* xi [m], world */
+  fq_real vel[3];    /* xi_dot [m/s], world */
+  fq_real q[4];      /* attitude, body to world, scalar first, any hemisphere, unit norm */
+  fq_real omega[3];  /* body rate [rad/s] */
+  fq_real acc[3];    /* xi_ddot [m/s^2], world, gravity not included (read only when dob_bw > 0) */
+} fq_measurement_t;
+
+/* Constants of the steps, derived from the parameters once (fq_step_constants, when the core takes a parameter set). */
+typedef struct fq_step_constants_s {
+  fq_real inv_mass;     /* 1 / m [1/kg] */
+  fq_real dob_alpha;    /* b dt / (1 + b dt): the estimate's filter gain per position step, b = dob_bw [-] */
+  fq_real dob_thr2;     /* dob_k^2 alpha / (2 - alpha): the squared threshold per unit of innovation variance [-] */
+  fq_real dob_beta;     /* dt / (dt + dob_var_tau): the variance's filter gain [-] */
+  fq_real dob_gamma;    /* w dt / (1 + w dt), w = dob_washout: the slow part's filter gain [-] */
+  fq_real inv_dt_pos;   /* 1 / dt_pos [1/s] */
+  fq_real lead_a;       /* dt_att / (0.3 lead_tau + dt_att): the lead's low-pass gain per attitude step [-] */
+  fq_real two_j[3];     /* 2 J [kg m^2] */
+  fq_real two_j_ki[3];  /* 2 J K_i,q: the body-frame integrator's torque per unit of its state [kg m^2 / s^3] */
+} fq_step_constants_t;
+
+/* The disturbance estimate's state (core item 10). */
+typedef struct fq_estimate_s {
+  fq_real dist[3];       /* [m/s^2] the estimate (measured minus explained acceleration), world */
+  fq_real dist_var[3];   /* [(m/s^2)^2] variance of its innovation raw - dist, measured in flight */
+  fq_real dist_slow[3];  /* [m/s^2] dist low-passed at dob_washout (left to the integral term; 0 without it) */
+  fq_real dist_used[3];  /* [m/s^2] the part of dist - dist_slow the command subtracts (beyond dob_k of its noise) */
+  fq_real dist_rate[3];  /* [m/s^3] its rate in the last step (0 while the estimate holds) */
+  fq_real dist_n;        /* samples since the reset while dist_var and dist_slow are running means */
+} fq_estimate_t;
+
+/* What the attitude step computes. */
+typedef struct fq_attitude_out_s {
+  fq_real torque[3];  /* tau [N m], body frame, limited to torque_max */
+  fq_real sat;        /* the number of axes at their torque limit */
+  fq_real int_q[3];   /* the integrator of (27) after the step [s] */
+  fq_real lead_y[3];  /* the lead's state after the step [N m] */
+  fq_real qv_err[3];  /* qv_r - qv, chart frame */
+  fq_real e_int[3];   /* the integrand of the integrator (core item 11: the body-frame one, Q(qv) (qv_r - qv) / 2) */
+} fq_attitude_out_t;
+
+/* fq_step_constants: The constants of the steps, from a parameter set (once, not per step).
+ *   Paper: core items 10, 11. Source: symbolic.steps.step_constants. Operations: 23.
+ *   in  p: the parameter set
+ *   out k: the step constants
+ */
+void fq_step_constants(const fq_params_t *p, fq_step_constants_t *k);
+
+/* fq_position_check: The position errors and the one-test input check: the sum of (value / limit)^2 over the clamped inputs (NaN when any input is not finite).
+ *   Paper: core item 9. Source: symbolic.steps.position_check. Operations: 57.
+ *   in  ref: the reference
+ *   in  m: the measurement: pos and vel are read
+ *   in  klim: 1 / limit^2: pos_err, vel_err, vel_ref, acc_ref, jerk_ref, snap_ref, omega, yaw_acc
+ *   out e: eps = xi_r - xi [m]
+ *   out ed: eps_dot [m/s]
+ *   out chk: the test's value: inside the clamps when <= 0.99
+ */
+void fq_position_check(const fq_reference_t *ref, const fq_measurement_t *m, const fq_real klim[8], fq_real e[3], fq_real ed[3], fq_real *chk);
+
+/* fq_estimate_step: One step of the disturbance estimate from the measured acceleration: the estimate, its noise, its slow part, the part the command subtracts and that part's rate.
+ *   Paper: (2), (9); core item 10. Source: symbolic.steps.disturbance_update. Operations: 133.
+ *   in  p: the parameter set
+ *   in  k: the step constants (fq_step_constants)
+ *   in  m: measurement: q and acc are read
+ *   in  drag: the drag acceleration the feed-forward compensates (0 without it) [m/s^2]
+ *   in  thrust: T of the last command [N]
+ *   in  slow_hold: 1: the slow part holds (the guard held the last command)
+ *   in  est: the estimate before the step
+ *   out est_out: the estimate after the step (may be est)
+ */
+void fq_estimate_step(const fq_params_t *p, const fq_step_constants_t *k, const fq_measurement_t *m, const fq_real drag[3], fq_real thrust, fq_real slow_hold, const fq_estimate_t *est, fq_estimate_t *est_out);
+
+/* fq_position_law_step: The position step from the errors up to the domain guard: (20) minus the disturbance estimate's used part, the derivatives of the command (analytic; the core takes the reference's jerk and snap itself for FQC_RATES_REFERENCE), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
+ *   Paper: (20), (23); core items 4, 6. Source: symbolic.steps.position_law_step. Operations: 106.
+ *   in  p: the parameter set
+ *   in  e: eps = xi_r - xi [m] (clamped)
+ *   in  ed: eps_dot [m/s] (clamped)
+ *   in  a_r: xi_r_ddot [m/s^2]
+ *   in  j_r: [m/s^3]
+ *   in  s_r: [m/s^4]
+ *   in  int_xi: int eps dt [m s]
+ *   in  est: the disturbance estimate: dist_used and dist_rate are read
+ *   out acc_cmd: xi_ddot* of (20), before the guard [m/s^2]
+ *   out acc_dot: [m/s^3]
+ *   out acc_ddot: [m/s^4]
+ *   out int_new: the integrator's candidate value [m s]
+ */
+void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_estimate_t *est, fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
+
+/* fq_position_law_step_drag: The position step from the errors up to the domain guard: (20) with the drag feed-forward minus the disturbance estimate's used part, the derivatives of the command (analytic or the reference's), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
+ *   Paper: (20), (23), (30); core items 4, 6, 5. Source: symbolic.steps.position_law_step. Operations: 210.
+ *   in  p: the parameter set
+ *   in  e: eps = xi_r - xi [m] (clamped)
+ *   in  ed: eps_dot [m/s] (clamped)
+ *   in  a_r: xi_r_ddot [m/s^2]
+ *   in  j_r: [m/s^3]
+ *   in  s_r: [m/s^4]
+ *   in  int_xi: int eps dt [m s]
+ *   in  est: the disturbance estimate: dist_used and dist_rate are read
+ *   in  analytic: 1: FQC_RATES_ANALYTIC, 0: the reference's jerk and snap
+ *   in  v_r: xi_r_dot [m/s] (the drag feed-forward)
+ *   out acc_cmd: xi_ddot* of (20), before the guard [m/s^2]
+ *   out acc_dot: [m/s^3]
+ *   out acc_ddot: [m/s^4]
+ *   out int_new: the integrator's candidate value [m s]
+ */
+void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_estimate_t *est, fq_real analytic, const fq_real v_r[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
+
+/* fq_position_flat_step: Chart rotation, yaw -> q3 (swing-twist) and the flat map with its exact rates, one program of jets.
+ *   Paper: (16)-(17), (A.3)-(A.8) and their time derivatives; core items 1, 2. Source: symbolic.steps.position_flat_step. Operations: 245.
+ *   in  acc: guarded command, world [m/s^2]
+ *   in  acc_dot: [m/s^3]
+ *   in  acc_ddot: [m/s^4]
+ *   in  chart_c: chart_q[0]
+ *   in  chart_s: chart_q[3]
+ *   in  sh: sin(psi/2), psi the chart-relative heading
+ *   in  ch: cos(psi/2)
+ *   in  psi_dot: [rad/s]
+ *   in  psi_ddot: [rad/s^2]
+ *   in  mass: kg
+ *   in  g: m/s^2
+ *   out q: q_r (chart frame), q0 >= 0
+ *   out thrust: N
+ *   out qv_dot: 1/s
+ *   out qv_ddot: 1/s^2
+ *   Returns 0 or FQ_FLAG_FREEFALL, FQ_FLAG_DOWNWARD, FQ_FLAG_Q3 (q0_r^2 < FQ_Q0_MIN_SQ), FQ_FLAG_NONFINITE; then outputs: q = [1, 0, 0, 0]; thrust = [0]; qv_dot = [0, 0, 0]; qv_ddot = [0, 0, 0].
+ */
+int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const fq_real acc_ddot[3], fq_real chart_c, fq_real chart_s, fq_real sh, fq_real ch, fq_real psi_dot, fq_real psi_ddot, fq_real mass, fq_real g, fq_real q[4], fq_real *thrust, fq_real qv_dot[3], fq_real qv_ddot[3]);
+
+/* fq_attitude_step_body: The attitude step, integrator in the body frame: measurement in the chart, the reference extrapolated, (26)-(27), the integral and the lead (always on: lead_tau = 0 makes it the identity to rounding), the torque limit and the integrator update.
+ *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 306.
+ *   in  p: the parameter set
+ *   in  k: the step constants (fq_step_constants)
+ *   in  q: measured attitude (world, any hemisphere, |q| within the core's tolerance)
+ *   in  n2: |q|^2
+ *   in  omega: body rate [rad/s] (clamped)
+ *   in  chart_c: chart_q[0] = cos(chart_yaw / 2)
+ *   in  chart_s: chart_q[3]
+ *   in  q_ref: q_r of the last position step (chart frame)
+ *   in  qv_ref_dot: [1/s]
+ *   in  qv_ref_ddot: [1/s^2]
+ *   in  t_since: time since that step [s]
+ *   in  t_max: extrapolation horizon [s] (0: hold)
+ *   in  int_q: the integrator of (27) [s]
+ *   in  lead_y: the lead's state [N m]
+ *   out out: the torque, the states after the step, the errors
+ *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down: q0^2 < FQ_Q0_MIN_SQ in the chart), FQ_FLAG_NONFINITE; then outputs: out = ['torque=0', 'sat=0', 'int_q==int_q', 'lead_y==lead_y', 'qv_err=0', 'e_int=0'].
+ */
+int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_attitude_out_t *out);
+
+/* fq_attitude_step_chart: fq_attitude_step_body with the integrator of (27) in the chart frame's qv coordinates (the paper's).
+ *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 299.
+ *   in  p: the parameter set
+ *   in  k: the step constants (fq_step_constants)
+ *   in  q: measured attitude (world, any hemisphere, |q| within the core's tolerance)
+ *   in  n2: |q|^2
+ *   in  omega: body rate [rad/s] (clamped)
+ *   in  chart_c: chart_q[0] = cos(chart_yaw / 2)
+ *   in  chart_s: chart_q[3]
+ *   in  q_ref: q_r of the last position step (chart frame)
+ *   in  qv_ref_dot: [1/s]
+ *   in  qv_ref_ddot: [1/s^2]
+ *   in  t_since: time since that step [s]
+ *   in  t_max: extrapolation horizon [s] (0: hold)
+ *   in  int_q: the integrator of (27) [s]
+ *   in  lead_y: the lead's state [N m]
+ *   in  lead_on: 1: the lead acts (lead_tau > 0)
+ *   out out: the torque, the states after the step, the errors
+ *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down: q0^2 < FQ_Q0_MIN_SQ in the chart), FQ_FLAG_NONFINITE; then outputs: out = ['torque=0', 'sat=0', 'int_q==int_q', 'lead_y==lead_y', 'qv_err=0', 'e_int=0'].
+ */
+int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_attitude_out_t *out);
+
+/* CDEF-END */
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* FQ_STEPS_H */
