@@ -475,7 +475,7 @@ def app_params():
     p.torque_max[2] = float(_F32(4.0) * thrust2torque * df)
     p.dt_pos = float(_F32(1.0) / _F32(100.0))                                    # POSITION_RATE
     p.dt_att = float(_F32(1.0) / _F32(500.0))                                    # ATTITUDE_RATE
-    p.att_phase = float(_F32(5.0) / _F32(1000.0))                                # FQA_POS_END_TICK / RATE_MAIN_LOOP
+    p.att_phase = float(_F32(1.0) / _F32(1000.0))                                # RATE_MAIN_LOOP
     lib.controllerOutOfTreeInit()
     table = {k: int(ffi.cast("uintptr_t", a)) for k, a in _var_table(ffi, lib.fq_standin_param_group_ctrlFq()).items()}
     base = table["KpXi_x"] - cffi_.offsetof("fqc_params_t", "kp_xi")           # &g_app.user

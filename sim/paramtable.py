@@ -2,12 +2,15 @@
 
 * names and types: the PARAM_ADD / PARAM_ADD_WITH_CALLBACK declarations between PARAM_GROUP_START(ctrlFq) and
   PARAM_GROUP_STOP(ctrlFq) in firmware_shim/app/src/*.c, in their order;
-* what each is and its unit: the comment of its field in `fqc_params_t` (firmware_shim/core/fq_controller.h; the
-  unit in [brackets]) or of the app's own variable (`fq_app_t` in the app's source);
+* what each is and its unit: the comment of its field in `fq_params_t` (generated_c/fq_steps.h, from
+  codegen/types.py; the core's fqc_params_t; the unit in [brackets]) or of the app's own variable (`fq_app_t` in
+  the app's source);
 * the default: the value the app holds after controllerOutOfTreeInit, read from the app itself as the simulator
   builds it (flatquat.sim._fw_float: fqc_params_crazyflie, then params_for_platform with platform_defaults.h);
-* the range: what fqc_params_valid (fq_controller.c) accepts: finite and >= 0, > 0 for the fields of
-  FQC_POSITIVE, the explicit bounds `!(p->f <= B)` / `p->f > B`, and the joint condition of its last line.
+* the range: what fqc_params_valid (fq_controller.c) accepts in the app's build: finite and >= 0, > 0 for the
+  fields of FQC_POSITIVE, the explicit bounds `!(p->f <= B)` / `p->f > B`, the values it refuses for the
+  compile-time options the app leaves out (its `#ifndef FQC_OPT_*` lines; the app's choice in fq_core_unity.c),
+  and the joint condition of its last line.
 
 The README holds the table between BEGIN and END; tests/test_cli_inputs.py fails when it differs from this.
 """
@@ -27,6 +30,19 @@ _TYPES = {"PARAM_FLOAT": "float", "PARAM_UINT8": "uint8"}
 def _sources():
     from flatquat import paths
     return sorted(paths.APP.glob("*.c")), paths.CORE / "fq_controller.h", paths.CORE / "fq_controller.c"
+
+
+def _params_header() -> str:
+    """The generated header that defines the parameter struct (fq_params_t; the core's fqc_params_t names it)."""
+    from flatquat import paths
+    return (paths.GENERATED_C / "fq_steps.h").read_text()
+
+
+def app_options(app_text: str) -> set[str]:
+    """The core's compile-time options the app's build has (fq_core_unity.c: FQC_LEAN, then FQC_OPT_*), or every
+    option when it does not define FQC_LEAN."""
+    opts = set(re.findall(r"^#define\s+(FQC_OPT_\w+)", app_text, re.M))
+    return opts if re.search(r"^#define\s+FQC_LEAN\b", app_text, re.M) else {"*"}
 
 
 def declarations(app_sources=None, group: str = "ctrlFq") -> list[tuple[str, str, str]]:
@@ -87,27 +103,52 @@ def _c_number(token: str, defines: dict[str, str]) -> float:
     return float(token.rstrip("fFuU"))
 
 
-def ranges(header_text: str, core_text: str) -> tuple[dict[str, str], str]:
-    """({fqc_params_t field: accepted range}, the joint condition) from fqc_params_valid."""
-    defines = dict(re.findall(r"#define\s+(\w+)\s+([^/\n]+?)\s*(?:/\*.*)?$", header_text + "\n" + core_text, re.M))
+def ranges(header_text: str, core_text: str, params_text: str | None = None,
+           options: set[str] | None = None) -> tuple[dict[str, str], str]:
+    """({fqc_params_t field: accepted range}, the joint condition) from fqc_params_valid, for a build with the
+    compile-time `options` (None: all; fqc_params_valid refuses a feature the build lacks)."""
+    params_text = params_text if params_text is not None else _params_header()
+    from flatquat import paths
+    internal = (paths.CORE / "fq_core_internal.h").read_text()     # the core's own constants (FQC_HALF_PI, ...)
+    defines = dict(re.findall(r"#define\s+(\w+)\s+([^/\n]+?)\s*(?:/\*.*)?$", header_text + "\n" + internal + "\n" + core_text,
+                             re.M))
     body = re.search(r"int fqc_params_valid\(const fqc_params_t \*p\)\s*\{(.*?)\n\}", core_text, re.S).group(1)
     pos = re.search(r"#define FQC_POSITIVE((?:.*\\\n)*.*)", core_text).group(1)
     positive = set(re.findall(r"FQC_BITS\((\w+),", pos))
-    fields = _struct_comments(header_text, "fqc_params_t")
-    real = [f for f in fields if re.search(rf"fq_real\s+{f}\b", header_text)]
+    fields = _struct_comments(params_text, "fq_params_t")
+    real = [f for f in fields if re.search(rf"fq_real\s+{f}\b", params_text)]
     lo = {f: ("> 0" if f in positive else ">= 0") for f in real}
+    plain = re.sub(r"#ifndef FQC_OPT_\w+\n.*?#endif", "", body, flags=re.S)   # the options' rules: below
     hi = {}
-    for f, b in re.findall(r"!\(p->(\w+) <= (FQ_C\([^)]*\)|\w+)\)", body):
+    for f, b in re.findall(r"!\(p->(\w+) <= (FQ_C\([^)]*\)|\w+)\)", plain):
         hi[f] = f"<= {_c_number(b, defines):g}"
-    for f, b in re.findall(r"p->(\w+) > (\w+)", body):
+    for f, b in re.findall(r"p->(\w+) > (\w+)", plain):
         hi[f] = f"<= {_c_number(b, defines):g}"
+    # what a build without an option refuses: `#ifndef FQC_OPT_X` blocks of `if (p->f OP value) return 0;`
+    refused: dict[str, list[tuple[str, float]]] = {}
+    for opt, block in re.findall(r"#ifndef (FQC_OPT_\w+)\n(.*?)#endif", body, re.S):
+        if options is None or "*" in options or opt in options:
+            continue
+        for f, op, v in re.findall(r"p->(\w+) (==|!=|>) (FQ_C\([^)]*\)|\w+)\) return 0;", block):
+            refused.setdefault(f, []).append((op, _c_number(v, defines)))
     out = {}
     for f in fields:
+        rules = refused.get(f, [])
         if f in lo:
-            out[f] = lo[f] + (f", {hi[f]}" if f in hi else "")
-        else:                                           # uint8_t options
-            out[f] = f"0 to {int(float(hi[f][3:]))}" if f in hi else "0 to 255"
-    joint = re.search(r"return \((.*?)\) \? 1 : 0;", body)
+            out[f] = "0 (not in this build)" if any(op == ">" and v == 0 for op, v in rules) else \
+                lo[f] + (f", {hi[f]}" if f in hi else "")
+            continue
+        top = int(float(hi[f][3:])) if f in hi else 255      # uint8_t options
+        allowed = [x for x in range(top + 1)
+                   if not any((op == "==" and x == v) or (op == "!=" and x != v) or (op == ">" and x > v)
+                              for op, v in rules)]
+        if len(allowed) == 1:
+            out[f] = f"{allowed[0]}"
+        elif allowed == list(range(allowed[0], allowed[-1] + 1)):
+            out[f] = f"{allowed[0]} to {allowed[-1]}"
+        else:
+            out[f] = ", ".join(str(x) for x in allowed)
+    joint = re.search(r"return \((.*?)\) \? 1 : 0;", plain)
     return out, (joint.group(1).replace("p->", "") if joint else "")
 
 
@@ -142,10 +183,11 @@ def rows(app_sources=None, header: Path | None = None, core: Path | None = None)
     app_sources = app_sources if app_sources is not None else srcs
     htext, ctext = Path(header or h).read_text(), Path(core or c).read_text()
     decl = declarations(app_sources)
-    fields = _struct_comments(htext, "fqc_params_t")
+    ptext = _params_header()
+    fields = _struct_comments(ptext, "fq_params_t")
     app_text = "\n".join(Path(f).read_text() for f in app_sources)
     app_fields = _struct_comments(app_text, "fq_app_t")
-    rng, joint = ranges(htext, ctext)
+    rng, joint = ranges(htext, ctext, ptext, app_options(app_text))
     vals = defaults([n for _, n, _ in decl])
     out = []
     for kind, name, var in decl:

@@ -427,6 +427,27 @@ def test_parameter_writes_are_validated_before_the_core_uses_them(app):
     assert math.isclose(sim.control.thrustSi, 0.029 * G, rel_tol=1e-3)
 
 
+@pytest.mark.parametrize("name, value", [("rateSrc", 2), ("q3Src", 1), ("iQFrame", 0), ("dragK", 0.24)])
+def test_features_the_app_leaves_out_are_refused(app, name, value):
+    """The app is built without the numerical rates, q3 given directly, the chart-frame integrator and the drag
+    feed-forward (fq_core_unity.c): asking for one is an invalid set (FQC_ST_BAD_PARAMS, motors off), not a silent
+    change; the value back flies again."""
+    sim = Sim(app)
+    sim.position_mode(pos=(0, 0, 1))
+    sim.step(30)
+    old = app.param(name)
+    app.set_param(name, value)
+    sim.step(10)
+    sim.run_to(0, 2)
+    sim.step()
+    assert app.log("status") & 256 and sim.control.thrustSi == 0.0
+    app.set_param(name, old)
+    sim.step(21)
+    sim.run_to(0, 2)
+    sim.step()
+    assert app.log("status") & 256 == 0
+
+
 def test_bad_state_gives_a_finite_command(app):
     sim = Sim(app)
     sim.position_mode(pos=(0, 0, 1))

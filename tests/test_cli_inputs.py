@@ -477,7 +477,10 @@ def test_parameter_table_follows_the_declarations(tmp_path):
     assert by["KpXi_x"]["default"] == p.kp_xi[0] and by["tiltMax"]["default"] == pytest.approx(p.tilt_max)
     assert by["mass"]["default"] == pytest.approx(0.029) and by["mass"]["unit"] == "kg"
     assert by["tiltMax"]["range"] == "> 0, <= 1.5" and by["KpXi_x"]["range"] == ">= 0"
-    assert by["rateSrc"]["range"] == "0 to 2" and "2 FQC_RATES_NUMERICAL" in by["rateSrc"]["what"]
+    # the app's build leaves out the numerical rates, q3 given directly, the chart-frame integrator and the drag
+    # feed-forward (fq_core_unity.c): the table says what its fqc_params_valid accepts
+    assert by["rateSrc"]["range"] == "0 to 1" and "2 FQC_RATES_NUMERICAL" in by["rateSrc"]["what"]
+    assert by["q3Src"]["range"] == "0" and by["iQFrame"]["range"] == "1" and by["dragK"]["range"].startswith("0 ")
     shutil.copytree(paths.APP, tmp_path / "src")
     f = tmp_path / "src" / "fq_oot_controller.c"
     f.write_text("\n".join(x for x in f.read_text().splitlines() if ", dobMax," not in x))

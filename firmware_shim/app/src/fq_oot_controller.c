@@ -17,10 +17,15 @@
  * position step (100 Hz) in three parts on three of the odd ticks between them, so no tick runs two steps: its
  * begin (parameters, setpoint, measurement, the input check and the disturbance estimate) on POSITION_RATE
  * ticks shifted by one (ticks 1 mod 10), its law ((20), guard, integrator) on ticks 3 mod 10, its end (chart,
- * q_r, T and their rates) on ticks 5 mod 10 (fqc_position_begin / _law / _end; issue 12: no tick above the
- * firmware's Mellinger tick). The reference is that of the begin tick's inputs; the attitude ticks extrapolate
- * it from there (att_phase = 5 ms to the first attitude tick after the end). The manual mode sets its reference
- * on the begin tick. control is written only by the attitude step and left untouched on every other tick.
+ * q_r, T and their rates) on ticks 5 mod 10 (fqc_position_begin / _law / _end; issue 12: a tick carries one part,
+ * not a whole position step). The reference is computed from the begin tick's inputs and takes effect on the
+ * first attitude tick after the end; the attitude ticks extrapolate it from the end (att_phase = 1 ms, as when
+ * the whole step ran on one tick). Extrapolating it from the time of its inputs instead (att_phase = 5 ms, the
+ * consistent choice on paper) was measured worse: figure-eight T = 4 s on crazyflie21, seed 1, 20 ms motor lag
+ * (`flatquat simulate --profile crazyflie --seed 1 --vehicle crazyflie21 --motor-lag 0.02 --scenario figure8
+ * --period 4`): 7.67 mm RMS with 5 ms, 6.76 mm with 1 ms (7.16 mm before the split). The manual mode sets its
+ * reference on the begin tick. control is written only by the attitude step and left untouched on every other
+ * tick.
  *
  * Setpoint modes (setpoint->mode, per axis):
  *   position    x, y, z all enabled. Per axis: modeAbs takes position, velocity, acceleration, jerk (the
@@ -181,8 +186,8 @@ static void params_for_platform(fqc_params_t *p)
   p->torque_max[2] = 4.0f * THRUST2TORQUE * df;
   p->dt_pos = 1.0f / (float)POSITION_RATE;                              /* s */
   p->dt_att = 1.0f / (float)ATTITUDE_RATE;                              /* s */
-  p->att_phase = (float)FQA_POS_END_TICK / (float)RATE_MAIN_LOOP; /* s: from the begin tick (1) to the first
-                                                                   * attitude tick after the end (6) */
+  p->att_phase = 1.0f / (float)RATE_MAIN_LOOP; /* s: from the position step's end to the next attitude tick (see
+                                                * the header: measured against 5 ms, the age of its inputs) */
 }
 
 /* PARAM callback (the param task, after a write): the stabilizer hands the copy to the core on its next position
