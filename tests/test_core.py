@@ -908,7 +908,7 @@ def test_extrapolation_between_position_steps(precision):
     for k in range(5):
         c.att_step()
         t = k * c.p.dt_att
-        assert math.isclose(c.s.w.att.qv_err[1], q2 + t * d + 0.5 * t * t * dd, rel_tol=1e-5, abs_tol=1e-7)
+        assert math.isclose(c.s.qv_err[1], q2 + t * d + 0.5 * t * t * dd, rel_tol=1e-5, abs_tol=1e-7)
 
 
 # ---------------------------------------------------------------------------------------------------------------

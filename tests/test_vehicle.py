@@ -114,10 +114,13 @@ def _dob_alpha() -> float:
 
 def _measured_acc(P, L, mass):
     """state->acc (m/s^2, world, gravity removed) as the app read it on its position ticks, recovered from its
-    disturbance estimate (columns distX..Z, thrust of P): returns (ticks, acc n x 3)."""
-    pt = np.arange(10, len(L), 10)             # position ticks (stabilizer tick k + 1 = 1 mod 10), after the first
-    raw = P[pt - 1, 0:3] + (P[pt, 0:3] - P[pt - 1, 0:3]) / _dob_alpha()
-    thrust = P[pt - 1, 3]                      # the thrust of the last command (out.thrust before this tick)
+    disturbance estimate (columns distX..Z, thrust of P): returns (ticks, acc n x 3). The app reads the state on
+    the position step's begin tick (stabilizer tick k + 1 = 1 mod 10) and steps the estimate with it on the law
+    tick two later (3 mod 10; fq_oot_controller.c)."""
+    pt = np.arange(10, len(L) - 2, 10)         # begin ticks, after the first
+    pe = pt + 2                                # law ticks: the estimate's step
+    raw = P[pe - 1, 0:3] + (P[pe, 0:3] - P[pe - 1, 0:3]) / _dob_alpha()
+    thrust = P[pe - 1, 3]                      # the thrust of the last command (out.thrust before that tick)
     return pt, raw + (thrust / mass)[:, None] * rez(L[pt, 7:11]) - np.array([0.0, 0.0, G])
 
 
@@ -500,8 +503,9 @@ def test_position_jump_is_seen_and_followed(monkeypatch):
 
 def _bad_status_rows(bad_ticks, n):
     """Rows k (0..n-1) whose app status carries FQC_ST_BAD_INPUT when the estimate is bad on `bad_ticks`: the app
-    steps attitude on even stabilizer ticks (tick = k + 1) and position on ticks 1 mod 10; its status is the step's
-    (the attitude step's OR the last position step's), held on the ticks without a step."""
+    steps attitude on even stabilizer ticks (tick = k + 1) and the position step's parts on ticks 1, 3, 5 mod 10
+    (the begin, which reads the estimate, on 1; the law and the end report the step's status); its status is the
+    step's (the attitude step's OR the last position step's), held on the ticks without a step."""
     bad_ticks = set(bad_ticks)
     pos_bad = held = False
     rows = set()
@@ -509,6 +513,8 @@ def _bad_status_rows(bad_ticks, n):
         tick = k + 1
         if tick % 10 == 1:
             pos_bad = held = k in bad_ticks
+        elif tick % 10 in (3, 5):
+            held = pos_bad
         elif tick % 2 == 0:
             held = (k in bad_ticks) or pos_bad
         if held:

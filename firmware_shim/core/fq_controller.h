@@ -124,7 +124,9 @@ typedef struct fqc_work_s {
     };
     struct { /* fqc_attitude_step */
       fq_real omega[3];                   /* [rad/s] clamped body rate (only when one is out of range) */
-      fq_attitude_out_t att;              /* what the generated step computed (qv_err, e_int: for logging) */
+      fq_attitude_out_t att;              /* what the generated step computed (its qv_err is kept in the state;
+                                           * e_int is read right after the step: the simulation's continuous
+                                           * mode) */
     };
   };
 } fqc_work_t;
@@ -177,6 +179,7 @@ typedef struct fqc_state_s {
   fq_real pos_err[3];      /* [m] */
   fq_real vel_err[3];      /* [m/s] */
   fq_real acc_cmd[3];      /* [m/s^2] guarded commanded acceleration, world */
+  fq_real qv_err[3];       /* qv_r - qv, chart frame, of the last attitude step */
   uint32_t status_pos;     /* FQC_ST_* of the last position step */
   uint32_t status_att;     /* FQC_ST_* of the last attitude step */
   int8_t flags_flat;       /* FQ_FLAG_* of the flat map (16)-(17) in the last position step (all fit in 5 bits) */

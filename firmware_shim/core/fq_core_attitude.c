@@ -172,6 +172,7 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
     s->int_q[i] = a->int_q[i];
     s->lead_y[i] = a->lead_y[i];
     out->torque[i] = a->torque[i];
+    s->qv_err[i] = a->qv_err[i]; /* (w is shared with the position step's parts: the log reads the state) */
   }
   if (ground) {
     s->int_q[0] = s->int_q[1] = s->int_q[2] = FQ_C(0.0);

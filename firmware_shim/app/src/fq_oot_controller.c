@@ -343,7 +343,14 @@ FQA_NOINLINE static void position_tick(const setpoint_t *sp)
     }
   }
   jerk_and_snap(sp);
-  g_app.status = fqc_position_begin(&g_app.core, r, &g_app.meas); /* _law and _end follow on their ticks */
+  if (g_app.core.have_ref) {
+    g_app.status = fqc_position_begin(&g_app.core, r, &g_app.meas); /* _law and _end follow on their ticks */
+  } else {
+    /* the first reference after a reset (take-off, the controller switched in): whole on this tick, so that the
+     * attitude step on the next has one (else it would command no thrust for 4 ms); once */
+    g_app.status = fqc_position_step(&g_app.core, r, &g_app.meas);
+    fqc_reference_world(&g_app.core, g_app.q_ref_world);
+  }
 }
 
 FQA_NOINLINE static void manual_tick(const setpoint_t *sp)
@@ -609,9 +616,9 @@ LOG_ADD(LOG_FLOAT, qr0, &g_app.q_ref_world[0])
 LOG_ADD(LOG_FLOAT, qr1, &g_app.q_ref_world[1])
 LOG_ADD(LOG_FLOAT, qr2, &g_app.q_ref_world[2])
 LOG_ADD(LOG_FLOAT, qr3, &g_app.q_ref_world[3])
-LOG_ADD(LOG_FLOAT, qerrX, &g_app.core.w.att.qv_err[0])
-LOG_ADD(LOG_FLOAT, qerrY, &g_app.core.w.att.qv_err[1])
-LOG_ADD(LOG_FLOAT, qerrZ, &g_app.core.w.att.qv_err[2])
+LOG_ADD(LOG_FLOAT, qerrX, &g_app.core.qv_err[0])
+LOG_ADD(LOG_FLOAT, qerrY, &g_app.core.qv_err[1])
+LOG_ADD(LOG_FLOAT, qerrZ, &g_app.core.qv_err[2])
 LOG_ADD(LOG_FLOAT, intX, &g_app.core.int_xi[0])
 LOG_ADD(LOG_FLOAT, intY, &g_app.core.int_xi[1])
 LOG_ADD(LOG_FLOAT, intZ, &g_app.core.int_xi[2])
