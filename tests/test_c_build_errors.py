@@ -93,8 +93,10 @@ BUILDS = {"bindings": build_bindings, "cloop": build_cloop, "fw": build_fw, "ada
 PLANTS = [
     ("firmware_shim/core/fq_controller.c", "#error planted\n", "top", ("bindings", "cloop", "fw", "adapter")),
     ("sim/csrc/fqs_plant.c", "#error planted\n", "top", ("cloop", "fw")),
-    ("generated_c/fq_ctc_torque.c", "\nint planted_syntax_error = ;\n", "end",
+    ("generated_c/fq_ctc_torque.c", "\nint planted_syntax_error = ;\n", "end", ("bindings", "cloop")),
+    ("generated_c/fq_attitude_step_body.c", "\nint planted_syntax_error = ;\n", "end",
      ("bindings", "cloop", "fw", "adapter")),
+    ("firmware_shim/core/fq_core_position.c", "#error planted\n", "top", ("bindings", "cloop", "fw", "adapter")),
     ("firmware_shim/app/src/fq_oot_controller.c", "#error planted\n", "top", ("fw", "adapter")),
 ]
 CASES = [pytest.param(f, text, where, b, id=f"{Path(f).name}-{b}") for f, text, where, bs in PLANTS for b in bs]
