@@ -261,7 +261,8 @@ def _att_step(body):
               lead_on=None):
         r = steps.attitude_step(p, k, q, n2, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_ref_ddot, t_since, t_max,
                                 int_q, lead_y, lead_on, body)
-        return {"out": [e for key in ("torque", "sat", "int_q", "lead_y", "qv_err", "e_int") for e in r[key]],
+        return {"torque": r["torque"], "int_q_out": r["int_q"], "lead_y_out": r["lead_y"], "qv_err": r["qv_err"],
+                "out": [e for key in ("sat", "e_int") for e in r[key]],
                 "flag": [(flat.FLAG_QV_NORM, r["q0"] * r["q0"], flat.Q0_MIN_SQ)]}   # q0^2 = 1 - |qv|^2
     return build
 
@@ -291,8 +292,13 @@ _ATT_IN = (P_ARG, K_ARG, Arg("q", 4, "measured attitude (world, any hemisphere, 
            Arg("t_max", 1, "extrapolation horizon [s] (0: hold)", True), Arg("int_q", 3, "the integrator of (27) [s]"),
            Arg("lead_y", 3, "the lead's state [N m]"))
 _LEAD_ON = (Arg("lead_on", 1, "1: the lead acts (lead_tau > 0)", True),)
-_ATT_OUT = (Arg("out", 0, "the torque, the states after the step, the errors", struct="fq_attitude_out_t"),)
-_ATT_FALLBACK = {"out": ["torque=0", "sat=0", "int_q==int_q", "lead_y==lead_y", "qv_err=0", "e_int=0"]}
+_ATT_OUT = (Arg("torque", 3, "tau [N m], body frame, limited to torque_max"),
+            Arg("int_q_out", 3, "the integrator of (27) after the step [s] (may be int_q)"),
+            Arg("lead_y_out", 3, "the lead's state after the step [N m] (may be lead_y)"),
+            Arg("qv_err", 3, "qv_r - qv, chart frame"),
+            Arg("out", 0, "the number of saturated axes, the integrand", struct="fq_attitude_out_t"))
+_ATT_FALLBACK = {"torque": [0, 0, 0], "int_q_out": "=int_q", "lead_y_out": "=lead_y", "qv_err": [0, 0, 0],
+                 "out": ["sat=0", "e_int=0"]}
 _ATT_FLAGS = "FQ_FLAG_QV_NORM (the measurement upside down: q0^2 < FQ_Q0_MIN_SQ in the chart), FQ_FLAG_NONFINITE"
 
 

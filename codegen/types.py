@@ -145,12 +145,9 @@ ESTIMATE = Struct("fq_estimate_t", "fq_estimate_s", "The disturbance estimate's 
     F("dist_n", 1, "samples since the reset while dist_var and dist_slow are running means"),
 ))
 
-ATTITUDE_OUT = Struct("fq_attitude_out_t", "fq_attitude_out_s", "What the attitude step computes.", (
-    F("torque", 3, "tau [N m], body frame, limited to torque_max"),
+ATTITUDE_OUT = Struct("fq_attitude_out_t", "fq_attitude_out_s",
+                      "What the attitude step computes besides the torque and the states it updates.", (
     F("sat", 1, "the number of axes at their torque limit"),
-    F("int_q", 3, "the integrator of (27) after the step [s]"),
-    F("lead_y", 3, "the lead's state after the step [N m]"),
-    F("qv_err", 3, "qv_r - qv, chart frame"),
     F("e_int", 3, "the integrand of the integrator (core item 11: the body-frame one, Q(qv) (qv_r - qv) / 2)"),
 ))
 

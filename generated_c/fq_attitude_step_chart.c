@@ -6,7 +6,7 @@
 #include "fq_steps.h"
 
 /* fq_attitude_step_body with the integrator of (27) in the chart frame's qv coordinates (the paper's). */
-int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_attitude_out_t *out)
+int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_real torque[3], fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_attitude_out_t *out)
 {
   const fq_real t0 = p->torque_max[0];
   const fq_real t1 = (-t0);
@@ -280,44 +280,44 @@ int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, c
   const fq_real t268 = ((t234 > t267) ? t234 : t267);
   const fq_real t269 = FQ_FABS(t194);
   const int t270 = (t0 < t269);
-  const fq_real t271 = (t270 ? FQ_C(1.0) : FQ_C(0.0));
-  const fq_real t272 = FQ_FABS(t230);
-  const int t273 = (t197 < t272);
-  const fq_real t274 = (t273 ? FQ_C(1.0) : FQ_C(0.0));
-  const fq_real t275 = (t271 + t274);
-  const fq_real t276 = FQ_FABS(t266);
-  const int t277 = (t233 < t276);
-  const fq_real t278 = (t277 ? FQ_C(1.0) : FQ_C(0.0));
-  const fq_real t279 = (t275 + t278);
-  const fq_real t280 = p->int_q_max[0];
-  const fq_real t281 = (-t280);
-  const fq_real t282 = p->dt_att;
-  const fq_real t283 = (t122 * t282);
-  const fq_real t284 = (t106 + t283);
-  const fq_real t285 = ((t280 < t284) ? t280 : t284);
-  const fq_real t286 = ((t281 > t285) ? t281 : t285);
-  const fq_real t287 = (t270 ? t106 : t286);
-  const fq_real t288 = p->int_q_max[1];
-  const fq_real t289 = (-t288);
-  const fq_real t290 = (t139 * t282);
-  const fq_real t291 = (t126 + t290);
-  const fq_real t292 = ((t288 < t291) ? t288 : t291);
-  const fq_real t293 = ((t289 > t292) ? t289 : t292);
-  const fq_real t294 = (t273 ? t126 : t293);
-  const fq_real t295 = p->int_q_max[2];
-  const fq_real t296 = (-t295);
-  const fq_real t297 = (t160 * t282);
-  const fq_real t298 = (t147 + t297);
-  const fq_real t299 = ((t295 < t298) ? t295 : t298);
-  const fq_real t300 = ((t296 > t299) ? t296 : t299);
-  const fq_real t301 = (t277 ? t147 : t300);
-  const fq_real t302 = (t2 ? t189 : t104);
-  const fq_real t303 = (t2 ? t225 : t208);
-  const fq_real t304 = (t2 ? t261 : t244);
+  const fq_real t271 = p->int_q_max[0];
+  const fq_real t272 = (-t271);
+  const fq_real t273 = p->dt_att;
+  const fq_real t274 = (t122 * t273);
+  const fq_real t275 = (t106 + t274);
+  const fq_real t276 = ((t271 < t275) ? t271 : t275);
+  const fq_real t277 = ((t272 > t276) ? t272 : t276);
+  const fq_real t278 = (t270 ? t106 : t277);
+  const fq_real t279 = FQ_FABS(t230);
+  const int t280 = (t197 < t279);
+  const fq_real t281 = p->int_q_max[1];
+  const fq_real t282 = (-t281);
+  const fq_real t283 = (t139 * t273);
+  const fq_real t284 = (t126 + t283);
+  const fq_real t285 = ((t281 < t284) ? t281 : t284);
+  const fq_real t286 = ((t282 > t285) ? t282 : t285);
+  const fq_real t287 = (t280 ? t126 : t286);
+  const fq_real t288 = FQ_FABS(t266);
+  const int t289 = (t233 < t288);
+  const fq_real t290 = p->int_q_max[2];
+  const fq_real t291 = (-t290);
+  const fq_real t292 = (t160 * t273);
+  const fq_real t293 = (t147 + t292);
+  const fq_real t294 = ((t290 < t293) ? t290 : t293);
+  const fq_real t295 = ((t291 > t294) ? t291 : t294);
+  const fq_real t296 = (t289 ? t147 : t295);
+  const fq_real t297 = (t2 ? t189 : t104);
+  const fq_real t298 = (t2 ? t225 : t208);
+  const fq_real t299 = (t2 ? t261 : t244);
+  const fq_real t300 = (t270 ? FQ_C(1.0) : FQ_C(0.0));
+  const fq_real t301 = (t280 ? FQ_C(1.0) : FQ_C(0.0));
+  const fq_real t302 = (t300 + t301);
+  const fq_real t303 = (t289 ? FQ_C(1.0) : FQ_C(0.0));
+  const fq_real t304 = (t302 + t303);
   const fq_real t305 = (t13 * t13);
   /* NaN or Inf in any output makes this sum times zero NaN (no -ffast-math: the compiler keeps it);
      inside the domain that can only come from a non-finite input. */
-  const fq_real finite_probe = (t196 + t232 + t268 + t279 + t287 + t294 + t301 + t302 + t303 + t304 + t122 + t139 + t160 + t122 + t139 + t160) * FQ_C(0.0);
+  const fq_real finite_probe = (t196 + t232 + t268 + t278 + t287 + t296 + t297 + t298 + t299 + t122 + t139 + t160 + t304 + t122 + t139 + t160) * FQ_C(0.0);
   if (!((t305 + finite_probe) >= FQ_C(1e-06))) {
     int flag = 0;
     if (t305 < FQ_C(1e-06)) {
@@ -326,37 +326,37 @@ int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, c
     if (flag == 0) {
       flag = FQ_FLAG_NONFINITE;
     }
-    out->torque[0] = FQ_C(0.0);
-    out->torque[1] = FQ_C(0.0);
-    out->torque[2] = FQ_C(0.0);
+    torque[0] = FQ_C(0.0);
+    torque[1] = FQ_C(0.0);
+    torque[2] = FQ_C(0.0);
+    int_q_out[0] = int_q[0];
+    int_q_out[1] = int_q[1];
+    int_q_out[2] = int_q[2];
+    lead_y_out[0] = lead_y[0];
+    lead_y_out[1] = lead_y[1];
+    lead_y_out[2] = lead_y[2];
+    qv_err[0] = FQ_C(0.0);
+    qv_err[1] = FQ_C(0.0);
+    qv_err[2] = FQ_C(0.0);
     out->sat = FQ_C(0.0);
-    out->int_q[0] = int_q[0];
-    out->int_q[1] = int_q[1];
-    out->int_q[2] = int_q[2];
-    out->lead_y[0] = lead_y[0];
-    out->lead_y[1] = lead_y[1];
-    out->lead_y[2] = lead_y[2];
-    out->qv_err[0] = FQ_C(0.0);
-    out->qv_err[1] = FQ_C(0.0);
-    out->qv_err[2] = FQ_C(0.0);
     out->e_int[0] = FQ_C(0.0);
     out->e_int[1] = FQ_C(0.0);
     out->e_int[2] = FQ_C(0.0);
     return flag;
   }
-  out->torque[0] = t196;
-  out->torque[1] = t232;
-  out->torque[2] = t268;
-  out->sat = t279;
-  out->int_q[0] = t287;
-  out->int_q[1] = t294;
-  out->int_q[2] = t301;
-  out->lead_y[0] = t302;
-  out->lead_y[1] = t303;
-  out->lead_y[2] = t304;
-  out->qv_err[0] = t122;
-  out->qv_err[1] = t139;
-  out->qv_err[2] = t160;
+  torque[0] = t196;
+  torque[1] = t232;
+  torque[2] = t268;
+  int_q_out[0] = t278;
+  int_q_out[1] = t287;
+  int_q_out[2] = t296;
+  lead_y_out[0] = t297;
+  lead_y_out[1] = t298;
+  lead_y_out[2] = t299;
+  qv_err[0] = t122;
+  qv_err[1] = t139;
+  qv_err[2] = t160;
+  out->sat = t304;
   out->e_int[0] = t122;
   out->e_int[1] = t139;
   out->e_int[2] = t160;

@@ -108,14 +108,10 @@ typedef struct fq_estimate_s {
   fq_real dist_n;        /* samples since the reset while dist_var and dist_slow are running means */
 } fq_estimate_t;
 
-/* What the attitude step computes. */
+/* What the attitude step computes besides the torque and the states it updates. */
 typedef struct fq_attitude_out_s {
-  fq_real torque[3];  /* tau [N m], body frame, limited to torque_max */
-  fq_real sat;        /* the number of axes at their torque limit */
-  fq_real int_q[3];   /* the integrator of (27) after the step [s] */
-  fq_real lead_y[3];  /* the lead's state after the step [N m] */
-  fq_real qv_err[3];  /* qv_r - qv, chart frame */
-  fq_real e_int[3];   /* the integrand of the integrator (core item 11: the body-frame one, Q(qv) (qv_r - qv) / 2) */
+  fq_real sat;       /* the number of axes at their torque limit */
+  fq_real e_int[3];  /* the integrand of the integrator (core item 11: the body-frame one, Q(qv) (qv_r - qv) / 2) */
 } fq_attitude_out_t;
 
 /* fq_step_constants: The constants of the steps, from a parameter set (once, not per step).
@@ -222,10 +218,14 @@ int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const 
  *   in  t_max: extrapolation horizon [s] (0: hold)
  *   in  int_q: the integrator of (27) [s]
  *   in  lead_y: the lead's state [N m]
- *   out out: the torque, the states after the step, the errors
- *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down: q0^2 < FQ_Q0_MIN_SQ in the chart), FQ_FLAG_NONFINITE; then outputs: out = ['torque=0', 'sat=0', 'int_q==int_q', 'lead_y==lead_y', 'qv_err=0', 'e_int=0'].
+ *   out torque: tau [N m], body frame, limited to torque_max
+ *   out int_q_out: the integrator of (27) after the step [s] (may be int_q)
+ *   out lead_y_out: the lead's state after the step [N m] (may be lead_y)
+ *   out qv_err: qv_r - qv, chart frame
+ *   out out: the number of saturated axes, the integrand
+ *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down: q0^2 < FQ_Q0_MIN_SQ in the chart), FQ_FLAG_NONFINITE; then outputs: torque = [0, 0, 0]; int_q_out = =int_q; lead_y_out = =lead_y; qv_err = [0, 0, 0]; out = ['sat=0', 'e_int=0'].
  */
-int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_attitude_out_t *out);
+int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real torque[3], fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_attitude_out_t *out);
 
 /* fq_attitude_step_chart: fq_attitude_step_body with the integrator of (27) in the chart frame's qv coordinates (the paper's).
  *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 299.
@@ -244,10 +244,14 @@ int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, co
  *   in  int_q: the integrator of (27) [s]
  *   in  lead_y: the lead's state [N m]
  *   in  lead_on: 1: the lead acts (lead_tau > 0)
- *   out out: the torque, the states after the step, the errors
- *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down: q0^2 < FQ_Q0_MIN_SQ in the chart), FQ_FLAG_NONFINITE; then outputs: out = ['torque=0', 'sat=0', 'int_q==int_q', 'lead_y==lead_y', 'qv_err=0', 'e_int=0'].
+ *   out torque: tau [N m], body frame, limited to torque_max
+ *   out int_q_out: the integrator of (27) after the step [s] (may be int_q)
+ *   out lead_y_out: the lead's state after the step [N m] (may be lead_y)
+ *   out qv_err: qv_r - qv, chart frame
+ *   out out: the number of saturated axes, the integrand
+ *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down: q0^2 < FQ_Q0_MIN_SQ in the chart), FQ_FLAG_NONFINITE; then outputs: torque = [0, 0, 0]; int_q_out = =int_q; lead_y_out = =lead_y; qv_err = [0, 0, 0]; out = ['sat=0', 'e_int=0'].
  */
-int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_attitude_out_t *out);
+int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_real torque[3], fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_attitude_out_t *out);
 
 /* CDEF-END */
 

@@ -591,10 +591,10 @@ class CoreLevelAdapter:
             r.snap[i] = snap if (self.snap and have_prev and math.isfinite(snap)) else 0.0
             r.jerk[i] = j
         self.jerk_tag = self.mode_tag
-        if self.s.have_ref:
-            self._status = int(lib.fqc_position_begin(self.s, r, m))
-        else:                                                             # the first reference: whole (the app)
-            self._status = int(lib.fqc_position_step(self.s, r, m))
+        self._status = int(lib.fqc_position_begin(self.s, r, m))
+        if not self.s.have_ref:                                           # the first reference: whole (the app)
+            self._status = int(lib.fqc_position_law(self.s, r, m))
+            self._status = int(lib.fqc_position_end(self.s, r, m))
             lib.fqc_reference_world(self.s, self.qw)
 
     def _attitude_tick(self, control, sensors, state):

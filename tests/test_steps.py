@@ -206,10 +206,8 @@ def test_a_non_finite_input_gives_the_fallback(spec):
     for o in spec.outputs:
         assert all(math.isfinite(x) for x in got[o.name]), o.name
     if spec.name.startswith("fq_attitude_step"):
-        out = dict(zip([f + (str(i) if i >= 0 else "") for f, i, _ in spec.outputs[0].fields()], got["out"]))
-        assert [out[f"int_q{i}"] for i in range(3)] == vals["int_q"]       # state left as it was
-        assert [out[f"lead_y{i}"] for i in range(3)] == vals["lead_y"]
-        assert [out[f"torque{i}"] for i in range(3)] == [0.0, 0.0, 0.0]
+        assert got["int_q_out"] == vals["int_q"] and got["lead_y_out"] == vals["lead_y"]   # state left as it was
+        assert got["torque"] == [0.0, 0.0, 0.0]
 
 
 def test_half_q_is_Q_times_v_over_2():

@@ -124,8 +124,8 @@ typedef struct fqc_work_s {
     };
     struct { /* fqc_attitude_step */
       fq_real omega[3];                   /* [rad/s] clamped body rate (only when one is out of range) */
-      fq_attitude_out_t att;              /* what the generated step computed (its qv_err is kept in the state;
-                                           * e_int is read right after the step: the simulation's continuous
+      fq_attitude_out_t att;              /* what the generated step computed besides the torque and the states
+                                           * (e_int is read right after the step: the simulation's continuous
                                            * mode) */
     };
   };

@@ -157,7 +157,8 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
     /* (27) as printed: its integral term is part of (26) (through J Q(qv)), evaluated before the reset */
     const fq_real lead_on = (p->lead_tau > FQ_C(0.0)) ? FQ_C(1.0) : FQ_C(0.0);
     fc = fq_attitude_step_chart(p, &s->d.k, q, n2, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot,
-                                s->qv_ref_ddot, t_since, t_max, s->int_q, s->lead_y, lead_on, &w->att);
+                                s->qv_ref_ddot, t_since, t_max, s->int_q, s->lead_y, lead_on, out->torque,
+                                s->int_q, s->lead_y, s->qv_err, &w->att);
   } else
 #endif
   {
@@ -165,15 +166,10 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
       s->int_q[0] = s->int_q[1] = s->int_q[2] = FQ_C(0.0);
     }
     fc = fq_attitude_step_body(p, &s->d.k, q, n2, omega, s->chart_q[0], s->chart_q[3], s->q_ref, s->qv_ref_dot,
-                               s->qv_ref_ddot, t_since, t_max, s->int_q, s->lead_y, &w->att);
+                               s->qv_ref_ddot, t_since, t_max, s->int_q, s->lead_y, out->torque, s->int_q,
+                               s->lead_y, s->qv_err, &w->att);
   }
   const fq_attitude_out_t *a = &w->att;
-  for (int i = 0; i < 3; i++) {
-    s->int_q[i] = a->int_q[i];
-    s->lead_y[i] = a->lead_y[i];
-    out->torque[i] = a->torque[i];
-    s->qv_err[i] = a->qv_err[i]; /* (w is shared with the position step's parts: the log reads the state) */
-  }
   if (ground) {
     s->int_q[0] = s->int_q[1] = s->int_q[2] = FQ_C(0.0);
   }

@@ -343,14 +343,7 @@ FQA_NOINLINE static void position_tick(const setpoint_t *sp)
     }
   }
   jerk_and_snap(sp);
-  if (g_app.core.have_ref) {
-    g_app.status = fqc_position_begin(&g_app.core, r, &g_app.meas); /* _law and _end follow on their ticks */
-  } else {
-    /* the first reference after a reset (take-off, the controller switched in): whole on this tick, so that the
-     * attitude step on the next has one (else it would command no thrust for 4 ms); once */
-    g_app.status = fqc_position_step(&g_app.core, r, &g_app.meas);
-    fqc_reference_world(&g_app.core, g_app.q_ref_world);
-  }
+  g_app.status = fqc_position_begin(&g_app.core, r, &g_app.meas); /* _law and _end follow on their ticks */
 }
 
 FQA_NOINLINE static void manual_tick(const setpoint_t *sp)
@@ -539,6 +532,13 @@ void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const s
   const uint32_t phase = (uint32_t)(stabilizerStep % (RATE_MAIN_LOOP / POSITION_RATE));
   if (phase == 1u) {
     position_rate_tick(control, setpoint, sensors, state); /* the position step does not write control */
+    if (!g_app.core.have_ref) {
+      /* the first reference after a reset (take-off, the controller switched in): the whole step on this tick,
+       * so that the attitude step on the next has one (else no thrust for 4 ms); once. (Called from here, not
+       * from the position tick: the stack stays that of the end tick.) */
+      position_law_tick();
+      position_end_tick();
+    }
   } else if (phase == FQA_POS_LAW_TICK) {
     position_law_tick();
   } else if (phase == FQA_POS_END_TICK) {
