@@ -34,10 +34,11 @@ ROOT = Path(__file__).resolve().parent.parent
 BENCH = Path(__file__).resolve().parent
 GEN = ROOT / "generated_c"
 
-# Targets of issue 5 (instructions unless stated) and issue 12's flash and generated-share targets:
-# (key, "<=" or ">=", limit, description).
+# Targets of issue 5 (instructions unless stated) and issue 12's (per ms: below every firmware controller, its
+# stretch 150; flash; generated share): (key, "<=" or ">=", limit, description).
 TARGETS = (
-    ("instr_per_ms", "<=", 150, "app schedule, averaged per ms over 10 ms, all glue included"),
+    ("instr_per_ms", "<=", 200, "app schedule, averaged per ms over 10 ms, all glue included (issue 12: below every "
+                                "firmware controller; stretch 150)"),
     ("worst_tick_instr", "<=", 559, "worst single 1 kHz tick (default rate source)"),
     ("attitude_math_instr", "<=", 130, "generated math alone: attitude step (fq_ctc_torque)"),
     ("position_math_instr", "<=", 260, "generated math alone: position step with jerk/snap rates "
@@ -48,7 +49,8 @@ TARGETS = (
     ("flash_added_bytes", "<=", 9216, "module flash in bytes added to the firmware image (issue 12): text + data "
                                       "of the stand-in firmware image with vs without the app"),
     ("generated_share_position", ">=", 60, "generated share of the position step in % (issue 12): instructions in "
-                                           "generated functions / all, fqc_position_step as the app calls it"),
+                                           "generated functions / all, the position step's three parts as the app "
+                                           "calls them"),
 )
 FIRMWARE_CONTROLLERS = {"Lee": (2660, 1336), "PID": (3391, 847), "Mellinger": (559, 284), "Brescianini": (1739, 231)}
 HEAP_FUNCS = {"malloc", "free", "calloc", "realloc", "_sbrk", "_sbrk_r", "_malloc_r", "_free_r"}
@@ -266,7 +268,7 @@ def render(res: dict) -> str:
              f"(`{' '.join(arm.ARM_CFLAGS)}`). Instruction counts are exact and repeatable "
              f"(see Method); cycles are an estimate.")
     L.append("")
-    L.append("## Targets (issue 5; flash and generated share: issue 12)")
+    L.append("## Targets (issue 5; per ms, flash and generated share: issue 12)")
     L.append("")
     L.append("| figure | measured | target | status | margin |")
     L.append("|---|---:|---:|---|---|")

@@ -176,6 +176,10 @@ def _target(b: dict, key: str) -> str:
     return f"target {t['limit']}" + (": missed" if t["status"] == "MISS" else "")
 
 
+def _pct(v) -> str:
+    return "n/a" if v is None else f"{v:.1f}"
+
+
 def _n(v) -> str:
     if v is None:
         return "n/a"
@@ -200,8 +204,11 @@ def _bench_text(b: dict) -> str:
             f"{_n(b.get('stack_bytes'))} B worst-path stack ({_target(b, 'stack_bytes')}), "
             f"{_n(b.get('flash_added_bytes'))} B flash added to a linked firmware image "
             f"({_target(b, 'flash_added_bytes')}), "
-            f"{_n(b.get('static_ram_bytes'))} B static RAM. Where the instructions go, per function and per "
-            f"step: [bench/RESULTS.md](bench/RESULTS.md).")
+            f"{_n(b.get('static_ram_bytes'))} B static RAM; generated code runs "
+            f"{_pct(b.get('generated_share_position'))} % of the position step's instructions "
+            f"({_target(b, 'generated_share_position')}) and {_pct(b.get('generated_share_attitude'))} % of the "
+            f"attitude step's. Where the instructions go, per function and per step: "
+            f"[bench/RESULTS.md](bench/RESULTS.md).")
 
 
 WIDTH = 115     # the README's line length
