@@ -409,7 +409,7 @@ def test_parameter_writes_are_validated_before_the_core_uses_them(app):
     position tick on, a valid one flies again: the core never runs on an unvalidated value."""
     sim = Sim(app)
     names = [k for k in app.params if k != "__group__"]
-    assert set(names) - set(app.callbacks) == {"reset"}
+    assert set(names) - set(app.callbacks) == {"reset", "posSplit"}   # the app's own: read on the next tick
     sim.position_mode(pos=(0, 0, 1))
     sim.step(30)
     tau_max = app.param("tauMax_x")
@@ -446,6 +446,29 @@ def test_features_the_app_leaves_out_are_refused(app, name, value):
     sim.run_to(0, 2)
     sim.step()
     assert app.log("status") & 256 == 0
+
+
+@pytest.mark.parametrize("split", [1, 0])
+def test_the_position_step_takes_effect_on_its_end_tick(app, split):
+    """posSplit 1 (default): the position step's three parts on ticks 1, 3, 5 mod 10, its reference in the log
+    from tick 5 on; posSplit 0: the whole step on tick 1, the reference from tick 1 on (a moving reference: q_r
+    changes every position step)."""
+    sim = Sim(app)
+    assert app.param("posSplit") == 1
+    app.set_param("posSplit", split)
+    sim.position_mode(pos=(0, 0, 1), vel=(0.5, 0.0, 0.0), acc=(2.0, 0.0, 0.0))
+    sim.step(21)                                  # ticks 1..21: two position periods and a begin
+    changed = []
+    q_prev = sim.q_ref()
+    for _ in range(19):                           # ticks 22..40: the setpoint moves on from tick 22 on
+        sim.sp.acceleration.x += 0.1              # a new reference every tick: q_r changes when a step ends
+        t = sim.tick
+        sim.step()
+        q = sim.q_ref()
+        if not np.array_equal(q, q_prev):
+            changed.append(t)
+        q_prev = q
+    assert changed == ([35] if split else [31]), changed   # the step that began on tick 31
 
 
 def test_bad_state_gives_a_finite_command(app):

@@ -23,7 +23,9 @@
  * the whole step ran on one tick). Extrapolating it from the time of its inputs instead (att_phase = 5 ms, the
  * consistent choice on paper) was measured worse: figure-eight T = 4 s on crazyflie21, seed 1, 20 ms motor lag
  * (`flatquat simulate --profile crazyflie --seed 1 --vehicle crazyflie21 --motor-lag 0.02 --scenario figure8
- * --period 4`): 7.67 mm RMS with 5 ms, 6.76 mm with 1 ms (7.16 mm before the split). The manual mode sets its
+ * --period 4`): 7.67 mm RMS with 5 ms, 6.76 mm with 1 ms (7.16 mm before the split). PARAM posSplit = 0 runs
+ * the whole step on the begin tick instead (its reference 4 ms sooner: the disturbance cases recover faster, the
+ * tick is the whole step's; docs/figures/results.md and the README give both). The manual mode sets its
  * reference on the begin tick. control is written only by the attitude step and left untouched on every other
  * tick.
  *
@@ -132,6 +134,9 @@ typedef struct fq_app_s {
   uint8_t kind;               /* FQA_* */
   uint8_t mode_tag;           /* incremented on every setpoint mode change (the core resets its integrators) */
   uint8_t reset_request;      /* PARAM: write 1 to reset the integrators */
+  uint8_t pos_split;          /* PARAM: not 0 (default 1): the position step in three parts on ticks 1, 3, 5 mod 10
+                               * (no tick carries a whole step); 0: whole on ticks 1 mod 10 (its reference 4 ms
+                               * sooner) */
   uint8_t fresh;              /* 1 until the first position tick after init or a mode change */
   uint8_t jerk_tag;           /* mode_tag of the jerk in ref.jerk (the previous position tick's): snap needs it */
   volatile uint8_t param_gen; /* bumped by the PARAM callback (param task) */
@@ -202,6 +207,7 @@ void controllerOutOfTreeInit(void)
   fqc_init(&g_app.core, &g_app.user);
   g_app.param_seen = g_app.param_gen; /* the core has g_app.user */
   g_app.fresh = 1;
+  g_app.pos_split = 1;
   g_app.q_ref_world[0] = 1.0f;
 }
 
@@ -532,16 +538,16 @@ void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const s
   const uint32_t phase = (uint32_t)(stabilizerStep % (RATE_MAIN_LOOP / POSITION_RATE));
   if (phase == 1u) {
     position_rate_tick(control, setpoint, sensors, state); /* the position step does not write control */
-    if (!g_app.core.have_ref) {
-      /* the first reference after a reset (take-off, the controller switched in): the whole step on this tick,
-       * so that the attitude step on the next has one (else no thrust for 4 ms); once. (Called from here, not
-       * from the position tick: the stack stays that of the end tick.) */
+    if (!g_app.pos_split || !g_app.core.have_ref) {
+      /* the whole step on this tick (PARAM posSplit 0), or the first reference after a reset (take-off, the
+       * controller switched in: else no thrust for 4 ms; once). Called from here, not from the position tick:
+       * the stack stays that of the end tick. */
       position_law_tick();
       position_end_tick();
     }
-  } else if (phase == FQA_POS_LAW_TICK) {
+  } else if (phase == FQA_POS_LAW_TICK && g_app.pos_split) {
     position_law_tick();
-  } else if (phase == FQA_POS_END_TICK) {
+  } else if (phase == FQA_POS_END_TICK && g_app.pos_split) {
     position_end_tick();
   } else if (do_attitude) {
     attitude_rate_tick(control, setpoint, sensors, state);
@@ -600,6 +606,7 @@ PARAM_ADD_WITH_CALLBACK(PARAM_UINT8, rateSrc, &g_app.user.rate_source, params_ch
 PARAM_ADD_WITH_CALLBACK(PARAM_UINT8, q3Src, &g_app.user.q3_source, params_changed)
 PARAM_ADD_WITH_CALLBACK(PARAM_UINT8, extrap, &g_app.user.extrapolate, params_changed)
 PARAM_ADD(PARAM_UINT8, reset, &g_app.reset_request)
+PARAM_ADD(PARAM_UINT8, posSplit, &g_app.pos_split)
 PARAM_GROUP_STOP(ctrlFq)
 
 LOG_GROUP_START(ctrlFq)
