@@ -313,11 +313,6 @@ def _law_spec(drag: bool) -> Spec:
                 "symbolic.steps.position_law_step", _LAW_IN + (_LAW_DRAG if drag else ()), _LAW_OUT, _law_step(drag))
 
 
-_YIELD_IN = (Arg("thrust", 1, "T [N]", True), Arg("tau_x", 1, "[N m]", True), Arg("tau_y", 1, "[N m]", True),
-             Arg("tau_z", 1, "[N m]", True), Arg("wz", 1, "the yaw rate [rad/s]", True),
-             Arg("arm", 1, "ARM_LENGTH [m]", True), Arg("fmax", 1, "THRUST_MAX, one motor [N]", True),
-             Arg("t2t", 1, "THRUST2TORQUE [m]", True), Arg("wmax", 1, "the yaw rate up to which yaw yields [rad/s]", True))
-
 STEPS: tuple[Spec, ...] = (
     Spec("fq_step_constants", "The constants of the steps, from a parameter set (once, not per step).",
          "core items 10, 11", "symbolic.steps.step_constants", (P_ARG,),
@@ -349,14 +344,6 @@ STEPS: tuple[Spec, ...] = (
           Arg("qv_ddot", 3, "1/s^2")),
          _flat_step, fallback={"q": [1, 0, 0, 0], "thrust": [0], "qv_dot": [0, 0, 0], "qv_ddot": [0, 0, 0]},
          flag_doc=FLAT_FLAGS),
-    Spec("fq_yaw_yield",
-         "Altitude first at the motors (the Crazyflie app's): the yaw torque moved into the range where no motor leaves "
-         "[0, fmax] with the thrust and the roll and pitch torques kept, up to a yaw rate; limited = 1 when the "
-         "firmware's thrust cap will act.", "issue 11 items 3, 4 (power_distribution_quadrotor.c)",
-         "symbolic.steps.yaw_yield", _YIELD_IN,
-         (Arg("tau_z_out", 1, "the yaw torque to command [N m]", True),
-          Arg("limited", 1, "1: the motors cannot give the command (the cap acts), 0: they can", True)),
-         lambda **k: steps.yaw_yield(**k)),
     Spec("fq_attitude_step_body",
          "The attitude step, integrator in the body frame: measurement in the chart, the reference extrapolated, "
          "(26)-(27), the integral and the lead (always on: lead_tau = 0 makes it the identity to rounding), the torque "

@@ -103,8 +103,6 @@ class _Converter:
             return self(e.lhs) > self(e.rhs)
         if isinstance(e, sp.GreaterThan):
             return self(e.lhs) >= self(e.rhs)
-        if isinstance(e, sp.Equality):
-            return self(e.lhs) == self(e.rhs)
         if isinstance(e, sp.And):
             return self._fold(ca.logic_and, e.args)
         if isinstance(e, sp.Or):

@@ -202,22 +202,6 @@ void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const f
  */
 int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const fq_real acc_ddot[3], fq_real chart_c, fq_real chart_s, fq_real sh, fq_real ch, fq_real psi_dot, fq_real psi_ddot, fq_real mass, fq_real g, fq_real q[4], fq_real *thrust, fq_real qv_dot[3], fq_real qv_ddot[3]);
 
-/* fq_yaw_yield: Altitude first at the motors (the Crazyflie app's): the yaw torque moved into the range where no motor leaves [0, fmax] with the thrust and the roll and pitch torques kept, up to a yaw rate; limited = 1 when the firmware's thrust cap will act.
- *   Paper: issue 11 items 3, 4 (power_distribution_quadrotor.c). Source: symbolic.steps.yaw_yield. Operations: 58.
- *   in  thrust: T [N]
- *   in  tau_x: [N m]
- *   in  tau_y: [N m]
- *   in  tau_z: [N m]
- *   in  wz: the yaw rate [rad/s]
- *   in  arm: ARM_LENGTH [m]
- *   in  fmax: THRUST_MAX, one motor [N]
- *   in  t2t: THRUST2TORQUE [m]
- *   in  wmax: the yaw rate up to which yaw yields [rad/s]
- *   out tau_z_out: the yaw torque to command [N m]
- *   out limited: 1: the motors cannot give the command (the cap acts), 0: they can
- */
-void fq_yaw_yield(fq_real thrust, fq_real tau_x, fq_real tau_y, fq_real tau_z, fq_real wz, fq_real arm, fq_real fmax, fq_real t2t, fq_real wmax, fq_real *tau_z_out, fq_real *limited);
-
 /* fq_attitude_step_body: The attitude step, integrator in the body frame: measurement in the chart, the reference extrapolated, (26)-(27), the integral and the lead (always on: lead_tau = 0 makes it the identity to rounding), the torque limit and the integrator update.
  *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 306.
  *   in  p: the parameter set

@@ -255,29 +255,3 @@ def attitude_step(p, k, q, n2, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_re
         int_new.append(sp.Piecewise((int_q[i], over), (nv, True)))
     return {"torque": torque, "sat": [sum(sat)], "int_q": int_new, "lead_y": lead_new, "qv_err": qv_err,
             "e_int": list(e_int), "qv": list(qv), "q0": qc0}
-
-
-def yaw_yield(thrust, tau_x, tau_y, tau_z, wz, arm, fmax, t2t, wmax):
-    """Altitude first at the motors (issue 11 items 3 and 4; the Crazyflie app's, fq_oot_controller.c): the yaw
-    torque yields to the thrust and the roll and pitch torques. The firmware's power distribution turns (T, tau)
-    into the motor thrusts f0 = t - r - p - y, f1 = t - r + p + y, f2 = t + r + p - y, f3 = t + r - p + y
-    (t = T/4, r = tau_x / (4 a), p = tau_y / (4 a), a = arm / sqrt(2), y = tau_z / (4 t2t)), floors each at 0 and
-    lowers all four by the excess over fmax (it keeps the torque, gives up thrust). y is moved into the interval
-    [lo, hi] where every motor stays in [0, fmax] with t, r, p unchanged; when none fits, to its middle (lo + hi) / 2;
-    not beyond a yaw rate |wz| of wmax. Returns (tau_z to command [N m], limited: 1 when the firmware's cap will act,
-    0 else). Units: N, N m, m, rad/s."""
-    a = arm * (sp.sqrt(2) / 2)
-    r = let(sp.Rational(1, 4) / a * tau_x)
-    p = let(sp.Rational(1, 4) / a * tau_y)
-    t = let(sp.Rational(1, 4) * thrust)
-    y = let(sp.Rational(1, 4) * tau_z / t2t)
-    u0, u1, u2, u3 = let(t - r - p), let(t - r + p), let(t + r + p), let(t + r - p)   # the motors without yaw
-    lo = let(sp.Max(u0 - fmax, u2 - fmax, -u1, -u3))
-    hi = let(sp.Min(fmax - u1, fmax - u3, u0, u2))
-    room = lo <= hi                                        # some yaw keeps every motor in [0, fmax]
-    fits = sp.And(room, y >= lo, y <= hi)                  # the commanded one does
-    yld = sp.Abs(wz) <= wmax
-    limited = sp.Piecewise((1, sp.Or(sp.Not(room), sp.And(sp.Not(fits), sp.Not(yld)))), (0, True))
-    yy = let(sp.Piecewise(((lo + hi) / 2, sp.Not(room)), (sp.Min(sp.Max(y, lo), hi), True)))
-    tz = sp.Piecewise((tau_z, sp.Or(sp.Not(yld), sp.Eq(yy, y))), (4 * t2t * yy, True))
-    return {"tau_z_out": [tz], "limited": [limited]}

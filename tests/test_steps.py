@@ -111,10 +111,6 @@ def _arg_values(rng, spec, arg, ffi, lib):
         return list(q)
     if name == "klim":
         return list(rng.uniform(0.0, 2.0, 8))
-    if spec.name == "fq_yaw_yield":   # the Crazyflie's motors: some samples fit, some need the yaw to yield
-        return [{"thrust": rng.uniform(0.0, 0.5), "tau_x": rng.normal(0, 0.003), "tau_y": rng.normal(0, 0.003),
-                 "tau_z": rng.normal(0, 0.001), "wz": rng.normal(0, 10.0), "arm": 0.046, "fmax": 0.12,
-                 "t2t": 0.005964552, "wmax": 12.0}[name]]
     if name in ("int_q", "int_xi"):
         return list(rng.normal(0, 0.02, n))
     return list(rng.normal(0, 1.0, n))
@@ -232,37 +228,3 @@ def test_flat_step_q3_keeps_the_heading():
     q3 = c * sp.sin(psi / 2)
     q0_sq = (1 + u) / 2 - q3 ** 2                      # (A.5): 2 q0^2 = 1 + a_z/|a| - 2 q3^2
     assert sp.simplify(q0_sq - (c * sp.cos(psi / 2)) ** 2) == 0
-
-
-def _yaw_yield_as_documented(thrust, tx, ty, tz, wz, arm, fmax, t2t, wmax):
-    """The app's yaw yield as its comment describes it (fq_oot_controller.c), in plain Python."""
-    a = arm / math.sqrt(2.0)
-    r, p, t, y = tx / (4 * a), ty / (4 * a), thrust / 4, tz / (4 * t2t)
-    u = [t - r - p, t - r + p, t + r + p, t + r - p]     # y enters u0, u2 with -1, u1, u3 with +1
-    lo = max(u[0] - fmax, u[2] - fmax, -u[1], -u[3])
-    hi = min(fmax - u[1], fmax - u[3], u[0], u[2])
-    room = lo <= hi
-    fits = room and lo <= y <= hi
-    yld = abs(wz) <= wmax
-    limited = (not room) or (not fits and not yld)
-    if not yld:
-        return tz, limited
-    yy = 0.5 * (lo + hi) if not room else min(max(y, lo), hi)
-    return (tz if yy == y else 4 * t2t * yy), limited
-
-
-def test_yaw_yield_is_the_documented_rule():
-    """fq_yaw_yield (double build) against the rule as the app documents it, over thrusts from idle to beyond the
-    motors' range: every branch reached (fits, yields, no room, past the yaw rate)."""
-    ffi, lib = bindings.load("double")
-    rng = np.random.default_rng(5)
-    tz, lim = ffi.new("fq_real *"), ffi.new("fq_real *")
-    seen = set()
-    for _ in range(3000):
-        x = (rng.uniform(0.0, 0.5), rng.normal(0, 0.003), rng.normal(0, 0.003), rng.normal(0, 0.001),
-             rng.normal(0, 10.0), 0.046, 0.12, 0.005964552, 12.0)
-        lib.fq_yaw_yield(*x, tz, lim)
-        want, wl = _yaw_yield_as_documented(*x)
-        assert tz[0] == pytest.approx(want, rel=1e-12, abs=1e-18) and bool(lim[0]) == wl, x
-        seen.add((tz[0] == x[3], wl, abs(x[4]) <= 12.0))
-    assert len(seen) >= 4, seen

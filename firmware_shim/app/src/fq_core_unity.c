@@ -28,5 +28,4 @@
 #include "../../../generated_c/fq_position_check.c"
 #include "../../../generated_c/fq_position_law_step.c"
 #include "../../../generated_c/fq_step_constants.c"
-#include "../../../generated_c/fq_yaw_yield.c"
 #include "../../../generated_c/fq_quat_mul.c"

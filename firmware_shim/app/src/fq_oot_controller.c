@@ -458,15 +458,43 @@ FQA_NOINLINE static void position_end_tick(void)
  * the thrust for good (too heavy for a weak motor) would otherwise spin up without bound (36 rad/s after 4 s in
  * a Monte Carlo draw, then flip); past it the yaw torque is commanded as it is and the firmware's cap gives up
  * thrust. *limited tells the core whether the cap will act (the motors cannot give this command): its
- * disturbance estimate holds meanwhile (fq_controller.c 10.). The arithmetic is generated (fq_yaw_yield, from
- * symbolic/steps.py yaw_yield), with the platform's ARM_LENGTH, THRUST_MAX and THRUST2TORQUE. */
-static float yaw_yield(float thrust, float tau_x, float tau_y, float tau_z, float wz, uint8_t *limited)
+ * disturbance estimate holds meanwhile (fq_controller.c 10.). Float, as the power distribution computes it. */
+FQA_NOINLINE static float yaw_yield(float thrust, float tau_x, float tau_y, float tau_z, float wz, uint8_t *limited)
 {
-  fq_real tz;
-  fq_real lim;
-  fq_yaw_yield(thrust, tau_x, tau_y, tau_z, wz, ARM_LENGTH, THRUST_MAX, THRUST2TORQUE, FQA_YAW_YIELD_RATE, &tz, &lim);
-  *limited = (lim > 0.5f) ? 1u : 0u;
-  return (float)tz;
+  const float arm = 0.707106781f * ARM_LENGTH;
+  const float r = 0.25f / arm * tau_x;
+  const float p = 0.25f / arm * tau_y;
+  const float t = 0.25f * thrust;
+  const float y = 0.25f * tau_z / THRUST2TORQUE;
+  const float u0 = t - r - p; /* the motors without yaw: y enters f0, f2 with -1 and f1, f3 with +1 */
+  const float u1 = t - r + p;
+  const float u2 = t + r + p;
+  const float u3 = t + r - p;
+  const float fm = THRUST_MAX;
+  float lo = u0 - fm;
+  lo = (u2 - fm > lo) ? u2 - fm : lo;
+  lo = (-u1 > lo) ? -u1 : lo;
+  lo = (-u3 > lo) ? -u3 : lo;
+  float hi = fm - u1;
+  hi = (fm - u3 < hi) ? fm - u3 : hi;
+  hi = (u0 < hi) ? u0 : hi;
+  hi = (u2 < hi) ? u2 : hi;
+  float yy = y;
+  const int room = (lo <= hi) ? 1 : 0;        /* some yaw keeps every motor in [0, THRUST_MAX] */
+  const int fits = room && y >= lo && y <= hi; /* the commanded one does */
+  const int yield = (wz <= FQA_YAW_YIELD_RATE && wz >= -FQA_YAW_YIELD_RATE) ? 1 : 0;
+  *limited = (uint8_t)((!room || (!fits && !yield)) ? 1 : 0); /* the firmware's cap will act */
+  if (!yield) {
+    return tau_z;
+  }
+  if (!room) {
+    yy = 0.5f * (lo + hi);
+  } else if (y < lo) {
+    yy = lo;
+  } else if (y > hi) {
+    yy = hi;
+  }
+  return (yy == y) ? tau_z : 4.0f * THRUST2TORQUE * yy;
 }
 
 /* An ATTITUDE_RATE tick: the attitude step and the control output. */
