@@ -1,17 +1,22 @@
-/* fq_controller.h - the flatquat trajectory-tracking controller core (hand-written, platform independent).
+/* fq_controller.h - the flatquat trajectory-tracking controller core (platform independent).
  *
  * Paper: "Trajectory Tracking for a Multicopter under a Quaternion Representation" (shared/paper/), Section 3:
  * the flatness-based feedback-linearising position law (19)-(20) at the high level and the computed-torque (CTC)
- * attitude law (26)-(27) at the low level, both evaluated by the generated functions of generated_c/flatquat.h.
+ * attitude law (26)-(27) at the low level. All the arithmetic of the steps is generated (generated_c/fq_steps.h,
+ * from symbolic/steps.py); the core's files (fq_core_internal.h lists them) hold state, modes, validation and the
+ * rare paths.
  *
  * Pattern (the Crazyflie's controller_lee.c): one fqc_state_t per controller instance holds parameters,
  * integrators and the reference; the step functions read and write only that struct (no globals, no heap), so
  * several instances can run side by side in a host simulation and parameters change without recompiling.
  *
- *   fqc_position_step()  100 Hz: errors -> fq_position_law (20) -> domain guard -> chart rotation
- *                        -> yaw to q3 -> fq_flat_map_full (16)-(17) and their time derivatives: q_ref, thrust
- *                        and q_ref_dot, q_ref_ddot from one of three rate sources (FQC_RATES_*).
- *   fqc_attitude_step()  500 Hz: hemisphere (q0 >= 0), chart rotation, fq_ctc_torque (26)-(27), torque limit.
+ *   fqc_position_step()  100 Hz: input check (fq_position_check) -> disturbance estimate (fq_estimate_step) ->
+ *                        (20) and its derivatives (fq_position_law_step) -> domain guard -> chart rotation, yaw to
+ *                        q3, (16)-(17) and their time derivatives (fq_position_flat_step): q_ref, thrust and
+ *                        q_ref_dot, q_ref_ddot from one of three rate sources (FQC_RATES_*). Also in three parts
+ *                        for three ticks: fqc_position_begin, _law, _end (fq_controller.c 12.).
+ *   fqc_attitude_step()  500 Hz: chart rotation, hemisphere (q0 >= 0), extrapolation, (26)-(27), body-frame
+ *                        integrator, lead, torque limit (fq_attitude_step_body).
  *   fqc_set_attitude_reference()  manual attitude mode: q_ref given directly (no position law).
  *
  * Parameters are validated once, by fqc_init() and fqc_set_params(), which also precompute the constants the
@@ -23,7 +28,7 @@
  *   1. the chart yaw: the laws run in a world frame rotated about z by a piecewise-constant yaw (any heading);
  *   2. yaw -> q3 by the swing-twist decomposition (q3 is not yaw);
  *   3. the domain guard (tilt, thrust and vertical-thrust limits; keeps the flat maps' domain);
- *   4. analytic reference rates through fq_flat_map_rates (the paper differentiates numerically);
+ *   4. analytic reference rates, the exact derivatives of the flat maps (the paper differentiates numerically);
  *   5. drag feed-forward (29)-(30) of the reference velocity (off in the paper profile);
  *   6. anti-windup, integrator resets, input/parameter validation, torque saturation;
  *   7. second-order extrapolation of q_ref between the 100 Hz position steps (crazyflie profile);
