@@ -471,28 +471,35 @@ FQA_NOINLINE static float yaw_yield(float thrust, float tau_x, float tau_y, floa
   const float u2 = t + r + p;
   const float u3 = t + r - p;
   const float fm = THRUST_MAX;
-  float lo = u0 - fm;
-  lo = (u2 - fm > lo) ? u2 - fm : lo;
-  lo = (-u1 > lo) ? -u1 : lo;
-  lo = (-u3 > lo) ? -u3 : lo;
-  float hi = fm - u1;
-  hi = (fm - u3 < hi) ? fm - u3 : hi;
-  hi = (u0 < hi) ? u0 : hi;
-  hi = (u2 < hi) ? u2 : hi;
-  float yy = y;
-  const int room = (lo <= hi) ? 1 : 0;        /* some yaw keeps every motor in [0, THRUST_MAX] */
-  const int fits = room && y >= lo && y <= hi; /* the commanded one does */
-  const int yield = (wz <= FQA_YAW_YIELD_RATE && wz >= -FQA_YAW_YIELD_RATE) ? 1 : 0;
-  *limited = (uint8_t)((!room || (!fits && !yield)) ? 1 : 0); /* the firmware's cap will act */
-  if (!yield) {
+  /* 0 <= u0 - y, u2 - y <= fm and 0 <= u1 + y, u3 + y <= fm: each pair's larger and smaller motor bound y. One
+   * comparison per pair (max(a, b) - c == max(a - c, b - c) in floats too: rounding is monotone). */
+  const int c02 = (u0 > u2) ? 1 : 0;
+  const float max02 = c02 ? u0 : u2;
+  const float min02 = c02 ? u2 : u0;
+  const int c13 = (u1 > u3) ? 1 : 0;
+  const float max13 = c13 ? u1 : u3;
+  const float min13 = c13 ? u3 : u1;
+  const float lo = (max02 - fm > -min13) ? max02 - fm : -min13;
+  const float hi = (fm - max13 < min02) ? fm - max13 : min02;
+  const int room = (lo <= hi) ? 1 : 0; /* some yaw keeps every motor in [0, THRUST_MAX] */
+  if (!(fabsf(wz) <= FQA_YAW_YIELD_RATE)) {
+    /* no yield: the yaw torque as commanded; the firmware's cap acts unless it fits */
+    *limited = (uint8_t)((room && y >= lo && y <= hi) ? 0 : 1);
     return tau_z;
   }
+  float yy;
   if (!room) {
+    *limited = 1; /* the firmware's cap will act */
     yy = 0.5f * (lo + hi);
-  } else if (y < lo) {
-    yy = lo;
-  } else if (y > hi) {
-    yy = hi;
+  } else {
+    *limited = 0;
+    if (y < lo) {
+      yy = lo;
+    } else if (y > hi) {
+      yy = hi;
+    } else {
+      return tau_z; /* the commanded yaw fits */
+    }
   }
   return (yy == y) ? tau_z : 4.0f * THRUST2TORQUE * yy;
 }
