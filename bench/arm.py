@@ -33,7 +33,7 @@ ICOUNT_SHIFT = 7                 # 2^7 ns per instruction: 21.504 SysTick ticks 
 QEMU_BASE = ["-M", "netduinoplus2", "-nographic", "-monitor", "none", "-serial", "none"]
 
 TOOLS = {"gcc": "arm-none-eabi-gcc", "nm": "arm-none-eabi-nm", "objdump": "arm-none-eabi-objdump",
-         "size": "arm-none-eabi-size", "qemu": "qemu-system-arm"}
+         "size": "arm-none-eabi-size", "addr2line": "arm-none-eabi-addr2line", "qemu": "qemu-system-arm"}
 
 
 def tool(name: str) -> str | None:
@@ -69,12 +69,13 @@ class Program:
 
 
 def compile_objects(sources: list[Path], out_dir: Path, include_dirs: list[Path], extra: list[str] = ()) -> list[Path]:
-    """Compile each source to out_dir/<stem>.o with -fstack-usage (writes <stem>.su next to it)."""
+    """Compile each source to out_dir/<stem>.o with -fstack-usage (writes <stem>.su next to it) and -g (the line
+    table trace.source_functions reads; it changes no code)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     objs = []
     for src in sources:
         obj = out_dir / (src.stem + ".o")
-        cmd = [tool("gcc"), *ARM_CFLAGS, "-fstack-usage", *extra, *[f"-I{d}" for d in include_dirs],
+        cmd = [tool("gcc"), *ARM_CFLAGS, "-fstack-usage", "-g", *extra, *[f"-I{d}" for d in include_dirs],
                "-c", str(src), "-o", str(obj)]
         _run(cmd, cwd=out_dir)
         objs.append(obj)

@@ -77,11 +77,7 @@ def registry():
     return REGISTRY
 
 
-def generated_functions() -> frozenset[str]:
-    """The generated functions: every spec of codegen/registry.py, the library functions (REGISTRY) and the
-    controller's steps (STEPS)."""
-    from flatquat.codegen.registry import REGISTRY, STEPS
-    return frozenset(s.name for s in REGISTRY + STEPS)
+generated_functions = trace.generated_functions
 
 
 def is_generated(function: str) -> bool:

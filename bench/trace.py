@@ -11,6 +11,11 @@ code under test that ran last before it, i.e. the one that called into the libra
 under test back). A shadow call stack (pushed by an executed BL/BLX, popped when a jump lands on the top return
 address) gives the instructions inside the dynamic extent of named root functions (e.g. fqc_position_step as the
 app calls it), tail calls included.
+
+Generated code that the compiler inlined into its caller (the app's unity build makes the controller's steps
+static: fq_core_unity.c) is attributed by the line table instead of the symbol: an instruction whose source line
+lies in generated_c/<name>.c, <name> a function of codegen/registry.py, counts as <name> (the objects are
+compiled with -g, which changes no code).
 """
 from __future__ import annotations
 
@@ -216,6 +221,30 @@ def call_extents(seg: list[int], nxt: list[int], insns: dict[int, Insn], entries
     return inside
 
 
+def generated_functions() -> frozenset[str]:
+    """The generated functions: every spec of codegen/registry.py, the library functions (REGISTRY) and the
+    controller's steps (STEPS)."""
+    from flatquat.codegen.registry import REGISTRY, STEPS
+    return frozenset(s.name for s in REGISTRY + STEPS)
+
+
+def source_functions(elf: Path, pcs: list[int], names: frozenset[str]) -> dict[int, str]:
+    """PC -> <name> for the PCs whose line-table entry is in a file <name>.c of the folder generated_c, <name> in
+    names (addr2line: the innermost location, so code inlined into a caller keeps its own file)."""
+    if not pcs:
+        return {}
+    out = subprocess.run([arm.tool("addr2line"), "-e", str(elf)], input="\n".join(f"{pc:#x}" for pc in pcs),
+                         capture_output=True, text=True, check=True).stdout.splitlines()
+    if len(out) != len(pcs):
+        raise RuntimeError(f"addr2line gave {len(out)} lines for {len(pcs)} addresses")
+    found = {}
+    for pc, loc in zip(pcs, out):
+        path = Path(loc.rsplit(":", 1)[0].split(" (discriminator")[0])
+        if path.suffix == ".c" and path.parent.name == "generated_c" and path.stem in names:
+            found[pc] = path.stem
+    return found
+
+
 def analyse(pcs: list[int], elf: Path, module_functions: set[str] | None = None,
             roots: tuple[str, ...] = ()) -> list[Window]:
     """The measured windows of an exec log, in program order. module_functions: the functions of the code under
@@ -229,6 +258,9 @@ def analyse(pcs: list[int], elf: Path, module_functions: set[str] | None = None,
     if len(begins) != len(ends) or np.any(ends <= begins):
         raise RuntimeError(f"unbalanced marks in the exec log: {len(begins)} begins, {len(ends)} ends")
     harness_end = syms["__harness_end"]
+    inlined = source_functions(elf, np.unique(pcs_a[pcs_a >= harness_end]).tolist(), generated_functions())
+    if module_functions is not None:
+        module_functions = set(module_functions) | set(inlined.values())
     windows = []
     for b, e in zip(begins, ends):
         seg = pcs_a[b + 1:e + 1]
@@ -236,11 +268,12 @@ def analyse(pcs: list[int], elf: Path, module_functions: set[str] | None = None,
         mask = seg >= harness_end
         counted = seg[mask]
         idx = table.index(counted)
-        by_func = Counter()
-        for k, n in zip(*np.unique(idx, return_counts=True)):
-            by_func[table.names[k] if k >= 0 else "?"] += int(n)
-        soft = sum(n for f, n in by_func.items() if is_soft_double(f))
         names = [table.names[k] if k >= 0 else "?" for k in idx.tolist()]
+        names = [inlined.get(pc, n) for pc, n in zip(counted.tolist(), names)]
+        by_func = Counter()
+        for _, n in sorted(zip(idx.tolist(), names)):  # in address order (the order of ties in a breakdown)
+            by_func[n] += 1
+        soft = sum(n for f, n in by_func.items() if is_soft_double(f))
         own = owners(names, module_functions)
         by_owner = Counter(zip(own, names))
         trees = {}

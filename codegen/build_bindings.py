@@ -47,7 +47,7 @@ def header_cdef(path: Path) -> str:
                 raise ValueError(f"{path.name}: preprocessor line inside a CDEF block: {line.strip()!r}")
             out.append(f"#define {m.group(1)} {m.group(2)}")
             continue
-        out.append(line.rstrip())
+        out.append(re.sub(r"\bFQ_STEP_LINKAGE\s+", "", line.rstrip()))  # the steps' linkage macro (fq_steps.h)
     return "\n".join(out) + "\n"
 
 

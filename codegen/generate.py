@@ -53,6 +53,12 @@ def casadi_function(spec: Spec) -> ca.Function:
     return to_casadi(spec.name, [(a.name, syms[a.name]) for a in spec.inputs], outs, prog.steps)
 
 
+# The linkage of the controller's steps: empty (external) unless a unity build defines it `static` before the
+# header, as the Crazyflie app does (fq_core_unity.c), so that the compiler may inline a step into the core's one
+# call of it. build_bindings.header_cdef drops the word for cffi.
+STEP_LINKAGE = "FQ_STEP_LINKAGE"
+
+
 def c_signature(spec: Spec, name: str | None = None, real: str = "fq_real") -> str:
     """The C prototype of a registry entry (by default its own name and fq_real)."""
     params = []
@@ -67,7 +73,8 @@ def c_signature(spec: Spec, name: str | None = None, real: str = "fq_real") -> s
         else:
             params.append(f"{real} *{a.name}" if a.scalar else f"{real} {a.name}[{a.size}]")
     ret = "int" if spec.has_flag else "void"
-    return f"{ret} {name or spec.name}({', '.join(params)})"
+    linkage = f"{STEP_LINKAGE} " if spec in STEPS and name is None else ""
+    return f"{linkage}{ret} {name or spec.name}({', '.join(params)})"
 
 
 def _store(a, i: int, value: str) -> str:
@@ -188,6 +195,9 @@ def steps_header(generated: list[Generated]) -> str:
     """fq_steps.h: the controller's steps (STEPS) and the structs they read, for the controller core."""
     out = [banner("The controller's steps: the arithmetic of the core's position and attitude steps."),
            "#ifndef FQ_STEPS_H", "#define FQ_STEPS_H", "", '#include "flatquat.h"', "",
+           f"/* {STEP_LINKAGE}: the steps' linkage, external unless a unity build defines it static first (the",
+           " * Crazyflie app's fq_core_unity.c: then the compiler may inline a step into the core's one call). */",
+           f"#ifndef {STEP_LINKAGE}", f"#define {STEP_LINKAGE}", "#endif", "",
            "#ifdef __cplusplus", 'extern "C" {', "#endif", "", CDEF_BEGIN, "",
            "/* The structs the generated steps read (codegen/types.py; the controller core names them fqc_*). */"]
     for st in types.STRUCTS:

@@ -6,7 +6,7 @@
 #include "fq_steps.h"
 
 /* fq_attitude_step_body with the integrator of (27) in the chart frame's qv coordinates (the paper's). */
-int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_real torque[3], fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_attitude_out_t *out)
+FQ_STEP_LINKAGE int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_real torque[3], fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_attitude_out_t *out)
 {
   const fq_real t0 = p->torque_max[0];
   const fq_real t1 = (-t0);

@@ -6,7 +6,7 @@
 #include "fq_steps.h"
 
 /* One step of the disturbance estimate from the measured acceleration: the estimate, its noise, its slow part, the part the command subtracts and that part's rate. */
-void fq_estimate_step(const fq_params_t *p, const fq_step_constants_t *k, const fq_measurement_t *m, const fq_real drag[3], fq_real thrust, fq_real slow_hold, const fq_estimate_t *est, fq_estimate_t *est_out)
+FQ_STEP_LINKAGE void fq_estimate_step(const fq_params_t *p, const fq_step_constants_t *k, const fq_measurement_t *m, const fq_real drag[3], fq_real thrust, fq_real slow_hold, const fq_estimate_t *est, fq_estimate_t *est_out)
 {
   const fq_real t0 = est->dist[0];
   const fq_real t1 = p->dob_max;

@@ -6,7 +6,7 @@
 #include "fq_steps.h"
 
 /* The position errors and the one-test input check: the sum of (value / limit)^2 over the clamped inputs (NaN when any input is not finite). */
-void fq_position_check(const fq_reference_t *ref, const fq_measurement_t *m, const fq_real klim[8], fq_real e[3], fq_real ed[3], fq_real *chk)
+FQ_STEP_LINKAGE void fq_position_check(const fq_reference_t *ref, const fq_measurement_t *m, const fq_real klim[8], fq_real e[3], fq_real ed[3], fq_real *chk)
 {
   const fq_real t0 = ref->pos[0];
   const fq_real t1 = m->pos[0];

@@ -6,7 +6,7 @@
 #include "fq_steps.h"
 
 /* Chart rotation, yaw -> q3 (swing-twist) and the flat map with its exact rates, one program of jets. */
-int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const fq_real acc_ddot[3], fq_real chart_c, fq_real chart_s, fq_real sh, fq_real ch, fq_real psi_dot, fq_real psi_ddot, fq_real mass, fq_real g, fq_real q[4], fq_real *thrust, fq_real qv_dot[3], fq_real qv_ddot[3])
+FQ_STEP_LINKAGE int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const fq_real acc_ddot[3], fq_real chart_c, fq_real chart_s, fq_real sh, fq_real ch, fq_real psi_dot, fq_real psi_ddot, fq_real mass, fq_real g, fq_real q[4], fq_real *thrust, fq_real qv_dot[3], fq_real qv_ddot[3])
 {
   const fq_real t0 = acc[2];
   const fq_real t1 = (t0 + g);

@@ -6,7 +6,7 @@
 #include "fq_steps.h"
 
 /* The position step from the errors up to the domain guard: (20) with the drag feed-forward minus the disturbance estimate's used part, the derivatives of the command (analytic or the reference's), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground). */
-void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_estimate_t *est, fq_real analytic, const fq_real v_r[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3])
+FQ_STEP_LINKAGE void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_estimate_t *est, fq_real analytic, const fq_real v_r[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3])
 {
   const fq_real t0 = a_r[0];
   const fq_real t1 = p->k_drag;

@@ -6,7 +6,7 @@
 #include "fq_steps.h"
 
 /* The constants of the steps, from a parameter set (once, not per step). */
-void fq_step_constants(const fq_params_t *p, fq_step_constants_t *k)
+FQ_STEP_LINKAGE void fq_step_constants(const fq_params_t *p, fq_step_constants_t *k)
 {
   const fq_real t0 = p->mass;
   const fq_real t1 = (FQ_C(1.0) / t0);

@@ -8,6 +8,12 @@
 
 #include "flatquat.h"
 
+/* FQ_STEP_LINKAGE: the steps' linkage, external unless a unity build defines it static first (the
+ * Crazyflie app's fq_core_unity.c: then the compiler may inline a step into the core's one call). */
+#ifndef FQ_STEP_LINKAGE
+#define FQ_STEP_LINKAGE
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -119,7 +125,7 @@ typedef struct fq_attitude_out_s {
  *   in  p: the parameter set
  *   out k: the step constants
  */
-void fq_step_constants(const fq_params_t *p, fq_step_constants_t *k);
+FQ_STEP_LINKAGE void fq_step_constants(const fq_params_t *p, fq_step_constants_t *k);
 
 /* fq_position_check: The position errors and the one-test input check: the sum of (value / limit)^2 over the clamped inputs (NaN when any input is not finite).
  *   Paper: core item 9. Source: symbolic.steps.position_check. Operations: 57.
@@ -130,7 +136,7 @@ void fq_step_constants(const fq_params_t *p, fq_step_constants_t *k);
  *   out ed: eps_dot [m/s]
  *   out chk: the test's value: inside the clamps when <= 0.99
  */
-void fq_position_check(const fq_reference_t *ref, const fq_measurement_t *m, const fq_real klim[8], fq_real e[3], fq_real ed[3], fq_real *chk);
+FQ_STEP_LINKAGE void fq_position_check(const fq_reference_t *ref, const fq_measurement_t *m, const fq_real klim[8], fq_real e[3], fq_real ed[3], fq_real *chk);
 
 /* fq_estimate_step: One step of the disturbance estimate from the measured acceleration: the estimate, its noise, its slow part, the part the command subtracts and that part's rate.
  *   Paper: (2), (9); core item 10. Source: symbolic.steps.disturbance_update. Operations: 133.
@@ -143,7 +149,7 @@ void fq_position_check(const fq_reference_t *ref, const fq_measurement_t *m, con
  *   in  est: the estimate before the step
  *   out est_out: the estimate after the step (may be est)
  */
-void fq_estimate_step(const fq_params_t *p, const fq_step_constants_t *k, const fq_measurement_t *m, const fq_real drag[3], fq_real thrust, fq_real slow_hold, const fq_estimate_t *est, fq_estimate_t *est_out);
+FQ_STEP_LINKAGE void fq_estimate_step(const fq_params_t *p, const fq_step_constants_t *k, const fq_measurement_t *m, const fq_real drag[3], fq_real thrust, fq_real slow_hold, const fq_estimate_t *est, fq_estimate_t *est_out);
 
 /* fq_position_law_step: The position step from the errors up to the domain guard: (20) minus the disturbance estimate's used part, the derivatives of the command (analytic; the core takes the reference's jerk and snap itself for FQC_RATES_REFERENCE), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
  *   Paper: (20), (23); core items 4, 6. Source: symbolic.steps.position_law_step. Operations: 106.
@@ -160,7 +166,7 @@ void fq_estimate_step(const fq_params_t *p, const fq_step_constants_t *k, const 
  *   out acc_ddot: [m/s^4]
  *   out int_new: the integrator's candidate value [m s]
  */
-void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_estimate_t *est, fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
+FQ_STEP_LINKAGE void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_estimate_t *est, fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
 
 /* fq_position_law_step_drag: The position step from the errors up to the domain guard: (20) with the drag feed-forward minus the disturbance estimate's used part, the derivatives of the command (analytic or the reference's), the integrator's candidate (the core keeps it unless the guard acted or the vehicle is on the ground).
  *   Paper: (20), (23), (30); core items 4, 6, 5. Source: symbolic.steps.position_law_step. Operations: 210.
@@ -179,7 +185,7 @@ void fq_position_law_step(const fq_params_t *p, const fq_real e[3], const fq_rea
  *   out acc_ddot: [m/s^4]
  *   out int_new: the integrator's candidate value [m s]
  */
-void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_estimate_t *est, fq_real analytic, const fq_real v_r[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
+FQ_STEP_LINKAGE void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const fq_real ed[3], const fq_real a_r[3], const fq_real j_r[3], const fq_real s_r[3], const fq_real int_xi[3], const fq_estimate_t *est, fq_real analytic, const fq_real v_r[3], fq_real acc_cmd[3], fq_real acc_dot[3], fq_real acc_ddot[3], fq_real int_new[3]);
 
 /* fq_position_flat_step: Chart rotation, yaw -> q3 (swing-twist) and the flat map with its exact rates, one program of jets.
  *   Paper: (16)-(17), (A.3)-(A.8) and their time derivatives; core items 1, 2. Source: symbolic.steps.position_flat_step. Operations: 245.
@@ -200,7 +206,7 @@ void fq_position_law_step_drag(const fq_params_t *p, const fq_real e[3], const f
  *   out qv_ddot: 1/s^2
  *   Returns 0 or FQ_FLAG_FREEFALL, FQ_FLAG_DOWNWARD, FQ_FLAG_Q3 (q0_r^2 < FQ_Q0_MIN_SQ), FQ_FLAG_NONFINITE; then outputs: q = [1, 0, 0, 0]; thrust = [0]; qv_dot = [0, 0, 0]; qv_ddot = [0, 0, 0].
  */
-int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const fq_real acc_ddot[3], fq_real chart_c, fq_real chart_s, fq_real sh, fq_real ch, fq_real psi_dot, fq_real psi_ddot, fq_real mass, fq_real g, fq_real q[4], fq_real *thrust, fq_real qv_dot[3], fq_real qv_ddot[3]);
+FQ_STEP_LINKAGE int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const fq_real acc_ddot[3], fq_real chart_c, fq_real chart_s, fq_real sh, fq_real ch, fq_real psi_dot, fq_real psi_ddot, fq_real mass, fq_real g, fq_real q[4], fq_real *thrust, fq_real qv_dot[3], fq_real qv_ddot[3]);
 
 /* fq_attitude_step_body: The attitude step, integrator in the body frame: measurement in the chart, the reference extrapolated, (26)-(27), the integral and the lead (always on: lead_tau = 0 makes it the identity to rounding), the torque limit and the integrator update.
  *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 306.
@@ -225,7 +231,7 @@ int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const 
  *   out out: the number of saturated axes, the integrand
  *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down: q0^2 < FQ_Q0_MIN_SQ in the chart), FQ_FLAG_NONFINITE; then outputs: torque = [0, 0, 0]; int_q_out = =int_q; lead_y_out = =lead_y; qv_err = [0, 0, 0]; out = ['sat=0', 'e_int=0'].
  */
-int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real torque[3], fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_attitude_out_t *out);
+FQ_STEP_LINKAGE int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real torque[3], fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_attitude_out_t *out);
 
 /* fq_attitude_step_chart: fq_attitude_step_body with the integrator of (27) in the chart frame's qv coordinates (the paper's).
  *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 299.
@@ -251,7 +257,7 @@ int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, co
  *   out out: the number of saturated axes, the integrand
  *   Returns 0 or FQ_FLAG_QV_NORM (the measurement upside down: q0^2 < FQ_Q0_MIN_SQ in the chart), FQ_FLAG_NONFINITE; then outputs: torque = [0, 0, 0]; int_q_out = =int_q; lead_y_out = =lead_y; qv_err = [0, 0, 0]; out = ['sat=0', 'e_int=0'].
  */
-int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_real torque[3], fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_attitude_out_t *out);
+FQ_STEP_LINKAGE int fq_attitude_step_chart(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real lead_on, fq_real torque[3], fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_attitude_out_t *out);
 
 /* CDEF-END */
 

@@ -199,8 +199,9 @@ def test_worst_stack_path_of_controllerOutOfTree(arm, record_property):
     for f in path:
         if f in su:
             assert funcs[f] == su[f], f"{f}: objdump {funcs[f]} B, -fstack-usage {su[f]} B"
-    for f in ("fqc_position_begin", "fqc_position_law", "fqc_position_end", "fqc_attitude_step", "fq_estimate_step",
-              "fq_position_law_step", "fq_position_flat_step", "fq_attitude_step_body"):
+    # the core's entry points are functions of their own (the generated steps are static in the app's unity build
+    # and the compiler inlines some into their call: their frames are their caller's, fq_core_unity.c)
+    for f in ("fqc_position_begin", "fqc_position_law", "fqc_position_end", "fqc_attitude_step"):
         assert f in funcs
     assert total <= STACK_LIMIT, detail
 

@@ -195,6 +195,17 @@ def test_step_extent_inside_the_app_tick(app_ticks):
         assert bench_run.generated_share(tree)["all"] == n
 
 
+def test_inlined_step_counted_by_its_source_lines(app_ticks):
+    """The app's unity build makes the generated steps static (FQ_STEP_LINKAGE, fq_core_unity.c) and gcc inlines
+    the attitude step's into fqc_attitude_step: its instructions still count as fq_attitude_step_body (the line
+    table, trace.source_functions), inside the core step's call and as generated code."""
+    att, _ = app_ticks
+    n = att.by_function.get("fq_attitude_step_body", 0)
+    assert n > 200, dict(att.by_function)
+    assert att.by_function["fqc_attitude_step"] < n
+    assert bench_run.generated_share(att.trees["fqc_attitude_step"])["generated"] >= n
+
+
 def test_call_extents_shadow_stack():
     """BL pushes, a jump to the top return address pops; a tail call (B) into the root ends with its caller."""
     from flatquat.bench import trace

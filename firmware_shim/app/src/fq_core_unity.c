@@ -3,7 +3,8 @@
  * The firmware's Kbuild compiles only files inside the app folder, so this file includes the repository's C
  * (firmware_shim/core, all its files, and generated_c; the Makefile puts both folders on the include path for their
  * headers).
- * Only the generated functions the core calls are included; a missing one is a link error.
+ * The generated steps (static here) are all included, the library functions (generated_c/flatquat.h) only where
+ * the core calls them; a missing one is a build error.
  *
  * The app's choice of the core's compile-time options (fq_controller.h): FQC_LEAN, then
  *   FQC_OPT_MANUAL     kept: the adapter flies the firmware's attitude setpoints (cfclient's manual mode, a
@@ -17,6 +18,9 @@
 #define FQC_LEAN
 #define FQC_OPT_MANUAL
 #define FQC_UNITY /* one translation unit: the core's internal functions are static */
+/* and the generated steps (fq_steps.h): the compiler may inline each into its call; the ones the options above
+ * leave out are compiled and dropped (unused: no warning) */
+#define FQ_STEP_LINKAGE static __attribute__((unused))
 #include "../../core/fq_controller.c"
 #include "../../core/fq_core_attitude.c"
 #include "../../core/fq_core_chart.c"
@@ -27,5 +31,7 @@
 #include "../../../generated_c/fq_estimate_step.c"
 #include "../../../generated_c/fq_position_check.c"
 #include "../../../generated_c/fq_position_law_step.c"
+#include "../../../generated_c/fq_position_law_step_drag.c"
+#include "../../../generated_c/fq_attitude_step_chart.c"
 #include "../../../generated_c/fq_step_constants.c"
 #include "../../../generated_c/fq_quat_mul.c"
