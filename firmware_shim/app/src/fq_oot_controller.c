@@ -121,13 +121,14 @@
 enum { FQA_OFF = 0, FQA_POSITION = 1, FQA_MANUAL = 2 };
 
 typedef struct fq_app_s {
+  /* what every attitude tick touches first (small offsets: single load/store instructions) */
+  fqc_measurement_t meas_att; /* the attitude step's (q, omega): the attitude ticks between the position step's
+                               * parts do not touch the position step's measurement */
+  fqc_output_t out;
   fqc_state_t core;
   fqc_params_t user;          /* the PARAM variables; validated into core.p by fqc_set_params after a change */
   fqc_reference_t ref;
   fqc_measurement_t meas;     /* the position step's (its three parts read it; filled on its begin tick) */
-  fqc_measurement_t meas_att; /* the attitude step's (q, omega): the attitude ticks between the position step's
-                               * parts do not touch the position step's measurement */
-  fqc_output_t out;
   float carrot[3];            /* [m] position reference of velocity-mode / held axes */
   float yaw_des;              /* [rad] integrated or held heading */
   setpoint_mode_t last_mode;
