@@ -209,7 +209,7 @@ FQ_STEP_LINKAGE void fq_position_law_step_drag(const fq_params_t *p, const fq_re
 FQ_STEP_LINKAGE int fq_position_flat_step(const fq_real acc[3], const fq_real acc_dot[3], const fq_real acc_ddot[3], fq_real chart_c, fq_real chart_s, fq_real sh, fq_real ch, fq_real psi_dot, fq_real psi_ddot, fq_real mass, fq_real g, fq_real q[4], fq_real *thrust, fq_real qv_dot[3], fq_real qv_ddot[3]);
 
 /* fq_attitude_step_body: The attitude step, integrator in the body frame: measurement in the chart, the reference extrapolated, (26)-(27), the integral and the lead (always on: lead_tau = 0 makes it the identity to rounding), the torque limit and the integrator update.
- *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 306.
+ *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 324.
  *   in  p: the parameter set
  *   in  k: the step constants (fq_step_constants)
  *   in  q: measured attitude (world, any hemisphere, |q| within the core's tolerance)
@@ -234,7 +234,7 @@ FQ_STEP_LINKAGE int fq_position_flat_step(const fq_real acc[3], const fq_real ac
 FQ_STEP_LINKAGE int fq_attitude_step_body(const fq_params_t *p, const fq_step_constants_t *k, const fq_real q[4], fq_real n2, const fq_real omega[3], fq_real chart_c, fq_real chart_s, const fq_real q_ref[4], const fq_real qv_ref_dot[3], const fq_real qv_ref_ddot[3], fq_real t_since, fq_real t_max, const fq_real int_q[3], const fq_real lead_y[3], fq_real torque[3], fq_real int_q_out[3], fq_real lead_y_out[3], fq_real qv_err[3], fq_attitude_out_t *out);
 
 /* fq_attitude_step_chart: fq_attitude_step_body with the integrator of (27) in the chart frame's qv coordinates (the paper's).
- *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 299.
+ *   Paper: (1), (6), (26)-(27); core items 1, 6, 8, 11. Source: symbolic.steps.attitude_step. Operations: 317.
  *   in  p: the parameter set
  *   in  k: the step constants (fq_step_constants)
  *   in  q: measured attitude (world, any hemisphere, |q| within the core's tolerance)

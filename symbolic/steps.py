@@ -250,7 +250,8 @@ def attitude_step(p, k, q, n2, omega, chart_c, chart_s, q_ref, qv_ref_dot, qv_re
         lim = p.torque_max[i]
         over = sp.Abs(v) > lim
         sat.append(sp.Piecewise((1, over), (0, True)))
-        torque.append(clamp(v, lim))
+        # clamp(v, lim) as the limit test already made decides it: one more comparison (the sign), not two
+        torque.append(sp.Piecewise((sp.Piecewise((lim, v > 0), (-lim, True)), over), (v, True)))
         nv = clamp(int_q[i] + e_int[i] * p.dt_att, p.int_q_max[i])
         int_new.append(sp.Piecewise((int_q[i], over), (nv, True)))
     return {"torque": torque, "sat": [sum(sat)], "int_q": int_new, "lead_y": lead_new, "qv_err": qv_err,
