@@ -89,7 +89,7 @@ def analyse(elf: Path, roots: list[str], build_dirs: list[Path]) -> dict[str, St
         if f in memo:
             return memo[f]
         best, best_path = 0, []
-        for c in calls.get(f, ()):
+        for c in sorted(calls.get(f, ())):   # sorted: a tie between two paths is broken the same on every run
             if c in active or c not in frames:
                 continue   # recursion (none expected) or an unknown symbol
             d, p = worst(c, active | {c})
