@@ -92,7 +92,13 @@ def test_a_readme_block_runs(cmds, tmp_path, monkeypatch):
                 _wait_udp_server(p)
                 continue
             if argv[0] == "compare":
+                # in a process of its own, as a user runs it: one cffirmware per process, and this session may
+                # have loaded another already (tests/test_compare.py builds its own)
                 argv[argv.index("build/sil-firmware")] = str(ROOT / "build" / "sil-firmware")
+                exe = Path(sys.executable).with_name("flatquat")
+                r = subprocess.run([str(exe), *argv], capture_output=True, text=True, timeout=900)
+                assert r.returncode == 0, f"{cmd}\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}"
+                continue
             if "--scheduler" in argv:
                 distributed = tooling.need_module("dask.distributed")
                 port = int(argv[argv.index("--scheduler") + 1].rsplit(":", 1)[1])
