@@ -295,13 +295,14 @@ def test_keyboard_stop_lands_then_cuts_the_motors(tmp_path, figure8_csv, mode):
 
 
 def test_leaving_the_geofence_in_flight_lands(tmp_path, capsys, figure8_csv):
-    """The plan fits the box with 2 mm to spare (the resting place's estimate is off by ~1 mm, which the relative
-    start carries into the plan); the flown figure-eight leaves it by its tracking error (it overshoots the x
-    extreme by 4.7-6.4 mm in three flights of issue 12's schedule; with 3 mm to spare a CI run once stayed
-    inside)."""
+    """The plan fits the box with 2 mm to spare in height (the resting place's estimate is off by ~1 mm, which the
+    relative start carries into the plan); the flight leaves it by its height error, which is above 2 mm often
+    (2.6 mm RMS over the figure-eight on crazyflie21; a run by hand left at [0.0, 0.002, 1.002] m, as the
+    figure-eight began), so the fly client's sampled estimate sees it. The x extreme's overshoot (4.7-6.4 mm)
+    lasts a few tens of ms: with 2 mm to spare there, runs under load stayed inside."""
     with server("--speed", "3") as srv:
         rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache",
-                                str(tmp_path), "--geofence", "-1.002", "-0.502", "0", "1.002", "0.502", "1.1")
+                                str(tmp_path), "--geofence", "-1.05", "-0.55", "0", "1.05", "0.55", "1.002")
         m = srv.wait_line(r"t=([0-9.]+) s: motors off \(([a-z-]+), z=([-0-9.]+) m", timeout=30)
     assert rc == 2 and re.search(r"flight aborted \(the estimate \[.*\] left the geofence\): landed", err), err
     assert m.group(2) == "ok" and float(m.group(3)) < 0.03
