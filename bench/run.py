@@ -17,7 +17,6 @@ See bench/README.md for the method.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import platform
@@ -776,16 +775,20 @@ def host_report(h: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="flatquat bench", description=__doc__.splitlines()[0])
-    p.add_argument("--vectors", type=int, default=16, help="random in-domain input vectors per function")
-    p.add_argument("--build-dir", default=str(BENCH / "build"), help="build folder (default bench/build)")
+    from flatquat.validate import Parser, make_output_dir, output_dir, positive_int
+    p = Parser(prog="flatquat bench", description=" ".join(__doc__.split("\n\n")[0].split()))
+    p.add_argument("--vectors", type=positive_int, default=16, help="random in-domain input vectors per function")
+    p.add_argument("--build-dir", type=output_dir, default=BENCH / "build", help="build folder (default bench/build)")
     p.add_argument("--no-host", action="store_true", help="skip the host figures")
     p.add_argument("--no-baseline", action="store_true", help="skip the SymPy ccode baseline")
     p.add_argument("--no-core", action="store_true", help="skip the controller core (and the app)")
     p.add_argument("--no-app", action="store_true", help="skip the out-of-tree app")
     p.add_argument("--no-sim", action="store_true", help="skip the simulation benchmarks (sim/bench.py)")
-    p.add_argument("--out", default=str(BENCH), help="where RESULTS.md and results.json go (default bench/)")
+    p.add_argument("--out", type=output_dir, default=BENCH,
+                   help="where RESULTS.md and results.json go (default bench/)")
     args = p.parse_args(argv)
+    make_output_dir(args.out, "--out")             # before the measurements: a folder that cannot be made costs none
+    make_output_dir(args.build_dir, "--build-dir")
     missing = arm.missing_tools()
     if missing:
         print(f"bench: missing tools {', '.join(missing)}: install the Debian packages gcc-arm-none-eabi, "

@@ -146,6 +146,8 @@ OPTION_CASES = [
     (["montecarlo", "--mass-spread", "1.5"], "--mass-spread", "< 1"),
     (["montecarlo", "--inertia-spread", "-0.1"], "--inertia-spread", ">= 0"),
     (["montecarlo", "--workers", "0"], "--workers", ">= 1"),
+    (["bench", "--vectors", "0"], "--vectors", ">= 1"),
+    (["bench", "--vectors", "abc"], "--vectors", "integer"),
 ]
 
 
@@ -155,6 +157,16 @@ def test_bad_option_is_one_line_naming_it(argv, where, word, capsys):
     assert rc == 2
     msg = _one_line_error(err)
     assert msg.startswith(where + ": ") and word in msg, msg
+
+
+def test_bench_refuses_an_uncreatable_output_folder_before_measuring(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    for opt in ("--out", "--build-dir"):
+        rc, out, err = _run(["bench", opt, str(f / "sub")], capsys)
+        assert rc == 2
+        msg = _one_line_error(err)
+        assert msg.startswith(opt + ": ") and "is a file" in msg, msg
 
 
 def test_uncreatable_plot_folder_and_json_directory(tmp_path, capsys):

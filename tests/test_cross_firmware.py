@@ -206,6 +206,17 @@ def test_worst_stack_path_of_controllerOutOfTree(arm, record_property):
     assert total <= STACK_LIMIT, detail
 
 
+def test_make_firmware_without_a_firmware_tree_says_what_it_needs(tmp_path):
+    """`make firmware` with CRAZYFLIE_BASE naming no crazyflie-firmware checkout: one line that says so and how
+    to call it, not make's 'No rule to make target .../oot.mk'."""
+    r = subprocess.run(["make", "-s", "firmware", f"CRAZYFLIE_BASE={tmp_path}"], cwd=ROOT, capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode != 0
+    assert "is not a crazyflie-firmware checkout (no tools/make/oot.mk)" in r.stderr, r.stderr
+    assert "make firmware CRAZYFLIE_BASE=<crazyflie-firmware checkout>" in r.stderr
+    assert "No rule to make target" not in r.stderr
+
+
 # ---------------------------------------------------------------------------------------------------------------
 # the stand-in against the real headers, when a firmware tree is at hand
 

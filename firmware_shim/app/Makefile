@@ -17,4 +17,8 @@ EXTRA_CFLAGS += -I$(FLATQUAT_ROOT)/firmware_shim/core -I$(FLATQUAT_ROOT)/generat
 OOT := $(CURDIR)
 OOT_CONFIG := $(CURDIR)/app-config
 
+ifeq ($(wildcard $(CRAZYFLIE_BASE)/tools/make/oot.mk),)
+$(error CRAZYFLIE_BASE=$(CRAZYFLIE_BASE) is not a crazyflie-firmware checkout (no tools/make/oot.mk): \
+  make firmware CRAZYFLIE_BASE=<crazyflie-firmware checkout>)
+endif
 include $(CRAZYFLIE_BASE)/tools/make/oot.mk
