@@ -76,13 +76,10 @@ def registry():
     return REGISTRY
 
 
-generated_functions = trace.generated_functions
-
-
 def is_generated(function: str) -> bool:
     """A function of the exec log is generated when its name, without gcc's clone suffixes (.constprop.0,
     .isra.0, ...), is a spec of the registry."""
-    return function.split(".")[0] in generated_functions()
+    return function.split(".")[0] in trace.generated_functions()
 
 
 def generated_share(by_owner) -> dict:

@@ -19,6 +19,7 @@ compiled with -g, which changes no code).
 """
 from __future__ import annotations
 
+import functools
 import re
 import subprocess
 from collections import Counter
@@ -221,6 +222,7 @@ def call_extents(seg: list[int], nxt: list[int], insns: dict[int, Insn], entries
     return inside
 
 
+@functools.lru_cache(maxsize=None)
 def generated_functions() -> frozenset[str]:
     """The generated functions: every spec of codegen/registry.py, the library functions (REGISTRY) and the
     controller's steps (STEPS)."""

@@ -505,9 +505,10 @@ class CoreLevelAdapter:
     conversions (attitudeQuaternion x,y,z,w -> scalar first, gyro deg/s -> rad/s, state->acc G -> m/s^2 with
     9.81, setpoint yaw and yaw rate deg -> rad; every product rounded to float as the adapter's float arithmetic),
     its snap from jerk differences ((jerk - jerk_prev) / dt_pos in float; 0 on a mode's first position tick and
-    when not finite), its parameters (`app_params`), its gating (attitude step on even stabilizer ticks, the position
-    step's three parts on ticks 1, 3 and 5 mod 10, control untouched otherwise), its mode start (position reference tag, integrators
-    reset) and its control_t output (controlModeForceTorque). Same call as controllerOutOfTree.
+    when not finite), its parameters (`app_params`), its gating (attitude step on even stabilizer ticks, the
+    position step's three parts on ticks 1, 3 and 5 mod 10 as with posSplit's default, control untouched
+    otherwise), its mode start (position reference tag, integrators reset) and its control_t output
+    (controlModeForceTorque). Same call as controllerOutOfTree.
 
     Covers the setpoints the firmware path sends (x, y, z modeAbs in the world frame, yaw modeAbs): any other
     setpoint raises, rather than pretend."""

@@ -110,8 +110,8 @@ def ranges(header_text: str, core_text: str, params_text: str | None = None,
     params_text = params_text if params_text is not None else _params_header()
     from flatquat import paths
     internal = (paths.CORE / "fq_core_internal.h").read_text()     # the core's own constants (FQC_HALF_PI, ...)
-    defines = dict(re.findall(r"#define\s+(\w+)\s+([^/\n]+?)\s*(?:/\*.*)?$", header_text + "\n" + internal + "\n" + core_text,
-                             re.M))
+    sources = "\n".join((header_text, internal, core_text))
+    defines = dict(re.findall(r"#define\s+(\w+)\s+([^/\n]+?)\s*(?:/\*.*)?$", sources, re.M))
     body = re.search(r"int fqc_params_valid\(const fqc_params_t \*p\)\s*\{(.*?)\n\}", core_text, re.S).group(1)
     pos = re.search(r"#define FQC_POSITIVE((?:.*\\\n)*.*)", core_text).group(1)
     positive = set(re.findall(r"FQC_BITS\((\w+),", pos))

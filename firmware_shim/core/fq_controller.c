@@ -142,12 +142,12 @@
  * 12. Schedule (issue 12). fqc_position_step is three parts that can run on three ticks: fqc_position_begin (the
  *     input check and the mode rule), fqc_position_law (the estimate's step, (20), the guard, the integrator) and
  *     fqc_position_end (the rate clamp, the chart, q_r, T and their rates); called in that order with the same
- *     reference and measurement they compute exactly what fqc_position_step computes (tests/test_core_equivalence.py). The
- *     Crazyflie app runs them on the odd ticks 1, 3 and 5 of each position period, between its attitude steps, so
- *     that no tick carries a whole position step; q_r then takes effect 4 ms after the inputs it was computed
- *     from, and the attitude steps extrapolate it from the end part (8.; att_phase = 1 ms: from the time of its
- *     inputs, 5 ms, was measured worse, fq_oot_controller.c). What one part hands to the next is kept in s->w
- *     (fq_controller.h: the work area lists what lives how long).
+ *     reference and measurement they compute exactly what fqc_position_step computes
+ *     (tests/test_core_equivalence.py). The Crazyflie app runs them on the odd ticks 1, 3 and 5 of each position
+ *     period, between its attitude steps, so that no tick carries a whole position step; q_r then takes effect 4 ms
+ *     after the inputs it was computed from, and the attitude steps extrapolate it from the end part (8.; att_phase
+ *     = 1 ms: from the time of its inputs, 5 ms, was measured worse, fq_oot_controller.c). What one part hands to
+ *     the next is kept in s->w (fq_controller.h: the work area lists what lives how long).
  */
 #include "fq_core_internal.h"
 

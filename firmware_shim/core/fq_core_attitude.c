@@ -1,5 +1,5 @@
-/* fq_core_attitude.c - the attitude step and the manual attitude reference (the controller core: fq_core_internal.h lists its files; design notes, items 1.-11., in
- * fq_controller.c). */
+/* fq_core_attitude.c - the attitude step and the manual attitude reference (the controller core:
+ * fq_core_internal.h lists its files; its design notes, items 1.-12., are in fq_controller.c). */
 #include "fq_core_internal.h"
 
 /* A quaternion with | |q|^2 - 1 | <= tol (which a NaN or Inf fails), normalised into out; 0 otherwise (out
@@ -7,7 +7,7 @@
 static int quat_normalise(const fq_real *q, fq_real *out)
 {
   const fq_real n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
-  if (!(FQ_FABS(n2 - FQ_C(1.0)) <= FQC_QUAT_NORM_TOL)) {
+  if (!norm2_ok(n2)) {
     return 0;
   }
   const fq_real k = FQ_C(1.0) / FQ_SQRT(n2);
@@ -131,7 +131,7 @@ uint32_t fqc_attitude_step(fqc_state_t *s, const fqc_measurement_t *m, fqc_outpu
   const fq_real *omega = m->omega;
   uint32_t st = 0;
   /* quick test: a unit quaternion and |omega| <= omega_max (NaN and Inf fail both) */
-  if (!(FQ_FABS(n2 - FQ_C(1.0)) <= FQC_QUAT_NORM_TOL) || !(sq3(omega) <= s->d.omega_max_sq)) {
+  if (!norm2_ok(n2) || !(sq3(omega) <= s->d.omega_max_sq)) {
     st = attitude_inputs_slow(s, m);
     if (st & FQC_ST_BAD_INPUT) {
       s->status_att = FQC_ST_BAD_INPUT;

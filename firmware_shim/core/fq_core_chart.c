@@ -1,5 +1,5 @@
-/* fq_core_chart.c - the chart frame (item 1.), the heading and yaw -> q3 (item 2.) (the controller core: fq_core_internal.h lists its files; design notes, items 1.-11., in
- * fq_controller.c). */
+/* fq_core_chart.c - the chart frame (item 1.), the heading and yaw -> q3 (item 2.) (the controller core:
+ * fq_core_internal.h lists its files; its design notes, items 1.-12., are in fq_controller.c). */
 #include "fq_core_internal.h"
 
 FQC_INTERNAL void fqc_i_set_chart(fqc_state_t *s, fq_real yaw)

@@ -79,6 +79,9 @@ static FQC_INLINE fq_real clampf_(fq_real x, fq_real lo, fq_real hi)
 
 static FQC_INLINE fq_real sq3(const fq_real *v) { return v[0] * v[0] + v[1] * v[1] + v[2] * v[2]; }
 
+/* |q|^2 = n2 of a measured or commanded quaternion accepted: | n2 - 1 | <= FQC_QUAT_NORM_TOL (NaN and Inf fail) */
+static FQC_INLINE int norm2_ok(fq_real n2) { return (FQ_FABS(n2 - FQ_C(1.0)) <= FQC_QUAT_NORM_TOL) ? 1 : 0; }
+
 /* fq_core_math.c */
 FQC_INTERNAL fq_real fqc_i_wrap_pi_slow(fq_real a);
 FQC_INTERNAL fq_real fqc_i_atan2(fq_real y, fq_real x);

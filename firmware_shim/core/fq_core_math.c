@@ -1,5 +1,5 @@
-/* fq_core_math.c - angles and quaternions without libm (the controller core: fq_core_internal.h lists its files; design notes, items 1.-11., in
- * fq_controller.c). */
+/* fq_core_math.c - angles and quaternions without libm (the controller core: fq_core_internal.h lists its files;
+ * its design notes, items 1.-12., are in fq_controller.c). */
 #include "fq_core_internal.h"
 
 /* Angle wrapped into [-pi, pi] when it is not already there; 0 for a non-finite angle (no libm call). */
@@ -110,7 +110,7 @@ void fqc_quat_from_rpy(fq_real roll, fq_real pitch, fq_real yaw, fq_real q[4])
 FQC_INTERNAL int fqc_i_quat_ok(const fq_real *q)
 {
   const fq_real n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
-  return (FQ_FABS(n2 - FQ_C(1.0)) <= FQC_QUAT_NORM_TOL) ? 1 : 0;
+  return norm2_ok(n2);
 }
 
 FQC_INTERNAL void fqc_i_hemisphere(fq_real *q)

@@ -1,5 +1,5 @@
-/* fq_core_position.c - the position step, whole or in its three parts (the controller core: fq_core_internal.h lists its files; design notes, items 1.-11., in
- * fq_controller.c). */
+/* fq_core_position.c - the position step, whole or in its three parts (the controller core: fq_core_internal.h
+ * lists its files; its design notes, items 1.-12., are in fq_controller.c). */
 #include "fq_core_internal.h"
 
 /* 1 when the n consecutive fq_real members of a struct, from base, are all finite (read through memcpy: no pointer
@@ -159,7 +159,7 @@ FQC_NOINLINE static uint32_t position_begin(fqc_state_t *s, const fqc_reference_
     const fq_real *q = m->q;
     const fq_real *a = m->acc;
     const fq_real n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
-    if (!(FQ_FABS(n2 - FQ_C(1.0)) <= FQC_QUAT_NORM_TOL) ||
+    if (!norm2_ok(n2) ||
         !((a[0] * FQ_C(0.0) + a[1] * FQ_C(0.0) + a[2] * FQ_C(0.0)) == FQ_C(0.0))) {
       return st | FQC_ST_BAD_INPUT;
     }
@@ -333,7 +333,7 @@ FQC_NOINLINE static uint32_t stage_chart_flat(fqc_state_t *s, const fqc_referenc
   const fq_real q3 = q[3];
   const fq_real tw2 = q0 * q0 + q3 * q3;
   const fq_real n2 = tw2 + q[1] * q[1] + q[2] * q[2];
-  const int qm_ok = (FQ_FABS(n2 - FQ_C(1.0)) <= FQC_QUAT_NORM_TOL) ? 1 : 0;
+  const int qm_ok = norm2_ok(n2);
   if (!(tw2 > FQ_C(0.0))) {
     q0 = FQ_C(1.0); /* no twist (atan2(0, 0) = 0) */
   }

@@ -15,8 +15,8 @@
  *
  * Rates (stabilizer loop 1 kHz, RATE_DO_EXECUTE): attitude step on ATTITUDE_RATE ticks (even ticks, 500 Hz),
  * position step (100 Hz) in three parts on three of the odd ticks between them, so no tick runs two steps: its
- * begin (parameters, setpoint, measurement, the input check and the disturbance estimate) on POSITION_RATE
- * ticks shifted by one (ticks 1 mod 10), its law ((20), guard, integrator) on ticks 3 mod 10, its end (chart,
+ * begin (parameters, setpoint, measurement, the input check) on POSITION_RATE ticks shifted by one (ticks 1
+ * mod 10), its law (the disturbance estimate, (20), guard, integrator) on ticks 3 mod 10, its end (chart,
  * q_r, T and their rates) on ticks 5 mod 10 (fqc_position_begin / _law / _end; issue 12: a tick carries one part,
  * not a whole position step). The reference is computed from the begin tick's inputs and takes effect on the
  * first attitude tick after the end; the attitude ticks extrapolate it from the end (att_phase = 1 ms, as when
