@@ -3,14 +3,15 @@ flatquat app flown through the firmware's own Python bindings (`cffirmware`, bui
 app compiled in: `make sil-firmware CRAZYFLIE_BASE=<tree>`, crazyflie/sil_firmware.py), on the same vehicle, the same
 trajectory and the same random draws.
 
-The loop is the firmware path's Python engine (sim/firmware_python.py `fly_python`, sim/csrc/fqs_fw.h) tick for tick:
-both run `firmware.Flight`, so the same sensing (the firmware's lpf2p on accelerometer and gyro, biases, noise),
-the same estimate (delay, noise, faults), the same setpoint, the same vehicle (motor gains, battery, CG offset,
-faults, lag) and plant, the same tables and draws per seed. What differs is that everything between the
-controller and the PWM is the firmware's compiled code, called through its bindings:
+The loop is the firmware path's one loop (sim.firmware.fly: fqs_fw_run of sim/csrc/fqs_fw.c), so the same sensing
+(the firmware's lpf2p on accelerometer and gyro, biases, noise), the same estimate (delay, noise, faults), the same
+setpoint, the same vehicle (motor gains, battery, CG offset, faults, lag) and plant, the same tables and draws per
+seed as every firmware-path flight. What differs is that everything between the controller and the PWM is the
+firmware's compiled code: the C functions of the bindings' shared object, called from the loop's C
+(`FirmwareController`: the controller interface of sim.controller_interface):
 
-  structs     setpoint_t, state_t, sensorData_t, control_t, motors_thrust_uncapped_t / _pwm_t of cffirmware:
-              the firmware's own layout (the firmware path uses the stand-in's through cffi);
+  structs     setpoint_t, state_t, sensorData_t, control_t, motors_thrust_uncapped_t / _pwm_t: the stand-in's,
+              which tests/test_cross_firmware.py holds to the firmware's layout, field for field;
   controller  controllerPid (controllerPidInit), controllerMellinger and controllerLee on their own
               controllerMellinger_t / controllerLee_t (controllerMellingerInit / controllerLeeInit: the firmware's
               defaults), controllerBrescianini (controllerBrescianiniInit), controllerOutOfTree (the app,
@@ -22,10 +23,10 @@ controller and the PWM is the firmware's compiled code, called through its bindi
               0), from the bindings; then PWM -> thrust linearly (THRUST_MAX per motor at full scale) as in the
               firmware path. The stabilizer's battery-voltage compensation (motorsCompensateBatteryVoltage,
               motors.c: hardware, not in the bindings) is not modelled, for any controller.
-  setpoint    the high-level commander's (crtp_commander_high_level.c): position, velocity, acceleration, jerk,
-              attitude.yaw, modes x, y, z, yaw = modeAbs; as there, attitudeRate.roll / .pitch carry the body-rate
-              feed-forward pptraj.c computes from the flat outputs (Mellinger flies it; the app reads only the yaw
-              rate); attitudeRate.yaw is the yaw rate as in the firmware path.
+  setpoint    the high-level commander's (crtp_commander_high_level.c), as in every firmware-path flight:
+              position, velocity, acceleration, jerk, attitude.yaw, modes x, y, z, yaw = modeAbs, attitudeRate.roll
+              / .pitch the body-rate feed-forward pptraj.c computes from the flat outputs (Mellinger flies it; the
+              app reads only the yaw rate), attitudeRate.yaw the yaw rate.
 
 Each flight runs in a fresh process (multiprocessing "spawn"): the firmware's controllers keep state in C
 statics that their init functions do not all reset (PID's attitude controller initialises once,
@@ -38,7 +39,6 @@ distribution turns a NaN thrust or torque into 0 PWM, so such a flight may stay 
 """
 from __future__ import annotations
 
-import math
 import multiprocessing
 import os
 import sys
@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flatquat.sim import firmware_python as fw
+from flatquat.sim import firmware
 from flatquat.sim.params import PlantParams, VehicleParams
 
 ENV = "FLATQUAT_SIL_FIRMWARE"
@@ -57,7 +57,6 @@ LABELS = {"pid": "PID", "mellinger": "Mellinger", "brescianini": "Brescianini", 
           "flatquat": "flatquat (app)"}
 DIVERGED_M = 1.0          # position error that counts as divergence
 FLIPPED_DEG = 90.0        # tilt that counts as divergence
-GRAV = 9.81               # pptraj.c GRAV
 
 
 class BindingsMissing(RuntimeError):
@@ -95,57 +94,59 @@ def load_bindings(path=None):
 
 
 class FirmwareController:
-    """One of the firmware's controllers (or the app) through cffirmware, with its init."""
+    """One of the firmware's controllers (or the app as the firmware builds it) from its bindings, with its init,
+    in the firmware path's loop with the firmware's own power distribution (sim.controller_interface): the C
+    functions of the bindings' module, called from the loop's C."""
+
+    # name -> (init, step, the step's kind): "plain" as controller.h calls one, "self" on a controllerX_t of its own
+    FUNCTIONS = {"pid": ("controllerPidInit", "controllerPid", "plain"),
+                 "mellinger": ("controllerMellingerInit", "controllerMellinger", "self"),
+                 "brescianini": ("controllerBrescianiniInit", "controllerBrescianini", "plain"),
+                 "lee": ("controllerLeeInit", "controllerLee", "self"),
+                 "flatquat": ("controllerOutOfTreeInit", "controllerOutOfTree", "plain")}
 
     def __init__(self, cf, name: str):
         if name not in CONTROLLERS:
             raise ValueError(f"unknown controller {name!r}: one of {', '.join(CONTROLLERS)}")
         self.cf, self.name = cf, name
         self.self_ = None
-        self._step = None
 
-    def step(self, control, setpoint, sensors, state, tick: int) -> None:
-        """One stabilizer tick (sim.controller_interface.StabilizerController), after init()."""
-        self._step(control, setpoint, sensors, state, tick)
-
-    def init(self):
+    def init(self) -> None:
         cf = self.cf
-        if self.name == "pid":
-            cf.controllerPidInit()
-            self._step = cf.controllerPid
-        elif self.name == "mellinger":
-            self.self_ = cf.controllerMellinger_t()
-            cf.controllerMellingerInit(self.self_)
-            s = self.self_
-            self._step = lambda c, sp, se, st, k: cf.controllerMellinger(s, c, sp, se, st, k)
-        elif self.name == "brescianini":
-            cf.controllerBrescianiniInit()
-            self._step = cf.controllerBrescianini
-        elif self.name == "lee":
-            self.self_ = cf.controllerLee_t()
-            cf.controllerLeeInit(self.self_)
-            s = self.self_
-            self._step = lambda c, sp, se, st, k: cf.controllerLee(s, c, sp, se, st, k)
+        init, _, kind = self.FUNCTIONS[self.name]
+        cf.powerDistributionInit()
+        if kind == "self":      # controllerMellinger_t / controllerLee_t: the firmware's defaults
+            self.self_ = getattr(cf, init.replace("Init", "_t"))()
+            getattr(cf, init)(self.self_)
         else:
-            cf.controllerOutOfTreeInit()
-            if not cf.controllerOutOfTreeTest():
-                raise RuntimeError("controllerOutOfTreeTest failed after controllerOutOfTreeInit")
-            self._step = cf.controllerOutOfTree
+            getattr(cf, init)()
+        if self.name == "flatquat" and not cf.controllerOutOfTreeTest():
+            raise RuntimeError("controllerOutOfTreeTest failed after controllerOutOfTreeInit")
+
+    def bind(self, ffi, k) -> None:
+        _, step, kind = self.FUNCTIONS[self.name]
+        fn = _c_functions(self.cf)
+        if kind == "self":
+            k.step_self = ffi.cast("fqs_controller_self_fn", fn(step))
+            k.self = ffi.cast("void *", int(self.self_.this))     # the SWIG object's C pointer
+        else:
+            k.step = ffi.cast("fqs_controller_fn", fn(step))
+        k.distribute = ffi.cast("fqs_distribute_fn", fn("powerDistribution"))
+        k.cap = ffi.cast("fqs_cap_fn", fn("powerDistributionCap"))
 
 
-def body_rate_feedforward(ref: np.ndarray) -> np.ndarray:
-    """pptraj.c poly4d_eval's omega.x, omega.y (rad/s) from the reference rows (acc, jerk, yaw), which the
-    high-level commander sends as attitudeRate.roll / .pitch (in deg/s)."""
-    acc, jerk, yaw = ref[:, 6:9], ref[:, 9:12], ref[:, 12]
-    thrust = acc + np.array([0.0, 0.0, GRAV])
-    tn = np.linalg.norm(thrust, axis=1, keepdims=True)
-    zb = thrust / tn
-    xw = np.stack([np.cos(yaw), np.sin(yaw), np.zeros_like(yaw)], axis=1)
-    yb = np.cross(zb, xw)
-    yb /= np.linalg.norm(yb, axis=1, keepdims=True)
-    xb = np.cross(yb, zb)
-    h = (jerk - zb * np.sum(jerk * zb, axis=1, keepdims=True)) / tn
-    return np.stack([-np.sum(h * yb, axis=1), np.sum(h * xb, axis=1)], axis=1)
+def _c_functions(cf):
+    """name -> address of a C function of the bindings' shared object (the controllers and the power distribution
+    are plain C symbols of _cffirmware*.so; the loop calls them on the stand-in's structs, which
+    tests/test_cross_firmware.py holds to the firmware's layout)."""
+    import cffi
+    so = next(Path(cf.__file__).parent.glob("_cffirmware*.so"))
+    abi = cffi.FFI()
+    names = sorted({f for fs in FirmwareController.FUNCTIONS.values() for f in fs[:2]} |
+                   {"powerDistribution", "powerDistributionCap"})
+    abi.cdef("".join(f"void {n}(void);\n" for n in names))
+    lib = abi.dlopen(str(so))
+    return lambda name: int(abi.cast("uintptr_t", getattr(lib, name)))
 
 
 @dataclass
@@ -169,84 +170,33 @@ class CompareResult:
         return float(np.linalg.norm(self.rms_pos_err_m))
 
 
-LOG_COLS = 18
+LOG_COLS = 18             # t, p[3], v[3], q[4], omega[3], motor thrust[4] N
 
 
 def fly(controller: str, traj, plant: PlantParams, v: VehicleParams, bindings=None, seed: int = 0, z0=None,
         q0=None, t_end: float | None = None, score_from_s: float = 0.0, log_every: int | None = None,
         chunk_s: float = 10.0, dt: float = 1e-3, noise: bool = True, pushes=()) -> CompareResult:
     """One flight of `controller` through the firmware's bindings, in this process (the firmware's statics as
-    they are: `run_flights` gives each flight a fresh process). Same arguments as firmware_python.fly_python."""
-    from flatquat.sim.firmware_python import RAD2DEG, _clamp1
+    they are: `run_flights` gives each flight a fresh process). Same arguments as sim.firmware.fly."""
     cf = load_bindings(bindings)
-    ctrl = FirmwareController(cf, controller)
-    # the firmware's structs (control_t between ticks as the stabilizer keeps it)
-    control, sp = cf.control_t(), cf.setpoint_t()
-    sensors, state = cf.sensorData_t(), cf.state_t()
-    unc, pwm = cf.motors_thrust_uncapped_t(), cf.motors_thrust_pwm_t()
-    pm = pwm.motors
-    fl = fw.Flight(traj, plant, v, (sensors, state, sp), cf, seed=seed, z0=z0, q0=q0, t_end=t_end, chunk_s=chunk_s,
-                   dt=dt, noise=noise, pushes=pushes, log_every=log_every, log_cols=LOG_COLS,
-                   rate_ff=body_rate_feedforward)
+    r = firmware.fly(traj, plant, v, seed=seed, z0=z0, q0=q0, t_end=t_end, score_from_s=score_from_s,
+                     log_every=log_every, chunk_s=chunk_s, dt=dt, noise=noise, pushes=pushes,
+                     controller=FirmwareController(cf, controller), diverged_m=DIVERGED_M, flipped_deg=FLIPPED_DEG)
     modes = {cf.controlModeLegacy: "legacy", cf.controlModeForceTorque: "force-torque",
              cf.controlModeForce: "force"}
-    cf.powerDistributionInit()
-    ctrl.init()                               # from boot
-    score_from = int(round(score_from_s / dt))
-    sq_err, max_err, max_tilt, n_scored, n_sat, n_ticks = [0.0] * 3, 0.0, 0.0, 0, 0, 0
-    diverged = ""
-    n_bad, t_bad = 0, None                    # ticks with a non-finite control_t, the first one
-    legacy = cf.controlModeLegacy
-    thrust_max = fl.V.thrust_max
-    for k, t, r, z, q, log in fl.ticks():
-        ctrl.step(control, sp, sensors, state, k + 1)
-        if control.controlMode == legacy:
-            bad = not math.isfinite(control.thrust)
-        else:
-            bad = not (math.isfinite(control.thrustSi) and math.isfinite(control.torqueX) and
-                       math.isfinite(control.torqueY) and math.isfinite(control.torqueZ))
-        if bad:                                   # (the power distribution turns NaN into 0 PWM)
-            n_bad += 1
-            t_bad = t if t_bad is None else t_bad
-        # the firmware's power distribution and cap (bindings), PWM -> thrust, then the vehicle
-        cf.powerDistribution(control, unc)
-        sat = bool(cf.powerDistributionCap(unc, pwm))
-        p4 = (pm.m1, pm.m2, pm.m3, pm.m4)
-        motor = [c / fw.PWM_MAX * thrust_max for c in p4]
-        if min(p4) == 0 and max(p4) > 0:
-            sat = True                            # a motor floored while another runs
-        sat = sat or any(fl.at_cap(t, motor))
-        fl.actuate(t, motor)
-        n_sat += sat
-        n_ticks += 1
-        err = (abs(r[0] - z[0]), abs(r[1] - z[1]), abs(r[2] - z[2]))
-        en = math.sqrt(err[0] * err[0] + err[1] * err[1] + err[2] * err[2])
-        cz = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])
-        tilt = math.acos(_clamp1(cz)) * RAD2DEG
-        if not diverged and (en > DIVERGED_M or tilt > FLIPPED_DEG):
-            diverged = (f"error > {DIVERGED_M:g} m" if en > DIVERGED_M else f"tilt > {FLIPPED_DEG:g} deg") + \
-                f" at {t:.2f} s"
-        if k >= score_from:
-            for j in range(3):
-                sq_err[j] += err[j] * err[j]
-            max_err = max(max_err, en)
-            max_tilt = max(max_tilt, tilt)
-            n_scored += 1
-        if log is not None:
-            sg = -1.0 if q[0] < 0.0 else 1.0     # logged in the hemisphere q0 >= 0
-            log.append([t, *z[0:6], *(sg * x for x in q), *z[6:9], *motor])
-    finite = fl.finite
-    seen_mode = control.controlMode           # as the controller last wrote it
-    note = diverged if finite else "not finite" + (f" (after {diverged})" if diverged else "")
-    if n_bad:
-        note = (note + "; " if note else "") + f"non-finite control_t on {n_bad} ticks from {t_bad:.3f} s"
-    ns = max(n_scored, 1)
-    return CompareResult(controller=controller, rms_pos_err_m=tuple(math.sqrt(s / ns) for s in sq_err),
-                         max_pos_err_m=max_err, max_tilt_deg=max_tilt, time_saturated_s=n_sat * dt, finite=finite,
-                         stable=finite and not diverged and not n_bad, note=note, nonfinite_control_ticks=n_bad,
-                         control_mode=modes.get(seen_mode, str(seen_mode)), duration_s=n_ticks * dt,
-                         log=np.vstack(fl.logs) if fl.logs else None,
-                         info={"vehicle": v.name, "seed": seed, "bindings": str(bindings_dir(bindings))})
+    note = r.diverged if r.finite else "not finite" + (f" (after {r.diverged})" if r.diverged else "")
+    if r.nonfinite_control_ticks:
+        note = (note + "; " if note else "") + \
+            f"non-finite control_t on {r.nonfinite_control_ticks} ticks from {r.t_nonfinite_control_s:.3f} s"
+    log = None
+    if r.log is not None:    # t, p, v, q, omega, motor thrust
+        log = np.hstack([r.log[:, :14], r.log[:, 28:32]])
+    return CompareResult(controller=controller, rms_pos_err_m=r.rms_pos_err_m, max_pos_err_m=r.max_pos_err_norm_m,
+                         max_tilt_deg=r.max_tilt_deg, time_saturated_s=r.time_saturated_s, finite=r.finite,
+                         stable=r.finite and not r.diverged and not r.nonfinite_control_ticks, note=note,
+                         nonfinite_control_ticks=r.nonfinite_control_ticks,
+                         control_mode=modes.get(r.control_mode, str(r.control_mode)), duration_s=r.duration_s,
+                         log=log, info={"vehicle": v.name, "seed": seed, "bindings": str(bindings_dir(bindings))})
 
 
 # -- many flights, each in a fresh process --------------------------------------------------------------------

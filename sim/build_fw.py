@@ -27,7 +27,7 @@ _spec.loader.exec_module(bb)
 LOG_GROUP = "ctrlFq"   # the app's PARAM/LOG group: the stand-in's macros define one accessor per group
 # The firmware's types and the OOT hooks (controller.h declares them inside its CDEF block, under
 # CONFIG_CONTROLLER_OOT of autoconf.h), so Python can fill setpoint_t, state_t, sensorData_t and call
-# controllerOutOfTree itself (sim/firmware.py, the Python engine of the firmware path).
+# controllerOutOfTree (sim/firmware.py binds it into the loop, `AppController`).
 STANDIN_HEADERS = ("imu_types.h", "stabilizer_types.h", "controller.h", "param.h", "platform_defaults.h")
 
 

@@ -1,12 +1,22 @@
-"""The one controller interface the firmware path flies: the firmware's own (controller.h), as Python sees it.
+"""The one controller interface the firmware path flies: the firmware's own (controller.h), as the C loop calls it.
 
-Every controller of the loop, the Crazyflie app (sim.firmware.AppController: controllerOutOfTree), the bare core fed
-what the app passes (sim.firmware_python.CoreLevelAdapter) and the firmware's own controllers through its bindings
-(crazyflie.compare.FirmwareController: PID, Mellinger, Brescianini, Lee), is called as the stabilizer calls one:
-`init()` once from boot, then `step(control, setpoint, sensors, state, tick)` every 1 kHz tick with the firmware's
-control_t, setpoint_t, sensorData_t, state_t and the stabilizer tick (1, 2, ...), control_t kept between ticks.
-The app and the core also report what they log (`Observed`). tests/test_controller_interface.py holds every
-implementation to these signatures.
+The loop (fqs_fw_run of sim/csrc/fqs_fw.c) calls its controller as the stabilizer calls one: every 1 kHz tick
+`step(&control, &setpoint, &sensors, &state, tick)` with the firmware's control_t, setpoint_t, sensorData_t,
+state_t and the stabilizer tick (1, 2, ...), control_t kept between ticks. In C that is fqs_controller_t (the step
+function, or one on its own state, what the loop records of the controller, and optionally the firmware's own
+power distribution); in Python a controller is an object with
+
+  name            what the results call it;
+  init()          its init function, as at boot (before the first tick);
+  bind(ffi, k)    write the loop's fqs_controller_t k: its C step function (and self), its status and reference
+                  attitude to record, its motor path.
+
+Three kinds fly through it: the Crazyflie app (sim.firmware.AppController: controllerOutOfTree), a controller
+written in Python (sim.firmware.PythonController: its step(control, setpoint, sensors, state, tick) called back
+from C, as tests/core_level.py feeds the bare controller core what the adapter passes it), and the firmware's own
+controllers from its bindings (crazyflie.compare.FirmwareController: PID, Mellinger, Brescianini, Lee, the app as
+the firmware builds it, with the firmware's powerDistribution). The app and a Python controller also report what
+they log (`Observed`). tests/test_controller_interface.py holds every implementation to these signatures.
 """
 from __future__ import annotations
 
@@ -20,8 +30,8 @@ class StabilizerController(Protocol):
     def init(self) -> None:
         """The controller's init function, as at boot."""
 
-    def step(self, control, setpoint, sensors, state, tick: int) -> None:
-        """One stabilizer tick: write control (control_t) from setpoint, sensors and state."""
+    def bind(self, ffi, k) -> None:
+        """Write the loop's fqs_controller_t `k` (a cdata of the loop's ffi): the controller's C step function."""
 
 
 @runtime_checkable

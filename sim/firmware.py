@@ -9,10 +9,10 @@ The random draws of a flight come from one seed, in a fixed order: first the per
 spread) from `np.random.default_rng([seed, 0])`, then the per-tick noise from `np.random.default_rng([seed, 1])`
 chunk after chunk, so a flight's draws do not depend on the chunk size.
 
-Two engines fly the same loop: "c", fqs_run_adapter of sim/csrc/fqs_fw.c (`fly` here), and "python"
-(flatquat.sim.firmware_python.fly_python), the same loop tick for tick in Python; both read what this module
-holds: the tables, the draws, the vehicle struct, the platform, the app (`AppController`) and its PARAM
-variables (`set_app_params`, `app_params`), and the result (`FlightResult`).
+The controller in the loop has the firmware's interface (sim.controller_interface.StabilizerController): the app
+(`AppController`, the default), a controller written in Python (`PythonController`: its step called back from the C
+loop each tick) or the firmware's own controllers from its bindings (crazyflie.compare.FirmwareController, with the
+firmware's own power distribution). One loop flies them all: fqs_fw_run of sim/csrc/fqs_fw.c.
 """
 from __future__ import annotations
 
@@ -96,8 +96,9 @@ def vehicle_struct(ffi, v: VehicleParams, d: Draws):
 class FlightResult:
     """Streamed figures of a firmware-path flight (over the scored ticks unless stated) and the decimated log."""
     rms_pos_err_m: tuple
-    max_pos_err_m: tuple
-    rms_att_err_deg: float
+    max_pos_err_m: tuple             # per axis
+    max_pos_err_norm_m: float
+    rms_att_err_deg: float           # against the controller's reference attitude (nan: it reports none)
     max_att_err_deg: float
     max_tilt_deg: float
     time_saturated_s: float          # all ticks: a motor at the cap or floored
@@ -106,6 +107,10 @@ class FlightResult:
     finite: bool
     duration_s: float
     draws: Draws
+    nonfinite_control_ticks: int = 0           # all ticks: a NaN or inf in control_t
+    t_nonfinite_control_s: float | None = None  # the first of them
+    diverged: str = ""                          # "error > 1 m at 2.31 s" (with diverged_m / flipped_deg), or ""
+    control_mode: int = 0                       # control_t.controlMode as the controller last wrote it
     log: np.ndarray | None = None    # (rows, FQS_FW_LOG_COLS)
     info: dict = field(default_factory=dict)
 
@@ -125,16 +130,34 @@ def _initial_state(traj, pp: PlantParams, z0, q0):
     return list(z0), tuple(q0)
 
 
+GRAV_MPS2 = 9.81    # pptraj.c GRAV
+
+
+def body_rate_feedforward(acc: np.ndarray, jerk: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """pptraj.c poly4d_eval's omega.x, omega.y (rad/s) from the flat outputs' acceleration, jerk (rows) and yaw
+    (rad), which the high-level commander sends as attitudeRate.roll / .pitch (in deg/s)."""
+    thrust = acc + np.array([0.0, 0.0, GRAV_MPS2])
+    tn = np.linalg.norm(thrust, axis=1, keepdims=True)
+    zb = thrust / tn
+    xw = np.stack([np.cos(yaw), np.sin(yaw), np.zeros_like(yaw)], axis=1)
+    yb = np.cross(zb, xw)
+    yb /= np.linalg.norm(yb, axis=1, keepdims=True)
+    xb = np.cross(yb, zb)
+    h = (jerk - zb * np.sum(jerk * zb, axis=1, keepdims=True)) / tn
+    return np.stack([-np.sum(h * yb, axis=1), np.sum(h * xb, axis=1)], axis=1)
+
+
 def _tables(traj, v: VehicleParams, seed: int, n_total: int, chunk: int, dt: float, noise: bool):
-    """Per chunk (k0, n, ref (n x FQS_FW_REF_COLS), noise (n x FQS_FW_NOISE_COLS) or None): what both engines
-    read, drawn in the order the module docstring gives."""
+    """Per chunk (k0, n, ref (n x FQS_FW_REF_COLS), noise (n x FQS_FW_NOISE_COLS) or None), drawn in the order the
+    module docstring gives."""
     sd = noise_sd(v) if noise else None
     rng = np.random.default_rng([seed, 1])
     for k0 in range(0, n_total, chunk):
         n = min(chunk, n_total - k0)
         t = (k0 + np.arange(n)) * dt
         r = traj.sample(t)
-        ref = np.ascontiguousarray(np.hstack([r.pos, r.vel, r.acc, r.jerk, r.yaw[:, :2]]), dtype=np.float64)
+        ff = body_rate_feedforward(r.acc, r.jerk, r.yaw[:, 0])
+        ref = np.ascontiguousarray(np.hstack([r.pos, r.vel, r.acc, r.jerk, r.yaw[:, :2], ff]), dtype=np.float64)
         nz = None
         if sd is not None and np.any(sd > 0):
             nz = np.ascontiguousarray(rng.standard_normal((n, len(sd))) * sd)
@@ -143,19 +166,18 @@ def _tables(traj, v: VehicleParams, seed: int, n_total: int, chunk: int, dt: flo
 
 def fly(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=None, t_end: float | None = None,
         score_from_s: float = 0.0, log_every: int | None = 1, chunk_s: float = 10.0, dt: float = 1e-3,
-        noise: bool = True, pushes=(), engine: str = "c", app_params: tuple = ()) -> FlightResult:
-    """Fly `traj` through the app on vehicle `v`. The plant's own motor model is turned off (the firmware path
-    does the motors); its lag is the vehicle's. engine "c" (fqs_run_adapter); the same loop in Python (slower,
-    same figures) is flatquat.sim.firmware_python.fly_python, which sim.simulation dispatches engine "python" to.
-    app_params: ((PARAM name, value), ...) of the group ctrlFq, written after the app's init, before its first
-    tick (`set_app_params`)."""
-    if engine == "python":
-        raise ValueError("engine 'python': flatquat.sim.firmware_python.fly_python flies the firmware path in Python "
-                         "(same arguments)")
-    if engine != "c":
-        raise ValueError(f"engine {engine!r}: the firmware path runs in 'c' or 'python'")
+        noise: bool = True, pushes=(), app_params: tuple = (), controller=None, diverged_m: float = 0.0,
+        flipped_deg: float = 0.0) -> FlightResult:
+    """Fly `traj` on vehicle `v` through `controller` (a StabilizerController; None: the app, `AppController`).
+    The plant's own motor model is turned off (the firmware path does the motors); its lag is the vehicle's.
+    app_params: ((PARAM name, value), ...) of the app's group ctrlFq, written after its init, before its first
+    tick (`set_app_params`). diverged_m, flipped_deg: the position error (m) and tilt (deg) past which the flight
+    counts as diverged (`FlightResult.diverged`; 0: not checked)."""
     from flatquat.sim.cloop import plant_struct
     ffi, lib = load()
+    ctrl = AppController() if controller is None else controller
+    if app_params and not isinstance(ctrl, AppController):
+        raise ValueError("app_params set the app's PARAM variables: they need the app in the loop")
     set_platform(lib, v)
     pp = plant.replace(motors=False, motor_lag=0.0 if v.rotor_tau > 0 else v.motor_lag)
     ps = plant_struct(ffi, pp, pushes)
@@ -168,16 +190,17 @@ def fly(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=N
     st.z, st.q = list(z0), list(q0)
     ctx = ffi.new("fqs_fw_ctx_t *")
     ctx.score_from = int(round(score_from_s / dt))
+    ctx.diverged_m, ctx.flipped_deg = diverged_m, flipped_deg
+    ctrl.init()                                  # from boot
+    ctrl.bind(ffi, ctx.controller)
+    if app_params:
+        set_app_params(ffi, lib, app_params)
     run = ffi.new("fqs_fw_run_t *")
     run.dt = dt
     run.log_every = max(1, int(log_every or 1))
     chunk = max(1, int(round(chunk_s / dt)))
     logs = []
     finite = True
-    if app_params:
-        run.k0, run.n_ticks, run.ref, run.noise, run.log = 0, 0, ffi.NULL, ffi.NULL, ffi.NULL
-        lib.fqs_run_adapter(ps, vs, st, ctx, run)   # no tick: the app's init (and the sensors at rest) only
-        set_app_params(ffi, lib, app_params)
     for k0, n, ref, nz in _tables(traj, v, seed, n_total, chunk, dt, noise):
         keep = [ref]
         run.k0, run.n_ticks = k0, n
@@ -192,36 +215,48 @@ def fly(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=N
             L = np.zeros((rows, lib.FQS_FW_LOG_COLS))
             keep.append(L)
             run.log = ffi.cast("double *", ffi.from_buffer(L))
-        lib.fqs_run_adapter(ps, vs, st, ctx, run)
+        rc = lib.fqs_fw_run(ps, vs, st, ctx, run)
+        ctrl_error = getattr(ctrl, "error", None)
+        if ctrl_error is not None:               # a Python controller raised in its callback
+            raise ctrl_error
+        if rc == -2:
+            raise ValueError(f"controller {ctrl.name!r} bound no step function")
         if log_every:
             logs.append(L[:run.n_log])
         if not run.finite:
             finite = False
             break
     return _result(ctx, dt, finite and all(np.isfinite(list(st.z))), draws, logs,
-                   {"vehicle": v.name, "seed": seed, "engine": "c"})
+                   {"vehicle": v.name, "seed": seed, "controller": ctrl.name})
 
 
 def _result(ctx, dt: float, finite: bool, draws: Draws, logs: list, info: dict) -> FlightResult:
-    """FlightResult of the streamed figures `ctx` (the C fqs_fw_ctx_t, or the Python engine's _Figures)."""
+    """FlightResult of the streamed figures `ctx` (fqs_fw_ctx_t)."""
     ns = max(int(ctx.n_scored), 1)
     names = _status_names()
     share = {k: int(ctx.status_ticks[int(np.log2(b))]) / max(int(ctx.n_ticks), 1) for k, b in names.items()
              if b > 0 and (b & (b - 1)) == 0 and b < 1 << 16}
+    scored_att = ctx.controller.q_ref != load()[0].NULL     # the controller reports a reference attitude
+    diverged = ""
+    if ctx.t_diverged >= 0.0:
+        what = {1: f"error > {ctx.diverged_m:g} m", 2: f"tilt > {ctx.flipped_deg:g} deg"}[int(ctx.diverged_kind)]
+        diverged = f"{what} at {ctx.t_diverged:.2f} s"
     return FlightResult(
         rms_pos_err_m=tuple(float(np.sqrt(ctx.sq_err[i] / ns)) for i in range(3)),
-        max_pos_err_m=tuple(float(ctx.max_err[i]) for i in range(3)),
-        rms_att_err_deg=float(np.sqrt(ctx.sq_att_deg / ns)), max_att_err_deg=float(ctx.max_att_deg),
+        max_pos_err_m=tuple(float(ctx.max_err[i]) for i in range(3)), max_pos_err_norm_m=float(ctx.max_err_norm),
+        rms_att_err_deg=float(np.sqrt(ctx.sq_att_deg / ns)) if scored_att else math.nan,
+        max_att_err_deg=float(ctx.max_att_deg) if scored_att else math.nan,
         max_tilt_deg=float(ctx.max_tilt_deg), time_saturated_s=int(ctx.n_sat) * dt,
         motor_time_at_cap_s=tuple(int(ctx.n_motor_cap[i]) * dt for i in range(4)), status_share=share,
         finite=finite, duration_s=int(ctx.n_ticks) * dt, draws=draws,
-        log=np.vstack(logs) if logs else None, info=info)
-
+        nonfinite_control_ticks=int(ctx.n_bad_control),
+        t_nonfinite_control_s=float(ctx.t_bad_control) if ctx.n_bad_control else None, diverged=diverged,
+        control_mode=int(ctx.control.controlMode), log=np.vstack(logs) if logs else None, info=info)
 
 
 class AppController:
-    """The Crazyflie app itself (controllerOutOfTree of flatquat.sim._fw_float, the module the C engine links),
-    with its LOG variables status and qr0..qr3 (the world-frame reference attitude)."""
+    """The Crazyflie app itself: controllerOutOfTree of flatquat.sim._fw_float (the module the loop links), with
+    its LOG variables status and qr0..qr3 (the world-frame reference attitude) recorded by the loop."""
 
     name = "app"
 
@@ -230,21 +265,58 @@ class AppController:
         self.ffi, self.lib = ffi, lib
         logs = _var_table(ffi, lib.fq_standin_log_group_ctrlFq())
         self._status = ffi.cast("uint32_t *", logs["status"])
-        self._qr = [ffi.cast("float *", logs[f"qr{i}"]) for i in range(4)]
-        self._step = lib.controllerOutOfTree
+        self._qr = ffi.cast("float *", logs["qr0"])        # qr0..qr3 are one float[4] (fq_oot_controller.c)
 
-    def init(self):
+    def init(self) -> None:
         self.lib.controllerOutOfTreeInit()
 
-    def step(self, control, setpoint, sensors, state, tick: int) -> None:
-        """controllerOutOfTree (sim.controller_interface.StabilizerController)."""
-        self._step(control, setpoint, sensors, state, tick)
+    def bind(self, ffi, k) -> None:
+        k.step = ffi.addressof(self.lib, "controllerOutOfTree")
+        k.status, k.q_ref = self._status, self._qr
 
     def status(self) -> int:
         return int(self._status[0])
 
+    def q_ref(self) -> list:
+        return [self._qr[i] for i in range(4)]
+
+
+class PythonController:
+    """A controller written in Python in the loop: the C loop calls `step(control, setpoint, sensors, state, tick)`
+    back every tick (a cffi callback on the loop's own structs), and records `status()` and `q_ref()` after it.
+    Subclasses give name, init and step (and status, q_ref when they have them). An exception in step stops the
+    flight: `fly` raises it after the chunk (the callback writes nothing more)."""
+
+    name = "python"
+
+    def status(self) -> int:
+        return 0
+
     def q_ref(self):
-        return [p[0] for p in self._qr]
+        return None
+
+    def bind(self, ffi, k) -> None:
+        self.error = None
+        self._loop_status = ffi.new("uint32_t *")
+        self._loop_qr = ffi.new("float[4]")
+
+        def tick(control, setpoint, sensors, state, t):
+            if self.error is not None:
+                return
+            try:
+                self.step(control, setpoint, sensors, state, t)
+                self._loop_status[0] = self.status()
+                qr = self.q_ref()
+                if qr is not None:
+                    for i in range(4):
+                        self._loop_qr[i] = qr[i]
+            except BaseException as e:       # noqa: BLE001 (re-raised by fly)
+                self.error = e
+
+        self._loop_callback = ffi.callback("fqs_controller_fn", tick)
+        k.step = self._loop_callback
+        k.status = self._loop_status
+        k.q_ref = self._loop_qr if type(self).q_ref is not PythonController.q_ref else ffi.NULL   # it has one
 
 
 def _var_table(ffi, t) -> dict:

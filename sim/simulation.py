@@ -180,14 +180,12 @@ def check_options(o: SimOptions) -> None:
 
 def simulate_vehicle(o: SimOptions, traj, pp, pushes, z0, q0) -> tuple[Run, dict]:
     """The firmware path: the app on the vehicle (sim.firmware), with its streamed figures."""
-    from flatquat.sim import firmware, firmware_python
+    from flatquat.sim import firmware
     v = build_vehicle(o)
-    engine = o.resolved_engine()            # "python": the same loop in Python (sim.firmware_python)
-    fly = firmware_python.fly_python if engine == "python" else firmware.fly
-    fr = fly(traj, pp, v, seed=o.seed, z0=z0, q0=q0, t_end=o.t_end, pushes=pushes,
-             score_from_s=o.score_from_s if o.score_from_s is not None else
-             (traj.score_window[0] if o.t_end is None else 0.0),
-             log_every=o.log_every, app_params=tuple(o.app_params))
+    fr = firmware.fly(traj, pp, v, seed=o.seed, z0=z0, q0=q0, t_end=o.t_end, pushes=pushes,
+                      score_from_s=o.score_from_s if o.score_from_s is not None else
+                      (traj.score_window[0] if o.t_end is None else 0.0),
+                      log_every=o.log_every, app_params=tuple(o.app_params))
     m = {}
     run = None
     if fr.log is not None and len(fr.log):

@@ -6,13 +6,12 @@ built from it once per session (or taken from FLATQUAT_SIL_FIRMWARE, a prebuilt 
 
   * PID, Mellinger, Brescianini, Lee and the app each fly a 2 s hover on the realistic vehicle: finite and
     stable, with the control_t mode each writes (legacy for PID and Mellinger, force-torque for the others);
-  * the app inside the firmware's bindings (the firmware's structs, its controller call, its powerDistribution
-    and powerDistributionCap) flies the trajectory of the firmware path's Python engine (sim/firmware.py
-    fly_python: the stand-in's structs through cffi, the transcribed motor path), same vehicle and seed: bit for
-    bit when the vehicle's THRUST2TORQUE is the firmware's compiled constant (measured: equal), to float
-    rounding (1e-6 m) with the vehicle's rounded default (the firmware path's motor transcription mixes yaw with
-    the vehicle's value, the firmware with its own);
-  * the high-level commander's body-rate feed-forward of crazyflie/compare.py is pptraj.c's (poly4d_eval through the
+  * the app as the firmware's bindings build it (the firmware's headers, its powerDistribution and
+    powerDistributionCap) flies the trajectory of the app as the firmware path builds it (the stand-in's
+    headers, the transcribed motor path fqs_fw_motors), same loop, vehicle and seed: bit for bit;
+  * the transcribed motor path is the firmware's: the firmware path's app with the firmware's powerDistribution
+    and powerDistributionCap in the loop flies the same flight as with fqs_fw_motors;
+  * the high-level commander's body-rate feed-forward (sim/firmware.py) is pptraj.c's (poly4d_eval through the
     bindings);
   * the table prints, one row per controller.
 """
@@ -27,7 +26,7 @@ import pytest
 import tooling
 from flatquat import cli
 from flatquat.crazyflie import compare
-from flatquat.sim import firmware_python
+from flatquat.sim import firmware
 from flatquat.sim.simulation import SimOptions
 
 
@@ -39,13 +38,6 @@ def bindings(tmp_path_factory):
         return compare.bindings_dir(pre)
     from flatquat.crazyflie import sil_firmware
     return sil_firmware.build(base, tmp_path_factory.mktemp("sil-firmware"), log=lambda *a: None)
-
-
-def _firmware_thrust2torque() -> float:
-    """THRUST2TORQUE of the stand-in's platform_defaults.h (checked against the firmware's by
-    tests/test_cross_firmware.py)."""
-    text = (tooling.STANDIN / "platform_defaults.h").read_text()
-    return float(re.search(r"#define THRUST2TORQUE ([0-9.eE+-]+)f", text).group(1))
 
 
 def test_without_bindings_one_error_line_and_exit_2(monkeypatch, capsys, tmp_path):
@@ -74,28 +66,44 @@ def test_every_controller_hovers_2_s(bindings):
 
 @pytest.mark.firmware
 @pytest.mark.slow
-@pytest.mark.parametrize("t2t", ["firmware", "vehicle default"])
-def test_app_in_firmware_bindings_flies_the_firmware_path(bindings, t2t):
+def test_app_in_firmware_bindings_flies_the_firmware_path(bindings):
     """Same vehicle (crazyflie21: noise, biases, filters, delay, CG offset, spread), seed and figure-eight: the app
-    through cffirmware = the app through the firmware path's Python engine."""
-    over = {"thrust2torque": _firmware_thrust2torque()} if t2t == "firmware" else {}
-    job = compare.Job("flatquat", scenario="figure8", period=4.0, t_end=2.5, seed=3, vehicle_overrides=over,
-                      log_every=1)
+    as cffirmware builds it = the app as the firmware path builds it, bit for bit (the vehicle's THRUST2TORQUE
+    is the firmware's, tests/test_vehicles.py)."""
+    job = compare.Job("flatquat", scenario="figure8", period=4.0, t_end=2.5, seed=3, log_every=1)
     (a,) = compare.run_flights([job], bindings, workers=1)
     traj, pp, v, pushes, z0, q0, score = compare.flight_setup(job.options())
-    b = firmware_python.fly_python(traj, pp, v, seed=3, z0=z0, q0=q0, t_end=2.5, score_from_s=score, log_every=1,
-                            pushes=pushes)
+    b = firmware.fly(traj, pp, v, seed=3, z0=z0, q0=q0, t_end=2.5, score_from_s=score, log_every=1, pushes=pushes)
     assert a.finite and b.finite and len(a.log) == len(b.log) == 2500
-    pos, rest = np.abs(a.log[:, 1:4] - b.log[:, 1:4]), np.abs(a.log[:, 4:14] - b.log[:, 4:14])
-    motors = np.abs(a.log[:, 14:18] - b.log[:, 28:32])
-    if t2t == "firmware":
-        assert pos.max() == 0.0 and rest.max() == 0.0 and motors.max() == 0.0
-        assert a.rms_pos_err_m == b.rms_pos_err_m and a.max_tilt_deg == b.max_tilt_deg
-    else:
-        assert pos.max() < 1e-6, pos.max()
-        assert motors.max() < 1e-4, motors.max()
-        np.testing.assert_allclose(a.rms_pos_err_m, b.rms_pos_err_m, rtol=1e-4)
+    assert np.array_equal(a.log[:, :14], b.log[:, :14]) and np.array_equal(a.log[:, 14:18], b.log[:, 28:32])
+    assert a.rms_pos_err_m == b.rms_pos_err_m and a.max_tilt_deg == b.max_tilt_deg
     assert a.time_saturated_s == b.time_saturated_s
+
+
+@pytest.mark.firmware
+@pytest.mark.slow
+def test_the_transcribed_motor_path_is_the_firmwares(bindings):
+    """The app of the firmware path with the firmware's own powerDistribution and powerDistributionCap (from the
+    bindings) in the loop instead of fqs_fw_motors: the same flight, bit for bit, on a figure-eight that loads the
+    motors unevenly."""
+    cf = compare.load_bindings(bindings)
+
+    class AppFirmwareMotors(firmware.AppController):
+        def bind(self, ffi, k):
+            super().bind(ffi, k)
+            fn = compare._c_functions(cf)
+            k.distribute = ffi.cast("fqs_distribute_fn", fn("powerDistribution"))
+            k.cap = ffi.cast("fqs_cap_fn", fn("powerDistributionCap"))
+
+    cf.powerDistributionInit()
+    job = compare.Job("flatquat", scenario="figure8", period=3.0, t_end=3.0, seed=5)
+    traj, pp, v, pushes, z0, q0, score = compare.flight_setup(job.options())
+    a = firmware.fly(traj, pp, v, seed=5, z0=z0, q0=q0, t_end=3.0, score_from_s=score, pushes=pushes)
+    b = firmware.fly(traj, pp, v, seed=5, z0=z0, q0=q0, t_end=3.0, score_from_s=score, pushes=pushes,
+                     controller=AppFirmwareMotors())
+    assert a.finite and b.finite
+    assert np.array_equal(a.log[:, :26], b.log[:, :26]) and np.array_equal(a.log[:, 27:], b.log[:, 27:])
+    assert np.ptp(a.log[:, 28:32], axis=1).max() > 0.005     # N: the motors differ, the yaw mix matters
 
 
 @pytest.mark.firmware
@@ -111,8 +119,7 @@ def test_body_rate_feedforward_is_pptraj(bindings):
     poly.duration = float(p7.durations[piece])
     taus = np.linspace(0.0, 0.45, 10)
     r = p7.sample(p7.starts[piece] + taus)
-    rows = np.hstack([r.pos, r.vel, r.acc, r.jerk, r.yaw[:, :2]])
-    ours = compare.body_rate_feedforward(rows)
+    ours = firmware.body_rate_feedforward(r.acc, r.jerk, r.yaw[:, 0])
     theirs = np.array([[cf.poly4d_eval(poly, float(tau)).omega.x, cf.poly4d_eval(poly, float(tau)).omega.y]
                        for tau in taus])
     assert np.abs(theirs).max() > 0.5                   # rad/s: the figure-eight turns

@@ -236,7 +236,9 @@ int main(void) {
   P(sensorData_t, interruptTimestamp);
   P(control_t, roll); P(control_t, thrust); P(control_t, thrustSi); P(control_t, torque); P(control_t, torqueZ);
   P(control_t, normalizedForces); P(control_t, controlMode);
-  printf("sizes %zu %zu %zu %zu\n", sizeof(setpoint_t), sizeof(state_t), sizeof(sensorData_t), sizeof(control_t));
+  P(motors_thrust_uncapped_t, motors.m4); P(motors_thrust_pwm_t, motors.m4);
+  printf("sizes %zu %zu %zu %zu %zu %zu\n", sizeof(setpoint_t), sizeof(state_t), sizeof(sensorData_t),
+         sizeof(control_t), sizeof(motors_thrust_uncapped_t), sizeof(motors_thrust_pwm_t));
   printf("enums %d %d %d %d %d\n", modeDisable, modeAbs, modeVelocity, controlModeForceTorque, RATE_MAIN_LOOP);
   return 0;
 }

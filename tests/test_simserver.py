@@ -292,7 +292,7 @@ def test_takeoff_goto_land_stop(wire):
     assert r.data[3] == 0
     _run(wire, 2.5)
     assert srv.planner.state == "idle" and srv.veh.truth()[2] < 0.01
-    assert srv.veh.ctx.control[0] == 0.0                                    # landed: the null setpoint, motors off
+    assert srv.veh.ctx.control.thrustSi == 0.0                                    # landed: the null setpoint, motors off
     r = wire.ask(CRTPPort.SETPOINT_HL, 0, struct.pack("<BB", 3, 0))
     assert r.data[3] == 0
 

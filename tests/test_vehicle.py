@@ -10,8 +10,8 @@
 * determinism: same seed, same log bytes; the chunk size changes nothing.
 
 What the app receives is read from its own log variables (the ctrlFq group of the stand-in's table) after every
-tick: `_probe` runs `fly` one tick per chunk (chunk_s = dt, itself a check that chunks change nothing) with a proxy
-of the C module that reads them after each fqs_run_adapter call. The app's disturbance estimate (fq_controller.c,
+tick: `_probe` flies the app inside a Python controller of the loop (`_ObservedApp`: it calls controllerOutOfTree
+and then reads them). The app's disturbance estimate (fq_controller.c,
 design note 'Disturbance estimate') is d += alpha (raw - d) on position ticks, raw = state->acc - (T/m) R e_z + g
 e_z; so the measured acceleration is recovered from successive d (without the filter it equals the true
 acceleration to 2e-5 m/s^2: float rounding).
@@ -71,11 +71,15 @@ def rez(q: np.ndarray) -> np.ndarray:
 
 # -- reading what the app sees ------------------------------------------------------------------------------------
 
-class _AppLogProxy:
-    """The C module with fqs_run_adapter wrapped: after each call, the app's log variables `names` are read."""
+class _ObservedApp(fw.PythonController):
+    """The app's controllerOutOfTree called from a Python controller in the loop: after each tick, the app's log
+    variables `names` are read (and its status and reference attitude recorded, as the app's own binding does)."""
+
+    name = "app"
 
     def __init__(self, names):
         self.ffi, self.lib = fw.load()
+        self.app = fw.AppController()
         self.names, self.rows = names, []
         t = self.lib.fq_standin_log_group_ctrlFq()
         self.addr, i = {}, 0
@@ -85,24 +89,27 @@ class _AppLogProxy:
         missing = [n for n in names if n not in self.addr]
         assert not missing, f"the app logs no {missing}"
 
-    def __getattr__(self, k):
-        return getattr(self.lib, k)
+    def init(self):
+        self.app.init()
 
-    def fqs_run_adapter(self, *a):
-        rc = self.lib.fqs_run_adapter(*a)
+    def step(self, control, setpoint, sensors, state, tick):
+        self.lib.controllerOutOfTree(control, setpoint, sensors, state, tick)
         self.rows.append([float(self.ffi.cast("uint32_t *" if n == "status" else "float *", self.addr[n])[0])
                           for n in self.names])
-        return rc
+
+    def status(self):
+        return self.app.status()
+
+    def q_ref(self):
+        return self.app.q_ref()
 
 
-def _probe(monkeypatch, names, traj, plant, v, seed=0, t_end=None, **kw):
-    """fly(...) one tick per chunk; returns (FlightResult, app log: n_ticks x len(names), row k after tick k)."""
-    proxy = _AppLogProxy(names)
-    with monkeypatch.context() as m:
-        m.setattr(fw, "load", lambda: (proxy.ffi, proxy))
-        r = fw.fly(traj, plant, v, seed=seed, t_end=t_end, chunk_s=DT, log_every=1, **kw)
-    P = np.array(proxy.rows)
-    assert P.shape[0] == r.log.shape[0] == int(round(r.duration_s / DT)), "one fqs_run_adapter call per tick"
+def _probe(names, traj, plant, v, seed=0, t_end=None, **kw):
+    """fly(...) with the app observed; returns (FlightResult, app log: n_ticks x len(names), row k after tick k)."""
+    app = _ObservedApp(names)
+    r = fw.fly(traj, plant, v, seed=seed, t_end=t_end, log_every=1, controller=app, **kw)
+    P = np.array(app.rows)
+    assert P.shape[0] == r.log.shape[0] == int(round(r.duration_s / DT)), "one app call per tick"
     return r, P
 
 
@@ -215,12 +222,12 @@ def test_noise_table_sd_and_filtered_accelerometer_rms():
 
 
 @pytest.mark.slow
-def test_accelerometer_noise_in_the_loop_has_the_configured_rms(monkeypatch):
+def test_accelerometer_noise_in_the_loop_has_the_configured_rms():
     """What the app reads in state->acc minus the true acceleration: acc_noise RMS per axis (hover, only the
     accelerometer's noise and filter)."""
     pl = crazyflie_plant(drag=False)
     v = vehicle("ideal", acc_lpf_hz=30.0, acc_noise=0.3)
-    r, P = _probe(monkeypatch, DIST, hover(4.0), pl, v, seed=2)
+    r, P = _probe(DIST, hover(4.0), pl, v, seed=2)
     L = r.log
     pt, am = _measured_acc(P, L, pl.mass)
     a_true = (L[pt, 22] / pl.mass)[:, None] * rez(L[pt, 7:11]) - np.array([0.0, 0.0, G])
@@ -242,13 +249,13 @@ def _lag_ms(meas, true, ticks):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("fc", [0.0, 30.0])
-def test_state_acc_lags_the_specific_force_by_the_filter_group_delay(monkeypatch, fc):
+def test_state_acc_lags_the_specific_force_by_the_filter_group_delay(fc):
     """Figure-eight, ideal vehicle without drag: the accelerometer's thrust axis in the app's state->acc (body z,
     specific force) is the true T/m delayed by the low-pass's group delay (7.49 ms at 30 Hz; none without the
     filter, and then state->acc is the true acceleration to float rounding)."""
     pl = crazyflie_plant(drag=False)
     v = vehicle("ideal", acc_lpf_hz=fc)
-    r, P = _probe(monkeypatch, DIST, FigureEight(period=4.0), pl, v, seed=3, t_end=3.0)
+    r, P = _probe(DIST, FigureEight(period=4.0), pl, v, seed=3, t_end=3.0)
     L = r.log
     pt, am = _measured_acc(P, L, pl.mass)
     sel = pt[pt >= 1500]
@@ -275,7 +282,7 @@ def test_state_acc_lags_the_specific_force_by_the_filter_group_delay(monkeypatch
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [3, 4])
-def test_accelerometer_bias_seen_by_the_disturbance_estimate(monkeypatch, seed):
+def test_accelerometer_bias_seen_by_the_disturbance_estimate(seed):
     """Accelerometer bias 0.2 m/s^2 per axis, sign drawn per seed: the app's disturbance estimate settles on the
     drawn bias (sign and magnitude; body = world in hover), but, being constant from the start, it is the
     estimate's slow part, which the command leaves to the integral term of (20) (fq_controller.c, design note
@@ -283,32 +290,32 @@ def test_accelerometer_bias_seen_by_the_disturbance_estimate(monkeypatch, seed):
     vehicle by -b, a peak of ~0.2 / K_p m, until the integrator took it over)."""
     pl = crazyflie_plant()
     v = vehicle("ideal", acc_bias=0.2)
-    r, P = _probe(monkeypatch, DIST, hover(3.0), pl, v, seed=seed)
+    r, P = _probe(DIST, hover(3.0), pl, v, seed=seed)
     b = np.array(r.draws.acc_bias)
     assert np.all(np.abs(b) == 0.2)
     np.testing.assert_allclose(P[1000:, 0:3].mean(0), b, rtol=0.01)
-    r0, _ = _probe(monkeypatch, DIST, hover(3.0), pl, vehicle("ideal", acc_bias=0.0), seed=seed)
+    r0, _ = _probe(DIST, hover(3.0), pl, vehicle("ideal", acc_bias=0.0), seed=seed)
     disp = r.log[:, 1:4] - r0.log[:, 1:4]                         # what the bias moves, against no bias
     kp = design.design()["kp_xi"][0]
     assert np.abs(disp).max() < 0.1 * 0.2 / kp, np.abs(disp).max(axis=0)
 
 
 @pytest.mark.slow
-def test_accelerometer_bias_is_in_the_body_frame(monkeypatch):
+def test_accelerometer_bias_is_in_the_body_frame():
     """Heading 90 deg: a body-frame bias b appears in the world frame as Rz(90) b = (-b_y, b_x, b_z)."""
     pl = crazyflie_plant()
     v = vehicle("ideal", acc_bias=0.2)
     yaw = np.pi / 2
     q0 = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
     z0 = [*HOVER_P, 0, 0, 0, 0, 0, 0, pl.mass * pl.g, 0, 0, 0]
-    r, P = _probe(monkeypatch, DIST, _YawedHover(yaw, 2.0), pl, v, seed=4, z0=z0, q0=q0)
+    r, P = _probe(DIST, _YawedHover(yaw, 2.0), pl, v, seed=4, z0=z0, q0=q0)
     b = np.array(r.draws.acc_bias)
     np.testing.assert_allclose(P[1000:, 0:3].mean(0), [-b[1], b[0], b[2]], rtol=0.02)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [3, 4])
-def test_gyro_bias_seen_by_the_attitude_law(monkeypatch, seed):
+def test_gyro_bias_seen_by_the_attitude_law(seed):
     """Gyro bias 2 deg/s per axis, sign drawn per seed: the attitude law holds the measured rate b against its D
     term, kp e = kd qv_dot = kd b / 2, so its attitude error heads for e = kd b / (2 kp) with the sign of b (yaw:
     its peak within 60-100 % of it; roll and pitch, where the position loop moves the reference too, with the same
@@ -316,7 +323,7 @@ def test_gyro_bias_seen_by_the_attitude_law(monkeypatch, seed):
     after 2 s less than 5 % of it is left."""
     pl = crazyflie_plant()
     v = vehicle("ideal", gyro_bias=np.deg2rad(2.0))
-    r, P = _probe(monkeypatch, ["qerrX", "qerrY", "qerrZ"], hover(2.0), pl, v, seed=seed)
+    r, P = _probe(["qerrX", "qerrY", "qerrZ"], hover(2.0), pl, v, seed=seed)
     b = np.array(r.draws.gyro_bias)
     assert np.allclose(np.abs(b), np.deg2rad(2.0))
     d = design.design()
@@ -468,14 +475,14 @@ def test_motor_fault_window():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("t0,n", [(0.035, 2), (0.021, 1), (0.042, 3), (1.0, 20)])
-def test_motor_fault_window_holds_exactly_its_ticks(monkeypatch, t0, n):
+def test_motor_fault_window_holds_exactly_its_ticks(t0, n):
     """A fault of n ms from t0 acts on exactly the n ticks k = t0/dt .. t0/dt + n - 1 (the window is on the tick
     grid, whatever the rounding of k dt and t0 + n dt): the motor gives half of what the firmware's motor path
     makes of the app's command on those ticks, all of it on the others (compared with the command, not with the
     other motors, which the controller moves within the window)."""
     pl = crazyflie_plant()
     v = vehicle("ideal", motor_fault=(2, 0.5, t0, n * DT))
-    r, P = _probe(monkeypatch, ["thrust", "tauX", "tauY", "tauZ"], hover(0.2 if t0 < 0.1 else 1.1), pl, v, seed=7)
+    r, P = _probe(["thrust", "tauX", "tauY", "tauZ"], hover(0.2 if t0 < 0.1 else 1.1), pl, v, seed=7)
     M = r.log[:, 28:32]
     k0 = int(round(t0 / DT))
     ffi, lib = fw.load()
@@ -491,13 +498,13 @@ def test_motor_fault_window_holds_exactly_its_ticks(monkeypatch, t0, n):
 
 
 @pytest.mark.slow
-def test_position_jump_is_seen_and_followed(monkeypatch):
+def test_position_jump_is_seen_and_followed():
     """pos_jump (1.0 s, (0.1, -0.05, 0.02) m): from that tick the app's position error is off by exactly -jump,
     and the vehicle moves by -jump to put the (jumped) estimate back on the reference."""
     pl = crazyflie_plant()
     jump = np.array([0.1, -0.05, 0.02])
     v = vehicle("ideal", pos_jump=(1.0, tuple(jump)))
-    r, P = _probe(monkeypatch, ["errX", "errY", "errZ"], hover(4.0), pl, v, seed=7)
+    r, P = _probe(["errX", "errY", "errZ"], hover(4.0), pl, v, seed=7)
     L = r.log
     pt = np.arange(10, len(L), 10)                                # the position steps
     err_true = HOVER_P - L[pt, 1:4]
@@ -565,13 +572,13 @@ def test_bad_quaternion_during_a_manoeuvre_recovers():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("delay", [0, 5])
-def test_estimate_delay(monkeypatch, delay):
+def test_estimate_delay(delay):
     """est_delay d: the position and velocity the app receives on tick k are the true ones of tick k - d (float
     rounding), and no other lag fits; with noise on, the difference has the configured sd (1 mm, 10 mm/s)."""
     pl = crazyflie_plant()
     traj = FigureEight(period=4.0)
     names = ["errX", "errY", "errZ", "verrX", "verrY", "verrZ"]
-    r, P = _probe(monkeypatch, names, traj, pl, vehicle("ideal", est_delay=delay), seed=3, t_end=2.5)
+    r, P = _probe(names, traj, pl, vehicle("ideal", est_delay=delay), seed=3, t_end=2.5)
     L = r.log
     ref = traj.sample(L[:, 0])
     pt = np.arange(1000, len(L), 10)                              # position steps (errors updated there)
@@ -581,7 +588,7 @@ def test_estimate_delay(monkeypatch, delay):
     assert all(m > 1e-3 for lag, m in mism.items() if lag != delay), mism
     if delay:
         v = vehicle("ideal", est_delay=delay, pos_noise=1e-3, vel_noise=0.01)
-        r, P = _probe(monkeypatch, names, traj, pl, v, seed=3, t_end=2.5)
+        r, P = _probe(names, traj, pl, v, seed=3, t_end=2.5)
         L = r.log
         pe, ve = ref.pos[pt] - P[pt, 0:3], ref.vel[pt] - P[pt, 3:6]
         assert np.std(pe - L[pt - delay, 1:4]) == pytest.approx(1e-3, rel=0.1)

@@ -91,7 +91,7 @@ class LogService(TocService):
             logs.append(Var("stateEstimate", "q" + c, F, lambda c=c: getattr(st.attitudeQuaternion, c)))
         for c in ("roll", "pitch", "yaw"):
             logs.append(Var("stabilizer", c, F, lambda c=c: getattr(st.attitude, c)))
-        logs.append(Var("stabilizer", "thrust", F, lambda: veh.ctx.control[0] / (4 * veh.v.thrust_max)
+        logs.append(Var("stabilizer", "thrust", F, lambda: veh.ctx.control.thrustSi / (4 * veh.v.thrust_max)
                         * 65535.0))
         for c in "xyz":
             logs.append(Var("ctrltarget", c, F, lambda c=c: getattr(veh.sp.position, c)))
@@ -105,7 +105,7 @@ class LogService(TocService):
             logs.append(Var("kalman", c, F, lambda: veh.v.pos_noise ** 2))
         for i, c in enumerate("xyz"):
             logs.append(Var("sim", c, F, lambda i=i: veh.st.z[i]))     # the true state: simulator only
-        logs.append(Var("sim", "motorsOn", 1, lambda: int(veh.ctx.control[0] > 0.0)))
+        logs.append(Var("sim", "motorsOn", 1, lambda: int(veh.ctx.control.thrustSi > 0.0)))
         return logs
 
     def handle(self, ch, data):

@@ -149,7 +149,7 @@ class SimServer:
         sp, self.sp_status = self.effective_setpoint()
         self.veh.load_setpoint(sp)
         self.veh.step(HL_PERIOD_MS)
-        on = self.veh.ctx.control[0] > 0.0
+        on = self.veh.ctx.control.thrustSi > 0.0
         if on != self.motors_on:
             log.info("t=%.3f s: motors %s (%s, z=%.3f m; last packet from the client at t=%s s)", self.veh.t,
                      "on" if on else "off", self.sp_status, self.veh.st.z[2],

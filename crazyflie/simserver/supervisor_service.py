@@ -54,7 +54,7 @@ class Supervisor:
     def info_bitfield(self) -> int:
         """crtp_supervisor.h bits: 0 can be armed, 1 armed, 2 auto-armed, 3 can fly, 4 flying, 6 locked, 8 HL
         control active, 9 HL trajectory finished, 10 HL control disabled."""
-        flying = self.veh.ctx.control[0] > 0.0 and self.veh.st.z[2] > 0.0
+        flying = self.veh.ctx.control.thrustSi > 0.0 and self.veh.st.z[2] > 0.0
         b = (1 << 0) | (int(self.armed) << 1) | (1 << 2) | (int(self.armed and not self.estop) << 3)
         b |= int(flying) << 4
         b |= int(self.estop) << 6

@@ -53,7 +53,10 @@ class Vehicle:
         self.run.k0, self.run.n_ticks = 0, 0
         self._ground(HL_PERIOD_MS)
         firmware.set_platform(lib, v)               # the app built for this vehicle file (a per-process setting)
-        lib.fqs_run_adapter(self.ps, self.vs, self.st, self.ctx, self.run)   # the app's init, sensors at rest
+        self.app = firmware.AppController()
+        self.app.init()                             # the app from boot
+        self.app.bind(ffi, self.ctx.controller)
+        lib.fqs_fw_run(self.ps, self.vs, self.st, self.ctx, self.run)   # no tick: the sensors at rest
         self.app_params = self._table(lib.fq_standin_param_group_ctrlFq())
         self.app_logs = self._table(lib.fq_standin_log_group_ctrlFq())
 
@@ -96,7 +99,7 @@ class Vehicle:
             self.run.noise = ffi.cast("const double *", ffi.from_buffer(nz))
         self.run.k0, self.run.n_ticks = self.k, n
         self._set_platform(self.lib, self.v)        # another flight in this process may have built it for another
-        rc = self.lib.fqs_run_adapter(self.ps, self.vs, self.st, self.ctx, self.run)
+        rc = self.lib.fqs_fw_run(self.ps, self.vs, self.st, self.ctx, self.run)
         self.run.noise = ffi.NULL
         self.k += n
         if rc != 0:

@@ -131,6 +131,28 @@ typedef struct setpoint_s {
   bool velocity_body;               /* velocity in the body (yaw) frame */
   setpoint_mode_t mode;
 } setpoint_t;
+
+/* The power distribution's motor commands (power_distribution.h): before the cap (int32, PWM scale, may exceed
+ * UINT16_MAX) and after it (PWM 0..65535). */
+typedef union {
+  int32_t list[STABILIZER_NR_OF_MOTORS];
+  struct {
+    int32_t m1;
+    int32_t m2;
+    int32_t m3;
+    int32_t m4;
+  } motors;
+} motors_thrust_uncapped_t;
+
+typedef union {
+  uint16_t list[STABILIZER_NR_OF_MOTORS];
+  struct {
+    uint16_t m1;
+    uint16_t m2;
+    uint16_t m3;
+    uint16_t m4;
+  } motors;
+} motors_thrust_pwm_t;
 /* CDEF-END */
 
 #define RATE_1000_HZ 1000

@@ -8,8 +8,6 @@
 #include <string.h>
 
 #include "autoconf.h"
-#include "controller.h"
-#include "log.h"
 #include "platform_defaults.h"
 
 #ifdef FQ_STANDIN_RUNTIME_PLATFORM
@@ -24,8 +22,6 @@ fq_standin_platform_t fq_standin_platform = {
 #define FQS_G_MPS2 9.81    /* m/s^2 per G: the firmware's GRAVITY_MAGNITUDE */
 #define FQS_RAD2DEG 57.29577951308232
 #define FQS_PWM_MAX 65535  /* UINT16_MAX */
-
-const fq_standin_var_t *fq_standin_log_group_ctrlFq(void);
 
 /* lpf2p of the firmware's filter.c: Butterworth, bilinear transform with pre-warping, direct form II. */
 void fqs_lpf2p_init(fqs_lpf2p_t *f, double sample_hz, double cutoff_hz)
@@ -148,38 +144,65 @@ static void rotate_t(const double q[4], const double a[3], double out[3])   /* R
     rotate(qc, a, out);
 }
 
-static const void *log_address(const char *name)
-{
-    const fq_standin_var_t *t = fq_standin_log_group_ctrlFq();
-    for (int i = 0; t[i].name; i++) {
-        if (strcmp(t[i].name, name) == 0) return t[i].address;
-    }
-    return NULL;
-}
-
 static double clamp1(double x) { return x < -1.0 ? -1.0 : (x > 1.0 ? 1.0 : x); }
 
-int fqs_run_adapter(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_t *s, fqs_fw_ctx_t *c,
-                    fqs_fw_run_t *run)
+/* A NaN or inf in what the controller wrote, in the fields of its control mode. */
+static int control_bad(const control_t *u)
+{
+    switch (u->controlMode) {
+    case controlModeLegacy:
+        return !isfinite(u->thrust);
+    case controlModeForceTorque:
+        return !(isfinite(u->thrustSi) && isfinite(u->torqueX) && isfinite(u->torqueY) && isfinite(u->torqueZ));
+    default:
+        for (int i = 0; i < STABILIZER_NR_OF_MOTORS; i++) {
+            if (!isfinite(u->normalizedForces[i])) return 1;
+        }
+        return 0;
+    }
+}
+
+/* The firmware's own power distribution and cap (c->controller's), PWM -> thrust (THRUST_MAX at full scale).
+ * Saturated: capped, or a motor at zero PWM while another runs. */
+static int firmware_motors(const fqs_controller_t *k, const fqs_vehicle_t *v, const control_t *u, double motor[4])
+{
+    motors_thrust_uncapped_t unc;
+    motors_thrust_pwm_t pwm;
+    memset(&unc, 0, sizeof(unc));
+    memset(&pwm, 0, sizeof(pwm));
+    k->distribute(u, &unc);
+    int sat = k->cap(&unc, &pwm) ? 1 : 0;
+    uint16_t lo = UINT16_MAX, hi = 0;
+    for (int i = 0; i < 4; i++) {
+        motor[i] = (double)pwm.list[i] / FQS_PWM_MAX * v->thrust_max;
+        if (pwm.list[i] < lo) lo = pwm.list[i];
+        if (pwm.list[i] > hi) hi = pwm.list[i];
+    }
+    if (lo == 0 && hi > 0) sat = 1;
+    return sat;
+}
+
+int fqs_fw_run(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_t *s, fqs_fw_ctx_t *c, fqs_fw_run_t *run)
 {
     enum { NH = FQS_FW_MAX_DELAY + 1 };
     const int delay = v->est_delay < 0 ? 0 : (v->est_delay > FQS_FW_MAX_DELAY ? FQS_FW_MAX_DELAY : v->est_delay);
-    const float *qr = log_address("qr0");
-    const uint32_t *app_status = log_address("status");
+    const fqs_controller_t *k_ctrl = &c->controller;
+    const float *qr = k_ctrl->q_ref;
+    const uint32_t *status_word = k_ctrl->status;
+    if (!k_ctrl->step && !k_ctrl->step_self) return -2;
     const double dt = run->dt;
-    control_t control;
+    control_t control = c->control;
     setpoint_t sp;
     sensorData_t sensors;
     state_t state;
-    memset(&control, 0, sizeof(control));
     memset(&sp, 0, sizeof(sp));
     memset(&sensors, 0, sizeof(sensors));
     memset(&state, 0, sizeof(state));
     sp.mode.x = sp.mode.y = sp.mode.z = sp.mode.yaw = modeAbs;   /* the high-level commander's full state */
     if (run->setpoint) sp = *run->setpoint;                      /* or a held setpoint (sim-server) */
     if (!c->started) {
-        /* the app from boot; the sensors at rest under the initial state (the filters run since boot) */
-        controllerOutOfTreeInit();
+        /* the sensors at rest under the initial state (the filters run since boot) */
+        c->t_bad_control = c->t_diverged = -1.0;
         for (int i = 0; i < 4; i++) c->w_cmd[i] = s->z[9 + i];   /* the actuators' state until a first command */
         for (int i = 0; i < 4; i++) c->rotor[i] = sqrt(fmax(0.0, 0.25 * s->z[9]) / v->thrust_max);   /* hover */
         double a[3], f[3], fb[3];
@@ -194,9 +217,6 @@ int fqs_run_adapter(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_
         }
         c->started = 1;
     }
-    control.controlMode = (control_mode_t)c->control_mode;
-    control.thrustSi = c->control[0];
-    for (int i = 0; i < 3; i++) control.torque[i] = c->control[1 + i];
     run->n_log = 0;
     run->finite = 1;
     for (int i = 0; i < run->n_ticks; i++) {
@@ -260,11 +280,20 @@ int fqs_run_adapter(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_
             sp.jerk.x = (float)r[9]; sp.jerk.y = (float)r[10]; sp.jerk.z = (float)r[11];
             sp.attitude.yaw = (float)(FQS_RAD2DEG * r[12]);
             sp.attitudeRate.yaw = (float)(FQS_RAD2DEG * r[13]);
+            sp.attitudeRate.roll = (float)(FQS_RAD2DEG * r[14]);
+            sp.attitudeRate.pitch = (float)(FQS_RAD2DEG * r[15]);
         }
-        controllerOutOfTree(&control, &sp, &sensors, &state, (stabilizerStep_t)(k + 1));
+        const stabilizerStep_t tick = (stabilizerStep_t)(k + 1);
+        if (k_ctrl->step) k_ctrl->step(&control, &sp, &sensors, &state, tick);
+        else k_ctrl->step_self(k_ctrl->self, &control, &sp, &sensors, &state, tick);
+        if (control_bad(&control)) {
+            if (c->n_bad_control++ == 0) c->t_bad_control = t;
+        }
         /* the firmware's motor path, then the vehicle */
         int sat = 0;
-        if (control.controlMode == controlModeForceTorque) {
+        if (k_ctrl->distribute && k_ctrl->cap) {
+            sat = firmware_motors(k_ctrl, v, &control, c->motor);
+        } else if (control.controlMode == controlModeForceTorque) {
             const double tau[3] = {control.torqueX, control.torqueY, control.torqueZ};
             sat = fqs_fw_motors(v, control.thrustSi, tau, c->motor);
         } else {
@@ -281,15 +310,32 @@ int fqs_run_adapter(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_
         }
         vehicle_wrench(v, t, dt, c->motor, c->rotor, c->w_cmd);
         c->n_sat += sat;
-        const uint32_t st = app_status ? *app_status : 0u;
+        const uint32_t st = status_word ? *status_word : 0u;
         for (int b = 0; b < 16; b++) c->status_ticks[b] += (st >> b) & 1u;
         c->n_ticks++;
+        const double cz = 1.0 - 2.0 * (s->q[1] * s->q[1] + s->q[2] * s->q[2]);   /* R_33 */
+        const double tilt = acos(clamp1(cz)) * FQS_RAD2DEG;
+        double err_norm = 0.0;
+        if (r) {
+            for (int j = 0; j < 3; j++) err_norm += (r[j] - s->z[j]) * (r[j] - s->z[j]);
+            err_norm = sqrt(err_norm);
+        }
+        if (c->t_diverged < 0.0) {
+            if (c->diverged_m > 0.0 && err_norm > c->diverged_m) {
+                c->t_diverged = t;
+                c->diverged_kind = 1;
+            } else if (c->flipped_deg > 0.0 && tilt > c->flipped_deg) {
+                c->t_diverged = t;
+                c->diverged_kind = 2;
+            }
+        }
         if (r && k >= c->score_from) {
             for (int j = 0; j < 3; j++) {
                 const double err = r[j] - s->z[j];
                 c->sq_err[j] += err * err;
                 if (fabs(err) > c->max_err[j]) c->max_err[j] = fabs(err);
             }
+            if (err_norm > c->max_err_norm) c->max_err_norm = err_norm;
             if (qr) {   /* angle between the attitude and the app's reference: q and -q are one rotation */
                 double d = 0.0;
                 for (int j = 0; j < 4; j++) d += s->q[j] * (double)qr[j];
@@ -297,8 +343,6 @@ int fqs_run_adapter(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_
                 c->sq_att_deg += ang * ang;
                 if (ang > c->max_att_deg) c->max_att_deg = ang;
             }
-            const double cz = 1.0 - 2.0 * (s->q[1] * s->q[1] + s->q[2] * s->q[2]);   /* R_33 */
-            const double tilt = acos(clamp1(cz)) * FQS_RAD2DEG;
             if (tilt > c->max_tilt_deg) c->max_tilt_deg = tilt;
             c->n_scored++;
         }
@@ -328,8 +372,6 @@ int fqs_run_adapter(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_
     }
     c->state = state;
     c->sensors = sensors;
-    c->control_mode = (int)control.controlMode;
-    c->control[0] = control.thrustSi;
-    for (int j = 0; j < 3; j++) c->control[1 + j] = control.torque[j];
+    c->control = control;
     return run->finite ? 0 : -1;
 }

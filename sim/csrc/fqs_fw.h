@@ -1,6 +1,9 @@
-/* flatquat firmware-path loop in C (host only): the Crazyflie out-of-tree app itself (controllerOutOfTree of
- * firmware_shim/app/src, compiled against firmware_shim/standin) in the loop, fed only what the firmware gives it,
- * its control_t through the firmware's motor path, on a vehicle with the effects a real Crazyflie has.
+/* flatquat firmware-path loop in C (host only), the simulator's one engine of the firmware path: a stabilizer
+ * controller in the loop, fed only what the firmware gives it, its control_t through the firmware's motor path, on
+ * a vehicle with the effects a real Crazyflie has. The controller is the Crazyflie out-of-tree app itself
+ * (controllerOutOfTree of firmware_shim/app/src, compiled against firmware_shim/standin into the same module), or
+ * any controller with the firmware's interface (fqs_controller_t: the firmware's own PID, Mellinger, Brescianini,
+ * Lee from its bindings, with its own powerDistribution; a controller written in Python through a cffi callback).
  *
  * Per 1 kHz stabilizer tick (tick = k + 1 at t = k dt), the firmware's order:
  *   sensors   accelerometer: specific force in the body frame (G) + bias + white noise, through the firmware's
@@ -10,15 +13,17 @@
  *             est_delay ticks ago plus white noise; attitudeQuaternion x,y,z,w; attitude in degrees with the
  *             legacy pitch sign; acc = R(q_est) (filtered accelerometer) - 1 G on z, in G, world frame;
  *   setpoint  the high-level commander's full-state setpoint: position, velocity, acceleration, jerk (no snap),
- *             attitude.yaw (deg) and attitudeRate.yaw (deg/s), modes x, y, z, yaw = modeAbs;
- *   control   controllerOutOfTree(&control, &setpoint, &sensors, &state, tick); control is static (kept on the
- *             ticks the app does not write), as in the stabilizer;
+ *             attitude.yaw (deg), attitudeRate.yaw (deg/s) and, as pptraj.c computes them from the flat outputs,
+ *             attitudeRate.roll / .pitch (deg/s; Mellinger flies them, the app reads only the yaw rate); modes x,
+ *             y, z, yaw = modeAbs;
+ *   control   controllerOutOfTree(&control, &setpoint, &sensors, &state, tick) (or the given controller); control
+ *             is static (kept on the ticks the controller does not write), as in the stabilizer;
  *   motors    power_distribution_quadrotor.c force-torque mode: m1 = T - R - P - Y ... floored at 0, scaled by
- *             65535 / THRUST_MAX, the cap that lowers all motors together (powerDistributionCap), PWM -> thrust
+ *             65535 / THRUST_MAX, the cap that lowers all motors together (powerDistributionCap) (or the given
+ *             powerDistribution and powerDistributionCap, every control mode), PWM -> thrust
  *             (THRUST_MAX at full scale); then the vehicle: each motor's gain (spread, faults), the battery's
  *             falling maximum thrust, and the centre-of-gravity offset's torque; the plant (fqs_plant.h, its own
  *             motor model off) applies the motor lag to the resulting wrench (linear, so the same as per motor).
- * The Python engine (sim/firmware.py) is the same loop; tests compare them.
  */
 #ifndef FQS_FW_H
 #define FQS_FW_H
@@ -29,7 +34,8 @@
 /* CDEF-BEGIN */
 #define FQS_FW_NOISE_COLS 15 /* acc[3] m/s^2 (body, before the filter), gyro[3] rad/s, pos[3] m, vel[3] m/s,
                                 attitude rotation vector[3] rad */
-#define FQS_FW_REF_COLS 14   /* pos[3] m, vel[3] m/s, acc[3] m/s^2, jerk[3] m/s^3, yaw rad, yaw rate rad/s */
+#define FQS_FW_REF_COLS 16   /* pos[3] m, vel[3] m/s, acc[3] m/s^2, jerk[3] m/s^3, yaw rad, yaw rate rad/s,
+                                body-rate feed-forward roll, pitch rad/s (pptraj.c omega.x, omega.y) */
 #define FQS_FW_LOG_COLS 32   /* t, p[3], v[3], q[4], omega[3], q_ref (world)[4], w_cmd[4], w_applied[4], sat,
                                 status, motor thrust[4] N */
 #define FQS_FW_MAX_DELAY 64
@@ -61,6 +67,30 @@ typedef struct {
                                 has no lag of its own); 0: the plant's first-order lag of the wrench */
 } fqs_vehicle_t;
 
+/* A stabilizer controller as the firmware calls one (controller.h: controllerPid, controllerBrescianini,
+ * controllerOutOfTree), or one on its own state, the self first (controllerMellinger, controllerLee). */
+typedef void (*fqs_controller_fn)(control_t *control, const setpoint_t *setpoint, const sensorData_t *sensors,
+                                  const state_t *state, stabilizerStep_t tick);
+typedef void (*fqs_controller_self_fn)(void *self, control_t *control, const setpoint_t *setpoint,
+                                       const sensorData_t *sensors, const state_t *state, stabilizerStep_t tick);
+/* power_distribution.h: powerDistribution, powerDistributionCap (true when the cap lowered the motors) */
+typedef void (*fqs_distribute_fn)(const control_t *control, motors_thrust_uncapped_t *uncapped);
+typedef bool (*fqs_cap_fn)(const motors_thrust_uncapped_t *uncapped, motors_thrust_pwm_t *pwm);
+
+/* The controller in the loop (its init run by the caller before the first tick: sim/firmware.py `fly`) and what
+ * the loop records of it. The app of this module: step = controllerOutOfTree, status and q_ref its LOG variables
+ * status and qr0..qr3, through the transcribed force-torque path (distribute, cap NULL: fqs_fw_motors). */
+typedef struct {
+    fqs_controller_fn step;            /* called every tick, or */
+    fqs_controller_self_fn step_self;  /* this one on self */
+    void *self;
+    const uint32_t *status;            /* its FQC_ST_* status word after a tick, or NULL (recorded as 0) */
+    const float *q_ref;                /* its world-frame reference attitude [q0, q1, q2, q3], or NULL (the
+                                          attitude error is then not scored) */
+    fqs_distribute_fn distribute;      /* the firmware's motor path (both or neither), or NULL: fqs_fw_motors */
+    fqs_cap_fn cap;
+} fqs_controller_t;
+
 /* The firmware's 2nd-order Butterworth low-pass (filter.c lpf2p). */
 typedef struct {
     double b0, b1, b2, a1, a2, d1, d2;
@@ -90,12 +120,15 @@ typedef struct {
     double w_cmd[4];       /* N, N m: the wrench the vehicle makes of the last PWM */
     double motor[4];       /* N per motor after the vehicle's effects */
     double rotor[4];       /* rotor speed / full speed (rotor-speed model), 0..1 */
-    float control[4];      /* control_t of the app: thrustSi, torque[3] (held between its writes) */
-    int control_mode;
+    fqs_controller_t controller;   /* in: the controller */
+    double diverged_m;     /* in: a position error (norm) beyond this counts as divergence (0: not checked) */
+    double flipped_deg;    /* in: a tilt beyond this counts as divergence (0: not checked) */
+    control_t control;     /* the controller's control_t (held between its writes, as the stabilizer holds it) */
     int started;           /* 0 until the first call (which initialises the app and the filters) */
     int score_from;        /* in: first scored tick */
     double sq_err[3];      /* out: sum of squared position errors over the scored ticks, per axis */
     double max_err[3];     /* out: max |position error| per axis */
+    double max_err_norm;   /* out: max position error (norm) */
     double sq_att_deg;     /* out: sum of squared attitude errors (angle between q and q_ref, deg) */
     double max_att_deg;    /* out */
     double max_tilt_deg;   /* out: largest tilt of the body z axis from the vertical */
@@ -104,6 +137,11 @@ typedef struct {
     long n_motor_cap[4];   /* out: ticks each motor sat at the cap (full PWM or the battery's limit; all ticks) */
     long status_ticks[16]; /* out: ticks with status bit i set (all ticks) */
     long n_ticks;          /* out: ticks run */
+    long n_bad_control;    /* out: ticks whose control_t held a NaN or inf (all ticks; the power distribution
+                              turns it into 0 PWM, so such a flight may stay up and still be wrong) */
+    double t_bad_control;  /* out: s, the first of them (-1: none) */
+    double t_diverged;     /* out: s, the first tick past diverged_m or flipped_deg (-1: none; all ticks) */
+    int diverged_kind;     /* out: 1 position error, 2 tilt (0: none) */
     state_t state;         /* out: the estimate the app read on the last tick run */
     sensorData_t sensors;  /* out: the filtered sensors of that tick */
 } fqs_fw_ctx_t;
@@ -115,11 +153,10 @@ double fqs_lpf2p_apply(fqs_lpf2p_t *f, double x);
  * Returns 1 when a motor was capped or floored. */
 int fqs_fw_motors(const fqs_vehicle_t *v, double thrust, const double tau[3], double motor[4]);
 
-/* Runs run->n_ticks ticks from the plant state s. The first call of a ctx (zeroed, score_from set) initialises
- * the app (controllerOutOfTreeInit) and the filters at rest under s. The plant's own motor model must be off
- * (motors = 0). Returns 0, or -1 when the state left the finite numbers (then run->finite = 0). */
-int fqs_run_adapter(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_t *s, fqs_fw_ctx_t *c,
-                    fqs_fw_run_t *run);
+/* Runs run->n_ticks ticks from the plant state s. The first call of a ctx (zeroed but for its inputs) sets the
+ * filters at rest under s. The plant's own motor model must be off (motors = 0). Returns 0; -1 when the state
+ * left the finite numbers (then run->finite = 0); -2 when c->controller has no step function. */
+int fqs_fw_run(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_t *s, fqs_fw_ctx_t *c, fqs_fw_run_t *run);
 /* CDEF-END */
 
 #endif
