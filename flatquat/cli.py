@@ -319,11 +319,10 @@ def compare_main(argv: list[str]) -> int:
     jobs = [compare.Job(c, scenario=sc, period=a.period, trajectory=a.trajectory, t_end=a.duration,
                         pushes=_pushes(a), seed=a.seed, vehicle=vehicle, vehicle_overrides=ov)
             for sc in scenarios for c in a.controllers]
-    from flatquat.trajectories.checks import check_trajectory
-    from flatquat.sim.simulation import build_plant, build_trajectory
+    from flatquat.trajectories.checks import check_flight
     for job in jobs[::len(a.controllers)]:      # each trajectory as flown, checked here (the flights run in child
         o = job.options()                        # processes): a bad file is an InputError naming file:row:column
-        for w in check_trajectory(build_trajectory(o), build_plant(o)).warnings:
+        for w in check_flight(o).warnings:
             print(f"flatquat: warning: {w}", file=sys.stderr)
     try:
         d = compare.bindings_dir(a.bindings)

@@ -383,18 +383,36 @@ def set_platform(lib, v: VehicleParams) -> None:
     P.thrust_reserve = design.thrust_reserve_frac(body)
 
 
-def app_params(v: VehicleParams | None = None):
+def app_params(v: VehicleParams | None = None, values: tuple = ()):
     """fqc_params_t (float core, flatquat.codegen) as the app holds it after controllerOutOfTreeInit on vehicle v
-    (default: the platform set last): the app's own struct, copied from its address (that of the PARAM table's
-    ctrlFq.KpXi_x, less its offset)."""
+    (default: the platform set last) and the PARAM writes `values` ((name, value), ...: `set_app_params`): the app's
+    own struct, copied from its address (that of the PARAM table's ctrlFq.KpXi_x, less its offset)."""
     from flatquat.codegen import bindings
     cffi_, clib = bindings.load("float")
     ffi, lib = load()
     if v is not None:
         set_platform(lib, v)
     lib.controllerOutOfTreeInit()
+    if values:
+        set_app_params(ffi, lib, values)
     table = {k: int(ffi.cast("uintptr_t", a)) for k, a in _var_table(ffi, lib.fq_standin_param_group_ctrlFq()).items()}
     base = table["KpXi_x"] - cffi_.offsetof("fqc_params_t", "kp_xi")           # &g_app.user
     p = cffi_.new("fqc_params_t *")
     cffi_.memmove(p, cffi_.cast("void *", base), cffi_.sizeof("fqc_params_t"))
     return p
+
+
+@dataclass(frozen=True)
+class AppLimits:
+    """The limits the Crazyflie app flies with on a vehicle, from its own fqc_params_t (`app_limits`): what the
+    trajectory checks (trajectories/checks.py) hold a flight to."""
+    thrust_max_N: float       # total-thrust cap of the position layer
+    tilt_max_rad: float       # the reference's tilt limit
+    mass_kg: float            # the mass the app assumes (CF_MASS, or its PARAM)
+
+
+def app_limits(v: VehicleParams, values: tuple = ()) -> AppLimits:
+    """The limits the app flies with on vehicle v after its init and the PARAM writes `values` ((name, value), ...
+    as `fly`'s app_params)."""
+    p = app_params(v, values)
+    return AppLimits(thrust_max_N=float(p.thrust_max), tilt_max_rad=float(p.tilt_max), mass_kg=float(p.mass))

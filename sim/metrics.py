@@ -98,10 +98,14 @@ def format_table(rows: dict[str, dict]) -> str:
 
 
 # ----------------------------------------------------------------------------------------------------------------
-def feasibility(traj: Trajectory, plant: PlantParams, dt: float = 0.002, drag: bool | None = None) -> dict:
+def feasibility(traj: Trajectory, plant: PlantParams, dt: float = 0.002, drag: bool | None = None,
+                cg_offset=(0.0, 0.0, 0.0), motor_gain=(1.0, 1.0, 1.0, 1.0), motor_fault=None) -> dict:
     """What the reference demands from the vehicle when flown exactly (flatness, (16)-(18)):
     thrust T = m |a| with a = xi_dd + g e_z - F_D/m ((17), (29)), attitude from (16), body rate omega = Q qv_dot (5)
     and torque (18) from the exact reference rates, then per-motor thrusts through the Crazyflie allocation.
+    On a vehicle (sim/csrc/fqs_fw.c vehicle_wrench): the motors also hold the torque of the thrust acting at
+    -cg_offset (m, body) from the centre of mass, and motor i gives motor_gain[i] (times the fault's gain in its
+    window, motor_fault = (motor, gain, t0 s, duration s)) of its command: the motor figures are the commands.
     Reports max per-motor thrust vs the limit, max tilt, max body rate, and the time any motor is outside
     [0, THRUST_MAX] (or the flat map is outside its domain) over the whole trajectory and over its score window:
     the condition and the window of the flight's "sat (s)" (metrics()), here on the reference's exact demand."""
@@ -139,7 +143,12 @@ def feasibility(traj: Trajectory, plant: PlantParams, dt: float = 0.002, drag: b
         w = Qm @ qd                                                          # (5)
         wdot = Qm @ qdd + qv * (w @ w) / (2 * q0)                            # (18): Q qv_dd + D_q[Q qv_d] qv_d
         tau = J * wdot + np.cross(w, J * w)                                  # (8)
-        mot = motors_from_wrench(T, *tau, plant)
+        cg_x, cg_y = cg_offset[0], cg_offset[1]
+        mot = motors_from_wrench(T, tau[0] + T * cg_y, tau[1] - T * cg_x, tau[2], plant)
+        gain = list(motor_gain)
+        if motor_fault is not None and motor_fault[2] - 1e-9 <= t[i] < motor_fault[2] + motor_fault[3] - 1e-9:
+            gain[motor_fault[0]] *= motor_fault[1]
+        mot = tuple(mi / gi for mi, gi in zip(mot, gain))
         out_T.append(T)
         tilt.append(math.degrees(math.acos(max(-1.0, min(1.0, 1 - 2 * (q1 * q1 + q2 * q2))))))
         rate.append(float(np.linalg.norm(w)))

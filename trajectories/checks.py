@@ -5,6 +5,9 @@ per problem, `--strict` makes any of them an exit 1 before the flight.
   allocation) need a motor outside [0, THRUST_MAX] (the one saturation measure: the results table's "sat (s)"
   counts the same condition on the flight's commanded motors, over the scored window), a tilt beyond the
   controller's guard (flatquat.vehicles.design.TILT_MAX) or a body rate beyond mintraj.Limits().rate_max;
+  on a vehicle (the firmware path), as that vehicle flies it: its actual mass, its CG offset's torque and a
+  motor fault's lost thrust in the per-motor demand, and the app's own limits (sim.firmware.AppLimits, read from
+  the app as it initialises on that vehicle): its total-thrust cap (4 THRUST_MAX less the thrust reserve) and tilt limit;
 * discontinuous: a jump of position, velocity or acceleration at a knot (between two pieces of a file, between the
   take-off and the trajectory), or a start that is not at rest (the vehicle starts hovering);
 * too long for the vehicle: more pieces than the Crazyflie's trajectory memory holds (CF_MAX_PIECES);
@@ -48,24 +51,59 @@ def jumps(traj: Trajectory, eps: float = 1e-7) -> list[tuple[float, np.ndarray]]
     return out
 
 
-def check_trajectory(traj: Trajectory, plant, limits=None, dt: float = 0.005) -> Check:
-    """Every check of the module docstring on the trajectory as it will be flown."""
+def thrust_demand(traj: Trajectory, plant, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """(t, T): the thrust (N) the reference needs on the plant at the sample times, T = m |xi_dd + g e_z + k_D |v| v|
+    ((17), (29) with the plant's drag (30) when it has drag)."""
+    t = np.arange(0.0, traj.duration + 0.5 * dt, dt)
+    r = traj.sample(t)
+    a = r.acc + np.array([0.0, 0.0, plant.g])
+    if plant.drag and plant.drag_k > 0.0:
+        a = a + plant.drag_k / plant.mass * np.linalg.norm(r.vel, axis=1, keepdims=True) * r.vel
+    return t, plant.mass * np.linalg.norm(a, axis=1)
+
+
+def check_trajectory(traj: Trajectory, plant, limits=None, dt: float = 0.005, vehicle=None,
+                     app=None) -> Check:
+    """Every check of the module docstring on the trajectory as it will be flown: on `vehicle` (VehicleParams: its
+    CG offset and motor fault in the motors' demand) with the app's limits `app` (sim.firmware.AppLimits) when
+    given."""
     from flatquat.trajectories import mintraj
-    limits = limits or mintraj.Limits(motor_frac=1.0)
-    chk = mintraj.check_limits(traj, plant, limits, dt=dt)
+    limits = limits or mintraj.Limits(motor_frac=1.0, tilt_max=app.tilt_max_rad if app else None)
+    effects = {}
+    if vehicle is not None:
+        effects = dict(cg_offset=tuple(vehicle.cg_offset), motor_fault=vehicle.motor_fault)
+    chk = mintraj.check_limits(traj, plant, limits, dt=dt, **effects)
     rep = chk["report"]
     w = []
+    if app is not None:
+        t, T = thrust_demand(traj, plant, dt)
+        over = T > app.thrust_max_N
+        rep.update(app_thrust_cap_N=app.thrust_max_N, app_mass_kg=app.mass_kg, max_thrust_demand_N=float(T.max()),
+                   time_over_app_thrust_cap_s=float(np.count_nonzero(over) * dt))
+        if over.any():
+            t_first = float(t[np.argmax(over)])
+            w.append(f"infeasible for the app: the reference needs up to {T.max():.3f} N of thrust at this "
+                     f"vehicle's mass ({plant.mass * 1e3:.1f} g), the app allows {app.thrust_max_N:.3f} N (its "
+                     f"total-thrust cap: 4 THRUST_MAX less its thrust reserve), for {np.count_nonzero(over) * dt:.3g} s "
+                     f"from t = {t_first:.2f} s")
     # -- feasibility: one line per kind
     if plant.motors and (rep["time_saturated_s"] > 0 or rep["max_motor_thrust_N"] > plant.thrust_max
                          or rep["min_motor_thrust_N"] < 0):
-        w.append(f"infeasible: the reference needs a motor outside [0, THRUST_MAX = {plant.thrust_max:g} N] for "
+        what = []
+        if effects and any(effects["cg_offset"]):
+            what.append("its CG offset " + "/".join(f"{c * 1e3:g}" for c in effects["cg_offset"]) + " mm")
+        if effects and effects["motor_fault"]:
+            mf = effects["motor_fault"]
+            what.append(f"motor {mf[0]} at {mf[1] * 100:g} % from {mf[2]:g} s")
+        on = f" on this vehicle ({', '.join(what)})" if what else ""
+        w.append(f"infeasible: the reference needs a motor outside [0, THRUST_MAX = {plant.thrust_max:g} N]{on} for "
                  f"{rep['time_saturated_s']:.3g} s, {rep['time_saturated_scored_s']:.3g} s of it in the scored "
                  f"window (motors {rep['min_motor_thrust_N']:.3g} to {rep['max_motor_thrust_N']:.3g} N; the "
                  "results' 'sat (s)' counts the same condition on the flight's commands)")
     tilt = math.radians(rep["max_tilt_deg"])
     if tilt > limits.resolved_tilt():
-        w.append(f"infeasible: the reference tilts up to {rep['max_tilt_deg']:.1f} deg, beyond the controller's "
-                 f"tilt limit {math.degrees(limits.resolved_tilt()):.1f} deg")
+        w.append(f"infeasible: the reference tilts up to {rep['max_tilt_deg']:.1f} deg, beyond the "
+                 f"{'app' if app else 'controller'}'s tilt limit {math.degrees(limits.resolved_tilt()):.1f} deg")
     if rep["max_body_rate_rad_s"] > limits.rate_max:
         w.append(f"infeasible: the reference's body rate reaches {rep['max_body_rate_rad_s']:.3g} rad/s, beyond "
                  f"{limits.rate_max:g} rad/s")
@@ -118,3 +156,16 @@ def gross_error(m: dict) -> str | None:
         return (f"gross tracking error: RMS position error {e:.3g} m > {GROSS_RMS_M} m (the trajectory's warnings "
                 "above say why)")
     return None
+
+
+def check_flight(o, traj: Trajectory | None = None) -> Check:
+    """`check_trajectory` of the flight SimOptions `o` describes, as it will be flown: on its plant, and on the
+    firmware path on its vehicle with the app's limits there (the app's PARAM writes included)."""
+    from flatquat.sim.simulation import build_plant, build_trajectory, build_vehicle
+    traj = build_trajectory(o) if traj is None else traj
+    plant = build_plant(o)
+    if o.vehicle is None:
+        return check_trajectory(traj, plant)
+    from flatquat.sim import firmware
+    v = build_vehicle(o)
+    return check_trajectory(traj, plant, vehicle=v, app=firmware.app_limits(v, tuple(o.app_params)))

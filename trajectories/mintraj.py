@@ -361,12 +361,13 @@ class Limits:
         return TILT_MAX
 
 
-def check_limits(traj: Trajectory, plant, limits: Limits, dt: float = 0.005) -> dict:
-    """The feasibility report (metrics.feasibility) plus the reference's largest speed and acceleration, each
-    compared with its limit: {"report": ..., "violations": [text, ...], "ratio": largest demand / limit (2 when
-    a motor leaves [0, THRUST_MAX])}."""
+def check_limits(traj: Trajectory, plant, limits: Limits, dt: float = 0.005, **vehicle_effects) -> dict:
+    """The feasibility report (metrics.feasibility, with the vehicle's `vehicle_effects`: cg_offset, motor_gain,
+    motor_fault) plus the reference's largest speed and acceleration, each compared with its limit:
+    {"report": ..., "violations": [text, ...], "ratio": largest demand / limit (2 when a motor leaves
+    [0, THRUST_MAX])}."""
     from flatquat.sim.metrics import feasibility
-    rep = feasibility(traj, plant, dt=dt)
+    rep = feasibility(traj, plant, dt=dt, **vehicle_effects)
     t = np.arange(0.0, traj.duration + 0.5 * dt, dt)
     r = traj.sample(t)
     vmax = float(np.max(np.linalg.norm(r.vel, axis=1)))
