@@ -1,4 +1,5 @@
-"""The firmware-mode loop in C (sim/csrc): plant RK4 at 1 kHz and the controller core's steps, no Python per tick.
+"""The closed loops in C (sim/csrc/fqs_loop.h), driven and observed from Python: the continuous loop (the paper's
+ode4 set-up) and the core loop (the firmware's rates), the controller core on the C plant, no Python per step.
 
 `load(precision)` returns the (ffi, lib) pair of the module sim/build_cloop.py describes, compiled when flatquat
 was installed. A missing or stale module is an ImportError that says how to build it: there is no fallback.
@@ -32,8 +33,6 @@ def plant_struct(ffi, p, pushes=()):
         s.push_t0[i], s.push_dur[i] = ps.t0, ps.duration
         s.push_f[i] = list(ps.force)
     return s
-
-
 
 
 def ref_table(traj, n_ticks: int, dt: float):
@@ -71,28 +70,63 @@ def run_c(ffi, lib, plant_s, ctrl_s, z0, q0, ref, noise=None, dt=1e-3, pos_div=1
     return (L[:R.n_log] if L is not None else None), R, st
 
 
-def simulate_firmware_c(o, traj, pp, pushes, z0, q0):
-    """The firmware-mode loop of sim.run.simulate in C: same plant, same core, same schedule as
-    sim.loop.simulate_firmware with sim.core.CoreController."""
-    import numpy as np
+def _core(ffi, lib, o, att_phase: float):
+    """The controller core of the options, initialised, with the *nominal* model of the profile (the plant may be
+    scaled): rate source, drag feed-forward, rates and parameter overrides applied."""
     from flatquat.sim import c_core as core
-    from flatquat.sim.loop import Run
-    from flatquat.sim.params import noise_table, plant_profile
-    ffi, lib = load(o.precision)
+    from flatquat.sim.params import plant_profile
     nominal = plant_profile(o.profile)
-    k_drag = nominal.drag_k / nominal.mass if o.drag_feedforward else 0.0
-    p = core.make_params(ffi, lib, o.profile, o.rate_source, k_drag, o.att_rate_hz, o.pos_rate_hz, 1e-3, o.params)
+    k_drag = nominal.drag_k / nominal.mass if o.drag_feedforward else 0.0      # 1/m
+    p = core.make_params(ffi, lib, o.profile, o.rate_source, k_drag, o.att_rate_hz, o.pos_rate_hz, att_phase,
+                         o.params)
     cs = ffi.new("fqc_state_t *")
     lib.fqc_init(cs, p)
-    cs.mode = 1
+    cs.mode = 1          # the loops' reference mode tag: no spurious reset on the first step
+    return cs
+
+
+def _run(L, traj, info: dict):
+    """The Run of a log of FQS_LOG_COLS columns."""
+    from flatquat.sim.run import Run
+    t = L[:, 0]
+    return Run(t=t, pos=L[:, 1:4], vel=L[:, 4:7], q=L[:, 7:11], omega=L[:, 11:14], ref=traj.sample(t),
+               q_ref=L[:, 14:18], wrench_cmd=L[:, 18:22], wrench=L[:, 22:26], saturated=L[:, 26] > 0,
+               flags=L[:, 27].astype(int), info=info)
+
+
+def simulate_firmware_c(o, traj, pp, pushes, z0, q0):
+    """The core loop of sim.simulation.simulate: the controller core at the firmware's rates (position o.pos_rate_hz,
+    attitude o.att_rate_hz, the attitude step 1 ms after a position step) on the plant at 1 kHz (o.dt), with the
+    core-level noise of o.noise drawn from o.seed."""
+    import numpy as np
+    from flatquat.sim.params import noise_table
+    ffi, lib = load(o.precision)
+    cs = _core(ffi, lib, o, 1e-3)
     t_end = traj.duration if o.t_end is None else o.t_end
     n = int(round(t_end / o.dt))
     ref = ref_table(traj, n, o.dt)
     nz = noise_table(o.noise, n, np.random.default_rng(o.seed))
     L, R, _ = run_c(ffi, lib, plant_struct(ffi, pp, pushes), cs, z0, q0, ref, nz, o.dt,
                     max(1, int(round(1000.0 / o.pos_rate_hz))), max(1, int(round(1000.0 / o.att_rate_hz))))
-    t = L[:, 0]
-    return Run(t=t, pos=L[:, 1:4], vel=L[:, 4:7], q=L[:, 7:11], omega=L[:, 11:14], ref=traj.sample(t),
-               q_ref=L[:, 14:18], wrench_cmd=L[:, 18:22], wrench=L[:, 22:26], saturated=L[:, 26] > 0,
-               flags=L[:, 27].astype(int), info={"mode": "firmware", "dt": o.dt, "engine": "c",
-                                                  "finite": bool(R.finite)})
+    return _run(L, traj, {"mode": "firmware", "dt": o.dt, "finite": bool(R.finite)})
+
+
+def simulate_continuous_c(o, traj, pp, pushes, z0, q0):
+    """The continuous loop of sim.simulation.simulate (the paper's Simulink set-up, ode4 with the step o.h, the
+    core inside every stage, its integrators ODE states: sim/csrc/fqs_loop.h), from z0, q0 over the trajectory
+    or o.t_end."""
+    import numpy as np
+    ffi, lib = load(o.precision)
+    cs = _core(ffi, lib, o, 0.0)      # every stage runs both steps at once: no phase between them
+    t_end = traj.duration if o.t_end is None else o.t_end
+    n = int(round(t_end / o.h))
+    ref = ref_table(traj, 2 * n, 0.5 * o.h)          # the stage times t, t + h/2, t + h
+    st = ffi.new("fqs_state_t *")
+    st.z, st.q = list(z0), list(q0)
+    L = np.zeros((n + 1, lib.FQS_LOG_COLS))
+    R = ffi.new("fqs_cont_run_t *")
+    R.n_steps, R.h = n, o.h
+    R.ref = ffi.cast("const double *", ffi.from_buffer(ref))
+    R.log = ffi.cast("double *", ffi.from_buffer(L))
+    lib.fqs_run_continuous(plant_struct(ffi, pp, pushes), cs, st, R)
+    return _run(L[:R.n_log], traj, {"mode": "continuous", "h": o.h, "finite": bool(R.finite)})

@@ -16,29 +16,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flatquat.sim.params import Noise, noise_table
+from flatquat.sim.run import Run  # noqa: F401
 from flatquat.sim.plant import Plant, quat_exp, quat_mul, rkmk4, saturate_wrench
 from flatquat.trajectories.trajectory import RefSample, Trajectory
-
-
-@dataclass
-class Run:
-    """Logged closed-loop run; arrays over the log times t (s)."""
-    t: np.ndarray
-    pos: np.ndarray            # (N, 3) m
-    vel: np.ndarray            # (N, 3) m/s
-    q: np.ndarray              # (N, 4) body-to-world quaternion, hemisphere q0 >= 0
-    omega: np.ndarray          # (N, 3) rad/s
-    ref: RefSample             # reference at t
-    q_ref: np.ndarray          # (N, 4)
-    wrench_cmd: np.ndarray     # (N, 4) commanded thrust N, torque N m
-    wrench: np.ndarray         # (N, 4) applied (after motor limits and lag)
-    saturated: np.ndarray      # (N,) bool: a motor was outside [0, THRUST_MAX] before clipping
-    flags: np.ndarray          # (N,) int: controller status flags
-    info: dict = field(default_factory=dict)
-
-    @property
-    def pos_err(self) -> np.ndarray:
-        return self.ref.pos - self.pos
 
 
 def ref_rows(ref: RefSample) -> list[dict]:

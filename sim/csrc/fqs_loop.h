@@ -1,11 +1,22 @@
-/* flatquat firmware-mode loop in C (host only): the Crazyflie schedule with the controller core
- * (firmware_shim/core/fq_controller.h) and the plant (fqs_plant.h), no Python per tick.
+/* flatquat's closed loops in C (host only): the controller core (firmware_shim/core/fq_controller.h) on the plant
+ * (fqs_plant.h: (29), (30), (3), (10)), no Python per step. Both log FQS_LOG_COLS columns per logged step.
  *
- * Per 1 kHz tick k (t = k dt): measurement = plant state (+ noise row k); the position step when
- * k % pos_div == pos_offset, the attitude step when k % att_div == att_offset; the command is held (zero-order
- * hold) through one RK4 plant step. With pos_offset 0, att_offset 1 this is the app's RATE_DO_EXECUTE gating
- * (firmware_shim/app/src/fq_oot_controller.c) with k = stabilizer tick - 1.
- * sim/loop.py simulate_firmware is the same loop in Python; tests/test_sim_loop.py compares them.
+ * fqs_run_firmware, the core loop at the Crazyflie's rates. Per 1 kHz tick k (t = k dt): measurement = plant
+ * state (+ noise row k); the position step when k % pos_div == pos_offset, the attitude step when
+ * k % att_div == att_offset; the command is held (zero-order hold) through one RK4 plant step. With pos_offset 0,
+ * att_offset 1 this is the app's RATE_DO_EXECUTE gating (firmware_shim/app/src/fq_oot_controller.c) with
+ * k = stabilizer tick - 1.
+ *
+ * fqs_run_continuous, the paper's Simulink set-up (ode4, fixed step h = 0.01 s): the core evaluated inside every
+ * RK4 stage, its integrators int(eps_xi) (20) and int(eps_q) (27) ODE states integrated with the plant
+ * (19 states: the plant's 13, then int(eps_xi) m s, int(eps_q) s). A stage copies the core's struct, writes the
+ * stage's integrator values, runs the position and the attitude step on the stage's state and reference, reads
+ * the command, and restores the copy; the first stage (t = k h) keeps its struct instead (the numerical-rate
+ * history advances once per step) and is the command logged at t. The integrators' derivatives are the errors
+ * the core would integrate, zero where its anti-windup holds them. With the core's dob_bw > 0 the measured
+ * acceleration is (29)'s under the command of the previous step's start (no algebraic loop).
+ *
+ * tests/test_sim_loop.py holds both to a Python transcription kept in tests/ (tests/loop_reference.py).
  */
 #ifndef FQS_LOOP_H
 #define FQS_LOOP_H
@@ -39,6 +50,21 @@ typedef struct {
 } fqs_run_t;
 
 int fqs_run_firmware(const fqs_plant_t *plant, fqc_state_t *ctrl, fqs_state_t *state, fqs_run_t *run);
+
+#define FQS_CONT_STATES 19   /* z[13] of fqs_state_t, int(eps_xi)[3] m s, int(eps_q)[3] s */
+
+typedef struct {
+    int n_steps;          /* ode4 steps; the loop logs t = k h for k = 0..n_steps */
+    double h;             /* s, the fixed step (0.01: the paper's Simulink step) */
+    const double *ref;    /* (2 n_steps + 1) x 18 at the stage times t = i h / 2, see FQS_REF_COLS */
+    double *log;          /* (n_steps + 1) x 28 or NULL */
+    int n_log;            /* out: rows written */
+    int finite;           /* out: 1 when every state stayed finite (the loop stops at the first that is not) */
+} fqs_cont_run_t;
+
+/* The continuous loop from state (and the integrators in ctrl->int_xi, int_q); returns 0, or -1 when the state
+ * left the finite numbers. state is the last step's end. */
+int fqs_run_continuous(const fqs_plant_t *plant, fqc_state_t *ctrl, fqs_state_t *state, fqs_cont_run_t *run);
 /* CDEF-END */
 
 #endif

@@ -72,8 +72,8 @@ int fqs_saturate(const fqs_plant_t *p, const double w[4], double out[4])
     return sat;
 }
 
-static void deriv(const fqs_plant_t *p, double t, const double z[13], const double q[4], const double w_cmd[4],
-                  double zd[13])
+void fqs_plant_deriv(const fqs_plant_t *p, double t, const double z[13], const double q[4], const double w_cmd[4],
+                     double zd[13])
 {
     double ws[4], T, tau[3];
     fqs_saturate(p, w_cmd, ws);
@@ -106,37 +106,57 @@ static void deriv(const fqs_plant_t *p, double t, const double z[13], const doub
     zd[8] = (J[0] - J[1]) / J[2] * w[0] * w[1] + tau[2] / J[2];
 }
 
-void fqs_plant_step(const fqs_plant_t *p, double t, fqs_state_t *s, const double w_cmd[4], double h)
+void fqs_rkmk4(int n, double t, double *z, double q[4], double h, fqs_deriv_fn f, void *ctx)
 {
-    double k1[13], k2[13], k3[13], k4[13], zs[13], u[3], d2[3], d3[3], d4[3], e[4], qs[4];
-    const double *z = s->z, *q = s->q;
-    deriv(p, t, z, q, w_cmd, k1);                                        /* k1: omega = z[6..8] */
+    double k1[FQS_RKMK4_MAX], k2[FQS_RKMK4_MAX], k3[FQS_RKMK4_MAX], k4[FQS_RKMK4_MAX], zs[FQS_RKMK4_MAX];
+    double u[3], d2[3], d3[3], d4[3], e[4], qs[4];
+    f(ctx, 0, t, z, q, k1);                                               /* stage 1: omega = z[6..8] */
     for (int i = 0; i < 3; i++) u[i] = 0.5 * h * z[6 + i];
-    for (int i = 0; i < 13; i++) zs[i] = z[i] + 0.5 * h * k1[i];
+    for (int i = 0; i < n; i++) zs[i] = z[i] + 0.5 * h * k1[i];
     fqs_quat_exp(u, e); fqs_quat_mul(q, e, qs);
-    deriv(p, t + 0.5 * h, zs, qs, w_cmd, k2);
+    f(ctx, 1, t + 0.5 * h, zs, qs, k2);
     dexpinv(u, zs + 6, d2);
     for (int i = 0; i < 3; i++) u[i] = 0.5 * h * d2[i];
-    for (int i = 0; i < 13; i++) zs[i] = z[i] + 0.5 * h * k2[i];
+    for (int i = 0; i < n; i++) zs[i] = z[i] + 0.5 * h * k2[i];
     fqs_quat_exp(u, e); fqs_quat_mul(q, e, qs);
-    deriv(p, t + 0.5 * h, zs, qs, w_cmd, k3);
+    f(ctx, 2, t + 0.5 * h, zs, qs, k3);
     dexpinv(u, zs + 6, d3);
     for (int i = 0; i < 3; i++) u[i] = h * d3[i];
-    for (int i = 0; i < 13; i++) zs[i] = z[i] + h * k3[i];
+    for (int i = 0; i < n; i++) zs[i] = z[i] + h * k3[i];
     fqs_quat_exp(u, e); fqs_quat_mul(q, e, qs);
-    deriv(p, t + h, zs, qs, w_cmd, k4);
+    f(ctx, 3, t + h, zs, qs, k4);
     dexpinv(u, zs + 6, d4);
     double h6 = h / 6.0;
     for (int i = 0; i < 3; i++) u[i] = h6 * (z[6 + i] + 2.0 * d2[i] + 2.0 * d3[i] + d4[i]);
-    for (int i = 0; i < 13; i++) s->z[i] = z[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    for (int i = 0; i < n; i++) z[i] = z[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     fqs_quat_exp(u, e);
-    fqs_quat_mul(q, e, s->q);
+    fqs_quat_mul(q, e, qs);
+    for (int i = 0; i < 4; i++) q[i] = qs[i];
+}
+
+typedef struct {
+    const fqs_plant_t *p;
+    const double *w_cmd;
+} held_command_t;
+
+/* the plant under the command held through the step (zero-order hold) */
+static void held_deriv(void *ctx, int stage, double t, const double *z, const double q[4], double *zd)
+{
+    const held_command_t *c = ctx;
+    (void)stage;
+    fqs_plant_deriv(c->p, t, z, q, c->w_cmd, zd);
+}
+
+void fqs_plant_step(const fqs_plant_t *p, double t, fqs_state_t *s, const double w_cmd[4], double h)
+{
+    held_command_t c = {p, w_cmd};
+    fqs_rkmk4(13, t, s->z, s->q, h, held_deriv, &c);
 }
 
 void fqs_acceleration(const fqs_plant_t *p, double t, const fqs_state_t *s, const double w_cmd[4], double acc[3])
 {
     double zd[13];
-    deriv(p, t, s->z, s->q, w_cmd, zd);
+    fqs_plant_deriv(p, t, s->z, s->q, w_cmd, zd);
     for (int i = 0; i < 3; i++) acc[i] = zd[3 + i];
 }
 
