@@ -276,12 +276,11 @@ class Job:
 def flight_setup(o):
     """(traj, plant, vehicle, pushes, z0, q0, score_from_s) of SimOptions `o`, exactly as `flatquat simulate`
     builds them for the firmware path (sim.run)."""
-    from flatquat.sim.plant import Plant
     from flatquat.sim.simulation import build_plant, build_pushes, build_trajectory, build_vehicle, initial_state
     traj = build_trajectory(o)
     pp = build_plant(o)
     pushes = build_pushes(o, pp)
-    z0, q0 = initial_state(o, Plant(pp, pushes), traj)
+    z0, q0 = initial_state(o, pp, traj)
     score = traj.score_window[0] if o.t_end is None else 0.0
     return traj, pp, build_vehicle(o), pushes, z0, q0, score
 

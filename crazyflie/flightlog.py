@@ -236,10 +236,10 @@ def _metrics(rows, window, ref_of, mode) -> FlyResult:
 
 
 def flight_run(r: FlyResult):
-    """The flight as a sim.loop.Run over the trajectory's window (the logged state, the reference it was scored
+    """The flight as a sim.run.Run over the trajectory's window (the logged state, the reference it was scored
     against, the logged attitude and the app's reference attitude held between their samples), for the figures of
     `flatquat simulate` (sim.plots)."""
-    from flatquat.sim.loop import Run
+    from flatquat.sim.run import Run
     from flatquat.trajectories.trajectory import RefSample
     src = "sim" if r.source == "simulator truth" else "stateEstimate"
     held = {}

@@ -131,10 +131,6 @@ def _simulate_parser() -> argparse.ArgumentParser:
     _add_piece_options(o)
     c = ap.add_argument_group("studies and comparisons")
     _add_core_option(c, "off")
-    c.add_argument("--engine", choices=["c", "python"], default=None,
-                   help="the loop's implementation, for comparisons (core and firmware loops): c, compiled, or "
-                        "python, the same loop in Python around the same C. Default: the core loop in Python, the "
-                        "firmware loop compiled")
     return ap
 
 

@@ -333,18 +333,14 @@ def loop_and_vehicle(profile: str, loop: str | None, vehicle: str | None, loops=
     return loop, vehicle or _default_vehicle()
 
 
-def loop_fields(loop: str, vehicle: str | None, engine: str | None = None) -> dict:
-    """The SimOptions fields of --loop, --vehicle and --engine: the mode, the vehicle and the loop's implementation
-    (c: compiled, python: in Python, on the core and firmware loops; neither: each loop's default). The controller
-    is the C core on every loop (the app on the firmware loop); the continuous loop runs in Python."""
-    if engine is not None and loop == "continuous":
-        raise InputError("the continuous loop runs in Python around the C core: --engine is for the core and "
-                         "firmware loops", "--engine")
+def loop_fields(loop: str, vehicle: str | None) -> dict:
+    """The SimOptions fields of --loop and --vehicle: the mode and the vehicle. Every loop runs in C; the controller
+    is the C core on the continuous and core loops, the app on the firmware loop."""
     if loop == "continuous":
-        return dict(mode="continuous", vehicle=None, engine=None, controller="c")
+        return dict(mode="continuous", vehicle=None, controller="c")
     if loop == "core":
-        return dict(mode="firmware", vehicle=None, engine=engine, controller="c")
-    return dict(mode="firmware", vehicle=vehicle, engine=engine, controller="c")
+        return dict(mode="firmware", vehicle=None, controller="c")
+    return dict(mode="firmware", vehicle=vehicle, controller="c")
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -491,7 +487,7 @@ def simulate_options(a):
     if "noise" in fields:
         fields["noise"] = TYPICAL_NOISE if fields["noise"] == "typical" else None
     return SimOptions(scenario=a.scenario or "paper", period=6.0 if a.period is None else a.period,
-                      trajectory=a.trajectory, profile=a.profile, **loop_fields(loop, vehicle, a.engine),
+                      trajectory=a.trajectory, profile=a.profile, **loop_fields(loop, vehicle),
                       **_options_fields(vset, VEHICLE_SETTINGS), **fields, pushes=_pushes(a), seed=a.seed,
                       vehicle_overrides={**vehicle_overrides(vset), **faults},
                       log_every=_log_every(a.log_every, a.duration), t_end=a.duration,

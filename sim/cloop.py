@@ -70,7 +70,7 @@ def run_c(ffi, lib, plant_s, ctrl_s, z0, q0, ref, noise=None, dt=1e-3, pos_div=1
     return (L[:R.n_log] if L is not None else None), R, st
 
 
-def _core(ffi, lib, o, att_phase: float):
+def core_state(ffi, lib, o, att_phase: float):
     """The controller core of the options, initialised, with the *nominal* model of the profile (the plant may be
     scaled): rate source, drag feed-forward, rates and parameter overrides applied."""
     from flatquat.sim import c_core as core
@@ -101,7 +101,7 @@ def simulate_firmware_c(o, traj, pp, pushes, z0, q0):
     import numpy as np
     from flatquat.sim.params import noise_table
     ffi, lib = load(o.precision)
-    cs = _core(ffi, lib, o, 1e-3)
+    cs = core_state(ffi, lib, o, 1e-3)
     t_end = traj.duration if o.t_end is None else o.t_end
     n = int(round(t_end / o.dt))
     ref = ref_table(traj, n, o.dt)
@@ -117,7 +117,7 @@ def simulate_continuous_c(o, traj, pp, pushes, z0, q0):
     or o.t_end."""
     import numpy as np
     ffi, lib = load(o.precision)
-    cs = _core(ffi, lib, o, 0.0)      # every stage runs both steps at once: no phase between them
+    cs = core_state(ffi, lib, o, 0.0)      # every stage runs both steps at once: no phase between them
     t_end = traj.duration if o.t_end is None else o.t_end
     n = int(round(t_end / o.h))
     ref = ref_table(traj, 2 * n, 0.5 * o.h)          # the stage times t, t + h/2, t + h

@@ -5,9 +5,9 @@ import math
 
 import numpy as np
 
-from flatquat.sim.loop import Run
+from flatquat.sim.run import Run
 from flatquat.sim.params import PlantParams, Push
-from flatquat.sim.plant import motors_from_wrench, motors_saturated
+from flatquat.sim.allocation import motors_from_wrench, motors_saturated
 from flatquat.trajectories.trajectory import Trajectory
 
 RECOVERY_BAND_M = 5e-3    # a push is recovered when |xi_r - xi| stays below 5 mm

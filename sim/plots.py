@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flatquat.sim.loop import Run
+from flatquat.sim.run import Run
 
 FIGSIZE_IN = (10.0, 6.25)     # in: 1600 x 1000 px at DPI
 DPI = 160
@@ -200,13 +200,13 @@ def build_attitude(run: Run, pushes=None, title=""):
 
 def motor_thrusts(run: Run, plant=None) -> tuple[np.ndarray, bool] | None:
     """(N, 4) per-motor thrust (N) and whether these are the vehicle's own (the firmware path logs them) or the
-    Crazyflie allocation of the applied wrench (sim.plant.motors_from_wrench); None without a motor model."""
+    Crazyflie allocation of the applied wrench (sim.allocation.motors_from_wrench); None without a motor model."""
     if run.info.get("motors_N") is not None:
         return np.asarray(run.info["motors_N"], dtype=float), True
     plant = plant if plant is not None else run.info.get("plant")
     if plant is None or not plant.motors:
         return None
-    from flatquat.sim.plant import motors_from_wrench
+    from flatquat.sim.allocation import motors_from_wrench
     w = run.wrench
     return np.array(motors_from_wrench(w[:, 0], w[:, 1], w[:, 2], w[:, 3], plant)).T, False
 

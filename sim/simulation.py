@@ -1,4 +1,5 @@
-"""One simulation from options: builds the trajectory, the plant, the controller and runs the chosen loop.
+"""One simulation from options: builds the trajectory, the plant, the controller and runs the chosen loop, in C
+(sim.cloop: the continuous and the core loop; sim.firmware: the firmware path).
 
 Used by the CLI (`flatquat simulate`), the studies, the Monte Carlo and the tests."""
 from __future__ import annotations
@@ -7,10 +8,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flatquat.sim.loop import Run, simulate_continuous, simulate_firmware
 from flatquat.sim.metrics import metrics
 from flatquat.sim.params import Noise, PlantParams, Push, paper_pushes, plant_profile
-from flatquat.sim.plant import Plant
+from flatquat.sim.run import Run
 from flatquat.trajectories.trajectory import Trajectory, make_trajectory
 
 
@@ -23,8 +23,6 @@ class SimOptions:
     mode: str | None = None              # continuous | firmware (default: continuous for paper, firmware else)
     precision: str = "float"             # float | double (C core build)
     controller: str = "c"                # the C core (the only controller of the continuous and core loops)
-    engine: str | None = None            # python | c (firmware mode: the whole loop in C); default: c on the
-                                         # firmware path (vehicle), python on the core-level loop
     motor_lag: float | None = None       # s (default: 0 for paper, 0 for crazyflie unless given)
     motors: bool | None = None           # per-motor limits (default: profile's)
     drag: bool = True
@@ -66,9 +64,6 @@ class SimOptions:
     def resolved_relative(self) -> bool:
         return (self.trajectory is not None) if self.relative is None else bool(self.relative)
 
-    def resolved_engine(self) -> str:
-        return self.engine or ("c" if self.vehicle is not None else "python")
-
 
 def build_trajectory(o: SimOptions) -> Trajectory:
     """The reference as flown: the scenario or file, then the Crazyflie's conventions (relative, time scale,
@@ -109,20 +104,14 @@ def build_pushes(o: SimOptions, p: PlantParams, traj: Trajectory | None = None) 
     return pushes
 
 
-def build_controller(o: SimOptions):
-    """The C core with the *nominal* model of the profile (the plant may be scaled)."""
-    from flatquat.sim import c_core as core
-    nominal = plant_profile(o.profile)
-    k_drag = nominal.drag_k / nominal.mass if o.drag_feedforward else 0.0      # 1/m
-    att_phase = 0.0 if o.resolved_mode() == "continuous" else 1e-3             # s
-    ffi, lib = core.load(o.precision)
-    p = core.make_params(ffi, lib, o.profile, o.rate_source, k_drag, o.att_rate_hz, o.pos_rate_hz, att_phase,
-                         o.params)
-    return core.CoreController(precision=o.precision, att_rate_hz=o.att_rate_hz, pos_rate_hz=o.pos_rate_hz,
-                               params=p)
+def hover_state(p: PlantParams, pos, vel=(0.0, 0.0, 0.0), q=(1.0, 0.0, 0.0, 0.0), omega=(0.0, 0.0, 0.0)):
+    """z, q of the plant (sim/csrc/fqs_plant.h fqs_state_t) at `pos` (m) with `vel` (m/s), attitude q (unit, scalar
+    first) and body rate `omega` (rad/s), the actuators already producing the hover wrench (m g, no torque)."""
+    z = [float(v) for v in (*pos, *vel, *omega)] + [p.mass * p.g, 0.0, 0.0, 0.0]
+    return z, tuple(float(v) for v in q)
 
 
-def initial_state(o: SimOptions, plant: Plant, traj: Trajectory):
+def initial_state(o: SimOptions, p: PlantParams, traj: Trajectory):
     """At the reference's first point and velocity, level, at the reference's start yaw (a vehicle that took off
     facing where the trajectory starts), then the initial errors."""
     import math
@@ -133,8 +122,7 @@ def initial_state(o: SimOptions, plant: Plant, traj: Trajectory):
     yaw0 = float(r.yaw[0, 0])
     q_yaw = (math.cos(0.5 * yaw0), 0.0, 0.0, math.sin(0.5 * yaw0))
     q0 = quat_mul(q_yaw, quat_exp(tuple(o.init_att_err)))
-    z, q = plant.initial_state(pos, vel=r.vel[0], q=q0, omega=o.init_rate)
-    return z, q
+    return hover_state(p, pos, vel=r.vel[0], q=q0, omega=o.init_rate)
 
 
 def build_vehicle(o: SimOptions):
@@ -171,20 +159,13 @@ def check_options(o: SimOptions) -> None:
     elif o.app_params:
         raise ValueError("--app-param sets the Crazyflie app's PARAM variables: it needs the firmware loop "
                          "(--profile crazyflie --loop firmware)")
-    if o.resolved_engine() not in ("c", "python"):
-        raise ValueError(f"unknown engine {o.engine!r}: c or python")
-    if o.engine == "c" and o.resolved_mode() != "firmware":
-        raise ValueError("engine 'c' compiles the loops at the firmware's rates (mode 'firmware': --loop core or "
-                         "firmware)")
 
 
 def simulate_vehicle(o: SimOptions, traj, pp, pushes, z0, q0) -> tuple[Run, dict]:
     """The firmware path: the app on the vehicle (sim.firmware), with its streamed figures."""
-    from flatquat.sim import firmware, firmware_python
+    from flatquat.sim import firmware
     v = build_vehicle(o)
-    engine = o.resolved_engine()            # "python": the same loop in Python (sim.firmware_python)
-    fly = firmware_python.fly_python if engine == "python" else firmware.fly
-    fr = fly(traj, pp, v, seed=o.seed, z0=z0, q0=q0, t_end=o.t_end, pushes=pushes,
+    fr = firmware.fly(traj, pp, v, seed=o.seed, z0=z0, q0=q0, t_end=o.t_end, pushes=pushes,
              score_from_s=o.score_from_s if o.score_from_s is not None else
              (traj.score_window[0] if o.t_end is None else 0.0),
              log_every=o.log_every, app_params=tuple(o.app_params))
@@ -196,7 +177,7 @@ def simulate_vehicle(o: SimOptions, traj, pp, pushes, z0, q0) -> tuple[Run, dict
         run = Run(t=t, pos=L[:, 1:4], vel=L[:, 4:7], q=L[:, 7:11], omega=L[:, 11:14], ref=traj.sample(t),
                   q_ref=L[:, 14:18], wrench_cmd=L[:, 18:22], wrench=L[:, 22:26], saturated=L[:, 26] > 0,
                   flags=L[:, 27].astype(int),
-                  info={"mode": "firmware", "dt": o.dt * (o.log_every or 1), "engine": o.resolved_engine(), "path": "app",
+                  info={"mode": "firmware", "dt": o.dt * (o.log_every or 1), "path": "app",
                         "motors_N": L[:, 28:32], "finite": fr.finite})
         m = metrics(run, window=traj.score_window if o.t_end is None else None, pushes=pushes)
     rms = fr.rms_pos_err_m
@@ -216,8 +197,7 @@ def simulate(o: SimOptions) -> tuple[Run, dict]:
     traj = build_trajectory(o)
     pp = build_plant(o)
     pushes = build_pushes(o, pp, traj)
-    plant = Plant(pp, pushes)
-    z0, q0 = initial_state(o, plant, traj)
+    z0, q0 = initial_state(o, pp, traj)
     mode = o.resolved_mode()
     if o.vehicle is not None:
         run, m = simulate_vehicle(o, traj, pp, pushes, z0, q0)
@@ -227,18 +207,11 @@ def simulate(o: SimOptions) -> tuple[Run, dict]:
         if run is not None:
             run.info.update(pushes=pushes, traj=traj, plant=pp)
         return run, m
+    from flatquat.sim import cloop
     if mode == "continuous":
-        ctrl = build_controller(o)
-        run = simulate_continuous(plant, ctrl, traj, h=o.h, t_end=o.t_end, z0=z0, q0=q0)
+        run = cloop.simulate_continuous_c(o, traj, pp, pushes, z0, q0)
     elif mode == "firmware":
-        if o.resolved_engine() == "c":
-            from flatquat.sim.cloop import simulate_firmware_c
-            run = simulate_firmware_c(o, traj, pp, pushes, z0, q0)
-        else:
-            ctrl = build_controller(o)
-            rng = np.random.default_rng(o.seed)
-            run = simulate_firmware(plant, ctrl, traj, dt=o.dt, t_end=o.t_end, noise=o.noise, rng=rng,
-                                    z0=z0, q0=q0)
+        run = cloop.simulate_firmware_c(o, traj, pp, pushes, z0, q0)
     else:
         raise ValueError(f"unknown mode {mode!r}")
     m = metrics(run, window=traj.score_window if o.t_end is None else None, pushes=pushes)

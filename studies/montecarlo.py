@@ -4,7 +4,7 @@ alone (`rerun`, `flatquat montecarlo --rerun K`) and the result depends neither 
 where the flight runs: here (a process pool) or on a Dask distributed cluster (`scheduler`, the optional
 dependency of the extra `distributed`), both through the one per-flight function `flight(cfg, i)`.
 
-Firmware mode; the whole loop runs in C (sim.cloop) by default, in Python with engine='python' (slow)."""
+Firmware mode; the whole loop runs in C (sim.cloop, or sim.firmware on the firmware path)."""
 from __future__ import annotations
 
 import math
@@ -36,7 +36,6 @@ class MCConfig:
     att_err: float = 0.05           # rad, std of the initial rotation vector per axis
     noise: Noise = field(default_factory=lambda: TYPICAL_NOISE)
     workers: int = 2
-    engine: str = "c"               # c (the compiled loop) | python
     # The firmware path: the app on this vehicle (sim.params.VEHICLES), whose per-flight draws (biases, motor
     # spread) and sensor noise come from the flight's seed; None: the core-level loop with `noise`.
     vehicle: str | None = None
@@ -70,17 +69,11 @@ def draw(cfg: MCConfig, i: int) -> dict:
     }
 
 
-def _engine(cfg: MCConfig) -> str:
-    if cfg.engine not in ("c", "python"):
-        raise ValueError(f"engine must be 'c' or 'python', not {cfg.engine!r}")
-    return cfg.engine
-
-
-def _options(cfg: MCConfig, d: dict, engine: str):
+def _options(cfg: MCConfig, d: dict):
     from flatquat.sim.simulation import SimOptions
     return SimOptions(scenario=cfg.scenario, period=cfg.period, trajectory=cfg.trajectory, profile=cfg.profile,
                       mode="firmware",
-                      precision=cfg.precision, engine=engine, motor_lag=cfg.motor_lag, pushes=False,
+                      precision=cfg.precision, motor_lag=cfg.motor_lag, pushes=False,
                       noise=cfg.noise, seed=d["noise_seed"], mass_scale=d["mass_scale"],
                       inertia_scale=d["inertia_scale"], init_pos_err=d["init_pos_err"],
                       init_att_err=d["init_att_err"])
@@ -98,21 +91,13 @@ def _ref_table(scenario: str, period: float, trajectory: str | None, dt: float):
     return ref_table(traj, n, dt), traj
 
 
-def flight(cfg: MCConfig, i: int, engine: str | None = None) -> dict:
+def flight(cfg: MCConfig, i: int) -> dict:
     """One Monte Carlo flight: RMS and max position error norm (m) from SCORE_FROM_S on."""
     d = draw(cfg, i)
-    engine = engine or _engine(cfg)
-    o = _options(cfg, d, engine)
+    o = _options(cfg, d)
     if cfg.vehicle is not None:
         return {"i": i, **d, **_flight_vehicle(o, cfg.vehicle, d["cg_direction_rad"], cfg.vehicle_overrides)}
-    if engine == "c":
-        return {"i": i, **d, **_flight_c(o)}
-    from flatquat.sim.metrics import metrics
-    from flatquat.sim.simulation import simulate
-    run, m = simulate(o)
-    m2 = metrics(run, window=(SCORE_FROM_S, run.t[-1]))
-    return {"i": i, **d, "rms_pos_err_norm_m": m2["rms_pos_err_norm_m"], "max_pos_err_m": max(m2["max_pos_err_m"]),
-            "time_saturated_s": m["time_saturated_s"], "finite": m["finite"]}
+    return {"i": i, **d, **_flight_c(o)}
 
 
 def _vehicle_options(o, vehicle: str, cg_direction_rad: float, overrides: dict | None = None, log_every=None):
@@ -124,7 +109,7 @@ def _vehicle_options(o, vehicle: str, cg_direction_rad: float, overrides: dict |
     c = np.asarray(ov.get("cg_offset", vehicle_params(vehicle).cg_offset))
     r, th = float(np.hypot(c[0], c[1])), cg_direction_rad
     ov["cg_offset"] = (r * np.cos(th), r * np.sin(th), float(c[2]))
-    return replace(o, vehicle=vehicle, noise=None, log_every=log_every, engine="c", score_from_s=SCORE_FROM_S,
+    return replace(o, vehicle=vehicle, noise=None, log_every=log_every, score_from_s=SCORE_FROM_S,
                    vehicle_overrides=ov)
 
 
@@ -139,17 +124,13 @@ def _flight_vehicle(o, vehicle: str, cg_direction_rad: float, overrides: dict | 
 
 def _flight_c(o) -> dict:
     """The lean C path: reference table cached per process, noise from numpy, errors summed inside the C loop."""
-    from flatquat.sim import cloop, c_core as core
+    from flatquat.sim import cloop
     from flatquat.sim.simulation import build_plant, initial_state
-    from flatquat.sim.plant import Plant
     ffi, lib = cloop.load(o.precision)
     ref, traj = _ref_table(o.scenario, o.period, o.trajectory, o.dt)
     pp = build_plant(o)
-    p = core.make_params(ffi, lib, o.profile, o.rate_source, 0.0, o.att_rate_hz, o.pos_rate_hz, 1e-3, o.params)
-    cs = ffi.new("fqc_state_t *")
-    lib.fqc_init(cs, p)
-    cs.mode = 1
-    z0, q0 = initial_state(o, Plant(pp), traj)
+    cs = cloop.core_state(ffi, lib, o, 1e-3)
+    z0, q0 = initial_state(o, pp, traj)
     n = ref.shape[0] - 1
     nz = noise_table(o.noise, n, np.random.default_rng(o.seed))
     _, R, _ = cloop.run_c(ffi, lib, cloop.plant_struct(ffi, pp), cs, z0, q0, ref, nz, o.dt,
@@ -161,14 +142,14 @@ def _flight_c(o) -> dict:
 
 
 def _worker(args):
-    cfg, lo, hi, engine = args
-    return [flight(cfg, i, engine) for i in range(lo, hi)]
+    cfg, lo, hi = args
+    return [flight(cfg, i) for i in range(lo, hi)]
 
 
-def _chunks(cfg: MCConfig, engine: str, parts: int) -> list[tuple]:
+def _chunks(cfg: MCConfig, parts: int) -> list[tuple]:
     """Flights 0..n-1 in `parts` contiguous chunks (at least one flight each)."""
     edges = np.linspace(0, cfg.n, max(1, min(parts, cfg.n)) + 1).astype(int)
-    return [(cfg, int(a), int(b), engine) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+    return [(cfg, int(a), int(b)) for a, b in zip(edges[:-1], edges[1:]) if b > a]
 
 
 class Progress:
@@ -263,26 +244,25 @@ def run_montecarlo(cfg: MCConfig, scheduler: str | None = None, progress: Progre
     """Every flight of `cfg`: in a local process pool (cfg.workers) or, with `scheduler` (an address), on that
     Dask distributed cluster; the same `flight(cfg, i)` either way. `progress`: a Progress, or True for one on
     stderr."""
-    engine = _engine(cfg)
     if cfg.n < 1:
         raise ValueError(f"the Monte Carlo needs at least one flight, got n = {cfg.n}")
     if progress is True:
         progress = Progress(cfg.n)
     t0 = time.perf_counter()
     if scheduler:
-        parts, workers = _run_dask(_chunks(cfg, engine, 100), scheduler, progress or None)
+        parts, workers = _run_dask(_chunks(cfg, 100), scheduler, progress or None)
     else:
         workers = max(1, min(cfg.workers, cfg.n, os.cpu_count() or 1))
-        parts = _run_local(_chunks(cfg, engine, cfg.n if workers == 1 else max(workers * 4, 100)), workers,
+        parts = _run_local(_chunks(cfg, cfg.n if workers == 1 else max(workers * 4, 100)), workers,
                            progress or None)
     flights = [f for p in parts for f in p]
     wall = time.perf_counter() - t0
     if [f["i"] for f in flights] != list(range(cfg.n)):
         raise RuntimeError("Monte Carlo: flights came back incomplete or out of order")
-    return {"summary": summarise(cfg, flights, engine, workers, wall, scheduler), "flights": flights, "cfg": cfg}
+    return {"summary": summarise(cfg, flights, workers, wall, scheduler), "flights": flights, "cfg": cfg}
 
 
-def summarise(cfg: MCConfig, flights: list[dict], engine: str, workers: int, wall: float,
+def summarise(cfg: MCConfig, flights: list[dict], workers: int, wall: float,
               scheduler: str | None = None) -> dict:
     """The statistics over the finite flights; the non-finite ones listed by index."""
     bad = [f["i"] for f in flights if not f["finite"] or not np.isfinite(f["rms_pos_err_norm_m"])]
@@ -291,7 +271,7 @@ def summarise(cfg: MCConfig, flights: list[dict], engine: str, workers: int, wal
     mx = np.array([f["max_pos_err_m"] for f in good]) if good else np.array([np.nan])
     return {
         "n": cfg.n, "seed": cfg.seed, "scenario": cfg.name(), "trajectory": cfg.trajectory,
-        "profile": cfg.profile, "engine": engine, "vehicle": cfg.vehicle or "core-level loop",
+        "profile": cfg.profile, "vehicle": cfg.vehicle or "core-level loop",
         "workers": workers, "scheduler": scheduler or "local", "wall_s": wall,
         "rms_pos_err_norm_m": {"mean": float(rms.mean()), "median": float(np.median(rms)),
                                "p95": float(np.percentile(rms, 95)), "max": float(rms.max())},
@@ -316,7 +296,7 @@ def replay(cfg: MCConfig, k: int):
     if not 0 <= k < cfg.n:
         raise ValueError(f"flight {k} is not one of the {cfg.n} flights (0 to {cfg.n - 1})")
     d = draw(cfg, k)
-    o = _options(cfg, d, _engine(cfg))
+    o = _options(cfg, d)
     if cfg.vehicle is not None:
         o = _vehicle_options(o, cfg.vehicle, d["cg_direction_rad"], cfg.vehicle_overrides, log_every=1)
     return simulate(o)
@@ -344,7 +324,7 @@ def summary_text(res: dict) -> str:
                                          f" of the Dask scheduler {s['scheduler']}")
     over = "" if s.get("all_finite", True) else f" [over the {s['n_finite']} finite flights]"
     return (f"Monte Carlo: {s['n']} flights ({s['scenario']}, {s['profile']} profile, {s['vehicle']}, seed {s['seed']}, "
-            f"{s['engine']} engine, {where}) in {s['wall_s']:.2f} s{over}\n"
+            f"{where}) in {s['wall_s']:.2f} s{over}\n"
             f"  RMS position error norm (from 2 s): mean {1e3 * r['mean']:.2f} mm, median {1e3 * r['median']:.2f} mm, "
             f"95th pct {1e3 * r['p95']:.2f} mm, max {1e3 * r['max']:.2f} mm (flight {s['worst_flight']})\n"
             f"  max position error per flight: mean {1e3 * m['mean']:.2f} mm, 95th pct {1e3 * m['p95']:.2f} mm, "

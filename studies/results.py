@@ -47,7 +47,7 @@ def paper_reproduction():
                       ("paper, no drag, no pushes (C double)", dict(drag=False, pushes=False, precision="double")),
                       ("paper, drag, no pushes", dict(pushes=False)),
                       ("paper, drag, pushes (Fig. 3)", dict()),
-                      ("paper, drag, pushes, firmware mode", dict(mode="firmware", engine="c")),
+                      ("paper, drag, pushes, firmware mode", dict(mode="firmware")),
                       ("paper, drag feed-forward, no pushes", dict(pushes=False, drag_feedforward=True)),
                       ("paper, drag, numeric q_r rates (the paper's)", dict(pushes=False, rate_source="numeric"))):
         rows[label] = _m(**kw)[1]
@@ -61,7 +61,7 @@ def rate_sources():
              ("firmware", {"noise": TYPICAL_NOISE, "seed": 3}, ", sensor noise")]
     for mode, extra, tag in cases:
         for src in ("analytic", "jerksnap", "numeric"):
-            kw = dict(mode=mode, rate_source=src, pushes=False, engine="c" if mode == "firmware" else "python")
+            kw = dict(mode=mode, rate_source=src, pushes=False)
             kw.update(extra)
             run, m = _m(**kw)
             # chatter: second difference of q_r sampled at the position period (0.01 s) / 0.01^2
@@ -96,7 +96,7 @@ def attitude_rate_stability(tmpdir: Path):
         res = []
         for div in range(2, 13):
             f = 1000.0 / div
-            run, m = _m(mode="firmware", engine="c", att_rate_hz=f, trajectory=path, drag=False,
+            run, m = _m(mode="firmware", att_rate_hz=f, trajectory=path, drag=False,
                         rate_source="jerksnap" if name == "attitude loop alone" else name,
                         init_att_err=(0.02, -0.01, 0.01), params=prm)
             a = np.abs(run.q[:, 1:] - run.q_ref[:, 1:]).max(axis=1)
@@ -118,7 +118,7 @@ def attitude_rate_stability(tmpdir: Path):
 CORE_LEVEL = "core-level loop, idealised vehicle: comparison only, not a Crazyflie figure"
 SEED = 1                  # the firmware path's seed in every study (the vehicle's draws and its sensor noise)
 SEEDS = tuple(range(10))  # the seed spread column of firmware_path()
-FW_BASE = dict(profile="crazyflie", motor_lag=0.02, seed=SEED, engine="c")   # + vehicle, scenario, ...
+FW_BASE = dict(profile="crazyflie", motor_lag=0.02, seed=SEED)   # + vehicle, scenario, ...
 FW_CLI = "flatquat simulate --profile crazyflie --set motor_lag=0.02 --seed 1"  # the same, on the command line
 FW_CLI_OWN_LAG = "flatquat simulate --profile crazyflie --seed 1"   # a vehicle with its own motors' lag
 HEADLINE = "figure-8 T=4 s, crazyflie21"          # the README's Crazyflie headline (studies/readme.py)
@@ -161,7 +161,7 @@ def _fw_cases() -> list[tuple[str, dict, str]]:
             for name, (sc, cli) in (("figure-8 T=4 s", f4), ("hover", hv)):
                 cases.append((f"{name}, {veh}, {label}", dict(vehicle=veh, motor_lag=None, vehicle_overrides=ov,
                                                               **sc), f"{cli} --vehicle {veh} {cli_ov}"))
-    cases.append((PREVIOUS, dict(vehicle=None, **f4[0]), f"{f4[1]} --loop core --engine c"))
+    cases.append((PREVIOUS, dict(vehicle=None, **f4[0]), f"{f4[1]} --loop core"))
     return cases
 
 
@@ -178,7 +178,7 @@ def firmware_path() -> dict:
     for name, kw, cli in _fw_cases():
         if kw.get("vehicle") is None:
             kw = {k: v for k, v in kw.items() if k != "vehicle"}
-            m = _m(profile="crazyflie", motor_lag=0.02, engine="c", **kw)[1]
+            m = _m(profile="crazyflie", motor_lag=0.02, **kw)[1]
             m["path"] = "core-level loop (idealised plant)"
         else:
             m = _fw(**kw)[1]
@@ -226,32 +226,32 @@ def crazyflie_benchmark():
     for T in (4.0, 6.0):
         for ff in (False, True):
             for name, prm in (("accel fb", {}), ("PID alone", ALONE)):
-                kw = dict(scenario="figure8", period=T, profile="crazyflie", motor_lag=0.02, engine="c",
+                kw = dict(scenario="figure8", period=T, profile="crazyflie", motor_lag=0.02,
                           drag_feedforward=ff, params=prm)
                 rows[f"figure-8 T={T:g} s, 20 ms lag, drag, {name}{', drag ff' if ff else ''}"] = _m(**kw)[1]
     for src in ("jerksnap", "numeric"):
-        kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02, engine="c", rate_source=src)
+        kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02, rate_source=src)
         rows[f"figure-8 T=4 s, 20 ms lag, drag, accel fb, rates {src}"] = _m(**kw)[1]
     for ff in (False, True):
         for name, prm in (("accel fb", {}), ("PID alone", ALONE)):
-            kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.05, engine="c",
+            kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.05,
                       drag_feedforward=ff, params=prm)
             rows[f"figure-8 T=4 s, 50 ms lag, drag, {name}{', drag ff' if ff else ''}"] = _m(**kw)[1]
     from flatquat.sim.params import TYPICAL_NOISE
     rows["figure-8 T=4 s, 20 ms lag, drag, accel fb, sensor noise"] = _m(
-        scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02, engine="c", noise=TYPICAL_NOISE)[1]
+        scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02, noise=TYPICAL_NOISE)[1]
     # the feed-forward with a wrong coefficient (the plant keeps the paper's drag), with and without the estimate
     k = _paper_k_drag()
     for scale in (0.5, 1.5, 2.0):
         for name, prm in (("accel fb", {}), ("PID alone", ALONE)):
-            kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02, engine="c",
+            kw = dict(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02,
                       params={"k_drag": scale * k, **prm})
             rows[f"figure-8 T=4 s, 20 ms lag, drag, {name}, drag ff x{scale:g} of the plant's"] = _m(**kw)[1]
-    rows["paper, crazyflie, motors, pushes"] = _m(profile="crazyflie", engine="c")[1]
-    rows["paper, crazyflie, motors, 20 ms lag, pushes"] = _m(profile="crazyflie", engine="c", motor_lag=0.02)[1]
-    rows["paper, crazyflie, motors, 20 ms lag, pushes, PID alone"] = _m(profile="crazyflie", engine="c",
+    rows["paper, crazyflie, motors, pushes"] = _m(profile="crazyflie")[1]
+    rows["paper, crazyflie, motors, 20 ms lag, pushes"] = _m(profile="crazyflie", motor_lag=0.02)[1]
+    rows["paper, crazyflie, motors, 20 ms lag, pushes, PID alone"] = _m(profile="crazyflie",
                                                                         motor_lag=0.02, params=ALONE)[1]
-    rows["paper, crazyflie, motors, 20 ms lag, drag ff, no pushes"] = _m(profile="crazyflie", engine="c",
+    rows["paper, crazyflie, motors, 20 ms lag, drag ff, no pushes"] = _m(profile="crazyflie",
                                                                          motor_lag=0.02, drag_feedforward=True,
                                                                          pushes=False)[1]
     return rows
@@ -273,10 +273,10 @@ def dob_sweep():
         r = {"dob_bw_rad_s": bw}
         for key, lag, noise in (("rms_20ms_m", 0.02, None), ("rms_50ms_m", 0.05, None),
                                 ("rms_20ms_noise_m", 0.02, TYPICAL_NOISE)):
-            r[key] = _m(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=lag, engine="c",
+            r[key] = _m(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=lag,
                         noise=noise, params=prm)[1]["rms_pos_err_norm_m"]
         r["predicted_20ms_m"] = gd.figure8_drag_rms(pos, att, 0.02, dob_bw=bw)
-        run, m = _m(profile="crazyflie", motor_lag=0.05, engine="c", init_pos_err=(0.2, -0.1, 0.1),
+        run, m = _m(profile="crazyflie", motor_lag=0.05, init_pos_err=(0.2, -0.1, 0.1),
                     init_att_err=(0.1234, 0.1234, 0), init_rate=(3, -2, 5), params=prm, pushes=False, t_end=8.0,
                     drag=False)
         r["disturbed_50ms_final_err_m"] = float(np.abs(run.pos_err[-500:]).max())
@@ -376,9 +376,9 @@ def gain_sweep():
             r[f"min_damping_{int(tau * 1e3)}ms"] = z
         r["predicted_20ms_m"] = gd.figure8_drag_rms(pos, att, 0.02) if r["min_damping_50ms"] > 0 else float("nan")
         for key, lag, ff in (("rms_20ms_m", 0.02, False), ("rms_20ms_ff_m", 0.02, True), ("rms_50ms_m", 0.05, False)):
-            r[key] = _m(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=lag, engine="c",
+            r[key] = _m(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=lag,
                         drag_feedforward=ff, params=prm)[1]["rms_pos_err_norm_m"]
-        run, m = _m(profile="crazyflie", motor_lag=0.05, engine="c", init_pos_err=(0.2, -0.1, 0.1),
+        run, m = _m(profile="crazyflie", motor_lag=0.05, init_pos_err=(0.2, -0.1, 0.1),
                     init_att_err=(0.1234, 0.1234, 0), init_rate=(3, -2, 5), params=prm, pushes=False, t_end=8.0,
                     drag=False)
         r["disturbed_50ms_final_err_m"] = float(np.abs(run.pos_err[-500:]).max())
@@ -406,7 +406,7 @@ def mass_absorption():
             if fw:
                 run, m = _fw(mass_scale=ms, pushes=False, **kw)
             else:
-                run, m = _m(profile="crazyflie", engine="c", motor_lag=0.02, mass_scale=ms, pushes=False, **kw)
+                run, m = _m(profile="crazyflie", motor_lag=0.02, mass_scale=ms, pushes=False, **kw)
             ez = np.abs(run.pos_err[:, 2])
             above = np.nonzero(ez > 5e-3)[0]
             settle = float(run.t[above[-1]]) if above.size else 0.0

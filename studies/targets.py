@@ -15,12 +15,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flatquat.sim.loop import Run
+from flatquat.sim.run import Run
 from flatquat.sim.simulation import SimOptions, simulate
 
 SEED = 1
 MC_FLIGHTS = 200
-BASE = dict(profile="crazyflie", motor_lag=0.02, seed=SEED, engine="c", vehicle="crazyflie21")
+BASE = dict(profile="crazyflie", motor_lag=0.02, seed=SEED, vehicle="crazyflie21")
 CLI = "flatquat simulate --profile crazyflie --seed 1 --vehicle crazyflie21"   # + --set motor_lag=, the case
 RECOVER_BAND_M = 0.020    # m: "back within 20 mm"
 SETTLE_BAND_M = 0.005     # m: "hover within 5 mm"

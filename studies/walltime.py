@@ -2,8 +2,7 @@
 
   paper_flight_fw_c_s          the 20 s paper flight, firmware mode (1 kHz plant, 500/100 Hz core), C float core,
                                whole loop in C (sim.cloop); target <= 0.3 s
-  paper_flight_fw_py_s         the same flight, loop in Python, the C core through cffi
-  paper_flight_continuous_s    the paper's set-up (RK4 0.01 s, controller in every stage), C core through cffi
+  paper_flight_continuous_s    the paper's set-up (RK4 0.01 s, controller in every stage), whole loop in C
   montecarlo_1000_s            1000 seeded flights (paper scenario, crazyflie profile, noise, +-20 % mass and
                                inertia, initial errors) on 2 worker processes; target <= 30 s
   firmware_1h_cpu_s            a one-hour flight on the firmware path (the app on the crazyflie21 vehicle,
@@ -59,13 +58,11 @@ def run(repeat: int = 3, mc_flights: int = 1000, workers: int = 2) -> dict:
     from flatquat.studies.montecarlo import MCConfig, run_montecarlo
     from flatquat.sim.simulation import SimOptions, simulate
     out = {}
-    out["paper_flight_fw_c_s"] = _best(lambda: simulate(SimOptions(mode="firmware", engine="c")), repeat)
-    out["paper_flight_fw_py_s"] = _best(lambda: simulate(SimOptions(mode="firmware")), 1)
-    out["paper_flight_continuous_s"] = _best(lambda: simulate(SimOptions(mode="continuous")), 1)
+    out["paper_flight_fw_c_s"] = _best(lambda: simulate(SimOptions(mode="firmware")), repeat)
+    out["paper_flight_continuous_s"] = _best(lambda: simulate(SimOptions(mode="continuous")), repeat)
     run_montecarlo(MCConfig(n=workers, workers=workers))       # warm-up (builds, imports)
     mc = run_montecarlo(MCConfig(n=mc_flights, workers=workers))
     out["montecarlo_1000_s" if mc_flights == 1000 else f"montecarlo_{mc_flights}_s"] = mc["summary"]["wall_s"]
-    out["montecarlo_engine"] = mc["summary"]["engine"]
     out["montecarlo_workers"] = mc["summary"]["workers"]
     lf = long_flight()
     out["firmware_1h_cpu_s"], out["firmware_1h_peak_rss_mb"] = lf["cpu_s"], lf["peak_rss_mb"]
@@ -77,9 +74,8 @@ def run(repeat: int = 3, mc_flights: int = 1000, workers: int = 2) -> dict:
 
 def table(r: dict) -> str:
     rows = [("20 s paper flight, firmware mode, C loop + C core (float)", "paper_flight_fw_c_s"),
-            ("20 s paper flight, firmware mode, Python loop + C core", "paper_flight_fw_py_s"),
-            ("20 s paper flight, continuous mode (RK4 0.01 s), Python loop + C core", "paper_flight_continuous_s"),
-            (f"1000-flight Monte Carlo, {r.get('montecarlo_workers')} workers ({r.get('montecarlo_engine')} engine)",
+            ("20 s paper flight, continuous mode (RK4 0.01 s), C loop + C core (float)", "paper_flight_continuous_s"),
+            (f"1000-flight Monte Carlo, {r.get('montecarlo_workers')} workers (C loop)",
              "montecarlo_1000_s"),
             ("1 h flight, firmware path (app on crazyflie21), C engine: CPU time", "firmware_1h_cpu_s"),
             ("the same: peak memory of its process (MB, not s)", "firmware_1h_peak_rss_mb")]

@@ -3,8 +3,8 @@ controller core (firmware_shim/core, through the cffi bindings, float or double)
 and a few attitude helpers. A helper module, not a test module: pytest does not collect it; tests import it as
 `flight` (tests/ is on sys.path), never from another test module.
 
-The plant is the simulator's, `flatquat.sim.plant.Plant`, with the parameters of `flatquat.sim.params`; there is
-no second plant in Python. `FlyingPlant` below only holds its state (z, q), the held command and two counters of
+The plant is the Python transcription of the simulator's (tests/plant_reference.py `Plant`, which the simulator's C
+plant is held to step by step), with the parameters of `flatquat.sim.params`. `FlyingPlant` below only holds its state (z, q), the held command and two counters of
 the motor model (read from the simulator's own allocation functions). Flying the core against the simulator's
 plant does not make these tests circular: the plant is not derived from the controller, and it is tested on its
 own against the paper's equations (29)-(30), (3), (10), the firmware's allocation and cap, the lag and the
@@ -23,8 +23,10 @@ import math
 import numpy as np
 
 from flatquat.codegen import bindings
+from flatquat.sim.allocation import clip_motors, motors_from_wrench
 from flatquat.sim.params import G, PlantParams, crazyflie_plant, paper_plant
-from flatquat.sim.plant import Plant, clip_motors, motors_from_wrench, quat_mul
+from flatquat.sim.plant import quat_mul
+from plant_reference import Plant
 
 PRECISIONS = ("float", "double")
 CF_THRUST_MAX = crazyflie_plant().thrust_max   # N per motor (platform_defaults_cf2.h)
@@ -53,7 +55,7 @@ def attitude_of(acc, yaw):
 # the plant: the simulator's, with the state and the held command
 
 class FlyingPlant:
-    """`flatquat.sim.plant.Plant(params)` with its state: at rest at the origin, level, the actuators producing the
+    """`plant_reference.Plant(params)` with its state: at rest at the origin, level, the actuators producing the
     hover wrench, hover commanded. `command` holds a wrench (zero-order hold) until the next; `step` integrates.
 
     capped:  commands on which the firmware's cap acted (a motor above thrust_max; with motors only)

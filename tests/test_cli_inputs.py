@@ -133,7 +133,6 @@ OPTION_CASES = [
     (["simulate", "--profile", "crazyflie", "--loop", "core", "--vehicle", "cf21bl"], "--vehicle",
      "only on the firmware loop"),
     (["simulate", "--vehicle", "none"], "--vehicle", "invalid choice"),
-    (["simulate", "--engine", "rust"], "--engine", "invalid choice"),
     (["simulate", "--period", "3"], "--period", "only with --scenario figure8"),
     (["simulate", "--time-scale", "0"], "--time-scale", "> 0"),
     (["simulate", "--takeoff", "-1"], "--takeoff", "> 0"),
@@ -193,7 +192,6 @@ SET_CASES = [
     (["--core", "noise=typical"], "--core noise", "only on the core loop"),
     (["--core", "precision=quad"], "--core precision", "must be float or double, got 'quad'"),
     (["--core", "frobnicate=1"], "--core frobnicate", "unknown name"),
-    (["--engine", "python"], "--engine", "the continuous loop runs in Python around the C core"),
 ]
 
 
@@ -251,16 +249,15 @@ def test_set_converts_the_users_units_to_the_simulations():
 
 
 def test_the_loop_is_one_option():
-    for argv, mode, vehicle, engine, controller in (
-            ([], "continuous", None, None, "c"),
-            (CF, "firmware", "crazyflie21", None, "c"),
-            (CF + ["--vehicle", "cf21bl", "--engine", "python"], "firmware", "cf21bl", "python", "c"),
-            (CF + ["--loop", "core"], "firmware", None, None, "c"),
-            (CF + ["--loop", "core", "--engine", "c"], "firmware", None, "c", "c"),
-            (["--loop", "core", "--engine", "python"], "firmware", None, "python", "c"),
-            (CF + ["--loop", "continuous"], "continuous", None, None, "c")):
+    for argv, mode, vehicle, controller in (
+            ([], "continuous", None, "c"),
+            (CF, "firmware", "crazyflie21", "c"),
+            (CF + ["--vehicle", "cf21bl"], "firmware", "cf21bl", "c"),
+            (CF + ["--loop", "core"], "firmware", None, "c"),
+            (["--loop", "core"], "firmware", None, "c"),
+            (CF + ["--loop", "continuous"], "continuous", None, "c")):
         o = _options(argv)
-        assert (o.mode, o.vehicle, o.engine, o.controller) == (mode, vehicle, engine, controller), argv
+        assert (o.mode, o.vehicle, o.controller) == (mode, vehicle, controller), argv
 
 
 def test_figures_fly_what_simulate_flies():
@@ -276,30 +273,15 @@ def test_every_command_the_figures_print_is_its_flight():
     from flatquat.studies import results as rs
     for name, kw, cli_opts in rs._fw_cases():
         if kw.get("vehicle") is None:
-            want = SimOptions(profile="crazyflie", motor_lag=0.02, engine="c", seed=rs.SEED,
+            want = SimOptions(profile="crazyflie", motor_lag=0.02, seed=rs.SEED,
                               **{k: v for k, v in kw.items() if k != "vehicle"})
         else:
             want = SimOptions(**{**rs.FW_BASE, **kw})
         base = rs.FW_CLI_OWN_LAG if kw.get("motor_lag", 0.0) is None else rs.FW_CLI
         got = _options((base + " " + cli_opts).split()[2:])
         for o in (want, got):
-            o.mode, o.engine = o.resolved_mode(), o.resolved_engine()
+            o.mode = o.resolved_mode()
         assert dataclasses.asdict(got) == dataclasses.asdict(want), name
-
-
-def test_the_engines_fly_the_same_flight(tmp_path, capsys):
-    """--engine on the core loop: the compiled loop and the Python loop (the default) fly the same C core, bit for
-    bit."""
-    import json
-    figs = {}
-    for engine in ("default", "c", "python"):
-        rc, out, err = _run(["simulate", "--scenario", "figure8", "--duration", "2", "--loop", "core", "--json",
-                             str(tmp_path / f"{engine}.json")] + ([] if engine == "default" else ["--engine", engine]),
-                            capsys)
-        assert rc == 0, err
-        figs[engine] = json.loads((tmp_path / f"{engine}.json").read_text())
-    assert figs["c"]["rms_pos_err_m"] == figs["default"]["rms_pos_err_m"] == figs["python"]["rms_pos_err_m"]
-    assert figs["python"]["controller"] == figs["c"]["controller"] == "c"
 
 
 def test_bench_refuses_an_uncreatable_output_folder_before_measuring(tmp_path, capsys):
@@ -566,12 +548,11 @@ def test_takeoff_checks_join_the_trajectory(tmp_path):
 
 
 def test_start_yaw_is_the_references(tmp_path):
-    from flatquat.sim.plant import Plant
     from flatquat.sim.simulation import SimOptions, build_plant, build_trajectory, initial_state, simulate
     f = _pieces_file(tmp_path / "yaw.csv", n=4, duration=1.5, yaw=1.26)
     o = SimOptions(trajectory=str(f), profile="crazyflie", vehicle=None, noise=None)
     traj = build_trajectory(o)
-    z, q = initial_state(o, Plant(build_plant(o)), traj)
+    z, q = initial_state(o, build_plant(o), traj)
     assert 2 * np.arctan2(q[3], q[0]) == pytest.approx(1.26) and q[1] == q[2] == 0.0
     _, m = simulate(o)
     assert m["max_att_err_deg"] < 0.5, m["max_att_err_deg"]                    # no yaw transient at the start

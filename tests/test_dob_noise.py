@@ -11,7 +11,7 @@ import pytest
 from flatquat.sim.simulation import SimOptions, simulate
 from flatquat.studies.targets import OFF_SLACK
 
-BASE = dict(profile="crazyflie", engine="c", vehicle="crazyflie21", motor_lag=0.02, seed=1)
+BASE = dict(profile="crazyflie", vehicle="crazyflie21", motor_lag=0.02, seed=1)
 OFF = (("dobBw", 0.0),)
 
 

@@ -196,16 +196,16 @@ def test_version(installed):
 
 
 def test_simulate_from_another_folder(installed):
-    """The README's command (crazyflie profile: firmware mode), then the same flight with `--engine c` (the whole
-    loop in compiled C): both exit 0 and write finite JSON, nothing is compiled at run time, nothing is written
+    """The README's command (crazyflie profile: the firmware loop), then the same flight on the core loop (the
+    controller core in the C loop): both exit 0 and write finite JSON, nothing is compiled at run time, nothing is written
     next to the JSON. (How well they track is the simulation tests' business, not the install's.)"""
     work = installed["tmp"] / "elsewhere"
     work.mkdir()
     cache = installed["tmp"] / "cache"
     env = dict(installed["env"], FLATQUAT_CACHE=str(cache))
     fq = installed["venv"] / "bin" / "flatquat"
-    for engine, extra in (("default", []), ("c", ["--engine", "c"])):
-        out = work / f"out_{engine}.json"
+    for loop, extra in (("firmware", []), ("core", ["--loop", "core"])):
+        out = work / f"out_{loop}.json"
         run([fq, *SIMULATE, *extra, "--json", out.name], cwd=work, env=env)
         assert out.is_file(), f"--json {out.name} not written"
         m = json.loads(out.read_text())
@@ -214,7 +214,7 @@ def test_simulate_from_another_folder(installed):
         assert m["rms_pos_err_norm_m"] > 0, m
     compiled = [p for p in cache.rglob("*") if p.suffix in (".so", ".o", ".c")] if cache.exists() else []
     assert not compiled, f"compiled at run time: {compiled}"
-    assert sorted(p.name for p in work.iterdir()) == ["out_c.json", "out_default.json"]
+    assert sorted(p.name for p in work.iterdir()) == ["out_core.json", "out_firmware.json"]
 
 
 def test_checked_api_from_the_install(installed):

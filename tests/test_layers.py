@@ -203,7 +203,7 @@ def test_no_import_by_the_repository_folder_names():
 def test_the_graph_sees_relative_and_function_level_imports():
     graph, _ = import_graph()
     assert "flatquat.paths" in graph["flatquat.codegen.bindings"]        # from .. import paths
-    assert "flatquat.sim.c_core" in graph["flatquat.sim.simulation"]     # inside a function
+    assert "flatquat.sim.cloop" in graph["flatquat.sim.simulation"]      # inside a function
     assert "flatquat.studies.results" in graph["flatquat.cli"]           # in a function
     assert "flatquat" in graph["flatquat.cli"]                           # from . import __version__
 

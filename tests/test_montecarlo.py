@@ -118,8 +118,8 @@ def test_a_non_finite_flight_exits_1_and_is_named(tmp_path, capsys, monkeypatch)
     statistics over the finite flights only (and said so)."""
     real = montecarlo.flight
 
-    def flight(cfg, i, engine=None):
-        f = real(cfg, i, engine)
+    def flight(cfg, i):
+        f = real(cfg, i)
         if i == 2:
             f.update(finite=False, rms_pos_err_norm_m=float("nan"), max_pos_err_m=float("nan"))
         return f

@@ -20,7 +20,7 @@ T0, DUR = 4.0, 0.5
 
 
 def fly(motor, gain=0.5, seed=1):
-    return simulate(SimOptions(profile="crazyflie", engine="c", vehicle="crazyflie21", motor_lag=0.02, seed=seed,
+    return simulate(SimOptions(profile="crazyflie", vehicle="crazyflie21", motor_lag=0.02, seed=seed,
                                scenario="hover", t_end=10.0,
                                vehicle_overrides={"motor_fault": (motor, gain, T0, DUR)}))
 
@@ -43,7 +43,7 @@ def test_a_half_motor_for_half_a_second_keeps_the_altitude(motor):
 def test_without_a_fault_the_yaw_yield_does_not_act():
     """No fault, the figure-eight: the heading is held as before (the yield only acts when a motor would leave
     [0, THRUST_MAX])."""
-    run, m = simulate(SimOptions(profile="crazyflie", engine="c", vehicle="crazyflie21", motor_lag=0.02, seed=1,
+    run, m = simulate(SimOptions(profile="crazyflie", vehicle="crazyflie21", motor_lag=0.02, seed=1,
                                  scenario="figure8", period=4.0))
     yaw = np.degrees(2.0 * np.arctan2(run.q[:, 3], run.q[:, 0]))
     assert np.abs(yaw[run.t >= 1.0]).max() < 3.0

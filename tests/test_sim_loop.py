@@ -1,4 +1,5 @@
-"""Closed-loop flights (sim/): the C controller core's float build against its double build, tracking to numerical
+"""Closed-loop flights (sim/): the C loops against their Python transcription (tests/loop_reference.py), the C
+controller core's float build against its double build, tracking to numerical
 precision without drag, the drag's cost, pushes, model mismatch, the Monte Carlo, the CLI. (The core itself is
 checked against the generated steps, SymPy and the paper's NumPy transcription: test_steps, test_generated_*.)
 
@@ -99,21 +100,56 @@ def test_model_mismatch_stays_bounded(mass_scale, inertia_scale):
     np.testing.assert_allclose(run.pos_err[hover_end, 2], expected, rtol=0.05)
 
 
-def test_c_loop_equals_python_loop_crazyflie_with_lag_and_noise():
-    """The whole firmware-mode loop in C is the Python loop, bit for bit (double)."""
-    kw = dict(profile="crazyflie", precision="double", mode="firmware", motor_lag=0.02, t_end=3.0,
-              noise=Noise(pos=1e-3, vel=5e-3, att=2e-3, gyro=5e-3), seed=7, init_pos_err=(0.05, -0.03, 0.02))
-    a, _ = simulate(SimOptions(engine="python", **kw))
-    b, _ = simulate(SimOptions(engine="c", **kw))
-    assert np.abs(a.pos - b.pos).max() <= 1e-12
-    assert np.abs(a.wrench_cmd - b.wrench_cmd).max() <= 1e-12
+LOGGED = ("pos", "vel", "q", "omega", "q_ref", "wrench_cmd", "wrench")
+
+
+def _assert_same_run(c, py, rtol=1e-9):
+    """The C loop's log against the Python reference's: every logged column within rtol of the column's largest
+    magnitude (a relative error with a floor at zero crossings), the saturation and the status exactly; the worst
+    element named."""
+    assert c.t.shape == py.t.shape and np.array_equal(c.t, py.t)
+    for name in LOGGED:
+        a, b = getattr(c, name), getattr(py, name)
+        scale = np.maximum(np.abs(b).max(axis=0), 1e-300)
+        rel = np.abs(a - b) / scale
+        i, j = np.unravel_index(np.argmax(rel), rel.shape)
+        assert rel[i, j] <= rtol, (f"{name}[{j}] at t = {c.t[i]:.3f} s: C {a[i, j]!r}, Python {b[i, j]!r} "
+                                   f"(relative {rel[i, j]:.2e} of {scale[j]:.3g})")
+    assert np.array_equal(c.saturated, py.saturated) and np.array_equal(c.flags, py.flags)
+
+
+LOOP_CASES = {
+    # the paper's set-up: drag, the three pushes, the float core
+    "continuous, paper": dict(),
+    # the acceleration input (dob_bw > 0), motor limits and lag, initial errors, numerical rates, double
+    "continuous, crazyflie, lag": dict(profile="crazyflie", mode="continuous", motor_lag=0.02, t_end=6.0,
+                                       init_pos_err=(0.05, -0.03, 0.02), rate_source="numeric",
+                                       precision="double"),
+    # the core loop at the firmware's rates with the core-level noise, lag, initial errors
+    "core, crazyflie, lag and noise": dict(profile="crazyflie", precision="double", mode="firmware",
+                                           motor_lag=0.02, t_end=3.0, seed=7, init_pos_err=(0.05, -0.03, 0.02),
+                                           noise=Noise(pos=1e-3, vel=5e-3, att=2e-3, gyro=5e-3, acc=0.1)),
+    "core, paper, float": dict(mode="firmware", t_end=10.0),
+}
+
+
+@pytest.mark.parametrize("case", list(LOOP_CASES))
+def test_c_loop_equals_python_reference(case):
+    """The C loops (sim/csrc/fqs_loop.c) fly what their Python transcription in tests/loop_reference.py flies
+    around the same core on the Python plant (tests/plant_reference.py): to 1e-9 relative (measured: equal bit
+    for bit)."""
+    import loop_reference
+    o = SimOptions(**LOOP_CASES[case])
+    c, _ = simulate(o)
+    assert c.info["mode"] == o.resolved_mode() and c.info["finite"]
+    _assert_same_run(c, loop_reference.simulate(o))
 
 
 def test_crazyflie_figure_eight_with_drag_feedforward():
     """The Crazyflie benchmark flight (motor limits, 20 ms lag, drag) with the drag feed-forward: <= 5 mm RMS
     (2.2 mm measured)."""
     run, m = simulate(SimOptions(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=0.02,
-                                 drag_feedforward=True, engine="c"))
+                                 drag_feedforward=True))
     assert m["window_s"] == [4.0, 16.0]
     assert m["rms_pos_err_norm_m"] <= 0.005, m["rms_pos_err_m"]
     assert m["time_saturated_s"] == 0.0
@@ -129,7 +165,7 @@ def test_crazyflie_figure_eight_gains_alone():
     drag rejection: the retuned gains (64 mm measured with the former attitude layer, 18 mm with the profile's)
     more than halve the former profile's error (149 mm) and stay within the motor limits, with 20 and 50 ms of lag;
     the benchmark's target, <= 10 mm, is out of their reach."""
-    kw = dict(scenario="figure8", period=4.0, profile="crazyflie", engine="c")
+    kw = dict(scenario="figure8", period=4.0, profile="crazyflie")
     alone = {"dob_bw": 0.0}
     _, m20 = simulate(SimOptions(motor_lag=0.02, params=alone, **kw))
     _, m50 = simulate(SimOptions(motor_lag=0.05, params=alone, **kw))
@@ -150,13 +186,13 @@ def test_crazyflie_benchmark_with_the_acceleration_feedback():
     kw = dict(scenario="figure8", period=4.0, profile="crazyflie")
     out = {}
     for lag in (0.02, 0.05):
-        run, m = simulate(SimOptions(motor_lag=lag, engine="c", **kw))
+        run, m = simulate(SimOptions(motor_lag=lag, **kw))
         e = np.linalg.norm(run.pos_err, axis=1)
         assert m["rms_pos_err_norm_m"] <= 0.010, m["rms_pos_err_m"]
         assert e[run.t >= 6.0].max() <= 0.015, e[run.t >= 6.0].max()
         assert m["time_saturated_s"] == 0.0 and m["flagged_steps"] == 0
         out[lag] = m
-    _, alone = simulate(SimOptions(motor_lag=0.02, engine="c", params={"dob_bw": 0.0}, **kw))
+    _, alone = simulate(SimOptions(motor_lag=0.02, params={"dob_bw": 0.0}, **kw))
     assert out[0.02]["rms_pos_err_norm_m"] < 0.4 * alone["rms_pos_err_norm_m"]
 
 
@@ -167,7 +203,7 @@ def test_crazyflie_absorbs_a_mass_error_within_seconds(mass_scale):
     acceleration feedback as with the PID alone: a disturbance constant from the start is the estimate's slow part,
     which is the integral term's (fq_controller.c, design note 'Disturbance estimate'; an estimate that takes it
     gives 10 mm, 0.4 s); the former gains took the whole flight."""
-    kw = dict(profile="crazyflie", engine="c", motor_lag=0.02, mass_scale=mass_scale, pushes=False)
+    kw = dict(profile="crazyflie", motor_lag=0.02, mass_scale=mass_scale, pushes=False)
     peaks = []
     for params, bound in (({}, 4.0), ({"dob_bw": 0.0}, 4.0), ({**FORMER_CF_GAINS, "dob_bw": 0.0}, None)):
         run, m = simulate(SimOptions(params=params, **kw))

@@ -1,12 +1,15 @@
-"""The simulation model (sim/plant.py, sim/csrc/fqs_plant.c): integrator order and norm, (29)-(30), (10), the
-Crazyflie allocation and its limits, and the C plant against the Python plant."""
+"""The simulation model: its Python transcription (tests/plant_reference.py) against the paper's equations, the
+integrator's order and norm, (29)-(30), (10), the Crazyflie allocation and its limits (sim/allocation.py); then
+the simulator's C plant (sim/csrc/fqs_plant.c) against that transcription step by step."""
 import math
 
 import numpy as np
 import pytest
 
+from flatquat.sim.allocation import clip_motors, motors_from_wrench, saturate_wrench, wrench_from_motors
 from flatquat.sim.params import PlantParams, Push, crazyflie_plant, paper_plant, paper_pushes
-from flatquat.sim.plant import Plant, clip_motors, motors_from_wrench, quat_exp, quat_mul, saturate_wrench, wrench_from_motors
+from flatquat.sim.plant import quat_exp, quat_mul
+from plant_reference import Plant
 
 
 def _free_spin(h, T=2.0):

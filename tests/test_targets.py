@@ -10,7 +10,7 @@ import pytest
 
 from flatquat.cli import simulate_main
 from flatquat.studies import targets as tg
-from flatquat.sim.loop import Run
+from flatquat.sim.run import Run
 from flatquat.trajectories.trajectory import RefSample
 
 

@@ -13,7 +13,7 @@ from flatquat.vehicles import design
 from flatquat.sim.metrics import feasibility
 from flatquat.sim.simulation import SimOptions, build_plant, build_trajectory, simulate
 
-BASE = dict(profile="crazyflie", engine="c", vehicle="crazyflie21", motor_lag=0.02, seed=1)
+BASE = dict(profile="crazyflie", vehicle="crazyflie21", motor_lag=0.02, seed=1)
 
 
 def test_the_limits_are_derived_from_the_motors_and_the_worst_torque():
