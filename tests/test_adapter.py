@@ -18,7 +18,7 @@ import tooling
 from flatquat.codegen.build_bindings import header_cdef
 from tooling import need
 
-from flatquat.sim.plant import quat_mul
+from flatquat.sim.rotation import quat_mul
 from flight import attitude_of, axis_angle_quat, crazyflie_vehicle
 
 APP = tooling.APP

@@ -13,7 +13,7 @@ import pytest
 from flatquat.codegen import bindings
 import tooling
 
-from flatquat.sim.plant import quat_mul
+from flatquat.sim.rotation import quat_mul
 from flight import G, attitude_of, axis_angle_quat
 
 PRECISIONS = ("float", "double")

@@ -1,7 +1,8 @@
 """Closed-loop tests of the controller core (firmware_shim/core) through the cffi bindings, float and double.
 
-The loop, the trajectories and the plant are in tests/flight.py: the plant is the simulator's
-(flatquat.sim.plant.Plant, tested against the paper's equations in tests/test_sim_plant.py), the paper vehicle
+The loop, the trajectories and the plant are in tests/flight.py: the plant is the Python transcription the
+simulator's C plant is held to (tests/plant_reference.py Plant, tested against the paper's equations in
+tests/test_sim_plant.py), the paper vehicle
 with the drag (30) and ideal actuators, or the Crazyflie with the firmware's motor allocation and cap and a
 first-order motor lag; 1 kHz, the controller at the firmware's rates (attitude 500 Hz, position 100 Hz).
 """

@@ -1,4 +1,6 @@
-"""The simulation model of Section 4.1 and its integrator.
+"""The simulation model of Section 4.1 and its integrator in Python: the independent reference the C plant
+(sim/csrc/fqs_plant.c, the simulator's one plant) is held to step by step (tests/test_sim_plant.py), and the plant
+of the Python loops of tests/loop_reference.py and tests/flight.py.
 
   m xi_dd   = m g + R(q) e_z T + F_D + F_ext        (29), R from (2), gravity g = [0, 0, -g]
   F_D       = -1/2 rho C_D A |xi_d| xi_d             (30)
@@ -17,39 +19,16 @@ with the inverse derivative of the exponential map truncated after the terms tha
   u_dot = omega + 1/2 u x omega + 1/12 u x (u x omega),
 so |q| = 1 holds to rounding at every step without renormalisation, and the step is fourth order (tested).
 
-Pure Python floats on purpose: for 3-vectors they are several times faster than NumPy calls.
+Pure Python floats on purpose: for 3-vectors they are several times faster than NumPy calls. The quaternion
+helpers and the allocation are the package's (flatquat.sim.rotation, flatquat.sim.allocation).
 """
 from __future__ import annotations
 
 import math
 
+from flatquat.sim.allocation import saturate_wrench
 from flatquat.sim.params import PlantParams, Push
-
-SQRT1_2 = 0.707106781   # the firmware's constant in the arm of the allocation
-
-
-def quat_mul(p, q):
-    """Hamilton product p (x) q, scalar first (the product of (3))."""
-    p0, p1, p2, p3 = p
-    q0, q1, q2, q3 = q
-    return (p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3,
-            p0 * q1 + p1 * q0 + p2 * q3 - p3 * q2,
-            p0 * q2 - p1 * q3 + p2 * q0 + p3 * q1,
-            p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0)
-
-
-def quat_exp(u):
-    """Unit quaternion of the rotation vector u (rad): [cos(|u|/2), sin(|u|/2) u/|u|]."""
-    ux, uy, uz = u
-    th2 = ux * ux + uy * uy + uz * uz
-    if th2 < 1e-12:
-        c = 1.0 - th2 / 8.0 + th2 * th2 / 384.0
-        s = 0.5 - th2 / 48.0 + th2 * th2 / 3840.0      # sin(th/2)/th
-    else:
-        th = math.sqrt(th2)
-        c = math.cos(0.5 * th)
-        s = math.sin(0.5 * th) / th
-    return (c, s * ux, s * uy, s * uz)
+from flatquat.sim.rotation import quat_exp, quat_mul
 
 
 def _cross(a, b):
@@ -92,57 +71,6 @@ def rkmk4(f, t: float, z: list, q: tuple, h: float):
     return z_new, quat_mul(q, quat_exp(u))
 
 
-# -- actuation --------------------------------------------------------------------------------------------------
-def motors_from_wrench(T, tx, ty, tz, p: PlantParams):
-    """Crazyflie force-torque allocation (power_distribution_quadrotor.c): per-motor thrusts in N (unclipped).
-    arm = 0.707106781 * ARM_LENGTH; r = 0.25/arm tau_x, p = 0.25/arm tau_y, y = 0.25 tau_z / THRUST2TORQUE."""
-    arm = SQRT1_2 * p.arm_length
-    t4 = 0.25 * T
-    r = 0.25 / arm * tx
-    pp = 0.25 / arm * ty
-    y = 0.25 * tz / p.thrust2torque
-    return (t4 - r - pp - y, t4 - r + pp + y, t4 + r + pp - y, t4 + r - pp + y)
-
-
-def wrench_from_motors(m, p: PlantParams):
-    """Inverse of the allocation: (T N, tau_x, tau_y, tau_z N m) from the four motor thrusts (N)."""
-    arm = SQRT1_2 * p.arm_length
-    m1, m2, m3, m4 = m
-    return (m1 + m2 + m3 + m4,
-            arm * (-m1 - m2 + m3 + m4),
-            arm * (-m1 + m2 + m3 - m4),
-            p.thrust2torque * (-m1 + m2 - m3 + m4))
-
-
-def motors_saturated(raw, p: PlantParams) -> bool:
-    """The one saturation measure: a motor thrust (N, before clipping) outside [0, THRUST_MAX]. The flight's
-    "sat (s)" counts it on the commanded motors (saturate_wrench; sim/csrc and the firmware path do the same test),
-    metrics.feasibility on the reference's exact demand."""
-    return max(raw) > p.thrust_max or min(raw) < 0.0
-
-
-def clip_motors(m, p: PlantParams):
-    """Each motor floored at 0; then, when one exceeds THRUST_MAX, all are lowered together by the excess
-    (the firmware's cap: attitude over altitude); floored at 0 again. Returns (motors, saturated?)."""
-    m = [mi if mi > 0.0 else 0.0 for mi in m]
-    top = max(m)
-    sat = top > p.thrust_max
-    if sat:
-        red = top - p.thrust_max
-        m = [mi - red if mi > red else 0.0 for mi in m]
-    return tuple(m), sat
-
-
-def saturate_wrench(w, p: PlantParams):
-    """The wrench the motors actually produce for the command w = (T, tau) (identity when p.motors is off).
-    Returns (wrench, saturated?) where saturated means a motor left [0, THRUST_MAX] before clipping."""
-    if not p.motors:
-        return tuple(w), False
-    raw = motors_from_wrench(w[0], w[1], w[2], w[3], p)
-    m, _ = clip_motors(raw, p)
-    return wrench_from_motors(m, p), motors_saturated(raw, p)
-
-
 class Plant:
     """(29)-(30), (3), (10) with optional motors, lag and pushes. `deriv` is the right-hand side."""
 
@@ -153,8 +81,8 @@ class Plant:
 
     def initial_state(self, pos, vel=(0.0, 0.0, 0.0), q=(1.0, 0.0, 0.0, 0.0), omega=(0.0, 0.0, 0.0)):
         """z, q for the vehicle at `pos` (m) with the actuators already producing the hover wrench."""
-        z = [float(v) for v in (*pos, *vel, *omega)] + [self.p.mass * self.p.g, 0.0, 0.0, 0.0]
-        return z, tuple(float(v) for v in q)
+        from flatquat.sim.simulation import hover_state
+        return hover_state(self.p, pos, vel, q, omega)
 
     def ext_force(self, t):
         fx = fy = fz = 0.0
