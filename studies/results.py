@@ -169,8 +169,8 @@ def firmware_path() -> dict:
     """The firmware path's table: the Crazyflie figures on the firmware path, ideal vs crazyflie21, figure-eight
     T = 4 and 6 s, hover (10 s at (0, 0, 1) m, scored from 2 s), the paper scenario with its pushes, and the stress
     cases on crazyflie21 (each replaces one knob of the preset: the CG offset (2, 1, 0) mm by (5, 0, 0) mm; the
-    accelerometer's 0.3 / 0.1 m/s^2 by 1.0 / 0.5; a motor fault multiplies that motor's drawn gain), all with the C
-    engine and seed SEED; the crazyflie21 rows also over SEEDS (RMS error norm only: the spread of the vehicle's
+    accelerometer's 0.3 / 0.1 m/s^2 by 1.0 / 0.5; a motor fault multiplies that motor's drawn gain), all on seed
+    SEED; the crazyflie21 rows also over SEEDS (RMS error norm only: the spread of the vehicle's
     draws and noise). Then every other vehicle of vehicles/ with its own motors' lag: the figure-eight, hover, the
     paper scenario and the stress cases (its plain rows over SEEDS too). Last row: the previous headline, the
     core-level loop on the idealised plant (comparison)."""
@@ -592,7 +592,7 @@ def firmware_path_report(res: dict) -> list[str]:
          "only what the firmware gives it (the high-level commander's setpoint, which has no snap: the app derives "
          "it from successive jerks; state_t and sensorData_t as the firmware fills them), its control_t through "
          "the firmware's force-torque power distribution and cap, PWM to thrust, then the vehicle "
-         "(sim/params.py VehicleParams, sim/csrc/fqs_fw.c; C engine, seed "
+         "(sim/params.py VehicleParams, sim/csrc/fqs_fw.c; seed "
          f"{SEED}). crazyflie21, the realistic Crazyflie 2.1: accelerometer noise {v.acc_noise:g} m/s^2 RMS after "
          f"the firmware's {v.acc_lpf_hz:g} Hz low-pass and bias {v.acc_bias:g} m/s^2 per axis; gyro noise and bias "
          f"{np.degrees(v.gyro_noise):g} deg/s ({v.gyro_lpf_hz:g} Hz low-pass); estimate noise "

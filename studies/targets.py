@@ -1,5 +1,5 @@
 """The robust crazyflie profile's targets (cases(), each with its limits): each case flown on the firmware path
-(the app in the loop on the realistic Crazyflie 2.1, C engine), once on the fixed seed SEED with its command, and
+(the app in the loop on the realistic Crazyflie 2.1), once on the fixed seed SEED with its command, and
 as a Monte Carlo over the vehicle's realism draws (MC_FLIGHTS flights: motor spread, biases, noise, the CG offset's
 direction, mass and inertia +-20 %, initial errors; sim.montecarlo), reported as mean and 95th percentile. The
 figures are measured, printed by `flatquat figures` into docs/figures/results.md, and never asserted here: the
@@ -231,7 +231,7 @@ def report(rows: dict) -> list[str]:
         return []
     mm = lambda x: f"{1e3 * x:.3g}"   # noqa: E731
     out = ["## The robust profile's targets", "",
-           "Firmware path, crazyflie21, C engine; the flight of seed 1 with its command, and the Monte Carlo over the "
+           "Firmware path, crazyflie21; the flight of seed 1 with its command, and the Monte Carlo over the "
            "vehicle's draws (" + f"{MC_FLIGHTS}" + " flights each: motor spread, biases, noise, CG direction, mass "
            "and inertia +-20 %, initial errors; mean / 95th percentile). Fault figures: altitude loss = max z_ref - z "
            "after the fault starts, lateral = max horizontal error after it, recovery = from the fault's start until "

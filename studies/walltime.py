@@ -6,7 +6,7 @@
   montecarlo_1000_s            1000 seeded flights (paper scenario, crazyflie profile, noise, +-20 % mass and
                                inertia, initial errors) on 2 worker processes; target <= 30 s
   firmware_1h_cpu_s            a one-hour flight on the firmware path (the app on the crazyflie21 vehicle,
-  firmware_1h_peak_rss_mb      figure-eight then hover, C engine, figures streamed, no log): CPU seconds and peak
+  firmware_1h_peak_rss_mb      figure-eight then hover, figures streamed, no log): CPU seconds and peak
                                memory of the process that flies it; targets <= 60 s, <= 500 MB
 Each single-flight figure is the best of `repeat` runs (the first, which may compile the C loop, is not timed).
 
@@ -77,7 +77,7 @@ def table(r: dict) -> str:
             ("20 s paper flight, continuous mode (RK4 0.01 s), C loop + C core (float)", "paper_flight_continuous_s"),
             (f"1000-flight Monte Carlo, {r.get('montecarlo_workers')} workers (C loop)",
              "montecarlo_1000_s"),
-            ("1 h flight, firmware path (app on crazyflie21), C engine: CPU time", "firmware_1h_cpu_s"),
+            ("1 h flight, firmware path (app on crazyflie21): CPU time", "firmware_1h_cpu_s"),
             ("the same: peak memory of its process (MB, not s)", "firmware_1h_peak_rss_mb")]
     lines = ["| simulation benchmark | wall time (s) | target (s) |", "|---|---|---|"]
     for label, key in rows:
@@ -97,7 +97,7 @@ def summary_lines(r: dict) -> list[str]:
         out.append(f"1000-flight Monte Carlo (crazyflie profile, noise, +-20 % mass and inertia) on "
                    f"{r['montecarlo_workers']} workers: {r[key]:.2f} s (target <= {TARGETS[key]:g} s).")
     if "firmware_1h_cpu_s" in r:
-        out.append(f"One-hour flight on the firmware path (the app on crazyflie21, C engine, figures streamed): "
+        out.append(f"One-hour flight on the firmware path (the app on crazyflie21, figures streamed): "
                    f"{r['firmware_1h_cpu_s']:.1f} s of CPU (target <= 60 s), peak memory "
                    f"{r['firmware_1h_peak_rss_mb']:.0f} MB (target <= 500 MB).")
     return out

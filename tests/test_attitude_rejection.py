@@ -1,5 +1,5 @@
 """The attitude layer rejects steady torques (fq_controller.c, design note 'Attitude layer'; vehicles/design.py):
-on the firmware path (the app itself, its PARAM defaults, C engine) with the centre of gravity 5 mm off centre and
+on the firmware path (the app itself, its PARAM defaults) with the centre of gravity 5 mm off centre and
 one motor at 85 % of its thrust (the worst steady torque the design takes), the hover has no limit cycle, recovers
 from the take-off transient (the disturbance acts from t = 0, the integrators start at 0), the figure-eight stays
 tracked where the weak motor has the thrust for it, and nothing is ever non-finite.

@@ -14,6 +14,7 @@ import socket
 import struct
 import time
 
+import numpy as np
 import pytest
 
 from cflib.crtp.crtpstack import CRTPPacket, CRTPPort   # the dev extra pins cflib
@@ -577,3 +578,71 @@ def test_the_server_flies_any_vehicle_file():
         assert abs(w.srv.veh.truth()[2] - 0.8) < 0.02
     finally:
         w.close()
+
+
+def test_relative_yaw_rotates_the_trajectory_as_the_firmware_does():
+    """plan_start_trajectory / traj_eval_transform (planner.c, pptraj.c): started relative with relative yaw at a
+    heading of 90 deg, a piece along +x flies along +y (position, velocity and acceleration rotated about z, the
+    yaw shifted, the start moved to where the vehicle is); relative yaw without a relative position does nothing;
+    reversed, only the position is shifted."""
+    from flatquat.crazyflie.simserver.highlevel_service import Planner
+    x = np.zeros(8)
+    x[1], x[2] = 0.3, 0.05                                          # x = 0.3 tau + 0.05 tau^2
+    coef = np.vstack([x, np.zeros(8), np.r_[1.0, np.zeros(7)], np.zeros(8)])
+    pieces = [(2.0, coef)]
+    start, yaw0 = np.array([0.5, -0.2, 1.0]), math.pi / 2
+    pl = Planner()
+    pl.start_trajectory(10.0, pieces, 1.0, False, True, True, start, yaw0)
+    ev = pl.eval(11.0)
+    assert ev.pos == pytest.approx([0.5, -0.2 + 0.35, 1.0], abs=1e-12)    # 0.3 + 0.05 along +y
+    assert ev.vel == pytest.approx([0.0, 0.4, 0.0], abs=1e-12)
+    assert ev.acc == pytest.approx([0.0, 0.1, 0.0], abs=1e-12)
+    assert ev.yaw == pytest.approx(yaw0)
+    pl.start_trajectory(10.0, pieces, 1.0, False, False, True, start, yaw0)   # not relative: no shift, no turn
+    ev = pl.eval(11.0)
+    assert ev.pos == pytest.approx([0.35, 0.0, 1.0]) and ev.yaw == 0.0
+    pl.start_trajectory(10.0, pieces, 1.0, True, True, True, start, yaw0)    # reversed: shifted, not turned
+    ev = pl.eval(10.0)
+    assert ev.pos == pytest.approx(start) and ev.yaw == 0.0
+
+
+@pytest.mark.firmware
+@pytest.mark.parametrize("reversed_,relative,relative_yaw,scale", [
+    (False, False, False, 1.0), (False, True, False, 2.0), (False, True, True, 1.0), (False, True, True, 0.5),
+    (True, True, False, 1.0), (True, True, True, 1.5), (False, False, True, 1.0)])
+def test_the_planner_flies_a_trajectory_as_the_firmwares(reversed_, relative, relative_yaw, scale):
+    """The sim-server's Planner against the firmware's own (planner.c plan_start_trajectory, plan_current_goal,
+    through its bindings): a two-piece trajectory with yaw, started from a turned, displaced vehicle; position,
+    velocity, acceleration and yaw agree to float rounding at times through both pieces and past the end."""
+    import tooling
+    from flatquat.crazyflie import compare
+    from flatquat.crazyflie.simserver.highlevel_service import Planner
+    tooling.need_firmware_tree()
+    cf = compare.load_bindings()
+    rng = np.random.default_rng(4)
+    coefs = [rng.normal(0.0, 0.3, (4, 8)) * (0.5 ** np.arange(8)) for _ in range(2)]
+    durations = [1.2, 0.8]
+    polys = cf.poly4d_malloc(2)
+    traj = cf.piecewise_traj()
+    traj.pieces, traj.n_pieces = polys, 2
+    for i, (d, c) in enumerate(zip(durations, coefs)):
+        p = cf.piecewise_get(traj, i)
+        for dim in range(4):
+            for j in range(8):
+                cf.poly4d_set(p, dim, j, float(c[dim, j]))
+        p.duration = d
+    t0, start, yaw0 = 3.0, (0.4, -0.3, 1.1), 1.2
+    traj.t_begin, traj.timescale = t0, scale
+    fw = cf.planner()
+    cf.plan_init(fw)
+    assert cf.plan_start_trajectory(fw, traj, reversed_, relative, relative_yaw, cf.mkvec(*start), yaw0) == 0
+    ours = Planner()
+    ours.start_trajectory(t0, [(d, c) for d, c in zip(durations, coefs)], scale, reversed_, relative, relative_yaw,
+                          np.array(start), yaw0)
+    for t in t0 + np.array([0.0, 0.3, 1.0, 1.5, 1.9, 2.4, 3.5]) * scale:
+        a, b = cf.plan_current_goal(fw, float(t)), ours.eval(float(t))
+        for name in ("pos", "vel", "acc"):
+            v = getattr(a, name)
+            assert np.allclose([v.x, v.y, v.z], getattr(b, name), atol=2e-5), (t, name)
+        assert math.isclose(math.remainder(a.yaw - b.yaw, 2 * math.pi), 0.0, abs_tol=2e-5), t
+

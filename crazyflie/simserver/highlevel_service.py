@@ -19,6 +19,7 @@ import numpy as np
 from flatquat.crazyflie.simserver.commander_service import null_setpoint
 from flatquat.crazyflie.simserver.crtp_common import PORT_HL, Malformed, log
 from flatquat.crazyflie.simserver.memory_service import TRAJECTORY_MEMORY_SIZE
+from flatquat.sim.firmware import body_rate_feedforward
 
 NUM_TRAJECTORY_DEFINITIONS = 10                         # crtp_commander_high_level.h
 POLY4D_BYTES = 132                                      # pptraj.h: float p[4][8] + float duration
@@ -56,7 +57,8 @@ class Eval:
 
 class Planner:
     """planner.c: IDLE (stopped: the null setpoint), FLYING, LANDING (IDLE when finished), DISABLED; a piecewise
-    trajectory with t_begin, time scale, reversed, and the shift of a relative start."""
+    trajectory with t_begin, time scale, reversed, and the shift and yaw rotation of a relative start
+    (pptraj.c traj_eval_transform)."""
     IDLE, FLYING, LANDING, DISABLED = "idle", "flying", "landing", "disabled"
 
     def __init__(self):
@@ -65,7 +67,8 @@ class Planner:
         self.t_begin = 0.0
         self.timescale = 1.0
         self.reversed = False
-        self.shift = np.zeros(4)
+        self.shift = np.zeros(3)        # m
+        self.shift_yaw = 0.0            # rad
 
     @property
     def duration(self) -> float:
@@ -78,13 +81,13 @@ class Planner:
         total = sum(d for d, _ in self.pieces)
         s = (t - self.t_begin) / self.timescale
         sign = 1.0
-        if self.reversed:
-            s, sign = total - s, -1.0
         out = np.zeros((4, 4))               # derivative k x axis
-        if s >= total:                       # hold the end (derivatives 0)
-            d, c = self.pieces[-1]
+        if s >= total:                       # hold the end (derivatives 0): the last piece's, or reversed the first's
+            d, c = (0.0, self.pieces[0][1]) if self.reversed else self.pieces[-1]
             out[0] = c @ _deriv_row(0, d)
         else:
+            if self.reversed:
+                s, sign = total - s, -1.0
             s = max(s, 0.0)
             for d, c in self.pieces:
                 if s <= d:
@@ -92,7 +95,15 @@ class Planner:
                         out[k] = c @ _deriv_row(k, s) * (sign ** k) / self.timescale ** k
                     break
                 s -= d
-        out[0] += self.shift
+        if self.reversed:                    # piecewise_eval_reversed: the shift of the position only
+            out[0, :3] += self.shift
+        else:                                # traj_eval_transform: position, velocity and acceleration rotated
+            c, s_ = math.cos(self.shift_yaw), math.sin(self.shift_yaw)   # about z by shift_yaw (the jerk is not,
+            rz = np.array([[c, -s_], [s_, c]])                           # as there), yaw shifted, position moved
+            for k in range(3):
+                out[k, :2] = rz @ out[k, :2]
+            out[0, 3] += self.shift_yaw
+            out[0, :3] += self.shift
         return Eval(out[0, :3], out[1, :3], out[2, :3], out[3, :3], float(out[0, 3]), float(out[1, 3]))
 
     def current_goal(self, t: float) -> Eval | None:
@@ -107,7 +118,7 @@ class Planner:
         z = np.zeros(4)
         self.pieces = [(duration, plan_no_jerk(duration, p0, v0, a0, p1, z if v1 is None else v1,
                                                z if a1 is None else a1))]
-        self.t_begin, self.timescale, self.reversed, self.shift = t, 1.0, False, np.zeros(4)
+        self.t_begin, self.timescale, self.reversed, self.shift, self.shift_yaw = t, 1.0, False, np.zeros(3), 0.0
 
     def takeoff_or_land(self, t, pos, yaw, height, hover_yaw, duration, landing: bool) -> int:
         if landing and self.state == self.LANDING:
@@ -137,13 +148,13 @@ class Planner:
     def start_trajectory(self, t, pieces, timescale, reversed_, relative, relative_yaw, start_from, start_yaw):
         self.pieces = pieces
         self.t_begin, self.timescale, self.reversed = t, timescale, reversed_
-        self.shift = np.zeros(4)
+        self.shift, self.shift_yaw = np.zeros(3), 0.0
         self.state = self.FLYING
         first = self.eval(t)
-        if relative:
-            self.shift[:3] = np.asarray(start_from) - first.pos
-        if relative_yaw:
-            self.shift[3] = start_yaw - first.yaw
+        if relative:                         # plan_start_trajectory: the shift of the unrotated start, then the
+            self.shift = np.asarray(start_from, dtype=float) - first.pos     # rotation (relative yaw only with
+            if relative_yaw:                                                 # a relative position, as there)
+                self.shift_yaw = _wrap(_wrap(start_yaw) - _wrap(first.yaw))
         return 0
 
 
@@ -255,6 +266,8 @@ class HighLevelCommander:
         sp["position"], sp["velocity"] = tuple(ev.pos), tuple(ev.vel)
         sp["acceleration"], sp["jerk"] = tuple(ev.acc), tuple(ev.jerk)
         sp["attitude"] = (0.0, 0.0, math.degrees(ev.yaw))
-        sp["attitudeRate"] = (0.0, 0.0, math.degrees(ev.yaw_rate))
+        # attitudeRate.roll / .pitch: pptraj.c's omega.x, omega.y of the flat outputs (crtp_commander_high_level.c)
+        wx, wy = body_rate_feedforward(ev.acc[None, :], ev.jerk[None, :], np.array([ev.yaw]))[0]
+        sp["attitudeRate"] = (math.degrees(wx), math.degrees(wy), math.degrees(ev.yaw_rate))
         self.hl_pos, self.hl_vel, self.hl_yaw = ev.pos.copy(), ev.vel.copy(), ev.yaw
         return sp

@@ -18,7 +18,7 @@ HL_PERIOD_MS = 10                                       # RATE_HL_COMMANDER 100 
 
 
 class Vehicle:
-    """The firmware path (sim.firmware.fly's C engine) stepped chunk by chunk under a held setpoint_t, from rest on
+    """The firmware path (sim.firmware.fly's loop) stepped chunk by chunk under a held setpoint_t, from rest on
     the ground at `start` (x, y) m. Same plant, vehicle, draws and per-tick noise stream (seed) as `flatquat
     simulate` on that vehicle (the trajectory, flown when the client says, meets that stream at another tick)."""
 
