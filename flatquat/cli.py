@@ -216,14 +216,17 @@ def _montecarlo_parser():
 
 def montecarlo_main(argv: list[str]) -> int:
     a = _montecarlo_parser().parse_args(argv)
-    from flatquat.studies.montecarlo import (SchedulerError, flight_text, rerun, run_montecarlo, summary_text,
-                                             to_json, write_json)
+    from flatquat.studies.montecarlo import (SchedulerError, flight_text, preflight, rerun, run_montecarlo,
+                                             summary_text, to_json, write_json)
     prog = "flatquat montecarlo"
     try:
         cfg = _montecarlo_config(a)
-    except InputError as e:
+        warnings = preflight(cfg)       # the nominal flight's trajectory, as simulate checks it
+    except (InputError, ValueError) as e:
         print(f"flatquat: error: {e}", file=sys.stderr)
         return 2
+    for w in warnings:
+        print(f"flatquat: warning: {w}", file=sys.stderr)
     if a.rerun is not None:
         if a.rerun >= cfg.n:
             print(f"flatquat: error: --rerun: flight {a.rerun} is not one of the {cfg.n} flights (0 to "

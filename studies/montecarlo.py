@@ -82,6 +82,24 @@ def _options(cfg: MCConfig, d: dict):
 SCORE_FROM_S = 2.0    # s: flights are scored after the initial transient
 
 
+def preflight(cfg: MCConfig) -> list[str]:
+    """The checks before the campaign, on the nominal flight (no draws) as `flatquat simulate` makes them
+    (trajectories.checks.check_flight): its warning lines. ValueError when no flight would be scored (the
+    trajectory ends before SCORE_FROM_S: an empty window would read as a perfect flight)."""
+    from flatquat.sim.simulation import build_trajectory
+    from flatquat.trajectories.checks import check_flight
+    o = _options(cfg, {"noise_seed": cfg.seed, "mass_scale": 1.0, "inertia_scale": 1.0,
+                       "init_pos_err": (0.0, 0.0, 0.0), "init_att_err": (0.0, 0.0, 0.0)})
+    if cfg.vehicle is not None:
+        o = _vehicle_options(o, cfg.vehicle, 0.0, cfg.vehicle_overrides)
+    traj = build_trajectory(o)
+    if traj.duration <= SCORE_FROM_S:
+        where = cfg.trajectory or f"--scenario {cfg.scenario}"
+        raise ValueError(f"{where}: the trajectory lasts {traj.duration:.3g} s and the flights are scored from "
+                         f"{SCORE_FROM_S:g} s on: no flight would be scored")
+    return check_flight(o, traj).warnings
+
+
 @lru_cache(maxsize=4)
 def _ref_table(scenario: str, period: float, trajectory: str | None, dt: float):
     from flatquat.sim.cloop import ref_table

@@ -58,3 +58,28 @@ def test_simulate_warns_before_the_flight(capsys):
                    "--strict"])
     err = capsys.readouterr().err
     assert rc == 1 and "infeasible for the app" in err and "not flown" in err
+
+
+def _short_csv(path, duration: float):
+    import numpy as np
+    row = [duration] + [0.0] * 16 + [1.0] + [0.0] * 15          # hold (0, 0, 1) m, yaw 0
+    np.savetxt(path, np.array([row]), delimiter=",")
+    return path
+
+
+def test_montecarlo_refuses_a_trajectory_that_ends_before_the_score_window(tmp_path, capsys):
+    """A 1.5 s trajectory and flights scored from 2 s: refused in one line naming the file (an empty window would
+    read as 0.00 mm, all finite)."""
+    f = _short_csv(tmp_path / "short.csv", 1.5)
+    assert cli.main(["montecarlo", "-n", "2", "--trajectory", str(f)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(f) in err and "no flight would be scored" in err
+
+
+def test_montecarlo_prints_the_trajectory_warnings_of_simulate(capsys):
+    """The campaign's nominal flight is checked as simulate checks it: the figure-eight T = 2 s is beyond the app's
+    thrust cap and tilt limit, and says so before the flights."""
+    assert cli.main(["montecarlo", "-n", "2", "--scenario", "figure8", "--period", "2", "--vehicle",
+                     "crazyflie21"]) == 0
+    err = capsys.readouterr().err
+    assert "infeasible for the app" in err and "beyond the app's tilt limit" in err

@@ -91,7 +91,7 @@ def check_trajectory(traj: Trajectory, plant, limits=None, dt: float = 0.005, ve
                          or rep["min_motor_thrust_N"] < 0):
         what = []
         if effects and any(effects["cg_offset"]):
-            what.append("its CG offset " + "/".join(f"{c * 1e3:g}" for c in effects["cg_offset"]) + " mm")
+            what.append("its CG offset " + "/".join(f"{c * 1e3:.3g}" for c in effects["cg_offset"]) + " mm")
         if effects and effects["motor_fault"]:
             mf = effects["motor_fault"]
             what.append(f"motor {mf[0]} at {mf[1] * 100:g} % from {mf[2]:g} s")
