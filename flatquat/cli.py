@@ -728,6 +728,19 @@ def main(argv: list[str] | None = None) -> int:
             traceback.print_exc()
         print(f"flatquat: error: {e}", file=sys.stderr)
         return 2
+    except BrokenPipeError:               # `flatquat ... | head`: the reader left; nothing more to say to it
+        _quiet_stdout()
+        return 0
+
+
+def _quiet_stdout() -> None:
+    """After a broken pipe: stdout onto /dev/null, so that the interpreter's flush at exit raises nothing (the
+    Python documentation's recipe for SIGPIPE, 'Note on SIGPIPE' in the signal module)."""
+    import os
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":
