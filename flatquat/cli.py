@@ -731,6 +731,13 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:               # `flatquat ... | head`: the reader left; nothing more to say to it
         _quiet_stdout()
         return 0
+    except OSError as e:                  # a path the system refused (e.g. --out /proc/nope): one line naming it
+        if debug:
+            import traceback
+            traceback.print_exc()
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"flatquat: error: {where}{e.strerror or e}", file=sys.stderr)
+        return 2
 
 
 def _quiet_stdout() -> None:
