@@ -59,7 +59,10 @@ def run_flight(o, out: FlightOutput) -> int:
         make_output_dir(out.plot, "--plot")  # before the flight: a folder that cannot be made costs no flight
     traj = build_trajectory(o)              # a bad file: InputError naming file:row:column
     from flatquat.trajectories.checks import check_flight, gross_error
-    chk = check_flight(o, traj)
+    try:
+        chk = check_flight(o, traj)
+    except ValueError as e:                  # an --app-param the app rejects (the check reads the app's limits)
+        raise InputError(str(e)) from None
     for w in chk.warnings:                   # every flight: one line per problem of the trajectory as flown
         print(f"flatquat: warning: {w}", file=sys.stderr)
     from flatquat.trajectories.trajectory import Flown
