@@ -25,7 +25,7 @@ $(STAMP): pyproject.toml setup.py
 
 # Removing the built modules first makes the editable install recompile them (setuptools does not track headers).
 $(BINDINGS): $(STAMP) $(C_SOURCES)
-	rm -f codegen/_fq_*.so sim/_cloop_*.so sim/_fw_*.so
+	rm -rf build/ext codegen/_fq_*.so sim/_cloop_*.so sim/_fw_*.so
 	$(PY) -m pip install -q --no-build-isolation --no-deps -e .
 	touch $@
 
@@ -78,5 +78,5 @@ fuzz: $(BINDINGS)
 	$(PY) -m pytest -q tests/test_fuzz_core.py -k campaign
 
 clean:
-	rm -rf build *.egg-info .pytest_cache codegen/_fq_*.so sim/_cloop_*.so sim/_fw_*.so $(BINDINGS)
+	rm -rf build *.egg-info .pytest_cache $(BINDINGS)
 	find . -name __pycache__ -prune -exec rm -rf {} +

@@ -8,8 +8,26 @@ Builds the extension modules at install time, from the C sources of the source t
                                             (controllerOutOfTree) and the firmware's motor path (sim/build_fw.py)
 A missing C compiler fails the install with the compiler's error: there is no fallback.
 """
-from setuptools import setup
+from pathlib import Path
 
-setup(cffi_modules=["codegen/build_bindings.py:ffi_float", "codegen/build_bindings.py:ffi_double",
+from setuptools import setup
+from setuptools.command.build_ext import build_ext
+
+# An editable install (make codegen) builds in place: the compiled modules go to build/ext/<package path>/, outside
+# the package folders, and the packages flatquat.codegen and flatquat.sim look there too (their __init__.py).
+# _get_inplace_equivalent is where setuptools (pinned, 80.9.0: Makefile) decides that place for an in-place build.
+EXT_DIR = Path(__file__).resolve().parent / "build" / "ext"
+
+
+class BuildExt(build_ext):
+    def _get_inplace_equivalent(self, build_py, ext):
+        inplace_file, regular_file = super()._get_inplace_equivalent(build_py, ext)
+        package = self.get_ext_fullname(ext.name).split(".")[:-1]
+        target = EXT_DIR.joinpath(*package)
+        target.mkdir(parents=True, exist_ok=True)
+        return str(target / Path(inplace_file).name), regular_file
+
+
+setup(cmdclass={"build_ext": BuildExt}, cffi_modules=["codegen/build_bindings.py:ffi_float", "codegen/build_bindings.py:ffi_double",
                     "sim/build_cloop.py:ffi_float", "sim/build_cloop.py:ffi_double",
                     "sim/build_fw.py:ffi_float"])

@@ -8,3 +8,10 @@ cffi (c_core); a flight's log (run), its figures (metrics), plots (plots) and th
 
 Nothing runs at import.
 """
+
+# An editable install's compiled modules (setup.py BuildExt): build/ext/flatquat/sim/ of the checkout.
+from pathlib import Path as _Path
+
+_EXT = _Path(__file__).resolve().parent.parent / "build" / "ext" / "flatquat" / "sim"
+if _EXT.is_dir():
+    __path__.append(str(_EXT))

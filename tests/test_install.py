@@ -226,3 +226,14 @@ def test_checked_api_from_the_install(installed):
     from flatquat import api
     assert out["n"] == len(api.FUNCTIONS) and out["f"] == 0
     assert out["q"] == api.flat_map([1.0, 0.0, 0.0], 0.0, 0.029, 9.81)[0].tolist()
+
+
+def test_the_checkouts_compiled_modules_live_outside_the_package_folders():
+    """The editable install (make codegen) puts the compiled modules into build/ext/ (setup.py BuildExt), not into
+    codegen/ or sim/, and the packages import them from there."""
+    import importlib
+    for stem in EXTENSIONS:
+        mod = importlib.import_module(stem.replace("/", "."))
+        assert Path(mod.__file__).resolve().is_relative_to(ROOT / "build" / "ext"), mod.__file__
+    stray = [str(p.relative_to(ROOT)) for d in ("codegen", "sim", "flatquat") for p in (ROOT / d).rglob("*.so")]
+    assert not stray, stray
