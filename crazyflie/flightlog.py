@@ -132,6 +132,7 @@ class FlyOptions:
                                          # after the flight: restart it before the next)
     connect_timeout: float = 10.0        # s
     app_params: tuple = ()               # ((name, value), ...) of the app's group ctrlFq, set before the flight
+    force: bool = False                  # fly a trajectory the pre-flight checks call infeasible or discontinuous
 
 
 @dataclass

@@ -35,11 +35,14 @@ from __future__ import annotations
 
 import logging
 import math
+import sys
 import threading
 import time
+from dataclasses import replace
 
 import numpy as np
 
+from flatquat import vehicles
 from flatquat.crazyflie.flightlog import (THRUST_MAX_PER_MOTOR, FenceBreach, FlyError, FlyOptions,  # noqa: F401
                                           FlyResult, Geofence, LinkLost, Recorder, _log_blocks, _log_config,
                                           _metrics, _rows_csv, _start_logs, fig_flight_vs_simulation, flight_run,
@@ -104,6 +107,40 @@ def _set_app_params(cf, values) -> None:
         got = vals[-1]
         if not math.isclose(got, value, rel_tol=1e-6, abs_tol=1e-9):
             raise FlyError(f"--app-param {name}={value:g}: the vehicle holds {got:g}")
+
+
+# The vehicle the checks hold a flight to before it connects: the Crazyflie 2.1 (the firmware's cf2 platform, the
+# default build of `make firmware`); once connected, with the vehicle's own ctrlFq.mass.
+CHECK_VEHICLE = "crazyflie21"
+# Warnings that refuse a flight unless --force: the reference is beyond the vehicle or the app, or it jumps.
+REFUSING = ("infeasible", "discontinuous")
+
+
+def preflight(o: FlyOptions, mass_kg: float | None = None) -> list[str]:
+    """The trajectory as `fly` will fly it (the scenario or file, relative, at its time scale), checked as
+    `flatquat simulate` checks it (trajectories.checks.check_flight) on CHECK_VEHICLE with the app's limits there:
+    its warning lines. mass_kg: the connected vehicle's mass parameter (the plant's mass and the app's)."""
+    from flatquat.sim.simulation import SimOptions
+    from flatquat.trajectories.checks import check_flight
+    body = vehicles.get(CHECK_VEHICLE)
+    values = tuple((n, v) for n, v in o.app_params if n != "mass") + ((("mass", mass_kg),) if mass_kg else ())
+    so = SimOptions(scenario=o.scenario, period=o.period, trajectory=o.trajectory, profile="crazyflie",
+                    vehicle=CHECK_VEHICLE, relative=o.relative, timescale=o.time_scale,
+                    mass_scale=(mass_kg / body.mass) if mass_kg else 1.0, app_params=values)
+    try:
+        return check_flight(so).warnings
+    except ValueError:                   # an --app-param this build's app does not take (the vehicle's TOC decides)
+        return check_flight(replace(so, app_params=())).warnings
+
+
+def refuse_unless_forced(o: FlyOptions, warnings: list[str]) -> None:
+    """Each warning on stderr; FlyError when one of them refuses the flight and --force is not given."""
+    for w in warnings:
+        print(f"flatquat: warning: {w}", file=sys.stderr)
+    bad = [w for w in warnings if w.startswith(REFUSING)]
+    if bad and not o.force:
+        raise FlyError(f"{len(bad)} problem{'s' if len(bad) > 1 else ''} of the trajectory above (infeasible or "
+                       "discontinuous): not flown; --force flies it anyway")
 
 
 def _arm(cf) -> None:
@@ -183,6 +220,8 @@ def fly(o: FlyOptions, out=print) -> FlyResult:
         if not o.trajectory:
             raise FlyError("--onboard needs --trajectory FILE.csv (the pieces to upload)")
         traj = _trajectory_pieces(o.trajectory)
+    checked = preflight(o)
+    refuse_unless_forced(o, checked)                    # before the link: nothing is sent for a refused flight
     fence = None
     if o.geofence is not None:
         fence = Geofence(tuple(o.geofence[:3]), tuple(o.geofence[3:]))
@@ -211,6 +250,9 @@ def fly(o: FlyOptions, out=print) -> FlyResult:
     try:
         _check_app(cf)
         _set_app_params(cf, o.app_params)
+        mass = float(cf.param.get_value("ctrlFq.mass", timeout=5))     # what the vehicle says it weighs
+        if not math.isclose(mass, vehicles.get(CHECK_VEHICLE).mass, rel_tol=1e-6):
+            refuse_unless_forced(o, [w for w in preflight(o, mass) if w not in checked])
         vbat = _read_vbat(cf)
         out(f"flatquat fly: {o.uri}: connected, battery {vbat:.2f} V")
         if vbat < o.min_vbat:

@@ -611,6 +611,9 @@ def _fly_parser():
                         "vehicle flying its trajectory and hovering, as the firmware does; with it the vehicle "
                         "stops within 1 s and locks after the flight until restarted)")
     s.add_argument("--connect-timeout", type=positive, default=10.0, metavar="S", help="s to connect (default 10)")
+    s.add_argument("--force", action="store_true",
+                   help="fly a trajectory the pre-flight checks (those of flatquat simulate, on the crazyflie21 "
+                        "vehicle and the vehicle's ctrlFq.mass) call infeasible or discontinuous")
     v = ap.add_argument_group("vehicle")
     v.add_argument("--thrust-max", type=positive, default=THRUST_MAX_PER_MOTOR, metavar="N",
                    help="N per motor at full PWM (THRUST_MAX; 0.18 with the thrust-upgrade kit)")
@@ -639,7 +642,7 @@ def fly_main(argv: list[str]) -> int:
                       geofence=tuple(a.geofence) if a.geofence else None, csv_path=a.csv, rate_hz=a.rate,
                       state_timeout=a.state_timeout, thrust_max_per_motor=a.thrust_max, cache=a.cache,
                       arm=not a.no_arm, deadman=not a.no_deadman, connect_timeout=a.connect_timeout, plot=a.plot,
-                      app_params=app_params)
+                      app_params=app_params, force=a.force)
     try:
         r = gs.fly(o)
     except gs.FlyError as e:

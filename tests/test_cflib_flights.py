@@ -15,6 +15,7 @@ import sys
 import threading
 import time
 
+import numpy as np
 import pytest
 
 import cflib.crtp
@@ -189,7 +190,8 @@ def test_a_trajectory_that_does_not_fit_is_refused(tmp_path, figure8_csv):
     big.write_text("\n".join(lines + lines[-1:]) + "\n")                   # 32 pieces: 4224 bytes > 4096
     with server("--speed", "2") as srv:
         with pytest.raises(cfly.FlyError, match=r"32 pieces \(4224 bytes\).*4096 bytes \(31 pieces\)"):
-            cfly.fly(cfly.FlyOptions(uri=srv.uri, trajectory=str(big), cache=str(tmp_path)), out=lambda s: None)
+            cfly.fly(cfly.FlyOptions(uri=srv.uri, trajectory=str(big), cache=str(tmp_path), force=True),
+                     out=lambda s: None)          # (the repeated piece jumps: forced past the checks to the memory)
         assert not any("motors on" in line for line in srv.lines)           # nothing flown
         # the vehicle itself refuses the write past its memory (cflib's write-failed callback)
         from cflib.crazyflie.mem import Poly4D
@@ -265,7 +267,7 @@ def test_fly_refusals_are_one_line_and_fly_nothing(tmp_path, capsys, figure8_csv
         assert not any("motors on" in line for line in srv.lines)
         # fly once (the emergency-stop watchdog locks the vehicle after it), then the next flight is refused
         rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache",
-                                str(tmp_path), "--time-scale", "0.5", "--csv", str(tmp_path / "f.csv"))
+                                str(tmp_path), "--time-scale", "0.8", "--csv", str(tmp_path / "f.csv"))
         assert rc == 0 and "onboard: RMS position error" in out
         srv.wait_line(r"emergency stop \(emergency-stop watchdog expired\)")
         rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache",
@@ -386,3 +388,42 @@ def test_app_params_set_before_the_flight(tmp_path, capsys, figure8_csv):
     rows = list(csv.DictReader(open(tmp_path / "f.csv")))
     dist = [float(r["ctrlFq.distX"]) for r in rows if r["ctrlFq.distX"]]
     assert len(dist) > 500 and all(d == 0.0 for d in dist)
+
+
+# -- fly checks what simulate checks -------------------------------------------------------------------------------
+
+def _jump_csv(path):
+    """Two hover pieces 0.3 m apart in x: a jump between pieces, as a badly joined file has."""
+    rows = []
+    for x0 in (0.0, 0.3):
+        rows.append([1.5] + [x0] + [0.0] * 7 + [0.0] * 8 + [1.0] + [0.0] * 7 + [0.0] * 8)
+    np.savetxt(path, np.array(rows), delimiter=",")
+    return path
+
+
+@pytest.mark.parametrize("argv,what", [
+    (["--offboard", "--scenario", "figure8", "--period", "4", "--time-scale", "0.25"], "infeasible"),
+    (["--onboard", "--trajectory", "JUMP"], "discontinuous"),
+])
+def test_fly_refuses_what_simulate_warns_about_before_connecting(tmp_path, capsys, argv, what):
+    """A figure-eight at a quarter of its time (484 mm, 53 deg tilt in flight) and a file with a 0.3 m jump
+    (320 mm): the warnings simulate prints, then refused before any link (the URI answers nothing: the refusal
+    comes first), exit 2; --force goes on to connect."""
+    argv = [str(_jump_csv(tmp_path / "jump.csv")) if a == "JUMP" else a for a in argv]
+    base = ["--uri", "udp://127.0.0.1:9", "--connect-timeout", "1", "--cache", str(tmp_path)]
+    rc, out, err = _fly_cli(capsys, *base, *argv)
+    assert rc == 2 and f"flatquat: warning: {what}" in err and "not flown; --force flies it anyway" in err, err
+    assert "cannot connect" not in err
+    rc, out, err = _fly_cli(capsys, *base, *argv, "--force")
+    assert rc == 2 and "cannot connect" in err, err
+
+
+def test_fly_checks_the_connected_vehicles_mass(tmp_path, capsys, figure8_csv):
+    """The vehicle says it weighs 39 g (ctrlFq.mass): the figure-eight T = 4 s needs 0.435 N of thrust there, more
+    than the app's cap: refused after connecting, before the take-off (the motors never start)."""
+    with server("--speed", "3") as srv:
+        rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache", str(tmp_path),
+                                "--app-param", "mass=0.039")
+        assert rc == 2 and "infeasible for the app" in err and "39.0 g" in err and "not flown" in err, err
+        time.sleep(0.5)
+        assert not any("motors on" in line for line in list(srv.lines)), "".join(srv.lines)
