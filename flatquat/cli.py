@@ -632,6 +632,9 @@ def fly_main(argv: list[str]) -> int:
     import logging
     from flatquat.crazyflie import groundstation as gs
     logging.basicConfig(level=logging.WARNING, format="flatquat fly: %(message)s")
+    # cflib logs a link it cannot open with its traceback (udpdriver, crazyradio, open_link) before fly's own one
+    # line says the same ("cannot connect: <cflib's first line>"): its own warnings are not the user's to read
+    logging.getLogger("cflib").setLevel(logging.CRITICAL)
     if a.geofence is not None and not all(a.geofence[i] < a.geofence[i + 3] for i in range(3)):
         raise InputError("each minimum must be below its maximum", "--geofence")
     app_params = app_params_from(a.app_param, check_names=False)     # the vehicle's TOC decides

@@ -427,3 +427,14 @@ def test_fly_checks_the_connected_vehicles_mass(tmp_path, capsys, figure8_csv):
         assert rc == 2 and "infeasible for the app" in err and "39.0 g" in err and "not flown" in err, err
         time.sleep(0.5)
         assert not any("motors on" in line for line in list(srv.lines)), "".join(srv.lines)
+
+
+@pytest.mark.parametrize("uri", ["udp://127.0.0.1:9", "radio://0/80/2M/E7E7E7E7E7", "udp://no-such-host.invalid:1"])
+def test_no_vehicle_is_one_line_without_cflibs_traceback(tmp_path, uri):
+    """No server on the port, no Crazyradio dongle, a host that does not resolve: one error line naming the URI
+    (cflib's first line of why), exit 2, none of cflib's logged tracebacks."""
+    r = subprocess.run([sys.executable, "-m", "flatquat.cli", "fly", "--offboard", "--uri", uri, "--connect-timeout",
+                        "2", "--cache", str(tmp_path)], capture_output=True, text=True, timeout=60)
+    err = r.stderr.strip()
+    assert r.returncode == 2 and len(err.splitlines()) == 1, err
+    assert err.startswith(f"flatquat: error: {uri}: cannot connect: ") and "Traceback" not in err
