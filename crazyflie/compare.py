@@ -83,6 +83,9 @@ def load_bindings(path=None):
         sys.path.insert(0, str(d))
         try:
             import cffirmware as mod
+        except ImportError as e:             # e.g. built by another Python, or a library it links is gone
+            raise BindingsMissing(f"{d}: the cffirmware bindings there do not import ({str(e).splitlines()[0]}): "
+                                  f"rebuild them with `{MAKE_HINT}`") from None
         finally:
             sys.path.remove(str(d))
     if Path(mod.__file__).resolve().parent != d:

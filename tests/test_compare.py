@@ -49,6 +49,20 @@ def test_without_bindings_one_error_line_and_exit_2(monkeypatch, capsys, tmp_pat
         assert "make sil-firmware CRAZYFLIE_BASE=<tree>" in err and err.startswith("flatquat compare: error:")
 
 
+def test_bindings_that_do_not_import_are_one_error_line(tmp_path):
+    """A build folder whose module fails to import (another Python's build, a missing library): one line that says
+    so and how to rebuild, exit 2, not a raw ImportError. Run in a child so that no cffirmware is loaded already."""
+    import subprocess
+    import sys
+    (tmp_path / "cffirmware.py").write_text("raise ImportError('undefined symbol: powerDistribution')\n")
+    (tmp_path / "_cffirmware.cpython-311-x86_64-linux-gnu.so").write_bytes(b"")
+    r = subprocess.run([sys.executable, "-m", "flatquat.cli", "compare", "--bindings", str(tmp_path)],
+                       capture_output=True, text=True, timeout=120)
+    err = r.stderr.strip()
+    assert r.returncode == 2 and len(err.splitlines()) == 1, err
+    assert "do not import (undefined symbol: powerDistribution)" in err and "make sil-firmware" in err
+
+
 @pytest.mark.firmware
 @pytest.mark.slow
 def test_every_controller_hovers_2_s(bindings):
