@@ -394,6 +394,10 @@ def trajectory_main(argv: list[str]) -> int:
     _add_piece_options(ap.add_argument_group("the written pieces (degree 7, continuous through snap)"))
     ap.add_argument("--json", type=v.output_file, metavar="FILE", help="write the feasibility report as JSON")
     ap.add_argument("--strict", action="store_true", help="exit 1 when the written pieces break a limit")
+    ap.add_argument("--tolerance", type=v.real(0.0, 1.0, lo_open=True, unit="m"), default=0.01, metavar="M",
+                    help="the pieces may pass at most this far from a waypoint at its time, else nothing is written "
+                         "and the exit status is 1 (default 0.01 m: the order of the app's tracking error, "
+                         "docs/figures; more pieces, --max-pieces, or fewer waypoints bring them closer)")
     a = ap.parse_args(argv)
     import math
     from flatquat.trajectories import mintraj
@@ -424,6 +428,19 @@ def trajectory_main(argv: list[str]) -> int:
                 print(f"{a.waypoints}: {len(wp)} waypoints, times stretched x{al.stretch:.3g} "
                       f"({wp.t[-1]:.3g} s -> {al.times[-1]:.3g} s) to keep the limits (--keep-times: as given)")
             p7, err = _pieces_of(a, al.traj)
+            for w in wp.warnings:
+                print(f"flatquat trajectory: warning: {w}", file=sys.stderr)
+            dist = wp.distances(p7, al.times)
+            k = max(range(len(dist)), key=lambda i: dist[i])
+            extra["max_waypoint_distance_m"] = float(dist[k])
+            if dist[k] > a.tolerance:
+                print(f"flatquat trajectory: error: the pieces pass {1e3 * dist[k]:.3g} mm from waypoint {k + 1} "
+                      f"(t = {al.times[k]:.3g} s), beyond --tolerance {1e3 * a.tolerance:g} mm: nothing written "
+                      f"({len(p7.durations)} pieces for {len(wp)} waypoints: --max-pieces or fewer waypoints)",
+                      file=sys.stderr)
+                return 1
+            print(f"{a.waypoints}: the pieces pass within {1e3 * dist[k]:.2f} mm of every waypoint (largest: "
+                  f"waypoint {k + 1} at t = {al.times[k]:.3g} s)")
         out = a.out or Path(f"{stem}_poly7.csv")
         p7.write_csv(out)
     except InputError as e:

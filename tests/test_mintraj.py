@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -229,3 +230,45 @@ def test_simulate_write_trajectory_takes_the_piece_options(tmp_path, capsys):
     assert p7.durations.size == 12
     assert mintraj.fit_error(FigureEight(period=6.0), p7) < 0.01
     assert np.abs(mintraj.knot_jumps(p7)[:, :5]).max() < 1e-6
+
+
+# -- what the trajectory command says about the waypoints it was given ---------------------------------------------
+
+def _wp_file(path, rows):
+    np.savetxt(path, np.asarray(rows, dtype=float), delimiter=",")
+    return path
+
+
+def test_waypoints_squeezed_into_too_few_pieces_are_refused_past_the_tolerance(tmp_path, capsys):
+    """200 waypoints into at most 31 pieces pass far from some of them: the largest distance is named with its
+    waypoint, nothing is written and the exit status is 1; a tolerance that admits it writes the file."""
+    from flatquat import cli
+    t = np.linspace(0.0, 20.0, 200)
+    f = _wp_file(tmp_path / "many.csv", np.c_[t, 0.5 * np.sin(1.3 * t), 0.4 * np.sin(2.1 * t + 0.3),
+                                              1.0 + 0.1 * np.sin(3.0 * t)])
+    out = tmp_path / "many_poly7.csv"
+    assert cli.main(["trajectory", str(f), "-o", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "beyond --tolerance 10 mm: nothing written" in err and not out.exists()
+    d = float(re.search(r"pass ([0-9.]+) mm from waypoint", err).group(1))
+    assert d > 10.0
+    assert cli.main(["trajectory", str(f), "-o", str(out), "--tolerance", f"{(d + 1) / 1e3}"]) == 0
+    assert out.exists() and "mm of every waypoint" in capsys.readouterr().out
+
+
+def test_waypoints_through_their_pieces_pass_within_rounding(tmp_path, capsys):
+    from flatquat import cli
+    f = _wp_file(tmp_path / "few.csv", [[0, 0, 0, 1], [2, 0.5, 0, 1], [4, 1, 0.2, 1]])
+    assert cli.main(["trajectory", str(f), "-o", str(tmp_path / "few_poly7.csv")]) == 0
+    m = re.search(r"within ([0-9.]+) mm of every waypoint", capsys.readouterr().out)
+    assert m and float(m.group(1)) < 0.01
+
+
+def test_yaw_that_looks_like_degrees_is_warned_with_its_row(tmp_path, capsys):
+    """A waypoint yaw of 180 (degrees by mistake, rad expected): a warning naming file:row:column and what it would
+    be in rad; the file is still written (yaw in rad is what the format says)."""
+    from flatquat import cli
+    f = _wp_file(tmp_path / "deg.csv", [[0, 0, 0, 1, 0], [2, 0.5, 0, 1, 180], [4, 1, 0, 1, 0]])
+    assert cli.main(["trajectory", str(f), "-o", str(tmp_path / "deg_poly7.csv")]) == 0
+    err = capsys.readouterr().err
+    assert f"{f}:2:5: yaw 180 rad is more than a turn: it looks like degrees" in err and "3.142 rad" in err

@@ -54,9 +54,14 @@ class Waypoints:
     yaw: np.ndarray | None = None        # (N,) rad (unwrapped); None: yaw 0
     source: str = "waypoints"
     fmt: str = ""                        # which layout was read
+    warnings: list = field(default_factory=list)   # what the file's values suggest was meant otherwise
 
     def __len__(self):
         return self.pos.shape[0]
+
+    def distances(self, traj: Trajectory, times) -> np.ndarray:
+        """(N,) m: how far `traj` passes from each waypoint at its (allocated) time."""
+        return np.linalg.norm(traj.sample(np.asarray(times, dtype=float)).pos - self.pos, axis=1)
 
 
 _NAMES = {"t": "t", "time": "t", "x": "x", "y": "y", "z": "z", "yaw": "yaw"}
@@ -126,9 +131,17 @@ def read_waypoints(path) -> Waypoints:
             raise WaypointError(f"{name}:{rows[k][0]}:{cols.index('t') + 1}: time {t[k]:g} s does not increase "
                                 f"(previous {t[k - 1]:g} s)")
         t = t - t[0]
+    warnings = []
+    if "yaw" in col and np.max(np.abs(col["yaw"])) > 2 * math.pi:     # more than a turn at one waypoint
+        k = int(np.argmax(np.abs(col["yaw"])))
+        big = float(col["yaw"][k])
+        warnings.append(f"{name}:{rows[k][0]}:{cols.index('yaw') + 1}: yaw {big:g} rad is more than a turn: it "
+                        f"looks like degrees (the waypoints' yaw is in rad; {big:g} deg = {math.radians(big):.4g} "
+                        "rad)")
     yaw = np.unwrap(col["yaw"]) if "yaw" in col else None
     fmt = ",".join(cols) + (" (header)" if header else "")
-    return Waypoints(np.stack([col["x"], col["y"], col["z"]], axis=1), t, yaw, source=path.stem, fmt=fmt)
+    return Waypoints(np.stack([col["x"], col["y"], col["z"]], axis=1), t, yaw, source=path.stem, fmt=fmt,
+                     warnings=warnings)
 
 
 def _is_number(c: str) -> bool:
