@@ -272,3 +272,22 @@ def test_yaw_that_looks_like_degrees_is_warned_with_its_row(tmp_path, capsys):
     assert cli.main(["trajectory", str(f), "-o", str(tmp_path / "deg_poly7.csv")]) == 0
     err = capsys.readouterr().err
     assert f"{f}:2:5: yaw 180 rad is more than a turn: it looks like degrees" in err and "3.142 rad" in err
+
+
+def test_the_refit_command_printed_for_a_long_file_works_as_printed(tmp_path, capsys):
+    """A 32-piece figure-eight: simulate's warning prints the command that refits it into the trajectory memory;
+    run as printed (OUT.csv named), it exits 0 and writes 31 pieces that raise no warning themselves."""
+    import shlex
+    from flatquat import cli
+    big = tmp_path / "f32.csv"
+    assert cli.main(["trajectory", "--scenario", "figure8", "--period", "4", "--pieces", "32", "--max-pieces",
+                     "32", "-o", str(big)]) == 0
+    assert cli.main(["simulate", "--profile", "crazyflie", "--trajectory", str(big), "--duration", "0.5"]) == 0
+    cmd = re.search(r"`(flatquat simulate [^`]*)`", capsys.readouterr().err).group(1)
+    out = tmp_path / "OUT.csv"
+    argv = [str(out) if a == "OUT.csv" else a for a in shlex.split(cmd)[1:]]
+    assert cli.main(argv) == 0, cmd
+    capsys.readouterr()
+    assert Poly7Trajectory.read_csv(out).durations.size == CF_MAX_PIECES
+    assert cli.main(["simulate", "--profile", "crazyflie", "--trajectory", str(out), "--strict",
+                     "--duration", "0.5"]) == 0

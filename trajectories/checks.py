@@ -127,8 +127,9 @@ def check_trajectory(traj: Trajectory, plant, limits=None, dt: float = 0.005, ve
     if p7 is not None and p7.durations.size > CF_MAX_PIECES:
         w.append(f"{p7.durations.size} pieces: the Crazyflie's trajectory memory holds {CF_MAX_PIECES} pieces of "
                  "degree 7 (TRAJECTORY_MEMORY_SIZE 4096 bytes, 132 a piece); "
-                 f"`flatquat simulate --trajectory {getattr(p7, 'source', None) or 'FILE'} --coordinates absolute "
-                 f"--strict --write-trajectory OUT.csv --pieces {CF_MAX_PIECES}` refits it")
+                 f"`flatquat simulate --profile crazyflie --trajectory {getattr(p7, 'source', None) or 'FILE'} "
+                 f"--coordinates absolute --write-trajectory OUT.csv --pieces {CF_MAX_PIECES}` refits it (and flies "
+                 "it once)")
     # -- yaw in degrees
     t = np.arange(0.0, traj.duration + 0.5 * dt, dt)
     r = traj.sample(t)
