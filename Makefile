@@ -16,17 +16,21 @@ BINDINGS  := $(VENV)/.bindings
 
 all: codegen
 
+# setuptools warns on every editable install that a folder named like the package may shadow it: here it is the
+# package (flatquat/), so the warning says nothing; anything else it says is printed.
+QUIET_EDITABLE := PYTHONWARNINGS="ignore:Editable installation"
+
 $(STAMP): pyproject.toml setup.py
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q "setuptools==80.9.0" "cffi==2.1.1" wheel
-	$(PY) -m pip install -q --no-build-isolation -e ".[dev]"
+	$(QUIET_EDITABLE) $(PY) -m pip install -q --no-build-isolation -e ".[dev]"
 	touch $@
 
 # Removing the built modules first makes the editable install recompile them (setuptools does not track headers).
 $(BINDINGS): $(STAMP) $(C_SOURCES)
 	rm -rf build/ext codegen/_fq_*.so sim/_cloop_*.so sim/_fw_*.so
-	$(PY) -m pip install -q --no-build-isolation --no-deps -e .
+	$(QUIET_EDITABLE) $(PY) -m pip install -q --no-build-isolation --no-deps -e .
 	touch $@
 
 venv: $(STAMP)

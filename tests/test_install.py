@@ -237,3 +237,10 @@ def test_the_checkouts_compiled_modules_live_outside_the_package_folders():
         assert Path(mod.__file__).resolve().is_relative_to(ROOT / "build" / "ext"), mod.__file__
     stray = [str(p.relative_to(ROOT)) for d in ("codegen", "sim", "flatquat") for p in (ROOT / d).rglob("*.so")]
     assert not stray, stray
+
+
+def test_the_install_says_nothing_about_its_packages(installed):
+    """Every folder the install carries files of is a listed package (pyproject.toml): setuptools has nothing to
+    warn about (it warned, once per folder of C sources, ~600 lines on every make codegen)."""
+    out = installed["pip"].stdout + installed["pip"].stderr
+    assert "absent from the `packages` configuration" not in out and "Package would be ignored" not in out, out[:2000]
