@@ -217,6 +217,20 @@ def test_make_firmware_without_a_firmware_tree_says_what_it_needs(tmp_path):
     assert "No rule to make target" not in r.stderr
 
 
+def test_make_firmware_with_a_tree_missing_its_submodules_says_which(tmp_path):
+    """A checkout without `git submodule update --init`: make firmware names the empty submodules and the command
+    that fetches them, before kbuild runs."""
+    (tmp_path / "tools" / "make").mkdir(parents=True)
+    (tmp_path / "tools" / "make" / "oot.mk").write_text("")
+    (tmp_path / "vendor" / "FreeRTOS").mkdir(parents=True)
+    (tmp_path / "vendor" / "FreeRTOS" / "README").write_text("checked out")
+    r = subprocess.run(["make", "-s", "firmware", f"CRAZYFLIE_BASE={tmp_path}"], cwd=ROOT, capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode != 0
+    assert "lacks the submodules vendor/CMSIS vendor/libdw1000" in r.stderr, r.stderr
+    assert "submodule update --init --recursive" in r.stderr
+
+
 # ---------------------------------------------------------------------------------------------------------------
 # the stand-in against the real headers, when a firmware tree is at hand
 

@@ -21,4 +21,12 @@ ifeq ($(wildcard $(CRAZYFLIE_BASE)/tools/make/oot.mk),)
 $(error CRAZYFLIE_BASE=$(CRAZYFLIE_BASE) is not a crazyflie-firmware checkout (no tools/make/oot.mk): \
   make firmware CRAZYFLIE_BASE=<crazyflie-firmware checkout>)
 endif
+# The submodules the firmware's build compiles (its .gitmodules; vendor/cmock and vendor/unity are for its unit
+# tests only): an empty one would fail deep in kbuild, so say which and how to get them first.
+FW_SUBMODULES := vendor/CMSIS vendor/FreeRTOS vendor/libdw1000
+FW_MISSING := $(strip $(foreach m,$(FW_SUBMODULES),$(if $(wildcard $(CRAZYFLIE_BASE)/$(m)/*),,$(m))))
+ifneq ($(FW_MISSING),)
+$(error CRAZYFLIE_BASE=$(CRAZYFLIE_BASE) lacks the submodules $(FW_MISSING): \
+  git -C $(CRAZYFLIE_BASE) submodule update --init --recursive)
+endif
 include $(CRAZYFLIE_BASE)/tools/make/oot.mk
