@@ -275,25 +275,37 @@ def simulate_reference(o: FlyOptions):
     return simulate(so)
 
 
+def reference_frame_shift(run, sim_run) -> np.ndarray:
+    """(3,) m to add to the flight's positions to draw it in the simulation's frame: a relative flight's reference
+    starts where the vehicle took off, the simulation's at its own hover point; the two references' first points
+    are made one, so that the flight's error against its reference is what the figure shows."""
+    if len(run.t) == 0 or len(sim_run.t) == 0:
+        return np.zeros(3)
+    return np.asarray(sim_run.ref.pos[0]) - np.asarray(run.ref.pos[0])
+
+
 def fig_flight_vs_simulation(r: FlyResult, sim_run, sim_m, path) -> None:
     """x, y, z against time: the reference, `flatquat simulate` and the flight (cf. the paper's Fig. 3, simulation
-    and experiment), with both RMS errors in the legend."""
+    and experiment) in the reference's frame (`reference_frame_shift`), with both RMS errors in the legend, which
+    sits outside the curves."""
     from flatquat.sim.plots import _plt, _save
     run = flight_run(r)
+    shift = reference_frame_shift(run, sim_run)
     plt = _plt()
-    fig, axs = plt.subplots(3, 1, figsize=(6, 4.8), sharex=True)
+    fig, axs = plt.subplots(3, 1, figsize=(6, 5.4), sharex=True)
     for i, (ax, lab) in enumerate(zip(axs, "xyz")):
         ax.plot(sim_run.t, sim_run.ref.pos[:, i], "r--", lw=1.2, label="reference")
         ax.plot(sim_run.t, sim_run.pos[:, i], "b-", lw=0.8,
                 label=f"flatquat simulate ({1e3 * sim_m['rms_pos_err_norm_m']:.1f} mm RMS)")
-        ax.plot(run.t, run.pos[:, i], "g-", lw=0.8,
+        ax.plot(run.t, run.pos[:, i] + shift[i], "g-", lw=0.8,
                 label=f"flown {r.mode}, {r.source} ({1e3 * r.rms_pos_err_norm_m:.1f} mm RMS)")
         ax.set_ylabel(f"{lab} (m)")
         ax.grid(alpha=0.3)
-    axs[0].legend(loc="lower right", fontsize=6)
+    handles, labels = axs[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=3, fontsize=6, frameon=False, bbox_to_anchor=(0.5, 0.95))
     axs[-1].set_xlabel("t (s), from the trajectory's start")
     fig.suptitle(f"Simulation and flight ({r.mode}), cf. Fig. 3", fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.92))            # room for the legend above the curves
     _save(fig, path)
     plt.close(fig)
 

@@ -438,3 +438,18 @@ def test_no_vehicle_is_one_line_without_cflibs_traceback(tmp_path, uri):
     err = r.stderr.strip()
     assert r.returncode == 2 and len(err.splitlines()) == 1, err
     assert err.startswith(f"flatquat: error: {uri}: cannot connect: ") and "Traceback" not in err
+
+
+def test_the_flight_is_drawn_in_its_references_frame():
+    """A relative flight that took off at (0.5, -0.2) to 1.3 m, against the simulation's reference that starts at
+    (0, 0, 1): drawn shifted so that the two references start together, the flight keeps its own error (5.6 mm
+    here) instead of sitting a metre from the reference."""
+    from types import SimpleNamespace
+    from flatquat.crazyflie.flightlog import reference_frame_shift
+    t = np.linspace(0.0, 2.0, 50)
+    ref = np.c_[0.5 + 0.1 * t, -0.2 + 0 * t, 1.3 + 0 * t]
+    run = SimpleNamespace(t=t, pos=ref + [0.0056, 0.0, 0.0], ref=SimpleNamespace(pos=ref))
+    sim_ref = np.c_[0.1 * t, 0 * t, 1.0 + 0 * t]
+    sim = SimpleNamespace(t=t, ref=SimpleNamespace(pos=sim_ref))
+    drawn = run.pos + reference_frame_shift(run, sim)
+    assert np.allclose(drawn - sim_ref, [0.0056, 0.0, 0.0])
