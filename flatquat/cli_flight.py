@@ -97,6 +97,10 @@ def run_flight(o, out: FlightOutput) -> int:
             ref_s = chk.report["time_saturated_scored_s"]
         print(f"sat (s): time a commanded motor was outside [0, THRUST_MAX] (before clipping) {where}; the "
               f"reference's exact demand is outside for {ref_s:.3g} s of it")
+    if run is not None and m.get("max_att_err_deg", 0.0) > 90.0:   # a heading turned more than a quarter turn
+        print("attitude error: the angle of the rotation from the reference attitude to the attitude (q and -q "
+              "are one rotation), 0 to 180 deg; near 180 deg the vehicle's heading is half a turn from the "
+              "reference's (a yaw spin)")
     m["trajectory_warnings"] = list(chk.warnings)
     m["convention"] = _convention(traj)
     if o.vehicle:

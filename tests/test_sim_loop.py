@@ -292,3 +292,14 @@ def test_montecarlo_cli(tmp_path, capsys):
     assert s["n"] == 6 and s["all_finite"] and s["rms_pos_err_norm_m"]["max"] >= s["rms_pos_err_norm_m"]["mean"]
     assert (tmp_path / "montecarlo_paper_crazyflie.png").exists()
     assert "Monte Carlo: 6 flights" in capsys.readouterr().out
+
+
+def test_a_large_attitude_error_is_explained(capsys):
+    """An attitude error past 90 deg (here 200 ticks of a quaternion of norm 2 in the estimate) comes with the line
+    that says what the angle is and what 180 deg means; a plain hover does not print it."""
+    from flatquat import cli
+    base = ["simulate", "--profile", "crazyflie", "--scenario", "hover", "--duration", "3"]
+    cli.main(base + ["--bad-quat", "1", "200", "1"])
+    assert "attitude error: the angle of the rotation from the reference attitude" in capsys.readouterr().out
+    assert cli.main(base) == 0
+    assert "attitude error: the angle" not in capsys.readouterr().out
