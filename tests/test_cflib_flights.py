@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import math
 import re
 import signal
 import socket
@@ -453,3 +454,50 @@ def test_the_flight_is_drawn_in_its_references_frame():
     sim = SimpleNamespace(t=t, ref=SimpleNamespace(pos=sim_ref))
     drawn = run.pos + reference_frame_shift(run, sim)
     assert np.allclose(drawn - sim_ref, [0.0056, 0.0, 0.0])
+
+
+# -- what a lab streams ----------------------------------------------------------------------------------------------
+
+def test_quaternion_compression_is_cflibs_inverse():
+    """quatcompress.h's decompression (the sim-server's full-state decoder) undoes cflib's compress_quaternion to its
+    9-bit resolution (1/511 of 1/sqrt(2) per component)."""
+    from cflib.crazyflie.commander import compress_quaternion
+    from flatquat.crazyflie.simserver.commander_service import quat_decompress
+    rng = np.random.default_rng(1)
+    for q in rng.normal(size=(200, 4)):
+        q /= np.linalg.norm(q)
+        got = np.array(quat_decompress(compress_quaternion(list(q))))
+        assert min(np.abs(got - q).max(), np.abs(got + q).max()) < 2e-3, (q, got)
+
+
+def test_full_state_setpoints_as_crazyswarm_streams_them(tmp_path):
+    """cflib's send_full_state_setpoint (crazyswarm's cmdFullState) at 50 Hz after a high-level take-off: the
+    vehicle goes to the streamed position with the streamed heading (a quaternion of 90 deg yaw), through the app's
+    full-state path (x, y, z modeAbs, mode.quat)."""
+    from cflib.crazyflie.log import LogConfig
+    cflib.crtp.init_drivers()
+    yaw = math.pi / 2
+    orient = [0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)]           # x, y, z, w as cflib takes it
+    with server("--speed", "2") as srv:
+        with SyncCrazyflie(srv.uri, cf=Crazyflie(rw_cache=str(tmp_path))) as scf:
+            cf = scf.cf
+            cf.supervisor.send_arming_request(True)
+            cf.high_level_commander.takeoff(1.0, 2.0)
+            time.sleep(2.5 / 2)
+            est = {}
+            lc = LogConfig("est", 50)
+            for v in ("stateEstimate.x", "stateEstimate.y", "stateEstimate.z", "stateEstimate.yaw"):
+                lc.add_variable(v, "float")
+            cf.log.add_config(lc)
+            lc.data_received_cb.add_callback(lambda ts, data, conf: est.update(data))
+            lc.start()
+            target = (0.3, -0.2, 1.2)
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 4.0 / 2:                     # 4 s of the vehicle's time
+                cf.commander.send_full_state_setpoint(target, (0, 0, 0), (0, 0, 0), orient, 0, 0, 0)
+                time.sleep(0.02)
+            lc.stop()
+            cf.commander.send_stop_setpoint()
+    got = [est[f"stateEstimate.{c}"] for c in "xyz"]
+    assert np.allclose(got, target, atol=0.02), got
+    assert abs(est["stateEstimate.yaw"] - 90.0) < 3.0, est                # deg

@@ -2,8 +2,9 @@
 
   port 3    legacy setpoint (crtp_commander_rpyt.c): roll, pitch (deg), yaw rate (deg/s, inverted), thrust
             (uint16, locked until a 0, < 1000 -> 0, <= 60000); angle mode for roll and pitch, rate mode for yaw
-  port 7    generic setpoints (crtp_commander_generic.c, ch 0): stop, velocity world, z distance, hover, position,
-            manual; meta command notify-setpoint-stop (ch 1) relaxes the priority to the high-level commander
+  port 7    generic setpoints (crtp_commander_generic.c, ch 0): stop, velocity world, z distance, hover, full state
+            (crazyswarm's cmdFullState, cflib's send_full_state_setpoint), position, manual; meta command
+            notify-setpoint-stop (ch 1) relaxes the priority to the high-level commander
 
 The commander (commander.c) holds the newest setpoint of the highest priority (high-level 1 < CRTP 2); the
 supervisor's watchdog (supervisor.c) levels the vehicle when the setpoint is older than 500 ms
@@ -14,6 +15,7 @@ acceleration, jerk, attitude, attitudeRate, thrust, velocity_body.
 """
 from __future__ import annotations
 
+import math
 import struct
 
 from flatquat.crazyflie.simserver.crtp_common import Malformed
@@ -21,6 +23,28 @@ from flatquat.crazyflie.simserver.crtp_common import Malformed
 WDT_STABILIZE_MS, WDT_SHUTDOWN_MS = 500, 2000            # supervisor.c
 PRIORITY_DISABLE, PRIORITY_HIGHLEVEL, PRIORITY_CRTP = 0, 1, 2   # commander.h
 LEGACY_MIN_THRUST, LEGACY_MAX_THRUST = 1000, 60000     # crtp_commander_rpyt.c
+
+
+def quat_decompress(comp: int) -> tuple:
+    """quatcompress.h quatdecompress: the x, y, z, w quaternion of its 32-bit compression (the index of the largest
+    component in the top 2 bits, the other three as 9-bit magnitudes of at most 1/sqrt(2) with a sign bit each,
+    from w down to x), in float as there."""
+    import numpy as np
+    f = np.float32
+    mask = (1 << 9) - 1
+    i_largest = comp >> 30
+    q = [f(0.0)] * 4
+    sum_squares = f(0.0)
+    for i in (3, 2, 1, 0):
+        if i != i_largest:
+            mag, neg = comp & mask, (comp >> 9) & 1
+            comp >>= 10
+            q[i] = f(f(0.70710678118654752440) * f(mag) / f(mask))
+            if neg:
+                q[i] = -q[i]
+            sum_squares = f(sum_squares + q[i] * q[i])
+    q[i_largest] = f(np.sqrt(f(1.0) - sum_squares))
+    return tuple(float(v) for v in q)
 
 
 def null_setpoint() -> dict:
@@ -128,6 +152,15 @@ class Commander:
             sp["velocity"] = (vx, vy, 0.0)
             sp["attitudeRate"] = (0.0, 0.0, -yr if kind == 5 else yr)
             sp["velocity_body"] = True
+        elif kind == 6:                                                    # full state (fullStateDecoder)
+            v = struct.unpack("<hhhhhhhhhIhhh", body)
+            sp["mode"] = {"x": "abs", "y": "abs", "z": "abs", "quat": "abs"}      # roll, pitch, yaw disabled
+            sp["position"] = tuple(x / 1000.0 for x in v[0:3])                   # mm -> m
+            sp["velocity"] = tuple(x / 1000.0 for x in v[3:6])                   # mm/s -> m/s
+            sp["acceleration"] = tuple(x / 1000.0 for x in v[6:9])               # mm/s^2 -> m/s^2
+            sp["attitudeQuaternion"] = quat_decompress(v[9])
+            mrad2deg = 180.0 / (math.pi * 1000.0)                                # milliradian/s -> deg/s
+            sp["attitudeRate"] = tuple(mrad2deg * x for x in v[10:13])
         elif kind == 7:                                                    # position
             x, y, z, yaw = struct.unpack("<ffff", body)
             sp["mode"] = {"x": "abs", "y": "abs", "z": "abs", "yaw": "abs"}
@@ -145,5 +178,5 @@ class Commander:
             sp["thrust"] = float(thrust)
         else:
             raise Malformed(f"generic setpoint type {kind} not served (stop, velocity, z distance, hover, "
-                            "position, manual)")
+                            "full state, position, manual)")
         self.set_setpoint(sp, PRIORITY_CRTP)

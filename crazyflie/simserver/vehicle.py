@@ -131,5 +131,7 @@ class Vehicle:
             v.x, v.y, v.z = sp[name]
         c.attitude.roll, c.attitude.pitch, c.attitude.yaw = sp["attitude"]
         c.attitudeRate.roll, c.attitudeRate.pitch, c.attitudeRate.yaw = sp["attitudeRate"]
+        q = c.attitudeQuaternion                       # x, y, z, w as setpoint_t holds it
+        q.x, q.y, q.z, q.w = sp.get("attitudeQuaternion", (0.0, 0.0, 0.0, 1.0))
         c.thrust = sp["thrust"]
         c.velocity_body = bool(sp["velocity_body"])
