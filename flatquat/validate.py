@@ -8,7 +8,9 @@ Every refusal is one line, `flatquat: error: <where>: <what>`, and exit status 2
   command's wrapper (`flatquat.cli.main`) prints `flatquat: error: ` + str(e) and returns 2.
 * `Parser`: an `argparse.ArgumentParser` whose errors are that one line (no usage block).
 * argparse `type=` factories: `real(lo, hi, ...)` and `integer(lo, hi)` (always finite; bounds open or closed),
-  and the shorthands `finite`, `positive`, `nonnegative`, `positive_int`, `nonnegative_int`; `output_file` and
+  and the shorthands `finite`, `positive`, `nonnegative`, `positive_int`, `nonnegative_int`; `fields(...)`, the
+  action of an option of several numbers, each checked by its own factory (`--motor-fault MOTOR GAIN T0 DUR`);
+  `output_file` and
   `output_dir` check a path the command will write (without writing anything).
 
 Layer 0 (imports nothing of the package): the CLI, the simulation's file readers and any command may use it.
@@ -102,6 +104,29 @@ def integer(lo: int | None = None, hi: int | None = None):
     parse.__name__ = "integer"
     parse.need = need
     return parse
+
+
+def fields(*named: tuple):
+    """An argparse action for an option of several numbers, `nargs` one per (NAME, type) of `named`, each parsed by
+    its own type (a `real` or `integer` above); the value is the tuple. A refusal names the field:
+    `flatquat: error: --motor-fault: MOTOR must be an integer >= 0 and <= 3, got '4'`."""
+    names = tuple(n for n, _ in named)
+
+    class Fields(argparse.Action):
+        def __init__(self, option_strings, dest, **kw):
+            kw.setdefault("metavar", names)
+            super().__init__(option_strings, dest, nargs=len(names), **kw)
+
+        def __call__(self, parser, namespace, values, option_string=None):
+            out = []
+            for (name, parse), text in zip(named, values):
+                try:
+                    out.append(parse(text))
+                except argparse.ArgumentTypeError as e:
+                    raise argparse.ArgumentError(self, f"{name} {e}") from None
+            setattr(namespace, self.dest, tuple(out))
+
+    return Fields
 
 
 finite = real()
