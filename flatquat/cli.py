@@ -27,20 +27,22 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
 
 from flatquat import __version__
-from flatquat.cli_flight import FlightOutput, _jsonable, _pieces_of, _pieces_report, _print_pieces, run_flight
-from flatquat.cli_options import (LOOP_HELP, LOOPS, VEHICLE_SETTINGS, _add_app_param, _add_coordinates,
+from flatquat.cli_flight import (FlightOutput, _jsonable, _pieces_of, _pieces_report, _print_pieces, input_errors,
+                                 run_flight)
+from flatquat.cli_options import (DURATION, GYRO_RANGE_DPS, HEIGHT, LOOP_HELP, LOOPS, MAX_FLIGHT_S, PERIOD, POSITION,
+                                  RAMP, SEED, VBAT, VEHICLE_SETTINGS, WORKERS, _add_app_param, _add_coordinates,
                                   _add_core_option, _add_fault_options, _add_piece_options, _add_plot_format,
                                   _add_pushes, _add_takeoff_duration, _add_time_scale, _add_vehicle_options,
                                   _default_vehicle, _faults, _Formatter, _montecarlo_config, _pushes, _raw,
                                   _vehicle_choices, app_params_from, loop_and_vehicle, loop_fields, settings_table,
                                   simulate_options, vehicle_overrides, vehicle_settings)
-from flatquat.validate import (InputError, Parser, finite, make_output_dir, nonnegative, nonnegative_int, output_dir,
-                               output_file, positive, positive_int, real)
+from flatquat.validate import (InputError, Parser, fields, integer, make_output_dir, output_dir, output_file, real)
 
 
 def codegen_main(argv: list[str]) -> int:
@@ -88,16 +90,17 @@ def _simulate_parser() -> argparse.ArgumentParser:
     src.add_argument("--trajectory", metavar="FILE.csv",
                      help="Crazyflie high-level-commander polynomials (33 columns: duration, 8 coefficients each of "
                           "x, y, z, yaw)")
-    t.add_argument("--period", type=positive, default=None, metavar="S",
-                   help="figure-eight period T in s (default 6; --scenario figure8 only)")
+    t.add_argument("--period", type=PERIOD, default=None, metavar="S",
+                   help="figure-eight period T in s, 0.5-600 (default 6; --scenario figure8 only)")
     _add_coordinates(t, "default: relative for a --trajectory file, absolute for the scenarios")
-    t.add_argument("--takeoff", type=positive, metavar="HEIGHT",
-                   help="start on the ground and take off to HEIGHT m first, as the high-level commander's takeoff "
-                        "(degree-7 rise, --takeoff-duration, then 1 s of hover); the hover point becomes (0, 0, "
-                        "HEIGHT) with --coordinates relative")
+    t.add_argument("--takeoff", type=HEIGHT, metavar="HEIGHT",
+                   help="start on the ground and take off to HEIGHT m (0-10) first, as the high-level commander's "
+                        "takeoff (degree-7 rise, --takeoff-duration, then 1 s of hover); the hover point becomes (0, "
+                        "0, HEIGHT) with --coordinates relative")
     _add_takeoff_duration(t, "2, as cflib's examples; with --takeoff")
     _add_time_scale(t, "")
-    t.add_argument("--duration", type=positive, metavar="S", help="fly this long (default: the trajectory's duration)")
+    t.add_argument("--duration", type=DURATION, metavar="S",
+                   help="fly this long, 0.01-3600 s (default: the trajectory's duration)")
     t.add_argument("--strict", action="store_true",
                    help="a warning about the trajectory is an error: exit 1 before flying (--feasibility and "
                         "--write-trajectory are still written)")
@@ -107,7 +110,8 @@ def _simulate_parser() -> argparse.ArgumentParser:
     v.add_argument("--loop", choices=LOOPS, default=None,
                    help=f"{loops}. Default: continuous with --profile paper, firmware with --profile crazyflie")
     _add_vehicle_options(v, "default crazyflie21")
-    v.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the noise and the vehicle's draws")
+    v.add_argument("--seed", type=SEED, default=0,
+                   help="seed of the noise and the vehicle's draws, 0 to 2**32-1 (default 0)")
     _add_app_param(v, "after its init (firmware loop)")
     f = ap.add_argument_group("faults")
     _add_pushes(f, "on for the paper scenario, off otherwise")
@@ -119,9 +123,10 @@ def _simulate_parser() -> argparse.ArgumentParser:
                         "position, error, attitude (roll/pitch/yaw, attitude error in deg), commands (thrust, "
                         "body torque, motors), 3d")
     _add_plot_format(o)
-    o.add_argument("--log-every", type=nonnegative_int, default=None, metavar="TICKS",
-                   help="log every this many ticks (default 1, coarser beyond 100 s of flight so that the log "
-                        "stays under 100000 rows); 0: figures only, no plots")
+    # at most an hour of 1 kHz ticks: one row per flight
+    o.add_argument("--log-every", type=integer(0, int(MAX_FLIGHT_S * 1000)), default=None, metavar="TICKS",
+                   help="log every this many ticks, 0-3600000 (default 1, coarser beyond 100 s of flight so that the "
+                        "log stays under 100000 rows); 0: figures only, no plots")
     o.add_argument("--feasibility", action="store_true",
                    help="print the whole feasibility report of the trajectory (JSON)")
     o.add_argument("--write-trajectory", type=output_file, metavar="FILE.csv",
@@ -148,6 +153,11 @@ def simulate_main(argv: list[str]) -> int:
 # ----------------------------------------------------------------------------------------------------------------
 # flatquat montecarlo
 # ----------------------------------------------------------------------------------------------------------------
+# -n: 1 to 100000 flights (the figures fly 1000; 100000 are 100 times that, hours on a few cores)
+MC_FLIGHTS_MAX = 100_000
+MC_FLIGHTS = integer(1, MC_FLIGHTS_MAX)
+
+
 def _montecarlo_parser():
     from flatquat.studies.montecarlo import MCConfig
     d = MCConfig()
@@ -156,9 +166,10 @@ def _montecarlo_parser():
                             "Flight K draws from (--seed, K) alone: --rerun K replays it, and the results do not "
                             "depend on --workers or --scheduler.",
                 epilog=_raw(settings_table("--set") + "\n\n" + settings_table("--core", "typical") + "\n"))
-    ap.add_argument("-n", type=positive_int, default=d.n, metavar="N", help=f"number of flights (default {d.n})")
-    ap.add_argument("--seed", type=nonnegative_int, default=d.seed,
-                    help=f"seed of every flight's draws: flight K uses (seed, K) (default {d.seed})")
+    ap.add_argument("-n", type=MC_FLIGHTS, default=d.n, metavar="N",
+                    help=f"number of flights, 1-100000 (default {d.n})")
+    ap.add_argument("--seed", type=SEED, default=d.seed,
+                    help=f"seed of every flight's draws: flight K uses (seed, K), 0 to 2**32-1 (default {d.seed})")
     t = ap.add_argument_group("trajectory")
     src = t.add_mutually_exclusive_group()
     src.add_argument("--scenario", choices=["paper", "figure8"], default=d.scenario,
@@ -166,8 +177,8 @@ def _montecarlo_parser():
     src.add_argument("--trajectory", metavar="FILE.csv",
                      help="a Crazyflie 33-column CSV of degree-7 pieces instead of --scenario (with --scheduler: a "
                           "path every worker can read)")
-    t.add_argument("--period", type=positive, default=None, metavar="S",
-                   help=f"figure-eight period T in s (default {d.period:g}; --scenario figure8 only)")
+    t.add_argument("--period", type=PERIOD, default=None, metavar="S",
+                   help=f"figure-eight period T in s, 0.5-600 (default {d.period:g}; --scenario figure8 only)")
     v = ap.add_argument_group("vehicle and controller")
     v.add_argument("--profile", choices=["paper", "crazyflie"], default=d.profile,
                    help=f"controller profile and plant (default {d.profile})")
@@ -178,24 +189,28 @@ def _montecarlo_parser():
                             "direction, a --set cg_offset sets the offset's size and height")
     _add_core_option(v, "typical", "; here only precision and noise")
     dr = ap.add_argument_group("the draws of each flight")
-    dr.add_argument("--mass-spread", type=real(0.0, 1.0, hi_open=True), default=d.mass_spread, metavar="FRAC",
-                    help=f"plant mass uniform in model x (1 +- FRAC), FRAC in [0, 1) (default {d.mass_spread:g})")
-    dr.add_argument("--inertia-spread", type=real(0.0, 1.0, hi_open=True), default=d.inertia_spread,
-                    metavar="FRAC", help="plant inertia uniform in model x (1 +- FRAC), one factor, FRAC in [0, 1) "
+    # the spreads keep the drawn mass and inertia factors 1 +- FRAC within --set mass_scale's [0.2, 5]; the initial
+    # errors: 1 m std is five times a failed flight's 0.2 m RMS, pi rad a rotation vector's largest norm
+    spread = real(0.0, 0.8)
+    dr.add_argument("--mass-spread", type=spread, default=d.mass_spread, metavar="FRAC",
+                    help=f"plant mass uniform in model x (1 +- FRAC), FRAC in [0, 0.8] (default {d.mass_spread:g})")
+    dr.add_argument("--inertia-spread", type=spread, default=d.inertia_spread,
+                    metavar="FRAC", help="plant inertia uniform in model x (1 +- FRAC), one factor, FRAC in [0, 0.8] "
                                          f"(default {d.inertia_spread:g})")
-    dr.add_argument("--pos-err", type=nonnegative, default=d.pos_err, metavar="M",
-                    help=f"initial position error, std per axis in m (default {d.pos_err:g})")
-    dr.add_argument("--att-err", type=nonnegative, default=d.att_err, metavar="RAD",
-                    help=f"initial attitude error, std of the rotation vector per axis in rad (default {d.att_err:g})")
+    dr.add_argument("--pos-err", type=real(0.0, 1.0, unit="m"), default=d.pos_err, metavar="M",
+                    help=f"initial position error, std per axis in m, 0-1 (default {d.pos_err:g})")
+    dr.add_argument("--att-err", type=real(0.0, math.pi, unit="rad"), default=d.att_err, metavar="RAD",
+                    help="initial attitude error, std of the rotation vector per axis in rad, 0-pi (default "
+                         f"{d.att_err:g})")
     run = ap.add_argument_group("where and how the flights run")
-    run.add_argument("--workers", type=positive_int, default=None,
-                     help=f"local processes flying in parallel (default {d.workers}; at most the cores; not with "
+    run.add_argument("--workers", type=WORKERS, default=None,
+                     help=f"local processes flying in parallel, 1-64 (default {d.workers}; at most the cores; not with "
                           "--scheduler, whose cluster has its own)")
     run.add_argument("--scheduler", metavar="ADDRESS",
                      help="run the flights on the Dask distributed cluster of this scheduler (e.g. "
                           "tcp://127.0.0.1:8786; pip install 'flatquat[distributed]'; every worker needs flatquat "
                           "installed); the same per-flight function and results as the local run")
-    run.add_argument("--rerun", type=nonnegative_int, metavar="K",
+    run.add_argument("--rerun", type=integer(0, MC_FLIGHTS_MAX - 1), metavar="K",
                      help="fly only flight K (0 to N-1) of the run these options describe and print its draws and "
                           "figures: the same as flight K in the whole run's --json; with --plot, its time series "
                           "(as flatquat simulate --plot)")
@@ -280,17 +295,21 @@ def _compare_parser():
                     help=f"the build folder of `{compare.MAKE_HINT}` (build/sil-firmware; default ${compare.ENV})")
     ap.add_argument("--controllers", nargs="+", choices=compare.CONTROLLERS, default=list(compare.CONTROLLERS),
                     help="the controllers to fly (default all: " + ", ".join(compare.CONTROLLERS) + ")")
-    ap.add_argument("--workers", type=positive_int, default=2, help="flights in parallel (each in its own process)")
+    ap.add_argument("--workers", type=WORKERS, default=2,
+                    help="flights in parallel, each in its own process, 1-64 (default 2)")
     ap.add_argument("--json", type=output_file, metavar="FILE", help="write the rows as JSON")
     t = ap.add_argument_group("trajectory")
     t.add_argument("--scenario", nargs="+", choices=["figure8", "hover", "paper"], default=["figure8", "hover"],
                    help="one or more (default figure8 hover): as flatquat simulate")
-    t.add_argument("--period", type=positive, default=4.0, metavar="S", help="figure-eight period T in s (default 4)")
+    t.add_argument("--period", type=PERIOD, default=4.0, metavar="S",
+                   help="figure-eight period T in s, 0.5-600 (default 4)")
     t.add_argument("--trajectory", metavar="FILE.csv", help="a Crazyflie 33-column CSV instead of --scenario")
-    t.add_argument("--duration", type=positive, metavar="S", help="fly this long (default: the trajectory's duration)")
+    t.add_argument("--duration", type=DURATION, metavar="S",
+                   help="fly this long, 0.01-3600 s (default: the trajectory's duration)")
     v = ap.add_argument_group("vehicle (the firmware loop's, as flatquat simulate)")
     _add_vehicle_options(v, "default crazyflie21")
-    v.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the noise and the vehicle's draws")
+    v.add_argument("--seed", type=SEED, default=0,
+                   help="seed of the noise and the vehicle's draws, 0 to 2**32-1 (default 0)")
     f = ap.add_argument_group("faults")
     _add_pushes(f, "on for the paper scenario, off otherwise")
     _add_fault_options(f)
@@ -318,7 +337,9 @@ def compare_main(argv: list[str]) -> int:
     from flatquat.trajectories.checks import check_flight
     for job in jobs[::len(a.controllers)]:      # each trajectory as flown, checked here (the flights run in child
         o = job.options()                        # processes): a bad file is an InputError naming file:row:column
-        for w in check_flight(o).warnings:
+        with input_errors():
+            warnings = check_flight(o).warnings
+        for w in warnings:
             print(f"flatquat: warning: {w}", file=sys.stderr)
     try:
         d = compare.bindings_dir(a.bindings)
@@ -369,30 +390,32 @@ def trajectory_main(argv: list[str]) -> int:
                           "allocated from the limits)")
     src.add_argument("--scenario", choices=["paper", "figure8", "hover"],
                      help="write a scenario of flatquat simulate instead (no flight)")
-    ap.add_argument("--period", type=v.positive, default=6.0, help="figure-eight period T in s (default 6)")
+    ap.add_argument("--period", type=PERIOD, default=6.0, help="figure-eight period T in s, 0.5-600 (default 6)")
     ap.add_argument("-o", "--out", type=v.output_file, metavar="FILE.csv",
                     help="the 33-column CSV to write (default <input stem>_poly7.csv here)")
     ap.add_argument("--profile", choices=["crazyflie", "paper"], default="crazyflie",
                     help="the vehicle whose limits the report and the time allocation use (default crazyflie)")
     lim = ap.add_argument_group("time allocation: every limit the reference keeps")
-    lim.add_argument("--v-max", type=v.positive, default=None, metavar="M/S",
-                     help="speed (default: 1 m/s for waypoints without times, else not limited)")
-    lim.add_argument("--a-max", type=v.positive, default=None, metavar="M/S2",
-                     help="reference acceleration, gravity not included (default: 2 m/s^2 for waypoints without "
-                          "times, else not limited)")
+    # v-max, a-max: 0.1 m/s and 0.1 m/s^2 keep a 100 m leg under an hour (1000 s at 0.1 m/s, 2 x sqrt(100 m /
+    # 0.1 m/s^2) = 63 s); 100 m/s and 100 m/s^2 (10 g) are past any Crazyflie. rate-max: the gyro's 2000 deg/s
+    # (35 rad/s, GYRO_RANGE_DPS); tilt and motor fraction: their own bounds
+    lim.add_argument("--v-max", type=v.real(0.1, 100.0, unit="m/s"), default=None, metavar="M/S",
+                     help="speed, 0.1-100 (default: 1 m/s for waypoints without times, else not limited)")
+    lim.add_argument("--a-max", type=v.real(0.1, 100.0, unit="m/s^2"), default=None, metavar="M/S2",
+                     help="reference acceleration, gravity not included, 0.1-100 (default: 2 m/s^2 for waypoints "
+                          "without times, else not limited)")
     lim.add_argument("--motor-frac", type=v.real(0.0, 1.0, lo_open=True), default=0.85, metavar="FRAC",
                      help="largest motor thrust as a fraction of THRUST_MAX (default 0.85)")
     lim.add_argument("--tilt-max", type=v.real(0.0, 90.0, lo_open=True, hi_open=True), default=None,
                      metavar="DEG", help="tilt (default the controller's domain guard, flatquat.vehicles.design.TILT_MAX)")
-    lim.add_argument("--rate-max", type=v.positive, default=6.0, metavar="RAD/S",
-                     help="body rate of the exact reference attitude (default 6 rad/s)")
+    lim.add_argument("--rate-max", type=v.real(0.1, math.radians(GYRO_RANGE_DPS), unit="rad/s"), default=6.0,
+                     metavar="RAD/S", help="body rate of the exact reference attitude, 0.1-34.9 (default 6 rad/s)")
     lim.add_argument("--keep-times", action="store_true",
                      help="keep the file's times even when they break a limit (then warn); default: stretch them")
     _add_piece_options(ap.add_argument_group("the written pieces (degree 7, continuous through snap)"))
     ap.add_argument("--json", type=v.output_file, metavar="FILE", help="write the feasibility report as JSON")
     ap.add_argument("--strict", action="store_true", help="exit 1 when the written pieces break a limit")
     a = ap.parse_args(argv)
-    import math
     from flatquat.trajectories import mintraj
     from flatquat.sim.params import plant_profile
     from flatquat.trajectories.trajectory import make_trajectory
@@ -492,7 +515,8 @@ def figure_flights() -> list:
 def figures_main(argv: list[str]) -> int:
     ap = Parser(prog="flatquat figures", description="the paper's Fig. 2/3/5 redrawn and docs/figures/results.md")
     ap.add_argument("--out", type=output_dir, default=Path("docs/figures"), help="output folder (default docs/figures)")
-    ap.add_argument("--mc", type=nonnegative_int, default=1000, help="Monte Carlo flights (0: none)")
+    ap.add_argument("--mc", type=integer(0, MC_FLIGHTS_MAX), default=1000,
+                    help="Monte Carlo flights, 0-100000 (0: none; default 1000)")
     ap.add_argument("--no-figures", action="store_true", help="the tables only, no PNG")
     a = ap.parse_args(argv)
     make_output_dir(a.out, "--out")
@@ -512,7 +536,9 @@ def figures_main(argv: list[str]) -> int:
 def bench_main(argv: list[str]) -> int:
     from flatquat.bench import suite
     p = Parser(prog="flatquat bench", description=" ".join(suite.__doc__.split("\n\n")[0].split()))
-    p.add_argument("--vectors", type=positive_int, default=16, help="random in-domain input vectors per function")
+    # every vector is an emulator run of every function: 1000 is 60 times the default's cost
+    p.add_argument("--vectors", type=integer(1, 1000), default=16,
+                   help="random in-domain input vectors per function, 1-1000 (default 16)")
     p.add_argument("--build-dir", type=output_dir, default=None,
                    help="build folder (default: flatquat's cache folder, $FLATQUAT_CACHE/bench or "
                         "~/.cache/flatquat/bench)")
@@ -539,33 +565,41 @@ def sim_server_main(argv: list[str]) -> int:
                 description="A simulated Crazyflie for cflib over UDP (udp://127.0.0.1:19850): the out-of-tree app "
                             "in the loop on the simulated vehicle (the firmware loop of flatquat simulate).")
     ap.add_argument("--host", default=server.DEFAULT_HOST, help=f"address to listen on (default {server.DEFAULT_HOST})")
-    ap.add_argument("--port", type=int, default=server.DEFAULT_PORT, help=f"UDP port (default {server.DEFAULT_PORT})")
+    ap.add_argument("--port", type=integer(1, 65535), default=server.DEFAULT_PORT,
+                    help=f"UDP port, 1-65535 (default {server.DEFAULT_PORT})")
     ap.add_argument("--vehicle", choices=_vehicle_choices(), default=_default_vehicle(),
                     help=f"the simulated vehicle, one of flatquat simulate's (default {_default_vehicle()}: the "
                          "realistic Crazyflie 2.1; ideal: the comparison one)")
-    ap.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the vehicle's draws and noise (default 0)")
-    ap.add_argument("--speed", type=positive, default=1.0,
-                    help="the vehicle's clock over the wall clock (default 1: real time; 4: four times faster)")
-    ap.add_argument("--start", type=finite, nargs=2, default=(0.0, 0.0), metavar=("X", "Y"),
-                    help="where the vehicle rests on the ground, m (default 0 0)")
-    ap.add_argument("--vbat", type=positive, default=4.0, help="battery voltage at start, V (default 4.0)")
-    ap.add_argument("--duration", type=positive, default=None, metavar="S",
-                    help="stop after S seconds of the vehicle's clock (default: run until Ctrl-C)")
-    ap.add_argument("--count", type=int, default=1, metavar="N",
-                    help="N vehicles, one process each, on ports PORT..PORT+N-1 (cflib scans 19850-19859), seeds "
-                         "SEED+i, resting --spacing m apart along x")
-    ap.add_argument("--spacing", type=finite, default=0.5, metavar="M", help="between vehicles, m (default 0.5)")
-    ap.add_argument("--latency-ms", type=nonnegative_int, default=0, metavar="MS",
-                    help="the link's latency each way, ms of the vehicle's clock (served on its 10 ms step)")
+    ap.add_argument("--seed", type=SEED, default=0,
+                    help="seed of the vehicle's draws and noise, 0 to 2**32-1 (default 0)")
+    # speed: from a tenth of real time to 100 times it (a cflib client then sees the 100 Hz log at 10 kHz)
+    ap.add_argument("--speed", type=real(0.1, 100.0), default=1.0,
+                    help="the vehicle's clock over the wall clock, 0.1-100 (default 1: real time; 4: four times "
+                         "faster)")
+    ap.add_argument("--start", action=fields(("X", POSITION), ("Y", POSITION)), default=(0.0, 0.0),
+                    help="where the vehicle rests on the ground, m, each within +-100 (default 0 0)")
+    ap.add_argument("--vbat", type=VBAT, default=4.0, help="battery voltage at start, V, 3.0-4.2 (default 4.0)")
+    ap.add_argument("--duration", type=DURATION, default=None, metavar="S",
+                    help="stop after S seconds of the vehicle's clock, 0.01-3600 (default: run until Ctrl-C)")
+    # cflib's UDP driver scans 10 ports from 19850 (cflib/crtp/udpdriver.py: _BASE_PORT, _NR_OF_PORTS_TO_SCAN)
+    ap.add_argument("--count", type=integer(1, 10), default=1, metavar="N",
+                    help="N vehicles (1-10), one process each, on ports PORT..PORT+N-1 (cflib scans 19850-19859), "
+                         "seeds SEED+i, resting --spacing m apart along x")
+    ap.add_argument("--spacing", type=real(0.0, 20.0, unit="m"), default=0.5, metavar="M",
+                    help="between vehicles, m, 0-20 (default 0.5)")
+    # latency: at most 1 s; past flatquat fly's --state-timeout (default 0.5 s) the link is lost anyway
+    ap.add_argument("--latency-ms", type=integer(0, 1000), default=0, metavar="MS",
+                    help="the link's latency each way, ms of the vehicle's clock, 0-1000 (served on its 10 ms step)")
     ap.add_argument("--loss", type=real(0.0, 1.0, hi_open=True), default=0.0, metavar="P",
                     help="packet loss each way, 0 <= P < 1")
     ap.add_argument("-v", "--verbose", action="store_true",
                     help="log every ignored packet and event (motors on/off with the vehicle's time)")
     a = ap.parse_args(argv)
-    if not 0 < a.port < 65536:
-        raise InputError(f"{a.port} is not a UDP port", "--port")
-    if not 1 <= a.count or a.port + a.count - 1 > 65535:
-        raise InputError("at least 1, and the ports must stay below 65536", "--count")
+    if a.port + a.count - 1 > 65535:
+        raise InputError(f"ports {a.port}..{a.port + a.count - 1}: the ports must stay below 65536", "--count")
+    if abs(a.start[0] + (a.count - 1) * a.spacing) > 100.0:
+        raise InputError(f"the last vehicle rests at x = {a.start[0] + (a.count - 1) * a.spacing:g} m: outside "
+                         "+-100 m (--start, --count)", "--spacing")
     return server.serve(a.host, a.port, a.vehicle, a.seed, a.speed, tuple(a.start), a.vbat, a.duration,
                         count=a.count, spacing=a.spacing, latency_ms=a.latency_ms, loss=a.loss, verbose=a.verbose)
 
@@ -584,37 +618,46 @@ def _fly_parser():
     t.add_argument("--trajectory", metavar="FILE.csv", help="degree-7 pieces (33 columns, flatquat trajectory)")
     t.add_argument("--scenario", choices=["paper", "figure8", "hover"], default="figure8",
                    help="offboard without --trajectory: the reference (paper: Section 4.2)")
-    t.add_argument("--period", type=positive, default=4.0, metavar="S", help="figure-eight period, s (offboard)")
+    t.add_argument("--period", type=PERIOD, default=4.0, metavar="S",
+                   help="figure-eight period, s, 0.5-600 (offboard; default 4)")
     _add_coordinates(t, "onboard; default relative; absolute: the vehicle goes to the trajectory's start first")
-    t.add_argument("--takeoff", type=positive, default=None, metavar="HEIGHT",
-                   help="take-off height, m (default: the trajectory's start height)")
+    t.add_argument("--takeoff", type=HEIGHT, default=None, metavar="HEIGHT",
+                   help="take-off height, m, 0-10 (default: the trajectory's start height)")
     _add_takeoff_duration(t, "2")
-    t.add_argument("--hover-duration", type=nonnegative, default=1.0, metavar="S",
-                   help="hover after the take-off before the trajectory starts, s (default 1)")
-    t.add_argument("--land-duration", type=positive, default=2.0, metavar="S",
-                   help="duration of the high-level commander's landing, s (default 2)")
+    t.add_argument("--hover-duration", type=real(0.0, 60.0, unit="s"), default=1.0, metavar="S",
+                   help="hover after the take-off before the trajectory starts, s, 0-60 (default 1)")
+    t.add_argument("--land-duration", type=RAMP, default=2.0, metavar="S",
+                   help="duration of the high-level commander's landing, s, 0.1-60 (default 2)")
     _add_time_scale(t, "")
     s = ap.add_argument_group("safety")
-    s.add_argument("--min-vbat", type=nonnegative, default=3.6, metavar="V",
-                   help="no take-off below this battery voltage (default 3.6)")
-    s.add_argument("--geofence", type=finite, nargs=6, metavar=("XMIN", "YMIN", "ZMIN", "XMAX", "YMAX", "ZMAX"),
-                   help="a box in m (the estimate's frame): a plan that leaves it is refused, leaving it in flight "
-                        "lands")
-    s.add_argument("--state-timeout", type=positive, default=0.5, metavar="S",
-                   help="s without state: the link is lost, stop sending (default 0.5)")
+    s.add_argument("--min-vbat", type=VBAT, default=3.6, metavar="V",
+                   help="no take-off below this battery voltage, 3.0-4.2 (default 3.6)")
+    s.add_argument("--geofence", action=fields(*((n, POSITION) for n in ("XMIN", "YMIN", "ZMIN", "XMAX", "YMAX",
+                                                                         "ZMAX"))),
+                   help="a box in m, each within +-100 (the estimate's frame): a plan that leaves it is refused, "
+                        "leaving it in flight lands")
+    # state timeout: at least two of the 100 Hz log's 10 ms packets, at most 10 s (the link is lost long before);
+    # connect timeout: up to 10 minutes (a TOC download without a cache takes seconds)
+    s.add_argument("--state-timeout", type=real(0.02, 10.0, unit="s"), default=0.5, metavar="S",
+                   help="s without state: the link is lost, stop sending, 0.02-10 (default 0.5)")
     s.add_argument("--no-arm", action="store_true", help="do not send the arming request")
     s.add_argument("--no-deadman", action="store_true",
                    help="onboard: do not feed the emergency-stop watchdog (a vanished client then leaves the "
                         "vehicle flying its trajectory and hovering, as the firmware does; with it the vehicle "
                         "stops within 1 s and locks after the flight until restarted)")
-    s.add_argument("--connect-timeout", type=positive, default=10.0, metavar="S", help="s to connect (default 10)")
+    s.add_argument("--connect-timeout", type=real(0.1, 600.0, unit="s"), default=10.0, metavar="S",
+                   help="s to connect, 0.1-600 (default 10)")
     v = ap.add_argument_group("vehicle")
-    v.add_argument("--thrust-max", type=positive, default=THRUST_MAX_PER_MOTOR, metavar="N",
-                   help="N per motor at full PWM (THRUST_MAX; 0.18 with the thrust-upgrade kit)")
+    # a Crazyflie-sized motor: 0.01 N to 1 N (the 2.1's 0.12 N, 0.18 N with the thrust-upgrade kit)
+    v.add_argument("--thrust-max", type=real(0.01, 1.0, unit="N"), default=THRUST_MAX_PER_MOTOR, metavar="N",
+                   help="N per motor at full PWM, 0.01-1 (THRUST_MAX; default the 2.1's; 0.18 with the "
+                        "thrust-upgrade kit)")
     _add_app_param(v, "before the flight")
     o = ap.add_argument_group("output")
-    o.add_argument("--rate", type=positive, default=100.0, metavar="HZ",
-                   help="state log rate, Hz (offboard: the loop's; default 100)")
+    # cflib's LogConfig sends its period in 10 ms units, 1 to 255 (cflib/crazyflie/log.py: int(period_in_ms / 10),
+    # added only when 0 < period < 0xFF): 100 Hz down to 1000 / 2540 ms = 0.4 Hz
+    o.add_argument("--rate", type=real(0.4, 100.0, unit="Hz"), default=100.0, metavar="HZ",
+                   help="state log rate, Hz, 0.4-100 (offboard: the loop's; default 100)")
     o.add_argument("--csv", metavar="FILE.csv", help="the flight's log")
     o.add_argument("--plot", metavar="DIR", help="the flight against the reference: flatquat simulate's figures")
     o.add_argument("--cache", metavar="DIR", help="cflib's TOC cache folder")

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,6 +20,18 @@ from flatquat.validate import InputError, make_output_dir
 # ----------------------------------------------------------------------------------------------------------------
 # a flight of SimOptions, and its output
 # ----------------------------------------------------------------------------------------------------------------
+@contextmanager
+def input_errors(*kinds):
+    """A ValueError (or one of `kinds`) of the modules below -> InputError (one line, exit 2): what only they can
+    find wrong with the user's options, e.g. an --app-param the app rejects, known once its init has run."""
+    try:
+        yield
+    except InputError:
+        raise
+    except (ValueError, *kinds) as e:
+        raise InputError(str(e)) from e
+
+
 @dataclass
 class FlightOutput:
     """What a flight writes and prints beyond its table (simulate's output options)."""
@@ -49,17 +62,14 @@ def run_flight(o, out: FlightOutput) -> int:
     warnings, the table, the JSON and figures of `out`. Exit status: 0, 1 (a failed flight, or --strict), 2."""
     from flatquat.sim.metrics import format_table
     from flatquat.sim.simulation import build_plant, build_trajectory, check_options, simulate
-    try:
+    with input_errors():
         check_options(o)
-    except InputError:
-        raise
-    except ValueError as e:
-        raise InputError(str(e)) from None
     if out.plot:
         make_output_dir(out.plot, "--plot")  # before the flight: a folder that cannot be made costs no flight
     traj = build_trajectory(o)              # a bad file: InputError naming file:row:column
     from flatquat.trajectories.checks import check_flight, gross_error
-    chk = check_flight(o, traj)
+    with input_errors():                     # the app's limits after its --app-param writes
+        chk = check_flight(o, traj)
     for w in chk.warnings:                   # every flight: one line per problem of the trajectory as flown
         print(f"flatquat: warning: {w}", file=sys.stderr)
     from flatquat.trajectories.trajectory import Flown
@@ -76,12 +86,8 @@ def run_flight(o, out: FlightOutput) -> int:
               "and --strict: not flown", file=sys.stderr)
         return 1
     t0 = time.perf_counter()
-    try:
+    with input_errors(ImportError):
         run, m = simulate(o)
-    except InputError:
-        raise
-    except (ImportError, ValueError) as e:    # e.g. an --app-param the app rejects (known only once it runs)
-        raise InputError(str(e)) from e
     wall = time.perf_counter() - t0
     label = f"{m['scenario']}, {o.profile}, {m['mode']}, " + (f"app on {m['vehicle']}" if o.vehicle else o.controller)
     if run is not None:

@@ -14,7 +14,42 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from flatquat.validate import InputError, finite, integer, positive, positive_int, real
+from flatquat.validate import InputError, fields, integer, real
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# the ranges of the numbers every command shares: what a flight can use, each with its reason. argparse checks
+# them before anything runs (`real`, `integer` of flatquat.validate: one line, exit 2).
+# ----------------------------------------------------------------------------------------------------------------
+MAX_FLIGHT_S = 3600.0
+# a flight: at least one step of the 100 Hz position law (0.01 s); at most an hour, several batteries of a
+# Crazyflie (about 7 min each); measured: an hour of hover on the firmware path takes 4 s of wall time
+DURATION = real(0.01, MAX_FLIGHT_S, unit="s")
+# a time within the flight (a fault's start and length)
+FLIGHT_TIME = real(0.0, MAX_FLIGHT_S, unit="s")
+# the figure-eight's period: at 0.5 s its 1 m lobe asks 1 m x (2 pi / 0.5 s)^2 = 158 m/s^2 (16 g), far past any
+# Crazyflie (flown, and it fails); at 600 s its ramp and three laps (4 T) take 2400 s, within an hour
+PERIOD = real(0.5, 600.0, unit="s")
+# start_trajectory's time scale: ten times faster to ten times slower (the paper scenario's 20 s becomes 2-200 s)
+TIME_SCALE = real(0.1, 10.0)
+# a height above the ground: 10 m is above any indoor positioning system's volume a Crazyflie flies in
+HEIGHT = real(0.0, 10.0, lo_open=True, unit="m")
+# the high-level commander's take-off and landing: at least ten position steps (0.1 s), at most a minute
+RAMP = real(0.1, 60.0, unit="s")
+# a position or a displacement in m: +-100 m, a flight arena of tens of metres with room to spare
+POSITION = real(-100.0, 100.0, unit="m")
+# a seed: one 32-bit word of numpy's SeedSequence (np.random.default_rng([seed, k]) in sim/firmware.py)
+SEED = integer(0, 2**32 - 1)
+# a battery voltage: a 1S LiPo, from the firmware's critical level (crazyflie-firmware pm_stm32f4.c,
+# PM_BAT_CRITICAL_LOW_VOLTAGE 3.0 V) to 4.2 V, a full cell
+VBAT = real(3.0, 4.2, unit="V")
+# local worker processes: 64 cores; the results do not depend on how many
+WORKERS = integer(1, 64)
+# the sensors' ranges as the firmware sets them on the Crazyflie 2.1 and the Brushless (BMI088,
+# crazyflie-firmware src/hal/src/sensors_bmi088_bmp3xx.c): SENSORS_BMI088_ACCEL_FS_CFG 24 g, ..._GYRO_FS_CFG
+# 2000 deg/s; a noise or a bias beyond them is a saturated sensor, not a noisy one
+ACC_RANGE_MPS2 = 24 * 9.81
+GYRO_RANGE_DPS = 2000.0
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -105,35 +140,44 @@ class Setting:
 
 
 _EVERY = LOOPS
+# Each range is what a flight can use. Noise and bias: within the sensor's range (ACC_RANGE_MPS2, GYRO_RANGE_DPS);
+# estimate noise: pos 1 m and vel 10 m/s are five times a failed flight's 0.2 m RMS error and 2 m/s, att 90 deg a
+# vehicle on its side; the low-passes: below the 500 Hz Nyquist of the 1 kHz sensor loop; mass and inertia: a
+# fifth to five times the model (the Crazyflie's 27-37 g and a payload are well inside); motor_lag, rotor_tau: at
+# most 1 s, 50 times the Crazyflie 2.1's 20 ms (a motor that slow never follows a 100 Hz law); sag_time: 1 s to the
+# longest flight (no sag: sag_frac=0).
 VEHICLE_SETTINGS = {s.name: s for s in (
-    Setting("acc_noise", "m/s^2", ">= 0", real(0.0, unit="m/s^2"),
+    Setting("acc_noise", "m/s^2", "[0, 235]", real(0.0, ACC_RANGE_MPS2, unit="m/s^2"),
             "accelerometer noise RMS, after the low-pass"),
-    Setting("acc_bias", "m/s^2", ">= 0", real(0.0, unit="m/s^2"), "accelerometer bias per axis (sign drawn)"),
+    Setting("acc_bias", "m/s^2", "[0, 235]", real(0.0, ACC_RANGE_MPS2, unit="m/s^2"),
+            "accelerometer bias per axis (sign drawn)"),
     Setting("acc_lpf_hz", "Hz", "[0, 500)", real(0.0, 500.0, hi_open=True, unit="Hz"),
             "the firmware's accelerometer low-pass (0: none)"),
-    Setting("gyro_noise", "deg/s", ">= 0", real(0.0, unit="deg/s"), "gyro noise per axis (white at 1 kHz)",
-            scale=DEG),
-    Setting("gyro_bias", "deg/s", ">= 0", real(0.0, unit="deg/s"), "gyro bias per axis (sign drawn)", scale=DEG),
+    Setting("gyro_noise", "deg/s", "[0, 2000]", real(0.0, GYRO_RANGE_DPS, unit="deg/s"),
+            "gyro noise per axis (white at 1 kHz)", scale=DEG),
+    Setting("gyro_bias", "deg/s", "[0, 2000]", real(0.0, GYRO_RANGE_DPS, unit="deg/s"),
+            "gyro bias per axis (sign drawn)", scale=DEG),
     Setting("gyro_lpf_hz", "Hz", "[0, 500)", real(0.0, 500.0, hi_open=True, unit="Hz"),
             "the firmware's gyro low-pass (0: none)"),
-    Setting("pos_noise", "m", ">= 0", real(0.0, unit="m"), "position-estimate noise per axis"),
-    Setting("vel_noise", "m/s", ">= 0", real(0.0, unit="m/s"), "velocity-estimate noise per axis"),
-    Setting("att_noise", "deg", ">= 0", real(0.0, unit="deg"), "attitude-estimate noise per axis", scale=DEG),
+    Setting("pos_noise", "m", "[0, 1]", real(0.0, 1.0, unit="m"), "position-estimate noise per axis"),
+    Setting("vel_noise", "m/s", "[0, 10]", real(0.0, 10.0, unit="m/s"), "velocity-estimate noise per axis"),
+    Setting("att_noise", "deg", "[0, 90]", real(0.0, 90.0, unit="deg"), "attitude-estimate noise per axis",
+            scale=DEG),
     Setting("est_delay", "ms", "0 to 1000", integer(0, 1000), "state-estimate delay (1 ms ticks)"),
     Setting("cg_offset", "mm", "X,Y,Z; +-100", _xyz(real(-100.0, 100.0, unit="mm")),
             "centre of mass from the rotors', body frame", scale=1e-3),
     Setting("motor_spread", "", "[0, 1)", real(0.0, 1.0, hi_open=True), "per-motor thrust factor 1 +- this (drawn)"),
     Setting("sag_frac", "", "[0, 1)", real(0.0, 1.0, hi_open=True),
             "battery: max thrust falls by this in sag_time"),
-    Setting("sag_time", "s", "> 0", real(0.0, lo_open=True, unit="s"), "the battery's sag time"),
-    Setting("motor_lag", "s", ">= 0", real(0.0, unit="s"),
+    Setting("sag_time", "s", "[1, 3600]", real(1.0, MAX_FLIGHT_S, unit="s"), "the battery's sag time"),
+    Setting("motor_lag", "s", "[0, 1]", real(0.0, 1.0, unit="s"),
             "motor time constant (continuous, core: 0)", dest="options", loops=_EVERY),
-    Setting("rotor_tau", "s", "> 0", real(0.0, lo_open=True, unit="s"),
+    Setting("rotor_tau", "s", "(0, 1]", real(0.0, 1.0, lo_open=True, unit="s"),
             "rotor-speed model instead of motor_lag (0: off)"),
-    Setting("mass_scale", "", "> 0", positive, "plant mass / the controller's model mass", dest="options",
-            loops=_EVERY),
-    Setting("inertia_scale", "", "> 0", positive, "plant inertia / the controller's model", dest="options",
-            loops=_EVERY),
+    Setting("mass_scale", "", "[0.2, 5]", real(0.2, 5.0), "plant mass / the controller's model mass",
+            dest="options", loops=_EVERY),
+    Setting("inertia_scale", "", "[0.2, 5]", real(0.2, 5.0), "plant inertia / the controller's model",
+            dest="options", loops=_EVERY),
     Setting("drag", "", "on|off", _switch, "the plant's drag (29)-(30)", dest="options", loops=_EVERY),
     Setting("motors", "", "on|off", _switch, "per-motor limits (default: the profile's)", dest="options",
             loops=("continuous", "core")),
@@ -145,7 +189,8 @@ CORE_SETTINGS = {s.name: s for s in (
     Setting("rate_source", "", "analytic|jerksnap|numeric", _one_of("analytic", "jerksnap", "numeric"),
             "q_r rates: exact, from jerk/snap, numeric",
             dest="options", loops=("continuous", "core")),
-    Setting("att_rate", "Hz", "(0, 1000]", real(0.0, 1000.0, lo_open=True, unit="Hz"),
+    # at least the position law's 100 Hz (the attitude step runs at least as often), at most the 1 kHz plant tick
+    Setting("att_rate", "Hz", "[100, 1000]", real(100.0, 1000.0, unit="Hz"),
             "the attitude step's rate (position: 100 Hz)", dest="options", field="att_rate_hz",
             loops=("continuous", "core")),
     Setting("drag_feedforward", "", "on|off", _switch, "the controller adds the reference's drag",
@@ -288,28 +333,15 @@ def _options_fields(given: dict, table: dict) -> dict:
 
 
 def _faults(a) -> dict:
-    """--motor-fault, --pos-jump, --bad-quat -> VehicleParams fault fields; InputError naming the option."""
+    """--motor-fault, --pos-jump, --bad-quat (each number checked by argparse: _add_fault_options) -> VehicleParams
+    fault fields."""
     out = {}
     if a.motor_fault is not None:
-        m, g, t0, d = a.motor_fault
-        if m not in (0, 1, 2, 3):
-            raise InputError(f"MOTOR must be 0, 1, 2 or 3, got {m:g}", "--motor-fault")
-        if not 0.0 <= g <= 1.0:
-            raise InputError(f"GAIN must be in [0, 1], got {g:g}", "--motor-fault")
-        if t0 < 0.0 or d < 0.0:
-            raise InputError("T0 and DUR must be >= 0 s", "--motor-fault")
-        out["motor_fault"] = (int(m), g, t0, d)
+        out["motor_fault"] = tuple(a.motor_fault)
     if a.pos_jump is not None:
-        if a.pos_jump[0] < 0.0:
-            raise InputError("T must be >= 0 s", "--pos-jump")
         out["pos_jump"] = (a.pos_jump[0], tuple(a.pos_jump[1:]))
     if a.bad_quat is not None:
-        t0, ticks, kind = a.bad_quat
-        if t0 < 0.0 or ticks < 0 or ticks != int(ticks):
-            raise InputError("T must be >= 0 s and TICKS a whole number >= 0", "--bad-quat")
-        if kind not in (0, 1):
-            raise InputError(f"KIND must be 0 (NaN) or 1 (norm 2), got {kind:g}", "--bad-quat")
-        out["bad_q"] = (t0, int(ticks), int(kind))
+        out["bad_q"] = tuple(a.bad_quat)
     return out
 
 
@@ -383,12 +415,22 @@ def _add_core_option(g, noise_default: str, extra: str = "") -> None:
 
 def _add_fault_options(g) -> None:
     """The vehicle's faults (simulate, compare); the firmware loop."""
-    g.add_argument("--motor-fault", type=finite, nargs=4, metavar=("MOTOR", "GAIN", "T0", "DUR"),
-                   help="motor 0-3 at GAIN (0-1) of its thrust from T0 s for DUR s (firmware loop)")
-    g.add_argument("--pos-jump", type=finite, nargs=4, metavar=("T", "DX", "DY", "DZ"),
-                   help="the position estimate jumps by (DX, DY, DZ) m at T s, a re-acquisition (firmware loop)")
-    g.add_argument("--bad-quat", type=finite, nargs=3, metavar=("T", "TICKS", "KIND"),
-                   help="a bad attitude estimate from T s for TICKS ticks: KIND 0 NaN, 1 norm 2 (firmware loop)")
+    # MOTOR: the firmware's motor numbering M1-M4 from 0 (fqs_fw.c's motor[i]); GAIN up to 2: a motor giving more
+    # than it is asked (a mismatched propeller) as well as a weak or dead one; DUR up to 1e9 s, "until the end": the
+    # figures' commands write a motor weak for the whole flight so (docs/figures/results.md, `0 0.85 0 1e9`);
+    # TICKS of the 1 kHz estimate, at most 10 s of them; KIND one of the two bad quaternions fqs_fw.c writes
+    g.add_argument("--motor-fault", action=fields(("MOTOR", integer(0, 3)), ("GAIN", real(0.0, 2.0)),
+                                                  ("T0", FLIGHT_TIME), ("DUR", real(0.0, 1e9, unit="s"))),
+                   help="motor 0-3 at GAIN (0-2) of its thrust from T0 s (0-3600) for DUR s (0-1e9: 1e9 until the "
+                        "end; firmware loop)")
+    g.add_argument("--pos-jump", action=fields(("T", FLIGHT_TIME), ("DX", POSITION), ("DY", POSITION),
+                                               ("DZ", POSITION)),
+                   help="the position estimate jumps by (DX, DY, DZ) m (+-100) at T s (0-3600), a re-acquisition "
+                        "(firmware loop)")
+    g.add_argument("--bad-quat", action=fields(("T", FLIGHT_TIME), ("TICKS", integer(1, 10000)),
+                                               ("KIND", integer(0, 1))),
+                   help="a bad attitude estimate from T s (0-3600) for TICKS 1 ms ticks (1-10000): KIND 0 NaN, 1 "
+                        "norm 2 (firmware loop)")
 
 
 def _add_pushes(g, default_help: str) -> None:
@@ -422,8 +464,9 @@ def _add_plot_format(g) -> None:
 
 
 def _add_time_scale(g, what: str) -> None:
-    g.add_argument("--time-scale", type=positive, default=1.0, metavar="F",
-                   help=f"time scale of the trajectory as start_trajectory's: > 1 slower, < 1 faster (default 1){what}")
+    g.add_argument("--time-scale", type=TIME_SCALE, default=1.0, metavar="F",
+                   help=f"time scale of the trajectory as start_trajectory's, 0.1-10: > 1 slower, < 1 faster "
+                        f"(default 1){what}")
 
 
 def _add_coordinates(g, what: str) -> None:
@@ -433,22 +476,26 @@ def _add_coordinates(g, what: str) -> None:
 
 
 def _add_takeoff_duration(g, default: str) -> None:
-    g.add_argument("--takeoff-duration", type=positive, default=None, metavar="S",
-                   help=f"duration of the high-level commander's take-off in s (default {default})")
+    g.add_argument("--takeoff-duration", type=RAMP, default=None, metavar="S",
+                   help=f"duration of the high-level commander's take-off in s, 0.1-60 (default {default})")
 
 
 def _add_piece_options(g) -> None:
     """--pieces / --piece-duration / --max-pieces: how a written trajectory is cut (flatquat trajectory and
     flatquat simulate --write-trajectory)."""
     from flatquat.trajectories.trajectory import CF_MAX_PIECES
-    g.add_argument("--pieces", type=positive_int, metavar="N",
-                   help="write this many equal pieces (default: the trajectory's own pieces when they fit, else "
-                        "0.5 s pieces, at most --max-pieces)")
-    g.add_argument("--piece-duration", type=positive, metavar="S",
-                   help="pieces of about this duration (s) instead of --pieces")
-    g.add_argument("--max-pieces", type=positive_int, default=CF_MAX_PIECES, metavar="N",
-                   help=f"refuse more pieces than this (default {CF_MAX_PIECES}: the Crazyflie's trajectory memory "
-                        "holds 31 pieces of 4 x 8 floats)")
+    # a file for a memory larger than the Crazyflie's 31 pieces, up to 100 pieces: the fit's cost grows fast
+    # (measured, `flatquat trajectory --scenario figure8 --pieces N --max-pieces N`: 31 pieces 1.2 s, 100 1.4 s,
+    # 300 7 s, 1000 109 s); a piece at least one 0.01 s step
+    pieces = integer(1, 100)
+    g.add_argument("--pieces", type=pieces, metavar="N",
+                   help="write this many equal pieces, 1-100 (default: the trajectory's own pieces when they fit, "
+                        "else 0.5 s pieces, at most --max-pieces)")
+    g.add_argument("--piece-duration", type=DURATION, metavar="S",
+                   help="pieces of about this duration (s, 0.01-3600) instead of --pieces")
+    g.add_argument("--max-pieces", type=pieces, default=CF_MAX_PIECES, metavar="N",
+                   help=f"refuse more pieces than this, 1-100 (default {CF_MAX_PIECES}: the Crazyflie's trajectory "
+                        "memory holds 31 pieces of 4 x 8 floats)")
 
 
 def _log_every(log_every: int | None, duration: float | None) -> int | None:

@@ -120,11 +120,11 @@ def test_debug_adds_the_traceback(tmp_path, capsys):
 # the option refusals
 # ----------------------------------------------------------------------------------------------------------------
 OPTION_CASES = [
-    (["simulate", "--scenario", "figure8", "--period", "0"], "--period", "> 0"),
-    (["simulate", "--scenario", "figure8", "--period", "-1"], "--period", "> 0"),
+    (["simulate", "--scenario", "figure8", "--period", "0"], "--period", ">= 0.5 s and <= 600 s"),
+    (["simulate", "--scenario", "figure8", "--period", "-1"], "--period", ">= 0.5 s"),
     (["simulate", "--scenario", "figure8", "--period", "nan"], "--period", "finite"),
-    (["simulate", "--set", "mass_scale=0"], "--set mass_scale", "> 0"),
-    (["simulate", "--loop", "core", "--core", "att_rate=0"], "--core att_rate", "> 0 Hz"),
+    (["simulate", "--set", "mass_scale=0"], "--set mass_scale", ">= 0.2 and <= 5"),
+    (["simulate", "--loop", "core", "--core", "att_rate=0"], "--core att_rate", ">= 100 Hz"),
     (["simulate", "--set", "motor_lag=-0.02"], "--set motor_lag", ">= 0 s"),
     (["simulate", "--pushes", "maybe"], "--pushes", "invalid choice"),
     (["simulate", "--loop", "warp"], "--loop", "invalid choice"),
@@ -134,13 +134,13 @@ OPTION_CASES = [
      "only on the firmware loop"),
     (["simulate", "--vehicle", "none"], "--vehicle", "invalid choice"),
     (["simulate", "--period", "3"], "--period", "only with --scenario figure8"),
-    (["simulate", "--time-scale", "0"], "--time-scale", "> 0"),
+    (["simulate", "--time-scale", "0"], "--time-scale", ">= 0.1 and <= 10"),
     (["simulate", "--takeoff", "-1"], "--takeoff", "> 0"),
     (["simulate", "--takeoff-duration", "3"], "--takeoff-duration", "only with --takeoff"),
     (["simulate", "--coordinates", "both"], "--coordinates", "invalid choice"),
     (["simulate", "--motor-fault", "0", "0.5", "4", "0.5"], "--motor-fault", "a fault of the firmware loop"),
     (["simulate", "--profile", "crazyflie", "--motor-fault", "4", "0.5", "4", "0.5"], "--motor-fault",
-     "MOTOR must be 0, 1, 2 or 3"),
+     "MOTOR must be an integer >= 0 and <= 3, got '4'"),
     (["simulate", "--app-param", "dobBw=0"], "--app-param", "only on the firmware loop"),
     (["simulate", "--scenario", "hover", "--trajectory", "x.csv"], "--trajectory", "not allowed with --scenario"),
     (["simulate", "--profile", "crazyflie", "--app-param", "dobBw"], "--app-param", "NAME=VALUE"),
@@ -150,7 +150,7 @@ OPTION_CASES = [
     (["simulate", "--profile", "crazyflie", "--scenario", "hover", "--app-param", "tiltMax=3"],
      "app parameters ctrlFq.tiltMax=3", "rejects the set"),
     (["montecarlo", "-n", "0"], "-n", ">= 1"),
-    (["montecarlo", "--mass-spread", "1.5"], "--mass-spread", "< 1"),
+    (["montecarlo", "--mass-spread", "1.5"], "--mass-spread", "<= 0.8"),
     (["montecarlo", "--inertia-spread", "-0.1"], "--inertia-spread", ">= 0"),
     (["montecarlo", "--workers", "0"], "--workers", ">= 1"),
     (["bench", "--vectors", "0"], "--vectors", ">= 1"),
@@ -174,7 +174,8 @@ SET_CASES = [
     (CF + ["--set", "acc_nois=1"], "--set acc_nois", "unknown name (did you mean acc_noise?)"),
     (CF + ["--set", "acc_noise"], "--set acc_noise", "expected NAME=VALUE"),
     (CF + ["--set", "=1"], "--set", "expected NAME=VALUE"),
-    (CF + ["--set", "acc_noise=abc"], "--set acc_noise", "must be a finite number >= 0 m/s^2, got 'abc'"),
+    (CF + ["--set", "acc_noise=abc"], "--set acc_noise",
+     "must be a finite number >= 0 m/s^2 and <= 235.44 m/s^2, got 'abc'"),
     (CF + ["--set", "gyro_noise=-1"], "--set gyro_noise", ">= 0 deg/s"),
     (CF + ["--set", "cg_offset=5,0"], "--set cg_offset", "X,Y,Z"),
     (CF + ["--set", "cg_offset=150,0,0"], "--set cg_offset", "<= 100 mm, got '150'"),
@@ -210,7 +211,7 @@ def test_set_help_lists_every_name_with_its_unit_and_defaults(capsys):
         rows = {line.split()[0]: line.split() for line in out.splitlines() if line.startswith("  ")}
         assert set(cli_options.VEHICLE_SETTINGS) <= set(rows), out
     assert rows["cg_offset"][1:5] == ["mm", "X,Y,Z;", "+-100", "2,1,0"]          # crazyflie21's 2/1/0 mm, in mm
-    assert rows["gyro_noise"][1:5] == ["deg/s", ">=", "0", "0.5"]               # 0.5 deg/s, not rad/s
+    assert rows["gyro_noise"][1:5] == ["deg/s", "[0,", "2000]", "0.5"]          # 0.5 deg/s, not rad/s
     assert rows["est_delay"][1] == "ms" and rows["motor_lag"][1] == "s"
     rc, out, err = _run(["simulate", "--core", "help"], capsys)
     assert rc == 0 and all(f"  {n} " in out for n in cli_options.CORE_SETTINGS), out

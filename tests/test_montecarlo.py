@@ -148,14 +148,14 @@ def test_every_option_has_help():
 
 
 @pytest.mark.parametrize("args, what", [
-    (["-n", "0"], "-n: must be an integer >= 1, got '0'"),
-    (["--mass-spread", "1.5"], "--mass-spread: must be a finite number >= 0 and < 1, got '1.5'"),
-    (["--inertia-spread", "-0.1"], "--inertia-spread: must be a finite number >= 0 and < 1, got '-0.1'"),
-    (["--period", "0"], "--period: must be a finite number > 0, got '0'"),
-    (["--period", "nan"], "--period: must be a finite number > 0, got 'nan'"),
-    (["--workers", "0"], "--workers: must be an integer >= 1, got '0'"),
-    (["--seed", "-1"], "--seed: must be an integer >= 0, got '-1'"),
-    (["--rerun", "-1"], "--rerun: must be an integer >= 0, got '-1'"),
+    (["-n", "0"], "-n: must be an integer >= 1 and <= 100000, got '0'"),
+    (["--mass-spread", "1.5"], "--mass-spread: must be a finite number >= 0 and <= 0.8, got '1.5'"),
+    (["--inertia-spread", "-0.1"], "--inertia-spread: must be a finite number >= 0 and <= 0.8, got '-0.1'"),
+    (["--period", "0"], "--period: must be a finite number >= 0.5 s and <= 600 s, got '0'"),
+    (["--period", "nan"], "--period: must be a finite number >= 0.5 s and <= 600 s, got 'nan'"),
+    (["--workers", "0"], "--workers: must be an integer >= 1 and <= 64, got '0'"),
+    (["--seed", "-1"], "--seed: must be an integer >= 0 and <= 4294967295, got '-1'"),
+    (["--rerun", "-1"], "--rerun: must be an integer >= 0 and <= 99999, got '-1'"),
     (["--scenario", "figure8", "--trajectory", "x.csv"], "--trajectory: not allowed with --scenario"),
 ])
 def test_bad_values_are_one_line(capsys, args, what):
@@ -174,7 +174,7 @@ def test_bad_values_are_one_line(capsys, args, what):
     (["--core", "precision=double"], "--core precision: the firmware loop (--vehicle crazyflie21) flies the app as "
      "built"),
     (["--loop", "core", "--core", "rate_source=numeric"], "--core rate_source: not in the Monte Carlo"),
-    (["--set", "motor_lag=-0.02"], "--set motor_lag: must be a finite number >= 0 s, got '-0.02'"),
+    (["--set", "motor_lag=-0.02"], "--set motor_lag: must be a finite number >= 0 s and <= 1 s, got '-0.02'"),
     (["--set", "mass_scale=1.2"], "--set mass_scale: drawn per flight here (--mass-spread)"),
     (["--loop", "core", "--set", "cg_offset=5,0,0"], "--set cg_offset: a setting of the firmware loop's vehicle"),
     (["--set", "cg_offset=5,0"], "--set cg_offset: must be X,Y,Z"),
