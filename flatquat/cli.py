@@ -40,8 +40,8 @@ from flatquat.cli_options import (DURATION, GYRO_RANGE_DPS, HEIGHT, LOOP_HELP, L
                                   _add_core_option, _add_fault_options, _add_piece_options, _add_plot_format,
                                   _add_pushes, _add_takeoff_duration, _add_time_scale, _add_vehicle_options,
                                   _default_vehicle, _faults, _Formatter, _montecarlo_config, _pushes, _raw,
-                                  _vehicle_choices, app_params_from, loop_and_vehicle, loop_fields, settings_table,
-                                  simulate_options, vehicle_overrides, vehicle_settings)
+                                  _vehicle_choices, app_params_from, check_flown, loop_and_vehicle, loop_fields,
+                                  settings_table, simulate_options, vehicle_overrides, vehicle_settings)
 from flatquat.validate import (InputError, Parser, fields, integer, make_output_dir, output_dir, output_file, real)
 
 
@@ -334,11 +334,14 @@ def compare_main(argv: list[str]) -> int:
     jobs = [compare.Job(c, scenario=sc, period=a.period, trajectory=a.trajectory, t_end=a.duration,
                         pushes=_pushes(a), seed=a.seed, vehicle=vehicle, vehicle_overrides=ov)
             for sc in scenarios for c in a.controllers]
+    from flatquat.sim.simulation import build_trajectory
     from flatquat.trajectories.checks import check_flight
     for job in jobs[::len(a.controllers)]:      # each trajectory as flown, checked here (the flights run in child
         o = job.options()                        # processes): a bad file is an InputError naming file:row:column
         with input_errors():
             warnings = check_flight(o).warnings
+        if a.duration is None:
+            check_flown(build_trajectory(o).duration, a.trajectory)
         for w in warnings:
             print(f"flatquat: warning: {w}", file=sys.stderr)
     try:

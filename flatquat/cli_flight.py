@@ -14,6 +14,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+from flatquat.cli_options import check_flown
 from flatquat.validate import InputError, make_output_dir
 
 
@@ -67,6 +68,8 @@ def run_flight(o, out: FlightOutput) -> int:
     if out.plot:
         make_output_dir(out.plot, "--plot")  # before the flight: a folder that cannot be made costs no flight
     traj = build_trajectory(o)              # a bad file: InputError naming file:row:column
+    if o.t_end is None:
+        check_flown(traj.duration, o.trajectory)
     from flatquat.trajectories.checks import check_flight, gross_error
     with input_errors():                     # the app's limits after its --app-param writes
         chk = check_flight(o, traj)
@@ -103,7 +106,7 @@ def run_flight(o, out: FlightOutput) -> int:
     m["trajectory_warnings"] = list(chk.warnings)
     m["convention"] = _convention(traj)
     if o.vehicle:
-        print(f"{label}: {m['duration_s']:.1f} s flown, RMS position error {1e3 * m['rms_pos_err_norm_m']:.2f} mm, "
+        print(f"{label}: {m['duration_s']:.2f} s flown, RMS position error {1e3 * m['rms_pos_err_norm_m']:.2f} mm, "
               f"attitude error RMS {m['rms_att_err_deg']:.2f} deg, max tilt {m['max_tilt_deg']:.1f} deg, "
               f"saturated {m['time_saturated_s']:.2f} s ({wall:.1f} s wall)")
     else:

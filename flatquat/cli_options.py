@@ -92,6 +92,22 @@ def _one_of(*values: str):
     return parse
 
 
+def _zero_or(parse):
+    """0 (none) or a value of `parse` (a `real` of flatquat.validate): motor_lag's 0 or [0.005, 1] s."""
+    def either(text: str) -> float:
+        try:
+            if float(text) == 0.0:
+                return 0.0
+        except ValueError:
+            pass
+        try:
+            return parse(text)
+        except argparse.ArgumentTypeError:
+            raise argparse.ArgumentTypeError(f"must be 0 or {parse.need}, got {text!r}") from None
+    either.need = f"0 or {parse.need}"
+    return either
+
+
 def _xyz(one):
     def parse(text: str) -> tuple:
         parts = text.split(",")
@@ -144,8 +160,10 @@ _EVERY = LOOPS
 # estimate noise: pos 1 m and vel 10 m/s are five times a failed flight's 0.2 m RMS error and 2 m/s, att 90 deg a
 # vehicle on its side; the low-passes: below the 500 Hz Nyquist of the 1 kHz sensor loop; mass and inertia: a
 # fifth to five times the model (the Crazyflie's 27-37 g and a payload are well inside); motor_lag, rotor_tau: at
-# most 1 s, 50 times the Crazyflie 2.1's 20 ms (a motor that slow never follows a 100 Hz law); sag_time: 1 s to the
-# longest flight (no sag: sag_frac=0).
+# most 1 s, 50 times the Crazyflie 2.1's 20 ms (a motor that slow never follows a 100 Hz law); motor_lag 0 (none)
+# or at least 5 ms: the plant integrates the lag with RK4, stable only for dt / lag <= 2.785, so lag >= 3.6 ms on
+# the continuous loop's 0.01 s step (measured: 2 ms diverges there, 4 ms flies); rotor_tau's backward Euler is
+# stable for any tau > 0; sag_time: 1 s to the longest flight (no sag: sag_frac=0).
 VEHICLE_SETTINGS = {s.name: s for s in (
     Setting("acc_noise", "m/s^2", "[0, 235]", real(0.0, ACC_RANGE_MPS2, unit="m/s^2"),
             "accelerometer noise RMS, after the low-pass"),
@@ -170,7 +188,7 @@ VEHICLE_SETTINGS = {s.name: s for s in (
     Setting("sag_frac", "", "[0, 1)", real(0.0, 1.0, hi_open=True),
             "battery: max thrust falls by this in sag_time"),
     Setting("sag_time", "s", "[1, 3600]", real(1.0, MAX_FLIGHT_S, unit="s"), "the battery's sag time"),
-    Setting("motor_lag", "s", "[0, 1]", real(0.0, 1.0, unit="s"),
+    Setting("motor_lag", "s", "0|[0.005, 1]", _zero_or(real(0.005, 1.0, unit="s")),
             "motor time constant (continuous, core: 0)", dest="options", loops=_EVERY),
     Setting("rotor_tau", "s", "(0, 1]", real(0.0, 1.0, lo_open=True, unit="s"),
             "rotor-speed model instead of motor_lag (0: off)"),
@@ -330,6 +348,14 @@ def vehicle_overrides(given: dict) -> dict:
 def _options_fields(given: dict, table: dict) -> dict:
     """The SimOptions fields of --set or --core values."""
     return {table[n].target: table[n].si(v) for n, v in given.items() if table[n].dest == "options"}
+
+
+def check_flown(duration: float, where) -> None:
+    """A runtime guard where no range can reach: a --trajectory file's pieces may add up to less than one step of
+    the position law (DURATION's 0.01 s; each piece only > 0), and a flight of no tick has no figures. InputError
+    naming the file."""
+    if not duration >= DURATION.bounds[0]:
+        raise InputError(f"lasts {duration:.3g} s as flown: less than one 0.01 s step of the position law", where)
 
 
 def _faults(a) -> dict:
@@ -574,7 +600,8 @@ def _montecarlo_config(a):
     if a.trajectory:
         from flatquat.trajectories.trajectory import make_trajectory
         try:
-            make_trajectory(csv_path=a.trajectory)        # read (and refused) here, before any flight
+            # read (and refused) here, before any flight
+            check_flown(make_trajectory(csv_path=a.trajectory).duration, a.trajectory)
         except (OSError, ValueError) as e:
             msg = str(e) if isinstance(e, InputError) or str(e).startswith(a.trajectory) else f"{a.trajectory}: {e}"
             raise InputError(msg) from None

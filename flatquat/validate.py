@@ -84,6 +84,7 @@ def real(lo: float | None = None, hi: float | None = None, lo_open: bool = False
 
     parse.__name__ = "number"
     parse.need = need
+    parse.bounds = (lo, hi)
     return parse
 
 
@@ -103,6 +104,7 @@ def integer(lo: int | None = None, hi: int | None = None):
 
     parse.__name__ = "integer"
     parse.need = need
+    parse.bounds = (lo, hi)
     return parse
 
 
@@ -126,6 +128,7 @@ def fields(*named: tuple):
                     raise argparse.ArgumentError(self, f"{name} {e}") from None
             setattr(namespace, self.dest, tuple(out))
 
+    Fields.fields = named
     return Fields
 
 

@@ -125,7 +125,7 @@ OPTION_CASES = [
     (["simulate", "--scenario", "figure8", "--period", "nan"], "--period", "finite"),
     (["simulate", "--set", "mass_scale=0"], "--set mass_scale", ">= 0.2 and <= 5"),
     (["simulate", "--loop", "core", "--core", "att_rate=0"], "--core att_rate", ">= 100 Hz"),
-    (["simulate", "--set", "motor_lag=-0.02"], "--set motor_lag", ">= 0 s"),
+    (["simulate", "--set", "motor_lag=-0.02"], "--set motor_lag", "0 or a finite number >= 0.005 s"),
     (["simulate", "--pushes", "maybe"], "--pushes", "invalid choice"),
     (["simulate", "--loop", "warp"], "--loop", "invalid choice"),
     (["simulate", "--loop", "firmware"], "--loop", "needs --profile crazyflie"),

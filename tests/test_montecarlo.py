@@ -174,7 +174,8 @@ def test_bad_values_are_one_line(capsys, args, what):
     (["--core", "precision=double"], "--core precision: the firmware loop (--vehicle crazyflie21) flies the app as "
      "built"),
     (["--loop", "core", "--core", "rate_source=numeric"], "--core rate_source: not in the Monte Carlo"),
-    (["--set", "motor_lag=-0.02"], "--set motor_lag: must be a finite number >= 0 s and <= 1 s, got '-0.02'"),
+    (["--set", "motor_lag=-0.02"], "--set motor_lag: must be 0 or a finite number >= 0.005 s and <= 1 s, got "
+     "'-0.02'"),
     (["--set", "mass_scale=1.2"], "--set mass_scale: drawn per flight here (--mass-spread)"),
     (["--loop", "core", "--set", "cg_offset=5,0,0"], "--set cg_offset: a setting of the firmware loop's vehicle"),
     (["--set", "cg_offset=5,0"], "--set cg_offset: must be X,Y,Z"),
