@@ -48,7 +48,14 @@ def refuse(message: str, status: int = 2):
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors: `flatquat: error: --period: must be > 0, got '0'` and exit 2."""
+    """argparse with one-line errors: `flatquat: error: --period: must be > 0, got '0'` and exit 2. A negative number
+    in any spelling float() reads (-1e-3, -.5, -inf) is a value, not an option: argparse's own test takes only
+    -12 and -1.5, so `--pos-jump 1 -1e-3 0 0` was "expected 4 arguments" (Python < 3.13)."""
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$",
+                                                   re.I)
 
     def error(self, message: str):
         message = re.sub(r"^argument ([^:]+): ", r"\1: ", message)
