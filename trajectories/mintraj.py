@@ -411,26 +411,42 @@ class Allocation:
     steps: int = 0
 
 
+# the longest allocation tried: checking the limits costs about 0.1 s per second of trajectory (measured:
+# `flatquat trajectory` of 3 waypoints 1 m apart with --v-max 0.1, 30 s of pieces, 4.5 s wall), so 300 s of
+# trajectory is about half a minute of checks
+MAX_DURATION_S = 300.0
+
+
 def allocate(wp: Waypoints, plant, limits: Limits, keep_times: bool = False, grow: float = 1.1,
              max_steps: int = 60) -> Allocation:
     """Minimum-snap pieces through the waypoints with times that keep every limit: the given times (or the first
     guess), stretched step by step until `check_limits` finds no violation (never, with keep_times). A step is
     ratio^(1/3) (a demand falls at least as 1/s with the stretch s: speed 1/s, acceleration and tilt ~1/s^2,
-    body rate ~1/s^3, so this never stretches past what is needed by more than one step), within [grow, 2]."""
+    body rate ~1/s^3, so this never stretches past what is needed by more than one step), within [grow, 2].
+    A stretch past MAX_DURATION_S is refused, a runtime guard no range of the options can replace: some limits no
+    time keeps (--motor-frac below what hover needs, which depends on the profile; a tilt limit of almost 0), and
+    checking a trajectory of up to 2^60 times its length never ends (measured: `flatquat trajectory` with
+    --motor-frac 0.5 or --tilt-max 1e-300 ran over 60 s before this guard)."""
+    hover = plant.mass * plant.g / 4.0
+    if plant.motors and not keep_times and hover > limits.motor_frac * plant.thrust_max:
+        raise WaypointError(f"--motor-frac: hovering alone needs {hover / plant.thrust_max:.3g} of THRUST_MAX per "
+                            f"motor, more than {limits.motor_frac:g}: no time allocation keeps it")
     if wp.t is not None:
         D0 = np.diff(wp.t)
     else:
         D0 = first_guess(wp.pos, limits)
     s = 1.0
     for step in range(max_steps + 1):
+        if s > 1.0 and float(np.sum(D0)) * s > MAX_DURATION_S:
+            break
         t = np.concatenate([[0.0], np.cumsum(D0 * s)])
         tr = min_snap(t, wp.pos, wp.yaw, name=wp.source)
         chk = check_limits(tr, plant, limits)
         if keep_times or not chk["violations"]:
             return Allocation(tr, t, s, chk, step)
         s *= min(2.0, max(grow, chk["ratio"] ** (1.0 / 3.0)))
-    raise WaypointError(f"{wp.source}: no time allocation up to x{s:.3g} keeps the limits "
-                        f"({'; '.join(chk['violations'])})")
+    raise WaypointError(f"{wp.source}: no time allocation up to x{s:.3g} (at most {MAX_DURATION_S:g} s) keeps the "
+                        f"limits ({'; '.join(chk['violations'])})")
 
 
 def resolve_pieces(duration: float, pieces: int | None, piece_duration: float | None,
