@@ -186,48 +186,20 @@ SIM_CASES, MC_CASES = _simulate_cases(_NAMES_ONLY), _montecarlo_cases(_NAMES_ONL
 COMPARE_CASES, TRAJ_CASES = _compare_cases(_NAMES_ONLY), _trajectory_cases(_NAMES_ONLY)
 
 
-def _case(builder, name, tmp):
-    return next(c for c in builder(tmp) if c[0] == name)
+BUILDERS = {"simulate": _simulate_cases, "montecarlo": _montecarlo_cases, "compare": _compare_cases,
+            "trajectory": _trajectory_cases}
+RUN_CASES = _ids(SIM_CASES + MC_CASES + COMPARE_CASES + TRAJ_CASES)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", _ids(SIM_CASES))
+@pytest.mark.parametrize("name", RUN_CASES)
 @settings(max_examples=EXAMPLES, deadline=None)
 @given(data=st.data())
-def test_simulate_option(name, tmp, data):
-    _, argv, parse, where = _case(_simulate_cases, name, tmp)
+def test_a_value_of_an_option_is_flown_or_refused(name, tmp, data):
+    command = name.split()[0]
+    _, argv, parse, where = next(c for c in BUILDERS[command](tmp) if c[0] == name)
     text = data.draw(_values(parse), label="value")
-    _check_run(argv(text), parse, where, text)
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("name", _ids(MC_CASES))
-@settings(max_examples=EXAMPLES, deadline=None)
-@given(data=st.data())
-def test_montecarlo_option(name, tmp, data):
-    _, argv, parse, where = _case(_montecarlo_cases, name, tmp)
-    text = data.draw(_values(parse), label="value")
-    _check_run(argv(text), parse, where, text)
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("name", _ids(COMPARE_CASES))
-@settings(max_examples=EXAMPLES, deadline=None)
-@given(data=st.data())
-def test_compare_option(name, tmp, data):
-    _, argv, parse, where = _case(_compare_cases, name, tmp)
-    text = data.draw(_values(parse), label="value")
-    _check_run(argv(text), parse, where, text, bindings_line=True)
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("name", _ids(TRAJ_CASES))
-@settings(max_examples=EXAMPLES, deadline=None)
-@given(data=st.data())
-def test_trajectory_option(name, tmp, data):
-    _, argv, parse, where = _case(_trajectory_cases, name, tmp)
-    text = data.draw(_values(parse), label="value")
-    _check_run(argv(text), parse, where, text)
+    _check_run(argv(text), parse, where, text, bindings_line=command == "compare")
 
 
 PARSE_ONLY = [c for command in ("fly", "sim-server") for c in _cases(command, [], {}, {})]
