@@ -10,15 +10,29 @@ from __future__ import annotations
 import json
 import sys
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+from flatquat.cli_options import check_flown
 from flatquat.validate import InputError, make_output_dir
 
 
 # ----------------------------------------------------------------------------------------------------------------
 # a flight of SimOptions, and its output
 # ----------------------------------------------------------------------------------------------------------------
+@contextmanager
+def input_errors(*kinds):
+    """A ValueError (or one of `kinds`) of the modules below -> InputError (one line, exit 2): what only they can
+    find wrong with the user's options, e.g. an --app-param the app rejects, known once its init has run."""
+    try:
+        yield
+    except InputError:
+        raise
+    except (ValueError, *kinds) as e:
+        raise InputError(str(e)) from e
+
+
 @dataclass
 class FlightOutput:
     """What a flight writes and prints beyond its table (simulate's output options)."""
@@ -49,20 +63,16 @@ def run_flight(o, out: FlightOutput) -> int:
     warnings, the table, the JSON and figures of `out`. Exit status: 0, 1 (a failed flight, or --strict), 2."""
     from flatquat.sim.metrics import format_table
     from flatquat.sim.simulation import build_plant, build_trajectory, check_options, simulate
-    try:
+    with input_errors():
         check_options(o)
-    except InputError:
-        raise
-    except ValueError as e:
-        raise InputError(str(e)) from None
     if out.plot:
         make_output_dir(out.plot, "--plot")  # before the flight: a folder that cannot be made costs no flight
     traj = build_trajectory(o)              # a bad file: InputError naming file:row:column
+    if o.t_end is None:
+        check_flown(traj.duration, o.trajectory)
     from flatquat.trajectories.checks import check_flight, gross_error
-    try:
+    with input_errors():                     # the app's limits after its --app-param writes
         chk = check_flight(o, traj)
-    except ValueError as e:                  # an --app-param the app rejects (the check reads the app's limits)
-        raise InputError(str(e)) from None
     for w in chk.warnings:                   # every flight: one line per problem of the trajectory as flown
         print(f"flatquat: warning: {w}", file=sys.stderr)
     from flatquat.trajectories.trajectory import Flown
@@ -79,12 +89,8 @@ def run_flight(o, out: FlightOutput) -> int:
               "and --strict: not flown", file=sys.stderr)
         return 1
     t0 = time.perf_counter()
-    try:
+    with input_errors(ImportError):
         run, m = simulate(o)
-    except InputError:
-        raise
-    except (ImportError, ValueError) as e:    # e.g. an --app-param the app rejects (known only once it runs)
-        raise InputError(str(e)) from e
     wall = time.perf_counter() - t0
     label = f"{m['scenario']}, {o.profile}, {m['mode']}, " + (f"app on {m['vehicle']}" if o.vehicle else o.controller)
     if run is not None:
@@ -104,7 +110,7 @@ def run_flight(o, out: FlightOutput) -> int:
     m["trajectory_warnings"] = list(chk.warnings)
     m["convention"] = _convention(traj)
     if o.vehicle:
-        print(f"{label}: {m['duration_s']:.1f} s flown, RMS position error {1e3 * m['rms_pos_err_norm_m']:.2f} mm, "
+        print(f"{label}: {m['duration_s']:.2f} s flown, RMS position error {1e3 * m['rms_pos_err_norm_m']:.2f} mm, "
               f"attitude error RMS {m['rms_att_err_deg']:.2f} deg, max tilt {m['max_tilt_deg']:.1f} deg, "
               f"saturated {m['time_saturated_s']:.2f} s ({wall:.1f} s wall)")
     else:
