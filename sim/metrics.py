@@ -148,7 +148,8 @@ def feasibility(traj: Trajectory, plant: PlantParams, dt: float = 0.002, drag: b
         gain = list(motor_gain)
         if motor_fault is not None and motor_fault[2] - 1e-9 <= t[i] < motor_fault[2] + motor_fault[3] - 1e-9:
             gain[motor_fault[0]] *= motor_fault[1]
-        mot = tuple(mi / gi for mi, gi in zip(mot, gain))
+        mot = tuple(mi / gi if gi > 0.0 else (math.inf if mi > 0.0 else 0.0)      # a dead motor gives nothing
+                    for mi, gi in zip(mot, gain))
         out_T.append(T)
         tilt.append(math.degrees(math.acos(max(-1.0, min(1.0, 1 - 2 * (q1 * q1 + q2 * q2))))))
         rate.append(float(np.linalg.norm(w)))
