@@ -362,8 +362,9 @@ def _faults(a) -> dict:
     """--motor-fault, --pos-jump, --bad-quat (each number checked by argparse: _add_fault_options) -> VehicleParams
     fault fields."""
     out = {}
-    if a.motor_fault is not None:
-        out["motor_fault"] = tuple(a.motor_fault)
+    if a.motor_fault is not None:                      # m1-m4 on the command line, the motor's index inside
+        m, gain, t0, dur = a.motor_fault
+        out["motor_fault"] = (m - 1, gain, t0, dur)
     if a.pos_jump is not None:
         out["pos_jump"] = (a.pos_jump[0], tuple(a.pos_jump[1:]))
     if a.bad_quat is not None:
@@ -441,14 +442,14 @@ def _add_core_option(g, noise_default: str, extra: str = "") -> None:
 
 def _add_fault_options(g) -> None:
     """The vehicle's faults (simulate, compare); the firmware loop."""
-    # MOTOR: the firmware's motor numbering M1-M4 from 0 (fqs_fw.c's motor[i]); GAIN up to 2: a motor giving more
+    # MOTOR: the firmware's numbering, m1-m4 (power_distribution_quadrotor.c, the motor.m1-m4 logs); GAIN up to 2: a motor giving more
     # than it is asked (a mismatched propeller) as well as a weak or dead one; DUR up to 1e9 s, "until the end": the
-    # figures' commands write a motor weak for the whole flight so (docs/figures/results.md, `0 0.85 0 1e9`);
+    # figures' commands write a motor weak for the whole flight so (docs/figures/results.md, `1 0.85 0 1e9`);
     # TICKS of the 1 kHz estimate, at most 10 s of them; KIND one of the two bad quaternions fqs_fw.c writes
-    g.add_argument("--motor-fault", action=fields(("MOTOR", integer(0, 3)), ("GAIN", real(0.0, 2.0)),
+    g.add_argument("--motor-fault", action=fields(("MOTOR", integer(1, 4)), ("GAIN", real(0.0, 2.0)),
                                                   ("T0", FLIGHT_TIME), ("DUR", real(0.0, 1e9, unit="s"))),
-                   help="motor 0-3 at GAIN (0-2) of its thrust from T0 s (0-3600) for DUR s (0-1e9: 1e9 until the "
-                        "end; firmware loop)")
+                   help="motor MOTOR (1-4: m1-m4, as the firmware numbers them) at GAIN (0-2) of its thrust from "
+                        "T0 s (0-3600) for DUR s (0-1e9: 1e9 until the end; firmware loop)")
     g.add_argument("--pos-jump", action=fields(("T", FLIGHT_TIME), ("DX", POSITION), ("DY", POSITION),
                                                ("DZ", POSITION)),
                    help="the position estimate jumps by (DX, DY, DZ) m (+-100) at T s (0-3600), a re-acquisition "

@@ -118,7 +118,7 @@ def integer(lo: int | None = None, hi: int | None = None):
 def fields(*named: tuple):
     """An argparse action for an option of several numbers, `nargs` one per (NAME, type) of `named`, each parsed by
     its own type (a `real` or `integer` above); the value is the tuple. A refusal names the field:
-    `flatquat: error: --motor-fault: MOTOR must be an integer >= 0 and <= 3, got '4'`."""
+    `flatquat: error: --motor-fault: MOTOR must be an integer >= 1 and <= 4, got '5'`."""
     names = tuple(n for n, _ in named)
 
     class Fields(argparse.Action):

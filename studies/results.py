@@ -138,7 +138,7 @@ def _fw_cases() -> list[tuple[str, dict, str]]:
     hv = (dict(scenario="hover"), "--scenario hover")
     pa = (dict(scenario="paper"), "--scenario paper")
     stress = (("CG offset 5 mm", {"cg_offset": (0.005, 0.0, 0.0)}, "--set cg_offset=5,0,0"),
-              ("motor m1 at 85 %", {"motor_fault": (0, 0.85, 0.0, 1e9)}, "--motor-fault 0 0.85 0 1e9"),
+              ("motor m1 at 85 %", {"motor_fault": (0, 0.85, 0.0, 1e9)}, "--motor-fault 1 0.85 0 1e9"),
               ("accelerometer noise 1.0 m/s^2, bias 0.5 m/s^2", {"acc_noise": 1.0, "acc_bias": 0.5},
                "--set acc_noise=1.0 --set acc_bias=0.5"))
     cases = []
@@ -152,7 +152,7 @@ def _fw_cases() -> list[tuple[str, dict, str]]:
                           f"{cli} --vehicle crazyflie21 {cli_ov}"))
     cases.append(("hover, crazyflie21, motor m1 at 50 % for 0.5 s from 4 s",
                   dict(vehicle="crazyflie21", vehicle_overrides={"motor_fault": (0, 0.5, 4.0, 0.5)}, **hv[0]),
-                  f"{hv[1]} --vehicle crazyflie21 --motor-fault 0 0.5 4 0.5"))
+                  f"{hv[1]} --vehicle crazyflie21 --motor-fault 1 0.5 4 0.5"))
     # every other vehicle file beside crazyflie21, with its own motors' lag (vehicles/<name>.py), not FW_BASE's
     for veh in (n for n in vehicles.REGISTRY if n != vehicles.DEFAULT):
         for name, (sc, cli) in (("figure-8 T=4 s", f4), ("hover", hv), ("paper scenario, pushes", pa)):

@@ -79,7 +79,7 @@ def _numeric(parser):
 
 
 # the valid values each field of an option of several numbers keeps while another one is drawn
-FIELD_DEFAULTS = {"--motor-fault": ["0", "0.5", "0.1", "0.1"], "--pos-jump": ["0.1", "0", "0", "0.01"],
+FIELD_DEFAULTS = {"--motor-fault": ["1", "0.5", "0.1", "0.1"], "--pos-jump": ["0.1", "0", "0", "0.01"],
                   "--bad-quat": ["0.1", "5", "0"], "--start": ["0", "0"], "--geofence": ["-1", "-1", "0", "1", "1", "2"]}
 
 

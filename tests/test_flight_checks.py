@@ -46,10 +46,10 @@ def test_a_motor_too_weak_for_the_hover_is_warned_and_strict_refuses(capsys):
     0.12 N motor): warned before the flight, and --strict does not fly it (exit 1). At 70 % it can: no warning."""
     base = ["simulate", "--profile", "crazyflie", "--loop", "firmware", "--vehicle", "crazyflie21", "--scenario",
             "hover", "--duration", "1"]
-    assert cli.main(base + ["--motor-fault", "0", "0.5", "0", "1000", "--strict"]) == 1
+    assert cli.main(base + ["--motor-fault", "1", "0.5", "0", "1000", "--strict"]) == 1
     err = capsys.readouterr().err
-    assert "motor outside [0, THRUST_MAX" in err and "motor 0 at 50 %" in err and "not flown" in err
-    assert cli.main(base + ["--motor-fault", "0", "0.7", "0", "1000"]) == 0
+    assert "motor outside [0, THRUST_MAX" in err and "m1 at 50 %" in err and "not flown" in err
+    assert cli.main(base + ["--motor-fault", "1", "0.7", "0", "1000"]) == 0
     assert "infeasible" not in capsys.readouterr().err
 
 

@@ -94,7 +94,7 @@ def check_trajectory(traj: Trajectory, plant, limits=None, dt: float = 0.005, ve
             what.append("its CG offset " + "/".join(f"{c * 1e3:.3g}" for c in effects["cg_offset"]) + " mm")
         if effects and effects["motor_fault"]:
             mf = effects["motor_fault"]
-            what.append(f"motor {mf[0]} at {mf[1] * 100:g} % from {mf[2]:g} s")
+            what.append(f"m{mf[0] + 1} at {mf[1] * 100:g} % from {mf[2]:g} s")      # the firmware's m1-m4
         on = f" on this vehicle ({', '.join(what)})" if what else ""
         w.append(f"infeasible: the reference needs a motor outside [0, THRUST_MAX = {plant.thrust_max:g} N]{on} for "
                  f"{rep['time_saturated_s']:.3g} s, {rep['time_saturated_scored_s']:.3g} s of it in the scored "
