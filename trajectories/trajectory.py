@@ -223,22 +223,31 @@ class Poly7Trajectory(Trajectory):
         self.duration = float(np.sum(self.durations))
         self.score_window = (0.0, self.duration)
 
+    # d^k/dtau^k tau^j = j!/(j-k)! tau^(j-k): the factor of each coefficient j in derivative k (0 for j < k)
+    _FAC = np.array([[math.perm(j, k) if j >= k else 0 for j in range(8)] for k in range(N_DERIV)], dtype=float)
+
     def _eval(self, t: np.ndarray) -> np.ndarray:
-        """(5, N, 4): derivatives 0..4 of x, y, z, yaw."""
+        """(5, N, 4): derivatives 0..4 of x, y, z, yaw (the powers of the local time computed once, shifted for
+        each derivative)."""
         tc = np.clip(t, 0.0, self.duration)
         idx = np.clip(np.searchsorted(self.starts, tc, side="right") - 1, 0, len(self.durations) - 1)
         tau = tc - self.starts[idx]
         c = self.coef[idx]                                 # (N, 4, 8)
-        out = np.zeros((N_DERIV, t.size, 4))
-        j = np.arange(8)
+        powers = np.cumprod(np.column_stack([np.ones_like(tau)] + [tau] * 7), axis=1)   # tau^0 .. tau^7
+        out = np.empty((N_DERIV, t.size, 4))
+        shifted = np.zeros((t.size, 8))
         for k in range(N_DERIV):
-            # d^k/dtau^k tau^j = j!/(j-k)! tau^(j-k)
-            fac = np.array([math.perm(int(jj), k) if jj >= k else 0 for jj in j], dtype=float)
-            powers = np.where(j >= k, tau[:, None] ** np.maximum(j - k, 0), 0.0)
-            out[k] = np.einsum("nij,nj->ni", c, powers * fac)
+            shifted[:, k:] = powers[:, :8 - k] * self._FAC[k, k:]
+            shifted[:, :k] = 0.0
+            out[k] = np.einsum("nij,nj->ni", c, shifted)
         beyond = t > self.duration
         out[1:, beyond] = 0.0
         return out
+
+    def sample(self, t) -> RefSample:
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        d = self._eval(t)                                  # once for the position and the yaw
+        return RefSample(t, d[0, :, :3], d[1, :, :3], d[2, :, :3], d[3, :, :3], d[4, :, :3], d[:3, :, 3].T.copy())
 
     def _derivs(self, t):
         return self._eval(t)[:, :, :3]
@@ -437,15 +446,19 @@ class Flown(Trajectory):
     def _split(self, t):
         return t < self.t0, (t - self.t0) / self.timescale
 
-    def _derivs(self, t):
+    def _both(self, t):
+        """(derivatives (5, N, 3), yaw (N, 3)) at t, from one sample of the base."""
         pre, tb = self._split(t)
         out = np.zeros((N_DERIV, t.size, 3))
+        yaw = np.zeros((t.size, 3))
         post = ~pre
         if post.any():
-            d = self.base.sample(tb[post]).derivs()
+            r = self.base.sample(tb[post])
+            d = r.derivs()
             for k in range(N_DERIV):
                 out[k][post] = d[k] / self.timescale ** k
             out[0][post] += self.shift
+            yaw[post] = r.yaw / self.timescale ** np.arange(3)
         if pre.any():
             g = np.asarray(self.takeoff["ground"], dtype=float)
             D, h = self.takeoff["duration"], self.takeoff["height"]
@@ -454,17 +467,19 @@ class Flown(Trajectory):
             out[0][pre] = g
             for k in range(N_DERIV):
                 out[k][pre, 2] += h * s[k] / D ** k
-        return out
+            yaw[pre, 0] = self.base.sample(0.0).yaw[0, 0]
+        return out, yaw
+
+    def sample(self, t) -> RefSample:
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        d, yaw = self._both(t)
+        return RefSample(t, d[0], d[1], d[2], d[3], d[4], yaw)
+
+    def _derivs(self, t):
+        return self._both(t)[0]
 
     def _yaw(self, t):
-        pre, tb = self._split(t)
-        out = np.zeros((t.size, 3))
-        if (~pre).any():
-            y = self.base.sample(tb[~pre]).yaw
-            out[~pre] = y / self.timescale ** np.arange(3)
-        if pre.any():
-            out[pre, 0] = self.base.sample(0.0).yaw[0, 0]
-        return out
+        return self._both(t)[1]
 
 
 def _knots(traj: Trajectory):
