@@ -631,7 +631,8 @@ def _fly_parser():
     from flatquat.crazyflie.groundstation import THRUST_MAX_PER_MOTOR
     ap = Parser(prog="flatquat fly", description="Fly a Crazyflie (or flatquat sim-server) with cflib.")
     ap.add_argument("--uri", default="udp://127.0.0.1:19850",
-                    help="as cflib spells it: udp://127.0.0.1:19850 (sim-server) or radio://0/80/2M/E7E7E7E7E7")
+                    help="as cflib spells it: udp://127.0.0.1:19850 (flatquat sim-server: the default) or "
+                         "radio://0/80/2M/E7E7E7E7E7 (a Crazyflie over a Crazyradio)")
     m = ap.add_mutually_exclusive_group()
     m.add_argument("--onboard", dest="onboard", action="store_true", default=True,
                    help="the app flies the uploaded trajectory (default)")
