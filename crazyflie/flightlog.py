@@ -133,6 +133,9 @@ class FlyOptions:
     connect_timeout: float = 10.0        # s
     app_params: tuple = ()               # ((name, value), ...) of the app's group ctrlFq, set before the flight
     force: bool = False                  # fly a trajectory the pre-flight checks call infeasible or discontinuous
+    setpoint: str = "attitude"           # offboard: "attitude" (the paper's: the position law here, roll, pitch, yaw
+                                         # rate and thrust sent) or "full-state" (the reference streamed as
+                                         # crazyswarm does, cmdFullState: the app onboard flies it)
 
 
 @dataclass

@@ -384,9 +384,13 @@ def _fly_offboard(o, cf, scf, rec, period_ms, out) -> FlyResult:
             vel = [st[f"stateEstimate.v{c}"] for c in "xyz"]
             yaw = math.radians(st["stateEstimate.yaw"])
             rp, rv, ra, ryaw = ref(t)
-            (roll, pitch, yawrate, thrust), _ = law.step((ts - prev) / 1000.0, pos, vel, yaw, rp, rv, ra, ryaw)
+            if o.setpoint == "full-state":           # crazyswarm's cmdFullState: the app onboard flies the reference
+                orient = (0.0, 0.0, math.sin(0.5 * ryaw), math.cos(0.5 * ryaw))     # x, y, z, w: the heading
+                com.send_full_state_setpoint(list(rp), list(rv), list(ra), orient, 0.0, 0.0, 0.0)
+            else:
+                (roll, pitch, yawrate, thrust), _ = law.step((ts - prev) / 1000.0, pos, vel, yaw, rp, rv, ra, ryaw)
+                com.send_setpoint(roll, pitch, yawrate, thrust)
             prev = ts
-            com.send_setpoint(roll, pitch, yawrate, thrust)
             plan.append((ts, *rp))
         completed = True
     except KeyboardInterrupt:

@@ -638,6 +638,10 @@ def _fly_parser():
                    help="the app flies the uploaded trajectory (default)")
     m.add_argument("--offboard", dest="onboard", action="store_false",
                    help="the paper's set-up: position law and flat map here, roll/pitch/yaw rate/thrust sent")
+    ap.add_argument("--setpoint", choices=["attitude", "full-state"], default="attitude",
+                    help="offboard: attitude (the paper's set-up, the default) or full-state (the reference streamed "
+                         "at --rate as crazyswarm's cmdFullState, cflib's send_full_state_setpoint: the app onboard "
+                         "flies it)")
     t = ap.add_argument_group("trajectory")
     t.add_argument("--trajectory", metavar="FILE.csv", help="degree-7 pieces (33 columns, flatquat trajectory)")
     t.add_argument("--scenario", choices=["paper", "figure8", "hover"], default="figure8",
@@ -699,6 +703,8 @@ def fly_main(argv: list[str]) -> int:
     # cflib logs a link it cannot open with its traceback (udpdriver, crazyradio, open_link) before fly's own one
     # line says the same ("cannot connect: <cflib's first line>"): its own warnings are not the user's to read
     logging.getLogger("cflib").setLevel(logging.CRITICAL)
+    if a.setpoint != "attitude" and a.onboard:
+        raise InputError("a setpoint kind of the offboard flight: it needs --offboard", "--setpoint")
     if a.geofence is not None and not all(a.geofence[i] < a.geofence[i + 3] for i in range(3)):
         raise InputError("each minimum must be below its maximum", "--geofence")
     app_params = app_params_from(a.app_param, check_names=False)     # the vehicle's TOC decides
@@ -709,7 +715,7 @@ def fly_main(argv: list[str]) -> int:
                       geofence=tuple(a.geofence) if a.geofence else None, csv_path=a.csv, rate_hz=a.rate,
                       state_timeout=a.state_timeout, thrust_max_per_motor=a.thrust_max, cache=a.cache,
                       arm=not a.no_arm, deadman=not a.no_deadman, connect_timeout=a.connect_timeout, plot=a.plot,
-                      app_params=app_params, force=a.force)
+                      app_params=app_params, force=a.force, setpoint=a.setpoint)
     try:
         r = gs.fly(o)
     except gs.FlyError as e:
