@@ -519,3 +519,36 @@ def test_fly_offboard_full_state_as_crazyswarm(tmp_path, capsys):
     assert r.source == "simulator truth" and r.rms_pos_err_norm_m < 0.05
     z = [row.get("sim.z") for row in r.rows if row.get("sim.z") is not None]
     assert max(z) > 0.9 and z[-1] < 0.02
+
+
+def test_external_position_as_a_motion_capture_system_streams_it(tmp_path):
+    """cflib's extpos.send_extpos at 100 Hz after a high-level take-off, a motion-capture system whose frame is
+    0.2 m off in x (it streams the simulator's true position + 0.2 m): the estimate takes it, so the vehicle holds
+    its setpoint in the motion-capture frame, 0.2 m off in truth; the stream stops and the modelled estimate returns
+    (the vehicle goes back)."""
+    from cflib.crazyflie.log import LogConfig
+    cflib.crtp.init_drivers()
+    truth, est = {}, {}
+    with server("--speed", "2") as srv:
+        with SyncCrazyflie(srv.uri, cf=Crazyflie(rw_cache=str(tmp_path))) as scf:
+            cf = scf.cf
+            lc = LogConfig("t", 10)
+            for v in ("sim.x", "sim.y", "sim.z", "stateEstimate.x"):
+                lc.add_variable(v, "float")
+            cf.log.add_config(lc)
+            lc.data_received_cb.add_callback(lambda ts, data, conf: (truth.update(data)))
+            lc.start()
+            cf.supervisor.send_arming_request(True)
+            cf.high_level_commander.takeoff(1.0, 2.0)
+            time.sleep(2.5 / 2)
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 4.0 / 2:
+                if "sim.x" in truth:
+                    cf.extpos.send_extpos(truth["sim.x"] + 0.2, truth["sim.y"], truth["sim.z"])
+                time.sleep(0.01)
+            held = dict(truth)
+            time.sleep(3.0 / 2)                                             # no stream: the model again
+            est = dict(truth)
+            lc.stop()
+    assert abs(held["sim.x"] + 0.2) < 0.02 and abs(held["stateEstimate.x"]) < 0.02, held
+    assert abs(est["sim.x"]) < 0.03, est

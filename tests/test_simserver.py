@@ -399,14 +399,17 @@ def test_emergency_stop_watchdog_via_supervisor_and_localization():
     (CRTPPort.LOGGING, 1, b"\x06\x01\x07\x00"),        # an op of 2 bytes
     (CRTPPort.LOGGING, 0, b""),
     (CRTPPort.COMMANDER, 0, b"\x00" * 13),
-    (CRTPPort.COMMANDER_GENERIC, 0, b"\x06" + b"\x00" * 4),   # full state: not served
+    (CRTPPort.COMMANDER_GENERIC, 0, b"\x06" + b"\x00" * 4),   # full state of 4 bytes (it has 28)
     (CRTPPort.COMMANDER_GENERIC, 0, b"\x07\x00"),
     (CRTPPort.SETPOINT_HL, 0, b"\x07\x00\x00"),
     (CRTPPort.SETPOINT_HL, 0, struct.pack("<BBff?f", 7, 0, 1.0, 0.0, False, float("nan"))),
     (CRTPPort.SETPOINT_HL, 0, struct.pack("<BBff?f", 7, 0, 1.0, 0.0, False, -1.0)),
     (CRTPPort.MEM, 2, b"\x00\x00"),
     (CRTPPort.SUPERVISOR, 1, b""),
-    (CRTPPort.LOCALIZATION, 0, b"\x00" * 12),
+    (CRTPPort.LOCALIZATION, 0, b"\x00" * 8),                  # an external position of 2 floats
+    (CRTPPort.LOCALIZATION, 0, struct.pack("<fff", 0.0, float("nan"), 1.0)),
+    (CRTPPort.LOCALIZATION, 1, b"\x08" + struct.pack("<7f", 0, 0, 1, 0, 0, 0, 0)),   # a pose without a rotation
+    (CRTPPort.LOCALIZATION, 1, b"\x05"),
     (CRTPPort.CONSOLE, 0, b"hello"),                   # a port without a service here
     (CRTPPort.PLATFORM, 2, b"app"),
 ])
@@ -646,3 +649,17 @@ def test_the_planner_flies_a_trajectory_as_the_firmwares(reversed_, relative, re
             assert np.allclose([v.x, v.y, v.z], getattr(b, name), atol=2e-5), (t, name)
         assert math.isclose(math.remainder(a.yaw - b.yaw, 2 * math.pi), 0.0, abs_tol=2e-5), t
 
+
+
+def test_external_pose_is_held_scalar_first_and_times_out():
+    """An external pose (generic type 8, as cflib's send_extpose packs it: x, y, z, qx, qy, qz, qw) is held with its
+    attitude scalar first in the hemisphere q0 >= 0, until EXT_TIMEOUT_MS without a new one."""
+    from flatquat.crazyflie.simserver.localization_service import EXT_TIMEOUT_MS, Localization
+    loc = Localization(supervisor=None)
+    c, s_ = math.cos(0.3), math.sin(0.3)
+    loc.handle(1, b"\x08" + struct.pack("<7f", 0.5, -0.2, 1.0, 0.0, 0.0, -s_, -c), 1000)
+    pos, quat = loc.current(1000 + EXT_TIMEOUT_MS)
+    assert pos == pytest.approx((0.5, -0.2, 1.0)) and quat == pytest.approx((c, 0.0, 0.0, s_), abs=1e-6)
+    assert loc.current(1001 + EXT_TIMEOUT_MS) == (None, None)
+    loc.handle(0, struct.pack("<fff", 1.0, 2.0, 3.0), 2000)              # a position alone: no attitude
+    assert loc.current(2000) == (pytest.approx((1.0, 2.0, 3.0)), None)

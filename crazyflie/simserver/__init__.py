@@ -15,8 +15,9 @@ packet layouts):
             setpoint watchdog (supervisor.c)                                     commander_service.py
   port 8    high-level commander (crtp_commander_high_level.c, planner.c)        highlevel_service.py
   port 4    memory (crtp_mem.c): the trajectory memory                           memory_service.py
-  port 9    supervisor (crtp_supervisor.c), port 6 localization
-            (crtp_localization_service.c): arming, the emergency stop            supervisor_service.py
+  port 9    supervisor (crtp_supervisor.c): arming, the emergency stop          supervisor_service.py
+  port 6    localization (crtp_localization_service.c): external position and
+            pose (the estimate takes them), the emergency stop                   localization_service.py
   (shared)  the ports (crtp.h), the malformed packet, the TOC of param and log    crtp_common.py
 
 The server (server.py: the UDP link, the dispatch by port, the 10 ms loop, `serve`) holds one object per

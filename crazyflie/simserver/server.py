@@ -24,6 +24,7 @@ from flatquat.crazyflie.simserver.crtp_common import (CRTP_MAX_DATA, PORT_GENERI
                                                       PORT_SUPERVISOR, Malformed, log)
 from flatquat.crazyflie.simserver.highlevel_service import HighLevelCommander
 from flatquat.crazyflie.simserver.link_service import LinkService
+from flatquat.crazyflie.simserver.localization_service import Localization
 from flatquat.crazyflie.simserver.log_service import LogService
 from flatquat.crazyflie.simserver.memory_service import MemoryService
 from flatquat.crazyflie.simserver.param_service import ParamService
@@ -70,11 +71,13 @@ class SimServer:
         self.link_service = LinkService(send, self.supervisor)
         self.param_service = ParamService(send, veh, self.supervisor)
         self.log_service = LogService(send, veh, vbat, self.supervisor)
+        self.localization = Localization(self.supervisor)
         self.handlers = {PORT_LINK: self.link_service.on_link, PORT_PLATFORM: self.link_service.on_platform,
                          PORT_PARAM: self.param_service.handle, PORT_LOG: self.log_service.handle,
                          PORT_SETPOINT: self.commander.on_legacy, PORT_GENERIC: self.commander.on_generic,
                          PORT_HL: self.highlevel.handle, PORT_MEM: self.memory.handle,
-                         PORT_SUPERVISOR: self.supervisor.on_supervisor, PORT_LOC: self.supervisor.on_localization}
+                         PORT_SUPERVISOR: self.supervisor.on_supervisor,
+                         PORT_LOC: lambda ch, data: self.localization.handle(ch, data, self.veh.ms)}
 
     # -- the services' state, as read from outside ----------------------------------------------------------
     ms = property(lambda self: self.veh.ms)                               # 1 tick = 1 ms
@@ -148,6 +151,7 @@ class SimServer:
             self.handle(*self.inq.pop(0)[1:])
         sp, self.sp_status = self.effective_setpoint()
         self.veh.load_setpoint(sp)
+        self.veh.external(*self.localization.current(self.veh.ms))
         self.veh.step(HL_PERIOD_MS)
         on = self.veh.ctx.control.thrustSi > 0.0
         if on != self.motors_on:

@@ -94,5 +94,4 @@ class Supervisor:
         elif ch == 1 and data[:1] == b"\x04":
             self.estop_wdt_ms = self.veh.ms
         else:
-            raise Malformed("localization: only the emergency stop and its watchdog are served (the position "
-                            "comes from the simulator)")
+            raise Malformed("localization: not the emergency stop or its watchdog")

@@ -89,6 +89,15 @@ class Vehicle:
         ps.push_t0[0], ps.push_dur[0] = self.k * self.dt, n * self.dt
         ps.push_f[0] = [0.0, 0.0, max(0.0, self.pp.mass * self.pp.g - thrust * r33)]
 
+    def external(self, pos=None, quat=None) -> None:
+        """The external position (m) and attitude (scalar first) the estimate takes over the next steps (None: the
+        modelled estimate; sim/csrc/fqs_fw.h ext_pos, ext_quat)."""
+        ffi = self.ffi
+        self._ext_pos = ffi.new("double[3]", list(pos)) if pos is not None else None
+        self._ext_quat = ffi.new("double[4]", list(quat)) if quat is not None else None
+        self.run.ext_pos = self._ext_pos if pos is not None else ffi.NULL
+        self.run.ext_quat = self._ext_quat if quat is not None else ffi.NULL
+
     def step(self, n: int) -> None:
         """n ticks under self.sp (resting on the ground's reaction when there), then the ground's clamp."""
         ffi = self.ffi

@@ -251,6 +251,10 @@ int fqs_fw_run(const fqs_plant_t *plant, const fqs_vehicle_t *v, fqs_state_t *s,
         for (int j = 0; j < 3; j++) {
             pe[j] = e[j] + (nz ? nz[6 + j] : 0.0) + (v->jump_t >= 0.0 && t >= v->jump_t ? v->jump_dpos[j] : 0.0);
             ve[j] = e[3 + j] + (nz ? nz[9 + j] : 0.0);
+            if (run->ext_pos) pe[j] = run->ext_pos[j];      /* what an external positioning system says */
+        }
+        if (run->ext_quat) {
+            for (int j = 0; j < 4; j++) qe[j] = run->ext_quat[j];
         }
         rotate(qe, acc_f, aw);   /* kalman externalize: R (filtered accelerometer) - 1 G on z, in G */
         state.acc.x = (float)aw[0];

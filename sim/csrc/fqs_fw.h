@@ -106,6 +106,10 @@ typedef struct {
     const setpoint_t *setpoint;  /* NULL: the high-level commander's setpoint from ref (above); else this setpoint
                              held over the call, as the commander holds a setpoint received over the radio (ref
                              may then be NULL, and the call scores nothing) */
+    const double *ext_pos;   /* NULL, or an external position (m, world: a motion-capture system's, as cflib's
+                             extpos sends it) that the estimate's position is over this call: the firmware fuses it
+                             in its filter; this loop, which models the filter's output, takes it as the output */
+    const double *ext_quat;  /* NULL, or an external attitude [q0..q3] (an external pose) taken the same way */
     int log_every;        /* log the ticks k % log_every == 0 (>= 1) */
     double *log;          /* room for the logged ticks of this call x FQS_FW_LOG_COLS, or NULL */
     int n_log;            /* out: rows written by this call */
