@@ -187,14 +187,14 @@ def test_raw_buffers_check_their_sizes():
 
 
 def test_the_readme_python_blocks_run_as_written():
-    """Both snippets of the Python API page (docs/python-api.md), executed as they are."""
+    """The snippets of the Python API page (docs/python-api.md), executed as they are."""
     import re
 
     from tooling import ROOT
     text = (ROOT / "docs" / "python-api.md").read_text()
     section = text[text.index("## Python API"):text.index("## The generated functions")]
     blocks = re.findall(r"```python\n(.*?)```", section, re.S)
-    assert len(blocks) == 2
+    assert len(blocks) == 3
     ns: dict = {}
     exec(compile(blocks[0], "docs/python-api.md (Python API)", "exec"), ns)
     assert ns["q"].shape == (4,) and ns["flags"] == 0 and ns["q_batch"].shape == (2, 4)
@@ -205,3 +205,8 @@ def test_the_readme_python_blocks_run_as_written():
     assert raw["flag"] == 0
     np.testing.assert_array_equal([raw["q"][i] for i in range(4)], ns["q"])
     assert raw["T"][0] == ns["thrust"]
+    own: dict = {}
+    exec(compile(blocks[2], "docs/python-api.md (own controller)", "exec"), own)
+    r = own["r"]
+    assert r.finite and r.info["controller"] == "weight" and r.duration_s == pytest.approx(0.3)
+    assert r.max_pos_err_norm_m < 2e-3
