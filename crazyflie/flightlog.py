@@ -6,7 +6,9 @@ clock, the link watchdog, the geofence), the log blocks asked of the vehicle, th
 """
 from __future__ import annotations
 
+import contextlib
 import csv
+import signal
 import threading
 import time
 from dataclasses import dataclass, field
@@ -43,6 +45,7 @@ class Recorder:
         self.last_ms = None
         self.last_wall = time.monotonic()
         self.cond = threading.Condition()
+        self.interrupted = threading.Event()  # a Ctrl-C in flight (set by the signal handler of interrupts_to)
         self.state_timeout = state_timeout
         self.fence = fence
         self.breach = None
@@ -86,6 +89,9 @@ class Recorder:
     FIRST_STATE_S = 5.0
 
     def _check(self, check_fence: bool) -> None:
+        if self.interrupted.is_set():       # Ctrl-C, raised here, between two waits (`interrupts_to`)
+            self.interrupted.clear()
+            raise KeyboardInterrupt
         if time.monotonic() - self.last_wall > self.state_timeout:
             raise LinkLost(f"no state for {self.state_timeout:g} s" if self.last_ms is not None else
                            f"no state within {self.FIRST_STATE_S:g} s of starting the logs")
@@ -103,6 +109,22 @@ class Geofence:
 
     def inside(self, p) -> bool:
         return all(self.lo[i] <= p[i] <= self.hi[i] for i in range(3))
+
+
+@contextlib.contextmanager
+def interrupts_to(rec: "Recorder"):
+    """In flight, Ctrl-C sets rec.interrupted and the recorder raises KeyboardInterrupt at its next check, outside
+    its lock: raised by Python's default handler, it may arrive inside the condition's own locking while the main
+    thread waits for the state, and leave the lock that cflib's callback thread needs held (the link then hung at
+    its close). Only in the main thread (where signals are delivered)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: rec.interrupted.set())
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 @dataclass

@@ -46,7 +46,7 @@ from flatquat import vehicles
 from flatquat.crazyflie.flightlog import (THRUST_MAX_PER_MOTOR, FenceBreach, FlyError, FlyOptions,  # noqa: F401
                                           FlyResult, Geofence, LinkLost, Recorder, _log_blocks, _log_config,
                                           _metrics, _rows_csv, _start_logs, fig_flight_vs_simulation, flight_run,
-                                          plot_flight, simulate_reference)
+                                          interrupts_to, plot_flight, simulate_reference)
 from flatquat.crazyflie.offboard import (G, LEGACY_THRUST_MAX, LEGACY_THRUST_MIN, YAW_GAIN,  # noqa: F401
                                          PositionLaw, _core, _offboard_descend, _offboard_reference,
                                          legacy_setpoint)
@@ -257,9 +257,10 @@ def fly(o: FlyOptions, out=print) -> FlyResult:
         out(f"flatquat fly: {o.uri}: connected, battery {vbat:.2f} V")
         if vbat < o.min_vbat:
             raise FlyError(f"battery {vbat:.2f} V is below --min-vbat {o.min_vbat:g} V: not taking off")
-        if o.onboard:
-            return _fly_onboard(o, cf, scf, rec, traj, period_ms, out)
-        return _fly_offboard(o, cf, scf, rec, period_ms, out)
+        with interrupts_to(rec):
+            if o.onboard:
+                return _fly_onboard(o, cf, scf, rec, traj, period_ms, out)
+            return _fly_offboard(o, cf, scf, rec, period_ms, out)
     finally:
         scf.close_link()
 
