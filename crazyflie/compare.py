@@ -349,6 +349,21 @@ def format_table(results: list[CompareResult], title: str = "") -> str:
 
 # -- a coloured model of the estimate's error, fitted to flights with the firmware's filter ------------------------
 FIT_CASES = (("hover", None), ("figure8", 4.0))
+# the hover's window: long against the slowest fitted correlation (Loco's about 1.4 s), so that the per-flight mean
+# is the filter's bias, not a slow wander, and the correlation time is not shortened by the mean's removal
+HOVER_FIT_S = 60.0
+
+
+def fit_case(scenario: str, period, vehicle: str = "crazyflie21", motor_lag: float = 0.02):
+    """`flight_setup` of one FIT_CASES case: the hover lasting HOVER_FIT_S."""
+    from flatquat.sim.simulation import SimOptions
+    from flatquat.trajectories.trajectory import Hover
+    o = SimOptions(scenario=scenario, period=period or 6.0, profile="crazyflie", vehicle=vehicle,
+                   vehicle_overrides={"motor_lag": motor_lag})
+    traj, pp, v, pushes, z0, q0, score = flight_setup(o)
+    if scenario == "hover":
+        traj = Hover(position=traj.position, duration=HOVER_FIT_S, settle=traj.score_window[0])
+    return traj, pp, v, pushes, z0, q0, score
 
 
 def fit_estimate_model(bindings=None, positioning: str = "mocap", seeds=(0, 1, 2), vehicle: str = "crazyflie21",
@@ -358,14 +373,11 @@ def fit_estimate_model(bindings=None, positioning: str = "mocap", seeds=(0, 1, 2
     flight's scored window: {case: {quantity: [per axis {rms, sd, bias_rms, tau_s, acf_min} over the seeds:
     `_combine`]}} with the flights' settings."""
     from flatquat.sim import estimate_model
-    from flatquat.sim.simulation import SimOptions
     cf = load_bindings(bindings)
     out = {"positioning": positioning, "vehicle": vehicle, "motor_lag_s": motor_lag, "seeds": list(seeds),
            "controller": "app", "cases": {}}
     for scenario, period in cases:
-        o = SimOptions(scenario=scenario, period=period or 6.0, profile="crazyflie", vehicle=vehicle,
-                       vehicle_overrides={"motor_lag": motor_lag})
-        traj, pp, v, pushes, z0, q0, score = flight_setup(o)
+        traj, pp, v, pushes, z0, q0, score = fit_case(scenario, period, vehicle, motor_lag)
         fits = []
         for seed in seeds:
             r = firmware.fly(traj, pp, v, seed=seed, z0=z0, q0=q0, score_from_s=score, log_every=1, pushes=pushes,
@@ -373,7 +385,9 @@ def fit_estimate_model(bindings=None, positioning: str = "mocap", seeds=(0, 1, 2
             keep = r.log[:, 0] >= score - 1e-9
             errs = estimate_model.estimate_errors(r.estimate_log[keep], r.log[keep])
             fits.append(estimate_model.fit_errors(errs, float(r.log[1, 0] - r.log[0, 0])))
+        tw = np.arange(int(np.ceil(score / 1e-3)), int(traj.duration / 1e-3)) * 1e-3
         out["cases"][traj.name] = {"window_s": [score, traj.duration],
+                                   "ref_acc_ms": float(np.mean(np.sum(traj.sample(tw).acc ** 2, axis=1))),
                                    **{q: [_combine([f[q][j] for f in fits]) for j in range(3)] for q in fits[0]}}
     return out
 
@@ -395,14 +409,16 @@ def fit_main(argv=None) -> int:
                                  description="fit the estimate-error model to flights with the firmware's filter")
     ap.add_argument("--bindings", required=True, help="the build folder of `make sil-firmware`")
     ap.add_argument("--positioning", default="mocap", help="a sim.positioning system (default mocap)")
+    ap.add_argument("--vehicle", default="crazyflie21", help="a vehicle file (default crazyflie21)")
     ap.add_argument("--out", required=True, help="the JSON file to write")
     a = ap.parse_args(argv)
-    fit = fit_estimate_model(a.bindings, a.positioning)
+    fit = fit_estimate_model(a.bindings, a.positioning, vehicle=a.vehicle)
     from flatquat.crazyflie.sil_firmware import loaded_stamp
     fit["firmware"] = loaded_stamp(bindings_dir(a.bindings)).get("firmware")
-    fit["command"] = (f"python -m flatquat.crazyflie.compare --bindings build/sil-firmware --positioning "
-                      f"{a.positioning} --out {a.out}")
-    fit["units"] = {"pos": "m", "vel": "m/s", "att": "rad (rotation vector, body frame)", "tau_s": "s"}
+    fit["command"] = (f"python -m flatquat.crazyflie.compare --bindings build/sil-firmware --vehicle {a.vehicle} "
+                      f"--positioning {a.positioning} --out vehicles/estimates/{Path(a.out).name}")
+    fit["units"] = {"pos": "m", "vel": "m/s", "att": "rad (rotation vector, body frame)", "tau_s": "s",
+                    "ref_acc_ms": "m^2/s^4, the mean of the reference's |acceleration|^2 over the window"}
     with open(a.out, "w") as fh:
         json.dump(fit, fh, indent=1)
         fh.write("\n")

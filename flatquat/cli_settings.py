@@ -58,6 +58,8 @@ LOOP_HELP = {"continuous": "the paper's loop: the controller core in every RK4 s
              "core": "the controller core fed directly at the firmware's rates (1 kHz plant, 500/100 Hz steps)",
              "firmware": "the Crazyflie app itself on a vehicle, fed only what the firmware gives it"}
 DEG = math.pi / 180.0
+# the positioning systems of sim/positioning.py (a test holds them equal): a vehicle's fitted estimate models
+_POSITIONING = ("mocap", "lighthouse", "lps-twr", "lps-tdoa", "flow")
 
 
 def default_loop(profile: str) -> str:
@@ -175,6 +177,8 @@ VEHICLE_SETTINGS = {s.name: s for s in (
             "gyro bias per axis (sign drawn)", scale=DEG),
     Setting("gyro_lpf_hz", "Hz", "[0, 500)", real(0.0, 500.0, hi_open=True, unit="Hz"),
             "the firmware's gyro low-pass (0: none)"),
+    Setting("estimate", "", "white|" + "|".join(_POSITIONING), _one_of("white", *_POSITIONING),
+            "the estimate's error: white, or the filter's with that system"),
     Setting("pos_noise", "m", "[0, 1]", real(0.0, 1.0, unit="m"), "position-estimate noise per axis"),
     Setting("vel_noise", "m/s", "[0, 10]", real(0.0, 10.0, unit="m/s"), "velocity-estimate noise per axis"),
     Setting("att_noise", "deg", "[0, 90]", real(0.0, 90.0, unit="deg"), "attitude-estimate noise per axis",

@@ -16,10 +16,10 @@ import numpy as np
 from flatquat.sim.rotation import quat_mul
 
 
-def gauss_markov_fit(x: np.ndarray, dt: float, max_lag_s: float = 5.0) -> dict:
+def gauss_markov_fit(x: np.ndarray, dt: float, max_lag_s: float | None = None) -> dict:
     """mean, sd (about the mean), rms, tau_s (the first lag where the autocorrelation of x - mean falls below 1/e;
-    nan when it does not within max_lag_s) and acf_min (the autocorrelation's minimum within that range) of the
-    samples x taken every dt s."""
+    nan when it does not within max_lag_s, by default a quarter of the record: beyond it the estimate rests on too
+    few pairs) and acf_min (the autocorrelation's minimum within that range) of the samples x taken every dt s."""
     x = np.asarray(x, dtype=float)
     mean = float(np.mean(x))
     d = x - mean
@@ -29,7 +29,7 @@ def gauss_markov_fit(x: np.ndarray, dt: float, max_lag_s: float = 5.0) -> dict:
     if sd == 0.0 or len(d) < 4:
         return out
     n = len(d)
-    m = min(n - 1, int(round(max_lag_s / dt)))
+    m = min(n - 1, int(round((n * dt / 4.0 if max_lag_s is None else max_lag_s) / dt)))
     f = np.fft.rfft(d, 2 * n)
     acf = np.fft.irfft(f * np.conj(f))[:m + 1] / (np.arange(n, n - m - 1, -1) * sd * sd)
     below = np.nonzero(acf < np.exp(-1.0))[0]
@@ -61,3 +61,89 @@ def estimate_errors(estimate_log: np.ndarray, log: np.ndarray) -> dict:
 def fit_errors(errors: dict, dt: float) -> dict:
     """{quantity: [fit of axis x, y, z]} of `estimate_errors` sampled every dt s."""
     return {k: [gauss_markov_fit(e[:, j], dt) for j in range(3)] for k, e in errors.items()}
+
+
+# -- the model a vehicle flies without the filter: `VehicleParams.estimate` names the positioning system ----------
+WHITE = "white"      # no fitted model: the truth delayed (est_delay) plus white noise (pos_noise, ...) only
+QUANTITIES = ("pos", "vel", "att")      # the order of the noise table's columns 6-14 (FQS_FW_NOISE_COLS)
+HOVER, MOTION = "hover", "figure8_T4"   # the fitted cases (crazyflie.compare.FIT_CASES)
+
+
+def model_file(vehicle: str, system: str):
+    """vehicles/estimates/<vehicle>-<system>.json: the fit of `crazyflie.compare.fit_estimate_model`."""
+    from pathlib import Path
+
+    import flatquat.vehicles
+    return Path(flatquat.vehicles.__file__).resolve().parent / "estimates" / f"{vehicle}-{system}.json"
+
+
+class EstimateModel:
+    """The fitted error of the firmware's filter fed by one positioning system, as a vehicle flies it without the
+    filter: per axis of position, velocity and attitude (9 columns: m, m/s, rad)
+
+        e(t) = s * bias + x_h(t) + gain * |a_ref(t)| * x_m(t)      (an axis that drifts: s * rate * t)
+
+    with s a sign drawn per flight, x_h the hover's Gauss-Markov process (sd, tau of the hover fit) and x_m a unit
+    one with the figure-eight's tau, scaled by the reference's acceleration: the filter's error grows with the
+    acceleration its flight model does not see (the issue's first loop: 0.6 mm in hover, 8 mm in the fast laps).
+    gain^2 = (sd_fig8^2 - sd_hover^2) / mean |a_ref|^2 over the figure-eight's window, so the model has the fitted
+    RMS in both cases."""
+
+    def __init__(self, vehicle: str, system: str):
+        import json
+        path = model_file(vehicle, system)
+        try:
+            fit = json.loads(path.read_text())
+        except FileNotFoundError:
+            raise ValueError(f"no estimate model of {system!r} for the vehicle {vehicle!r} ({path.name} is not in "
+                             f"vehicles/estimates: fit one with `python -m flatquat.crazyflie.compare --bindings "
+                             f"DIR --vehicle {vehicle} --positioning {system} --out {path.name}`)") from None
+        self.vehicle, self.system, self.file, self.command = vehicle, system, path.name, fit["command"]
+        h, m = fit["cases"][HOVER], fit["cases"][MOTION]
+        col = lambda case, key: np.array([a[key] for q in QUANTITIES for a in case[q]])   # noqa: E731
+        self.bias, self.sd, self.tau = col(h, "bias_rms"), col(h, "sd"), col(h, "tau_s")
+        self.motion_tau = col(m, "tau_s")
+        excess = np.maximum(col(m, "sd") ** 2 - self.sd ** 2, 0.0)
+        self.gain = np.sqrt(excess / m["ref_acc_ms"])
+        # An axis that drifts (no correlation time within an eighth of the hover's record, where a correlation time
+        # can still be told from a drift: the yaw of a system that measures none, the gyro's residual bias
+        # integrated; the Flow deck's horizontal position) is a drift from take-off instead, e = s * rate * t, its
+        # rate that of the hover's RMS: rms^2 = rate^2 mean(t^2) over the window. In the figure-eight the filter
+        # sees some of that yaw through the accelerations, which this does not model: there it errs high.
+        t0, t1 = h["window_s"]
+        self.drift = ~(self.tau <= (t1 - t0) / 8.0)
+        self.rate = np.where(self.drift, col(h, "rms") / np.sqrt((t1 ** 3 - t0 ** 3) / (3.0 * (t1 - t0))), 0.0)
+        for a in (self.bias, self.sd, self.gain):
+            a[self.drift] = 0.0
+        self.tau = np.where(self.drift, 1.0, self.tau)
+        self.motion_tau = np.where(np.isfinite(self.motion_tau), self.motion_tau, 1.0)
+
+    def process(self, seed: int, dt: float) -> "EstimateError":
+        return EstimateError(self, seed, dt)
+
+
+class EstimateError:
+    """One flight's draw of an EstimateModel, chunk after chunk: np.random.default_rng([seed, 4]) draws the bias
+    signs, the processes' initial values (their stationary distribution) and the ticks, in that order."""
+
+    def __init__(self, model: EstimateModel, seed: int, dt: float):
+        self.m = model
+        self.rng = np.random.default_rng([seed, 4])
+        signs = self.rng.choice([-1.0, 1.0], 9)
+        self.offset, self.rate = model.bias * signs, model.rate * signs
+        self.a = np.exp(-dt / np.concatenate([model.tau, model.motion_tau]))
+        self.b = np.sqrt(1.0 - self.a ** 2) * np.concatenate([model.sd, np.ones(9)])
+        self.x = self.rng.standard_normal(18) * np.concatenate([model.sd, np.ones(9)])
+
+    def chunk(self, t: np.ndarray, acc_norm: np.ndarray) -> np.ndarray:
+        """(n, 9) errors for the n ticks at t (s from take-off) whose reference acceleration norm (m/s^2) is
+        `acc_norm`: each process the AR(1) x[k] = a x[k-1] + b w[k], the sampled Gauss-Markov process."""
+        from scipy.signal import lfilter
+        w = self.rng.standard_normal((len(acc_norm), 18))
+        y = np.empty_like(w)
+        for j in range(18):
+            y[:, j] = lfilter([self.b[j]], [1.0, -self.a[j]], w[:, j], zi=[self.a[j] * self.x[j]])[0]
+        if len(y):
+            self.x = y[-1].copy()
+        return (self.offset + self.rate * np.asarray(t)[:, None] + y[:, :9]
+                + self.m.gain * np.asarray(acc_norm)[:, None] * y[:, 9:])

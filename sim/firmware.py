@@ -22,6 +22,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from flatquat.sim import estimate_model
 from flatquat.sim.params import PlantParams, VehicleParams
 
 REF_COLS = ("pos", "vel", "acc", "jerk")
@@ -150,11 +151,21 @@ def body_rate_feedforward(acc: np.ndarray, jerk: np.ndarray, yaw: np.ndarray) ->
     return np.stack([-np.sum(h * yb, axis=1), np.sum(h * xb, axis=1)], axis=1)
 
 
-def _tables(traj, v: VehicleParams, seed: int, n_total: int, chunk: int, dt: float, noise: bool):
+def estimate_error(v: VehicleParams, seed: int, dt: float):
+    """The draw of the vehicle's fitted estimate model (sim.estimate_model.EstimateError), None for "white"."""
+    if v.estimate == estimate_model.WHITE:
+        return None
+    return estimate_model.EstimateModel(v.body, v.estimate).process(seed, dt)
+
+
+def _tables(traj, v: VehicleParams, seed: int, n_total: int, chunk: int, dt: float, noise: bool,
+            model: bool = True):
     """Per chunk (k0, n, ref (n x FQS_FW_REF_COLS), noise (n x FQS_FW_NOISE_COLS) or None), drawn in the order the
-    module docstring gives."""
+    module docstring gives; the estimate model's error (model: with the model estimate, not the filter) is added to
+    the white noise's columns of the estimate (6-14)."""
     sd = noise_sd(v) if noise else None
     rng = np.random.default_rng([seed, 1])
+    coloured = estimate_error(v, seed, dt) if noise and model else None
     for k0 in range(0, n_total, chunk):
         n = min(chunk, n_total - k0)
         t = (k0 + np.arange(n)) * dt
@@ -163,8 +174,11 @@ def _tables(traj, v: VehicleParams, seed: int, n_total: int, chunk: int, dt: flo
         ref = np.ascontiguousarray(np.hstack([r.pos, r.vel, r.acc, r.jerk, r.yaw[:, :2], ff]), dtype=np.float64)
         nz = None
         if sd is not None and np.any(sd > 0):
-            nz = np.ascontiguousarray(rng.standard_normal((n, len(sd))) * sd)
-        yield k0, n, ref, nz
+            nz = rng.standard_normal((n, len(sd))) * sd
+        if coloured is not None:
+            nz = np.zeros((n, len(sd))) if nz is None else nz
+            nz[:, 6:15] += coloured.chunk(t, np.linalg.norm(r.acc, axis=1))
+        yield k0, n, ref, None if nz is None else np.ascontiguousarray(nz)
 
 
 def fly(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=None, t_end: float | None = None,
@@ -176,7 +190,8 @@ def fly(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=N
     app_params: ((PARAM name, value), ...) of the app's group ctrlFq, written after its init, before its first
     tick (`set_app_params`). diverged_m, flipped_deg: the position error (m) and tilt (deg) past which the flight
     counts as diverged (`FlightResult.diverged`; 0: not checked). estimator: None (the estimate is the truth
-    delayed plus white noise: VehicleParams est_delay, pos_noise, vel_noise, att_noise), or the firmware's own
+    delayed plus white noise: VehicleParams est_delay, pos_noise, vel_noise, att_noise, plus the coloured error of its
+    fitted `estimate` model), or the firmware's own
     filter fed by a positioning system (an object with `positioning`, a sim.positioning system, and
     `bind(ffi, kf, p0, yaw0)` filling the fqs_kalman_t `kf` with the filter initialised at position p0 (m) and
     yaw0 (rad): crazyflie.compare.FirmwareEstimator); the positioning system's noise draws come from
@@ -214,7 +229,7 @@ def fly(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=N
     logs, est_logs = [], []
     finite = True
     est_rng = np.random.default_rng([seed, 2])
-    for k0, n, ref, nz in _tables(traj, v, seed, n_total, chunk, dt, noise):
+    for k0, n, ref, nz in _tables(traj, v, seed, n_total, chunk, dt, noise, model=estimator is None):
         keep = [ref]
         run.k0, run.n_ticks = k0, n
         run.ref = ffi.cast("const double *", ffi.from_buffer(ref))

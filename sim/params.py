@@ -143,6 +143,11 @@ class VehicleParams:
       acc_noise                    m/s^2  RMS per axis after that filter (white at 1 kHz before it)
       acc_bias                     m/s^2  per axis, sign drawn per flight
       gyro_noise, gyro_bias        rad/s  per axis, white at 1 kHz before the gyro filter (bias sign per flight)
+      estimate                            the state estimate's error: "white" (only the white noise and delay
+                                          below), or a positioning system whose fitted model of the firmware's
+                                          filter (sim.estimate_model.EstimateModel, vehicles/estimates/) adds
+                                          its coloured error; the firmware's filter itself replaces both
+                                          (sim.firmware.fly `estimator`)
       pos_noise m, vel_noise m/s, att_noise rad: state-estimate noise (white, per tick)
       est_delay                    ms     state-estimate delay (ticks)
       cg_offset                    m      centre of mass from the rotors' centre, body frame: a body torque
@@ -164,6 +169,7 @@ class VehicleParams:
     acc_bias: float
     gyro_noise: float
     gyro_bias: float
+    estimate: str
     pos_noise: float
     vel_noise: float
     att_noise: float
@@ -197,7 +203,7 @@ def idealised(vp: VehicleParams, name: str) -> VehicleParams:
     """The same vehicle without its imperfections, for comparison rows only: no filter, noise, bias, delay, CG
     offset, spread or sag (the motors' limits and lag stay: they are the firmware's and the plant's)."""
     return vp.replace(name=name, acc_lpf_hz=0.0, gyro_lpf_hz=0.0, acc_noise=0.0, acc_bias=0.0, gyro_noise=0.0,
-                      gyro_bias=0.0, pos_noise=0.0, vel_noise=0.0, att_noise=0.0, est_delay=0,
+                      gyro_bias=0.0, estimate="white", pos_noise=0.0, vel_noise=0.0, att_noise=0.0, est_delay=0,
                       cg_offset=(0.0, 0.0, 0.0), motor_spread=0.0, sag_frac=0.0)
 
 

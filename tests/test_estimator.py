@@ -228,11 +228,9 @@ def test_simulate_and_compare_with_positioning(bindings, tmp_path, capsys):
 
 
 # ---------------------------------------------------------------------------------------------------------------
-# the coloured model of the estimate's error (sim/estimate_model.py, tests/data/estimate_model_mocap.json)
+# the coloured model of the estimate's error (sim/estimate_model.py, vehicles/estimates/)
 
-def _model_file():
-    from pathlib import Path
-    return Path(__file__).resolve().parent / "data" / "estimate_model_mocap.json"
+SYSTEMS = ("mocap", "lighthouse", "lps-twr", "lps-tdoa", "flow")
 
 
 def test_gauss_markov_fit_recovers_a_first_order_process():
@@ -261,24 +259,105 @@ def test_attitude_error_is_the_rotation_vector_between():
     assert np.allclose(attitude_error(-qe, q), [u], atol=1e-9)        # q and -q: one rotation
 
 
-def test_the_committed_estimate_model_says_how_it_was_fitted():
-    m = json.loads(_model_file().read_text())
-    assert m["command"].startswith("python -m flatquat.crazyflie.compare --bindings") and m["positioning"] == "mocap"
+def test_the_model_systems_are_the_positioning_systems():
+    from flatquat.cli_settings import _POSITIONING
+    from flatquat.sim.positioning import NAMES
+    assert tuple(_POSITIONING) == tuple(NAMES) == SYSTEMS
+
+
+@pytest.mark.parametrize("vehicle", ["crazyflie21", "cf21bl"])
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_every_vehicle_has_a_fitted_model_of_every_system_that_says_how_it_was_fitted(vehicle, system):
+    from flatquat.sim.estimate_model import model_file
+    m = json.loads(model_file(vehicle, system).read_text())
+    assert m["command"].startswith("python -m flatquat.crazyflie.compare --bindings")
+    assert f"--vehicle {vehicle} --positioning {system} --out vehicles/estimates/{vehicle}-{system}.json" \
+        in m["command"] and m["positioning"] == system and m["vehicle"] == vehicle
     for case in ("hover", "figure8_T4"):
         for q in ("pos", "vel", "att"):
-            assert len(m["cases"][case][q]) == 3 and all(a["rms"] > 0 and a["tau_s"] > 0 for a in m["cases"][case][q])
+            assert len(m["cases"][case][q]) == 3 and all(a["rms"] > 0 and not a["tau_s"] <= 0
+                                                         for a in m["cases"][case][q])
+    assert m["cases"]["hover"]["ref_acc_ms"] < 1e-12 < m["cases"]["figure8_T4"]["ref_acc_ms"]
+
+
+def _model_fit(vehicle: str, system: str, seeds, dt: float = 1e-3) -> dict:
+    """The model's own error drawn on the fitted cases' windows (the reference acceleration of each) and fitted as
+    crazyflie.compare.fit_estimate_model fits the filter's: {case: {quantity: [per axis]}}."""
+    from flatquat.crazyflie.compare import FIT_CASES, _combine, fit_case
+    from flatquat.sim.estimate_model import EstimateModel, gauss_markov_fit
+    model = EstimateModel(vehicle, system)
+    out = {}
+    for scenario, period in FIT_CASES:
+        traj, _, _, _, _, _, score = fit_case(scenario, period, vehicle)
+        t = np.arange(int(round(traj.duration / dt))) * dt
+        acc = np.linalg.norm(traj.sample(t).acc, axis=1)
+        keep = t >= score - 1e-9
+        fits = []
+        for seed in seeds:
+            e = model.process(seed, dt).chunk(t, acc)[keep]
+            fits.append([gauss_markov_fit(e[:, j], dt) for j in range(9)])
+        out[traj.name] = {q: [_combine([f[3 * i + j] for f in fits]) for j in range(3)]
+                          for i, q in enumerate(("pos", "vel", "att"))}
+    return out
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_the_model_draws_the_error_it_was_fitted_to(system):
+    """Drawn on the fitted flights' windows, the model has the committed RMS of every axis in hover and in the
+    figure-eight (the motion part's gain makes the figure-eight's) to 25 %, and the hover's correlation time to
+    50 % (6 seeds)."""
+    from flatquat.sim.estimate_model import EstimateModel, model_file
+    committed = json.loads(model_file("crazyflie21", system).read_text())["cases"]
+    drawn = _model_fit("crazyflie21", system, seeds=range(6))
+    drift = EstimateModel("crazyflie21", system).drift.reshape(3, 3)
+    for case in drawn:
+        for i, q in enumerate(("pos", "vel", "att")):
+            for j, (now, was) in enumerate(zip(drawn[case][q], committed[case][q])):
+                if case == "figure8_T4" and drift[i, j]:     # the drift's rate is the hover's: it errs high here
+                    assert now["rms"] > 0.7 * was["rms"], (case, q, j, now, was)
+                    continue
+                assert now["rms"] == pytest.approx(was["rms"], rel=0.25), (case, q, j, now, was)
+                if case == "hover" and not drift[i, j]:      # a drift has no correlation time
+                    assert now["tau_s"] == pytest.approx(was["tau_s"], rel=0.5), (case, q, j, now, was)
+
+
+def test_the_model_estimate_is_what_the_controller_reads():
+    """The vehicle's model error reaches the state the app reads: a hover flown with the truth (white, no noise)
+    and with the Lighthouse model part by about the model's position error, and the model's draw is the same for
+    the same seed."""
+    from flatquat.sim.params import vehicle
+    traj, pp, v, pushes, z0, q0, score = compare.flight_setup(_hover_options())
+    white = firmware.fly(traj, pp, v.replace(estimate="white"), seed=1, z0=z0, q0=q0, score_from_s=score,
+                         log_every=None)
+    lh = [firmware.fly(traj, pp, v.replace(estimate="lighthouse"), seed=1, z0=z0, q0=q0, score_from_s=score,
+                       log_every=None) for _ in range(2)]
+    assert v.estimate == vehicle("crazyflie21").estimate == "lighthouse"
+    assert lh[0].rms_pos_err_m == lh[1].rms_pos_err_m
+    assert np.linalg.norm(lh[0].rms_pos_err_m) > 3 * np.linalg.norm(white.rms_pos_err_m)
+
+
+def _hover_options():
+    from flatquat.sim.simulation import SimOptions
+    return SimOptions(scenario="hover", profile="crazyflie", vehicle="crazyflie21")
 
 
 @pytest.mark.firmware
 @pytest.mark.slow
-def test_the_committed_estimate_model_still_matches_the_filter(bindings):
-    """The hover's fit, flown again on one seed of the three it averages: each axis's RMS within 30 % and its
-    correlation time within 50 % of the committed numbers (the figure-eight's error follows the motion: its fit is
-    a description only)."""
-    m = json.loads(_model_file().read_text())
-    fit = compare.fit_estimate_model(bindings, "mocap", seeds=(0,), vehicle=m["vehicle"], motor_lag=m["motor_lag_s"],
-                                     cases=(("hover", None),))
-    for q in ("pos", "vel", "att"):
-        for j, (now, was) in enumerate(zip(fit["cases"]["hover"][q], m["cases"]["hover"][q])):
-            assert now["rms"] == pytest.approx(was["rms"], rel=0.3), (q, j, now, was)
-            assert now["tau_s"] == pytest.approx(was["tau_s"], rel=0.5), (q, j, now, was)
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_the_committed_estimate_model_still_matches_the_filter(bindings, system):
+    """The filter flown again on the fitted cases, and the model drawn on the same windows: every axis's RMS
+    within 30 % and the hover's correlation time within 50 % of the filter's (the figure-eight's error follows the
+    motion, which no Gauss-Markov process does: its correlation time is a description only)."""
+    from flatquat.sim.estimate_model import EstimateModel
+    fit = compare.fit_estimate_model(bindings, system, vehicle="crazyflie21")
+    drawn = _model_fit("crazyflie21", system, seeds=range(6))
+    drift = EstimateModel("crazyflie21", system).drift.reshape(3, 3)
+    for case in drawn:
+        for i, q in enumerate(("pos", "vel", "att")):
+            for j, (model, ekf) in enumerate(zip(drawn[case][q], fit["cases"][case][q])):
+                if case == "figure8_T4" and drift[i, j]:     # the drift's rate is the hover's: never optimistic
+                    assert model["rms"] > 0.7 * ekf["rms"], (case, q, j, model, ekf)
+                    continue
+                assert model["rms"] == pytest.approx(ekf["rms"], rel=0.3), (case, q, j, model, ekf)
+                if case == "hover" and not drift[i, j]:      # a drift has no correlation time
+                    assert model["tau_s"] == pytest.approx(ekf["tau_s"], rel=0.5), (case, q, j, model, ekf)

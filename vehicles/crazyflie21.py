@@ -25,7 +25,7 @@ VEHICLE = Vehicle(
         acc_lpf_hz=30.0, gyro_lpf_hz=80.0,
         acc_noise=0.3, acc_bias=0.1,
         gyro_noise=0.5 * DEG, gyro_bias=0.5 * DEG,
-        pos_noise=1e-3, vel_noise=0.01, att_noise=0.5 * DEG, est_delay=5,
+        estimate="lighthouse", pos_noise=0.0, vel_noise=0.0, att_noise=0.0, est_delay=0,
         cg_offset=(0.002, 0.001, 0.0), motor_spread=0.05,
         sag_frac=0.10, sag_time=300.0,
     ),
@@ -48,10 +48,16 @@ VEHICLE = Vehicle(
                     "calibration",
         "gyro_noise": "assumption: the BMI088's 0.014 deg/s/sqrt(Hz) over 500 Hz (0.31 deg/s) plus vibration",
         "gyro_bias": "assumption: what the firmware's bias estimate at rest (sensors_bmi088_bmp3xx.c) leaves",
-        "pos_noise": "assumption: a motion-capture-grade estimate, white per tick (no filter modelled)",
-        "vel_noise": "assumption: as pos_noise",
-        "att_noise": "assumption: as pos_noise",
-        "est_delay": "assumption: the estimator's lag behind the vehicle",
+        "estimate": "the error of the firmware's own filter (kalman_core.c, 2026.08) fed by the Lighthouse deck, "
+                    "fitted to flights with it in the loop (vehicles/estimates/crazyflie21-lighthouse.json says "
+                    "the command). Lighthouse because it is the system Bitcraze builds its positioning around "
+                    "(onboard, an order of magnitude cheaper than motion capture: Taffanel et al., 'Lighthouse "
+                    "Positioning System: Dataset, Accuracy, and Precision for UAV Research', arXiv 2104.11523); "
+                    "labs with motion capture set estimate=mocap",
+        "pos_noise": "in the fitted estimate model (white noise on top of it: none)",
+        "vel_noise": "as pos_noise",
+        "att_noise": "as pos_noise",
+        "est_delay": "in the fitted estimate model (its error is against the truth of the same tick)",
         "cg_offset": "assumption: the battery a few millimetres off centre",
         "motor_spread": "assumption: motor-to-motor thrust tolerance",
         "sag_frac": "assumption: what the battery compensation (CONFIG_ENABLE_THRUST_BAT_COMPENSATED) leaves",

@@ -30,6 +30,8 @@ class Realism:
     acc_bias: float              # m/s^2 per axis, sign drawn per flight
     gyro_noise: float            # rad/s RMS per axis, white at 1 kHz before the gyro filter
     gyro_bias: float             # rad/s per axis, sign drawn per flight
+    estimate: str                # "white", or the positioning system whose fitted filter error the estimate has
+                                 # (vehicles/estimates/<vehicle>-<system>.json; sim.estimate_model)
     pos_noise: float             # m, state-estimate noise (white, per tick)
     vel_noise: float             # m/s
     att_noise: float             # rad
