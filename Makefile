@@ -12,7 +12,8 @@ C_SOURCES := $(wildcard generated_c/*.c generated_c/*.h firmware_shim/core/*.c f
              codegen/build_bindings.py sim/build_cloop.py sim/build_fw.py setup.py
 BINDINGS  := $(VENV)/.bindings
 
-.PHONY: all codegen test test-fast bench fuzz figures firmware sil-firmware export clean venv cflib-examples
+.PHONY: all codegen test test-fast bench fuzz figures paper-experiment estimate-models firmware sil-firmware export \
+        clean venv cflib-examples
 
 all: codegen
 
@@ -72,6 +73,23 @@ bench: $(BINDINGS)
 ## figures: the paper's Fig. 2/3/5 redrawn from the closed loop with the C core, and docs/figures/results.md
 figures: $(BINDINGS)
 	$(FQ) figures --out docs/figures
+
+## paper-experiment: the paper's experiment (Section 4.3) on Loco Positioning, Fig. 3 and Fig. 5 redrawn into
+## docs/figures; SIL=build/sil-firmware puts the firmware's own filter in the loop (else: its fitted model)
+paper-experiment: $(BINDINGS)
+	$(PY) -m flatquat.studies.paper_experiment $(if $(SIL),--bindings $(SIL)) --out docs/figures
+
+## estimate-models: refit vehicles/estimates/ (the filter's error per vehicle and positioning system), with the
+## firmware's bindings: make estimate-models SIL=build/sil-firmware
+ESTIMATE_SYSTEMS := mocap lighthouse lps-twr lps-tdoa flow
+estimate-models: $(BINDINGS)
+	@test -n "$(SIL)" || { echo "usage: make estimate-models SIL=build/sil-firmware (make sil-firmware first)" >&2; exit 1; }
+	for v in $$($(PY) -c "from flatquat import vehicles; print(*vehicles.MODULES)"); do \
+	  for s in $(ESTIMATE_SYSTEMS); do \
+	    $(PY) -m flatquat.crazyflie.compare --bindings $(SIL) --vehicle $$v --positioning $$s \
+	      --out vehicles/estimates/$$v-$$s.json || exit 1; \
+	  done; \
+	done
 
 ## firmware: Crazyflie firmware with this controller: make firmware CRAZYFLIE_BASE=<crazyflie-firmware checkout>
 ## [PLATFORM=cf21bl] (configures the tree's <PLATFORM>_defconfig first; without it the last configuration, cf2 at first)

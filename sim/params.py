@@ -207,14 +207,23 @@ def idealised(vp: VehicleParams, name: str) -> VehicleParams:
                       cg_offset=(0.0, 0.0, 0.0), motor_spread=0.0, sag_frac=0.0)
 
 
+def white_estimate(vp: VehicleParams, name: str) -> VehicleParams:
+    """The same vehicle with the estimate every figure had before the firmware's filter was in the loop: the truth
+    5 ms late plus white noise of 1 mm, 10 mm/s and 0.5 deg per tick (an assumption of a motion-capture-grade
+    estimate, no filter modelled), for comparison rows and for the tests of the controller's own behaviour."""
+    return vp.replace(name=name, estimate="white", pos_noise=1e-3, vel_noise=0.01, att_noise=0.5 * DEG,
+                      est_delay=5)
+
+
 def _ideal_name(name: str) -> str:
     return "ideal" if name == _vehicles.DEFAULT else f"{name}-ideal"
 
 
-# Every vehicle file as its realistic vehicle, and each idealised: `ideal` (crazyflie21's: the comparison rows of
-# the figures) and <name>-ideal for the others.
+# Every vehicle file as its realistic vehicle, each idealised (`ideal`, crazyflie21's: the comparison rows of the
+# figures, and <name>-ideal for the others) and each with the white-noise estimate (<name>-white).
 VEHICLES = {n: vehicle_params(v) for n, v in _vehicles.REGISTRY.items()}
-VEHICLES.update({_ideal_name(n): idealised(vp, _ideal_name(n)) for n, vp in list(VEHICLES.items())})
+VEHICLES.update({_ideal_name(n): idealised(vp, _ideal_name(n)) for n, vp in list(VEHICLES.items())}
+                | {f"{n}-white": white_estimate(VEHICLES[n], f"{n}-white") for n in _vehicles.REGISTRY})
 
 
 def vehicle(name: str, **kw) -> VehicleParams:

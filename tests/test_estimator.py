@@ -198,12 +198,12 @@ def test_the_app_reads_a_velocity_that_lives_with_the_filters_error(bindings):
 
 @pytest.mark.slow
 def test_an_estimate_that_agrees_with_itself_leaves_the_velocity_as_it_is():
-    """The truth plus white noise (the model estimate, no filter: 1 mm and 10 mm/s per tick, crazyflie21) and the
-    truth itself (the ideal vehicle): the velocity correction stays within its noise, and the figure-eight flies
+    """The truth plus white noise (no filter: 1 mm and 10 mm/s per tick, crazyflie21-white) and the truth itself
+    (the ideal vehicle): the velocity correction stays within its noise, and the figure-eight flies
     within 2 % of what it flies with the correction off (PARAM velSrc = 0). (Held against the velocity of this step,
     not the one half a step back, the position's 10 ms difference lagged by half a step: the ideal vehicle's error
     doubled.)"""
-    for vehicle in ("crazyflie21", "ideal"):
+    for vehicle in ("crazyflie21-white", "ideal"):
         on = _fly(None, "figure8", vehicle=vehicle)[0]
         off = _fly(None, "figure8", vehicle=vehicle, app_params=(("velSrc", 0),))[0]
         a, b = np.linalg.norm(on.rms_pos_err_m), np.linalg.norm(off.rms_pos_err_m)

@@ -37,6 +37,7 @@ class Vehicle:
         self.vs = firmware.vehicle_struct(ffi, v, self.draws)
         self.sd = firmware.noise_sd(v)
         self.rng = np.random.default_rng([seed, 1])
+        self.coloured = firmware.estimate_error(v, seed, dt)     # the vehicle's fitted estimate model, or None
         self.dt = dt
         self.st = ffi.new("fqs_state_t *")
         self.st.z = [start[0], start[1], 0.0] + [0.0] * 10       # at rest on the ground, motors off
@@ -103,8 +104,13 @@ class Vehicle:
         ffi = self.ffi
         self._ground(n)
         nz = None
-        if np.any(self.sd > 0):
-            nz = np.ascontiguousarray(self.rng.standard_normal((n, len(self.sd))) * self.sd)
+        if np.any(self.sd > 0) or self.coloured is not None:
+            nz = self.rng.standard_normal((n, len(self.sd))) * self.sd
+            if self.coloured is not None:   # the part that grows with the acceleration: the setpoint's (held)
+                a = self.sp.acceleration
+                t = (self.k + np.arange(n)) * self.dt
+                nz[:, 6:15] += self.coloured.chunk(t, np.full(n, math.sqrt(a.x * a.x + a.y * a.y + a.z * a.z)))
+            nz = np.ascontiguousarray(nz)
             self.run.noise = ffi.cast("const double *", ffi.from_buffer(nz))
         self.run.k0, self.run.n_ticks = self.k, n
         self._set_platform(self.lib, self.v)        # another flight in this process may have built it for another
