@@ -139,14 +139,14 @@ def draw(runs: dict, out: Path, fmt: str = "png") -> list[str]:
 
 
 def main(argv=None) -> int:
-    from flatquat.cli_settings import SEED
-    from flatquat.validate import output_dir
+    from flatquat.validate import integer, output_dir
     ap = argparse.ArgumentParser(prog="python -m flatquat.studies.paper_experiment",
                                  description="the paper's experiment on Loco Positioning, Fig. 3 and Fig. 5 redrawn")
     ap.add_argument("--bindings", metavar="DIR", help="the build folder of `make sil-firmware` (the filter in the "
                                                       "loop; without: the filter's fitted model)")
     ap.add_argument("--out", type=output_dir, default=None, metavar="DIR", help="where to write the figures")
-    ap.add_argument("--seed", type=SEED, default=0, help="the vehicle's draws (default 0)")
+    ap.add_argument("--seed", type=integer(0, 2**32 - 1), default=0,
+                    help="the vehicle's draws, 0 to 2**32-1 (default 0)")
     a = ap.parse_args(argv)
     from flatquat.crazyflie.compare import BindingsMissing
     try:

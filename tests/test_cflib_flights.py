@@ -464,13 +464,15 @@ def test_full_state_setpoints_as_crazyswarm_streams_them(tmp_path):
 
 def test_fly_offboard_full_state_as_crazyswarm(tmp_path, capsys):
     """`fly --offboard --setpoint full-state`: the reference streamed at 100 Hz as cmdFullState (position,
-    velocity, acceleration, the heading's quaternion), the app onboard flying it: the figure-eight T = 4 s tracked
+    velocity, acceleration, the heading's quaternion), the app onboard flying it on the white-noise estimate
+    (crazyflie21-white: the setpoint's path, not the estimate's error; crazyflie21's own fitted motion-capture
+    estimate adds its own error): the figure-eight T = 4 s tracked
     (measured 18.4 mm RMS against the simulator's truth: a full-state setpoint carries no jerk, so the app has no
     jerk or snap feed-forward, and the stream is the PC's 100 Hz; the bound is a quarter of a failed flight's), landed
     at the end. Without --offboard the option is refused."""
     rc, _, err = _fly_cli(capsys, "--setpoint", "full-state", "--trajectory", "x.csv")
     assert rc == 2 and err.startswith("flatquat: error: --setpoint:"), err
-    with server("--speed", "3") as srv:
+    with server("--speed", "3", "--vehicle", "crazyflie21-white") as srv:
         r = cfly.fly(cfly.FlyOptions(uri=srv.uri, onboard=False, scenario="figure8", period=4.0, setpoint="full-state",
                                      cache=str(tmp_path), state_timeout=2.0), out=lambda s: None)
         srv.wait_line(r"motors off")

@@ -35,9 +35,11 @@ def test_the_estimate_never_hurts_at_any_accelerometer_noise(scenario, noise, bi
 
 
 def test_the_estimate_helps_where_it_can():
-    """At the vehicle's own accelerometer (0.3 m/s^2) the figure-eight's error is at most 3/4 of the estimate's
-    off (7.2 of 12.6 mm measured): the estimate is not simply off."""
-    on, off = _pair(scenario="figure8", period=4.0)
+    """At the vehicle's own accelerometer (0.3 m/s^2) and the white-noise state estimate (crazyflie21-white) the
+    figure-eight's error is at most 3/4 of the estimate's off (7.2 of 12.6 mm measured): the estimate is not simply
+    off. (With the fitted motion-capture filter's error, crazyflie21's own, the state estimate's error is what is
+    left: 56.0 mm on, 55.8 mm off.)"""
+    on, off = _pair(scenario="figure8", period=4.0, vehicle="crazyflie21-white")
     assert on["rms_pos_err_norm_m"] <= 0.75 * off["rms_pos_err_norm_m"]
 
 

@@ -323,17 +323,19 @@ def test_the_model_draws_the_error_it_was_fitted_to(system):
 
 def test_the_model_estimate_is_what_the_controller_reads():
     """The vehicle's model error reaches the state the app reads: a hover flown with the truth (white, no noise)
-    and with the Lighthouse model part by about the model's position error, and the model's draw is the same for
-    the same seed."""
+    and with the vehicle's own model (motion capture) and the Lighthouse one part by their position errors, and a
+    model's draw is the same for the same seed."""
     from flatquat.sim.params import vehicle
     traj, pp, v, pushes, z0, q0, score = compare.flight_setup(_hover_options())
     white = firmware.fly(traj, pp, v.replace(estimate="white"), seed=1, z0=z0, q0=q0, score_from_s=score,
                          log_every=None)
     lh = [firmware.fly(traj, pp, v.replace(estimate="lighthouse"), seed=1, z0=z0, q0=q0, score_from_s=score,
                        log_every=None) for _ in range(2)]
-    assert v.estimate == vehicle("crazyflie21").estimate == "lighthouse"
+    mocap = firmware.fly(traj, pp, v, seed=1, z0=z0, q0=q0, score_from_s=score, log_every=None)
+    assert v.estimate == vehicle("crazyflie21").estimate == "mocap"
     assert lh[0].rms_pos_err_m == lh[1].rms_pos_err_m
     assert np.linalg.norm(lh[0].rms_pos_err_m) > 3 * np.linalg.norm(white.rms_pos_err_m)
+    assert np.linalg.norm(mocap.rms_pos_err_m) > 2 * np.linalg.norm(white.rms_pos_err_m)
 
 
 def _hover_options():

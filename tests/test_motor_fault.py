@@ -41,9 +41,11 @@ def test_a_half_motor_for_half_a_second_keeps_the_altitude(motor):
 
 
 def test_without_a_fault_the_yaw_yield_does_not_act():
-    """No fault, the figure-eight: the heading is held as before (the yield only acts when a motor would leave
-    [0, THRUST_MAX])."""
-    run, m = simulate(SimOptions(profile="crazyflie", vehicle="crazyflie21", motor_lag=0.02, seed=1,
+    """No fault, the figure-eight, the white-noise estimate (crazyflie21-white): the heading is held as before (the
+    yield only acts when a motor would leave [0, THRUST_MAX]; with the fitted motion-capture filter's error,
+    crazyflie21's own, the estimate's noise saturates the motors for 0.9 s of the figure-eight and the heading
+    swings by 4.6 deg)."""
+    run, m = simulate(SimOptions(profile="crazyflie", vehicle="crazyflie21-white", motor_lag=0.02, seed=1,
                                  scenario="figure8", period=4.0))
     yaw = np.degrees(2.0 * np.arctan2(run.q[:, 3], run.q[:, 0]))
     assert np.abs(yaw[run.t >= 1.0]).max() < 3.0

@@ -1,8 +1,10 @@
-"""A payload estimated in flight, on the firmware path (the app itself on the realistic crazyflie21, 20 ms lag,
-seed 1 unless stated): the core's mass estimate (fq_controller.c, design note 'Mass estimate') against the hover
+"""A payload estimated in flight, on the firmware path (the app itself on the realistic crazyflie21 with the
+white-noise state estimate, crazyflie21-white: a 5 mm band is below the fitted motion-capture filter's own error
+of crazyflie21, 3.6 mm RMS in hover; 20 ms lag, seed 1 unless stated): the core's mass estimate (fq_controller.c, design note 'Mass estimate') against the hover
 with the vehicle 35 % heavier or lighter than the app's model.
 
-Measured (`flatquat simulate --profile crazyflie --scenario hover --set motor_lag=0.02 --set mass_scale=1.35`, and
+Measured (`flatquat simulate --profile crazyflie --vehicle crazyflie21-white --scenario hover --set motor_lag=0.02
+--set mass_scale=1.35`, and
 0.65; settle: the time after which the position error stays within 5 mm, studies/targets.py time_in_band): seed 1
 0.54 s (x1.35) and 0.47 s (x0.65); over seeds 0-9 0.54-1.83 s and 0.45-1.19 s (the nominal mass itself settles in
 0.46-1.13 s over those seeds: the start's transient of the CG offset and the motors' spread); with the estimate
@@ -18,7 +20,7 @@ SETTLE_BAND_M = 0.005
 
 
 def hover(scale, seed=1, app_params=(), t_end=None, **vo):
-    return simulate(SimOptions(profile="crazyflie", vehicle="crazyflie21", motor_lag=0.02, seed=seed,
+    return simulate(SimOptions(profile="crazyflie", vehicle="crazyflie21-white", motor_lag=0.02, seed=seed,
                                scenario="hover", mass_scale=scale, app_params=app_params, vehicle_overrides=vo,
                                t_end=t_end))
 

@@ -25,7 +25,7 @@ VEHICLE = Vehicle(
         acc_lpf_hz=30.0, gyro_lpf_hz=80.0,
         acc_noise=0.3, acc_bias=0.1,
         gyro_noise=0.5 * DEG, gyro_bias=0.5 * DEG,
-        estimate="lighthouse", pos_noise=0.0, vel_noise=0.0, att_noise=0.0, est_delay=0,
+        estimate="mocap", pos_noise=0.0, vel_noise=0.0, att_noise=0.0, est_delay=0,
         cg_offset=(0.002, 0.001, 0.0), motor_spread=0.05,
         sag_frac=0.10, sag_time=300.0,
     ),
@@ -48,12 +48,14 @@ VEHICLE = Vehicle(
                     "calibration",
         "gyro_noise": "assumption: the BMI088's 0.014 deg/s/sqrt(Hz) over 500 Hz (0.31 deg/s) plus vibration",
         "gyro_bias": "assumption: what the firmware's bias estimate at rest (sensors_bmi088_bmp3xx.c) leaves",
-        "estimate": "the error of the firmware's own filter (kalman_core.c, 2026.08) fed by the Lighthouse deck, "
-                    "fitted to flights with it in the loop (vehicles/estimates/crazyflie21-lighthouse.json says "
-                    "the command). Lighthouse because it is the system Bitcraze builds its positioning around "
-                    "(onboard, an order of magnitude cheaper than motion capture: Taffanel et al., 'Lighthouse "
-                    "Positioning System: Dataset, Accuracy, and Precision for UAV Research', arXiv 2104.11523); "
-                    "labs with motion capture set estimate=mocap",
+        "estimate": "the error of the firmware's own filter (kalman_core.c, 2026.08) fed by a motion-capture pose "
+                    "(cflib's extpose at 100 Hz), fitted to flights with it in the loop "
+                    "(vehicles/estimates/crazyflie21-mocap.json says the command). Motion capture because it is "
+                    "what trajectory-tracking research on Crazyflies flies with (Crazyswarm2 and the labs behind "
+                    "the firmware's Mellinger, Brescianini and Lee controllers), and it is the one positioning "
+                    "system here that gives the filter the full pose: the Lighthouse one here is the deck's "
+                    "crossing-beam position, without the yaw its sweep-angle model gives (set estimate=lighthouse, "
+                    "lps-twr, lps-tdoa or flow for the others)",
         "pos_noise": "in the fitted estimate model (white noise on top of it: none)",
         "vel_noise": "as pos_noise",
         "att_noise": "as pos_noise",
