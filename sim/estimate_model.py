@@ -122,28 +122,48 @@ class EstimateModel:
         return EstimateError(self, seed, dt)
 
 
+# The 1/e lag of the critically damped second-order process's autocorrelation (1 + w s) exp(-w s), in units of 1/w
+SECOND_ORDER_LAG = 2.1461932206205825
+
+
 class EstimateError:
     """One flight's draw of an EstimateModel, chunk after chunk: np.random.default_rng([seed, 4]) draws the bias
-    signs, the processes' initial values (their stationary distribution) and the ticks, in that order."""
+    signs, the processes' initial values (their stationary distribution) and the ticks, in that order.
+
+    Each process is second order, critically damped (x'' = -2 w x' - w^2 x + noise, its autocorrelation
+    (1 + w |s|) exp(-w |s|), which falls to 1/e at the fitted correlation time: w = 2.146 / tau), not first order:
+    the filter's error is smooth (its output moves with its state), and a first-order process's 10 ms difference
+    would be noise no filter's position has (measured on the figure-eight: a first-order model's position rate errs
+    by hundreds of mm/s, the filter's by 80)."""
 
     def __init__(self, model: EstimateModel, seed: int, dt: float):
         self.m = model
         self.rng = np.random.default_rng([seed, 4])
         signs = self.rng.choice([-1.0, 1.0], 9)
         self.offset, self.rate = model.bias * signs, model.rate * signs
-        self.a = np.exp(-dt / np.concatenate([model.tau, model.motion_tau]))
-        self.b = np.sqrt(1.0 - self.a ** 2) * np.concatenate([model.sd, np.ones(9)])
-        self.x = self.rng.standard_normal(18) * np.concatenate([model.sd, np.ones(9)])
+        tau = np.concatenate([model.tau, model.motion_tau])
+        sd = np.concatenate([model.sd, np.ones(9)])
+        self.a = np.exp(-SECOND_ORDER_LAG * dt / tau)      # the double pole of x[k] = 2a x[k-1] - a^2 x[k-2] + b w
+        q = self.a ** 2
+        self.b = sd * np.sqrt((1.0 - q) ** 3 / (1.0 + q))   # stationary variance b^2 (1 + q) / (1 - q)^3 = sd^2
+        rho = 2.0 * self.a / (1.0 + q)                      # the lag-one autocorrelation
+        y1 = self.rng.standard_normal(18) * sd
+        y2 = rho * y1 + np.sqrt(1.0 - rho ** 2) * sd * self.rng.standard_normal(18)
+        self.last = np.stack([y1, y2])                      # x[-1], x[-2]
 
     def chunk(self, t: np.ndarray, acc_norm: np.ndarray) -> np.ndarray:
         """(n, 9) errors for the n ticks at t (s from take-off) whose reference acceleration norm (m/s^2) is
-        `acc_norm`: each process the AR(1) x[k] = a x[k-1] + b w[k], the sampled Gauss-Markov process."""
-        from scipy.signal import lfilter
+        `acc_norm`."""
+        from scipy.signal import lfilter, lfiltic
         w = self.rng.standard_normal((len(acc_norm), 18))
         y = np.empty_like(w)
         for j in range(18):
-            y[:, j] = lfilter([self.b[j]], [1.0, -self.a[j]], w[:, j], zi=[self.a[j] * self.x[j]])[0]
-        if len(y):
-            self.x = y[-1].copy()
+            den = [1.0, -2.0 * self.a[j], self.a[j] ** 2]
+            zi = lfiltic([self.b[j]], den, y=self.last[:, j])
+            y[:, j] = lfilter([self.b[j]], den, w[:, j], zi=zi)[0]
+        if len(y) >= 2:
+            self.last = np.stack([y[-1], y[-2]])
+        elif len(y) == 1:
+            self.last = np.stack([y[-1], self.last[0]])
         return (self.offset + self.rate * np.asarray(t)[:, None] + y[:, :9]
                 + self.m.gain * np.asarray(acc_norm)[:, None] * y[:, 9:])
