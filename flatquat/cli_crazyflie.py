@@ -14,8 +14,8 @@ from flatquat.cli_options import (POSITIONING_ANCHORS_HELP, _add_app_param, _add
                                   _add_pushes, _add_takeoff_duration, _add_time_scale, _add_vehicle_options,
                                   _Formatter, _pushes, _raw, app_params_from, positioning_system)
 from flatquat.cli_settings import (DURATION, HEIGHT, PERIOD, POSITION, RAMP, SEED, VBAT, VEHICLE_SETTINGS, WORKERS,
-                                   _default_vehicle, _faults, _vehicle_choices, check_flown, settings_table,
-                                   vehicle_overrides, vehicle_settings)
+                                   _default_vehicle, _faults, _SettingsAction, _vehicle_choices, check_flown,
+                                   settings_table, vehicle_overrides, vehicle_settings)
 from flatquat.validate import InputError, Parser, fields, integer, output_file, real
 
 
@@ -136,6 +136,10 @@ def sim_server_main(argv: list[str]) -> int:
     ap.add_argument("--vehicle", choices=_vehicle_choices(), default=_default_vehicle(),
                     help=f"the simulated vehicle, one of flatquat simulate's (default {_default_vehicle()}: the "
                          "realistic Crazyflie 2.1; ideal: the comparison one)")
+    ap.add_argument("--set", action=_SettingsAction, table=lambda: settings_table("--set"), default=[],
+                    metavar="NAME=VALUE",
+                    help="set a quantity of the vehicle as flatquat simulate --set does (repeatable; `--set help` "
+                         "lists them), e.g. --set estimate=lps-twr (the filter's fitted error with Loco TWR)")
     ap.add_argument("--seed", type=SEED, default=0,
                     help="seed of the vehicle's draws and noise, 0 to 2**32-1 (default 0)")
     # speed: from a tenth of real time to 100 times it (a cflib client then sees the 100 Hz log at 10 kHz)
@@ -164,6 +168,16 @@ def sim_server_main(argv: list[str]) -> int:
     ap.add_argument("-v", "--verbose", action="store_true",
                     help="log every ignored packet and event (motors on/off with the vehicle's time)")
     a = ap.parse_args(argv)
+
+    def on_the_vehicle_file(name):
+        if name in ("mass_scale", "inertia_scale", "drag"):
+            return "not in flatquat sim-server: the vehicle flies its vehicle file's plant"
+        return None
+
+    vset = vehicle_settings(a.set, "firmware", on_the_vehicle_file)
+    ov = vehicle_overrides(vset)
+    if "motor_lag" in vset:
+        ov["motor_lag"] = VEHICLE_SETTINGS["motor_lag"].si(vset["motor_lag"])
     if a.port + a.count - 1 > 65535:
         raise InputError(f"ports {a.port}..{a.port + a.count - 1}: the ports must stay below 65536", "--count")
     if abs(a.start[0] + (a.count - 1) * a.spacing) > 100.0:
@@ -171,7 +185,7 @@ def sim_server_main(argv: list[str]) -> int:
                          "+-100 m (--start, --count)", "--spacing")
     return server.serve(a.host, a.port, a.vehicle, a.seed, a.speed, tuple(a.start), a.vbat, a.duration,
                         count=a.count, spacing=a.spacing, latency_ms=a.latency_ms, loss=a.loss, verbose=a.verbose,
-                        param_store=a.param_store)
+                        param_store=a.param_store, vehicle_overrides=ov)
 
 
 def _fly_parser():

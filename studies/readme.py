@@ -34,6 +34,7 @@ FIRMWARE_CONTROLLERS_MM = (39.0, 58.0)     # the Crazyflie firmware's controller
 FW = "firmware_path"
 HEADLINE = "figure-8 T=4 s, crazyflie21"                              # studies/results.py HEADLINE
 HEADLINE_IDEAL = "figure-8 T=4 s, ideal"
+HEADLINE_WHITE = "figure-8 T=4 s, crazyflie21-white"
 PREVIOUS = "figure-8 T=4 s, core-level loop, idealised (previous headline)"
 FW_ROWS = {"t6": "figure-8 T=6 s, crazyflie21", "t6_ideal": "figure-8 T=6 s, ideal", "hover": "hover, crazyflie21",
            "hover_ideal": "hover, ideal", "cg": "figure-8 T=4 s, crazyflie21, CG offset 5 mm",
@@ -112,7 +113,7 @@ def _crazyflie_rows(r: dict) -> list[str]:
     ideal vehicle beside it, the stress cases, the Monte Carlo, every other vehicle file, then the core-level loop's
     previous figures, labelled."""
     F, C = r[FW], r[CORE]
-    h, hi, prev = F[HEADLINE], F[HEADLINE_IDEAL], F[PREVIOUS]
+    h, hi, hw, prev = F[HEADLINE], F[HEADLINE_IDEAL], F[HEADLINE_WHITE], F[PREVIOUS]
     row = {k: F[v] for k, v in FW_ROWS.items()}
     mx = lambda m: _len(max(m["max_pos_err_m"]))                                         # noqa: E731
     seeds = sorted(h["seeds"]["rms_pos_err_norm_m"])
@@ -121,12 +122,13 @@ def _crazyflie_rows(r: dict) -> list[str]:
     sd = h["seeds"]["seeds"]
     miss = ": missed" if 1e3 * h["rms_pos_err_norm_m"] > BENCHMARK_TARGET_MM else ""
     fw = f"firmware path, seed {h['seed']}"
-    out = [_row("**Crazyflie 2.1, figure-eight T = 4 s** (realistic vehicle, 20 ms motor lag, the paper's drag "
-                "unknown to the controller)",
+    out = [_row("**Crazyflie 2.1, figure-eight T = 4 s** (realistic vehicle: the firmware filter's fitted error on "
+                "motion capture as its estimate, 20 ms motor lag, the paper's drag unknown to the controller)",
                 f"**RMS {_norm(h)}** ({_xyz(h)} mm x/y/z; target {BENCHMARK_TARGET_MM:g} mm{miss}), max {mx(h)}, "
                 f"attitude error RMS {h['rms_att_err_deg']:.1f} deg; seeds {sd[0]}-{sd[-1]}: {_len(seeds[0])} to "
                 f"{_len(seeds[-1])} (median {_len(med)})", fw),
-           _row("the same on the ideal vehicle (comparison)", f"RMS {_norm(hi)}", fw),
+           _row("the same with the estimate as the truth 5 ms late plus white noise (comparison: the earlier "
+                "headline) / on the ideal vehicle (comparison)", f"RMS {_norm(hw)} / {_norm(hi)}", fw),
            _row("Crazyflie 2.1, hover / figure-eight T = 6 s", f"{_norm(row['hover'])} / {_norm(row['t6'])} (ideal "
                 f"{_norm(row['hover_ideal'])} / {_norm(row['t6_ideal'])})", fw),
            _row("Crazyflie 2.1, figure-eight T = 4 s: CG 5 mm / a motor at 85 % / accelerometer noise 1 m/s^2 and "

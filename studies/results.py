@@ -144,7 +144,7 @@ def _fw_cases() -> list[tuple[str, dict, str]]:
     cases = []
     for name, (sc, cli) in (("figure-8 T=4 s", f4), ("figure-8 T=6 s", f6), ("hover", hv),
                             ("paper scenario, pushes", pa)):
-        for veh in ("ideal", "crazyflie21"):
+        for veh in ("ideal", "crazyflie21-white", "crazyflie21"):
             cases.append((f"{name}, {veh}", dict(vehicle=veh, **sc), f"{cli} --vehicle {veh}"))
     for label, ov, cli_ov in stress:
         for name, (sc, cli) in (("figure-8 T=4 s", f4), ("hover", hv)):
@@ -595,12 +595,16 @@ def firmware_path_report(res: dict) -> list[str]:
          "(sim/params.py VehicleParams, sim/csrc/fqs_fw.c; seed "
          f"{SEED}). crazyflie21, the realistic Crazyflie 2.1: accelerometer noise {v.acc_noise:g} m/s^2 RMS after "
          f"the firmware's {v.acc_lpf_hz:g} Hz low-pass and bias {v.acc_bias:g} m/s^2 per axis; gyro noise and bias "
-         f"{np.degrees(v.gyro_noise):g} deg/s ({v.gyro_lpf_hz:g} Hz low-pass); estimate noise "
-         f"{1e3 * v.pos_noise:g} mm, {1e3 * v.vel_noise:g} mm/s, {np.degrees(v.att_noise):g} deg and a "
-         f"{v.est_delay} ms delay; CG offset " + "/".join(f"{1e3 * c:g}" for c in v.cg_offset) + " mm; motor "
+         f"{np.degrees(v.gyro_noise):g} deg/s ({v.gyro_lpf_hz:g} Hz low-pass); the state estimate: the error of "
+         f"the firmware's own filter fed by {v.estimate}, fitted to flights with the filter in the loop "
+         f"(sim/estimate_model.py, vehicles/estimates/crazyflie21-{v.estimate}.json: per axis a bias, a coloured "
+         "error and a part that grows with the reference's acceleration); CG offset "
+         + "/".join(f"{1e3 * c:g}" for c in v.cg_offset) + " mm; motor "
          f"thrust spread +-{100 * v.motor_spread:g} % drawn per seed; battery sag {100 * v.sag_frac:g} % over "
          f"{v.sag_time:g} s; {1e3 * v.motor_lag:g} ms motor lag; the paper's drag, which the controller is not "
-         "told. ideal: the same path without any of these (the motors' limits and lag stay): comparison rows. "
+         "told. crazyflie21-white: the same vehicle with the estimate these figures had before the filter was in "
+         "the loop, the truth 5 ms late plus white noise (1 mm, 10 mm/s, 0.5 deg per tick): comparison rows. "
+         "ideal: the same path without any of these (the motors' limits and lag stay): comparison rows. "
          "The stress rows change one knob of crazyflie21 (the CG offset replaces the preset's; a motor fault "
          "multiplies that motor's drawn gain; the accelerometer figures replace the preset's 0.3 / 0.1 m/s^2, the "
          "noise being its RMS after the 30 Hz filter). Scored over the full-speed laps (figure-8), from 2 s "

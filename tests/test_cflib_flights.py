@@ -123,6 +123,37 @@ def test_fly_offboard_paper_scenario_with_10_ms_latency_beside_onboard(tmp_path)
     assert max(z) > 1.1 and z[-1] < 0.02                                     # flew the 1.2 m hover, landed
 
 
+def test_the_papers_experiment_on_loco_positioning_offboard_beside_onboard(tmp_path):
+    """The paper's experiment as it was flown (Section 4.3): Loco Positioning two-way ranging (the sim-server's
+    vehicle with the filter's fitted Loco TWR error, --set estimate=lps-twr), the position law offboard at the
+    state's 100 Hz, beside the app flying the same pieces onboard: both stable and landed, the offboard error
+    within 1.5 times the onboard one (measured 231 and 234 mm, seed 0; the estimate's own error is about that
+    size)."""
+    from flatquat.cli import simulate_main
+    pieces = tmp_path / "paper.csv"
+    assert simulate_main(["--scenario", "paper", "--profile", "crazyflie", "--pushes", "off", "--write-trajectory",
+                          str(pieces)]) == 0
+    lps = ("--speed", "3", "--start", "1.8", "2.27", "--set", "estimate=lps-twr")
+    with server(*lps) as srv:
+        off = cfly.fly(cfly.FlyOptions(uri=srv.uri, onboard=False, scenario="paper", cache=str(tmp_path),
+                                       state_timeout=2.0), out=lambda s: None)
+        srv.wait_line(r"motors off")
+    with server(*lps) as srv:
+        on = cfly.fly(cfly.FlyOptions(uri=srv.uri, trajectory=str(pieces), cache=str(tmp_path), state_timeout=2.0),
+                      out=lambda s: None)
+        srv.wait_line(r"motors off")
+    print(f"paper scenario on Loco TWR: onboard {1e3 * on.rms_pos_err_norm_m:.1f} mm; offboard "
+          f"{1e3 * off.rms_pos_err_norm_m:.1f} mm")
+    for r in (on, off):
+        assert r.source == "simulator truth" and r.rms_pos_err_norm_m < 0.5
+        assert max(row.get("sim.z") or 0.0 for row in r.rows) > 0.8                 # flew the 1.2 m hover
+    # the offboard descent stops its motors where the estimate says the ground is: 0.15 m above it in truth, Loco's
+    # vertical error (the fitted model's z bias is 0.19 m), then the motors-off line above
+    z = [row.get("sim.z") for row in off.rows if row.get("sim.z") is not None]
+    assert z[-1] < 0.3
+    assert off.rms_pos_err_norm_m < 1.5 * on.rms_pos_err_norm_m
+
+
 def test_the_console_as_cflib_reads_it(tmp_path):
     """cflib's Console (cf.console.receivedChar): the boot lines, then the supervisor's when the script disarms and
     arms, and the server's warning about a parameter the app rejects."""

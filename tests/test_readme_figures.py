@@ -78,12 +78,16 @@ def test_a_planted_stale_number_is_detected_and_update_fixes_it(tmp_path):
 
 def test_the_crazyflie_headline_is_the_firmware_path_on_the_realistic_vehicle():
     """The honest-figures rule: the README's Crazyflie headline is measured with the app in the loop on crazyflie21
-    (the ideal vehicle of the same path beside it), the core-level loop's figure is the labelled previous one, and
-    the Monte Carlo it quotes flies the firmware path too."""
+    with its fitted filter estimate (the white-noise estimate and the ideal vehicle of the same path beside it,
+    labelled comparison), the core-level loop's figure is the labelled previous one, and the Monte Carlo it quotes
+    flies the firmware path too."""
+    from flatquat.sim.params import vehicle
+    assert vehicle("crazyflie21").estimate != "white"
     res = json.loads((ROOT / readme.FIGURES_JSON).read_text())
     fw = res[readme.FW]
     head, ideal, prev = fw[readme.HEADLINE], fw[readme.HEADLINE_IDEAL], fw[readme.PREVIOUS]
-    for m, veh in ((head, "crazyflie21"), (ideal, "ideal")):
+    white = fw[readme.HEADLINE_WHITE]
+    for m, veh in ((head, "crazyflie21"), (ideal, "ideal"), (white, "crazyflie21-white")):
         assert m["vehicle"] == veh and m["controller"] == "app" and m["mode"] == "firmware", m.get("vehicle")
         assert m["scenario"] == "figure8_T4" and m["motor_lag_s"] == 0.02 and m["drag"]
         assert f"--vehicle {veh}" in m["command"] and f"--seed {m['seed']}" in m["command"]
@@ -93,8 +97,9 @@ def test_the_crazyflie_headline_is_the_firmware_path_on_the_realistic_vehicle():
     rows = [r for r in readme.current(README).splitlines() if r.startswith("| ")]
     i_head = next(i for i, r in enumerate(rows) if f"**RMS {readme._len(head['rms_pos_err_norm_m'])}**" in r)
     assert "**Crazyflie 2.1, figure-eight T = 4 s** (realistic vehicle" in rows[i_head]
-    i_ideal = next(i for i, r in enumerate(rows) if r.startswith("| the same on the ideal vehicle (comparison) |"))
-    assert f"RMS {readme._len(ideal['rms_pos_err_norm_m'])}" in rows[i_ideal]
+    i_ideal = next(i for i, r in enumerate(rows) if r.startswith("| the same with the estimate as the truth"))
+    assert (f"RMS {readme._len(white['rms_pos_err_norm_m'])} / {readme._len(ideal['rms_pos_err_norm_m'])}"
+            in rows[i_ideal]) and "(comparison" in rows[i_ideal]
     i_prev = next(i for i, r in enumerate(rows) if "comparison only, not a Crazyflie figure" in r)
     assert readme._len(prev["rms_pos_err_norm_m"]) in rows[i_prev]
     assert i_head < i_ideal < i_prev

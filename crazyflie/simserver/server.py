@@ -46,7 +46,7 @@ class SimServer:
     def __init__(self, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, vehicle: str = "crazyflie21",
                  seed: int = 0, speed: float = 1.0, start=(0.0, 0.0), vbat: float = 4.0,
                  duration: float | None = None, sock: socket.socket | None = None, latency_ms: int = 0,
-                 loss: float = 0.0, param_store=None):
+                 loss: float = 0.0, param_store=None, vehicle_overrides=None):
         if not (speed > 0 and math.isfinite(speed)):
             raise ValueError(f"--speed {speed}: must be a finite number > 0")
         if latency_ms < 0 or not 0.0 <= loss < 1.0:
@@ -62,7 +62,7 @@ class SimServer:
         self.last_rx_ms = None
         self.motors_on = False
         self.flight_top, self.flight_tilt = -math.inf, 0.0   # m, deg: while the motors are on
-        self.veh = Vehicle(vehicle, seed, start)
+        self.veh = Vehicle(vehicle, seed, start, overrides=vehicle_overrides)
         self.sock = sock or socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         if sock is None:
             self.sock.bind((host, port))
@@ -245,7 +245,7 @@ class SimServer:
 def serve(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, vehicle: str = "crazyflie21", seed: int = 0,
           speed: float = 1.0, start=(0.0, 0.0), vbat: float = 4.0, duration: float | None = None, count: int = 1,
           spacing: float = 0.5, latency_ms: int = 0, loss: float = 0.0, verbose: bool = False,
-          param_store: str | None = None) -> int:
+          param_store: str | None = None, vehicle_overrides: dict | None = None) -> int:
     """`flatquat sim-server` (its options in flatquat/cli.py): `count` vehicles on the ports port..port+count-1,
     seeds seed+i, resting `spacing` m apart along x, each in a process of its own (the app is one global instance
     per process); until Ctrl-C, SIGTERM or `duration` s of the vehicle's clock. A port that cannot be listened on:
@@ -253,7 +253,8 @@ def serve(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, vehicle: str = "cr
     that is not one: InputError naming --param-store."""
     from flatquat.validate import InputError
     logging.basicConfig(level=logging.INFO if verbose else logging.WARNING, format="flatquat sim-server: %(message)s")
-    kw = dict(vehicle=vehicle, speed=speed, vbat=vbat, duration=duration, latency_ms=latency_ms, loss=loss)
+    kw = dict(vehicle=vehicle, speed=speed, vbat=vbat, duration=duration, latency_ms=latency_ms, loss=loss,
+              vehicle_overrides=vehicle_overrides)
     try:
         srv = SimServer(host, port, seed=seed, start=tuple(start), param_store=param_store, **kw)
     except OSError as e:

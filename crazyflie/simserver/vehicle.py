@@ -22,11 +22,12 @@ class Vehicle:
     the ground at `start` (x, y) m. Same plant, vehicle, draws and per-tick noise stream (seed) as `flatquat
     simulate` on that vehicle (the trajectory, flown when the client says, meets that stream at another tick)."""
 
-    def __init__(self, vehicle: str = "crazyflie21", seed: int = 0, start=(0.0, 0.0), dt: float = 1e-3):
+    def __init__(self, vehicle: str = "crazyflie21", seed: int = 0, start=(0.0, 0.0), dt: float = 1e-3,
+                 overrides: dict | None = None):
         from flatquat.sim import firmware
         from flatquat.sim.cloop import plant_struct
         from flatquat.sim.simulation import SimOptions, build_plant, build_vehicle
-        o = SimOptions(profile="crazyflie", vehicle=vehicle, seed=seed)
+        o = SimOptions(profile="crazyflie", vehicle=vehicle, seed=seed, vehicle_overrides=dict(overrides or {}))
         self.v = v = build_vehicle(o)
         pp = build_plant(o)
         self.pp = pp.replace(motors=False, motor_lag=0.0 if v.rotor_tau > 0 else v.motor_lag)
