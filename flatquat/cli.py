@@ -189,6 +189,7 @@ def _montecarlo_parser():
     _add_vehicle_options(v, "default crazyflie21; here every flight draws its own biases, motor spread and CG "
                             "direction, a --set cg_offset sets the offset's size and height")
     _add_core_option(v, "typical", "; here only precision and noise")
+    _add_positioning(v)
     dr = ap.add_argument_group("the draws of each flight")
     # the spreads keep the drawn mass and inertia factors 1 +- FRAC within --set mass_scale's [0.2, 5]; the initial
     # errors: 1 m std is five times a failed flight's 0.2 m RMS, pi rad a rotation vector's largest norm

@@ -70,7 +70,7 @@ def _add_positioning(g) -> None:
                         f"bindings in DIR built by `make sil-firmware CRAZYFLIE_BASE=<tree>`) in the firmware loop, "
                         f"fed by the positioning system SYSTEM, one of {', '.join(NAMES)} (mocap: an external pose "
                         f"as cflib's send_extpose sends it; {POSITIONING_ANCHORS_HELP}); both options together "
-                        f"(default: the estimate is the vehicle's model, the truth delayed plus noise)")
+                        f"(default: the estimate is the vehicle's model of that filter's error, --set estimate)")
 
 
 def positioning_fields(a, loop: str) -> dict:
@@ -88,7 +88,8 @@ def positioning_fields(a, loop: str) -> dict:
         raise InputError(str(e), "--positioning") from None
     if bindings is None:
         raise InputError("needs the firmware's filter: give its bindings with --bindings DIR (built by `make "
-                         "sil-firmware CRAZYFLIE_BASE=<tree>`)", "--positioning")
+                         f"sil-firmware CRAZYFLIE_BASE=<tree>`), or fly its fitted error with --set "
+                         f"estimate={pos.split(':')[0]}", "--positioning")
     if loop != "firmware":
         raise InputError(f"feeds the firmware's filter on the firmware loop (--loop firmware); the {loop} loop has "
                          "none", "--positioning")
@@ -295,4 +296,5 @@ def _montecarlo_config(a):
                     precision=core.get("precision", d.precision), mass_spread=a.mass_spread,
                     inertia_spread=a.inertia_spread, pos_err=a.pos_err, att_err=a.att_err,
                     noise=Noise() if core.get("noise") == "off" else TYPICAL_NOISE, workers=a.workers or d.workers,
-                    vehicle=vehicle, vehicle_overrides=vehicle_overrides(vset), trajectory=trajectory)
+                    vehicle=vehicle, vehicle_overrides=vehicle_overrides(vset), trajectory=trajectory,
+                    **positioning_fields(a, loop))

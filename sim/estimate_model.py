@@ -154,16 +154,14 @@ class EstimateError:
     def chunk(self, t: np.ndarray, acc_norm: np.ndarray) -> np.ndarray:
         """(n, 9) errors for the n ticks at t (s from take-off) whose reference acceleration norm (m/s^2) is
         `acc_norm`."""
-        from scipy.signal import lfilter, lfiltic
-        w = self.rng.standard_normal((len(acc_norm), 18))
+        from flatquat.sim import firmware
+        ffi, lib = firmware.load()
+        w = np.ascontiguousarray(self.rng.standard_normal((len(acc_norm), 18)))
         y = np.empty_like(w)
-        for j in range(18):
-            den = [1.0, -2.0 * self.a[j], self.a[j] ** 2]
-            zi = lfiltic([self.b[j]], den, y=self.last[:, j])
-            y[:, j] = lfilter([self.b[j]], den, w[:, j], zi=zi)[0]
-        if len(y) >= 2:
-            self.last = np.stack([y[-1], y[-2]])
-        elif len(y) == 1:
-            self.last = np.stack([y[-1], self.last[0]])
+        pw, py = ffi.cast("const double *", ffi.from_buffer(w)), ffi.cast("double *", ffi.from_buffer(y))
+        for j in range(18):      # in C (sim/csrc/fqs_fw.c fqs_ar2): a recursion, tick after tick
+            last = ffi.new("double[2]", [float(self.last[0, j]), float(self.last[1, j])])
+            lib.fqs_ar2(pw, py, len(w), 18, j, float(self.a[j]), float(self.b[j]), last)
+            self.last[:, j] = last[0], last[1]
         return (self.offset + self.rate * np.asarray(t)[:, None] + y[:, :9]
                 + self.m.gain * np.asarray(acc_norm)[:, None] * y[:, 9:])

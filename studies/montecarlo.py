@@ -45,6 +45,10 @@ class MCConfig:
     # a Crazyflie 33-column CSV flown instead of `scenario` (a path every worker can read: this machine, or a
     # file system the cluster's workers share)
     trajectory: str | None = None
+    # firmware path: the firmware's own filter in the loop (sim.positioning system, the folder of `make
+    # sil-firmware`'s bindings; every worker loads them), else the vehicle's estimate model
+    positioning: str | None = None
+    bindings: str | None = None
 
     def name(self) -> str:
         """The input's name: the CSV's stem, or the scenario."""
@@ -92,6 +96,12 @@ def preflight(cfg: MCConfig) -> list[str]:
                        "init_pos_err": (0.0, 0.0, 0.0), "init_att_err": (0.0, 0.0, 0.0)})
     if cfg.vehicle is not None:
         o = _vehicle_options(o, cfg.vehicle, 0.0, cfg.vehicle_overrides)
+    if cfg.positioning:        # the bindings load here, before any flight (every worker loads them again)
+        from flatquat.crazyflie.compare import BindingsMissing, load_bindings
+        try:
+            load_bindings(cfg.bindings)
+        except BindingsMissing as e:
+            raise ValueError(f"--bindings: {e}") from None
     traj = build_trajectory(o)
     if traj.duration <= SCORE_FROM_S:
         where = cfg.trajectory or f"--scenario {cfg.scenario}"
@@ -114,7 +124,8 @@ def flight(cfg: MCConfig, i: int) -> dict:
     d = draw(cfg, i)
     o = _options(cfg, d)
     if cfg.vehicle is not None:
-        return {"i": i, **d, **_flight_vehicle(o, cfg.vehicle, d["cg_direction_rad"], cfg.vehicle_overrides)}
+        return {"i": i, **d, **_flight_vehicle(o, cfg.vehicle, d["cg_direction_rad"], cfg.vehicle_overrides,
+                                               cfg.positioning, cfg.bindings)}
     return {"i": i, **d, **_flight_c(o)}
 
 
@@ -131,13 +142,25 @@ def _vehicle_options(o, vehicle: str, cg_direction_rad: float, overrides: dict |
                    vehicle_overrides=ov)
 
 
-def _flight_vehicle(o, vehicle: str, cg_direction_rad: float, overrides: dict | None = None) -> dict:
-    """The firmware path, figures streamed in C (no log)."""
+def _flight_vehicle(o, vehicle: str, cg_direction_rad: float, overrides: dict | None = None,
+                    positioning: str | None = None, bindings: str | None = None) -> dict:
+    """The firmware path, figures streamed in C (no log); with `positioning`, the firmware's filter in the loop."""
+    from dataclasses import replace
+
     from flatquat.sim.simulation import simulate
-    _, m = simulate(_vehicle_options(o, vehicle, cg_direction_rad, overrides))
-    return {"rms_pos_err_norm_m": m["rms_pos_err_norm_m"], "max_pos_err_m": float(max(m["max_pos_err_m"])),
-            "rms_att_err_deg": m["rms_att_err_deg"], "max_tilt_deg": m["max_tilt_deg"],
-            "time_saturated_s": m["time_saturated_s"], "finite": m["finite"], "draws": m["draws"]}
+    o = _vehicle_options(o, vehicle, cg_direction_rad, overrides)
+    estimator = None
+    if positioning:
+        from flatquat.crazyflie.compare import FirmwareEstimator, load_bindings
+        o = replace(o, positioning=positioning, bindings=bindings)
+        estimator = FirmwareEstimator(load_bindings(bindings), positioning)
+    _, m = simulate(o, estimator)
+    out = {"rms_pos_err_norm_m": m["rms_pos_err_norm_m"], "max_pos_err_m": float(max(m["max_pos_err_m"])),
+           "rms_att_err_deg": m["rms_att_err_deg"], "max_tilt_deg": m["max_tilt_deg"],
+           "time_saturated_s": m["time_saturated_s"], "finite": m["finite"], "draws": m["draws"]}
+    if "estimate" in m:
+        out["estimate_rms_pos_err_norm_m"] = m["estimate"]["rms_pos_err_norm_m"]
+    return out
 
 
 def _flight_c(o) -> dict:
@@ -290,6 +313,8 @@ def summarise(cfg: MCConfig, flights: list[dict], workers: int, wall: float,
     return {
         "n": cfg.n, "seed": cfg.seed, "scenario": cfg.name(), "trajectory": cfg.trajectory,
         "profile": cfg.profile, "vehicle": cfg.vehicle or "core-level loop",
+        "estimate": (f"the firmware's filter with {cfg.positioning}" if cfg.positioning else
+                     _model_estimate(cfg)),
         "workers": workers, "scheduler": scheduler or "local", "wall_s": wall,
         "rms_pos_err_norm_m": {"mean": float(rms.mean()), "median": float(np.median(rms)),
                                "p95": float(np.percentile(rms, 95)), "max": float(rms.max())},
@@ -315,9 +340,16 @@ def replay(cfg: MCConfig, k: int):
         raise ValueError(f"flight {k} is not one of the {cfg.n} flights (0 to {cfg.n - 1})")
     d = draw(cfg, k)
     o = _options(cfg, d)
-    if cfg.vehicle is not None:
-        o = _vehicle_options(o, cfg.vehicle, d["cg_direction_rad"], cfg.vehicle_overrides, log_every=1)
-    return simulate(o)
+    if cfg.vehicle is None:
+        return simulate(o)
+    o = _vehicle_options(o, cfg.vehicle, d["cg_direction_rad"], cfg.vehicle_overrides, log_every=1)
+    if not cfg.positioning:
+        return simulate(o)
+    from dataclasses import replace
+
+    from flatquat.crazyflie.compare import FirmwareEstimator, load_bindings
+    return simulate(replace(o, positioning=cfg.positioning, bindings=cfg.bindings),
+                    FirmwareEstimator(load_bindings(cfg.bindings), cfg.positioning))
 
 
 def to_json(res: dict) -> dict:
@@ -335,14 +367,24 @@ def write_json(doc: dict, path) -> None:
     Path(path).write_text(text)
 
 
+def _model_estimate(cfg: MCConfig) -> str:
+    """What a flight's estimate is without the filter: the vehicle's model (its fitted filter error, or white)."""
+    if cfg.vehicle is None:
+        return "the core loop's noise"
+    from flatquat.sim.params import vehicle
+    est = cfg.vehicle_overrides.get("estimate", vehicle(cfg.vehicle).estimate)
+    return "white noise" if est == "white" else f"the filter's fitted error with {est}"
+
+
 def summary_text(res: dict) -> str:
     s = res["summary"]
     r, m = s["rms_pos_err_norm_m"], s["max_pos_err_m"]
     where = f"{s['workers']} workers" + ("" if s.get("scheduler", "local") == "local" else
                                          f" of the Dask scheduler {s['scheduler']}")
     over = "" if s.get("all_finite", True) else f" [over the {s['n_finite']} finite flights]"
-    return (f"Monte Carlo: {s['n']} flights ({s['scenario']}, {s['profile']} profile, {s['vehicle']}, seed {s['seed']}, "
-            f"{where}) in {s['wall_s']:.2f} s{over}\n"
+    est = f", estimate: {s['estimate']}" if s.get("estimate") else ""
+    return (f"Monte Carlo: {s['n']} flights ({s['scenario']}, {s['profile']} profile, {s['vehicle']}{est}, seed "
+            f"{s['seed']}, {where}) in {s['wall_s']:.2f} s{over}\n"
             f"  RMS position error norm (from 2 s): mean {1e3 * r['mean']:.2f} mm, median {1e3 * r['median']:.2f} mm, "
             f"95th pct {1e3 * r['p95']:.2f} mm, max {1e3 * r['max']:.2f} mm (flight {s['worst_flight']})\n"
             f"  max position error per flight: mean {1e3 * m['mean']:.2f} mm, 95th pct {1e3 * m['p95']:.2f} mm, "

@@ -106,6 +106,41 @@ def test_simulate_positioning_refusals_are_one_line(argv, says, capsys):
     assert rc == 2 and len(err.splitlines()) == 1 and says in err, err
 
 
+@pytest.mark.parametrize("argv, says", [
+    (["--positioning", "lps-twr"], "--positioning: needs the firmware's filter"),
+    (["--positioning", "lps-twr"], "or fly its fitted error with --set estimate=lps-twr"),
+    (["--bindings", "build/sil-firmware"], "--bindings: the firmware bindings of the filter"),
+    (["--positioning", "mocap", "--bindings", "x", "--loop", "core", "--profile", "paper"], "on the firmware loop"),
+])
+def test_montecarlo_positioning_refusals_are_one_line(argv, says, capsys):
+    rc = cli.main(["montecarlo", "-n", "2", *argv])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and says in err, err
+
+
+def test_montecarlo_with_a_folder_without_bindings_is_one_line_naming_it(tmp_path, capsys):
+    rc = cli.main(["montecarlo", "-n", "2", "--positioning", "mocap", "--bindings", str(tmp_path)])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and err.startswith("flatquat: error: --bindings:"), err
+
+
+@pytest.mark.firmware
+@pytest.mark.slow
+def test_montecarlo_with_positioning_flies_the_filter_in_every_flight(bindings, tmp_path, capsys):
+    """Each flight (in the worker processes) loads the bindings and flies the filter: the summary says so, every
+    flight has the estimate's own error, and --rerun K gives flight K's figures again."""
+    out = tmp_path / "mc.json"
+    argv = ["montecarlo", "-n", "3", "--scenario", "figure8", "--period", "4", "--positioning", "mocap",
+            "--bindings", str(bindings)]
+    assert cli.main([*argv, "--json", str(out)]) == 0
+    assert "estimate: the firmware's filter with mocap" in capsys.readouterr().out
+    doc = json.loads(out.read_text())
+    assert all(f["finite"] and f["estimate_rms_pos_err_norm_m"] > 0.0 for f in doc["flights"])
+    assert cli.main([*argv, "--rerun", "1", "--json", str(tmp_path / "one.json")]) == 0
+    one = json.loads((tmp_path / "one.json").read_text())["flights"][0]
+    assert one["rms_pos_err_norm_m"] == doc["flights"][1]["rms_pos_err_norm_m"]
+
+
 @pytest.mark.slow
 def test_simulate_positioning_with_a_folder_without_bindings_is_one_line(tmp_path, capsys):
     rc = cli.main(["simulate", "--scenario", "hover", "--profile", "crazyflie", "--positioning", "mocap",
@@ -257,6 +292,33 @@ def test_attitude_error_is_the_rotation_vector_between():
     qe = np.array([quat_mul(q[0], quat_exp(u))])
     assert np.allclose(attitude_error(qe, q), [u], atol=1e-9)
     assert np.allclose(attitude_error(-qe, q), [u], atol=1e-9)        # q and -q: one rotation
+
+
+def test_the_models_second_order_process_is_its_recursion_and_has_its_variance_and_lag():
+    """sim/csrc/fqs_fw.c fqs_ar2 against the recursion written here, and the process EstimateError draws: the stationary
+    sd it is scaled to and its autocorrelation's 1/e lag at the correlation time asked for."""
+    from flatquat.sim.estimate_model import gauss_markov_fit
+    ffi, lib = firmware.load()
+    rng = np.random.default_rng(5)
+    w = np.ascontiguousarray(rng.standard_normal((50, 3)))
+    y = np.zeros_like(w)
+    last = ffi.new("double[2]", [0.3, -0.1])
+    lib.fqs_ar2(ffi.cast("const double *", ffi.from_buffer(w)), ffi.cast("double *", ffi.from_buffer(y)), 50, 3, 1,
+                0.9, 0.2, last)
+    ref, y1, y2 = [], 0.3, -0.1
+    for k in range(50):
+        y1, y2 = 2 * 0.9 * y1 - 0.81 * y2 + 0.2 * w[k, 1], y1
+        ref.append(y1)
+    assert np.allclose(y[:, 1], ref, rtol=0, atol=1e-15) and np.all(y[:, [0, 2]] == 0.0)
+    assert (last[0], last[1]) == (ref[-1], ref[-2])
+    from flatquat.sim.estimate_model import EstimateError
+    model = type("M", (), {})()
+    model.bias = model.rate = np.zeros(9)
+    model.sd, model.tau = np.full(9, 0.004), np.full(9, 0.2)
+    model.motion_tau, model.gain = np.full(9, 0.2), np.zeros(9)
+    e = EstimateError(model, 1, 1e-3).chunk(np.zeros(400000), np.zeros(400000))
+    f = gauss_markov_fit(e[:, 0], 1e-3, max_lag_s=2.0)
+    assert f["sd"] == pytest.approx(0.004, rel=0.1) and f["tau_s"] == pytest.approx(0.2, rel=0.15), f
 
 
 def test_the_model_systems_are_the_positioning_systems():

@@ -51,6 +51,19 @@ double fqs_lpf2p_apply(fqs_lpf2p_t *f, double x)
     return y;
 }
 
+void fqs_ar2(const double *w, double *y, int n, int cols, int col, double a, double b, double last[2])
+{
+    double y1 = last[0], y2 = last[1];
+    for (int k = 0; k < n; k++) {
+        const double yk = 2.0 * a * y1 - a * a * y2 + b * w[(size_t)k * cols + col];
+        y[(size_t)k * cols + col] = yk;
+        y2 = y1;
+        y1 = yk;
+    }
+    last[0] = y1;
+    last[1] = y2;
+}
+
 /* The filter's state at rest under a constant input x (the vehicle has been sensing x for a long time). */
 static void lpf2p_settle(fqs_lpf2p_t *f, double x)
 {

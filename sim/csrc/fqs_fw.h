@@ -163,6 +163,11 @@ typedef struct {
 void fqs_lpf2p_init(fqs_lpf2p_t *f, double sample_hz, double cutoff_hz);
 double fqs_lpf2p_apply(fqs_lpf2p_t *f, double x);
 
+/* The sampled critically damped second-order Gauss-Markov process of the estimate model (sim/estimate_model.py):
+ * y[k] = 2 a y[k-1] - a^2 y[k-2] + b w[k], k = 0..n-1, down column `col` of the row-major n x `cols` tables w (unit
+ * white noise) and y; last[0], last[1] hold y[-1], y[-2] and are left holding y[n-1], y[n-2]. */
+void fqs_ar2(const double *w, double *y, int n, int cols, int col, double a, double b, double last[2]);
+
 /* The firmware's force-torque power distribution and cap: per-motor thrust (N) for control T (N), tau (N m).
  * Returns 1 when a motor was capped or floored. */
 int fqs_fw_motors(const fqs_vehicle_t *v, double thrust, const double tau[3], double motor[4]);
