@@ -189,6 +189,12 @@ class FirmwareEstimator:
         kf.acc_ss = ffi.cast("void *", int(self._acc.this))
         kf.gyro_ss = ffi.cast("void *", int(self._gyro.this))
         kf.tdoa_outlier = ffi.cast("void *", int(self._tdoa_outlier.this))
+        self._P = ffi.cast("float *", int(self._core.P))           # kalmanCoreData_t.P[KC_STATE_DIM][KC_STATE_DIM]
+
+    def position_variance(self, axis: int) -> float:
+        """m^2: the filter's covariance of its position state on `axis` (P[KC_STATE_X + axis][same]; kalman_core.h:
+        the states X, Y, Z first, KC_STATE_DIM 9), as estimator_kalman.c logs it (kalman.varPX ..)."""
+        return float(self._P[axis * 9 + axis])
 
 
 def _c_functions(cf):

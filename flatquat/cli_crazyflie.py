@@ -12,7 +12,8 @@ import time
 from flatquat.cli_flight import input_errors
 from flatquat.cli_options import (POSITIONING_ANCHORS_HELP, _add_app_param, _add_coordinates, _add_fault_options,
                                   _add_pushes, _add_takeoff_duration, _add_time_scale, _add_vehicle_options,
-                                  _Formatter, _pushes, _raw, app_params_from, positioning_system)
+                                  _add_positioning, _Formatter, _pushes, _raw, app_params_from, positioning_fields,
+                                  positioning_system)
 from flatquat.cli_settings import (DURATION, HEIGHT, PERIOD, POSITION, RAMP, SEED, VBAT, VEHICLE_SETTINGS, WORKERS,
                                    _default_vehicle, _faults, _SettingsAction, _vehicle_choices, check_flown,
                                    settings_table, vehicle_overrides, vehicle_settings)
@@ -140,6 +141,7 @@ def sim_server_main(argv: list[str]) -> int:
                     metavar="NAME=VALUE",
                     help="set a quantity of the vehicle as flatquat simulate --set does (repeatable; `--set help` "
                          "lists them), e.g. --set estimate=lps-twr (the filter's fitted error with Loco TWR)")
+    _add_positioning(ap)
     ap.add_argument("--seed", type=SEED, default=0,
                     help="seed of the vehicle's draws and noise, 0 to 2**32-1 (default 0)")
     # speed: from a tenth of real time to 100 times it (a cflib client then sees the 100 Hz log at 10 kHz)
@@ -185,7 +187,7 @@ def sim_server_main(argv: list[str]) -> int:
                          "+-100 m (--start, --count)", "--spacing")
     return server.serve(a.host, a.port, a.vehicle, a.seed, a.speed, tuple(a.start), a.vbat, a.duration,
                         count=a.count, spacing=a.spacing, latency_ms=a.latency_ms, loss=a.loss, verbose=a.verbose,
-                        param_store=a.param_store, vehicle_overrides=ov)
+                        param_store=a.param_store, vehicle_overrides=ov, **positioning_fields(a, "firmware"))
 
 
 def _fly_parser():

@@ -216,7 +216,7 @@ def fly(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=N
     ctx.diverged_m, ctx.flipped_deg = diverged_m, flipped_deg
     est = None
     if estimator is not None:
-        est = _bind_estimator(ffi, lib, estimator, v, z0, q0, dt, seed)
+        est = bind_estimator(ffi, lib, estimator, v, z0, q0, dt, seed)
         ctx.estimator = est
     ctrl.init()                                  # from boot
     ctrl.bind(ffi, ctx.controller)
@@ -276,7 +276,7 @@ def fly(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=N
     return r
 
 
-def _bind_estimator(ffi, lib, estimator, v: VehicleParams, z0, q0, dt: float, seed: int = 0):
+def bind_estimator(ffi, lib, estimator, v: VehicleParams, z0, q0, dt: float, seed: int = 0):
     """fqs_estimator_t of `estimator` (see `fly`), its filter initialised at the flight's first pose as a user sets
     the firmware's kalman.initialX/Y/Z/Yaw (Crazyswarm sets them per vehicle) before take-off."""
     if v.pos_jump is not None or v.bad_q is not None:

@@ -154,6 +154,33 @@ def test_the_papers_experiment_on_loco_positioning_offboard_beside_onboard(tmp_p
     assert off.rms_pos_err_norm_m < 1.5 * on.rms_pos_err_norm_m
 
 
+@pytest.mark.firmware
+def test_the_papers_experiment_offboard_with_the_firmwares_filter_on_the_papers_anchors(bindings, tmp_path):
+    """`flatquat sim-server --positioning lps-twr:paper6 --bindings DIR`: the firmware's own filter fed by Loco TWR on
+    the paper's 6 anchors makes the state the app and the log read; the position law offboard through cflib flies
+    the paper's scenario within 1.5 times the app's onboard flight of the same case (studies/paper_experiment.py;
+    measured 292 and 261 mm, seed 0), and kalman.varPX is the filter's own covariance."""
+    from cflib.crazyflie.log import LogConfig
+    from cflib.crazyflie.syncLogger import SyncLogger
+    from flatquat.studies import paper_experiment
+    onboard = paper_experiment.experiment(str(bindings), pushes=False)[1][1]["rms_pos_err_norm_m"]
+    args = ("--speed", "3", "--start", "1.8", "2.27", "--positioning", "lps-twr:paper6", "--bindings", str(bindings))
+    with server(*args) as srv:
+        cflib.crtp.init_drivers()
+        with SyncCrazyflie(srv.uri, cf=Crazyflie(rw_cache=str(tmp_path))) as scf:
+            lc = LogConfig("v", 100)
+            lc.add_variable("kalman.varPX", "float")
+            with SyncLogger(scf, lc) as logger:
+                var = next(iter(logger))[1]["kalman.varPX"]
+        off = cfly.fly(cfly.FlyOptions(uri=srv.uri, onboard=False, scenario="paper", cache=str(tmp_path),
+                                       state_timeout=2.0), out=lambda s: None)
+        srv.wait_line(r"motors off")
+    print(f"paper scenario, the filter on Loco TWR, 6 anchors: offboard {1e3 * off.rms_pos_err_norm_m:.1f} mm, onboard "
+          f"{1e3 * onboard:.1f} mm; kalman.varPX at rest {var:.3g} m^2")
+    assert 0.0 < var < 1.0 and var != 0.001 ** 2
+    assert off.source == "simulator truth" and off.rms_pos_err_norm_m < 1.5 * onboard
+
+
 def test_the_console_as_cflib_reads_it(tmp_path):
     """cflib's Console (cf.console.receivedChar): the boot lines, then the supervisor's when the script disarms and
     arms, and the server's warning about a parameter the app rejects."""

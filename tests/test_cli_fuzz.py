@@ -259,6 +259,10 @@ MET = [
       "motor_lag=0.002"], "--set motor_lag"),                                       # RK4 diverged
     (["sim-server", "--count", "1000"], "--count"),                                 # 136 processes
     (["sim-server", "--start", "nan", "0"], "--start: X"),                          # died at 0.01 s
+    (["sim-server", "--positioning", "mocap", "--bindings", "no-such-dir"], "--bindings"),
+    (["sim-server", "--positioning", "mocap"], "--positioning"),
+    (["sim-server", "--set", "mass_scale=2"], "--set mass_scale"),
+    (["montecarlo", "-n", "2", "--positioning", "mocap", "--bindings", "no-such-dir"], "--bindings"),
 ]
 
 

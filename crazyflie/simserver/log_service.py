@@ -101,8 +101,8 @@ class LogService(TocService):
             logs.append(Var("acc", c, F, lambda c=c: getattr(se.acc, c)))
         logs += [Var("pm", "vbat", F, self.vbat), Var("pm", "state", 4, lambda: 0),
                  Var("supervisor", "info", 2, self.supervisor.info_bitfield)]
-        for c in ("varPX", "varPY", "varPZ"):
-            logs.append(Var("kalman", c, F, lambda: veh.v.pos_noise ** 2))
+        for i, c in enumerate(("varPX", "varPY", "varPZ")):
+            logs.append(Var("kalman", c, F, lambda i=i: veh.position_variance(i)))
         for c in "XYZ":      # estimator_kalman.c: the filter's position state S[KC_STATE_X..Z], m, world
             logs.append(Var("kalman", "state" + c, F, lambda c=c.lower(): getattr(st.position, c)))
         for i, c in enumerate("xyz"):

@@ -46,7 +46,8 @@ class SimServer:
     def __init__(self, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, vehicle: str = "crazyflie21",
                  seed: int = 0, speed: float = 1.0, start=(0.0, 0.0), vbat: float = 4.0,
                  duration: float | None = None, sock: socket.socket | None = None, latency_ms: int = 0,
-                 loss: float = 0.0, param_store=None, vehicle_overrides=None):
+                 loss: float = 0.0, param_store=None, vehicle_overrides=None, positioning: str | None = None,
+                 bindings: str | None = None):
         if not (speed > 0 and math.isfinite(speed)):
             raise ValueError(f"--speed {speed}: must be a finite number > 0")
         if latency_ms < 0 or not 0.0 <= loss < 1.0:
@@ -62,7 +63,12 @@ class SimServer:
         self.last_rx_ms = None
         self.motors_on = False
         self.flight_top, self.flight_tilt = -math.inf, 0.0   # m, deg: while the motors are on
-        self.veh = Vehicle(vehicle, seed, start, overrides=vehicle_overrides)
+        estimator = None
+        if positioning:          # the firmware's own filter, fed by the simulated positioning system
+            from flatquat.crazyflie.compare import FirmwareEstimator, load_bindings
+            estimator = FirmwareEstimator(load_bindings(bindings), positioning)
+        self.veh = Vehicle(vehicle, seed, start, overrides=vehicle_overrides, estimator=estimator)
+        self.ext_ignored = False
         self.sock = sock or socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         if sock is None:
             self.sock.bind((host, port))
@@ -178,7 +184,13 @@ class SimServer:
             self.handle(*self.inq.pop(0)[1:])
         sp, self.sp_status = self.effective_setpoint()
         self.veh.load_setpoint(sp)
-        self.veh.external(*self.localization.current(self.veh.ms))
+        ext = self.localization.current(self.veh.ms)
+        if self.veh.est is None:
+            self.veh.external(*ext)
+        elif ext[0] is not None and not self.ext_ignored:
+            self.ext_ignored = True
+            self.console.print("SIM", f"the external position is not used: the filter is fed by the simulated "
+                                      f"{self.veh.estimator.positioning.name}")
         self.veh.step(HL_PERIOD_MS)
         on = self.veh.ctx.control.thrustSi > 0.0
         if on:                                           # what the flight reached, for the motors-off line
@@ -245,7 +257,8 @@ class SimServer:
 def serve(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, vehicle: str = "crazyflie21", seed: int = 0,
           speed: float = 1.0, start=(0.0, 0.0), vbat: float = 4.0, duration: float | None = None, count: int = 1,
           spacing: float = 0.5, latency_ms: int = 0, loss: float = 0.0, verbose: bool = False,
-          param_store: str | None = None, vehicle_overrides: dict | None = None) -> int:
+          param_store: str | None = None, vehicle_overrides: dict | None = None, positioning: str | None = None,
+          bindings: str | None = None) -> int:
     """`flatquat sim-server` (its options in flatquat/cli.py): `count` vehicles on the ports port..port+count-1,
     seeds seed+i, resting `spacing` m apart along x, each in a process of its own (the app is one global instance
     per process); until Ctrl-C, SIGTERM or `duration` s of the vehicle's clock. A port that cannot be listened on:
@@ -254,14 +267,17 @@ def serve(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, vehicle: str = "cr
     from flatquat.validate import InputError
     logging.basicConfig(level=logging.INFO if verbose else logging.WARNING, format="flatquat sim-server: %(message)s")
     kw = dict(vehicle=vehicle, speed=speed, vbat=vbat, duration=duration, latency_ms=latency_ms, loss=loss,
-              vehicle_overrides=vehicle_overrides)
+              vehicle_overrides=vehicle_overrides, positioning=positioning, bindings=bindings)
+    from flatquat.crazyflie.compare import BindingsMissing
     try:
         srv = SimServer(host, port, seed=seed, start=tuple(start), param_store=param_store, **kw)
+    except BindingsMissing as e:
+        raise InputError(str(e), "--bindings") from None
     except OSError as e:
         raise InputError(f"cannot listen on {host}:{port}: {e.strerror}", "--port") from None
     except ValueError as e:
         raise InputError(str(e), "--param-store") from None
-    _banner(host, port, vehicle, seed, speed, latency_ms, loss)
+    _banner(host, port, vehicle, seed, speed, latency_ms, loss, srv.veh)
     import signal
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))           # kill: the summary line still printed
     others = []
@@ -286,8 +302,12 @@ def serve(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, vehicle: str = "cr
         _summary(srv)
 
 
-def _banner(host, port, vehicle, seed, speed, latency_ms, loss) -> None:
-    print(f"flatquat sim-server: udp://{host}:{port} ({vehicle}, seed {seed}, {speed:g} x real time"
+def _banner(host, port, vehicle, seed, speed, latency_ms, loss, veh=None) -> None:
+    est = ""
+    if veh is not None:
+        est = (f", estimate: the firmware's filter with {veh.estimator.positioning.name}" if veh.est is not None
+               else "" if veh.v.estimate == "white" else f", estimate: the filter's fitted error with {veh.v.estimate}")
+    print(f"flatquat sim-server: udp://{host}:{port} ({vehicle}{est}, seed {seed}, {speed:g} x real time"
           + (f", latency {latency_ms} ms" if latency_ms else "") + (f", loss {loss:g}" if loss else "")
           + "); Ctrl-C stops", flush=True)
 

@@ -23,7 +23,9 @@ class Vehicle:
     simulate` on that vehicle (the trajectory, flown when the client says, meets that stream at another tick)."""
 
     def __init__(self, vehicle: str = "crazyflie21", seed: int = 0, start=(0.0, 0.0), dt: float = 1e-3,
-                 overrides: dict | None = None):
+                 overrides: dict | None = None, estimator=None):
+        """estimator: None (the vehicle's estimate model) or the firmware's own filter fed by a positioning system
+        (sim.firmware.fly `estimator`: crazyflie.compare.FirmwareEstimator), initialised at the resting pose."""
         from flatquat.sim import firmware
         from flatquat.sim.cloop import plant_struct
         from flatquat.sim.simulation import SimOptions, build_plant, build_vehicle
@@ -38,17 +40,24 @@ class Vehicle:
         self.vs = firmware.vehicle_struct(ffi, v, self.draws)
         self.sd = firmware.noise_sd(v)
         self.rng = np.random.default_rng([seed, 1])
-        self.coloured = firmware.estimate_error(v, seed, dt)     # the vehicle's fitted estimate model, or None
+        # the vehicle's fitted estimate model (None: white, or the firmware's filter makes the estimate)
+        self.coloured = firmware.estimate_error(v, seed, dt) if estimator is None else None
         self.dt = dt
         self.st = ffi.new("fqs_state_t *")
         self.st.z = [start[0], start[1], 0.0] + [0.0] * 10       # at rest on the ground, motors off
         self.st.q = [1.0, 0.0, 0.0, 0.0]
         self.ctx = ffi.new("fqs_fw_ctx_t *")
+        self.estimator, self.est = estimator, None
+        if estimator is not None:
+            self.est = firmware.bind_estimator(ffi, lib, estimator, v, list(self.st.z), tuple(self.st.q), dt, seed)
+            self.ctx.estimator = self.est
+            self.est_rng = np.random.default_rng([seed, 2])     # as a flight of `flatquat simulate`
         self.run = ffi.new("fqs_fw_run_t *")
         self.sp = ffi.new("setpoint_t *")                          # the null setpoint
         self.run.dt = dt
         self.run.log_every = 1
         self.run.ref = self.run.noise = self.run.log = ffi.NULL
+        self.run.est_noise = self.run.est_log = ffi.NULL
         self.run.setpoint = self.sp
         self.k = 0
         self.finite = True
@@ -113,10 +122,15 @@ class Vehicle:
                 nz[:, 6:15] += self.coloured.chunk(t, np.full(n, math.sqrt(a.x * a.x + a.y * a.y + a.z * a.z)))
             nz = np.ascontiguousarray(nz)
             self.run.noise = ffi.cast("const double *", ffi.from_buffer(nz))
+        en = None
+        if self.est is not None:     # the positioning system's draws of these ticks
+            en = np.ascontiguousarray(self.est_rng.standard_normal((n, self.lib.FQS_EST_NOISE_COLS)))
+            self.run.est_noise = ffi.cast("const double *", ffi.from_buffer(en))
         self.run.k0, self.run.n_ticks = self.k, n
         self._set_platform(self.lib, self.v)        # another flight in this process may have built it for another
         rc = self.lib.fqs_fw_run(self.ps, self.vs, self.st, self.ctx, self.run)
-        self.run.noise = ffi.NULL
+        self.run.noise = self.run.est_noise = ffi.NULL
+        del en
         self.k += n
         if rc != 0:
             self.finite = False
@@ -130,6 +144,17 @@ class Vehicle:
                 z[i] = 0.0
             self.st.q = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
 
+
+    def position_variance(self, axis: int) -> float:
+        """m^2: what the estimate's position error on `axis` is expected to be (kalman.varPX..Z): the white noise's
+        and the fitted model's (its coloured part and its bias) variance; with the firmware's filter, its own
+        covariance P of that state."""
+        if self.est is not None:
+            return float(self.estimator.position_variance(axis))
+        var = self.v.pos_noise ** 2
+        if self.coloured is not None:
+            var += self.coloured.m.sd[axis] ** 2 + self.coloured.m.bias[axis] ** 2
+        return float(var)
 
     def truth(self):
         z = self.st.z
