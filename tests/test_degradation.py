@@ -10,7 +10,8 @@ pitch and yaw torque fix all four: `need`, the largest over the motors' THRUST_M
 the fault, below): over seeds 0-19 it fits in 1, 3, 8, 9, 14 (96.2-99.7 %), the others need 101.8-105.7 %.
 Measured over those seeds: the five hold within 1.0-1.5 mm RMS (yaw rate <= 8 rad/s); the others spin up to the
 bound and descend with the yaw rate at 12.1-12.3 rad/s and the tilt <= 8.6 deg after the first 0.5 s, at the
-thrust's shortfall (sink 0.77-1.80 m/s after 10 s). Before: a spin-up to 13.5-13.8 rad/s, tilts of 15-35 deg and a
+thrust's shortfall (sink 0.77-1.80 m/s after 10 s: at most 3 % above the speed at which the drag carries the
+weight the motors cannot, with no yaw torque, which is the fastest any controller can make the descent slow). Before: a spin-up to 13.5-13.8 rad/s, tilts of 15-35 deg and a
 fall at 1.7-2.5 m/s in 16 of the 20 seeds (seed 3 included)."""
 from __future__ import annotations
 
@@ -61,6 +62,43 @@ def test_past_the_motors_the_yaw_gives_way_first_then_the_thrust_level(seed):
     assert np.abs(run.omega[:, 2]).max() <= 1.05 * YAW_RATE_MAX
     assert tilt_deg(run.q)[run.t >= 0.5].max() <= 12.0
     assert run.pos[-1, 2] < 0.9, "a descent"
+
+
+def level_thrust_max(draws, t_s: float = 10.0) -> float:
+    """N: the most vertical thrust the seed's motors give (each at most THRUST_MAX after the battery's sag at t_s,
+    over its drawn gain, motor 1 at 85 %) with the roll and pitch torques balanced, the CG's torque (either sign)
+    included, and no yaw torque: a steady descent needs none, the plant having no yaw drag to balance one (a
+    linear programme over the four motor thrusts)."""
+    from scipy.optimize import linprog
+    g = np.array(draws["motor_gain"]) * np.array([0.85, 1.0, 1.0, 1.0])
+    a, k, cx = V.arm_xy, V.thrust2torque, COMBINATION["cg_offset"][0]
+    tmax = V.thrust_max * (1.0 - crazyflie21.VEHICLE.realism.sag_frac * t_s / crazyflie21.VEHICLE.realism.sag_time)
+    best = np.inf
+    for s in (1, -1):
+        eq = np.array([[-a, -a, a, a], [-a + s * cx, a + s * cx, a + s * cx, -a + s * cx], [-k, k, -k, k]]) * g
+        r = linprog(-g, A_eq=eq, b_eq=[0.0, 0.0, 0.0], bounds=[(0.0, tmax)] * 4)
+        assert r.success
+        best = min(best, -r.fun)
+    return float(best)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 2, 11])
+def test_past_the_motors_the_descent_is_as_slow_as_the_motors_allow(seed):
+    """Where the motors cannot carry the weight with no yaw torque, no controller can sink slower than the speed at
+    which the drag (30) carries the shortfall, sqrt((m g - T_max) / k_drag): the app's sink over 8-10 s is within
+    5 % of it (measured 0.62-1.03 times it over the 15 seeds of 0-19 that are short, the weight 0.356 N against
+    0.335-0.348 N of level thrust, below it where the yaw has not yet reached its bound; seed 3, 0.3 mN short with
+    10 s of battery sag, still hovers). The target of 0.3 m/s would need a shortfall under 0.63 mN."""
+    from flatquat.sim.simulation import build_plant
+    run, m = fly(seed)
+    pp = build_plant(SimOptions(profile="crazyflie", vehicle="crazyflie21", mass_scale=MASS_SCALE))
+    shortfall = pp.mass * pp.g - level_thrust_max(m["draws"])
+    assert shortfall > 0.0
+    limit = np.sqrt(shortfall / pp.drag_k)
+    k = (run.t > 8.0) & (run.t <= 10.0)
+    sink = -float(np.mean(run.vel[k, 2]))
+    assert 0.0 < sink <= 1.05 * limit, (sink, limit)
 
 
 @pytest.mark.slow
