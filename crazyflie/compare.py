@@ -258,6 +258,13 @@ def fly(controller: str, traj, plant: PlantParams, v: VehicleParams, bindings=No
         note = (note + "; " if note else "") + \
             f"non-finite control_t on {r.nonfinite_control_ticks} ticks from {r.t_nonfinite_control_s:.3f} s"
     jit = firmware.jitter(r.log, dt, score_from_s) if r.finite and len(r.log) >= 16 else None
+    estimate = r.estimate
+    if estimate is not None and r.estimate_log is not None and len(r.log):
+        # the tracking error against the estimate, what the controller sees (beside the truth's and the estimate's)
+        keep = r.log[:, 0] >= score_from_s - 1e-9
+        ref = traj.sample(r.log[keep, 0]).pos
+        d = r.estimate_log[keep, 0:3] - ref
+        estimate = {**estimate, "rms_err_vs_estimate_m": float(np.sqrt(np.mean(np.sum(d * d, axis=1))))}
     log = None
     if log_every:            # t, p, v, q, omega, motor thrust
         log = np.hstack([r.log[::log_every, :14], r.log[::log_every, 28:32]])
@@ -267,7 +274,7 @@ def fly(controller: str, traj, plant: PlantParams, v: VehicleParams, bindings=No
                          nonfinite_control_ticks=r.nonfinite_control_ticks,
                          control_mode=modes.get(r.control_mode, str(r.control_mode)), duration_s=r.duration_s,
                          log=log, info={"vehicle": v.name, "seed": seed, "bindings": str(bindings_dir(bindings))},
-                         estimate=r.estimate, jitter=jit)
+                         estimate=estimate, jitter=jit)
 
 
 # -- many flights, each in a fresh process --------------------------------------------------------------------
@@ -334,13 +341,15 @@ def format_table(results: list[CompareResult], title: str = "") -> str:
             "saturated s", "motor jitter mN", "tilt jitter deg", "stable")
     est = any(r.estimate is not None for r in results)     # the firmware's filter: its own error beside
     if est:
-        head = head[:-1] + ("est. pos mm", "est. vel mm/s", "est. att deg") + head[-1:]
+        head = head[:-1] + ("est. pos mm", "err vs est. mm", "est. vel mm/s", "est. att deg") + head[-1:]
     rows = []
     for r in results:
         stable = "yes" if r.stable else f"no: {r.note}"
         e = r.estimate or {}
-        extra = ((f"{1e3 * e['rms_pos_err_norm_m']:.1f}", f"{1e3 * e['rms_vel_err_norm_mps']:.0f}",
-                  f"{e['rms_att_err_deg']:.2f}") if e else ("", "", "")) if est else ()
+        vs = e.get("rms_err_vs_estimate_m")
+        extra = ((f"{1e3 * e['rms_pos_err_norm_m']:.1f}", f"{1e3 * vs:.1f}" if vs is not None else "",
+                  f"{1e3 * e['rms_vel_err_norm_mps']:.0f}", f"{e['rms_att_err_deg']:.2f}") if e
+                 else ("", "", "", "")) if est else ()
         j = r.jitter or {}
         rows.append((r.info.get("label", ""), LABELS.get(r.controller, r.controller), r.control_mode,
                      f"{1e3 * r.rms_pos_err_norm_m:.1f}", "/".join(f"{1e3 * x:.1f}" for x in r.rms_pos_err_m),

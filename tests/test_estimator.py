@@ -259,7 +259,8 @@ def test_simulate_and_compare_with_positioning(bindings, tmp_path, capsys):
                                compare.Job("mellinger", scenario="hover", t_end=2.0)], bindings, workers=2)
     assert res[0].stable and res[0].estimate["predictions"] == 200 and res[1].estimate is None
     table = compare.format_table(res)
-    assert "est. pos mm" in table and "est. vel mm/s" in table
+    assert "est. pos mm" in table and "est. vel mm/s" in table and "err vs est. mm" in table
+    assert 0.0 < res[0].estimate["rms_err_vs_estimate_m"] < 1.0
 
 
 # ---------------------------------------------------------------------------------------------------------------
