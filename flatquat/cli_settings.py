@@ -164,19 +164,21 @@ _EVERY = LOOPS
 # or at least 5 ms: the plant integrates the lag with RK4, stable only for dt / lag <= 2.785, so lag >= 3.6 ms on
 # the continuous loop's 0.01 s step (measured: 2 ms diverges there, 4 ms flies); rotor_tau's backward Euler is
 # stable for any tau > 0; sag_time: 1 s to the longest flight (no sag: sag_frac=0).
+# the firmware's low-passes (lpf2p of filter.c at the 1 kHz IMU rate): none (0), or a cutoff from 1 Hz (a filter
+# of a second's lag, far below any the firmware sets: 30 and 80 Hz; below it the filter passes nothing of the noise
+# whose RMS after it acc_noise gives) up to Nyquist
+LPF_HZ = real(1.0, 500.0, hi_open=True, unit="Hz")
 VEHICLE_SETTINGS = {s.name: s for s in (
     Setting("acc_noise", "m/s^2", "[0, 235]", real(0.0, ACC_RANGE_MPS2, unit="m/s^2"),
             "accelerometer noise RMS, after the low-pass"),
     Setting("acc_bias", "m/s^2", "[0, 235]", real(0.0, ACC_RANGE_MPS2, unit="m/s^2"),
             "accelerometer bias per axis (sign drawn)"),
-    Setting("acc_lpf_hz", "Hz", "[0, 500)", real(0.0, 500.0, hi_open=True, unit="Hz"),
-            "the firmware's accelerometer low-pass (0: none)"),
+    Setting("acc_lpf_hz", "Hz", "0|[1, 500)", _zero_or(LPF_HZ), "the firmware's accelerometer low-pass (0: none)"),
     Setting("gyro_noise", "deg/s", "[0, 2000]", real(0.0, GYRO_RANGE_DPS, unit="deg/s"),
             "gyro noise per axis (white at 1 kHz)", scale=DEG),
     Setting("gyro_bias", "deg/s", "[0, 2000]", real(0.0, GYRO_RANGE_DPS, unit="deg/s"),
             "gyro bias per axis (sign drawn)", scale=DEG),
-    Setting("gyro_lpf_hz", "Hz", "[0, 500)", real(0.0, 500.0, hi_open=True, unit="Hz"),
-            "the firmware's gyro low-pass (0: none)"),
+    Setting("gyro_lpf_hz", "Hz", "0|[1, 500)", _zero_or(LPF_HZ), "the firmware's gyro low-pass (0: none)"),
     Setting("estimate", "", "white|" + "|".join(_POSITIONING), _one_of("white", *_POSITIONING),
             "the estimate's error: white, or the filter's with that system"),
     Setting("pos_noise", "m", "[0, 1]", real(0.0, 1.0, unit="m"), "position-estimate noise per axis"),

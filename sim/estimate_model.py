@@ -154,8 +154,8 @@ class EstimateError:
     def chunk(self, t: np.ndarray, acc_norm: np.ndarray) -> np.ndarray:
         """(n, 9) errors for the n ticks at t (s from take-off) whose reference acceleration norm (m/s^2) is
         `acc_norm`."""
-        from flatquat.sim import firmware
-        ffi, lib = firmware.load()
+        from flatquat.sim.fw_module import load
+        ffi, lib = load()
         w = np.ascontiguousarray(self.rng.standard_normal((len(acc_norm), 18)))
         y = np.empty_like(w)
         pw, py = ffi.cast("const double *", ffi.from_buffer(w)), ffi.cast("double *", ffi.from_buffer(y))

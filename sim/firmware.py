@@ -23,18 +23,10 @@ from functools import lru_cache
 import numpy as np
 
 from flatquat.sim import estimate_model
+from flatquat.sim.fw_module import load
 from flatquat.sim.params import PlantParams, VehicleParams
 
 REF_COLS = ("pos", "vel", "acc", "jerk")
-
-
-@lru_cache(maxsize=None)
-def load():
-    """(ffi, lib) of flatquat.sim._fw_float (built when flatquat was installed)."""
-    from flatquat import paths
-    from flatquat.codegen.bindings import CORE_SOURCES, load_extension
-    return load_extension("flatquat.sim._fw_float", "float",
-                          CORE_SOURCES + (paths.SIM_CSRC, paths.APP, paths.STANDIN))
 
 
 @lru_cache(maxsize=None)
