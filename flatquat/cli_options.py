@@ -104,8 +104,9 @@ def _add_vehicle_options(g, default_help: str, core_loop: bool = True) -> None:
     """--vehicle and --set (simulate, montecarlo, compare)."""
     g.add_argument("--vehicle", choices=_vehicle_choices(), default=None, metavar="NAME",
                    help=f"the firmware loop's vehicle, one of {', '.join(_vehicle_choices())}: a vehicle file of "
-                        f"vehicles/ (cf21bl: the Crazyflie 2.1 Brushless), or idealised (ideal is crazyflie21's: no "
-                        f"sensor noise, bias, delay, CG offset, spread or sag) ({default_help})")
+                        f"vehicles/ (cf21bl: the Crazyflie 2.1 Brushless), idealised (ideal is crazyflie21's: no "
+                        f"sensor noise, bias, delay, CG offset, spread or sag), or with the earlier white-noise "
+                        f"estimate (<name>-white: 1 mm, 10 mm/s, 0.5 deg, 5 ms) ({default_help})")
     g.add_argument("--set", action=_SettingsAction, table=lambda: settings_table("--set"), default=[],
                    metavar="NAME=VALUE",
                    help="set a quantity of the vehicle, in the unit `--set help` lists with the names and the "
