@@ -623,7 +623,9 @@ def firmware_path_report(res: dict) -> list[str]:
             x = 1e3 * np.asarray(sd["rms_pos_err_norm_m"])
             spread = f"{np.median(x):.3g} ({x.min():.3g}-{x.max():.3g})"
         else:
-            spread = "no random draws"
+            # the ideal vehicles and the core-level row draw nothing; the others were flown on one seed only
+            spread = ("no random draws" if m.get("vehicle") is None or m["vehicle"].endswith("ideal")
+                      else f"seed {SEED} only")
         s.append(f"| {name} | " + "/".join(f"{1e3 * e:.3g}" for e in m["rms_pos_err_m"])
                  + f" | {1e3 * m['rms_pos_err_norm_m']:.3g} | {1e3 * max(m['max_pos_err_m']):.3g} "
                  f"| {m['rms_att_err_deg']:.3g} | {m['max_tilt_deg']:.3g} | {m['time_saturated_s']:.3g} "

@@ -170,8 +170,13 @@ def test_the_papers_experiment_offboard_with_the_firmwares_filter_on_the_papers_
         with SyncCrazyflie(srv.uri, cf=Crazyflie(rw_cache=str(tmp_path))) as scf:
             lc = LogConfig("v", 100)
             lc.add_variable("kalman.varPX", "float")
-            with SyncLogger(scf, lc) as logger:
-                var = next(iter(logger))[1]["kalman.varPX"]
+            with SyncLogger(scf, lc) as logger:       # a second of the vehicle's clock: the filter's first
+                first = None                            # covariance is kalman_core.c's initial 100 m std
+                for ts, data, _ in logger:
+                    first = ts if first is None else first
+                    if ts - first >= 1000:
+                        var = data["kalman.varPX"]
+                        break
         off = cfly.fly(cfly.FlyOptions(uri=srv.uri, onboard=False, scenario="paper", cache=str(tmp_path),
                                        state_timeout=2.0), out=lambda s: None)
         srv.wait_line(r"motors off")

@@ -88,6 +88,8 @@ def test_a_readme_block_runs(cmds, tmp_path, monkeypatch):
     try:
         for cmd in cmds:
             argv = _argv(cmd)
+            if "build/sil-firmware" in argv:      # the bindings the tree's `make sil-firmware` built here
+                argv[argv.index("build/sil-firmware")] = str(ROOT / "build" / "sil-firmware")
             if argv[0] == "sim-server":
                 exe = Path(sys.executable).with_name("flatquat")
                 p = subprocess.Popen([str(exe), *argv], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -97,7 +99,6 @@ def test_a_readme_block_runs(cmds, tmp_path, monkeypatch):
             if argv[0] == "compare" or "--bindings" in argv:
                 # in a process of its own, as a user runs it: one cffirmware per process, and this session may
                 # have loaded another already (tests/test_compare.py builds its own)
-                argv[argv.index("build/sil-firmware")] = str(ROOT / "build" / "sil-firmware")
                 exe = Path(sys.executable).with_name("flatquat")
                 r = subprocess.run([str(exe), *argv], capture_output=True, text=True, timeout=900)
                 assert r.returncode == 0, f"{cmd}\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}"
