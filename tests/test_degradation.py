@@ -101,6 +101,24 @@ def test_past_the_motors_the_descent_is_as_slow_as_the_motors_allow(seed):
     assert 0.0 < sink <= 1.05 * limit, (sink, limit)
 
 
+def test_the_check_before_the_flight_says_the_descent_and_its_speed():
+    """trajectories.checks (simulate, montecarlo, fly): seed 0's motors cannot carry the weight level with no yaw
+    torque, and the check says so before the flight with the descent's speed, which the flight then has (within
+    10 %); seed 1's can, and it says nothing of it."""
+    import re
+    from flatquat.trajectories.checks import check_flight
+    warned = {}
+    for seed in (0, 1):
+        o = SimOptions(profile="crazyflie", vehicle="crazyflie21", motor_lag=0.02, seed=seed, scenario="hover",
+                       mass_scale=MASS_SCALE, vehicle_overrides=COMBINATION)
+        warned[seed] = [x for x in check_flight(o).warnings if "with roll and pitch held and no yaw torque" in x]
+    assert len(warned[0]) == 1 and not warned[1], warned
+    speed = float(re.search(r"descends level, at about ([0-9.]+) m/s", warned[0][0]).group(1))
+    run, _ = fly(0)
+    k = (run.t > 8.0) & (run.t <= 10.0)
+    assert -float(np.mean(run.vel[k, 2])) == pytest.approx(speed, rel=0.1)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 3, 8])
 def test_within_the_motors_the_hover_holds(seed):

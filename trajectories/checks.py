@@ -8,6 +8,8 @@ per problem, `--strict` makes any of them an exit 1 before the flight.
   on a vehicle (the firmware path), as that vehicle flies it: its actual mass, its CG offset's torque and a
   motor fault's lost thrust in the per-motor demand, and the app's own limits (sim.firmware.AppLimits, read from
   the app as it initialises on that vehicle): its total-thrust cap (4 THRUST_MAX less the thrust reserve) and tilt limit;
+  and whether the vehicle's motors can carry its weight level at all (`level_thrust_max`: roll and pitch held, no
+  yaw torque), else the level descent the app will make and its speed;
 * discontinuous: a jump of position, velocity or acceleration at a knot (between two pieces of a file, between the
   take-off and the trajectory), or a start that is not at rest (the vehicle starts hovering);
 * too long for the vehicle: more pieces than the Crazyflie's trajectory memory holds (CF_MAX_PIECES);
@@ -62,11 +64,27 @@ def thrust_demand(traj: Trajectory, plant, dt: float) -> tuple[np.ndarray, np.nd
     return t, plant.mass * np.linalg.norm(a, axis=1)
 
 
+def level_thrust_max(plant, cg_offset=(0.0, 0.0, 0.0), motor_gain=(1.0, 1.0, 1.0, 1.0)) -> float:
+    """N: the most thrust the four motors give (each command at most THRUST_MAX, motor i giving motor_gain[i] of
+    it) with the roll and pitch torques held at zero, the CG offset's -c x (T e_z) included, and no yaw torque: what
+    a steady level flight can have, the plant having no yaw drag to balance a yaw torque (so a yaw that gives way
+    buys no thrust for long). The thrust and torques of sim/csrc/fqs_fw.c vehicle_wrench; a linear programme."""
+    from scipy.optimize import linprog
+    g = np.asarray(motor_gain, dtype=float)
+    a, k = 0.707106781 * plant.arm_length, plant.thrust2torque
+    cx, cy = float(cg_offset[0]), float(cg_offset[1])
+    eq = np.array([[-a - cy, -a - cy, a - cy, a - cy],           # roll: arm (-f1 - f2 + f3 + f4) - T c_y
+                   [-a + cx, a + cx, a + cx, -a + cx],           # pitch: arm (-f1 + f2 + f3 - f4) + T c_x
+                   [-k, k, -k, k]]) * g                          # yaw: k (-f1 + f2 - f3 + f4)
+    r = linprog(-g, A_eq=eq, b_eq=np.zeros(3), bounds=[(0.0, plant.thrust_max)] * 4, method="highs")
+    return float(-r.fun) if r.success else 0.0
+
+
 def check_trajectory(traj: Trajectory, plant, limits=None, dt: float = 0.005, vehicle=None,
-                     app=None) -> Check:
+                     app=None, motor_gain=None) -> Check:
     """Every check of the module docstring on the trajectory as it will be flown: on `vehicle` (VehicleParams: its
     CG offset and motor fault in the motors' demand) with the app's limits `app` (sim.firmware.AppLimits) when
-    given."""
+    given; motor_gain: the simulated vehicle's drawn motor gains (sim.firmware.Draws), else nominal."""
     from flatquat.trajectories import mintraj
     limits = limits or mintraj.Limits(motor_frac=1.0, tilt_max=app.tilt_max_rad if app else None)
     effects = {}
@@ -87,19 +105,35 @@ def check_trajectory(traj: Trajectory, plant, limits=None, dt: float = 0.005, ve
                      f"total-thrust cap: 4 THRUST_MAX less its thrust reserve), for {np.count_nonzero(over) * dt:.3g} s "
                      f"from t = {t_first:.2f} s")
     # -- feasibility: one line per kind
+    what = []
+    if effects and any(effects["cg_offset"]):
+        what.append("its CG offset " + "/".join(f"{c * 1e3:.3g}" for c in effects["cg_offset"]) + " mm")
+    if effects and effects["motor_fault"]:
+        mf = effects["motor_fault"]
+        what.append(f"m{mf[0] + 1} at {mf[1] * 100:g} % from {mf[2]:g} s")      # the firmware's m1-m4
+    on = f" on this vehicle ({', '.join(what)})" if what else ""
     if plant.motors and (rep["time_saturated_s"] > 0 or rep["max_motor_thrust_N"] > plant.thrust_max
                          or rep["min_motor_thrust_N"] < 0):
-        what = []
-        if effects and any(effects["cg_offset"]):
-            what.append("its CG offset " + "/".join(f"{c * 1e3:.3g}" for c in effects["cg_offset"]) + " mm")
-        if effects and effects["motor_fault"]:
-            mf = effects["motor_fault"]
-            what.append(f"m{mf[0] + 1} at {mf[1] * 100:g} % from {mf[2]:g} s")      # the firmware's m1-m4
-        on = f" on this vehicle ({', '.join(what)})" if what else ""
         w.append(f"infeasible: the reference needs a motor outside [0, THRUST_MAX = {plant.thrust_max:g} N]{on} for "
                  f"{rep['time_saturated_s']:.3g} s, {rep['time_saturated_scored_s']:.3g} s of it in the scored "
                  f"window (motors {rep['min_motor_thrust_N']:.3g} to {rep['max_motor_thrust_N']:.3g} N; the "
                  "results' 'sat (s)' counts the same condition on the flight's commands)")
+    if vehicle is not None and plant.motors:
+        # the weight against the most level thrust this vehicle's motors give (a motor fault at its gain, from when
+        # it acts)
+        gain = list(motor_gain) if motor_gain is not None else [1.0, 1.0, 1.0, 1.0]
+        if vehicle.motor_fault:
+            gain[vehicle.motor_fault[0]] *= vehicle.motor_fault[1]
+        level = level_thrust_max(plant, vehicle.cg_offset, gain)
+        weight = plant.mass * plant.g
+        rep.update(level_thrust_max_N=level, weight_N=weight)
+        if level < weight:
+            short = weight - level
+            sink = (f"about {math.sqrt(short / plant.drag_k):.2g} m/s, where the drag (30) carries the {1e3 * short:.3g} "
+                    "mN short" if plant.drag and plant.drag_k > 0.0 else "ever faster: the plant has no drag")
+            w.append(f"infeasible: this vehicle's motors give at most {level:.3f} N with roll and pitch held and no "
+                     f"yaw torque{on}, against its weight of {weight:.3f} N: the app gives way in yaw, then "
+                     f"descends level, at {sink}")
     tilt = math.radians(rep["max_tilt_deg"])
     if tilt > limits.resolved_tilt():
         w.append(f"infeasible: the reference tilts up to {rep['max_tilt_deg']:.1f} deg, beyond the "
@@ -169,4 +203,5 @@ def check_flight(o, traj: Trajectory | None = None) -> Check:
         return check_trajectory(traj, plant)
     from flatquat.sim import firmware
     v = build_vehicle(o)
-    return check_trajectory(traj, plant, vehicle=v, app=firmware.app_limits(v, tuple(o.app_params)))
+    return check_trajectory(traj, plant, vehicle=v, app=firmware.app_limits(v, tuple(o.app_params)),
+                            motor_gain=firmware.Draws.of(v, o.seed).motor_gain)
