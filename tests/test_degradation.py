@@ -65,21 +65,16 @@ def test_past_the_motors_the_yaw_gives_way_first_then_the_thrust_level(seed):
 
 
 def level_thrust_max(draws, t_s: float = 10.0) -> float:
-    """N: the most vertical thrust the seed's motors give (each at most THRUST_MAX after the battery's sag at t_s,
-    over its drawn gain, motor 1 at 85 %) with the roll and pitch torques balanced, the CG's torque (either sign)
-    included, and no yaw torque: a steady descent needs none, the plant having no yaw drag to balance one (a
-    linear programme over the four motor thrusts)."""
-    from scipy.optimize import linprog
-    g = np.array(draws["motor_gain"]) * np.array([0.85, 1.0, 1.0, 1.0])
-    a, k, cx = V.arm_xy, V.thrust2torque, COMBINATION["cg_offset"][0]
-    tmax = V.thrust_max * (1.0 - crazyflie21.VEHICLE.realism.sag_frac * t_s / crazyflie21.VEHICLE.realism.sag_time)
-    best = np.inf
-    for s in (1, -1):
-        eq = np.array([[-a, -a, a, a], [-a + s * cx, a + s * cx, a + s * cx, -a + s * cx], [-k, k, -k, k]]) * g
-        r = linprog(-g, A_eq=eq, b_eq=[0.0, 0.0, 0.0], bounds=[(0.0, tmax)] * 4)
-        assert r.success
-        best = min(best, -r.fun)
-    return float(best)
+    """N: the most level thrust of the seed's motors with no yaw torque (trajectories.checks.level_thrust_max: a
+    steady descent needs none, the plant having no yaw drag to balance one), each motor at most THRUST_MAX after
+    the battery's sag at t_s, motor 1 at 85 %, the CG offset's torque held."""
+    from flatquat.sim.simulation import build_plant
+    from flatquat.trajectories.checks import level_thrust_max as level
+    r = crazyflie21.VEHICLE.realism
+    pp = build_plant(SimOptions(profile="crazyflie", vehicle="crazyflie21", mass_scale=MASS_SCALE))
+    pp = pp.replace(thrust_max=V.thrust_max * (1.0 - r.sag_frac * t_s / r.sag_time))
+    gain = np.array(draws["motor_gain"]) * np.array([0.85, 1.0, 1.0, 1.0])
+    return level(pp, COMBINATION["cg_offset"], gain)
 
 
 @pytest.mark.slow

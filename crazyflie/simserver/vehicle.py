@@ -130,7 +130,6 @@ class Vehicle:
         self._set_platform(self.lib, self.v)        # another flight in this process may have built it for another
         rc = self.lib.fqs_fw_run(self.ps, self.vs, self.st, self.ctx, self.run)
         self.run.noise = self.run.est_noise = ffi.NULL
-        del en
         self.k += n
         if rc != 0:
             self.finite = False
