@@ -380,6 +380,21 @@ STEPS: tuple[Spec, ...] = (
          (Arg("x_next", 0, "the correction's state after the step", struct="fq_velocity_t"),
           Arg("n_next", 1, "n after the step", scalar=True)),
          _velocity_update),
+    Spec("fq_motor_gain_step",
+         "One step of each motor's effectiveness estimate from the torque the body-frame attitude integrator holds, "
+         "through the firmware's motor mixing; normalised to a mean of 1.",
+         "(27); fq_oot_controller.c, design note 'Motor effectiveness'", "symbolic.steps.motor_gain_update",
+         (Arg("p", 0, "the parameter set: J, ki_q, dt_pos and thrust_ground are read", struct="fq_params_t"),
+          Arg("int_q", 3, "the body-frame integrator of (27) (fqc_state_t int_q)"),
+          Arg("thrust", 1, "T [N] of the last command", True),
+          Arg("eta", 4, "the estimate before the step, motors M1..M4"),
+          Arg("on", 1, "1: the estimate steps", True),
+          Arg("arm", 1, "[m] the firmware's ARM_LENGTH (motor to centre)", True),
+          Arg("t2t", 1, "[m] the firmware's THRUST2TORQUE (yaw torque per thrust)", True),
+          Arg("tau", 1, "[s] the estimate's time constant (> 0)", True)),
+         (Arg("eta_next", 4, "the estimate after the step"),),
+         lambda p, int_q, thrust, eta, on, arm, t2t, tau: {
+             "eta_next": steps.motor_gain_update(p, int_q, thrust, eta, on, arm, t2t, tau)}),
     Spec("fq_velocity_used",
          "The velocity the position law reads: the state estimate's plus the part of its inconsistency that stands "
          "out of its noise.", "(19)-(20) read it; fq_oot_controller.c, design note 'Velocity from the position'",

@@ -201,7 +201,7 @@ def rows(app_sources=None, header: Path | None = None, core: Path | None = None)
         else:
             field = var.split(".")[-1]
             unit, text = _unit_and_text(app_fields.get(field, ""))
-            r = "0 to 255"
+            r = "0 to 255" if kind.startswith("PARAM_UINT8") else "any"   # the app's own: read where used
             what = text.removeprefix("PARAM: ")
         what = re.sub(r"(FQC_\w+_)\*", lambda mm: _enum(mm.group(1), htext), what)
         flags = [f.strip() for f in kind.split("|")]

@@ -121,6 +121,8 @@ def run_flight(o, out: FlightOutput) -> int:
     m["convention"] = _convention(traj)
     if m.get("estimate"):
         print(estimate_line(m["estimate"]))
+    if m.get("app_estimates"):
+        print(app_estimates_line(m["app_estimates"]))
     if o.vehicle:
         print(f"{label}: {m['duration_s']:.2f} s flown, RMS position error {1e3 * m['rms_pos_err_norm_m']:.2f} mm, "
               f"attitude error RMS {m['rms_att_err_deg']:.2f} deg, max tilt {m['max_tilt_deg']:.1f} deg, "
@@ -154,6 +156,13 @@ def estimate_line(e: dict) -> str:
             f"{e['predictions']} predictions, {e['measurements']} measurements"
             + (f" ({e['gated']} ranges kept out by the tag's gate)" if e.get("gated") else "")
             + f", {e['resets']} resets")
+
+
+def app_estimates_line(e: dict) -> str:
+    """What the app learnt of the vehicle by the end of the flight (LOG ctrlFq.mass, eta1..eta4)."""
+    eta = "/".join(f"{x:.3f}" for x in e["motor_effectiveness"])
+    return (f"the app's estimates at the end: mass {1e3 * e['mass_kg']:.1f} g, motor effectiveness M1..M4 {eta} "
+            "(mean 1; a worn motor shows low with its yaw torque, a CG offset as the two motors on its side low)")
 
 
 def _convention(traj) -> str:

@@ -261,6 +261,8 @@ def fly(traj, plant: PlantParams, v: VehicleParams, seed: int = 0, z0=None, q0=N
             break
     r = _result(ctx, dt, finite and all(np.isfinite(list(st.z))), draws, logs,
                 {"vehicle": v.name, "seed": seed, "controller": ctrl.name})
+    if isinstance(ctrl, AppController):
+        r.info["app_estimates"] = ctrl.estimates()
     if est is not None:
         r.estimate = _estimate_result(est, estimator, dt)
         r.estimate_log = np.vstack(est_logs) if est_logs else None
@@ -361,6 +363,8 @@ class AppController:
         logs = _var_table(ffi, lib.fq_standin_log_group_ctrlFq())
         self._status = ffi.cast("uint32_t *", logs["status"])
         self._qr = ffi.cast("float *", logs["qr0"])        # qr0..qr3 are one float[4] (fq_oot_controller.c)
+        self._mass = ffi.cast("float *", logs["mass"])
+        self._eta = ffi.cast("float *", logs["eta1"])      # eta1..eta4 are one float[4]
 
     def init(self) -> None:
         self.lib.controllerOutOfTreeInit()
@@ -374,6 +378,11 @@ class AppController:
 
     def q_ref(self) -> list:
         return [self._qr[i] for i in range(4)]
+
+    def estimates(self) -> dict:
+        """What the app has learnt of the vehicle (LOG ctrlFq.mass, eta1..eta4): the mass estimate (kg) and each
+        motor's effectiveness, M1..M4 (mean 1; fq_oot_controller.c, design note 'Motor effectiveness')."""
+        return {"mass_kg": float(self._mass[0]), "motor_effectiveness": [float(self._eta[i]) for i in range(4)]}
 
 
 class PythonController:

@@ -197,6 +197,8 @@ def simulate_vehicle(o: SimOptions, traj, pp, pushes, z0, q0, estimator=None) ->
              duration_s=fr.duration_s, vehicle=v.name, draws={"acc_bias": list(fr.draws.acc_bias),
                                                              "gyro_bias": list(fr.draws.gyro_bias),
                                                              "motor_gain": list(fr.draws.motor_gain)})
+    if "app_estimates" in fr.info:   # what the app learnt of the vehicle by the flight's end (LOG ctrlFq)
+        m["app_estimates"] = fr.info["app_estimates"]
     if fr.estimate is not None:      # the firmware's filter: its own error against the truth
         m["estimate"] = fr.estimate
     return run, m

@@ -224,6 +224,49 @@ def velocity_used(c, x, vel):
     return out
 
 
+
+# The firmware's motor mixing (crazyflie-firmware src/modules/src/power_distribution_quadrotor.c,
+# powerDistributionForceTorque): f_i = T/4 + s_x,i tau_x / (4 a) + s_y,i tau_y / (4 a) + s_z,i tau_z / (4 c), with
+# a = ARM_LENGTH / sqrt(2) and c = THRUST2TORQUE; motors 1-4 (M1..M4) in this order.
+MOTOR_MIX = ((-1, -1, -1), (-1, 1, 1), (1, 1, -1), (1, -1, 1))
+# Each motor's effectiveness estimate is kept in [ETA_MIN, ETA_MAX], the step's target per motor within
+# 1 / (1 +- ETA_SHARE_MAX) (a held torque that would need more than half a motor's hover share is no sample of a
+# motor's gain: the motors are at their limits, or the integrator is still winding up).
+ETA_MIN = HALF
+ETA_MAX = sp.Rational(3, 2)
+ETA_SHARE_MAX = HALF
+
+
+def motor_gain_update(p, int_q, thrust, eta, on, arm, t2t, tau):
+    """The adapter's design note 'Motor effectiveness': one step of each motor's effectiveness estimate from the
+    torque the attitude integrator holds (the body-frame integrator of (27), 'Attitude layer': 2 J K_i,q int_q).
+
+    That torque is what the commands need beyond the model to hold the attitude. Through the firmware's mixing it
+    is a change df_i of each motor's thrust with no change of the total; the motors then give eta_i (T/4 + df_i),
+    and these balance (no torque) only when they are equal: eta_i is proportional to 1 / (1 + 4 df_i / T). The
+    common factor is the thrust scale, the mass estimate's ('Mass estimate'); the estimate is normalised to a mean
+    of 1. A CG offset needs a held torque too, proportional to the thrust like a motor's loss: the estimate shows it
+    as the pattern of effectiveness that would need the same torque (two motors on one side lower; no yaw), a worn
+    motor as that motor lower and its yaw torque (the yaw torque is the motors' alone).
+
+    tau_h = 2 J K_i,q int_q                          [N m], body frame
+    df_i  = (s_x,i tau_h,x / a + s_y,i tau_h,y / a + s_z,i tau_h,z / c) / 4      [N], a = arm / sqrt(2)
+    r_i   = 1 / (1 + clamp(4 df_i / T, +-ETA_SHARE_MAX)),  target_i = r_i / mean(r)
+    eta_i <- clamp(eta_i + gain (target_i - eta_i), ETA_MIN, ETA_MAX),  gain = dt_pos / (dt_pos + tau)
+    (only with on = 1: a thrust commanded, off the ground, no motor at its limit, no torque at its limit, the yaw
+    not lowered)."""
+    a = let(arm * sp.sqrt(2) / 2)
+    held = [let(2 * p.J[i] * p.ki_q[i] * int_q[i]) for i in range(3)]
+    inv_t = let(1 / sp.Max(thrust, p.thrust_ground))
+    r = []
+    for sx, sy, sz in MOTOR_MIX:
+        df = (sx * held[0] / a + sy * held[1] / a + sz * held[2] / t2t) / 4
+        r.append(let(1 / (1 + clamp(4 * df * inv_t, ETA_SHARE_MAX))))
+    inv_mean = let(4 / (r[0] + r[1] + r[2] + r[3]))
+    gain = let(p.dt_pos / (p.dt_pos + tau))
+    return [select(on, sp.Max(ETA_MIN, sp.Min(ETA_MAX, eta[i] + gain * (r[i] * inv_mean - eta[i]))), eta[i])
+            for i in range(4)]
+
 def drag_rates(k, v, a, j):
     """d/dt and d2/dt2 of the drag feed-forward k |v| v (v = v_r, a = a_r, j = j_r; the core's design note 'Drag
     feed-forward'), zero below DRAG_SPEED_MIN or with k = 0."""

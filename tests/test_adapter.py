@@ -437,7 +437,7 @@ def test_parameter_writes_are_validated_before_the_core_uses_them(app):
     position tick on, a valid one flies again: the core never runs on an unvalidated value."""
     sim = Sim(app)
     names = [k for k in app.params if k != "__group__"]
-    assert set(names) - set(app.callbacks) == {"reset", "posSplit", "velSrc"}   # the app's own: read, and
+    assert set(names) - set(app.callbacks) == {"reset", "posSplit", "velSrc", "etaTau"}   # the app's own: read, and
     # checked, on the next position tick
     sim.position_mode(pos=(0, 0, 1))
     sim.step(30)

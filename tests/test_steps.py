@@ -167,6 +167,16 @@ def _arg_values(rng, spec, arg, ffi, lib):
         return list(rng.uniform(0.0, 2.0, 8))
     if name in ("int_q", "int_xi"):
         return list(rng.normal(0, 0.02, n))
+    # the motor effectiveness step: the firmware's ARM_LENGTH and THRUST2TORQUE around a Crazyflie's (0.046 m,
+    # 0.00699 m), its time constant around the app's, an estimate inside its clamp
+    if name == "arm":
+        return [rng.uniform(0.03, 0.06)]
+    if name == "t2t":
+        return [rng.uniform(0.003, 0.009)]
+    if name == "tau":
+        return [rng.uniform(0.2, 5.0)]
+    if name == "eta":
+        return list(rng.uniform(0.6, 1.4, n))
     return list(rng.normal(0, 1.0, n))
 
 

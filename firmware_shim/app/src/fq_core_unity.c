@@ -39,6 +39,7 @@
 #include "../../../generated_c/fq_step_constants.c"
 #include "../../../generated_c/fq_velocity_update.c"
 #include "../../../generated_c/fq_velocity_used.c"
+#include "../../../generated_c/fq_motor_gain_step.c"
 #include "../../../generated_c/fq_vehicles.c"
 #include "../../../generated_c/fq_quat_mul.c"
 
@@ -56,4 +57,13 @@ void fqa_velocity_used(const fq_velocity_set_t *c, const fq_velocity_t *x, const
 void fqa_velocity_used(const fq_velocity_set_t *c, const fq_velocity_t *x, const fq_real vel[3], fq_real vel_used[3])
 {
   fq_velocity_used(c, x, vel, vel_used);
+}
+
+/* The adapter's motor effectiveness estimate (fq_oot_controller.c, design note 'Motor effectiveness'). */
+void fqa_motor_gain_step(const fq_params_t *p, const fq_real int_q[3], fq_real thrust, const fq_real eta[4], fq_real arm,
+                         fq_real t2t, fq_real tau, fq_real eta_next[4]);
+void fqa_motor_gain_step(const fq_params_t *p, const fq_real int_q[3], fq_real thrust, const fq_real eta[4], fq_real arm,
+                         fq_real t2t, fq_real tau, fq_real eta_next[4])
+{
+  fq_motor_gain_step(p, int_q, thrust, eta, FQ_C(1.0), arm, t2t, tau, eta_next);
 }

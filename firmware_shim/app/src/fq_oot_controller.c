@@ -90,6 +90,20 @@
  * inconsistency is clamped to FQA_VEL_CORR_MAX (a larger one is a jump of the position: an estimator reset, a new
  * origin). PARAM velSrc = 0 reads v as it is.
  *
+ * Motor effectiveness: each motor's thrust per command, M1..M4 (LOG ctrlFq.eta1..eta4, mean 1; the common factor
+ * is the mass estimate's, LOG ctrlFq.mass), estimated from the torque the body-frame attitude integrator holds
+ * (generated: fq_motor_gain_step, symbolic/steps.py motor_gain_update): through the firmware's mixing that torque
+ * is a change of each motor's thrust, and the motors balance only when each gives the same, so the estimate is
+ * proportional to 1 / (the motor's share of the command). It steps on the heading's tick (9 mod 10) with time
+ * constant PARAM etaTau (s; 0: held), only while the thrust is commanded off the ground, every attitude tick of
+ * the period was nominal (no motor at its limit, the yaw not lowered) and no torque at its limit, and is clamped to
+ * 0.5-1.5: it follows the integrator, it is not fed back, so it cannot run away on noise. It is a diagnosis, not a
+ * compensation: the integrator already holds a worn motor's torque (a motor at 70 % from take-off flies without a
+ * limit cycle, tests/test_motor_fault.py), and the held torque cannot tell a worn motor from a CG offset at one
+ * operating point (three torques, four gains and two CG coordinates). A CG offset shows as the two motors on its
+ * side lower with no yaw torque, a worn motor as that motor lower with its yaw torque (which only the motors
+ * make). Kept from init (1) through flights and mode changes: the vehicle's, not the flight's.
+ *
  * Cost: each tick copies only what its step reads (position tick: position, velocity, acceleration, quaternion;
  * attitude tick: quaternion, gyro), the reference fields the setpoint never sets (yaw acceleration, q3) are
  * zeroed once, and the all-axes-modeAbs setpoint of the high-level commander is copied without per-axis branches
@@ -152,6 +166,12 @@
                                        * motor_fault_budget), 10.6 rad/s at its end, and is flown without losing
                                        * thrust; a third of the gyro's range (35 rad/s) */
 
+/* Motor effectiveness (the header): its time constant, four times the slowest attitude integrator's (the yaw's,
+ * K_p,q / K_i,q = 160 / 300 = 0.53 s, vehicles/design.py), whose held torque it reads: it follows the integrator's
+ * settled value, not its transient. Noise does not set it: in 20-40 s of hover with 2 m/s^2 of accelerometer noise
+ * and 0.5 m/s^2 of bias (crazyflie21-white, seed 1, the CG centred) the estimate stayed within 0.004-0.005 of the
+ * drawn motor gains at 0.5, 2 and 5 s alike (tests/test_motor_effectiveness.py flies the minute). */
+#define FQA_ETA_TAU 2.0f              /* [s] */
 #define FQA_STAGE_HOLD 50u           /* position ticks (0.5 s) a stage above nominal holds the heading given up */
 #define FQA_VEL_TICK 7u               /* velocity from the position: its state, for the next position tick (a tick of
                                        * its own: tick 9 carries the heading's, FQA_HEADING_TICK) */
@@ -169,6 +189,9 @@ typedef struct fq_app_s {
   fqc_measurement_t meas;     /* the position step's (its three parts read it; filled on its begin tick) */
   fq_velocity_t vel_x;        /* velocity from the position (the header): its state */
   fq_real vel_add[3];         /* [m/s] what it adds to the estimate's velocity (fq_velocity_used of vel_x: additive) */
+  fq_real eta[4];             /* each motor's effectiveness estimate, M1..M4 (design note 'Motor effectiveness') */
+  float eta_tau;              /* PARAM: [s] the motor effectiveness estimate's time constant (design note 'Motor
+                               * effectiveness'); not > 0 (0, NaN): the estimate holds */
   float carrot[3];            /* [m] position reference of velocity-mode / held axes */
   float vel_ref[3];           /* [m/s] velocity-mode reference: the setpoint's velocity along the ramp */
   float yaw_des;              /* [rad] integrated or held heading */
@@ -210,10 +233,12 @@ enum { FQA_STAGE_NOMINAL = 0, /* the motors give the command */
 static const uint32_t k_stage_bits[3] = {0u, FQC_ST_YAW_YIELD, FQC_ST_DESCENT};
 #define FQA_STAGE_BITS() (k_stage_bits[g_app.stage])
 
-/* fq_core_unity.c: the generated fq_velocity_update and fq_velocity_used, static there */
+/* fq_core_unity.c: the generated fq_velocity_update, fq_velocity_used and fq_motor_gain_step, static there */
 void fqa_velocity_update(const fq_measurement_t *m, const fq_velocity_set_t *c, fq_real n, const fq_velocity_t *x,
                          fq_velocity_t *x_next, fq_real *n_next);
 void fqa_velocity_used(const fq_velocity_set_t *c, const fq_velocity_t *x, const fq_real vel[3], fq_real vel_used[3]);
+void fqa_motor_gain_step(const fq_params_t *p, const fq_real int_q[3], fq_real thrust, const fq_real eta[4], fq_real arm,
+                         fq_real t2t, fq_real tau, fq_real eta_next[4]);
 
 static float clampf_app(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
 
@@ -277,6 +302,10 @@ void controllerOutOfTreeInit(void)
   memset(&g_app, 0, sizeof(g_app)); /* also the reference fields no setpoint sets: yaw_acc, q3 */
   params_for_platform(&g_app.user);
   g_app.vel_src = 1; /* PARAM velSrc: before the stored one is copied in */
+  g_app.eta_tau = FQA_ETA_TAU; /* PARAM etaTau: likewise */
+  for (int i = 0; i < 4; i++) {
+    g_app.eta[i] = 1.0f;
+  }
   /* The parameters stored on the vehicle (PARAM_PERSISTENT, cflib's param.persistent_store): the param task copied
    * them into g_app.user at boot (param_task.c paramInit), before the stabilizer's init (system.c) runs this one,
    * whose memset and platform defaults replaced them; copy them again (param_logic.c: a copy, no callbacks). */
@@ -629,6 +658,23 @@ FQA_TICK static void heading_tick(control_t *control, const setpoint_t *setpoint
   g_app.psi_meas = fqc_twist_yaw(q);
 }
 
+/* One step of each motor's effectiveness estimate (design note 'Motor effectiveness'), from the attitude integrator
+ * after the period's attitude ticks (their stages in stage_seen). */
+FQA_NOINLINE static void motor_gain_tick(void)
+{
+  const fqc_state_t *c = &g_app.core;
+  if (g_app.kind == FQA_OFF || !(g_app.eta_tau > 0.0f) || c->p.int_q_frame != FQC_INT_Q_BODY ||
+      !(g_app.out.thrust >= c->p.thrust_ground) || g_app.stage_seen != FQA_STAGE_NOMINAL ||
+      (c->status_att & FQC_ST_TORQUE_SAT)) {
+    return;
+  }
+  fq_real next[4];
+  fqa_motor_gain_step(&c->p, c->int_q, g_app.out.thrust, g_app.eta, ARM_LENGTH, THRUST2TORQUE, g_app.eta_tau, next);
+  if (isfinite(next[0] + next[1] + next[2] + next[3])) { /* (an inf etaTau gives gain 0: finite) */
+    memcpy(g_app.eta, next, sizeof(next));
+  }
+}
+
 /* The later parts of the position step (each does nothing unless its predecessor ran: manual mode, bad input). */
 FQA_NOINLINE static void position_law_tick(void)
 {
@@ -783,6 +829,7 @@ void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const s
     position_end_tick();
   } else if (phase == FQA_HEADING_TICK && !do_attitude) {
     heading_tick(control, setpoint, sensors, state);
+    motor_gain_tick();
   } else if (phase == FQA_VEL_TICK && !do_attitude) {
     velocity_tick(state); /* for the next position tick */
   } else if (do_attitude) {
@@ -847,6 +894,7 @@ PARAM_ADD_WITH_CALLBACK(PARAM_UINT8 | PARAM_PERSISTENT, rateSrc, &g_app.user.rat
 PARAM_ADD_WITH_CALLBACK(PARAM_UINT8 | PARAM_PERSISTENT, q3Src, &g_app.user.q3_source, params_changed)
 PARAM_ADD_WITH_CALLBACK(PARAM_UINT8 | PARAM_PERSISTENT, extrap, &g_app.user.extrapolate, params_changed)
 PARAM_ADD(PARAM_UINT8 | PARAM_PERSISTENT, velSrc, &g_app.vel_src)
+PARAM_ADD(PARAM_FLOAT | PARAM_PERSISTENT, etaTau, &g_app.eta_tau)
 PARAM_ADD(PARAM_UINT8, reset, &g_app.reset_request)
 PARAM_ADD(PARAM_UINT8, posSplit, &g_app.pos_split)
 PARAM_GROUP_STOP(ctrlFq)
@@ -876,6 +924,10 @@ LOG_ADD(LOG_FLOAT, distX, &g_app.core.est.dist[0])
 LOG_ADD(LOG_FLOAT, distY, &g_app.core.est.dist[1])
 LOG_ADD(LOG_FLOAT, distZ, &g_app.core.est.dist[2])
 LOG_ADD(LOG_FLOAT, mass, &g_app.core.mass_est) /* the mass estimate m_hat (kg; the core's 'Mass estimate') */
+LOG_ADD(LOG_FLOAT, eta1, &g_app.eta[0]) /* each motor's effectiveness, mean 1 (design note 'Motor effectiveness') */
+LOG_ADD(LOG_FLOAT, eta2, &g_app.eta[1])
+LOG_ADD(LOG_FLOAT, eta3, &g_app.eta[2])
+LOG_ADD(LOG_FLOAT, eta4, &g_app.eta[3])
 LOG_ADD(LOG_FLOAT, snapX, &g_app.ref.snap[0]) /* the snap derived from the commander's jerk (m/s^4, world) */
 LOG_ADD(LOG_FLOAT, snapY, &g_app.ref.snap[1])
 LOG_ADD(LOG_FLOAT, snapZ, &g_app.ref.snap[2])
