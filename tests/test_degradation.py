@@ -77,6 +77,31 @@ def level_thrust_max(draws, t_s: float = 10.0) -> float:
     return level(pp, COMBINATION["cg_offset"], gain)
 
 
+def test_the_level_thrust_is_the_linear_programme_solved():
+    """trajectories.checks.level_thrust_max solves its linear programme in closed form (the torque equations' null
+    vector); scipy's solver on the same programme (maximise sum u over 0 <= u_i <= g_i THRUST_MAX with no roll, pitch
+    or yaw torque about the CG) agrees to 1e-9 N on drawn CG offsets (to 8 mm) and motor gains (0 to 1.1, a dead
+    motor among them)."""
+    from scipy.optimize import linprog
+
+    from flatquat.sim.simulation import build_plant
+    from flatquat.trajectories.checks import level_thrust_max as level
+    pp = build_plant(SimOptions(profile="crazyflie", vehicle="crazyflie21"))
+    a, k = 0.707106781 * pp.arm_length, pp.thrust2torque
+    rng = np.random.default_rng(3)
+    for i in range(200):
+        c = rng.uniform(-0.008, 0.008, 2)
+        g = rng.uniform(0.5, 1.1, 4)
+        if i % 10 == 0:
+            g[rng.integers(4)] = 0.0
+        M = np.array([[-a - c[1], -a - c[1], a - c[1], a - c[1]], [-a + c[0], a + c[0], a + c[0], -a + c[0]],
+                      [-k, k, -k, k]])
+        r = linprog(-np.ones(4), A_eq=M, b_eq=np.zeros(3), bounds=[(0.0, gi * pp.thrust_max) for gi in g],
+                    method="highs")
+        assert r.success
+        assert level(pp, (c[0], c[1], 0.0), g) == pytest.approx(-r.fun, abs=1e-9), (c, g)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 2, 11])
 def test_past_the_motors_the_descent_is_as_slow_as_the_motors_allow(seed):

@@ -68,16 +68,26 @@ def level_thrust_max(plant, cg_offset=(0.0, 0.0, 0.0), motor_gain=(1.0, 1.0, 1.0
     """N: the most thrust the four motors give (each command at most THRUST_MAX, motor i giving motor_gain[i] of
     it) with the roll and pitch torques held at zero, the CG offset's -c x (T e_z) included, and no yaw torque: what
     a steady level flight can have, the plant having no yaw drag to balance a yaw torque (so a yaw that gives way
-    buys no thrust for long). The thrust and torques of sim/csrc/fqs_fw.c vehicle_wrench; a linear programme."""
-    from scipy.optimize import linprog
+    buys no thrust for long). The thrust and torques of sim/csrc/fqs_fw.c vehicle_wrench.
+
+    A linear programme in the motors' thrusts u_i = g_i f_i: three torque equations M u = 0 (of rank 3 for any CG
+    inside the arms) leave one direction, M's null vector n, so u = s n with s >= 0; that is feasible only when n
+    has no two signs, and then s goes up to the first motor at its limit, min g_i THRUST_MAX / n_i. Solved in that
+    closed form: a solver (scipy.optimize.linprog; tests/test_degradation.py checks the two agree) costs every
+    simulate 48 MB of imports."""
     g = np.asarray(motor_gain, dtype=float)
     a, k = 0.707106781 * plant.arm_length, plant.thrust2torque
     cx, cy = float(cg_offset[0]), float(cg_offset[1])
-    eq = np.array([[-a - cy, -a - cy, a - cy, a - cy],           # roll: arm (-f1 - f2 + f3 + f4) - T c_y
-                   [-a + cx, a + cx, a + cx, -a + cx],           # pitch: arm (-f1 + f2 + f3 - f4) + T c_x
-                   [-k, k, -k, k]]) * g                          # yaw: k (-f1 + f2 - f3 + f4)
-    r = linprog(-g, A_eq=eq, b_eq=np.zeros(3), bounds=[(0.0, plant.thrust_max)] * 4, method="highs")
-    return float(-r.fun) if r.success else 0.0
+    M = np.array([[-a - cy, -a - cy, a - cy, a - cy],            # roll: arm (-u1 - u2 + u3 + u4) - T c_y
+                  [-a + cx, a + cx, a + cx, -a + cx],            # pitch: arm (-u1 + u2 + u3 - u4) + T c_x
+                  [-k, k, -k, k]])                               # yaw: k (-u1 + u2 - u3 + u4)
+    n = np.linalg.svd(M)[2][-1]
+    n = n if n.sum() > 0 else -n
+    if np.any(n < -1e-12 * np.abs(n).max()) or np.any(g[n > 0] <= 0.0):
+        return 0.0
+    pos = n > 0
+    s = float(np.min(g[pos] * plant.thrust_max / n[pos]))
+    return s * float(n.sum())
 
 
 def check_trajectory(traj: Trajectory, plant, limits=None, dt: float = 0.005, vehicle=None,
