@@ -283,7 +283,7 @@ def render() -> dict[str, str]:
                                                     "constants (codegen/vehicles.py)."))
     files["fq_platform.h"] = vehicles.platform_header(banner("The vehicle of the firmware's platform "
                                                              "(codegen/vehicles.py)."))
-    files["fq_vehicles.c"] = vehicles.source(banner("The vehicles' controller profiles, from vehicles/design.py "
+    files["fq_vehicles.c"] = vehicles.source(banner("The vehicles' controller profiles, from vehicles/profiles.py "
                                                     "(codegen/vehicles.py)."))
     return dict(sorted(files.items()))
 

@@ -1,6 +1,6 @@
 """generated_c/fq_vehicles.[ch]: every vehicle of vehicles/ as the C the controller core and the Crazyflie app
 compile. For each vehicle: its controller profile (a `const fq_params_t` of the real fields, from
-vehicles/design.py `profile`), its firmware platform constants (the values of platform_defaults_<platform>.h: a
+vehicles/profiles.py `profile`), its firmware platform constants (the values of platform_defaults_<platform>.h: a
 firmware build takes them from its tree, the host stand-in from here) and the thrust reserve the app keeps; and
 the choice of the vehicle a firmware build flies, by its Kconfig platform.
 """
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from flatquat.codegen.emit_c import literal
 from flatquat.codegen.types import PARAMS
-from flatquat.vehicles import REGISTRY, design, paper
+from flatquat.vehicles import REGISTRY, design, paper, profiles
 from flatquat.vehicles.model import Vehicle
 
 # The platform constants of platform_defaults_<platform>.h, as the vehicle file holds them.
@@ -50,12 +50,12 @@ def header(banner: str) -> str:
     out += [f"#define FQ_VEHICLE_COUNT {len(vs)}", "/* CDEF-END */", "",
             "/* Each vehicle's firmware platform constants (platform_defaults_<platform>.h; the host stand-in's)",
             " * and the share of THRUST_MAX each motor keeps for the attitude loop (the worst steady torque at hover",
-            " * over the arms, vehicles/design.py). */"]
+            " * over the arms, vehicles/profiles.py). */"]
     for v in vs:
         for macro, attr, unit in PLATFORM_CONSTANTS:
             out.append(f"#define FQ_VEHICLE_{_id(v)}_{macro} {_float(getattr(v, attr))} /* {unit} */")
         out.append(f"#define FQ_VEHICLE_{_id(v)}_THRUST_RESERVE "
-                   f"{_float(design.profile(v)['thrust_reserve_frac'])} /* of THRUST_MAX */")
+                   f"{_float(profiles.profile(v)['thrust_reserve_frac'])} /* of THRUST_MAX */")
     out += [f"#define FQ_VEHICLE_TORQUE_SHARE {_float(design.TORQUE_SHARE)} /* of THRUST_MAX per motor per torque "
             "axis */", "",
             "/* The controller profiles (the options are fqc_params_vehicle's); a firmware image keeps only the one",
@@ -89,11 +89,11 @@ def source(banner: str) -> str:
     vs = list(REGISTRY.values())
     out = [banner.rstrip("\n"), '#include "fq_vehicles.h"']
     for v in vs:
-        sp, sa = design.profile(v)["pole_scales"]
+        sp, sa = profiles.profile(v)["pole_scales"]
         out += ["", f"/* {v.title} (vehicles/{v.name}.py): mass, J and the limits from the vehicle, the gains of",
                 f" * vehicles/design.py with its bandwidth scales {sp:g} (position) and {sa:g} (attitude). */",
                 f"const fq_params_t fq_vehicle_{v.name} = {{"]
-        out += _initializer(v.name, design.profile(v)["params"])
+        out += _initializer(v.name, profiles.profile(v)["params"])
         out.append("};")
     out += ["", "/* The paper's profile (vehicles/paper.py): its Section 4.1 vehicle, Table 1's gains, limits that never act. */",
             "const fq_params_t fq_profile_paper = {"]

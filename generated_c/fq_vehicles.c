@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT. Regenerate with `make codegen`.
  * Generator: flatquat codegen (codegen/generate.py), sympy 1.14.0, casadi 3.8.2, cffi 2.1.1.
- * The vehicles' controller profiles, from vehicles/design.py (codegen/vehicles.py).
+ * The vehicles' controller profiles, from vehicles/profiles.py (codegen/vehicles.py).
  */
 #include "fq_vehicles.h"
 

@@ -16,7 +16,7 @@
 
 /* Each vehicle's firmware platform constants (platform_defaults_<platform>.h; the host stand-in's)
  * and the share of THRUST_MAX each motor keeps for the attitude loop (the worst steady torque at hover
- * over the arms, vehicles/design.py). */
+ * over the arms, vehicles/profiles.py). */
 #define FQ_VEHICLE_CRAZYFLIE21_CF_MASS 0.029f /* kg */
 #define FQ_VEHICLE_CRAZYFLIE21_ARM_LENGTH 0.046f /* m */
 #define FQ_VEHICLE_CRAZYFLIE21_THRUST_MIN 0.012817578393224994f /* N per motor */

@@ -478,13 +478,13 @@ def set_platform(lib, v: VehicleParams) -> None:
     THRUST2TORQUE), the thrust reserve and the profile that controllerOutOfTreeInit reads (the stand-in's
     fq_standin_platform: a firmware build compiles them in, firmware_shim/standin/platform_defaults.h)."""
     from flatquat import vehicles
-    from flatquat.vehicles import design
+    from flatquat.vehicles import profiles
     body = vehicles.get(v.body)
     P = lib.fq_standin_platform
     P.vehicle = list(vehicles.REGISTRY).index(body.name)          # FQ_VEHICLE_* (generated in registry order)
     P.cf_mass, P.arm_length, P.thrust_min = body.mass, body.arm_length, body.thrust_min
     P.thrust_max, P.thrust2torque = body.thrust_max, body.thrust2torque
-    P.thrust_reserve = design.thrust_reserve_frac(body)
+    P.thrust_reserve = profiles.thrust_reserve_frac(body)
 
 
 def app_params(v: VehicleParams | None = None, values: tuple = ()):

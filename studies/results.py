@@ -249,8 +249,8 @@ def dob_sweep():
     closed-loop RMS error norm at 20 and 50 ms of motor lag, with the typical sensor noise, the linear prediction
     of vehicles/design.py, and the disturbed start (0.2 m, 10 deg, spinning) with 50 ms of lag."""
     from flatquat.sim.params import TYPICAL_NOISE
-    gd = gain_design()
-    pos, att = gd.axis_gains()
+    from flatquat.vehicles import design, loops
+    pos, att = design.axis_gains()
     rows = []
     for bw in DOB_SWEEP:
         prm = {"dob_bw": bw}
@@ -259,7 +259,7 @@ def dob_sweep():
                                 ("rms_20ms_noise_m", 0.02, TYPICAL_NOISE)):
             r[key] = _m(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=lag,
                         noise=noise, params=prm)[1]["rms_pos_err_norm_m"]
-        r["predicted_20ms_m"] = gd.figure8_drag_rms(pos, att, 0.02, dob_bw=bw)
+        r["predicted_20ms_m"] = loops.figure8_drag_rms(pos, att, 0.02, dob_bw=bw)
         run, m = _m(profile="crazyflie", motor_lag=0.05, init_pos_err=(0.2, -0.1, 0.1),
                     init_att_err=(0.1234, 0.1234, 0), init_rate=(3, -2, 5), params=prm, pushes=False, t_end=8.0,
                     drag=False)
@@ -288,21 +288,15 @@ def dob_noise_sweep() -> list[dict]:
     return rows
 
 
-def gain_design():
-    """flatquat.vehicles.design (how the crazyflie profile's gains were chosen)."""
-    from flatquat.vehicles import design
-    return design
-
-
 def _pole_gains(wp: float, wa: float, zeta: float = 0.5, p: float = 1.0, zeta_a: float = 0.9) -> dict:
     """Gains of the family of vehicles/design.py: position (s^2 + 2 zeta wp s + wp^2)(s + p),
     attitude s^2 + 2 zeta_a wa s + wa^2 (yaw as the profile), integrator clamp 0.5 g / K_i."""
-    gd = gain_design()
-    kp, kd, ki = gd.pid_from_poles(wp, zeta, p)
-    kpq, kdq = gd.pd_from_poles(wa, zeta_a)
-    kpy, kdy = gd.pd_from_poles(*gd.YAW_POLES[:2])
+    from flatquat.vehicles import design
+    kp, kd, ki = design.pid_from_poles(wp, zeta, p)
+    kpq, kdq = design.pd_from_poles(wa, zeta_a)
+    kpy, kdy = design.pd_from_poles(*design.YAW_POLES[:2])
     return {"kp_xi": (kp,) * 3, "kd_xi": (kd,) * 3, "ki_xi": (ki,) * 3, "kp_q": (kpq, kpq, kpy),
-            "kd_q": (kdq, kdq, kdy), "int_xi_max": (gd.A_INT_MAX / ki,) * 3}
+            "kd_q": (kdq, kdq, kdy), "int_xi_max": (design.A_INT_MAX / ki,) * 3}
 
 
 def gain_sweep():
@@ -311,7 +305,7 @@ def gain_sweep():
     and 50 ms of lag, the linear prediction, the closed-loop RMS, and the disturbed start of the closed-loop
     tests (0.2/-0.1/0.1 m, 10 deg, 3/-2/5 rad/s) with a 50 ms lag. The first row is the profile's former design
     ((s^2 + 4.5 s + 6.25)(s + 0.3), attitude 9 rad/s)."""
-    gd = gain_design()
+    from flatquat.vehicles import loops
     rows = []
     for wp, wa, zeta, p in GAIN_SWEEP:
         prm = {**_pole_gains(wp, wa, zeta, p), **ALONE}
@@ -321,11 +315,11 @@ def gain_sweep():
         att = (prm["kp_q"][0], prm["kd_q"][0], 1.0)
         r = {"wp_rad_s": wp, "wa_rad_s": wa, "zeta": zeta, "p_rad_s": p}
         for tau in (0.02, 0.05):
-            z, re = gd.min_damping(pos, att, tau)
-            r[f"modulus_margin_{int(tau * 1e3)}ms"] = gd.margins(gd.loop_gain(pos, att, tau))["modulus"] \
+            z, re = loops.min_damping(pos, att, tau)
+            r[f"modulus_margin_{int(tau * 1e3)}ms"] = loops.margins(loops.loop_gain(pos, att, tau))["modulus"] \
                 if re < 0 else 0.0
             r[f"min_damping_{int(tau * 1e3)}ms"] = z
-        r["predicted_20ms_m"] = gd.figure8_drag_rms(pos, att, 0.02) if r["min_damping_50ms"] > 0 else float("nan")
+        r["predicted_20ms_m"] = loops.figure8_drag_rms(pos, att, 0.02) if r["min_damping_50ms"] > 0 else float("nan")
         for key, lag, ff in (("rms_20ms_m", 0.02, False), ("rms_20ms_ff_m", 0.02, True), ("rms_50ms_m", 0.05, False)):
             r[key] = _m(scenario="figure8", period=4.0, profile="crazyflie", motor_lag=lag,
                         drag_feedforward=ff, params=prm)[1]["rms_pos_err_norm_m"]

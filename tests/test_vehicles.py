@@ -15,7 +15,7 @@ from flatquat.codegen import bindings
 from flatquat.codegen.types import PARAMS
 from flatquat.sim import firmware
 from flatquat.sim.params import VEHICLES, vehicle
-from flatquat.vehicles import design
+from flatquat.vehicles import design, profiles
 from flatquat.vehicles.model import Realism, Vehicle
 from tooling import need, need_firmware_tree
 
@@ -37,10 +37,10 @@ def test_every_number_has_its_source(v):
 
 @pytest.mark.parametrize("v", ALL, ids=IDS)
 def test_the_design_meets_its_criteria_for_each_vehicle(v):
-    prof = design.profile(v)
+    prof = profiles.profile(v)
     sp, sa = prof["pole_scales"]
-    d = {**design.gains_at(sp, sa), "lead_tau": v.motor_lag}
-    assert design.meets_criteria(d, v.motor_lag, v.motor_lag_worst)
+    d = {**profiles.gains_at(sp, sa), "lead_tau": v.motor_lag}
+    assert profiles.meets_criteria(d, v.motor_lag, v.motor_lag_worst)
     p = prof["params"]
     # the position loop may command what the motors give less the attitude loop's reserve, and that still carries
     # the vehicle at the tilt limit
@@ -54,7 +54,7 @@ def test_the_design_meets_its_criteria_for_each_vehicle(v):
 
 def test_crazyflie21_is_the_crazyflie_profile_unchanged():
     """The rule for any vehicle gives crazyflie21 its gains of design() (bandwidth scales 1, 1)."""
-    prof = design.profile(vehicles.get("crazyflie21"))
+    prof = profiles.profile(vehicles.get("crazyflie21"))
     assert prof["pole_scales"] == (1.0, 1.0)
     d = design.design()
     for k in ("kp_xi", "kd_xi", "ki_xi", "kp_q", "kd_q", "ki_q", "int_q_max", "int_xi_max", "thrust_max",
@@ -67,9 +67,9 @@ def test_a_slower_vehicle_gets_slower_gains():
     still meet the criteria (a test of the rule, not of one vehicle's numbers)."""
     cf = vehicles.get("crazyflie21")
     slow = cf.replace(name="slow", motor_lag=2.5 * cf.motor_lag, motor_lag_worst=2.5 * cf.motor_lag_worst)
-    sp, sa = design.pole_scales(slow.motor_lag, slow.motor_lag_worst)
+    sp, sa = profiles.pole_scales(slow.motor_lag, slow.motor_lag_worst)
     assert sp * sa < 1.0
-    assert design.profile(slow)["params"]["kp_xi"][0] < design.profile(cf)["params"]["kp_xi"][0]
+    assert profiles.profile(slow)["params"]["kp_xi"][0] < profiles.profile(cf)["params"]["kp_xi"][0]
 
 
 @pytest.mark.parametrize("precision", ["double", "float"])
@@ -79,7 +79,7 @@ def test_the_generated_profiles_are_the_designs(precision):
     assert lib.FQ_VEHICLE_COUNT == len(ALL)
     for i, v in enumerate(ALL):
         assert getattr(lib, f"FQ_VEHICLE_{v.name.upper()}") == i
-        want = design.profile(v)["params"]
+        want = profiles.profile(v)["params"]
         got = lib.fq_vehicle_params[i]
         for f in PARAMS.fields:
             if not f.real:
@@ -106,7 +106,7 @@ def test_the_app_is_built_for_its_vehicle(name):
     p = firmware.app_params(vehicle(name))
     f32 = np.float32
     assert p.mass == f32(v.mass)
-    want = design.profile(v)
+    want = profiles.profile(v)
     assert p.kp_xi[0] == f32(want["params"]["kp_xi"][0]) and p.ki_q[2] == f32(want["params"]["ki_q"][2])
     tm = f32(4.0) * (f32(1.0) - f32(want["thrust_reserve_frac"])) * f32(v.thrust_max)
     assert p.thrust_max == tm
@@ -118,7 +118,8 @@ def test_the_app_is_built_for_its_vehicle(name):
 def test_the_registry_is_the_vehicle_files():
     """Each name of MODULES is a vehicle file of that name; every one is a --vehicle of the simulation."""
     from pathlib import Path
-    files = {p.stem for p in Path(vehicles.__file__).parent.glob("*.py")} - {"__init__", "model", "design", "paper"}
+    files = {p.stem for p in Path(vehicles.__file__).parent.glob("*.py")} - {"__init__", "model", "design", "loops", "profiles",
+                                                                        "paper"}
     assert list(vehicles.REGISTRY) == list(vehicles.MODULES) and set(vehicles.MODULES) == files
     assert vehicles.DEFAULT in vehicles.REGISTRY
     for n, v in vehicles.REGISTRY.items():

@@ -1,5 +1,6 @@
 """The vehicles and their control design: one module per vehicle with every physical number and its source
-(vehicles/model.py says what a vehicle holds; design.py derives the controller's gains and limits from it).
+(vehicles/model.py says what a vehicle holds; profiles.py derives the controller's gains and limits from it by
+the rules of design.py, with the loop analysis of loops.py).
 
 A new vehicle is its module (vehicles/<name>.py defining VEHICLE) and its name in MODULES. vehicles/paper.py is the
 paper's own profile (Section 4.1, Table 1), not a vehicle of the firmware.

@@ -2,7 +2,8 @@
 
 A vehicle module (`vehicles/crazyflie21.py`, ...) defines `VEHICLE = Vehicle(...)`; `vehicles/__init__.py` lists the
 modules. From that one object:
-  - vehicles/design.py derives the controller's gains and limits (`design.profile(vehicle)`);
+  - vehicles/profiles.py derives the controller's gains and limits (`profiles.profile(vehicle)`) by the rules of
+    vehicles/design.py;
   - `flatquat codegen` writes them, with the firmware's platform constants, into generated_c/fq_vehicles.[ch], which
     the controller core (`fqc_params_vehicle`) and the Crazyflie app compile (the app built in a firmware tree
     takes the platform constants from the tree's platform_defaults_<platform>.h instead, and a test holds the two

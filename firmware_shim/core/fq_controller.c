@@ -50,7 +50,7 @@
  *     (h the horizontal command), so that the horizontal keeps up to h_reserve a_max of the thrust while the
  *     altitude needs the rest: a vehicle near its thrust limit climbing back would otherwise leave the horizontal
  *     nothing, and the tilt a steady torque leaves before the attitude integrator holds it (h_reserve's size,
- *     vehicles/design.py h_reserve) drifted it sideways (55 mm; 13 mm with the reserve). The altitude loses at most
+ *     vehicles/profiles.py h_reserve) drifted it sideways (55 mm; 13 mm with the reserve). The altitude loses at most
  *     1 - sqrt(1 - h_reserve^2) of a_max (0.7 % at 0.12). The result is always inside
  *     the flat maps' domain (a_z > 0: no free fall, not downward, every |q3| < 1 feasible via 'Yaw to q3'). While the
  *     guard is active the feed-forward rates are zero (the command is no longer the reference's).
@@ -211,7 +211,7 @@ void fqc_params_paper(fqc_params_t *p)
 void fqc_params_vehicle(fqc_params_t *p, const fqc_params_t *vehicle)
 {
   /* The model, gains, limits and rates of a vehicle of vehicles/ (generated_c/fq_vehicles.c: the vehicle file's
-   * numbers through vehicles/design.py profile()), flown with: */
+   * numbers through vehicles/profiles.py profile()), flown with: */
   *p = *vehicle;
   p->rate_source = FQC_RATES_ANALYTIC; /* the exact reference rates of the flat map */
   p->q3_source = FQC_Q3_FROM_YAW;      /* q3 from the setpoint's yaw (the chart) */
