@@ -171,6 +171,15 @@ class FlyResult:
     rows: list = field(default_factory=list)
     ref_of: object = None                 # row -> the reference position it was scored against
 
+    def estimates(self) -> dict | None:
+        """What the app had learnt of the vehicle when the log ended (LOG ctrlFq.mass, eta1..eta4: the mass estimate,
+        kg, and each motor's effectiveness M1..M4), or None when the vehicle does not log them."""
+        keys = ["ctrlFq.mass"] + [f"ctrlFq.eta{i}" for i in range(1, 5)]
+        last = next((r for r in reversed(self.rows) if all(r.get(k) is not None for k in keys)), None)
+        if last is None:
+            return None
+        return {"mass_kg": float(last["ctrlFq.mass"]), "motor_effectiveness": [float(last[k]) for k in keys[1:]]}
+
     def attitude(self) -> dict:
         """flatquat simulate's attitude figures of the flight over the window: the angle between the vehicle's
         estimated attitude and the app's reference attitude (ctrlFq.qr, RMS and max, deg), the largest tilt."""
@@ -211,6 +220,9 @@ def _log_blocks(cf, period_ms: int, offboard: bool) -> list:
     if have("ctrlFq", "errX"):
         blocks.append(_log_config("app", 2 * period_ms, [(f"ctrlFq.err{c}", "float") for c in "XYZ"] +
                                   [(f"ctrlFq.dist{c}", "float") for c in "XYZ"]))
+    if have("ctrlFq", "eta1"):   # what the app learns of the vehicle: slow, a block at a tenth of the state's rate
+        blocks.append(_log_config("estimates", 10 * period_ms, [("ctrlFq.mass", "float")] +
+                                  [(f"ctrlFq.eta{i}", "float") for i in range(1, 5)]))
     if have("sim", "x"):
         blocks.append(_log_config("truth", period_ms, [(f"sim.{c}", "float") for c in "xyz"]))
     return blocks

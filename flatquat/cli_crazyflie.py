@@ -9,7 +9,7 @@ import json
 import sys
 import time
 
-from flatquat.cli_flight import input_errors
+from flatquat.cli_flight import app_estimates_line, input_errors
 from flatquat.cli_options import (POSITIONING_ANCHORS_HELP, _add_app_param, _add_coordinates, _add_fault_options,
                                   _add_pushes, _add_takeoff_duration, _add_time_scale, _add_vehicle_options,
                                   _add_positioning, _Formatter, _pushes, _raw, app_params_from, positioning_fields,
@@ -298,6 +298,8 @@ def fly_main(argv: list[str]) -> int:
     print(f"flatquat fly: {r.mode}: max tilt {att['max_tilt_deg']:.1f} deg" +
           (f", attitude error against the app's reference RMS {att['rms_att_err_deg']:.2f} deg, max "
            f"{att['max_att_err_deg']:.2f} deg" if "rms_att_err_deg" in att else ""))
+    if r.estimates() is not None:
+        print(f"flatquat fly: {r.mode}: " + app_estimates_line(r.estimates()))
     if a.plot:
         print("wrote " + ", ".join(gs.plot_flight(r, a.plot, o)))
     return 0
