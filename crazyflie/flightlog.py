@@ -171,6 +171,16 @@ class FlyResult:
     rows: list = field(default_factory=list)
     ref_of: object = None                 # row -> the reference position it was scored against
 
+    def stage_shares(self) -> tuple[float, float] | None:
+        """(yaw, descent): the shares of the logged samples in the window at each stage above nominal (LOG
+        ctrlFq.stage 1: the yaw gave way, 2: the thrust did), or None when the vehicle does not log it."""
+        s = [r["ctrlFq.stage"] for r in self.rows
+             if self.window_ms[0] <= r["t_ms"] < self.window_ms[1] and r.get("ctrlFq.stage") is not None]
+        if not s:
+            return None
+        s = np.asarray(s)
+        return float(np.mean(s == 1)), float(np.mean(s == 2))
+
     def estimates(self) -> dict | None:
         """What the app had learnt of the vehicle when the log ended (LOG ctrlFq.mass, eta1..eta4: the mass estimate,
         kg, and each motor's effectiveness M1..M4), or None when the vehicle does not log them."""
@@ -214,6 +224,8 @@ def _log_blocks(cf, period_ms: int, offboard: bool) -> list:
     att = [(f"stateEstimate.q{c}", "float") for c in "xyzw"]
     if have("ctrlFq", "thrust"):
         att += [("ctrlFq.thrust", "float"), ("ctrlFq.status", "uint32_t")]
+    if have("ctrlFq", "stage"):   # the stage at the motors (25 of a block's 26 bytes)
+        att += [("ctrlFq.stage", "uint8_t")]
     blocks.append(_log_config("attitude", 2 * period_ms, att))
     if have("ctrlFq", "qr0"):
         blocks.append(_log_config("reference", 2 * period_ms, [(f"ctrlFq.qr{i}", "float") for i in range(4)]))

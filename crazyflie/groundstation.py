@@ -246,7 +246,9 @@ def fly(o: FlyOptions, out=print) -> FlyResult:
     if opener.is_alive() or failure or not scf.is_link_open():
         cf.close_link()
         why = str(failure[0]).splitlines()[0] if failure else f"no answer within {o.connect_timeout:g} s"
-        raise FlyError(f"{o.uri}: cannot connect: {why}")
+        hint = (" (is `flatquat sim-server` running on that port?)" if o.uri.startswith("udp://") else
+                " (is the Crazyradio plugged in and the Crazyflie on?)" if o.uri.startswith("radio://") else "")
+        raise FlyError(f"{o.uri}: cannot connect: {why}{hint}")
     try:
         _check_app(cf)
         _set_app_params(cf, o.app_params)

@@ -128,7 +128,7 @@ def compare_main(argv: list[str]) -> int:
 # ----------------------------------------------------------------------------------------------------------------
 def sim_server_main(argv: list[str]) -> int:
     from flatquat.crazyflie.simserver import server
-    ap = Parser(prog="flatquat sim-server",
+    ap = Parser(prog="flatquat sim-server", formatter_class=_Formatter,
                 description="A simulated Crazyflie for cflib over UDP (udp://127.0.0.1:19850): the out-of-tree app "
                             "in the loop on the simulated vehicle (the firmware loop of flatquat simulate).")
     ap.add_argument("--host", default=server.DEFAULT_HOST, help=f"address to listen on (default {server.DEFAULT_HOST})")
@@ -298,6 +298,10 @@ def fly_main(argv: list[str]) -> int:
     print(f"flatquat fly: {r.mode}: max tilt {att['max_tilt_deg']:.1f} deg" +
           (f", attitude error against the app's reference RMS {att['rms_att_err_deg']:.2f} deg, max "
            f"{att['max_att_err_deg']:.2f} deg" if "rms_att_err_deg" in att else ""))
+    if r.stage_shares() is not None:
+        yaw_s, desc_s = r.stage_shares()
+        print(f"flatquat fly: {r.mode}: stages at the motors: the yaw gave way {100 * yaw_s:.3g} % of the logged "
+              f"samples, the thrust (a descent, the yaw rate held at its bound) {100 * desc_s:.3g} %")
     if r.estimates() is not None:
         print(f"flatquat fly: {r.mode}: " + app_estimates_line(r.estimates()))
     if a.plot:

@@ -30,6 +30,13 @@ def input_errors(*kinds):
     except InputError:
         raise
     except (ValueError, *kinds) as e:
+        from flatquat.sim.firmware import AppParamsRejected
+        if isinstance(e, AppParamsRejected):      # say each one's range, from the code (`flatquat app-params`)
+            from flatquat.crazyflie.paramtable import rows
+            rng = {r["name"]: r["range"] for r in rows()[0]}
+            raise InputError(f"{e}: each must be " + "; ".join(f"{n} {rng[n]}" for n in dict.fromkeys(e.names)
+                                                                if n in rng) +
+                             ", and the set as a whole valid (`flatquat app-params` lists them)") from e
         raise InputError(str(e)) from e
 
 
@@ -110,7 +117,7 @@ def run_flight(o, out: FlightOutput) -> int:
               f"reference's exact demand is outside for {ref_s:.3g} s of it")
     share = m.get("status_share") or {}
     yaw_s, desc_s = share.get("FQC_ST_YAW_YIELD", 0.0), share.get("FQC_ST_DESCENT", 0.0)
-    if run is not None and (yaw_s > 0 or desc_s > 0):   # the app's stages of degradation (LOG ctrlFq.stage)
+    if run is not None and o.vehicle:   # the app's stages of degradation (LOG ctrlFq.stage), 0 % too
         print(f"stages at the motors: the yaw gave way {100 * yaw_s:.3g} % of the ticks, the thrust (a descent, the "
               f"yaw rate held at its bound) {100 * desc_s:.3g} %")
     if run is not None and m.get("max_att_err_deg", 0.0) > 90.0:   # a heading turned more than a quarter turn
@@ -162,7 +169,8 @@ def app_estimates_line(e: dict) -> str:
     """What the app learnt of the vehicle by the end of the flight (LOG ctrlFq.mass, eta1..eta4)."""
     eta = "/".join(f"{x:.3f}" for x in e["motor_effectiveness"])
     return (f"the app's estimates at the end: mass {1e3 * e['mass_kg']:.1f} g, motor effectiveness M1..M4 {eta} "
-            "(mean 1; a worn motor shows low with its yaw torque, a CG offset as the two motors on its side low)")
+            "(mean 1; a worn motor shows low with its yaw torque, a CG offset as the two motors on its side low; "
+            "the mass is what the thrust carries, so the motors' common loss counts in it)")
 
 
 def _convention(traj) -> str:

@@ -433,6 +433,17 @@ def _var_table(ffi, t) -> dict:
     return out
 
 
+class AppParamsRejected(ValueError):
+    """The app refused a set of PARAM values (controllerOutOfTreeTest): `names` are the parameters written."""
+
+    def __init__(self, message: str, names: tuple = ()):
+        super().__init__(message)
+        self.names = tuple(names)
+
+    def __reduce__(self):                        # across the Monte Carlo's worker processes, names kept
+        return type(self), (str(self), self.names)
+
+
 def set_app_params(ffi, lib, values) -> None:
     """Write PARAM variables of the app's group ctrlFq, as cfclient / cflib's param.set_value do: each (name, value)
     of `values` into its variable (float or uint8 by its PARAM type), then its callback (the firmware's param task
@@ -457,8 +468,8 @@ def set_app_params(ffi, lib, values) -> None:
         if e.callback != ffi.NULL:
             e.callback()
     if values and not lib.controllerOutOfTreeTest():
-        raise ValueError("app parameters " + ", ".join(f"ctrlFq.{n}={v:g}" for n, v in values) +
-                         ": the app rejects the set (fqc_params_valid)")
+        raise AppParamsRejected("app parameters " + ", ".join(f"ctrlFq.{n}={v:g}" for n, v in values) +
+                                ": the app rejects the set (fqc_params_valid)", tuple(n for n, _ in values))
 
 
 def param_table(ffi, lib) -> dict:

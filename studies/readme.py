@@ -94,7 +94,8 @@ def _paper_rows(r: dict) -> list[str]:
     a, n = st["analytic"], st["numeric"]
     how = "the C core in the paper's loop"
     return [_row("Paper, Section 4.2, no drag", f"max error {_sci(nd)} m (float), {_sci(nd_d)} m (double)", how),
-            _row("Paper, with its drag (30) and the three pushes", f"max error {_mm(dr)} mm; {rec_txt}", how),
+            _row("Paper, with its drag (30); then the three pushes", f"max error {_mm(dr)} mm without the pushes; "
+                 f"with them, {rec_txt}", how),
             _row("Table 1's attitude gains, attitude rate", f"stable at {_hz(a['lowest_stable_hz'])} Hz, unstable "
                  f"at {_hz(a['highest_unstable_hz'])} Hz (numerical q_r rates: {_hz(n['lowest_stable_hz'])} / "
                  f"{_hz(n['highest_unstable_hz'])} Hz)", "the firmware loop")]

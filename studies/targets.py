@@ -62,7 +62,7 @@ def cases() -> list[Case]:
         Case("figure-8 T=4 s, 20 ms lag", "<= 10 mm RMS", dict(**F4), f4, limits={"rms_pos_err_norm_m": 0.010}),
         Case("figure-8 T=4 s, 50 ms lag", "<= 15 mm RMS", dict(**F4, motor_lag=0.05), f4,
              limits={"rms_pos_err_norm_m": 0.015}),
-        Case("hover", "<= 2 mm RMS, <= 0.5 deg RMS attitude jitter", dict(**HOVER), hv, extra=("jitter",),
+        Case("hover", "<= 2 mm RMS, <= 0.5 deg RMS attitude jitter", dict(**HOVER), hv, extra=("jitter", "settle"),
              limits={"rms_pos_err_norm_m": 0.002, "rms_tilt_deg": 0.5}),
         Case("hover, CG 5 mm + m1 at 85 %", "attitude RMS <= 1 deg (no limit cycle); <= 3 mm",
              dict(**HOVER, vehicle_overrides={**CG5, **WEAK}), f"{hv} --set cg_offset=5,0,0 --motor-fault 1 0.85 0 1e9",
@@ -245,7 +245,11 @@ def report(rows: dict) -> list[str]:
             other.append(f"alt. loss {mm(r['altitude_loss_m'])} mm, lateral {mm(r['lateral_m'])} mm, recovery "
                          + (f"{rec:.2f} s" if rec is not None else "never"))
         if "settle_s" in r:
-            other.append("settle " + (f"{r['settle_s']:.2f} s" if r["settle_s"] is not None else "never"))
+            fmt = lambda s: f"{s:.2f} s" if s is not None else "never"   # noqa: E731
+            nominal = rows.get("hover", {})
+            other.append("settle " + fmt(r["settle_s"]) + (f" (the nominal-mass hover: {fmt(nominal['settle_s'])}, "
+                                                           "the estimate's own error)"
+                                                           if name != "hover" and "settle_s" in nominal else ""))
         if "undershoot_m" in r:
             st = r["step_settle_s"]
             other.append(f"undershoot {mm(r['undershoot_m'])} mm, lowest {r['min_z_m']:.3f} m, settle "

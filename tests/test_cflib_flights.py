@@ -292,6 +292,7 @@ def test_fly_refusals_are_one_line_and_fly_nothing(tmp_path, capsys, figure8_csv
         rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--trajectory", str(figure8_csv), "--cache",
                                 str(tmp_path), "--time-scale", "0.8", "--csv", str(tmp_path / "f.csv"))
         assert rc == 0 and "onboard: RMS position error" in out
+        assert re.search(r"onboard: stages at the motors: the yaw gave way [0-9.]+ % of the logged samples", out), out
         # what the app learnt, logged from the vehicle (ctrlFq.mass, eta1..eta4): the simulated crazyflie21's mass
         est = re.search(r"onboard: the app's estimates at the end: mass ([0-9.]+) g, motor effectiveness M1..M4 "
                         r"([0-9.]+)/([0-9.]+)/([0-9.]+)/([0-9.]+)", out)
