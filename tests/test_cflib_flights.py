@@ -159,12 +159,15 @@ def test_the_papers_experiment_offboard_with_the_firmwares_filter_on_the_papers_
     """`flatquat sim-server --positioning lps-twr:paper6 --bindings DIR`: the firmware's own filter fed by Loco TWR on
     the paper's 6 anchors makes the state the app and the log read; the position law offboard through cflib flies
     the paper's scenario within 1.5 times the app's onboard flight of the same case (studies/paper_experiment.py;
-    measured 292 and 261 mm, seed 0), and kalman.varPX is the filter's own covariance."""
+    measured 280-310 mm in four flights and 261 mm, seed 0), and kalman.varPX is the filter's own covariance. In real
+    time (--speed 1): at 3 times it the ground station's 100 Hz loop in Python needs 300 Hz of the wall clock, and
+    its late setpoints spread the offboard error over 272-686 mm in eight flights, which is the link's timing, not
+    the law."""
     from cflib.crazyflie.log import LogConfig
     from cflib.crazyflie.syncLogger import SyncLogger
     from flatquat.studies import paper_experiment
     onboard = paper_experiment.experiment(str(bindings), pushes=False)[1][1]["rms_pos_err_norm_m"]
-    args = ("--speed", "3", "--start", "1.8", "2.27", "--positioning", "lps-twr:paper6", "--bindings", str(bindings))
+    args = ("--speed", "1", "--start", "1.8", "2.27", "--positioning", "lps-twr:paper6", "--bindings", str(bindings))
     with server(*args) as srv:
         cflib.crtp.init_drivers()
         with SyncCrazyflie(srv.uri, cf=Crazyflie(rw_cache=str(tmp_path))) as scf:
