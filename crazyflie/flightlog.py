@@ -204,9 +204,14 @@ class FlyResult:
 
 
 # ---------------------------------------------------------------------------------------------------------------
+# cflib's LogConfig sends its period in 10 ms units, 1 to 254 (cflib/crazyflie/log.py): the slower blocks of a slow
+# --rate are kept at the longest period it can send
+LOG_PERIOD_MAX_MS = 2540
+
+
 def _log_config(name, period_ms, variables):
     from cflib.crazyflie.log import LogConfig
-    lc = LogConfig(name=name, period_in_ms=period_ms)
+    lc = LogConfig(name=name, period_in_ms=min(period_ms, LOG_PERIOD_MAX_MS))
     for v, t in variables:
         lc.add_variable(v, t)
     return lc

@@ -128,3 +128,20 @@ def test_thrust_units_are_clipped_to_the_firmware_range():
     q, _ = _q_ref((0.0, 0.0, 0.0))
     assert cfly.legacy_setpoint(q, 10.0, 0.0)[3] == cfly.LEGACY_THRUST_MAX      # 60000 (MAX_THRUST)
     assert cfly.legacy_setpoint(q, 0.0, 0.0)[3] == cfly.LEGACY_THRUST_MIN       # never the motors-off range
+
+
+def test_every_log_block_has_a_period_cflib_can_send():
+    """fly's log blocks at the slowest --rate (0.4 Hz: a 2500 ms state period; the attitude block at twice it, the
+    estimates at ten times) stay within the 10-2540 ms cflib's LogConfig sends (in 10 ms units, 1 to 254); beyond it
+    cflib raised "The log configuration is too large or has an invalid parameter" before the flight."""
+    from types import SimpleNamespace
+    from flatquat.crazyflie.flightlog import _log_blocks
+    names = {"stateEstimate": dict.fromkeys(["x", "y", "z", "vx", "vy", "vz", "yaw", "qx", "qy", "qz", "qw"]),
+             "ctrltarget": dict.fromkeys("xyz"), "sim": dict.fromkeys("xyz"),
+             "ctrlFq": dict.fromkeys(["thrust", "status", "stage", "qr0", "errX", "eta1"])}
+    cf = SimpleNamespace(log=SimpleNamespace(toc=SimpleNamespace(toc=names)))
+    for rate in (0.4, 100.0):
+        for offboard in (False, True):
+            blocks = _log_blocks(cf, max(10, int(round(1000.0 / rate))), offboard)
+            assert {b.name for b in blocks} >= {"state", "attitude", "estimates"}
+            assert all(10 <= b.period_in_ms <= 2540 for b in blocks), [(b.name, b.period_in_ms) for b in blocks]
