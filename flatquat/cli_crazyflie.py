@@ -251,7 +251,7 @@ def _fly_parser():
     # cflib's LogConfig sends its period in 10 ms units, 1 to 255 (cflib/crazyflie/log.py: int(period_in_ms / 10),
     # added only when 0 < period < 0xFF): 100 Hz down to 1000 / 2540 ms = 0.4 Hz
     o.add_argument("--rate", type=real(0.4, 100.0, unit="Hz"), default=100.0, metavar="HZ",
-                   help="state log rate, Hz, 0.4-100 (offboard: the loop's; default 100)")
+                   help="state log rate, Hz, 0.4-100 (offboard: the loop's, more than 2; default 100)")
     o.add_argument("--csv", metavar="FILE.csv", help="the flight's log")
     o.add_argument("--plot", metavar="DIR", help="the flight against the reference: flatquat simulate's figures")
     o.add_argument("--cache", metavar="DIR", help="cflib's TOC cache folder")
@@ -268,6 +268,11 @@ def fly_main(argv: list[str]) -> int:
     logging.getLogger("cflib").setLevel(logging.CRITICAL)
     if a.setpoint != "attitude" and a.onboard:
         raise InputError("a setpoint kind of the offboard flight: it needs --offboard", "--setpoint")
+    from flatquat.crazyflie.simserver.commander_service import WDT_STABILIZE_MS
+    if not a.onboard and a.rate <= 1000.0 / WDT_STABILIZE_MS:
+        raise InputError(f"offboard, a setpoint goes at this rate, and the firmware levels the vehicle when the last "
+                         f"is older than {WDT_STABILIZE_MS} ms (supervisor.c COMMANDER_WDT_TIMEOUT_STABILIZE): more "
+                         f"than {1000.0 / WDT_STABILIZE_MS:g} Hz", "--rate")
     if a.geofence is not None and not all(a.geofence[i] < a.geofence[i + 3] for i in range(3)):
         raise InputError("each minimum must be below its maximum", "--geofence")
     app_params = app_params_from(a.app_param, check_names=False)     # the vehicle's TOC decides

@@ -273,6 +273,8 @@ def _fly_cli(capsys, *argv):
 def test_fly_refusals_are_one_line_and_fly_nothing(tmp_path, capsys, figure8_csv):
     rc, _, err = _fly_cli(capsys, "--onboard")
     assert rc == 2 and err.strip() == "flatquat: error: --onboard needs --trajectory FILE.csv (the pieces to upload)"
+    rc, _, err = _fly_cli(capsys, "--offboard", "--scenario", "hover", "--rate", "2")   # the commander's watchdog
+    assert rc == 2 and err.startswith("flatquat: error: --rate: offboard") and "more than 2 Hz" in err, err
     rc, _, err = _fly_cli(capsys, "--trajectory", str(tmp_path / "none.csv"))
     assert rc == 2 and err.startswith("flatquat: error: ") and "none.csv" in err and err.count("\n") == 1
     rc, _, err = _fly_cli(capsys, "--geofence", "0", "0", "0", "0", "1", "1", "--trajectory", str(figure8_csv))
