@@ -361,9 +361,13 @@ def _fly_offboard(o, cf, scf, rec, period_ms, out) -> FlyResult:
         p0 = [rec.latest[f"stateEstimate.{c}"] for c in "xyz"]
         ref, traj, (t_ref, t_end), total = _offboard_reference(o, p0)
         if rec.fence is not None:
-            for t in np.linspace(0.0, total, 800):
-                if not rec.fence.inside(ref(t)[0]):
-                    raise FlyError("the flight plan leaves the --geofence")
+            # the plan in the air, from the take-off's end to the landing's start, as the fence is watched in
+            # flight (Recorder.fence_active): on the ground the estimate's z is its noise about 0
+            for t in np.linspace(o.takeoff_time, t_end + o.hover_time, 800):
+                p = ref(t)[0]
+                if not rec.fence.inside(p):
+                    raise FlyError(f"the flight plan leaves the --geofence at {np.round(p, 3).tolist()} m, "
+                                   f"{t:.2f} s into it")
         for _ in range(3):
             com.send_setpoint(0, 0, 0, 0)                                  # unlock the thrust
         sending = True

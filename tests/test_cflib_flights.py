@@ -345,6 +345,22 @@ def test_leaving_the_geofence_in_flight_lands(tmp_path, capsys, figure8_csv):
     assert m.group(2) == "ok" and float(m.group(3)) < 0.03
 
 
+def test_offboard_the_geofence_holds_the_plan_in_the_air(tmp_path, capsys):
+    """Offboard, the plan is checked against the --geofence where the fence is watched in flight, from the
+    take-off's end to the landing's start: a box with its floor at z = 0 takes the figure-eight (the resting
+    estimate's z, its noise about 0, made the whole plan leave it before), and a box that cuts the figure refuses it
+    before the take-off, naming the first point outside."""
+    with server("--speed", "3") as srv:
+        rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--offboard", "--scenario", "figure8", "--period", "4",
+                                "--cache", str(tmp_path), "--geofence", "-2", "-2", "0", "2", "2", "3")
+        assert rc == 0 and "offboard: RMS position error" in out, err
+    with server("--speed", "3") as srv:
+        rc, out, err = _fly_cli(capsys, "--uri", srv.uri, "--offboard", "--scenario", "figure8", "--period", "4",
+                                "--cache", str(tmp_path), "--geofence", "-2", "-2", "0", "0.5", "2", "3")
+        assert rc == 2 and re.search(r"the flight plan leaves the --geofence at \[0\.5[0-9]*, ", err), err
+        assert not any("motors on" in line for line in srv.lines)
+
+
 def test_scan_interfaces_finds_two_vehicles_on_consecutive_ports():
     """cflib's UDP scan probes 127.0.0.1:19850-19859 with the null packet; --count 2 serves two vehicles."""
     free = []
