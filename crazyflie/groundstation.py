@@ -272,8 +272,9 @@ def _fly_onboard(o, cf, scf, rec, traj, period_ms, out) -> FlyResult:
     start = traj.sample(np.array([0.0])).pos[0]
     if rec.fence is not None and not o.relative:
         P = traj.sample(np.linspace(0, traj.duration, 500)).pos
-        if not all(rec.fence.inside(p) for p in P):
-            raise FlyError("the trajectory leaves the --geofence")
+        out_p = next((p for p in P if not rec.fence.inside(p)), None)
+        if out_p is not None:
+            raise FlyError(f"the trajectory leaves the --geofence at {np.round(out_p, 3).tolist()} m")
     n = _upload(cf, traj)
     out(f"flatquat fly: uploaded {n} pieces ({n * POLY4D_BYTES} bytes), {traj.duration:.2f} s")
     cf.param.set_value("stabilizer.controller", CONTROLLER_OOT)
@@ -291,8 +292,11 @@ def _fly_onboard(o, cf, scf, rec, traj, period_ms, out) -> FlyResult:
             here = [rec.latest["stateEstimate.x"], rec.latest["stateEstimate.y"], 0.0]
             P = traj.sample(np.linspace(0, traj.duration, 500)).pos - start
             z0 = o.takeoff_height if o.takeoff_height is not None else start[2]
-            if not all(rec.fence.inside(p + [here[0], here[1], z0]) for p in P):
-                raise FlyError("the trajectory, started here, leaves the --geofence")
+            out_p = next((p + [here[0], here[1], z0] for p in P if not rec.fence.inside(p + [here[0], here[1], z0])),
+                         None)
+            if out_p is not None:
+                raise FlyError(f"the trajectory, started here, leaves the --geofence at "
+                               f"{np.round(out_p, 3).tolist()} m")
         if feeder:
             feeder.start()
         height = o.takeoff_height if o.takeoff_height is not None else float(start[2])
