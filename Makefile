@@ -8,7 +8,7 @@ FQ     := $(VENV)/bin/flatquat
 STAMP  := $(VENV)/.installed
 # The bindings compile generated_c/, the controller core and the simulation's C: rebuild them whenever those change.
 C_SOURCES := $(wildcard generated_c/*.c generated_c/*.h firmware_shim/core/*.c firmware_shim/core/*.h \
-               firmware_shim/app/src/*.c firmware_shim/standin/*.h sim/csrc/*.c sim/csrc/*.h) \
+               firmware_shim/app/src/*.c firmware_shim/app/src/*.h firmware_shim/standin/*.h sim/csrc/*.c sim/csrc/*.h) \
              codegen/build_bindings.py sim/build_cloop.py sim/build_fw.py setup.py
 BINDINGS  := $(VENV)/.bindings
 

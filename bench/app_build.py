@@ -15,7 +15,7 @@ from pathlib import Path
 from flatquat.bench import controller
 from flatquat.bench.cases import Case
 
-from flatquat.paths import APP, GENERATED_C, STANDIN as FWSTUB  # the one stand-in of the firmware headers, shared with the tests
+from flatquat.paths import APP_SOURCES, GENERATED_C, STANDIN as FWSTUB  # the one stand-in of the firmware headers, shared with the tests
 WARMUP_TICKS = 20
 # FQ_STANDIN_NO_STORAGE_HOOK: the app's paramLogicStorageInit call is the firmware's (param_logic.c), not a
 # host's hook: the measured image has neither
@@ -84,7 +84,7 @@ BENCH_IO static void app_warmup(const float *x)
 
 
 def sources() -> list[Path]:
-    return sorted(APP.glob("*.c"))
+    return APP_SOURCES
 
 
 def include_dirs() -> list[Path]:

@@ -372,7 +372,7 @@ STEPS: tuple[Spec, ...] = (
     Spec("fq_velocity_update",
          "The velocity correction's next state: the state estimate's inconsistency with its own position's rate, "
          "low-passed, and the variance of its innovation.",
-         "fq_oot_controller.c, design note 'Velocity from the position'", "symbolic.steps.velocity_update",
+         "fq_app_velocity.c, design note 'Velocity from the position'", "symbolic.steps.velocity_update",
          (Arg("m", 0, "the measurement (the state estimate): pos, vel and acc are read", struct="fq_measurement_t"),
           Arg("c", 0, "the settings", struct="fq_velocity_set_t"),
           Arg("n", 1, "samples since the reset while var is a running mean", scalar=True),
@@ -383,7 +383,7 @@ STEPS: tuple[Spec, ...] = (
     Spec("fq_motor_gain_step",
          "One step of each motor's effectiveness estimate from the torque the body-frame attitude integrator holds, "
          "through the firmware's motor mixing; normalised to a mean of 1.",
-         "(27); fq_oot_controller.c, design note 'Motor effectiveness'", "symbolic.steps.motor_gain_update",
+         "(27); fq_app_motors.c, design note 'Motor effectiveness'", "symbolic.steps.motor_gain_update",
          (Arg("p", 0, "the parameter set: J, ki_q, dt_pos and thrust_ground are read", struct="fq_params_t"),
           Arg("int_q", 3, "the body-frame integrator of (27) (fqc_state_t int_q)"),
           Arg("thrust", 1, "T [N] of the last command", True),
@@ -397,7 +397,7 @@ STEPS: tuple[Spec, ...] = (
              "eta_next": steps.motor_gain_update(p, int_q, thrust, eta, on, arm, t2t, tau)}),
     Spec("fq_velocity_used",
          "The velocity the position law reads: the state estimate's plus the part of its inconsistency that stands "
-         "out of its noise.", "(19)-(20) read it; fq_oot_controller.c, design note 'Velocity from the position'",
+         "out of its noise.", "(19)-(20) read it; fq_app_velocity.c, design note 'Velocity from the position'",
          "symbolic.steps.velocity_used",
          (Arg("c", 0, "the settings", struct="fq_velocity_set_t"),
           Arg("x", 0, "the correction's state", struct="fq_velocity_t"),

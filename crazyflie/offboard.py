@@ -27,7 +27,7 @@ def legacy_setpoint(q_ref, thrust_n: float, yaw_now: float, thrust_max_per_motor
 
     * roll, pitch: the Euler angles (11) of q_ref (fq_euler, ZYX), in degrees. cflib puts -pitch on the wire and
       the firmware (crtp_commander_rpyt.c, angle mode) stores it as the legacy setpoint pitch; the app takes
-      -pitch of that (fq_oot_controller.c manual_tick, legacy sign) and rebuilds the attitude with fqc_quat_from_rpy
+      -pitch of that (fq_app_setpoint.c fqa_manual_tick, legacy sign) and rebuilds the attitude with fqc_quat_from_rpy
       (ZYX, as the firmware's rpy2quat): so cflib's pitch argument is (11)'s pitch, unchanged.
     * yaw rate: the legacy packet carries a yaw rate (deg/s), inverted by the firmware (attitudeRate.yaw = -yaw);
       the heading error wrap(yaw_r - yaw_now) of (11) is turned into a rate YAW_GAIN * error, sent negated.

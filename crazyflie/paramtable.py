@@ -186,13 +186,14 @@ def rows(app_sources=None, header: Path | None = None, core: Path | None = None)
     decl = declarations(app_sources)
     ptext = _params_header()
     fields = _struct_comments(ptext, "fq_params_t")
-    app_text = "\n".join(Path(f).read_text() for f in app_sources)
+    headers = sorted(Path(app_sources[0]).parent.glob("*.h"))      # fq_app_t: the app's own variables
+    app_text = "\n".join(Path(f).read_text() for f in [*app_sources, *headers])
     app_fields = _struct_comments(app_text, "fq_app_t")
     rng, joint = ranges(htext, ctext, ptext, app_options(app_text))
     vals = defaults([n for _, n, _ in decl])
     out = []
     for kind, name, var in decl:
-        m = re.fullmatch(r"g_app\.user\.(\w+)(?:\[(\d)\])?", var)
+        m = re.fullmatch(r"fqa_app\.user\.(\w+)(?:\[(\d)\])?", var)
         if m:
             field = m.group(1)
             unit, text = _unit_and_text(fields[field])

@@ -89,7 +89,7 @@ def setup_lists(base: Path) -> dict:
 
 
 def app_sources() -> list[Path]:
-    return sorted(paths.APP.glob("*.c"))
+    return paths.APP_SOURCES
 
 
 def app_includes() -> list[Path]:

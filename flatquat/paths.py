@@ -29,6 +29,7 @@ GENERATED_C = _data("generated_c")              # the committed generated C (fla
 FIRMWARE_SHIM = _data("firmware_shim")
 CORE = FIRMWARE_SHIM / "core"                   # hand-written controller core (fq_controller.[ch])
 APP = FIRMWARE_SHIM / "app" / "src"             # the Crazyflie out-of-tree adapter
+APP_SOURCES = sorted(APP.glob("*.c"))           # its files, as its Kbuild lists them (tests/test_adapter.py)
 STANDIN = FIRMWARE_SHIM / "standin"             # stand-in of the firmware headers (host builds, tests)
 FUZZ = FIRMWARE_SHIM / "fuzz"
 SIM_CSRC = _data("sim/csrc")                    # the simulation's C plant and loop

@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT. Regenerate with `make codegen`.
  * Generator: flatquat codegen (codegen/generate.py), sympy 1.14.0, casadi 3.8.2, cffi 2.1.1.
- * Implements (27); fq_oot_controller.c, design note 'Motor effectiveness' from symbolic.steps.motor_gain_update. Operations: 86.
+ * Implements (27); fq_app_motors.c, design note 'Motor effectiveness' from symbolic.steps.motor_gain_update. Operations: 86.
  */
 
 #include "fq_steps.h"

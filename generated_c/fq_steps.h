@@ -296,7 +296,7 @@ FQ_STEP_LINKAGE void fq_position_law_step(const fq_params_t *p, const fq_referen
 FQ_STEP_LINKAGE void fq_position_law_step_drag(const fq_params_t *p, const fq_reference_t *ref, const fq_position_err_t *err, const fq_position_state_t *x, const fq_estimate_t *est, fq_real analytic, fq_command_t *cmd, fq_position_state_t *x_next);
 
 /* fq_velocity_update: The velocity correction's next state: the state estimate's inconsistency with its own position's rate, low-passed, and the variance of its innovation.
- *   Paper: fq_oot_controller.c, design note 'Velocity from the position'. Source: symbolic.steps.velocity_update. Operations: 58.
+ *   Paper: fq_app_velocity.c, design note 'Velocity from the position'. Source: symbolic.steps.velocity_update. Operations: 58.
  *   in  m: the measurement (the state estimate): pos, vel and acc are read
  *   in  c: the settings
  *   in  n: samples since the reset while var is a running mean
@@ -307,7 +307,7 @@ FQ_STEP_LINKAGE void fq_position_law_step_drag(const fq_params_t *p, const fq_re
 FQ_STEP_LINKAGE void fq_velocity_update(const fq_measurement_t *m, const fq_velocity_set_t *c, fq_real n, const fq_velocity_t *x, fq_velocity_t *x_next, fq_real *n_next);
 
 /* fq_motor_gain_step: One step of each motor's effectiveness estimate from the torque the body-frame attitude integrator holds, through the firmware's motor mixing; normalised to a mean of 1.
- *   Paper: (27); fq_oot_controller.c, design note 'Motor effectiveness'. Source: symbolic.steps.motor_gain_update. Operations: 86.
+ *   Paper: (27); fq_app_motors.c, design note 'Motor effectiveness'. Source: symbolic.steps.motor_gain_update. Operations: 86.
  *   in  p: the parameter set: J, ki_q, dt_pos and thrust_ground are read
  *   in  int_q: the body-frame integrator of (27) (fqc_state_t int_q)
  *   in  thrust: T [N] of the last command
@@ -321,7 +321,7 @@ FQ_STEP_LINKAGE void fq_velocity_update(const fq_measurement_t *m, const fq_velo
 FQ_STEP_LINKAGE void fq_motor_gain_step(const fq_params_t *p, const fq_real int_q[3], fq_real thrust, const fq_real eta[4], fq_real on, fq_real arm, fq_real t2t, fq_real tau, fq_real eta_next[4]);
 
 /* fq_velocity_used: The velocity the position law reads: the state estimate's plus the part of its inconsistency that stands out of its noise.
- *   Paper: (19)-(20) read it; fq_oot_controller.c, design note 'Velocity from the position'. Source: symbolic.steps.velocity_used. Operations: 42.
+ *   Paper: (19)-(20) read it; fq_app_velocity.c, design note 'Velocity from the position'. Source: symbolic.steps.velocity_used. Operations: 42.
  *   in  c: the settings
  *   in  x: the correction's state
  *   in  vel: [m/s] the estimate's velocity, world

@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT. Regenerate with `make codegen`.
  * Generator: flatquat codegen (codegen/generate.py), sympy 1.14.0, casadi 3.8.2, cffi 2.1.1.
- * Implements fq_oot_controller.c, design note 'Velocity from the position' from symbolic.steps.velocity_update. Operations: 58.
+ * Implements fq_app_velocity.c, design note 'Velocity from the position' from symbolic.steps.velocity_update. Operations: 58.
  */
 
 #include "fq_steps.h"

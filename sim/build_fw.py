@@ -18,6 +18,7 @@ from cffi import FFI
 ROOT = Path(__file__).resolve().parent.parent
 CSRC = ROOT / "sim" / "csrc"
 APP = ROOT / "firmware_shim" / "app" / "src"
+APP_SOURCES = sorted(APP.glob("*.c"))   # the app's files (flatquat.paths.APP_SOURCES: this runs before it installs)
 STANDIN = ROOT / "firmware_shim" / "standin"
 
 _spec = importlib.util.spec_from_file_location("_flatquat_build_bindings", ROOT / "codegen" / "build_bindings.py")
@@ -32,8 +33,7 @@ STANDIN_HEADERS = ("imu_types.h", "stabilizer_types.h", "controller.h", "param.h
 
 
 def source_files() -> list[Path]:
-    return [CSRC / "fqs_plant.c", CSRC / "fqs_estimator.c", CSRC / "fqs_fw.c", APP / "fq_oot_controller.c",
-            APP / "fq_core_unity.c"]
+    return [CSRC / "fqs_plant.c", CSRC / "fqs_estimator.c", CSRC / "fqs_fw.c", *APP_SOURCES]
 
 
 def headers() -> list[Path]:

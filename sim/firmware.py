@@ -381,7 +381,7 @@ class AppController:
 
     def estimates(self) -> dict:
         """What the app has learnt of the vehicle (LOG ctrlFq.mass, eta1..eta4): the mass estimate (kg) and each
-        motor's effectiveness, M1..M4 (mean 1; fq_oot_controller.c, design note 'Motor effectiveness')."""
+        motor's effectiveness, M1..M4 (mean 1; fq_app_motors.c, design note 'Motor effectiveness')."""
         return {"mass_kg": float(self._mass[0]), "motor_effectiveness": [float(self._eta[i]) for i in range(4)]}
 
 
@@ -511,7 +511,7 @@ def app_params(v: VehicleParams | None = None, values: tuple = ()):
     if values:
         set_app_params(ffi, lib, values)
     table = {k: int(ffi.cast("uintptr_t", a)) for k, a in _var_table(ffi, lib.fq_standin_param_group_ctrlFq()).items()}
-    base = table["KpXi_x"] - cffi_.offsetof("fqc_params_t", "kp_xi")           # &g_app.user
+    base = table["KpXi_x"] - cffi_.offsetof("fqc_params_t", "kp_xi")           # &fqa_app.user
     p = cffi_.new("fqc_params_t *")
     cffi_.memmove(p, cffi_.cast("void *", base), cffi_.sizeof("fqc_params_t"))
     return p

@@ -52,8 +52,8 @@ class CoreLevelAdapter(PythonController):
         self.s = ffi.new("fqc_state_t *")
         lib.fqc_init(self.s, self.p)
         self.ref = ffi.new("fqc_reference_t *")
-        self.meas = ffi.new("fqc_measurement_t *")       # the position step's (g_app.meas)
-        self.meas_att = ffi.new("fqc_measurement_t *")   # the attitude step's (g_app.meas_att)
+        self.meas = ffi.new("fqc_measurement_t *")       # the position step's (fqa_app.meas)
+        self.meas_att = ffi.new("fqc_measurement_t *")   # the attitude step's (fqa_app.meas_att)
         self.out = ffi.new("fqc_output_t *")
         self.qw = ffi.new("float[4]", [1.0, 0.0, 0.0, 0.0])
         self.dt = self.s.p.dt_pos

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import re
 import sys
 
 import numpy as np
@@ -22,6 +23,7 @@ from flatquat.sim.rotation import quat_mul
 from flight import axis_angle_quat, crazyflie_vehicle
 
 APP = tooling.APP
+APP_SOURCES = tooling.APP_SOURCES
 CORE = tooling.CORE
 GEN = tooling.GENERATED
 STANDIN = tooling.STANDIN
@@ -52,7 +54,7 @@ def app(tmp_path_factory):
     ffi.cdef(adapter_cdef())
     ffi.set_source("_fq_adapter", '#include "autoconf.h"\n#include "controller.h"\n#include "param.h"\n#include "log.h"\n'
                    + ACCESSORS,
-                   sources=[str(APP / "fq_oot_controller.c"), str(APP / "fq_core_unity.c")],
+                   sources=[str(f) for f in APP_SOURCES],
                    include_dirs=[str(STANDIN), str(CORE), str(GEN)],
                    extra_compile_args=["-std=gnu11", "-O1", "-fno-math-errno"])
     so = ffi.compile(tmpdir=str(d))
@@ -162,10 +164,17 @@ def qdist(a, b):
 
 # ---------------------------------------------------------------------------------------------------------------
 
+def test_the_kbuild_compiles_every_file_of_the_app():
+    """The firmware builds the app from its Kbuild's objects, the host builds from flatquat.paths.APP_SOURCES (every
+    .c of the folder): the two lists are one, so a file split off the app is in both."""
+    objs = re.findall(r"^obj-y \+= (\S+)\.o$", (APP / "Kbuild").read_text(), re.M)
+    assert sorted(objs) == [p.stem for p in APP_SOURCES] and len(objs) >= 2
+
+
 def test_adapter_compiles_warning_free_on_the_host(tmp_path):
     import subprocess
     cc = need("gcc")
-    for src in (APP / "fq_oot_controller.c", APP / "fq_core_unity.c"):
+    for src in APP_SOURCES:
         r = subprocess.run([cc, *CFLAGS, "-Wconversion", f"-I{STANDIN}", f"-I{CORE}", f"-I{GEN}", "-c", str(src),
                             "-o", str(tmp_path / "x.o")], capture_output=True, text=True)
         assert r.returncode == 0 and r.stderr == "", r.stderr

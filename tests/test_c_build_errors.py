@@ -78,8 +78,7 @@ def build_adapter(root: Path) -> str:
     ffi.cdef("".join(bb.header_cdef(fw / "standin" / h) for h in ADAPTER_HEADERS) + ADAPTER_ACCESSORS)
     ffi.set_source("_fq_adapter", '#include "autoconf.h"\n#include "controller.h"\n#include "param.h"\n'
                    '#include "log.h"\n' + ADAPTER_ACCESSORS,
-                   sources=[str(fw / "app" / "src" / "fq_oot_controller.c"),
-                            str(fw / "app" / "src" / "fq_core_unity.c")],
+                   sources=[str(f) for f in sorted((fw / "app" / "src").glob("*.c"))],
                    include_dirs=[str(fw / "standin"), str(fw / "core"), str(root / "generated_c")],
                    extra_compile_args=["-std=gnu11", "-O1", "-fno-math-errno"])
     out = root / "adapter_build"

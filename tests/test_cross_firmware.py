@@ -24,6 +24,7 @@ import tooling
 from tooling import ROOT, need
 
 APP = tooling.APP
+APP_SOURCES = tooling.APP_SOURCES
 CORE = tooling.CORE
 GEN = tooling.GENERATED
 STANDIN = tooling.STANDIN
@@ -32,7 +33,7 @@ FW_FLAGS = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16
             "-fno-math-errno", "-fno-strict-aliasing", "-ffunction-sections", "-fdata-sections", "-Wall",
             "-Wmissing-braces", "-Wdouble-promotion", "-Werror", "-DCRAZYFLIE_FW"]
 INCLUDES = [f"-I{STANDIN}", f"-I{CORE}", f"-I{GEN}"]
-SOURCES = [APP / "fq_oot_controller.c", APP / "fq_core_unity.c"]
+SOURCES = APP_SOURCES
 STACK_LIMIT = 256   # bytes, the benchmark's target (bench/suite.py stack_bytes)
 RAM_TARGET = 1024   # bytes: the project's target (reported by make bench, not asserted: a memory target)
 RAM_GUARD = 1408    # bytes: this test's guard against a buffer slipping into the static state (measured 1092 B

@@ -3,7 +3,7 @@ combination of a CG 5 mm off along x, motor 1 at 85 % from the start, the vehicl
 and accelerometer noise 1 m/s^2 (`flatquat simulate --profile crazyflie --scenario hover --set motor_lag=0.02 --set
 cg_offset=5,0,0 --motor-fault 1 0.85 0 1e9 --set mass_scale=1.25 --set acc_noise=1 --seed N`).
 
-The app's stages (fq_oot_controller.c yaw_yield; LOG ctrlFq.stage, status bits FQC_ST_YAW_YIELD, FQC_ST_DESCENT):
+The app's stages (fq_app_motors.c fqa_yaw_yield; LOG ctrlFq.stage, status bits FQC_ST_YAW_YIELD, FQC_ST_DESCENT):
 the yaw torque gives way first, then, past the yaw-rate bound of 12 rad/s, the thrust (a level descent); roll and
 pitch never. Whether the hover fits the motors is decided by the four motor thrusts the hover needs (thrust, roll,
 pitch and yaw torque fix all four: `need`, the largest over the motors' THRUST_MAX after the seed's drawn gains and

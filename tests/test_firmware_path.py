@@ -53,7 +53,7 @@ def test_app_params_are_the_parameters_the_app_flies_with():
     lib.controllerOutOfTreeInit()
     table = firmware._var_table(ffi, lib.fq_standin_param_group_ctrlFq())
     base = int(ffi.cast("uintptr_t", table["KpXi_x"])) - cffi_.offsetof("fqc_params_t", "kp_xi")
-    user = cffi_.cast("fqc_params_t *", base)                          # the app's g_app.user
+    user = cffi_.cast("fqc_params_t *", base)                          # the app's fqa_app.user
     for name, f in cffi_.typeof("fqc_params_t").fields:
         a, b = getattr(p, name), getattr(user, name)
         if f.type.kind == "array":

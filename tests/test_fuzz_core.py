@@ -28,6 +28,7 @@ FUZZ = tooling.FUZZ / "fq_fuzz.c"
 CORE = tooling.CORE
 GEN = tooling.GENERATED
 APP = tooling.APP
+APP_SOURCES = tooling.APP_SOURCES
 STANDIN = tooling.STANDIN
 
 ITERATIONS = int(os.environ.get("FLATQUAT_FUZZ_ITERATIONS", "250000"))
@@ -45,7 +46,7 @@ def fuzzers(tmp_path_factory):
     builds = {
         "float": [FUZZ, *sorted(CORE.glob("*.c")), *gen],
         "double": ["-DFQ_DOUBLE", FUZZ, *sorted(CORE.glob("*.c")), *gen],
-        "adapter": ["-DFQ_FUZZ_ADAPTER", f"-I{STANDIN}", FUZZ, APP / "fq_oot_controller.c", APP / "fq_core_unity.c"],
+        "adapter": ["-DFQ_FUZZ_ADAPTER", f"-I{STANDIN}", FUZZ, *APP_SOURCES],
     }
     out = {}
     for name, args in builds.items():

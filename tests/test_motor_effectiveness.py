@@ -1,4 +1,4 @@
-"""Each motor's effectiveness, estimated by the app in flight (fq_oot_controller.c, design note 'Motor
+"""Each motor's effectiveness, estimated by the app in flight (fq_app_motors.c, design note 'Motor
 effectiveness'; generated: fq_motor_gain_step from symbolic/steps.py motor_gain_update): the step against an
 independent transcription of what it is (the firmware's mixing inverted), and the estimate in closed loop on the
 firmware path (the app on crazyflie21-white, 20 ms lag) against the vehicle's drawn motor gains and, with a CG

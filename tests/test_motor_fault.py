@@ -1,5 +1,5 @@
 """One motor at 50 % of its thrust for 0.5 s in a hover at 1 m, on the firmware path (the app itself through the
-firmware's motor path, crazyflie21, 20 ms lag): altitude first. The app's yaw yield (fq_oot_controller.c yaw_yield)
+firmware's motor path, crazyflie21, 20 ms lag): altitude first. The app's yaw yield (fq_app_motors.c fqa_yaw_yield)
 gives up the heading so that the firmware's powerDistributionCap does not have to give up thrust: the weak motor's
 diagonal pair balances roll and pitch at the weak motor's thrust, the other pair carries the rest, and the
 difference turns the vehicle about z until the motor recovers.

@@ -22,6 +22,7 @@ ROOT = Path(__file__).resolve().parent.parent
 GENERATED = paths.GENERATED_C
 CORE = paths.CORE
 APP = paths.APP
+APP_SOURCES = paths.APP_SOURCES
 STANDIN = paths.STANDIN
 FUZZ = paths.FUZZ
 REQUIRE_TOOLS = os.environ.get("FLATQUAT_REQUIRE_TOOLS") == "1"

@@ -377,7 +377,7 @@ TILT_MAX = math.acos(CF_MASS * G / THRUST_LIMIT)    # rad
 
 
 def motor_fault_budget(gain: float, thrust: float = CF_MASS * G, f_max: float = MOTOR_THRUST_MAX) -> dict:
-    """The app's yaw yield (fq_oot_controller.c yaw_yield): one motor at `gain` of its thrust.
+    """The app's yaw yield (fq_app_motors.c fqa_yaw_yield): one motor at `gain` of its thrust.
     Roll and pitch need the weak motor's diagonal partner at the weak motor's thrust (the pair's difference is
     the torque about one axis), so the pair gives at most 2 gain f_max, and the other pair at most 2 f_max, with
     roll and pitch still balanced. The thrust `thrust` [N] (default: hover) is kept when it fits in that sum; then

@@ -97,7 +97,7 @@ extern "C" {
 #define FQC_ST_NO_REFERENCE 128  /* attitude step before any valid reference: level attitude, hover thrust */
 #define FQC_ST_BAD_PARAMS 256    /* the parameter set is invalid (fqc_params_valid): zero thrust and torque */
 /* Set by the caller that fits the command to the motors (the Crazyflie app: its stages of degradation,
- * fq_oot_controller.c yaw_yield), reported in the same word. */
+ * fq_app_motors.c fqa_yaw_yield), reported in the same word. */
 #define FQC_ST_YAW_YIELD 512     /* the yaw torque was lowered to fit the motors (the heading gives way) */
 #define FQC_ST_DESCENT 1024      /* the motors cannot give the thrust with the yaw rate held at its bound: the
                                   * thrust gives way (a descent) */

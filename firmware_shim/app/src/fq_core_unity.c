@@ -43,7 +43,7 @@
 #include "../../../generated_c/fq_vehicles.c"
 #include "../../../generated_c/fq_quat_mul.c"
 
-/* The adapter's velocity correction (fq_oot_controller.c, design note 'Velocity from the position'): the generated
+/* The adapter's velocity correction (fq_app_velocity.c): the generated
  * steps are static in this unit, and the adapter is another, so it calls them through these. */
 void fqa_velocity_update(const fq_measurement_t *m, const fq_velocity_set_t *c, fq_real n, const fq_velocity_t *x,
                          fq_velocity_t *x_next, fq_real *n_next);
@@ -59,7 +59,7 @@ void fqa_velocity_used(const fq_velocity_set_t *c, const fq_velocity_t *x, const
   fq_velocity_used(c, x, vel, vel_used);
 }
 
-/* The adapter's motor effectiveness estimate (fq_oot_controller.c, design note 'Motor effectiveness'). */
+/* The adapter's motor effectiveness estimate (fq_app_motors.c). */
 void fqa_motor_gain_step(const fq_params_t *p, const fq_real int_q[3], fq_real thrust, const fq_real eta[4], fq_real arm,
                          fq_real t2t, fq_real tau, fq_real eta_next[4]);
 void fqa_motor_gain_step(const fq_params_t *p, const fq_real int_q[3], fq_real thrust, const fq_real eta[4], fq_real arm,
