@@ -303,12 +303,12 @@ def fly_main(argv: list[str]) -> int:
     print(f"flatquat fly: {r.mode}: max tilt {att['max_tilt_deg']:.1f} deg" +
           (f", attitude error against the app's reference RMS {att['rms_att_err_deg']:.2f} deg, max "
            f"{att['max_att_err_deg']:.2f} deg" if "rms_att_err_deg" in att else ""))
-    if r.stage_shares() is not None:
-        yaw_s, desc_s = r.stage_shares()
-        print(f"flatquat fly: {r.mode}: stages at the motors: the yaw gave way {100 * yaw_s:.3g} % of the logged "
-              f"samples, the thrust (a descent, the yaw rate held at its bound) {100 * desc_s:.3g} %")
-    if r.estimates() is not None:
-        print(f"flatquat fly: {r.mode}: " + app_estimates_line(r.estimates()))
+    stages, estimates = r.stage_shares(), r.estimates()
+    if stages is not None:
+        print(f"flatquat fly: {r.mode}: stages at the motors: the yaw gave way {100 * stages[0]:.3g} % of the logged "
+              f"samples, the thrust (a descent, the yaw rate held at its bound) {100 * stages[1]:.3g} %")
+    if estimates is not None:
+        print(f"flatquat fly: {r.mode}: " + app_estimates_line(estimates))
     if a.plot:
         print("wrote " + ", ".join(gs.plot_flight(r, a.plot, o)))
     return 0
